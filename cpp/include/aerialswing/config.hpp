@@ -1,0 +1,13 @@
+// aerialswing core: compile-time configuration shared by every header.
+//
+// AERIALSWING_HD marks a function that must compile for both host and (later) CUDA device.
+// Such functions use no exceptions, no allocation and no virtual calls.
+#pragma once
+
+#if defined(__CUDACC__)
+#define AERIALSWING_HD __host__ __device__
+#else
+#define AERIALSWING_HD
+#endif
+
+#define AERIALSWING_INLINE AERIALSWING_HD inline

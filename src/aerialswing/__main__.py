@@ -1,0 +1,3 @@
+from aerialswing.cli import main
+
+raise SystemExit(main())

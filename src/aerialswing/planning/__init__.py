@@ -1,0 +1,1 @@
+"""aerialswing.planning."""
