@@ -1,0 +1,198 @@
+"""``SwingPlan``: the planner's output as plain data, and ``sample(t)`` for the controller.
+
+Why plain data: the plan crosses process and language boundaries (JSON files, a ROS 2 node, the
+simulator), so it holds only numbers and strings, round-trips through JSON exactly, and needs no
+robot model to be sampled:
+
+- the CoG trajectory is two minimum-jerk quintics (approach, recovery) kept by their coefficients,
+  so position … snap are exact at any t;
+- the racket joint is a piecewise polynomial (``swing_joint``), exact at any t;
+- attitude and body rate follow exactly from acceleration/jerk and the fixed yaw (``flatness``);
+- the feed-forward rotor thrusts come from the robot model's whole-body inverse dynamics, evaluated
+  on the same time grid the whole-body check certified, and are interpolated linearly in between
+  (the grid step is ``feedforward_dt``; thrusts are smooth, so the error is O(dt²·f̈)).
+
+An infeasible plan (``status != "ok"``) carries no motion: ``sample`` holds the start position at
+hover. The controller must look at ``status`` before flying it.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, field
+from typing import NamedTuple
+
+import numpy as np
+
+from .flatness import attitude_from_acceleration, body_rate_from_jerk
+from .problem import GRAVITY
+from .swing_joint import JointTrajectory
+
+
+class PlanSample(NamedTuple):
+    """Everything the controller needs at one time (see docs/CONTRACTS.md)."""
+
+    cog_position: np.ndarray      # (3,)
+    cog_velocity: np.ndarray
+    cog_acceleration: np.ndarray
+    cog_jerk: np.ndarray
+    cog_snap: np.ndarray
+    yaw: float
+    q: np.ndarray                 # (n_joints,)
+    q_dot: np.ndarray
+    q_ddot: np.ndarray
+    rotor_thrusts: np.ndarray     # (n_rotors,) feed-forward, N
+    attitude: np.ndarray          # (3, 3) base link in the world
+    body_rate: np.ndarray         # (3,) base-link frame, rad/s
+    phase: str                    # "approach" | "recovery" | "hover"
+
+
+@dataclass
+class Polynomial:
+    """One minimum-jerk primitive in the core's form: jerk(t) = γ + βt + αt²/2, t ∈ [0, duration]."""
+
+    p0: list
+    v0: list
+    a0: list
+    alpha: list
+    beta: list
+    gamma: list
+    duration: float
+    cost: float = 0.0
+
+    @classmethod
+    def from_primitive(cls, batch, index: int) -> "Polynomial":
+        return cls(p0=batch.p0[index].tolist(), v0=batch.v0[index].tolist(),
+                   a0=batch.a0[index].tolist(), alpha=batch.alpha[index].tolist(),
+                   beta=batch.beta[index].tolist(), gamma=batch.gamma[index].tolist(),
+                   duration=float(batch.duration[index]), cost=float(batch.cost[index]))
+
+    @classmethod
+    def hold(cls, position, duration: float = 0.0) -> "Polynomial":
+        zero = [0.0, 0.0, 0.0]
+        return cls(list(map(float, position)), zero, zero, zero, zero, zero, float(duration), 0.0)
+
+    def evaluate(self, t):
+        """Position, velocity, acceleration, jerk, snap at local times t (K,) → each (K, 3).
+
+        Times are clipped to [0, duration]; beyond the end the state is extrapolated as a hover
+        only if the end is at rest (which every recovery is)."""
+        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)[:, None]
+        p0, v0, a0 = (np.asarray(x) for x in (self.p0, self.v0, self.a0))
+        al, be, ga = (np.asarray(x) for x in (self.alpha, self.beta, self.gamma))
+        snap = be + al * t
+        jerk = ga + t * (be + t * al / 2.0)
+        acc = a0 + t * (ga + t * (be / 2.0 + t * al / 6.0))
+        vel = v0 + t * (a0 + t * (ga / 2.0 + t * (be / 6.0 + t * al / 24.0)))
+        pos = p0 + t * (v0 + t * (a0 / 2.0 + t * (ga / 6.0 + t * (be / 24.0 + t * al / 120.0))))
+        return pos, vel, acc, jerk, snap
+
+
+@dataclass
+class SwingPlan:
+    """A planned tennis swing. Times are seconds from the planning instant (t = 0 = start state)."""
+
+    status: str                          # "ok" or the limit that blocked most candidates
+    hit_time: float
+    duration: float                      # end of the recovery; hover afterwards
+    yaw: float
+    joint_angles: list                   # start joint angles (racket last); all but the racket stay
+    racket_joint: int                    # index of the racket joint in q
+    approach: Polynomial
+    recovery: Polynomial
+    racket: JointTrajectory
+    sweet_spot_at_hit: tuple             # (position, velocity, normal), world frame, from the model
+    ball_position: list
+    hit_direction: list
+    rejections: dict                     # status name → number of candidates it rejected
+    candidates: int
+    feasible_candidates: int             # passed the certified batch checks
+    selected: int                        # index of the selected candidate (-1 if none)
+    cost: float                          # ∫‖jerk‖² of the approach
+    planning_time: float                 # s, wall clock of plan_swing
+    seed: int
+    feedforward_time: list               # (K,) s
+    feedforward_rotor_thrusts: list      # (K, n_rotors) N
+    gravity: list = field(default_factory=lambda: list(GRAVITY))
+    message: str = ""                    # human-readable detail (why infeasible, what was relaxed)
+    details: dict = field(default_factory=dict)   # diagnostics: swing numbers, clearances, …
+
+    @property
+    def feasible(self) -> bool:
+        return self.status == "ok"
+
+    # ---- sampling -------------------------------------------------------------------------
+    def sample(self, t: float) -> PlanSample:
+        """The reference at time ``t`` (s from the start). Beyond the end: the final hover."""
+        t = float(t)
+        if not math.isfinite(t):
+            raise ValueError(f"t: must be finite, got {t!r}")
+        if t < self.hit_time or not self.feasible:
+            phase = "approach" if self.feasible and t < self.hit_time else "hover"
+            pos, vel, acc, jerk, snap = self.approach.evaluate(np.array([t]))
+        else:
+            phase = "recovery" if t < self.duration else "hover"
+            pos, vel, acc, jerk, snap = self.recovery.evaluate(np.array([t - self.hit_time]))
+        q = np.array(self.joint_angles, dtype=float)
+        q_dot = np.zeros_like(q)
+        q_ddot = np.zeros_like(q)
+        if self.feasible:
+            qr, qrd, qrdd = self.racket.evaluate(np.array([t]))
+            q[self.racket_joint], q_dot[self.racket_joint], q_ddot[self.racket_joint] = (
+                qr[0], qrd[0], qrdd[0])
+        acc0, jerk0 = acc[0], jerk[0]
+        attitude = attitude_from_acceleration(acc0, self.yaw, self.gravity)
+        body_rate = body_rate_from_jerk(acc0, jerk0, self.yaw, self.gravity)
+        times = np.asarray(self.feedforward_time, dtype=float)
+        table = np.asarray(self.feedforward_rotor_thrusts, dtype=float)
+        if len(times) == 1:
+            thrusts = table[0].copy()
+        else:
+            thrusts = np.array([np.interp(t, times, table[:, k]) for k in range(table.shape[1])])
+        return PlanSample(pos[0], vel[0], acc0, jerk0, snap[0], float(self.yaw), q, q_dot, q_ddot,
+                          thrusts, attitude, body_rate, phase)
+
+    def sample_many(self, times):
+        """Vectorised CoG position/velocity/acceleration/jerk/snap and q for plotting: dict of arrays."""
+        times = np.asarray(times, dtype=float)
+        before = times < self.hit_time
+        out = {key: np.empty((len(times), 3)) for key in
+               ("cog_position", "cog_velocity", "cog_acceleration", "cog_jerk", "cog_snap")}
+        for mask, poly, offset in ((before, self.approach, 0.0),
+                                   (~before, self.recovery, self.hit_time)):
+            if mask.any():
+                values = poly.evaluate(times[mask] - offset)
+                for key, value in zip(out, values):
+                    out[key][mask] = value
+        q = np.tile(np.array(self.joint_angles, dtype=float), (len(times), 1))
+        q_dot = np.zeros_like(q)
+        q_ddot = np.zeros_like(q)
+        if self.feasible:
+            r = self.racket_joint
+            q[:, r], q_dot[:, r], q_ddot[:, r] = self.racket.evaluate(times)
+        out.update(q=q, q_dot=q_dot, q_ddot=q_ddot)
+        return out
+
+    # ---- JSON -----------------------------------------------------------------------------
+    def to_dict(self) -> dict:
+        data = asdict(self)
+        data["racket"] = self.racket.to_dict()
+        data["sweet_spot_at_hit"] = [list(map(float, v)) for v in self.sweet_spot_at_hit]
+        return data
+
+    def to_json(self, **kwargs) -> str:
+        return json.dumps(self.to_dict(), **kwargs)
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "SwingPlan":
+        data = dict(data)
+        data["approach"] = Polynomial(**data["approach"])
+        data["recovery"] = Polynomial(**data["recovery"])
+        data["racket"] = JointTrajectory.from_dict(data["racket"])
+        data["sweet_spot_at_hit"] = tuple(list(v) for v in data["sweet_spot_at_hit"])
+        return cls(**data)
+
+    @classmethod
+    def from_json(cls, text: str) -> "SwingPlan":
+        return cls.from_dict(json.loads(text))

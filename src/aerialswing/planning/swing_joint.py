@@ -1,0 +1,256 @@
+"""The racket-joint swing: backswing, swing through the hit angle at speed, follow through, stop.
+
+Why this shape (paper §2.2, Fig. 2 (2)–(6)): the racket joint backswings in advance, waits, then
+accelerates so that it passes the hit angle *exactly* at the hit time with its largest speed toward
+the ball, and decelerates symmetrically afterwards. The base trajectory fixes the hit time; the
+racket only has to fit inside it.
+
+Segments (all closed form, position polynomials in local time):
+
+1. hold the start angle ``q0`` (only when ``q0`` already equals the backswing angle);
+2. backswing ``q0 → q_back``, rest to rest, the minimum-jerk quintic
+   ``q = q0 + Δ(10s³ − 15s⁴ + 6s⁵)``; its peak speed is ``15/8·|Δ|/τ`` and its peak
+   acceleration ``10/√3·|Δ|/τ²``, so the shortest admissible duration is known in closed form;
+3. hold ``q_back`` until the swing starts;
+4. swing ``q_back → q_hit``: velocity ``ω(3s² − 2s³)`` (a smoothstep), i.e. from rest to the hit
+   speed ``ω`` with zero acceleration at both ends, so the speed peaks exactly at the hit.
+   Peak acceleration ``1.5|ω|/τ``; angle swept ``|ω|τ/2``;
+5. follow-through: the mirror image, velocity ``ω(1 − 3s² + 2s³)``, back to rest;
+6. hold ``q_end``.
+
+Acceleration is continuous everywhere (zero at every segment boundary), so the swing's reaction
+torque on the body — which the rotors must cancel to hold yaw — has no jumps. Jerk jumps at the
+boundaries; the servo and the rotors only ever see acceleration.
+
+The hit speed is maximised within the angle limits (``q_back`` and ``q_end`` must be inside),
+the velocity limit (reached only at the hit), the acceleration limit (the smaller of the servo's,
+torque/inertia, and what the rotors' yaw torque can cancel: see ``planning.selection``) and the
+time available before the hit. The time constraint is not monotone in ω (a larger swing may start
+closer to ``q0``), so the speed is chosen on a fine grid and then refined by bisection next to the
+best grid point: the answer is the largest admissible speed to within ``1e-6`` relative.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+# peak |velocity| and |acceleration| of the unit rest-to-rest quintic 10s³ − 15s⁴ + 6s⁵, s ∈ [0, 1]
+QUINTIC_PEAK_VELOCITY = 15.0 / 8.0
+QUINTIC_PEAK_ACCELERATION = 10.0 / math.sqrt(3.0)
+# peak acceleration (× ω/τ) and swept angle (× ωτ) of the smoothstep speed ramp ω(3s² − 2s³)
+RAMP_PEAK_ACCELERATION = 1.5
+RAMP_ANGLE = 0.5
+
+
+@dataclass(frozen=True)
+class JointLimits:
+    """Limits of one joint (rad, rad/s, rad/s²). ``angle`` is (lower, upper)."""
+
+    angle: tuple[float, float]
+    velocity: float
+    acceleration: float
+
+    def __post_init__(self) -> None:
+        lo, hi = (float(x) for x in self.angle)
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
+            raise ValueError(f"angle: need finite lower < upper, got {self.angle!r}")
+        for name in ("velocity", "acceleration"):
+            value = float(getattr(self, name))
+            if not (math.isfinite(value) and value > 0):
+                raise ValueError(f"{name}: must be finite and > 0, got {value!r}")
+        object.__setattr__(self, "angle", (lo, hi))
+        object.__setattr__(self, "velocity", float(self.velocity))
+        object.__setattr__(self, "acceleration", float(self.acceleration))
+
+
+@dataclass
+class Segment:
+    """One polynomial piece: q(t) = Σ coefficients[k]·(t − start)^k for t in [start, end]."""
+
+    start: float
+    end: float
+    coefficients: list[float]
+    name: str
+
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        tau = np.asarray(t, dtype=float) - self.start
+        c = self.coefficients
+        q = np.zeros_like(tau)
+        qd = np.zeros_like(tau)
+        qdd = np.zeros_like(tau)
+        for k in range(len(c) - 1, -1, -1):  # Horner for q, q̇, q̈ together
+            qdd = qdd * tau + 2.0 * qd
+            qd = qd * tau + q
+            q = q * tau + c[k]
+        return q, qd, qdd
+
+
+@dataclass
+class JointTrajectory:
+    """Piecewise-polynomial trajectory of one joint; holds its end value after the last segment."""
+
+    segments: list[Segment] = field(default_factory=list)
+
+    def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Angle, velocity and acceleration at times ``t`` (any shape)."""
+        t = np.asarray(t, dtype=float)
+        q = np.empty(t.shape)
+        qd = np.empty(t.shape)
+        qdd = np.empty(t.shape)
+        starts = np.array([s.start for s in self.segments])
+        index = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
+        for i, segment in enumerate(self.segments):
+            mask = index == i
+            if not mask.any():
+                continue
+            tt = np.clip(t[mask], segment.start, segment.end)  # hold before/after
+            q[mask], qd[mask], qdd[mask] = segment.evaluate(tt)
+            beyond = (t[mask] > segment.end) | (t[mask] < segment.start)
+            if beyond.any():
+                sub_qd = qd[mask]
+                sub_qdd = qdd[mask]
+                sub_qd[beyond] = 0.0
+                sub_qdd[beyond] = 0.0
+                qd[mask] = sub_qd
+                qdd[mask] = sub_qdd
+        return q, qd, qdd
+
+    @property
+    def end_time(self) -> float:
+        return self.segments[-1].end
+
+    def to_dict(self) -> dict:
+        return {"segments": [{"start": s.start, "end": s.end, "coefficients": list(s.coefficients),
+                              "name": s.name} for s in self.segments]}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "JointTrajectory":
+        return cls([Segment(float(s["start"]), float(s["end"]), [float(c) for c in s["coefficients"]],
+                            str(s["name"])) for s in data["segments"]])
+
+    @classmethod
+    def hold(cls, angle: float, end: float = 0.0) -> "JointTrajectory":
+        return cls([Segment(0.0, float(end), [float(angle)], "hold")])
+
+
+@dataclass
+class SwingProfile:
+    """The planned racket swing and the numbers it was designed from."""
+
+    trajectory: JointTrajectory
+    hit_time: float
+    hit_angle: float
+    hit_velocity: float        # signed rad/s; its sign is the swing direction
+    backswing_angle: float
+    end_angle: float
+    backswing_duration: float
+    swing_duration: float
+    follow_through_duration: float
+    feasible: bool
+    reason: str                # "ok", "racket_timing" (cannot reach the hit angle in time),
+                               # "racket_angle" (start or hit angle outside the limits)
+
+
+def backswing_duration(delta, limits: JointLimits):
+    """Shortest rest-to-rest quintic duration for an angle change ``delta`` (array-friendly)."""
+    d = np.abs(np.asarray(delta, dtype=float))
+    return np.maximum(QUINTIC_PEAK_VELOCITY * d / limits.velocity,
+                      np.sqrt(QUINTIC_PEAK_ACCELERATION * d / limits.acceleration))
+
+
+def _layout(speed, q0, hit_angle, direction, limits: JointLimits):
+    """For unsigned hit speeds ``speed`` (array): backswing angle, swept angle, and time needed."""
+    a = limits.acceleration
+    swing_time = RAMP_PEAK_ACCELERATION * speed / a
+    swept = RAMP_ANGLE * speed * swing_time
+    back = hit_angle - direction * swept
+    needed = backswing_duration(back - q0, limits) + swing_time
+    return back, swept, swing_time, needed
+
+
+def plan_swing_joint(q0: float, hit_angle: float, hit_time: float, direction: float,
+                     limits: JointLimits, grid: int = 256) -> SwingProfile:
+    """Plan the racket joint so that q(hit_time) = hit_angle with the largest speed toward the ball.
+
+    ``direction`` (+1 or −1) is the sign of the joint velocity that moves the sweet spot along the
+    desired ball direction. The racket starts at rest at ``q0`` at t = 0. Never raises for a valid
+    but impossible request: ``feasible`` is False and ``reason`` says why.
+    """
+    q0 = float(q0)
+    hit_angle = float(hit_angle)
+    hit_time = float(hit_time)
+    if direction not in (1, -1, 1.0, -1.0):
+        raise ValueError(f"direction: must be +1 or -1, got {direction!r}")
+    if not (math.isfinite(hit_time) and hit_time > 0):
+        raise ValueError(f"hit_time: must be finite and > 0, got {hit_time!r}")
+    if not (math.isfinite(q0) and math.isfinite(hit_angle)):
+        raise ValueError(f"q0/hit_angle: must be finite, got {q0!r}, {hit_angle!r}")
+    direction = float(direction)
+    lo, hi = limits.angle
+    if not (lo <= q0 <= hi and lo <= hit_angle <= hi):
+        return _infeasible(q0, hit_angle, hit_time, "racket_angle")
+    # room on the backswing side and on the follow-through side bounds the swept angle
+    room_back = (hit_angle - lo) if direction > 0 else (hi - hit_angle)
+    room_follow = (hi - hit_angle) if direction > 0 else (hit_angle - lo)
+    room = min(room_back, room_follow)
+    speed_max = min(limits.velocity, math.sqrt(max(room, 0.0) * limits.acceleration
+                                              / (RAMP_ANGLE * RAMP_PEAK_ACCELERATION)))
+    if speed_max <= 0.0:
+        return _infeasible(q0, hit_angle, hit_time, "racket_angle")
+    speeds = np.linspace(0.0, speed_max, grid + 1)
+    *_, needed = _layout(speeds, q0, hit_angle, direction, limits)
+    ok = needed <= hit_time
+    if not ok[1:].any():
+        return _infeasible(q0, hit_angle, hit_time, "racket_timing")
+    best = int(np.nonzero(ok)[0][-1])
+    speed = float(speeds[best])
+    if best < grid:  # the next grid point fails: bisect between them
+        low, high = speed, float(speeds[best + 1])
+        for _ in range(40):
+            mid = 0.5 * (low + high)
+            if _layout(np.array([mid]), q0, hit_angle, direction, limits)[3][0] <= hit_time:
+                low = mid
+            else:
+                high = mid
+        speed = low
+    return build_swing(q0, hit_angle, hit_time, direction * speed, limits)
+
+
+def build_swing(q0: float, hit_angle: float, hit_time: float, hit_velocity: float,
+                limits: JointLimits) -> SwingProfile:
+    """The profile for a given signed hit velocity (which must fit: see ``plan_swing_joint``)."""
+    speed = abs(hit_velocity)
+    direction = 1.0 if hit_velocity >= 0 else -1.0
+    back, swept, swing_time, _ = (float(x[0]) for x in
+                                  _layout(np.array([speed]), q0, hit_angle, direction, limits))
+    back_time = float(backswing_duration(back - q0, limits))
+    segments: list[Segment] = []
+    delta = back - q0
+    if back_time > 0.0:
+        segments.append(Segment(0.0, back_time,
+                                [q0, 0.0, 0.0, 10.0 * delta / back_time**3,
+                                 -15.0 * delta / back_time**4, 6.0 * delta / back_time**5],
+                                "backswing"))
+    swing_start = hit_time - swing_time
+    segments.append(Segment(back_time, swing_start, [back], "hold_backswing"))
+    if swing_time > 0.0:
+        w = hit_velocity
+        segments.append(Segment(swing_start, hit_time,
+                                [back, 0.0, 0.0, w / swing_time**2, -w / (2.0 * swing_time**3)],
+                                "swing"))
+        segments.append(Segment(hit_time, hit_time + swing_time,
+                                [hit_angle, w, 0.0, -w / swing_time**2, w / (2.0 * swing_time**3)],
+                                "follow_through"))
+    end_angle = hit_angle + direction * swept
+    end_time = hit_time + swing_time
+    segments.append(Segment(end_time, end_time, [end_angle], "hold_end"))
+    return SwingProfile(JointTrajectory(segments), hit_time, hit_angle, hit_velocity, back,
+                        end_angle, back_time, swing_time, swing_time, True, "ok")
+
+
+def _infeasible(q0, hit_angle, hit_time, reason) -> SwingProfile:
+    return SwingProfile(JointTrajectory.hold(q0, hit_time), hit_time, hit_angle, 0.0, q0, q0,
+                        0.0, 0.0, 0.0, False, reason)
