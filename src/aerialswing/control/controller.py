@@ -1,0 +1,235 @@
+"""The flight controller: CoG position/velocity loop, geometric attitude loop, allocation, servos.
+
+It sees only a :class:`StateEstimate` and a reference (a ``SwingPlan`` or anything with the
+same ``sample(t)``), and writes an :class:`ActuatorCommand`; it never touches MuJoCo.
+
+Structure (one call of :meth:`Controller.update`, run at ``rate_hz``, default 500 Hz):
+
+1. CoG state from the base-link estimate: ``p = p_b + R c(q)``,
+   ``v = v_b + (R omega_b) x (R c) + R (dc/dq) q_dot`` (``c(q) = model.cog(q)``, ``dc/dq`` by
+   central differences).
+2. Position/velocity loop (PID, gains per axis) on the reference with its acceleration
+   feed-forward: ``a_cmd = a_ref + Kp e_p + Kd e_v + Ki int e_p``; errors are clamped
+   (``position_error_max``, ``acceleration_max``) so a large disturbance (the hit) is recovered
+   with bounded tilt. Force ``F = m (a_cmd + g e_z)``; desired thrust axis ``F/|F|`` and yaw give
+   ``R_des``; collective thrust ``T = F . z_b``.
+3. Attitude loop (geometric, Lee et al. 2010) with the body-rate feed-forward from the jerk
+   (``h = m/T (j - (z.j) z)``, ``omega_des = (-h.y_d, h.x_d, 0)``, or the plan's ``body_rate``),
+   scaled by the inertia about the CoG for the *current* joint angles:
+   ``tau = tau_ff + I(q) (-K_R e_R - K_w e_w)``; ``tau_ff`` is the torque the plan's feed-forward
+   rotor thrusts make through ``A(q)`` -- it contains the swing's reaction torques from the
+   whole-body inverse dynamics -- or ``omega x I omega`` when the reference has none.
+4. Allocation with ``model.allocation(q)`` and saturation priorities (``allocation.allocate``).
+5. Joint servos: each joint follows the reference shaped to its velocity limit
+   (``q_s`` moves toward the clamped reference by at most ``v_max dt`` per tick), and the position
+   target carries the velocity and inertia feed-forward through the servo's own PD law:
+   ``q_target = q_s + (k_v q_dot_ref + J q_ddot_ref) / k_p``, which makes the servo torque
+   ``k_p (q_s - q) + k_v (q_dot_ref - q_dot) + J q_ddot_ref``. ``J`` is the joint's diagonal entry of
+   the model's mass matrix.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from aerialswing.control.allocation import allocate
+from aerialswing.control.state import ActuatorCommand, StateEstimate
+
+GRAVITY = 9.81
+
+
+def _vee(m: np.ndarray) -> np.ndarray:
+    return np.array([m[2, 1], m[0, 2], m[1, 0]])
+
+
+def _hat(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def yaw_of(rotation: np.ndarray) -> float:
+    """ZYX yaw of a rotation matrix."""
+    return float(np.arctan2(rotation[1, 0], rotation[0, 0]))
+
+
+def desired_rotation(thrust_axis: np.ndarray, yaw: float) -> np.ndarray:
+    z = thrust_axis / np.linalg.norm(thrust_axis)
+    x_c = np.array([np.cos(yaw), np.sin(yaw), 0.0])
+    y = np.cross(z, x_c)
+    ny = np.linalg.norm(y)
+    if ny < 1e-6:  # thrust axis horizontal along the heading: degenerate, keep something valid
+        y = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+    else:
+        y = y / ny
+    x = np.cross(y, z)
+    return np.column_stack([x, y, z])
+
+
+@dataclass
+class ControllerGains:
+    """Gains in acceleration units (s^-2, s^-1, s^-3), i.e. independent of mass and inertia."""
+
+    position_p: np.ndarray = field(default_factory=lambda: np.array([16.0, 16.0, 25.0]))
+    position_d: np.ndarray = field(default_factory=lambda: np.array([7.2, 7.2, 9.0]))
+    position_i: np.ndarray = field(default_factory=lambda: np.array([2.0, 2.0, 4.0]))
+    integral_max: float = 1.0          # m/s^2 contribution of the integral term, per axis
+    position_error_max: float = 0.6    # m, error clamp (bounded response to large errors)
+    acceleration_max: float = 8.0      # m/s^2, horizontal feedback acceleration clamp
+    attitude_p: np.ndarray = field(default_factory=lambda: np.array([300.0, 300.0, 9.0]))
+    attitude_d: np.ndarray = field(default_factory=lambda: np.array([28.0, 28.0, 5.4]))
+    tilt_max: float = np.deg2rad(40.0)  # limit of the commanded tilt from feedback
+
+
+@dataclass
+class ServoModel:
+    """The joint servos' PD law as the simulator (or real servo) implements it:
+    ``torque = k_p (target - q) - k_v q_dot``, clipped to the torque limit."""
+
+    stiffness: np.ndarray
+    damping: np.ndarray
+    velocity_max: np.ndarray
+    angle_min: np.ndarray
+    angle_max: np.ndarray
+
+
+class Controller:
+    def __init__(self, model, reference, servo: ServoModel, *, gains: ControllerGains | None = None,
+                 rate_hz: float = 500.0, thrust_range: tuple[float, float] | None = None,
+                 motor_time_constant: float = 0.0, use_feedforward: bool = True):
+        self.model = model
+        self.reference = reference
+        self.servo = servo
+        self.gains = gains or ControllerGains()
+        self.rate_hz = float(rate_hz)
+        self.dt = 1.0 / self.rate_hz
+        self.mass = float(model.mass)
+        if thrust_range is None:
+            thrust_range = model.params.thrust_range if hasattr(model.params, "thrust_range") else (1.0, 20.0)
+        self.thrust_min, self.thrust_max = float(thrust_range[0]), float(thrust_range[1])
+        self.motor_time_constant = float(motor_time_constant)
+        self.use_feedforward = use_feedforward
+        self.n_joints = int(model.n_joints)
+        self._integral = np.zeros(3)
+        self._q_shaped: np.ndarray | None = None
+        self._joint_inertia = self._joint_inertias()
+        self.last_cog = None
+        self.last_reference = None
+
+    def _joint_inertias(self) -> np.ndarray:
+        try:
+            s = np.zeros(6 + self.n_joints)
+            D = np.asarray(self.model.mass_matrix(s), dtype=float)
+            return np.diag(D)[6:].copy()
+        except Exception:  # model without a mass matrix: no inertia feed-forward
+            return np.zeros(self.n_joints)
+
+    def reset(self) -> None:
+        self._integral[:] = 0.0
+        self._q_shaped = None
+
+    # -- estimate helpers ------------------------------------------------------------------
+    def cog_state(self, est: StateEstimate):
+        q = est.joint_positions
+        R = est.base_orientation
+        c = np.asarray(self.model.cog(q), dtype=float)
+        eps = 1e-5
+        qs = np.repeat(q[None, :], 2 * self.n_joints, axis=0)
+        for k in range(self.n_joints):
+            qs[2 * k, k] += eps
+            qs[2 * k + 1, k] -= eps
+        try:
+            cs = np.asarray(self.model.cog(qs), dtype=float).reshape(2 * self.n_joints, 3)
+        except Exception:
+            cs = np.array([self.model.cog(x) for x in qs])
+        J = ((cs[0::2] - cs[1::2]) / (2 * eps)).T  # 3 x n
+        rc = R @ c
+        omega_w = R @ est.base_angular_velocity
+        p = est.base_position + rc
+        v = est.base_linear_velocity + np.cross(omega_w, rc) + R @ (J @ est.joint_velocities)
+        return p, v
+
+    # -- the loop --------------------------------------------------------------------------
+    def update(self, est: StateEstimate) -> ActuatorCommand:
+        g = self.gains
+        t = est.time
+        ref = self.reference.sample(t)
+        self.last_reference = ref
+        q = np.asarray(est.joint_positions, dtype=float)
+        R = np.asarray(est.base_orientation, dtype=float)
+        omega = np.asarray(est.base_angular_velocity, dtype=float)
+        p, v = self.cog_state(est)
+        self.last_cog = (p, v)
+
+        # position / velocity loop
+        e_p = np.asarray(ref.cog_position) - p
+        n_e = np.linalg.norm(e_p)
+        if n_e > g.position_error_max:
+            e_p = e_p * (g.position_error_max / n_e)
+        e_v = np.asarray(ref.cog_velocity) - v
+        self._integral = self._integral + e_p * self.dt
+        i_lim = g.integral_max / np.maximum(g.position_i, 1e-9)
+        self._integral = np.clip(self._integral, -i_lim, i_lim)
+        a_fb = g.position_p * e_p + g.position_d * e_v + g.position_i * self._integral
+        h = np.linalg.norm(a_fb[:2])
+        if h > g.acceleration_max:
+            a_fb[:2] *= g.acceleration_max / h
+        a_fb[2] = np.clip(a_fb[2], -0.7 * GRAVITY, 1.2 * GRAVITY)
+        a_ref = np.asarray(ref.cog_acceleration, dtype=float)
+        a_cmd = a_ref + a_fb
+        F = self.mass * (a_cmd + np.array([0.0, 0.0, GRAVITY]))
+        # limit the tilt that feedback can ask for beyond the reference's own tilt
+        z_ref = a_ref + np.array([0.0, 0.0, GRAVITY])
+        z_ref /= np.linalg.norm(z_ref)
+        z_des = F / np.linalg.norm(F)
+        ang = np.arccos(np.clip(z_des @ z_ref, -1.0, 1.0))
+        if ang > g.tilt_max:
+            axis = np.cross(z_ref, z_des)
+            axis /= max(np.linalg.norm(axis), 1e-12)
+            c_, s_ = np.cos(g.tilt_max), np.sin(g.tilt_max)
+            z_des = c_ * z_ref + s_ * np.cross(axis, z_ref)
+        R_des = desired_rotation(z_des, float(ref.yaw))
+        z_b = R[:, 2]
+        T = max(float(F @ z_b), 0.0)
+
+        # body-rate feed-forward from the jerk
+        if getattr(ref, "body_rate", None) is not None and self.use_feedforward:
+            omega_des = np.asarray(ref.body_rate, dtype=float)
+        else:
+            j = np.asarray(ref.cog_jerk, dtype=float)
+            thrust_acc = max(np.linalg.norm(a_cmd + np.array([0.0, 0.0, GRAVITY])), 1e-3)
+            zd = R_des[:, 2]
+            hw = (j - (zd @ j) * zd) / thrust_acc
+            omega_des = np.array([-hw @ R_des[:, 1], hw @ R_des[:, 0], 0.0])
+
+        # attitude loop about the CoG with I(q)
+        e_R = 0.5 * _vee(R_des.T @ R - R.T @ R_des)
+        e_w = omega - R.T @ R_des @ omega_des
+        inertia = np.asarray(self.model.inertia_cog(q), dtype=float)
+        alpha = -g.attitude_p * e_R - g.attitude_d * e_w
+        A = np.asarray(self.model.allocation(q), dtype=float)
+        ff = getattr(ref, "rotor_thrusts", None)
+        if ff is not None and self.use_feedforward:
+            tau_ff = A[1:4] @ np.asarray(ff, dtype=float)
+        else:
+            tau_ff = np.cross(omega, inertia @ omega)
+        tau = tau_ff + inertia @ alpha
+        wrench = np.concatenate([[T], tau])
+        thrusts, saturated = allocate(A, wrench, self.thrust_min, self.thrust_max)
+
+        joint_targets = self._servo_targets(ref)
+        return ActuatorCommand(thrusts, joint_targets, saturated,
+                               {"cog_position": p, "cog_velocity": v, "attitude_error": e_R,
+                                "desired_rotation": R_des, "wrench": wrench})
+
+    def _servo_targets(self, ref) -> np.ndarray:
+        s = self.servo
+        q_ref = np.clip(np.asarray(ref.q, dtype=float), s.angle_min, s.angle_max)
+        qd_ref = np.clip(np.asarray(ref.q_dot, dtype=float), -s.velocity_max, s.velocity_max)
+        qdd_ref = np.asarray(ref.q_ddot, dtype=float)
+        if self._q_shaped is None:
+            self._q_shaped = q_ref.copy()
+        step = s.velocity_max * self.dt
+        self._q_shaped = self._q_shaped + np.clip(q_ref - self._q_shaped, -step, step)
+        lead = (s.damping * qd_ref + self._joint_inertia * qdd_ref) / s.stiffness
+        return self._q_shaped + lead

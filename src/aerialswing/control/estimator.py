@@ -1,0 +1,112 @@
+"""A state estimator model: the true state plus configurable noise, rates and latency.
+
+Defaults are near a motion-capture rig with an IMU on the flight controller:
+
+* position from motion capture: updates at ``position_rate_hz`` (100 Hz), white noise
+  ``position_noise_m`` (2 mm), latency ``position_latency_s`` (5 ms); between updates the
+  position is predicted with the estimated velocity (as a Kalman filter's prediction would);
+* linear velocity: same updates and latency as the position, noise ``velocity_noise_mps``;
+* attitude from the fused IMU/mocap estimate: updates at ``imu_rate_hz`` (1 kHz, or the control
+  rate if that is lower), an error rotation whose components are a first-order Gauss-Markov
+  process with standard deviation ``attitude_noise_rad`` (0.5 deg) and correlation time
+  ``attitude_noise_correlation_s`` (0 gives white noise), latency ``imu_latency_s``;
+* body rates from the gyro: IMU updates, white noise ``gyro_noise_radps``;
+* joint angles/velocities from the servos' encoders: white noise ``joint_noise_rad`` /
+  ``joint_velocity_noise_radps``.
+
+The estimator is fed the true state at every control tick (it keeps a short history for the
+latency) and returns a :class:`StateEstimate`.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from dataclasses import dataclass
+
+import numpy as np
+
+from aerialswing.control.state import StateEstimate
+
+
+@dataclass
+class EstimatorConfig:
+    position_noise_m: float = 0.002
+    velocity_noise_mps: float = 0.01
+    position_rate_hz: float = 100.0
+    position_latency_s: float = 0.005
+    attitude_noise_rad: float = np.deg2rad(0.5)
+    attitude_noise_correlation_s: float = 0.05
+    gyro_noise_radps: float = 0.005
+    imu_rate_hz: float = 1000.0
+    imu_latency_s: float = 0.001
+    joint_noise_rad: float = 0.001
+    joint_velocity_noise_radps: float = 0.01
+
+    @classmethod
+    def perfect(cls) -> "EstimatorConfig":
+        return cls(0.0, 0.0, 1e9, 0.0, 0.0, 0.0, 0.0, 1e9, 0.0, 0.0, 0.0)
+
+
+def _exp_so3(w: np.ndarray) -> np.ndarray:
+    th = np.linalg.norm(w)
+    K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+    if th < 1e-9:
+        return np.eye(3) + K
+    return np.eye(3) + np.sin(th) / th * K + (1 - np.cos(th)) / th**2 * (K @ K)
+
+
+class NoisyEstimator:
+    def __init__(self, config: EstimatorConfig | None = None, seed: int | None = 0):
+        self.config = config or EstimatorConfig()
+        self.rng = np.random.default_rng(seed)
+        self._history: deque[StateEstimate] = deque()
+        self._last_pos_update = -np.inf
+        self._last_imu_update = -np.inf
+        self._pos_meas = None   # (time of measurement, position, velocity)
+        self._att = None
+        self._gyro = None
+        self._att_noise = np.zeros(3)
+
+    def _delayed(self, t: float, latency: float) -> StateEstimate:
+        target = t - latency
+        h = self._history
+        best = h[0]
+        for s in reversed(h):
+            if s.time <= target + 1e-12:
+                best = s
+                break
+        return best
+
+    def update(self, truth: StateEstimate) -> StateEstimate:
+        c = self.config
+        t = truth.time
+        self._history.append(truth)
+        keep = max(c.position_latency_s, c.imu_latency_s) + 0.05
+        while len(self._history) > 2 and self._history[1].time < t - keep:
+            self._history.popleft()
+        rng = self.rng
+        if t - self._last_pos_update >= 1.0 / c.position_rate_hz - 1e-9 or self._pos_meas is None:
+            d = self._delayed(t, c.position_latency_s)
+            pos = d.base_position + rng.normal(0.0, c.position_noise_m, 3) if c.position_noise_m else d.base_position.copy()
+            vel = d.base_linear_velocity + (rng.normal(0.0, c.velocity_noise_mps, 3) if c.velocity_noise_mps else 0.0)
+            self._pos_meas = (d.time, pos, vel)
+            self._last_pos_update = t
+        if t - self._last_imu_update >= 1.0 / c.imu_rate_hz - 1e-9 or self._att is None:
+            d = self._delayed(t, c.imu_latency_s)
+            dt = t - self._last_imu_update if np.isfinite(self._last_imu_update) else 0.0
+            if c.attitude_noise_rad > 0:
+                if c.attitude_noise_correlation_s > 0 and dt > 0:
+                    a = np.exp(-dt / c.attitude_noise_correlation_s)
+                    self._att_noise = a * self._att_noise + np.sqrt(1 - a * a) * rng.normal(0.0, c.attitude_noise_rad, 3)
+                else:
+                    self._att_noise = rng.normal(0.0, c.attitude_noise_rad, 3)
+                self._att = d.base_orientation @ _exp_so3(self._att_noise)
+            else:
+                self._att = d.base_orientation.copy()
+            self._gyro = d.base_angular_velocity + (rng.normal(0.0, c.gyro_noise_radps, 3) if c.gyro_noise_radps else 0.0)
+            self._last_imu_update = t
+        t_m, pos, vel = self._pos_meas
+        pos_pred = pos + vel * (t - t_m)
+        q = truth.joint_positions + (rng.normal(0.0, c.joint_noise_rad, truth.joint_positions.size) if c.joint_noise_rad else 0.0)
+        qd = truth.joint_velocities + (rng.normal(0.0, c.joint_velocity_noise_radps, truth.joint_velocities.size) if c.joint_velocity_noise_radps else 0.0)
+        return StateEstimate(t, pos_pred, self._att, vel, self._gyro, q, qd)
