@@ -1,0 +1,8 @@
+// aerialswing core: umbrella header (primitives, certified feasibility, batch loops).
+#pragma once
+
+#include "batch.hpp"
+#include "config.hpp"
+#include "feasibility.hpp"
+#include "polynomial.hpp"
+#include "primitive.hpp"

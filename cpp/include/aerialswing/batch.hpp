@@ -1,0 +1,159 @@
+// aerialswing core: batch loops over arrays of primitives, split over std::thread workers.
+//
+// Host only (not AERIALSWING_HD). Arrays are row-major (N, 3) doubles and (N,) doubles given as
+// views: a pointer and a row stride in doubles (3 for a full array, 0 to broadcast one row).
+// The kernels allocate nothing per primitive; the caller owns every buffer.
+#pragma once
+
+#include <algorithm>
+#include <cstddef>
+#include <cstdint>
+#include <thread>
+#include <vector>
+
+#include "feasibility.hpp"
+#include "primitive.hpp"
+
+namespace aerialswing {
+
+/// (N, 3) or broadcast (1, 3) view: element (i, k) = data[i * stride + k], stride 3 or 0.
+struct Vec3View {
+  const double* data = nullptr;
+  std::size_t stride = 3;
+  const double* row(std::size_t i) const { return data + i * stride; }
+};
+
+/// (N,) or broadcast scalar view: element i = data[i * stride], stride 1 or 0.
+struct ScalarView {
+  const double* data = nullptr;
+  std::size_t stride = 1;
+  double at(std::size_t i) const { return data[i * stride]; }
+};
+
+/// Start states, coefficients and durations of N primitives (as stored by the Python Batch).
+struct PrimitiveArrays {
+  Vec3View p0, v0, a0, alpha, beta, gamma;
+  ScalarView duration;
+
+  Primitive get(std::size_t i) const {
+    Primitive p;
+    const double *P = p0.row(i), *V = v0.row(i), *A = a0.row(i);
+    const double *al = alpha.row(i), *be = beta.row(i), *ga = gamma.row(i);
+    for (int k = 0; k < 3; ++k) {
+      p.p0[k] = P[k];
+      p.v0[k] = V[k];
+      p.a0[k] = A[k];
+      p.alpha[k] = al[k];
+      p.beta[k] = be[k];
+      p.gamma[k] = ga[k];
+    }
+    p.duration = duration.at(i);
+    return p;
+  }
+};
+
+/// Number of workers: `threads` <= 0 means all hardware threads; never more than one worker per
+/// `min_chunk` items.
+inline int worker_count(std::size_t n, int threads, std::size_t min_chunk = 2048) {
+  int hw = static_cast<int>(std::thread::hardware_concurrency());
+  if (hw <= 0) hw = 1;
+  int t = threads > 0 ? threads : hw;
+  const std::size_t by_size = std::max<std::size_t>(1, n / std::max<std::size_t>(1, min_chunk));
+  if (static_cast<std::size_t>(t) > by_size) t = static_cast<int>(by_size);
+  return std::max(1, t);
+}
+
+/// Run body(begin, end) over [0, n) in contiguous chunks on `threads` workers (the calling
+/// thread does the first chunk).
+template <class Body>
+void parallel_for(std::size_t n, int threads, const Body& body) {
+  const int t = worker_count(n, threads);
+  if (t <= 1) {
+    body(std::size_t(0), n);
+    return;
+  }
+  std::vector<std::thread> pool;
+  pool.reserve(static_cast<std::size_t>(t - 1));
+  const std::size_t chunk = (n + static_cast<std::size_t>(t) - 1) / static_cast<std::size_t>(t);
+  for (int w = 1; w < t; ++w) {
+    const std::size_t b = std::min(n, chunk * static_cast<std::size_t>(w));
+    const std::size_t e = std::min(n, b + chunk);
+    pool.emplace_back([&body, b, e] { body(b, e); });
+  }
+  body(std::size_t(0), std::min(n, chunk));
+  for (auto& th : pool) th.join();
+}
+
+/// Solve N primitives. pf/vf/af entries NaN = free. Outputs (N, 3) contiguous; cost_out may be
+/// null (then no cost is computed).
+inline void solve_batch(std::size_t n, Vec3View p0, Vec3View v0, Vec3View a0, Vec3View pf,
+                        Vec3View vf, Vec3View af, ScalarView duration, double* alpha_out,
+                        double* beta_out, double* gamma_out, double* cost_out, int threads) {
+  parallel_for(n, threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const double *P = p0.row(i), *V = v0.row(i), *A = a0.row(i);
+      const double *Pf = pf.row(i), *Vf = vf.row(i), *Af = af.row(i);
+      const double T = duration.at(i);
+      double c = 0.0;
+      for (int k = 0; k < 3; ++k) {
+        const AxisCoefficients x = solve_axis(P[k], V[k], A[k], Pf[k], Vf[k], Af[k], T);
+        alpha_out[3 * i + k] = x.alpha;
+        beta_out[3 * i + k] = x.beta;
+        gamma_out[3 * i + k] = x.gamma;
+        if (cost_out) c += axis_cost(x.alpha, x.beta, x.gamma, T);
+      }
+      if (cost_out) cost_out[i] = c;
+    }
+  });
+}
+
+/// Cost of N primitives.
+inline void cost_batch(std::size_t n, const PrimitiveArrays& prims, double* cost_out,
+                       int threads) {
+  parallel_for(n, threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const double *al = prims.alpha.row(i), *be = prims.beta.row(i), *ga = prims.gamma.row(i);
+      const double T = prims.duration.at(i);
+      cost_out[i] = axis_cost(al[0], be[0], ga[0], T) + axis_cost(al[1], be[1], ga[1], T) +
+                    axis_cost(al[2], be[2], ga[2], T);
+    }
+  });
+}
+
+/// Check N primitives; status_out (N,) int8 codes of Status, witness_out (N,) times.
+inline void check_batch(std::size_t n, const PrimitiveArrays& prims, const double (&gravity)[3],
+                        const Limits& limits, std::int8_t* status_out, double* witness_out,
+                        int threads) {
+  parallel_for(n, threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const CheckResult r = check(prims.get(i), gravity, limits);
+      status_out[i] = static_cast<std::int8_t>(r.status);
+      witness_out[i] = r.witness;
+    }
+  });
+}
+
+/// Sample N primitives at K times each: times (N, K) row-major (row stride `time_stride`, 0 to
+/// share one row of K times). Outputs (N, K, 3) contiguous; any output pointer may be null.
+inline void sample_batch(std::size_t n, const PrimitiveArrays& prims, const double* times,
+                         std::size_t k_times, std::size_t time_stride, double* pos, double* vel,
+                         double* acc, double* jerk, double* snap, int threads) {
+  parallel_for(n, threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      const Primitive p = prims.get(i);
+      for (std::size_t j = 0; j < k_times; ++j) {
+        const State s = sample(p, times[i * time_stride + j]);
+        const std::size_t o = 3 * (i * k_times + j);
+        for (int k = 0; k < 3; ++k) {
+          if (pos) pos[o + k] = s.position[k];
+          if (vel) vel[o + k] = s.velocity[k];
+          if (acc) acc[o + k] = s.acceleration[k];
+          if (jerk) jerk[o + k] = s.jerk[k];
+          if (snap) snap[o + k] = s.snap[k];
+        }
+      }
+    }
+  });
+}
+
+}  // namespace aerialswing

@@ -1,0 +1,570 @@
+// aerialswing core: certified feasibility of a primitive on [0, T].
+//
+// Every enabled check is turned into one or more polynomial "slacks" in s = t / T on [0, 1]
+// (slack >= 0, or > 0 for the strict half-spaces, means satisfied), expanded in the Bernstein
+// basis and certified with poly::certify (bounds + de Casteljau subdivision):
+//
+//   thrust low     f^2 - f_min^2                        degree 6
+//   thrust high    f_max^2 - f^2                        degree 6     f^2 = |a - g|^2
+//   body rate      w_max^2 f^4 - |(a - g) x j|^2        degree 12    (w = |n x j| / f)
+//   velocity box   v_k - lo_k,  hi_k - v_k              degree 4
+//   accel. box     a_k - lo_k,  hi_k - a_k              degree 3
+//   half-space     n . p - d  (strict: > 0)             degree 5
+//   sphere         |p - c|^2 - r^2                      degree 10
+//   box            p must stay out of the open box: some face slack <= 0 at every t (degree 5 per
+//                  axis, certified per piece, see check_box)
+//
+// FEASIBLE is returned only if every slack is proven positive on the whole interval. A violated
+// check returns its status and a witness time at which the violation holds when the constraint
+// is re-evaluated in double from the primitive (not from the Bernstein coefficients).
+// INDETERMINATE: the extremum of some slack lies within the relative 1e-9 band of its limit (or
+// the subdivision budget ran out) and no other check is violated.
+//
+// Rounding. Bernstein coefficients are computed in floating point. Each is a sum of products of
+// the primitive's numbers; its absolute error is below k * eps * A where A is the same expression
+// evaluated with absolute values (computed alongside, cheaply) and k is the number of rounding
+// steps on the way (< 100 including 40 subdivision levels). A piece is accepted only when its
+// smallest coefficient exceeds margin = kMarginRelative * A (1e-12 * A, about 4500 eps * A).
+// See docs/primitives.md.
+#pragma once
+
+#include <cmath>
+
+#include "config.hpp"
+#include "polynomial.hpp"
+#include "primitive.hpp"
+
+namespace aerialswing {
+
+/// Result codes; equal to aerialswing.primitives.Status member for member.
+enum class Status : int {
+  kFeasible = 0,
+  kThrustHigh = 1,
+  kThrustLow = 2,
+  kBodyRate = 3,
+  kVelocity = 4,
+  kAcceleration = 5,
+  kHalfspace = 6,
+  kSphere = 7,
+  kBox = 8,
+  kIndeterminate = 9,
+  kNotFinite = 10,  // a non-finite number in the primitive or the limits (never FEASIBLE)
+};
+
+/// Half-space {p : normal . p > offset} (strict).
+struct HalfSpace {
+  double normal[3];
+  double offset;
+};
+
+/// Keep-out sphere: the trajectory must satisfy |p - center| >= radius.
+struct Sphere {
+  double center[3];
+  double radius;
+};
+
+/// Keep-out axis-aligned box: the trajectory must not enter the open box lo < p < hi.
+struct Box {
+  double lo[3];
+  double hi[3];
+};
+
+/// Limits to check. Disabled checks are skipped. Obstacle lists are views (pointer + count) that
+/// the caller owns. Infinite box sides (-inf lower, +inf upper) are unbounded.
+struct Limits {
+  bool check_thrust = false;
+  double thrust_min = 0.0, thrust_max = 0.0;  // m/s^2, mass-normalised
+  bool check_body_rate = false;
+  double body_rate_max = 0.0;  // rad/s
+  bool check_velocity = false;
+  double velocity_min[3] = {0, 0, 0}, velocity_max[3] = {0, 0, 0};
+  bool check_acceleration = false;
+  double acceleration_min[3] = {0, 0, 0}, acceleration_max[3] = {0, 0, 0};
+  const HalfSpace* halfspaces = nullptr;
+  int n_halfspaces = 0;
+  const Sphere* spheres = nullptr;
+  int n_spheres = 0;
+  const Box* boxes = nullptr;
+  int n_boxes = 0;
+};
+
+struct CheckResult {
+  Status status;
+  double witness;  // time in [0, T]: violation (or undecided) time; NaN when FEASIBLE
+};
+
+/// Relative rounding margin of the certificate and relative width of the indeterminate band.
+constexpr double kMarginRelative = 1e-12;
+constexpr double kBandRelative = 1e-9;
+
+namespace detail {
+
+AERIALSWING_INLINE bool finite(double x) { return x - x == 0.0; }
+
+/// Scaled power coefficients (polynomials in s = t/T) of one primitive, all axes.
+struct Scaled {
+  double T;
+  double pos[3][6];
+  double vel[3][5];
+  double acc[3][4];
+  double jerk[3][3];
+};
+
+AERIALSWING_INLINE void scale(const Primitive& p, Scaled& c) {
+  const double T = p.duration;
+  const double T2 = T * T, T3 = T2 * T, T4 = T2 * T2, T5 = T4 * T;
+  c.T = T;
+  for (int k = 0; k < 3; ++k) {
+    const double al = p.alpha[k], be = p.beta[k], ga = p.gamma[k];
+    c.pos[k][0] = p.p0[k];
+    c.pos[k][1] = p.v0[k] * T;
+    c.pos[k][2] = p.a0[k] * T2 * 0.5;
+    c.pos[k][3] = ga * T3 * (1.0 / 6.0);
+    c.pos[k][4] = be * T4 * (1.0 / 24.0);
+    c.pos[k][5] = al * T5 * (1.0 / 120.0);
+    c.vel[k][0] = p.v0[k];
+    c.vel[k][1] = p.a0[k] * T;
+    c.vel[k][2] = ga * T2 * 0.5;
+    c.vel[k][3] = be * T3 * (1.0 / 6.0);
+    c.vel[k][4] = al * T4 * (1.0 / 24.0);
+    c.acc[k][0] = p.a0[k];
+    c.acc[k][1] = ga * T;
+    c.acc[k][2] = be * T2 * 0.5;
+    c.acc[k][3] = al * T3 * (1.0 / 6.0);
+    c.jerk[k][0] = ga;
+    c.jerk[k][1] = be * T;
+    c.jerk[k][2] = al * T2 * 0.5;
+  }
+}
+
+// Direct evaluations at time t (double, from the primitive's own coefficients).
+AERIALSWING_INLINE double pos_at(const Primitive& p, int k, double t) {
+  return p.p0[k] +
+         t * (p.v0[k] +
+              t * (p.a0[k] * 0.5 +
+                   t * (p.gamma[k] * (1.0 / 6.0) +
+                        t * (p.beta[k] * (1.0 / 24.0) + t * (p.alpha[k] * (1.0 / 120.0))))));
+}
+AERIALSWING_INLINE double vel_at(const Primitive& p, int k, double t) {
+  return p.v0[k] +
+         t * (p.a0[k] + t * (p.gamma[k] * 0.5 +
+                             t * (p.beta[k] * (1.0 / 6.0) + t * (p.alpha[k] * (1.0 / 24.0)))));
+}
+AERIALSWING_INLINE double acc_at(const Primitive& p, int k, double t) {
+  return p.a0[k] + t * (p.gamma[k] + t * (p.beta[k] * 0.5 + t * (p.alpha[k] * (1.0 / 6.0))));
+}
+AERIALSWING_INLINE double jerk_at(const Primitive& p, int k, double t) {
+  return p.gamma[k] + t * (p.beta[k] + t * (p.alpha[k] * 0.5));
+}
+
+/// Map a result of poly::certify to a check result for status `fail`.
+struct Outcome {
+  int code;  // 0 ok, 1 violated, 2 undecided
+  double t;
+};
+
+AERIALSWING_INLINE Outcome from_sign(const poly::SignResult& r, double T) {
+  if (r.sign == poly::Sign::kPositive) return {0, 0.0};
+  return {r.sign == poly::Sign::kViolated ? 1 : 2, r.s * T};
+}
+
+template <int N>
+AERIALSWING_INLINE void minmax(const double (&b)[N + 1], double& lo, double& hi) {
+  lo = hi = b[0];
+  for (int i = 1; i <= N; ++i) {
+    lo = b[i] < lo ? b[i] : lo;
+    hi = b[i] > hi ? b[i] : hi;
+  }
+}
+
+/// Lower/upper box-side slacks of one scalar polynomial (Bernstein coefficients b, abs-size A).
+/// kind: the limits; direct(t) evaluates the quantity itself in double.
+template <int N, class Direct>
+AERIALSWING_INLINE Outcome check_interval(const double (&b)[N + 1], double A, double lo_lim,
+                                          double hi_lim, double T, const Direct& value_at) {
+  double bmin, bmax;
+  minmax<N>(b, bmin, bmax);
+  const bool use_lo = !(std::isinf(lo_lim) && lo_lim < 0);
+  const bool use_hi = !(std::isinf(hi_lim) && hi_lim > 0);
+  Outcome und{0, 0.0};
+  if (use_lo) {
+    const double scale = A + std::fabs(lo_lim);
+    const double margin = kMarginRelative * scale;
+    if (!(bmin - lo_lim > margin)) {
+      double s[N + 1];
+      for (int i = 0; i <= N; ++i) s[i] = b[i] - lo_lim;
+      auto direct = [&](double u) { return value_at(u * T) - lo_lim; };
+      const Outcome o = from_sign(poly::certify<N>(s, margin, kBandRelative * scale, false, direct), T);
+      if (o.code == 1) return o;
+      if (o.code == 2) und = o;
+    }
+  }
+  if (use_hi) {
+    const double scale = A + std::fabs(hi_lim);
+    const double margin = kMarginRelative * scale;
+    if (!(hi_lim - bmax > margin)) {
+      double s[N + 1];
+      for (int i = 0; i <= N; ++i) s[i] = hi_lim - b[i];
+      auto direct = [&](double u) { return hi_lim - value_at(u * T); };
+      const Outcome o = from_sign(poly::certify<N>(s, margin, kBandRelative * scale, false, direct), T);
+      if (o.code == 1) return o;
+      if (o.code == 2 && und.code == 0) und = o;
+    }
+  }
+  return und;
+}
+
+/// Keep-out box: p(t) must not be inside the open box for any t. With the face slacks
+/// e_k^- = p_k - lo_k and e_k^+ = hi_k - p_k, p is inside iff all six are > 0, so
+/// depth(t) = min over the six must be <= 0 for all t. On each piece the Bernstein coefficients
+/// give an upper bound of depth (min over faces of the max coefficient); a piece is safe when
+/// that bound is < -margin. Subdivision points are tested directly for being inside.
+AERIALSWING_INLINE Outcome check_box(const Primitive& prim, const double (&pb)[3][6],
+                                     const double (&pabs)[3], const Box& box, double T) {
+  double scale = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double m = pabs[k] + std::fabs(box.lo[k]) + std::fabs(box.hi[k]);
+    scale = m > scale ? m : scale;
+  }
+  const double margin = kMarginRelative * scale;
+  const double band = kBandRelative * scale;
+  auto depth_at = [&](double t) {
+    double d = 1e308;
+    for (int k = 0; k < 3; ++k) {
+      const double x = pos_at(prim, k, t);
+      const double e = (x - box.lo[k]) < (box.hi[k] - x) ? (x - box.lo[k]) : (box.hi[k] - x);
+      d = e < d ? e : d;
+    }
+    return d;  // > 0: strictly inside the open box
+  };
+  auto upper_depth = [&](const double (&b)[3][6], bool& finite_ok) {
+    double ub = 1e308;
+    finite_ok = true;
+    for (int k = 0; k < 3; ++k) {
+      double lo, hi;
+      minmax<5>(b[k], lo, hi);
+      finite_ok = finite_ok && finite(lo) && finite(hi);
+      const double e = (hi - box.lo[k]) < (box.hi[k] - lo) ? (hi - box.lo[k]) : (box.hi[k] - lo);
+      ub = e < ub ? e : ub;
+    }
+    return ub;
+  };
+  bool ok = true;
+  const double ub0 = upper_depth(pb, ok);
+  if (!ok) return {2, 0.0};
+  if (ub0 < -margin) return {0, 0.0};
+  if (depth_at(0.0) > 0.0) return {1, 0.0};
+  if (depth_at(T) > 0.0) return {1, T};
+
+  struct Piece {
+    double b[3][6];
+    double s0, s1;
+    int depth;
+  };
+  Piece stack[poly::kMaxDepth + 2];
+  int top = 0;
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i < 6; ++i) stack[0].b[k][i] = pb[k][i];
+  stack[0].s0 = 0.0;
+  stack[0].s1 = 1.0;
+  stack[0].depth = 0;
+  top = 1;
+  int pieces = 0;
+  Outcome und{0, 0.0};
+  while (top > 0) {
+    Piece& p = stack[--top];
+    const double ub = upper_depth(p.b, ok);
+    if (ub < -margin) continue;
+    const double mid = 0.5 * (p.s0 + p.s1);
+    const double d0 = depth_at(p.s0 * T), d1 = depth_at(p.s1 * T);
+    const double lb = d0 > d1 ? d0 : d1;  // lower bound on the piece's maximal depth
+    if (!ok || (ub + margin <= band && lb - margin >= -band) || p.depth >= poly::kMaxDepth ||
+        ++pieces > poly::kMaxPieces) {
+      if (und.code == 0) und = {2, mid * T};
+      continue;
+    }
+    if (depth_at(mid * T) > 0.0) return {1, mid * T};
+    Piece left, right;
+    for (int k = 0; k < 3; ++k) poly::split_half<5>(p.b[k], left.b[k], right.b[k]);
+    left.s0 = p.s0; left.s1 = mid; left.depth = p.depth + 1;
+    right.s0 = mid; right.s1 = p.s1; right.depth = p.depth + 1;
+    stack[top++] = right;
+    stack[top++] = left;
+  }
+  return und;
+}
+
+}  // namespace detail
+
+/// Certified check of one primitive against the enabled limits; gravity g (m/s^2).
+/// Order: finiteness, thrust, half-spaces, acceleration box, velocity box, body rate, spheres,
+/// boxes; the first proven violation is returned.
+AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)[3],
+                                        const Limits& lim) {
+  using detail::Outcome;
+  const double nan = std::nan("");
+  if (!is_finite(prim) || !detail::finite(g[0]) || !detail::finite(g[1]) || !detail::finite(g[2]))
+    return {Status::kNotFinite, nan};
+  const double T = prim.duration;
+  detail::Scaled c;
+  detail::scale(prim, c);
+
+  Status und_status = Status::kFeasible;
+  double und_t = nan;
+  auto note_undecided = [&](Status s, double t) {
+    if (und_status == Status::kFeasible) {
+      und_status = s;
+      und_t = t;
+    }
+  };
+
+  // ---- thrust: f^2 = |a - g|^2, degree 6 ----
+  double u[3][4];
+  double uabs2 = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    u[k][0] = c.acc[k][0] - g[k];
+    u[k][1] = c.acc[k][1];
+    u[k][2] = c.acc[k][2];
+    u[k][3] = c.acc[k][3];
+    const double s = poly::abs_sum<3>(u[k]);
+    uabs2 += s * s;
+  }
+  const bool need_f = lim.check_thrust || lim.check_body_rate;
+  double F[7] = {0, 0, 0, 0, 0, 0, 0};
+  double FB[7];
+  double fb_min = 0.0, fb_max = 0.0;
+  if (need_f) {
+    for (int k = 0; k < 3; ++k) poly::square_add<3>(u[k], F);
+    poly::power_to_bernstein<6>(F, FB);
+    detail::minmax<6>(FB, fb_min, fb_max);
+  }
+  auto f2_at = [&](double t) {
+    double r = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const double x = detail::acc_at(prim, k, t) - g[k];
+      r += x * x;
+    }
+    return r;
+  };
+  if (lim.check_thrust) {
+    const double fmin = lim.thrust_min, fmax = lim.thrust_max;
+    if (!detail::finite(fmin) || !detail::finite(fmax)) return {Status::kNotFinite, nan};
+    const double fmin2 = fmin * fmin, fmax2 = fmax * fmax;
+    const double margin = kMarginRelative * (uabs2 + fmax2);
+    // high side first: the most common failure for aggressive primitives
+    if (!(fmax2 - fb_max > margin)) {
+      double s[7];
+      for (int i = 0; i < 7; ++i) s[i] = fmax2 - FB[i];
+      auto direct = [&](double x) { return fmax2 - f2_at(x * T); };
+      const Outcome o = detail::from_sign(
+          poly::certify<6>(s, margin, 2.0 * kBandRelative * fmax2, false, direct), T);
+      if (o.code == 1) return {Status::kThrustHigh, o.t};
+      if (o.code == 2) note_undecided(Status::kThrustHigh, o.t);
+    }
+    if (fmin > 0.0 && !(fb_min - fmin2 > margin)) {
+      double s[7];
+      for (int i = 0; i < 7; ++i) s[i] = FB[i] - fmin2;
+      auto direct = [&](double x) { return f2_at(x * T) - fmin2; };
+      const Outcome o = detail::from_sign(
+          poly::certify<6>(s, margin, 2.0 * kBandRelative * fmin2, false, direct), T);
+      if (o.code == 1) return {Status::kThrustLow, o.t};
+      if (o.code == 2) note_undecided(Status::kThrustLow, o.t);
+    }
+  }
+
+  // ---- position polynomials (half-spaces, spheres, boxes) ----
+  const bool need_p = lim.n_halfspaces > 0 || lim.n_spheres > 0 || lim.n_boxes > 0;
+  double PB[3][6];
+  double pabs[3] = {0, 0, 0};
+  if (need_p) {
+    for (int k = 0; k < 3; ++k) {
+      poly::power_to_bernstein<5>(c.pos[k], PB[k]);
+      pabs[k] = poly::abs_sum<5>(c.pos[k]);
+    }
+  }
+
+  // ---- half-spaces n . p > d (strict), degree 5 ----
+  for (int h = 0; h < lim.n_halfspaces; ++h) {
+    const HalfSpace& hs = lim.halfspaces[h];
+    const double n0 = hs.normal[0], n1 = hs.normal[1], n2 = hs.normal[2], d = hs.offset;
+    if (!detail::finite(n0) || !detail::finite(n1) || !detail::finite(n2) || !detail::finite(d))
+      return {Status::kNotFinite, nan};
+    double b[6];
+    for (int i = 0; i < 6; ++i) b[i] = n0 * PB[0][i] + n1 * PB[1][i] + n2 * PB[2][i] - d;
+    const double A = std::fabs(d) + std::fabs(n0) * pabs[0] + std::fabs(n1) * pabs[1] +
+                     std::fabs(n2) * pabs[2];
+    const double margin = kMarginRelative * A;
+    double bmin, bmax;
+    detail::minmax<5>(b, bmin, bmax);
+    if (bmin > margin) continue;
+    auto direct = [&](double x) {
+      const double t = x * T;
+      return n0 * detail::pos_at(prim, 0, t) + n1 * detail::pos_at(prim, 1, t) +
+             n2 * detail::pos_at(prim, 2, t) - d;
+    };
+    const Outcome o =
+        detail::from_sign(poly::certify<5>(b, margin, kBandRelative * A, true, direct), T);
+    if (o.code == 1) return {Status::kHalfspace, o.t};
+    if (o.code == 2) note_undecided(Status::kHalfspace, o.t);
+  }
+
+  // ---- acceleration box, degree 3 per axis ----
+  if (lim.check_acceleration) {
+    for (int k = 0; k < 3; ++k) {
+      const double lo = lim.acceleration_min[k], hi = lim.acceleration_max[k];
+      if (std::isnan(lo) || std::isnan(hi)) return {Status::kNotFinite, nan};
+      double b[4];
+      poly::power_to_bernstein<3>(c.acc[k], b);
+      auto value = [&](double t) { return detail::acc_at(prim, k, t); };
+      const Outcome o = detail::check_interval<3>(b, poly::abs_sum<3>(c.acc[k]), lo, hi, T, value);
+      if (o.code == 1) return {Status::kAcceleration, o.t};
+      if (o.code == 2) note_undecided(Status::kAcceleration, o.t);
+    }
+  }
+
+  // ---- velocity box, degree 4 per axis ----
+  if (lim.check_velocity) {
+    for (int k = 0; k < 3; ++k) {
+      const double lo = lim.velocity_min[k], hi = lim.velocity_max[k];
+      if (std::isnan(lo) || std::isnan(hi)) return {Status::kNotFinite, nan};
+      double b[5];
+      poly::power_to_bernstein<4>(c.vel[k], b);
+      auto value = [&](double t) { return detail::vel_at(prim, k, t); };
+      const Outcome o = detail::check_interval<4>(b, poly::abs_sum<4>(c.vel[k]), lo, hi, T, value);
+      if (o.code == 1) return {Status::kVelocity, o.t};
+      if (o.code == 2) note_undecided(Status::kVelocity, o.t);
+    }
+  }
+
+  // ---- body rate: w_max^2 f^4 - |(a - g) x j|^2 >= 0, degree 12 ----
+  if (lim.check_body_rate) {
+    const double w = lim.body_rate_max;
+    if (!detail::finite(w)) return {Status::kNotFinite, nan};
+    const double w2 = w * w;
+    double jabs[3];
+    for (int k = 0; k < 3; ++k) jabs[k] = poly::abs_sum<2>(c.jerk[k]);
+    double uab[3];
+    for (int k = 0; k < 3; ++k) uab[k] = poly::abs_sum<3>(u[k]);
+    double crossabs2 = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+      const double m = uab[k1] * jabs[k2] + uab[k2] * jabs[k1];
+      crossabs2 += m * m;
+    }
+    const double A = w2 * uabs2 * uabs2 + crossabs2;
+    const double margin = kMarginRelative * A;
+    bool done = false;
+    // Cheap sufficient test: |(a-g) x j|^2 <= f^2 |j|^2, so |j|^2 <= w^2 min f^2 suffices.
+    {
+      double J[5] = {0, 0, 0, 0, 0};
+      for (int k = 0; k < 3; ++k) poly::square_add<2>(c.jerk[k], J);
+      double JB[5];
+      poly::power_to_bernstein<4>(J, JB);
+      double jmin, jmax;
+      detail::minmax<4>(JB, jmin, jmax);
+      const double jab2 = jabs[0] * jabs[0] + jabs[1] * jabs[1] + jabs[2] * jabs[2];
+      const double fmargin = kMarginRelative * uabs2;
+      const double flow = fb_min - fmargin;
+      if (flow > 0.0 && (jmax + kMarginRelative * jab2) * (1.0 + 1e-12) < w2 * flow * (1.0 - 1e-12))
+        done = true;
+    }
+    if (!done) {
+      double q[13] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+      poly::square_add<6>(F, q);
+      for (int i = 0; i < 13; ++i) q[i] *= w2;
+      double cr[3][6];
+      for (int k = 0; k < 3; ++k) {
+        const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+        for (int i = 0; i < 6; ++i) cr[k][i] = 0.0;
+        poly::mul_add<3, 2>(u[k1], c.jerk[k2], cr[k]);
+        poly::mul_add<3, 2>(u[k2], c.jerk[k1], cr[k], -1.0);
+      }
+      double C2[11] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+      for (int k = 0; k < 3; ++k) poly::square_add<5>(cr[k], C2);
+      for (int i = 0; i < 11; ++i) q[i] -= C2[i];
+      double QB[13];
+      poly::power_to_bernstein<12>(q, QB);
+      const double fl = fb_min > 0.0 ? fb_min : 0.0;
+      const double band = 2.0 * kBandRelative * w2 * fl * fl;
+      auto direct = [&](double x) {
+        const double t = x * T;
+        double uu[3], jj[3];
+        for (int k = 0; k < 3; ++k) {
+          uu[k] = detail::acc_at(prim, k, t) - g[k];
+          jj[k] = detail::jerk_at(prim, k, t);
+        }
+        const double f2 = uu[0] * uu[0] + uu[1] * uu[1] + uu[2] * uu[2];
+        const double cx = uu[1] * jj[2] - uu[2] * jj[1];
+        const double cy = uu[2] * jj[0] - uu[0] * jj[2];
+        const double cz = uu[0] * jj[1] - uu[1] * jj[0];
+        return w2 * f2 * f2 - (cx * cx + cy * cy + cz * cz);
+      };
+      const Outcome o = detail::from_sign(poly::certify<12>(QB, margin, band, false, direct), T);
+      if (o.code == 1) return {Status::kBodyRate, o.t};
+      if (o.code == 2) note_undecided(Status::kBodyRate, o.t);
+    }
+  }
+
+  // ---- spheres |p - c|^2 >= r^2, degree 10 ----
+  for (int h = 0; h < lim.n_spheres; ++h) {
+    const Sphere& sp = lim.spheres[h];
+    const double r = sp.radius;
+    if (!detail::finite(sp.center[0]) || !detail::finite(sp.center[1]) ||
+        !detail::finite(sp.center[2]) || !detail::finite(r))
+      return {Status::kNotFinite, nan};
+    double A = r * r;
+    for (int k = 0; k < 3; ++k) {
+      const double m = pabs[k] + std::fabs(sp.center[k]);
+      A += m * m;
+    }
+    const double margin = kMarginRelative * A;
+    // Bounding box of the trajectory from the position Bernstein coefficients.
+    double dist2 = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      double lo, hi;
+      detail::minmax<5>(PB[k], lo, hi);
+      const double e = lo - sp.center[k] > 0.0 ? lo - sp.center[k]
+                       : sp.center[k] - hi > 0.0 ? sp.center[k] - hi : 0.0;
+      dist2 += e * e;
+    }
+    if (dist2 - r * r > margin) continue;
+    double q[11] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+    for (int k = 0; k < 3; ++k) {
+      double d[6];
+      for (int i = 0; i < 6; ++i) d[i] = c.pos[k][i];
+      d[0] -= sp.center[k];
+      poly::square_add<5>(d, q);
+    }
+    q[0] -= r * r;
+    double QB[11];
+    poly::power_to_bernstein<10>(q, QB);
+    auto direct = [&](double x) {
+      const double t = x * T;
+      double s = -r * r;
+      for (int k = 0; k < 3; ++k) {
+        const double e = detail::pos_at(prim, k, t) - sp.center[k];
+        s += e * e;
+      }
+      return s;
+    };
+    const Outcome o =
+        detail::from_sign(poly::certify<10>(QB, margin, kBandRelative * A, false, direct), T);
+    if (o.code == 1) return {Status::kSphere, o.t};
+    if (o.code == 2) note_undecided(Status::kSphere, o.t);
+  }
+
+  // ---- keep-out boxes ----
+  for (int h = 0; h < lim.n_boxes; ++h) {
+    const Box& bx = lim.boxes[h];
+    for (int k = 0; k < 3; ++k)
+      if (!detail::finite(bx.lo[k]) || !detail::finite(bx.hi[k])) return {Status::kNotFinite, nan};
+    const Outcome o = detail::check_box(prim, PB, pabs, bx, T);
+    if (o.code == 1) return {Status::kBox, o.t};
+    if (o.code == 2) note_undecided(Status::kBox, o.t);
+  }
+
+  if (und_status != Status::kFeasible) return {Status::kIndeterminate, und_t};
+  return {Status::kFeasible, nan};
+}
+
+}  // namespace aerialswing

@@ -1,0 +1,201 @@
+// aerialswing core: univariate polynomial helpers on the unit interval s in [0, 1].
+//
+// Power basis:     q(s) = sum_i c[i] s^i
+// Bernstein basis: q(s) = sum_k b[k] C(N,k) s^k (1-s)^(N-k)
+//
+// Bernstein coefficients bound the polynomial on [0, 1] (convex-hull property):
+//   min_k b[k] <= q(s) <= max_k b[k],  b[0] = q(0),  b[N] = q(1),
+// and de Casteljau subdivision makes the bounds converge quadratically to the range.
+//
+// Everything here is AERIALSWING_HD: fixed-size arrays, no allocation, no exceptions.
+#pragma once
+
+#include <cmath>
+
+#include "config.hpp"
+
+namespace aerialswing {
+namespace poly {
+
+/// Binomial coefficient C(n, k) as a double (exact for the small n used here).
+AERIALSWING_HD constexpr double binomial(int n, int k) {
+  double r = 1.0;
+  for (int i = 1; i <= k; ++i) r = r * double(n - k + i) / double(i);
+  return r;
+}
+
+/// Horner evaluation of sum_i c[i] s^i.
+template <int N>
+AERIALSWING_INLINE double horner(const double (&c)[N + 1], double s) {
+  double r = c[N];
+  for (int i = N - 1; i >= 0; --i) r = r * s + c[i];
+  return r;
+}
+
+/// Sum of |c[i]|: bounds |q(s)| and every partial sum that a conversion forms on [0, 1].
+template <int N>
+AERIALSWING_INLINE double abs_sum(const double (&c)[N + 1]) {
+  double r = 0.0;
+  for (int i = 0; i <= N; ++i) r += std::fabs(c[i]);
+  return r;
+}
+
+/// Power -> Bernstein on [0, 1]:  b[k] = sum_{i<=k} C(k,i)/C(N,i) c[i].
+/// Computed as d[i] = c[i]/C(N,i) followed by N passes of Pascal additions
+/// (N(N+1)/2 additions, N+1 multiplications). Each b[k] is a positive combination of the
+/// c[i] with weights <= 1, so its rounding error is below N * eps * sum_i |c[i]|.
+template <int N>
+AERIALSWING_INLINE void power_to_bernstein(const double (&c)[N + 1], double (&b)[N + 1]) {
+  for (int i = 0; i <= N; ++i) b[i] = c[i] * (1.0 / binomial(N, i));
+  for (int r = 1; r <= N; ++r)
+    for (int k = N; k >= r; --k) b[k] += b[k - 1];
+}
+
+/// Product of two power-basis polynomials (degrees A and B), added into out (degree A+B).
+template <int A, int B>
+AERIALSWING_INLINE void mul_add(const double (&x)[A + 1], const double (&y)[B + 1],
+                                double (&out)[A + B + 1], double scale = 1.0) {
+  for (int i = 0; i <= A; ++i) {
+    const double xi = scale * x[i];
+    for (int j = 0; j <= B; ++j) out[i + j] += xi * y[j];
+  }
+}
+
+/// Square of a power-basis polynomial of degree A, added into out (degree 2A), using symmetry.
+template <int A>
+AERIALSWING_INLINE void square_add(const double (&x)[A + 1], double (&out)[2 * A + 1]) {
+  for (int i = 0; i <= A; ++i) {
+    out[2 * i] += x[i] * x[i];
+    const double two_xi = 2.0 * x[i];
+    for (int j = i + 1; j <= A; ++j) out[i + j] += two_xi * x[j];
+  }
+}
+
+/// de Casteljau split of Bernstein coefficients at s = 1/2 into the two halves (each again
+/// expressed on [0, 1]). Halving is exact; each level rounds once, and all intermediate values
+/// stay inside [min b, max b].
+template <int N>
+AERIALSWING_INLINE void split_half(const double (&b)[N + 1], double (&left)[N + 1],
+                                   double (&right)[N + 1]) {
+  double w[N + 1];
+  for (int i = 0; i <= N; ++i) w[i] = b[i];
+  left[0] = w[0];
+  right[N] = w[N];
+  for (int r = 1; r <= N; ++r) {
+    for (int k = 0; k <= N - r; ++k) w[k] = 0.5 * (w[k] + w[k + 1]);
+    left[r] = w[0];
+    right[N - r] = w[N - r];
+  }
+}
+
+/// Minimum of the coefficients, and whether all of them are finite.
+template <int N>
+AERIALSWING_INLINE double min_coef(const double (&b)[N + 1], bool& finite) {
+  double lo = b[0];
+  double check = b[0] - b[0];  // NaN if any coefficient is inf or NaN
+  for (int i = 1; i <= N; ++i) {
+    lo = b[i] < lo ? b[i] : lo;
+    check += b[i] - b[i];
+  }
+  finite = (check == 0.0);
+  return lo;
+}
+
+/// Outcome of a certified sign test of one polynomial on [0, 1].
+enum class Sign : int {
+  kPositive = 0,   // proven: slack > 0 (or >= 0 for non-strict tests) on the whole interval
+  kViolated = 1,   // a witness s where the slack, evaluated directly in double, violates
+  kUndecided = 2,  // extremum within the indeterminate band, or subdivision budget exhausted
+};
+
+struct SignResult {
+  Sign sign;
+  double s;  // witness (kViolated) or where it stayed undecided (kUndecided); NaN otherwise
+};
+
+/// Subdivision budget of the certificate: maximal depth (interval width 2^-depth) and maximal
+/// number of pieces examined. Running out gives kUndecided, never kPositive.
+constexpr int kMaxDepth = 40;
+constexpr int kMaxPieces = 4096;
+
+/// Certified test that a polynomial slack, given by its Bernstein coefficients b on [0, 1]
+/// (computed in floating point with absolute error <= margin), stays >= 0 (non-strict) or > 0
+/// (strict) on [0, 1].
+///
+///  * A piece is accepted when min b > margin: the exact coefficients are then > 0.
+///  * Each subdivision point s is re-evaluated with `direct(s)` (the slack computed in double
+///    from the primitive itself, not from b); a violation there (slack < 0, or <= 0 when strict)
+///    is returned as the witness.
+///  * A piece on which the exact minimum is known to lie inside [-band, band] is undecided;
+///    the search continues elsewhere, so a real violation elsewhere still wins.
+///  * The endpoints s = 0 and s = 1 are tested directly before any subdivision.
+template <int N, class Direct>
+AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, double band, bool strict,
+                                  const Direct& direct) {
+  const double nan = std::nan("");
+  bool finite = true;
+  const double lo0 = min_coef<N>(b, finite);
+  if (!finite || !(margin >= 0.0) || !(band >= 0.0)) return {Sign::kUndecided, nan};
+  if (lo0 > margin) return {Sign::kPositive, nan};
+
+  auto violates = [strict](double slack) { return strict ? !(slack > 0.0) && slack == slack
+                                                         : slack < 0.0; };
+  // Endpoints first: the most likely place for a violation.
+  {
+    const double v0 = direct(0.0);
+    if (violates(v0)) return {Sign::kViolated, 0.0};
+    const double v1 = direct(1.0);
+    if (violates(v1)) return {Sign::kViolated, 1.0};
+  }
+
+  struct Piece {
+    double b[N + 1];
+    double s0, s1;
+    int depth;
+  };
+  Piece stack[kMaxDepth + 2];
+  int top = 0;
+  for (int i = 0; i <= N; ++i) stack[0].b[i] = b[i];
+  stack[0].s0 = 0.0;
+  stack[0].s1 = 1.0;
+  stack[0].depth = 0;
+  top = 1;
+  int pieces = 0;
+  bool undecided = false;
+  double undecided_s = nan;
+
+  while (top > 0) {
+    Piece& p = stack[--top];
+    bool ok = true;
+    const double lo = min_coef<N>(p.b, ok);
+    if (lo > margin) continue;
+    const double hi = p.b[0] < p.b[N] ? p.b[0] : p.b[N];  // upper bound on the piece's minimum
+    const double mid = 0.5 * (p.s0 + p.s1);
+    if (!ok) { undecided = true; undecided_s = mid; continue; }
+    if (lo - margin >= -band && hi + margin <= band) {
+      // The exact minimum lies in [lo - margin, hi + margin], inside the band.
+      if (!undecided) undecided_s = mid;
+      undecided = true;
+      continue;
+    }
+    if (p.depth >= kMaxDepth || ++pieces > kMaxPieces) {
+      if (!undecided) undecided_s = mid;
+      undecided = true;
+      continue;
+    }
+    const double vm = direct(mid);
+    if (violates(vm)) return {Sign::kViolated, mid};
+    // Split in place: right half goes below the left half so the left one is examined first.
+    Piece left, right;
+    split_half<N>(p.b, left.b, right.b);
+    left.s0 = p.s0; left.s1 = mid; left.depth = p.depth + 1;
+    right.s0 = mid; right.s1 = p.s1; right.depth = p.depth + 1;
+    stack[top++] = right;
+    stack[top++] = left;
+  }
+  if (undecided) return {Sign::kUndecided, undecided_s};
+  return {Sign::kPositive, nan};
+}
+
+}  // namespace poly
+}  // namespace aerialswing
