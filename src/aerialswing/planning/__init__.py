@@ -1,1 +1,17 @@
-"""aerialswing.planning."""
+"""aerialswing.planning: the tennis-swing planner (paper §2.2–2.3).
+
+``plan_swing(model, start_position, ball_position, ...)`` samples hit states, keeps the cheapest
+candidate that passes the certified batch checks and the whole-body check, plans the racket swing
+and the recovery, and returns a ``SwingPlan`` (plain data; ``sample(t)``; JSON round trip).
+Modules: ``problem`` (inputs, limits), ``sampling`` (end states), ``hit_geometry`` (racket angle,
+yaw, reach), ``flatness`` (attitude from acceleration), ``swing_joint`` (racket profile),
+``selection`` (the pipeline), ``plan`` (the result). See docs/planning.md.
+"""
+
+from .plan import PlanSample, Polynomial, SwingPlan
+from .problem import Obstacles, PlannerLimits, SamplingSettings
+from .selection import plan_swing
+from .swing_joint import JointLimits, JointTrajectory, plan_swing_joint
+
+__all__ = ["plan_swing", "SwingPlan", "PlanSample", "Polynomial", "Obstacles", "PlannerLimits",
+           "SamplingSettings", "JointLimits", "JointTrajectory", "plan_swing_joint"]

@@ -1,0 +1,443 @@
+"""``plan_swing``: sample hit states, keep the cheapest certified-feasible primitive, verify it with
+the whole-body model, plan the racket swing and the recovery (paper §2.2–2.3, eq. 44–45).
+
+Pipeline (one vectorised pass, then a short loop over the best few):
+
+1. Geometry (``hit_geometry``): the racket angle (and, if asked, the yaw) that turns the face
+   normal onto the desired direction, the collision-free racket range, the robot's reach.
+2. Sampling (``sampling``): N hit velocities/accelerations/durations. The hit acceleration fixes
+   the hit attitude, hence the CoG position that puts the sweet spot on the ball and the face
+   normal; candidates whose normal misses the tolerance are rejected ("normal_tolerance").
+3. Batch solve and certified check (``aerialswing.primitives``) from the current CoG state to each
+   hit state, against: collective thrust and roll/pitch rate; velocity and acceleration boxes;
+   the floor for the whole robot (a half-space for the CoG, raised by the robot's reach below its
+   CoG at the largest tilt the limits allow); the ball, as a sphere about the ball for the CoG of
+   radius ball + the body's bounding radius *without* the racket (the racket must touch the ball
+   at the hit, so it cannot be part of the sphere — see docs/planning.md); user obstacles,
+   inflated by the bounding radius *with* the racket.
+4. Selection: the cheapest (∫‖jerk‖²) candidates that passed, in cost order; for each, the racket
+   swing (``swing_joint``) and the recovery to hover are planned and the whole trajectory goes
+   through ``model.check_whole_body`` (each rotor's thrust including the swing's reaction torque,
+   joint limits). The first that passes is the plan. If every verified candidate fails on rotor
+   or joint-torque limits, the racket's acceleration budget is halved and the same candidates are
+   tried again (twice at most): a slower swing, but a flyable one.
+5. Nothing feasible: the plan's ``status`` is the rejection reason with the largest count — never
+   an exception, never a plan that was not checked.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections import Counter
+
+import numpy as np
+
+from .flatness import attitude_from_acceleration, body_rate_from_jerk
+from .hit_geometry import RobotGeometry
+from .plan import Polynomial, SwingPlan
+from .problem import (GRAVITY, TENNIS_BALL_RADIUS, Obstacles, PlannerLimits, SamplingSettings,
+                      positive, vector3)
+from .sampling import durations, sample_hit_states
+from .swing_joint import JointLimits, JointTrajectory, backswing_duration, plan_swing_joint
+
+RECOVERY_DURATIONS = np.linspace(0.8, 4.0, 17)  # s, tried shortest first (after the follow-through)
+RECOVERY_TRIES = 3                                # whole-body checks per candidate's recovery
+SWING_SLOWDOWNS = (1.0, 0.5, 0.25)                # racket acceleration budget scales, in order
+
+
+# ---- geometry and racket budget, cached per model and shape ------------------------------------
+_GEOMETRY_CACHE: dict = {}
+
+
+def _geometry(model, q, racket_joint) -> RobotGeometry:
+    key = (id(model), tuple(np.round(q, 12)), racket_joint)
+    geometry = _GEOMETRY_CACHE.get(key)
+    if geometry is None or geometry.model is not model:
+        if len(_GEOMETRY_CACHE) > 32:
+            _GEOMETRY_CACHE.clear()
+        geometry = RobotGeometry(model, q, racket_joint)
+        _GEOMETRY_CACHE[key] = geometry
+    return geometry
+
+
+def racket_acceleration_budget(model, q, racket_joint, torque_fraction: float) -> dict:
+    """Largest racket acceleration the servo and the rotors allow at hover, with the reasons.
+
+    At hover with the racket accelerating at q̈ (from rest), inverse dynamics gives the racket
+    servo torque I_j·q̈ and the yaw torque I_z·q̈ the rotors must supply to keep the yaw fixed
+    (angular-momentum exchange). The rotors' yaw authority at hover is the largest τ_z for which
+    f = f_hover + τ_z·A⁺e₄ stays within the rotor range (A the 4×N allocation); only
+    ``torque_fraction`` of it is given to the swing, the rest is left to the attitude controller
+    and to the approach's own thrust changes. The whole-body check then verifies the actual plan.
+    """
+    key = (id(model), tuple(np.round(q, 12)), racket_joint, float(torque_fraction))
+    cached = _BUDGET_CACHE.get(key)
+    if cached is not None:
+        return cached
+    n = len(q)
+    q_ddot = np.zeros((1, n))
+    q_ddot[0, racket_joint] = 1.0
+    zero = np.zeros((1, 3))
+    result = model.inverse_dynamics(zero, zero, zero, zero, zero, 0.0, np.asarray(q)[None, :],
+                                    np.zeros((1, n)), q_ddot)
+    base = model.inverse_dynamics(zero, zero, zero, zero, zero, 0.0, np.asarray(q)[None, :],
+                                  np.zeros((1, n)), np.zeros((1, n)))
+    joint_inertia = abs(float(result.joint_torques[0, racket_joint]
+                              - base.joint_torques[0, racket_joint]))
+    yaw_inertia = abs(float(result.torque[0, 2] - base.torque[0, 2]))
+    rotor = model.params["rotor"]
+    f_min, f_max = float(rotor["thrust_min"]), float(rotor["thrust_max"])
+    hover = np.asarray(model.hover_thrusts(q), dtype=float)
+    allocation = np.asarray(model.allocation(q), dtype=float)
+    per_yaw = np.linalg.pinv(allocation)[:, 3]      # thrust change per N·m of yaw torque
+    with np.errstate(divide="ignore"):
+        up = np.where(per_yaw > 0, (f_max - hover) / per_yaw, np.where(per_yaw < 0, (hover - f_min) / -per_yaw, np.inf))
+        down = np.where(per_yaw > 0, (hover - f_min) / per_yaw, np.where(per_yaw < 0, (f_max - hover) / -per_yaw, np.inf))
+    yaw_authority = float(min(up.min(), down.min()))
+    joint = model.params["joints"][model.joint_names[racket_joint]]
+    by_servo = float(joint["torque_max"]) / joint_inertia if joint_inertia > 0 else math.inf
+    by_rotors = torque_fraction * yaw_authority / yaw_inertia if yaw_inertia > 0 else math.inf
+    cached = {"acceleration": min(by_servo, by_rotors), "by_servo_torque": by_servo,
+              "by_rotor_yaw_torque": by_rotors, "joint_inertia": joint_inertia,
+              "yaw_inertia": yaw_inertia, "yaw_authority": yaw_authority}
+    _BUDGET_CACHE[key] = cached
+    return cached
+
+
+_BUDGET_CACHE: dict = {}
+
+
+# ---- the planner ---------------------------------------------------------------------------------
+def plan_swing(model, start_position, ball_position, *, start_velocity=None,
+               start_acceleration=None, start_yaw=0.0, joint_angles=None, hit_direction=None,
+               normal_tolerance=math.radians(10.0), ball_radius=TENNIS_BALL_RADIUS,
+               ball_clearance=0.02, recovery_position=None, obstacles=None, limits=None,
+               sampling=None, candidates=None, seed=None, threads=None,
+               swing_torque_fraction=0.5) -> SwingPlan:
+    """Plan a tennis swing that hits the (fixed) ball at ``ball_position``.
+
+    Parameters (SI units, world frame, z up)
+    ----------
+    model : the robot model (``aerialswing.robot.load_hydrus()``).
+    start_position, start_velocity, start_acceleration : the CoG's current state (3,); velocity and
+        acceleration default to 0 (hover).
+    start_yaw : the yaw held through the plan (rad); None lets the planner choose the yaw that puts
+        the racket mid-range at the hit (then the robot must be at that yaw when the plan starts).
+    joint_angles : current joint angles (racket last); default the model's ``default_q``. All
+        joints but the racket stay at these angles.
+    hit_direction : where the ball should go (3,); default horizontal from the start to the ball.
+    normal_tolerance : largest angle between the racket face normal and ``hit_direction`` (rad).
+    ball_radius, ball_clearance : the ball's radius and the gap kept between it and the body.
+    recovery_position : hover point after the hit; default: free x, y (where the robot stops
+        most smoothly) at the start height.
+    obstacles : ``Obstacles`` (spheres, boxes, half-spaces) for the whole robot.
+    limits : ``PlannerLimits``; sampling : ``SamplingSettings``; ``candidates``, ``seed`` and
+        ``threads`` override the matching sampling fields.
+    swing_torque_fraction : share of the rotors' yaw-torque authority given to the racket swing.
+
+    Returns a ``SwingPlan``; ``status`` is "ok" or the name of the check that rejected most
+    candidates. Invalid input raises ``ValueError`` naming the argument.
+    """
+    clock = time.perf_counter()
+    from aerialswing import primitives as prim  # the C++ core; imported here to keep import light
+
+    p0 = vector3("start_position", start_position)
+    v0 = np.zeros(3) if start_velocity is None else vector3("start_velocity", start_velocity)
+    a0 = np.zeros(3) if start_acceleration is None else vector3("start_acceleration", start_acceleration)
+    ball = vector3("ball_position", ball_position)
+    if start_yaw is not None:
+        start_yaw = float(start_yaw)
+        if not math.isfinite(start_yaw):
+            raise ValueError(f"start_yaw: must be finite or None, got {start_yaw!r}")
+    names = list(model.joint_names)
+    if joint_angles is None:
+        joint_angles = model.params["model"]["default_q"]
+    q = np.array(joint_angles, dtype=float).reshape(-1)
+    if q.shape != (len(names),) or not np.all(np.isfinite(q)):
+        raise ValueError(f"joint_angles: need {len(names)} finite angles ({names}), got {joint_angles!r}")
+    racket_name = model.params.get("racket", {}).get("joint", names[-1])
+    racket_joint = names.index(racket_name) if racket_name in names else len(names) - 1
+    if hit_direction is None:
+        direction = ball - p0
+        direction[2] = 0.0
+        if np.linalg.norm(direction) < 1e-9:
+            raise ValueError("hit_direction: the ball is straight above or below the start; "
+                             "give hit_direction explicitly")
+    else:
+        direction = vector3("hit_direction", hit_direction)
+        if np.linalg.norm(direction) == 0:
+            raise ValueError("hit_direction: zero vector")
+    direction = direction / np.linalg.norm(direction)
+    tolerance = positive("normal_tolerance", normal_tolerance, allow_zero=True)
+    ball_radius = positive("ball_radius", ball_radius, allow_zero=True)
+    ball_clearance = positive("ball_clearance", ball_clearance, allow_zero=True)
+    recovery = None if recovery_position is None else vector3("recovery_position", recovery_position)
+    if obstacles is None:
+        obstacles = Obstacles()
+    elif not isinstance(obstacles, Obstacles):
+        raise ValueError(f"obstacles: expected aerialswing.planning.Obstacles, got {type(obstacles).__name__}")
+    limits = PlannerLimits() if limits is None else limits
+    if not isinstance(limits, PlannerLimits):
+        raise ValueError(f"limits: expected PlannerLimits, got {type(limits).__name__}")
+    sampling = SamplingSettings() if sampling is None else sampling
+    if not isinstance(sampling, SamplingSettings):
+        raise ValueError(f"sampling: expected SamplingSettings, got {type(sampling).__name__}")
+    overrides = {k: v for k, v in (("candidates", candidates), ("seed", seed), ("threads", threads))
+                 if v is not None}
+    if overrides:
+        sampling = SamplingSettings(**{**sampling.__dict__, **overrides})
+    swing_torque_fraction = positive("swing_torque_fraction", swing_torque_fraction)
+    gravity = np.array([0.0, 0.0, -float(model.params["model"].get("gravity", 9.81))])
+
+    context = dict(model=model, q=q, racket_joint=racket_joint, p0=p0, v0=v0, a0=a0, ball=ball,
+                   direction=direction, gravity=gravity, sampling=sampling, clock=clock)
+
+    # 1. geometry -------------------------------------------------------------------------------
+    geometry = _geometry(model, q, racket_joint)
+    pose = geometry.hit_pose(direction, start_yaw)
+    if pose is None:
+        return _infeasible(context, start_yaw or 0.0, "racket_angle", {"racket_angle": sampling.candidates},
+                           "no collision-free racket angle turns the face onto hit_direction at this yaw")
+    q0_racket = float(q[racket_joint])
+    lo, hi = pose.admissible
+    if not (lo <= q0_racket <= hi):
+        return _infeasible(context, pose.yaw, "racket_angle", {"racket_angle": sampling.candidates},
+                           f"the racket starts at {q0_racket:.3f} rad, outside the collision-free "
+                           f"range [{lo:.3f}, {hi:.3f}] that contains the hit angle {pose.hit_angle:.3f}")
+    q_hit = q.copy()
+    q_hit[racket_joint] = pose.hit_angle
+    budget = racket_acceleration_budget(model, q_hit, racket_joint, swing_torque_fraction)
+
+    # thrust box (mass-normalised) and reach-based clearances
+    rotor = model.params["rotor"]
+    n_rotors = len(model.params["rotors"])
+    if limits.thrust is None:
+        f_lo = n_rotors * float(rotor["thrust_min"]) / model.mass
+        f_hi = n_rotors * float(rotor["thrust_max"]) / model.mass
+        span = f_hi - f_lo
+        thrust = (f_lo + limits.thrust_margin * span, f_hi - limits.thrust_margin * span)
+    else:
+        thrust = limits.thrust
+    horizontal, body_radius, full_radius = geometry.reach(pose.admissible, limits.body_depth)
+    tilt = limits.max_tilt(thrust[1], float(-gravity[2]))
+    depth = max(limits.body_depth, geometry.head_radius)
+    floor_offset = horizontal * math.sin(tilt) + depth + limits.floor_margin
+    ball_sphere_radius = ball_radius + body_radius + ball_clearance
+    offset_distance = float(np.linalg.norm(pose.offset))
+    details = {"hit_angle": pose.hit_angle, "racket_range": list(pose.admissible),
+               "racket_budget": budget, "thrust_box": list(thrust), "max_tilt": tilt,
+               "floor_clearance": floor_offset, "reach_horizontal": horizontal,
+               "body_radius": body_radius, "full_radius": full_radius,
+               "ball_sphere_radius": ball_sphere_radius, "sweet_spot_distance": offset_distance}
+    context["details"] = details
+    if offset_distance <= ball_sphere_radius:
+        return _infeasible(context, pose.yaw, "ball_geometry", {"ball_geometry": sampling.candidates},
+                           f"the sweet spot is {offset_distance:.3f} m from the CoG, inside the "
+                           f"ball keep-out radius {ball_sphere_radius:.3f} m")
+    halfspaces = [((0.0, 0.0, 1.0), limits.floor_height + floor_offset)]
+    halfspaces += [(tuple(n), d + full_radius) for n, d in obstacles.halfspaces]
+    spheres = [(tuple(c), r + full_radius) for c, r in obstacles.spheres]
+    boxes = [(tuple(lo_ - full_radius), tuple(hi_ + full_radius)) for lo_, hi_ in obstacles.boxes]
+    common = dict(thrust=thrust, body_rate=limits.body_rate_max, velocity=limits.velocity_box(),
+                  acceleration=limits.acceleration_box(), halfspaces=halfspaces, boxes=boxes)
+    approach_limits = prim.Limits(spheres=[(tuple(ball), ball_sphere_radius)] + spheres, **common)
+    recovery_limits = prim.Limits(spheres=spheres, **common)
+
+    # 2. sampling ---------------------------------------------------------------------------------
+    rng = np.random.default_rng(sampling.seed)
+    n = sampling.candidates
+    hit_velocity, hit_acceleration, average_speed = sample_hit_states(rng, sampling, direction, n)
+    attitude = attitude_from_acceleration(hit_acceleration, pose.yaw, gravity)       # (N, 3, 3)
+    hit_position = ball - attitude @ pose.offset
+    face_normal = attitude @ pose.normal
+    normal_ok = face_normal @ direction >= math.cos(tolerance)
+    racket_limits = JointLimits(pose.admissible, geometry.racket_velocity_max, budget["acceleration"])
+    duration_min = float(backswing_duration(pose.hit_angle - q0_racket, racket_limits)) * 1.05 + 1e-3
+    duration = durations(p0, hit_position, average_speed, sampling, duration_min)
+
+    # 3. batch solve and certified check ------------------------------------------------------------
+    solve_kwargs = {} if sampling.threads is None else {"threads": sampling.threads}
+    batch = prim.solve(p0, v0, a0, duration, hit_position, hit_velocity, hit_acceleration,
+                       gravity=tuple(gravity), **solve_kwargs)
+    status, _witness = _check(batch, approach_limits, sampling.threads)
+    status = np.asarray(status)
+    feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
+    rejections = _count(status, normal_ok, prim.Status)
+    details["limits"] = repr(approach_limits)
+
+    # 4. selection: cheapest first, whole-body verified ---------------------------------------------
+    cost = np.asarray(batch.cost)
+    index = np.flatnonzero(feasible)
+    k = min(sampling.verify_best, len(index))
+    if k:
+        best = index[np.argpartition(cost[index], k - 1)[:k]] if k < len(index) else index
+        best = best[np.argsort(cost[best], kind="stable")]
+    else:
+        best = index
+    whole_body = Counter()
+    for scale in SWING_SLOWDOWNS:
+        limits_j = JointLimits(pose.admissible, geometry.racket_velocity_max,
+                               budget["acceleration"] * scale)
+        retry = False
+        for i in best:
+            outcome = _verify(context, batch, int(i), pose, limits_j, recovery, recovery_limits,
+                              limits, prim, q0_racket)
+            if outcome["feasible"]:
+                details["racket_slowdown"] = scale
+                details["whole_body_rejections"] = dict(whole_body)
+                return _assemble(context, batch, int(i), pose, outcome, rejections, int(feasible.sum()))
+            whole_body[outcome["reason"]] += 1
+            retry |= outcome["reason"] in ("rotor_low", "rotor_high", "joint_torque")
+        if not retry:
+            break
+    for reason, count in whole_body.items():
+        rejections[f"whole_body_{reason}"] = rejections.get(f"whole_body_{reason}", 0) + count
+    blocking = max(rejections, key=rejections.get) if rejections else "no_candidates"
+    message = (f"none of {n} candidates is feasible; certified batch rejections "
+               f"{ {k_: v for k_, v in rejections.items() if not k_.startswith('whole_body')} }, "
+               f"whole-body rejections of the best {len(best)}: {dict(whole_body)}")
+    return _infeasible(context, pose.yaw, blocking, rejections, message,
+                       feasible_count=int(feasible.sum()))
+
+
+def _check(batch, limits, threads):
+    if threads is None:
+        return batch.check(limits)
+    try:
+        return batch.check(limits, threads=threads)
+    except TypeError:
+        return batch.check(limits)
+
+
+def _count(status, normal_ok, Status) -> dict:
+    counts = {}
+    codes, numbers = np.unique(status[normal_ok], return_counts=True)
+    for code, number in zip(codes, numbers):
+        if int(code) != int(Status.FEASIBLE):
+            counts[Status(int(code)).name.lower()] = int(number)
+    bad = int((~normal_ok).sum())
+    if bad:
+        counts["normal_tolerance"] = bad
+    return counts
+
+
+def _time_grid(end: float, dt: float, extra) -> np.ndarray:
+    steps = max(2, int(math.ceil(end / dt)) + 1)
+    grid = np.linspace(0.0, end, steps)
+    extra = [t for t in extra if 0.0 <= t <= end]
+    return np.unique(np.concatenate([grid, extra]))
+
+
+def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limits, limits, prim,
+            q0_racket) -> dict:
+    """Racket swing + recovery + whole-body check for candidate ``i``."""
+    model, q, r = context["model"], context["q"], context["racket_joint"]
+    hit_time = float(batch.duration[i])
+    swing = plan_swing_joint(q0_racket, pose.hit_angle, hit_time, pose.swing_direction, joint_limits)
+    if not swing.feasible:
+        return {"feasible": False, "reason": swing.reason}
+    approach = Polynomial.from_primitive(batch, i)
+    pf, vf, af = (np.array(x) for x in approach.evaluate(np.array([hit_time]))[:3])
+    pf, vf, af = pf[0], vf[0], af[0]
+    follow = swing.follow_through_duration
+    choices = RECOVERY_DURATIONS[RECOVERY_DURATIONS >= follow]
+    if len(choices) == 0:
+        choices = np.array([follow * 1.2])
+    if recovery_point is None:
+        target = np.array([np.nan, np.nan, context["p0"][2]])
+    else:
+        target = recovery_point
+    gravity = tuple(context["gravity"])
+    rec = prim.solve(pf, vf, af, choices, target, np.zeros(3), np.zeros(3), gravity=gravity)
+    rec_status, _ = rec.check(recovery_limits)
+    ok = np.flatnonzero(np.asarray(rec_status) == int(prim.Status.FEASIBLE))
+    if len(ok) == 0:
+        return {"feasible": False, "reason": "recovery_" + prim.Status(int(np.asarray(rec_status)[0])).name.lower()}
+    reason = "recovery"
+    for j in ok[:RECOVERY_TRIES]:
+        recovery = Polynomial.from_primitive(rec, int(j))
+        end = hit_time + recovery.duration
+        boundaries = [s.start for s in swing.trajectory.segments] + [hit_time, end]
+        times = _time_grid(end, context["sampling"].check_dt, boundaries)
+        before = times < hit_time
+        states = [np.empty((len(times), 3)) for _ in range(5)]
+        for mask, poly, offset in ((before, approach, 0.0), (~before, recovery, hit_time)):
+            values = poly.evaluate(times[mask] - offset)
+            for out, value in zip(states, values):
+                out[mask] = value
+        qs = np.tile(q, (len(times), 1))
+        qd = np.zeros_like(qs)
+        qdd = np.zeros_like(qs)
+        qs[:, r], qd[:, r], qdd[:, r] = swing.trajectory.evaluate(times)
+        check = model.check_whole_body(times, *states, pose.yaw, qs, qd, qdd,
+                                       thrust_margin=limits.whole_body_thrust_margin)
+        if check.feasible:
+            return {"feasible": True, "reason": "ok", "swing": swing, "approach": approach,
+                    "recovery": recovery, "times": times,
+                    "rotor_thrusts": np.asarray(check.inverse_dynamics.rotor_thrusts),
+                    "hit_state": (pf, vf, af)}
+        reason = check.reason
+    return {"feasible": False, "reason": reason}
+
+
+def _sweet_spot_at_hit(context, pose, approach, swing):
+    """Sweet-spot position, velocity and normal at the hit, from the robot model."""
+    model, q, r = context["model"], context["q"].copy(), context["racket_joint"]
+    t = approach.duration
+    pos, vel, acc, jerk, _ = (x[0] for x in approach.evaluate(np.array([t])))
+    R = attitude_from_acceleration(acc, pose.yaw, context["gravity"])
+    omega_body = body_rate_from_jerk(acc, jerk, pose.yaw, context["gravity"])
+    q[r] = pose.hit_angle
+    q_dot = np.zeros_like(q)
+    q_dot[r] = swing.hit_velocity
+    geometry = _geometry(model, context["q"], r)
+    h = 1e-6
+    cog_rate = (geometry.cog_at(pose.hit_angle + h) - geometry.cog_at(pose.hit_angle - h)) / (2 * h)
+    cog_b = geometry.cog_at(pose.hit_angle)
+    base_position = pos - R @ cog_b
+    base_velocity = vel - R @ (np.cross(omega_body, cog_b) + cog_rate * swing.hit_velocity)
+    spot, spot_velocity, normal = model.sweet_spot((base_position, R), q,
+                                                   base_velocity=(base_velocity, R @ omega_body),
+                                                   q_dot=q_dot)
+    return (np.asarray(spot, float).tolist(), np.asarray(spot_velocity, float).tolist(),
+            np.asarray(normal, float).tolist())
+
+
+def _assemble(context, batch, i, pose, outcome, rejections, feasible_count) -> SwingPlan:
+    approach, recovery, swing = outcome["approach"], outcome["recovery"], outcome["swing"]
+    hit_time = approach.duration
+    details = context["details"]
+    details.update(hit_velocity_racket=swing.hit_velocity, backswing_angle=swing.backswing_angle,
+                   end_angle=swing.end_angle, backswing_duration=swing.backswing_duration,
+                   swing_duration=swing.swing_duration)
+    spot = _sweet_spot_at_hit(context, pose, approach, swing)
+    return SwingPlan(
+        status="ok", hit_time=hit_time, duration=hit_time + recovery.duration, yaw=pose.yaw,
+        joint_angles=context["q"].tolist(), racket_joint=context["racket_joint"],
+        approach=approach, recovery=recovery, racket=swing.trajectory, sweet_spot_at_hit=spot,
+        ball_position=context["ball"].tolist(), hit_direction=context["direction"].tolist(),
+        rejections=rejections, candidates=context["sampling"].candidates,
+        feasible_candidates=feasible_count, selected=i, cost=approach.cost,
+        planning_time=time.perf_counter() - context["clock"], seed=context["sampling"].seed,
+        feedforward_time=outcome["times"].tolist(),
+        feedforward_rotor_thrusts=outcome["rotor_thrusts"].tolist(),
+        gravity=context["gravity"].tolist(), message="", details=details)
+
+
+def _infeasible(context, yaw, status, rejections, message, feasible_count=0) -> SwingPlan:
+    model, q = context["model"], context["q"]
+    hover = np.asarray(model.hover_thrusts(q), dtype=float)
+    nan3 = [math.nan] * 3
+    return SwingPlan(
+        status=status, hit_time=0.0, duration=0.0, yaw=float(yaw), joint_angles=q.tolist(),
+        racket_joint=context["racket_joint"], approach=Polynomial.hold(context["p0"]),
+        recovery=Polynomial.hold(context["p0"]),
+        racket=JointTrajectory.hold(float(q[context["racket_joint"]])),
+        sweet_spot_at_hit=(nan3, nan3, nan3), ball_position=context["ball"].tolist(),
+        hit_direction=context["direction"].tolist(), rejections=dict(rejections),
+        candidates=context["sampling"].candidates, feasible_candidates=feasible_count, selected=-1,
+        cost=math.inf, planning_time=time.perf_counter() - context["clock"],
+        seed=context["sampling"].seed, feedforward_time=[0.0],
+        feedforward_rotor_thrusts=[hover.tolist()], gravity=context["gravity"].tolist(),
+        message=message, details=context.get("details", {}))

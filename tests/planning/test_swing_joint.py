@@ -1,0 +1,133 @@
+"""Racket swing-joint profile: boundary conditions, limits under dense sampling, optimality."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from aerialswing.planning.swing_joint import (JointLimits, backswing_duration, build_swing,
+                                              plan_swing_joint)
+
+LIMITS = JointLimits((-2.2, 2.2), 8.0, 6.0)
+
+
+def dense(profile, extra=0.5, n=200001):
+    t = np.linspace(-0.1, profile.hit_time + profile.follow_through_duration + extra, n)
+    return t, *profile.trajectory.evaluate(t)
+
+
+def check_profile(profile, q0, hit_angle, hit_time, direction, limits):
+    assert profile.feasible, profile.reason
+    t, q, qd, qdd = dense(profile)
+    # boundary conditions: at rest at q0 at t = 0, hit angle exactly at the hit time, at rest at end
+    q_start, qd_start, qdd_start = profile.trajectory.evaluate(np.array([0.0]))
+    assert q_start[0] == pytest.approx(q0, abs=1e-12)
+    assert qd_start[0] == pytest.approx(0.0, abs=1e-12)
+    assert qdd_start[0] == pytest.approx(0.0, abs=1e-9)
+    q_hit, qd_hit, qdd_hit = profile.trajectory.evaluate(np.array([hit_time]))
+    assert q_hit[0] == pytest.approx(hit_angle, abs=1e-9)
+    assert qd_hit[0] == pytest.approx(profile.hit_velocity, rel=1e-9, abs=1e-12)
+    assert qdd_hit[0] == pytest.approx(0.0, abs=1e-9)
+    assert direction * profile.hit_velocity > 0        # toward the ball
+    end = profile.hit_time + profile.follow_through_duration
+    q_end, qd_end, qdd_end = profile.trajectory.evaluate(np.array([end, end + 1.0]))
+    assert np.allclose(qd_end, 0.0, atol=1e-9) and np.allclose(qdd_end, 0.0, atol=1e-9)
+    assert q_end[0] == pytest.approx(q_end[1])
+    # limits, dense sampling
+    lo, hi = limits.angle
+    assert q.min() >= lo - 1e-9 and q.max() <= hi + 1e-9
+    assert np.abs(qd).max() <= limits.velocity * (1 + 1e-9)
+    assert np.abs(qdd).max() <= limits.acceleration * (1 + 1e-6)
+    # continuity of q, q̇, q̈ (no jumps bigger than what the slope allows on the grid)
+    dt = t[1] - t[0]
+    assert np.abs(np.diff(q)).max() <= limits.velocity * dt * 1.01
+    assert np.abs(np.diff(qd)).max() <= limits.acceleration * dt * 1.01
+    assert np.abs(np.diff(qdd)).max() < 0.05 * limits.acceleration
+    # around the hit (swing and follow-through) the hit is the fastest moment, and the racket
+    # moves only toward the ball
+    window = (t >= hit_time - profile.swing_duration) & (t <= hit_time + profile.follow_through_duration)
+    assert np.abs(qd[window]).max() == pytest.approx(abs(profile.hit_velocity), rel=1e-6)
+    assert (direction * qd[window]).min() >= -1e-12
+    # velocity is the derivative of the angle (finite differences on the grid)
+    numeric = np.gradient(q, t)
+    assert np.abs(numeric - qd)[5:-5].max() < 1e-3
+
+
+def test_swing_reaches_hit_angle_at_hit_time_within_limits():
+    p = plan_swing_joint(0.0, 0.3, 1.5, +1, LIMITS)
+    check_profile(p, 0.0, 0.3, 1.5, +1, LIMITS)
+
+
+def test_negative_direction_swings_the_other_way():
+    p = plan_swing_joint(0.5, -0.2, 2.0, -1, LIMITS)
+    check_profile(p, 0.5, -0.2, 2.0, -1, LIMITS)
+    assert p.backswing_angle > -0.2 > p.end_angle
+
+
+def test_speed_is_maximal_within_limits():
+    """A slightly faster swing of the same family violates a limit or does not fit in time."""
+    for q0, hit, T, d in [(0.0, 0.3, 1.5, 1), (0.0, 0.0, 0.9, -1), (1.0, -0.5, 3.0, 1),
+                          (0.0, 0.0, 10.0, 1)]:
+        p = plan_swing_joint(q0, hit, T, d, LIMITS)
+        faster = abs(p.hit_velocity) * 1.001
+        if faster > LIMITS.velocity:
+            assert abs(p.hit_velocity) == pytest.approx(LIMITS.velocity, rel=1e-3)
+            continue
+        f = build_swing(q0, hit, T, d * faster, LIMITS)
+        lo, hi = LIMITS.angle
+        fits = (f.backswing_duration + f.swing_duration <= T
+                and lo <= f.backswing_angle <= hi and lo <= f.end_angle <= hi)
+        assert not fits
+
+
+def test_long_time_saturates_velocity_or_angle():
+    p = plan_swing_joint(0.0, 0.0, 20.0, 1, LIMITS)
+    room_speed = math.sqrt(2.2 * LIMITS.acceleration / 0.75)
+    assert abs(p.hit_velocity) == pytest.approx(min(LIMITS.velocity, room_speed), rel=1e-6)
+
+
+def test_impossible_timing_is_reported_not_raised():
+    p = plan_swing_joint(-2.0, 2.0, 0.2, 1, LIMITS)
+    assert not p.feasible and p.reason == "racket_timing"
+    p = plan_swing_joint(0.0, 3.0, 2.0, 1, LIMITS)
+    assert not p.feasible and p.reason == "racket_angle"
+
+
+def test_backswing_duration_is_the_quintic_bound():
+    d = 1.3
+    T = float(backswing_duration(d, LIMITS))
+    s = np.linspace(0, 1, 100001)
+    vel = d / T * (30 * s**2 - 60 * s**3 + 30 * s**4)
+    acc = d / T**2 * (60 * s - 180 * s**2 + 120 * s**3)
+    assert max(np.abs(vel).max() / LIMITS.velocity, np.abs(acc).max() / LIMITS.acceleration) == \
+        pytest.approx(1.0, rel=1e-6)
+
+
+@pytest.mark.parametrize("bad", [dict(angle=(1, 0), velocity=1, acceleration=1),
+                                 dict(angle=(0, 1), velocity=0, acceleration=1),
+                                 dict(angle=(0, 1), velocity=1, acceleration=float("nan"))])
+def test_bad_limits_raise(bad):
+    with pytest.raises(ValueError):
+        JointLimits(**bad)
+
+
+def test_bad_arguments_name_themselves():
+    with pytest.raises(ValueError, match="hit_time"):
+        plan_swing_joint(0.0, 0.0, -1.0, 1, LIMITS)
+    with pytest.raises(ValueError, match="direction"):
+        plan_swing_joint(0.0, 0.0, 1.0, 0, LIMITS)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(q0=st.floats(-2.2, 2.2), hit=st.floats(-1.5, 1.5), T=st.floats(0.3, 6.0),
+       d=st.sampled_from([-1, 1]), v=st.floats(0.5, 10.0), a=st.floats(0.5, 50.0))
+def test_property_profiles_respect_everything(q0, hit, T, d, v, a):
+    limits = JointLimits((-2.2, 2.2), v, a)
+    p = plan_swing_joint(q0, hit, T, d, limits)
+    if p.feasible:
+        check_profile(p, q0, hit, T, d, limits)
+    else:
+        # infeasible only when even a vanishing swing cannot get from q0 to the hit angle in time
+        assert p.reason == "racket_timing"
+        assert float(backswing_duration(hit - q0, limits)) > T * (1 - 1e-3)
