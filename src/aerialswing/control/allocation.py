@@ -46,7 +46,8 @@ def _feasible_interval(base: np.ndarray, direction: np.ndarray, lo: float, hi: f
     return s_lo, s_hi
 
 
-def allocate(allocation: np.ndarray, wrench: np.ndarray, thrust_min: float, thrust_max: float):
+def allocate(allocation: np.ndarray, wrench: np.ndarray, thrust_min: float, thrust_max: float,
+             inverse: np.ndarray | None = None):
     """Rotor thrusts for ``wrench`` with the priorities above.
 
     Returns ``(thrusts, saturated)``: ``saturated`` is True when the requested wrench had to be
@@ -54,10 +55,13 @@ def allocate(allocation: np.ndarray, wrench: np.ndarray, thrust_min: float, thru
     """
     A = np.asarray(allocation, dtype=float)
     w = np.asarray(wrench, dtype=float).copy()
-    pinv = np.linalg.pinv(A) if A.shape[0] != A.shape[1] else np.linalg.inv(A)
+    if inverse is not None:
+        pinv = inverse
+    else:
+        pinv = np.linalg.pinv(A) if A.shape[0] != A.shape[1] else np.linalg.inv(A)
     f = pinv @ w
     lo, hi = thrust_min, thrust_max
-    if np.all(f >= lo - 1e-9) and np.all(f <= hi + 1e-9):
+    if f.min() >= lo - 1e-9 and f.max() <= hi + 1e-9:
         return f, False
     cols = [pinv[:, k] for k in range(4)]
     # 1. keep T, tau_x, tau_y; scale tau_z.

@@ -30,6 +30,7 @@ Structure (one call of :meth:`Controller.update`, run at ``rate_hz``, default 50
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -48,21 +49,29 @@ def _hat(v: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
+def _cross(a, b) -> np.ndarray:
+    return np.array([a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]])
+
+
+def _norm(v) -> float:
+    return math.sqrt(float(v @ v))
+
+
 def yaw_of(rotation: np.ndarray) -> float:
     """ZYX yaw of a rotation matrix."""
     return float(np.arctan2(rotation[1, 0], rotation[0, 0]))
 
 
 def desired_rotation(thrust_axis: np.ndarray, yaw: float) -> np.ndarray:
-    z = thrust_axis / np.linalg.norm(thrust_axis)
+    z = thrust_axis / _norm(thrust_axis)
     x_c = np.array([np.cos(yaw), np.sin(yaw), 0.0])
-    y = np.cross(z, x_c)
-    ny = np.linalg.norm(y)
+    y = _cross(z, x_c)
+    ny = _norm(y)
     if ny < 1e-6:  # thrust axis horizontal along the heading: degenerate, keep something valid
         y = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
     else:
         y = y / ny
-    x = np.cross(y, z)
+    x = _cross(y, z)
     return np.column_stack([x, y, z])
 
 
@@ -96,7 +105,8 @@ class ServoModel:
 class Controller:
     def __init__(self, model, reference, servo: ServoModel, *, gains: ControllerGains | None = None,
                  rate_hz: float = 500.0, thrust_range: tuple[float, float] | None = None,
-                 motor_time_constant: float = 0.0, use_feedforward: bool = True):
+                 motor_time_constant: float = 0.0, use_feedforward: bool = True,
+                 model_update_tolerance: float = 2e-3):
         self.model = model
         self.reference = reference
         self.servo = servo
@@ -110,6 +120,8 @@ class Controller:
         self.motor_time_constant = float(motor_time_constant)
         self.use_feedforward = use_feedforward
         self.n_joints = int(model.n_joints)
+        self.model_update_tolerance = float(model_update_tolerance)
+        self._cache = None
         self._integral = np.zeros(3)
         self._q_shaped: np.ndarray | None = None
         self._joint_inertia = self._joint_inertias()
@@ -129,24 +141,38 @@ class Controller:
         self._q_shaped = None
 
     # -- estimate helpers ------------------------------------------------------------------
-    def cog_state(self, est: StateEstimate):
-        q = est.joint_positions
-        R = est.base_orientation
-        c = np.asarray(self.model.cog(q), dtype=float)
+    def _quantities(self, q: np.ndarray):
+        """cog(q), dcog/dq, inertia_cog(q), allocation(q), recomputed when q moved by more than
+        ``model_update_tolerance`` (rad) since the last evaluation."""
+        c = self._cache
+        if c is not None and float(np.max(np.abs(q - c[0]))) <= self.model_update_tolerance:
+            return c[1:]
+        model = self.model
+        n = self.n_joints
         eps = 1e-5
-        qs = np.repeat(q[None, :], 2 * self.n_joints, axis=0)
-        for k in range(self.n_joints):
+        qs = np.repeat(q[None, :], 2 * n + 1, axis=0)
+        for k in range(n):
             qs[2 * k, k] += eps
             qs[2 * k + 1, k] -= eps
         try:
-            cs = np.asarray(self.model.cog(qs), dtype=float).reshape(2 * self.n_joints, 3)
+            cs = np.asarray(model.cog(qs), dtype=float).reshape(2 * n + 1, 3)
         except Exception:
-            cs = np.array([self.model.cog(x) for x in qs])
-        J = ((cs[0::2] - cs[1::2]) / (2 * eps)).T  # 3 x n
+            cs = np.array([model.cog(x) for x in qs], dtype=float)
+        J = ((cs[0:2 * n:2] - cs[1:2 * n:2]) / (2 * eps)).T  # 3 x n
+        inertia = np.asarray(model.inertia_cog(q), dtype=float)
+        A = np.asarray(model.allocation(q), dtype=float)
+        inverse = np.linalg.pinv(A) if A.shape[0] != A.shape[1] else np.linalg.inv(A)
+        self._cache = (q.copy(), cs[-1].copy(), J, inertia, A, inverse)
+        return self._cache[1:]
+
+    def cog_state(self, est: StateEstimate):
+        q = np.asarray(est.joint_positions, dtype=float)
+        R = est.base_orientation
+        c, J, _, _, _ = self._quantities(q)
         rc = R @ c
         omega_w = R @ est.base_angular_velocity
         p = est.base_position + rc
-        v = est.base_linear_velocity + np.cross(omega_w, rc) + R @ (J @ est.joint_velocities)
+        v = est.base_linear_velocity + _cross(omega_w, rc) + R @ (J @ est.joint_velocities)
         return p, v
 
     # -- the loop --------------------------------------------------------------------------
@@ -163,7 +189,7 @@ class Controller:
 
         # position / velocity loop
         e_p = np.asarray(ref.cog_position) - p
-        n_e = np.linalg.norm(e_p)
+        n_e = _norm(e_p)
         if n_e > g.position_error_max:
             e_p = e_p * (g.position_error_max / n_e)
         e_v = np.asarray(ref.cog_velocity) - v
@@ -171,23 +197,23 @@ class Controller:
         i_lim = g.integral_max / np.maximum(g.position_i, 1e-9)
         self._integral = np.clip(self._integral, -i_lim, i_lim)
         a_fb = g.position_p * e_p + g.position_d * e_v + g.position_i * self._integral
-        h = np.linalg.norm(a_fb[:2])
+        h = _norm(a_fb[:2])
         if h > g.acceleration_max:
             a_fb[:2] *= g.acceleration_max / h
-        a_fb[2] = np.clip(a_fb[2], -0.7 * GRAVITY, 1.2 * GRAVITY)
+        a_fb[2] = min(max(a_fb[2], -0.7 * GRAVITY), 1.2 * GRAVITY)
         a_ref = np.asarray(ref.cog_acceleration, dtype=float)
         a_cmd = a_ref + a_fb
         F = self.mass * (a_cmd + np.array([0.0, 0.0, GRAVITY]))
         # limit the tilt that feedback can ask for beyond the reference's own tilt
         z_ref = a_ref + np.array([0.0, 0.0, GRAVITY])
-        z_ref /= np.linalg.norm(z_ref)
-        z_des = F / np.linalg.norm(F)
+        z_ref /= _norm(z_ref)
+        z_des = F / _norm(F)
         ang = np.arccos(np.clip(z_des @ z_ref, -1.0, 1.0))
         if ang > g.tilt_max:
-            axis = np.cross(z_ref, z_des)
-            axis /= max(np.linalg.norm(axis), 1e-12)
+            axis = _cross(z_ref, z_des)
+            axis /= max(_norm(axis), 1e-12)
             c_, s_ = np.cos(g.tilt_max), np.sin(g.tilt_max)
-            z_des = c_ * z_ref + s_ * np.cross(axis, z_ref)
+            z_des = c_ * z_ref + s_ * _cross(axis, z_ref)
         R_des = desired_rotation(z_des, float(ref.yaw))
         z_b = R[:, 2]
         T = max(float(F @ z_b), 0.0)
@@ -197,7 +223,7 @@ class Controller:
             omega_des = np.asarray(ref.body_rate, dtype=float)
         else:
             j = np.asarray(ref.cog_jerk, dtype=float)
-            thrust_acc = max(np.linalg.norm(a_cmd + np.array([0.0, 0.0, GRAVITY])), 1e-3)
+            thrust_acc = max(_norm(a_cmd + np.array([0.0, 0.0, GRAVITY])), 1e-3)
             zd = R_des[:, 2]
             hw = (j - (zd @ j) * zd) / thrust_acc
             omega_des = np.array([-hw @ R_des[:, 1], hw @ R_des[:, 0], 0.0])
@@ -205,17 +231,16 @@ class Controller:
         # attitude loop about the CoG with I(q)
         e_R = 0.5 * _vee(R_des.T @ R - R.T @ R_des)
         e_w = omega - R.T @ R_des @ omega_des
-        inertia = np.asarray(self.model.inertia_cog(q), dtype=float)
+        _, _, inertia, A, A_inv = self._quantities(q)
         alpha = -g.attitude_p * e_R - g.attitude_d * e_w
-        A = np.asarray(self.model.allocation(q), dtype=float)
         ff = getattr(ref, "rotor_thrusts", None)
         if ff is not None and self.use_feedforward:
             tau_ff = A[1:4] @ np.asarray(ff, dtype=float)
         else:
-            tau_ff = np.cross(omega, inertia @ omega)
+            tau_ff = _cross(omega, inertia @ omega)
         tau = tau_ff + inertia @ alpha
         wrench = np.concatenate([[T], tau])
-        thrusts, saturated = allocate(A, wrench, self.thrust_min, self.thrust_max)
+        thrusts, saturated = allocate(A, wrench, self.thrust_min, self.thrust_max, A_inv)
 
         joint_targets = self._servo_targets(ref)
         return ActuatorCommand(thrusts, joint_targets, saturated,

@@ -39,7 +39,7 @@ class EstimatorConfig:
     gyro_noise_radps: float = 0.005
     imu_rate_hz: float = 1000.0
     imu_latency_s: float = 0.001
-    joint_noise_rad: float = 0.001
+    joint_noise_rad: float = 0.0005
     joint_velocity_noise_radps: float = 0.01
 
     @classmethod

@@ -46,7 +46,7 @@ BALL_MASS = 0.057
 BALL_RADIUS = 0.0335
 # Ball contact: solref = (time constant, damping ratio), solimp = (d0, dwidth, width, mid, power).
 # Tuned (tests/sim/test_ball.py measures it) so the normal restitution against the strings is ~0.75.
-BALL_SOLREF = (0.012, 0.055)
+BALL_SOLREF = (0.014, 0.088)
 BALL_SOLIMP = (0.99, 0.99, 0.001, 0.5, 2.0)
 BALL_FRICTION = (0.4, 0.005, 0.0001)
 

@@ -1,0 +1,316 @@
+"""Closed-loop simulation: reference (plan) -> controller -> MuJoCo, with contact events and metrics.
+
+:class:`Simulation` steps the MuJoCo model at its timestep (0.5 ms), runs the estimator and the
+controller at ``control_rate_hz`` (500 Hz) and writes their commands (zero-order hold). Every step
+it looks for contacts of the ball: the first one switches the ball's gravity compensation off
+(it hangs still until then) and is recorded; it is a *hit* when the other geom is the racket head
+(strings). Metrics (see docs/simulation.md for the exact definitions) are computed by
+:func:`compute_metrics` from the recorded log.
+"""
+
+from __future__ import annotations
+
+import math
+import time as _time
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from aerialswing.control import (Controller, ControllerGains, EstimatorConfig, NoisyEstimator,
+                                 ServoModel, StateEstimate, yaw_of)
+from aerialswing.sim.build import SimModel
+
+CRASH_HEIGHT = 0.05          # m: any robot part this close to the floor is a crash
+CRASH_TILT_DEG = 80.0
+RECOVERY_RADIUS = 0.10       # m
+RECOVERY_SPEED = 0.10        # m/s
+BALL_EXIT_DELAY = 0.10       # s after contact for the ball's exit velocity
+NEAR_RADIUS = 0.4            # m: sweet spot this close to the untouched ball -> single steps
+
+
+@dataclass
+class RunConfig:
+    control_rate_hz: float = 500.0
+    settle_time: float = 2.5            # s of simulated hover after the reference's end
+    duration: float | None = None       # total simulated time (default: reference end + settle)
+    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    gains: ControllerGains = field(default_factory=ControllerGains)
+    seed: int = 0
+    log_every: int = 5                  # control ticks between log rows (5 -> 100 Hz at 500 Hz)
+    stop_on_crash: bool = True
+    frame_rate: float = 0.0             # > 0: keep qpos snapshots at this rate for a video
+
+
+@dataclass
+class ContactEvent:
+    time: float
+    position: np.ndarray
+    geom: int
+    racket_head: bool
+    sweet_spot_position: np.ndarray
+    sweet_spot_velocity: np.ndarray
+    ball_velocity_before: np.ndarray
+
+
+@dataclass
+class SimLog:
+    time: list = field(default_factory=list)
+    cog: list = field(default_factory=list)
+    cog_ref: list = field(default_factory=list)
+    cog_velocity: list = field(default_factory=list)
+    rpy: list = field(default_factory=list)
+    rpy_ref: list = field(default_factory=list)
+    tilt: list = field(default_factory=list)
+    yaw_error: list = field(default_factory=list)
+    thrust_cmd: list = field(default_factory=list)
+    thrust: list = field(default_factory=list)
+    q: list = field(default_factory=list)
+    q_ref: list = field(default_factory=list)
+    ball: list = field(default_factory=list)
+    min_height: list = field(default_factory=list)
+
+    def arrays(self) -> dict:
+        return {k: np.asarray(v) for k, v in self.__dict__.items()}
+
+
+@dataclass
+class SimResult:
+    metrics: dict
+    log: dict
+    contact: ContactEvent | None
+    frames: list                   # (time, qpos) snapshots for rendering
+    thrust_range: tuple
+    hit_time_planned: float | None
+
+
+def rpy_of(R: np.ndarray) -> np.ndarray:
+    """ZYX Euler angles (roll, pitch, yaw)."""
+    pitch = -math.asin(max(-1.0, min(1.0, R[2, 0])))
+    return np.array([math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])])
+
+
+def wrap(a):
+    return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
+
+
+class Simulation:
+    """One closed-loop run. ``robot_model`` is the controller's model (``aerialswing.robot``);
+    ``reference`` is a ``SwingPlan`` or any object with its ``sample(t)``."""
+
+    def __init__(self, sim: SimModel, robot_model, reference, *, config: RunConfig | None = None,
+                 ball_direction=None, recovery_point=None, hit_time: float | None = None):
+        self.sim = sim
+        self.robot_model = robot_model
+        self.reference = reference
+        self.config = config or RunConfig()
+        self.m = sim.model
+        self.d = mujoco.MjData(self.m)
+        desc = sim.description
+        limits = [desc.joints[n] for n in desc.joint_names]
+        self.servo = ServoModel(stiffness=sim.servo_stiffness, damping=sim.servo_damping,
+                                velocity_max=np.array([l["velocity_max"] for l in limits]),
+                                angle_min=np.array([l["position_min"] for l in limits]),
+                                angle_max=np.array([l["position_max"] for l in limits]))
+        self.thrust_range = (desc.thrust_min, desc.thrust_max)
+        tau_m = float(self.m.actuator_dynprm[sim.rotor_actuators[0], 0])
+        self.controller = Controller(robot_model, reference, self.servo, gains=self.config.gains,
+                                     rate_hz=self.config.control_rate_hz, thrust_range=self.thrust_range,
+                                     motor_time_constant=tau_m)
+        self.estimator = NoisyEstimator(self.config.estimator, seed=self.config.seed)
+        self.ball_direction = None if ball_direction is None else np.asarray(ball_direction, float) / np.linalg.norm(ball_direction)
+        self.recovery_point = recovery_point
+        self.hit_time = hit_time
+        # geometry for the floor-clearance check (local AABBs of the robot's collision geoms)
+        g = sim.robot_geoms
+        self._aabb_c = self.m.geom_aabb[g, :3]
+        self._aabb_h = self.m.geom_aabb[g, 3:]
+
+    # -- state -------------------------------------------------------------------------------
+    def truth(self) -> StateEstimate:
+        d, s = self.d, self.sim
+        R = d.xmat[s.base_body].reshape(3, 3).copy()
+        return StateEstimate(d.time, d.qpos[0:3].copy(), R, d.qvel[0:3].copy(), d.qvel[3:6].copy(),
+                             d.qpos[s.joint_qpos].copy(), d.qvel[s.joint_dof].copy())
+
+    def cog(self):
+        b = self.sim.base_body
+        return self.d.subtree_com[b].copy(), self.d.subtree_linvel[b].copy()
+
+    def min_robot_height(self) -> float:
+        d, g = self.d, self.sim.robot_geoms
+        xmat = d.geom_xmat[g].reshape(-1, 3, 3)
+        zc = d.geom_xpos[g, 2] + np.einsum("nj,nj->n", xmat[:, 2, :], self._aabb_c)
+        zh = np.einsum("nj,nj->n", np.abs(xmat[:, 2, :]), self._aabb_h)
+        return float(np.min(zc - zh))
+
+    def _first_contact(self, head, ss_pos, ss_vel, ball_vel_prev):
+        """The ball's first contact in ``d.contact`` (the collision of the step just taken), or None.
+        Switches the ball's gravity compensation off."""
+        m, d = self.m, self.d
+        ball_geom = self.sim.ball_geom
+        for c in d.contact[: d.ncon]:
+            g1, g2 = int(c.geom1), int(c.geom2)
+            if ball_geom in (g1, g2):
+                other = g2 if g1 == ball_geom else g1
+                m.body_gravcomp[self.sim.ball_body] = 0.0
+                return ContactEvent(d.time - m.opt.timestep, np.array(c.pos), other, other in head,
+                                    ss_pos, ss_vel, ball_vel_prev)
+        return None
+
+    # -- the loop ----------------------------------------------------------------------------
+    def run(self, progress=None) -> SimResult:
+        m, d, s, cfg = self.m, self.d, self.sim, self.config
+        mujoco.mj_resetDataKeyframe(m, d, m.key("hover").id)
+        mujoco.mj_forward(m, d)
+        ref_end = float(getattr(self.reference, "duration", 0.0) or 0.0)
+        total = cfg.duration if cfg.duration is not None else ref_end + cfg.settle_time
+        n_steps = int(round(total / m.opt.timestep))
+        steps_per_tick = max(1, int(round(1.0 / (cfg.control_rate_hz * m.opt.timestep))))
+        log = SimLog()
+        frames = []
+        frame_dt = 1.0 / cfg.frame_rate if cfg.frame_rate > 0 else None
+        next_frame = 0.0
+        ball_geom, ball_body = s.ball_geom, s.ball_body
+        head = set(int(x) for x in s.racket_head_geoms)
+        contact: ContactEvent | None = None
+        ball_exit = None
+        saturated_ticks = 0
+        ticks = 0
+        crashed = False
+        max_tilt = 0.0
+        max_yaw_err = 0.0
+        sq_err, n_err = 0.0, 0
+        ss_vel = np.zeros(3)
+        ss_pos = np.zeros(3)
+        ball_vel_prev = np.zeros(3)
+        vel6 = np.zeros(6)
+        rotor_act_adr = m.actuator_actadr[s.rotor_actuators]
+        wall0 = _time.perf_counter()
+        cmd = None
+        n_ticks = int(math.ceil(n_steps / steps_per_tick))
+        ball_dof = m.jnt_dofadr[m.body_jntadr[ball_body]] if ball_body is not None else None
+        for tick in range(n_ticks):
+            est = self.estimator.update(self.truth())
+            cmd = self.controller.update(est)
+            d.ctrl[s.rotor_actuators] = cmd.rotor_thrusts
+            d.ctrl[s.joint_actuators] = cmd.joint_targets
+            ticks += 1
+            saturated_ticks += int(cmd.saturated)
+            ref = self.controller.last_reference
+            R = d.xmat[s.base_body].reshape(3, 3)
+            tilt = math.degrees(math.acos(max(-1.0, min(1.0, R[2, 2]))))
+            yaw_err = abs(float(wrap(yaw_of(R) - float(ref.yaw))))
+            max_tilt = max(max_tilt, tilt)
+            max_yaw_err = max(max_yaw_err, yaw_err)
+            cog = d.subtree_com[s.base_body]
+            e = cog - ref.cog_position
+            sq_err += float(e @ e)
+            n_err += 1
+            if tilt > CRASH_TILT_DEG:
+                crashed = True
+            if tick % cfg.log_every == 0:
+                hmin = self.min_robot_height()
+                if hmin < CRASH_HEIGHT:
+                    crashed = True
+                cog, cogv = self.cog()
+                log.time.append(d.time)
+                log.cog.append(cog)
+                log.cog_ref.append(np.asarray(ref.cog_position, dtype=float))
+                log.cog_velocity.append(cogv)
+                log.rpy.append(rpy_of(R))
+                att = getattr(ref, "attitude", None)
+                log.rpy_ref.append(rpy_of(np.asarray(att)) if att is not None else np.array([np.nan, np.nan, ref.yaw]))
+                log.tilt.append(tilt)
+                log.yaw_error.append(math.degrees(yaw_err))
+                log.thrust_cmd.append(np.asarray(cmd.rotor_thrusts).copy())
+                log.thrust.append(d.act[rotor_act_adr].copy() if m.na else d.ctrl[s.rotor_actuators].copy())
+                log.q.append(d.qpos[s.joint_qpos].copy())
+                log.q_ref.append(np.asarray(ref.q, dtype=float).copy())
+                log.ball.append(d.xpos[ball_body].copy() if ball_body is not None else np.full(3, np.nan))
+                log.min_height.append(hmin)
+                if progress is not None:
+                    progress(d.time, total)
+            if crashed and cfg.stop_on_crash:
+                break
+            if frame_dt is not None and d.time >= next_frame - 1e-9:
+                frames.append((d.time, d.qpos.copy()))
+                next_frame += frame_dt
+            near = (ball_geom is not None and contact is None and
+                    float(np.sum((d.site_xpos[s.sweet_spot_site] - d.xpos[ball_body]) ** 2)) < NEAR_RADIUS**2)
+            if not near:
+                mujoco.mj_step(m, d, nstep=steps_per_tick)
+                if ball_geom is not None and contact is None and d.ncon:
+                    contact = self._first_contact(head, ss_pos, ss_vel, ball_vel_prev)
+            else:
+                for _ in range(steps_per_tick):
+                    mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_SITE, s.sweet_spot_site, vel6, 0)
+                    ss_vel = vel6[3:].copy()
+                    ss_pos = d.site_xpos[s.sweet_spot_site].copy()
+                    ball_vel_prev = d.qvel[ball_dof:ball_dof + 3].copy()
+                    mujoco.mj_step(m, d)
+                    if d.ncon:
+                        contact = self._first_contact(head, ss_pos, ss_vel, ball_vel_prev)
+                        if contact is not None:
+                            break
+            if contact is not None and ball_exit is None and d.time >= contact.time + BALL_EXIT_DELAY - 1e-9:
+                ball_exit = d.qvel[ball_dof:ball_dof + 3].copy()
+        wall = _time.perf_counter() - wall0
+        if ball_body is not None:
+            m.body_gravcomp[ball_body] = 1.0   # leave the model as it was built
+        logs = log.arrays()
+        metrics = compute_metrics(self, logs, contact, ball_exit, crashed=crashed, max_tilt=max_tilt,
+                                  max_yaw_err=max_yaw_err, saturated_s=saturated_ticks / cfg.control_rate_hz,
+                                  tracking_rms=math.sqrt(sq_err / n_err) if n_err else float("nan"),
+                                  sim_time=d.time, wall=wall)
+        return SimResult(metrics, logs, contact, frames, self.thrust_range, self.hit_time)
+
+
+def compute_metrics(simulation: Simulation, log: dict, contact: ContactEvent | None, ball_exit,
+                    *, crashed: bool, max_tilt: float, max_yaw_err: float, saturated_s: float,
+                    tracking_rms: float, sim_time: float, wall: float) -> dict:
+    sim = simulation
+    hit = bool(contact is not None and contact.racket_head)
+    out = {"hit": hit}
+    if contact is not None:
+        out["contact_time_s"] = float(contact.time)
+        out["contact_offset_m"] = float(np.linalg.norm(contact.position - contact.sweet_spot_position))
+        out["racket_speed_mps"] = float(np.linalg.norm(contact.sweet_spot_velocity))
+    else:
+        out["contact_time_s"] = None
+        out["contact_offset_m"] = None
+        out["racket_speed_mps"] = None
+    if ball_exit is not None:
+        out["ball_speed_mps"] = float(np.linalg.norm(ball_exit))
+        if sim.ball_direction is not None and np.linalg.norm(ball_exit) > 1e-9:
+            c = float(ball_exit @ sim.ball_direction / np.linalg.norm(ball_exit))
+            out["ball_direction_error_deg"] = math.degrees(math.acos(max(-1.0, min(1.0, c))))
+        else:
+            out["ball_direction_error_deg"] = None
+    else:
+        out["ball_speed_mps"] = None
+        out["ball_direction_error_deg"] = None
+    out["crashed"] = bool(crashed)
+    # recovery: from the contact (or the planned hit time), the first time after which the CoG
+    # stays within RECOVERY_RADIUS of the recovery point and below RECOVERY_SPEED to the end
+    t = log["time"]
+    rec_t0 = contact.time if contact is not None else (sim.hit_time or 0.0)
+    recovered, rec_time = False, None
+    if sim.recovery_point is not None and len(t) and not crashed:
+        err = np.linalg.norm(log["cog"] - np.asarray(sim.recovery_point), axis=1)
+        speed = np.linalg.norm(log["cog_velocity"], axis=1)
+        ok = (err < RECOVERY_RADIUS) & (speed < RECOVERY_SPEED) & (t >= rec_t0)
+        if ok[-1]:
+            bad = np.nonzero(~ok)[0]
+            first = bad[-1] + 1 if len(bad) else 0
+            recovered = True
+            rec_time = float(t[first] - rec_t0)
+    out["recovered"] = recovered
+    out["recovery_time_s"] = rec_time
+    out["max_tilt_deg"] = float(max_tilt)
+    out["max_yaw_error_deg"] = math.degrees(max_yaw_err)
+    out["rotor_saturation_s"] = float(saturated_s)
+    out["tracking_rms_m"] = float(tracking_rms)
+    out["sim_time_s"] = float(sim_time)
+    out["sim_realtime_factor"] = float(sim_time / wall) if wall > 0 else None
+    return out
