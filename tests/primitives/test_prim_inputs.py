@@ -1,0 +1,153 @@
+"""Bad input raises ValueError naming the argument; reprs are runnable; arrays are read-only."""
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import aerialswing
+from aerialswing import primitives as prim
+
+Z = np.zeros(3)
+P = np.array([0.0, 0.0, 1.0])
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(p0=(np.nan, 0, 1)), "p0"),
+        (dict(v0=(0, np.inf, 0)), "v0"),
+        (dict(a0=(0, 0, -np.inf)), "a0"),
+        (dict(pf=(np.inf, 0, 0)), "pf"),
+        (dict(vf=(0, -np.inf, 0)), "vf"),
+        (dict(af=(np.inf, np.nan, 0)), "af"),
+        (dict(T=0.0), "T"),
+        (dict(T=-1.0), "T"),
+        (dict(T=np.nan), "T"),
+        (dict(T=np.inf), "T"),
+        (dict(T=[1.0, 0.0]), "T"),
+        (dict(p0=np.zeros((4, 3)), v0=np.zeros((5, 3))), "v0.*p0|p0.*v0"),
+        (dict(p0=np.zeros((4, 3)), T=np.ones(5)), "T"),
+        (dict(pf=np.zeros((2, 3)), vf=np.zeros((3, 3))), "vf.*pf|pf.*vf"),
+        (dict(p0=(0, 0)), "p0"),
+        (dict(p0=np.zeros((2, 2))), "p0"),
+        (dict(T=np.ones((2, 2))), "T"),
+        (dict(p0="abc"), "p0"),
+        (dict(gravity=(0, 0)), "gravity"),
+        (dict(gravity=(0, 0, np.nan)), "gravity"),
+        (dict(threads=0), "threads"),
+        (dict(threads=1.5), "threads"),
+    ],
+)
+def test_solve_bad_input(kwargs, match):
+    args = dict(p0=P, v0=Z, a0=Z, T=1.0, pf=P + 1, vf=Z, af=Z)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        prim.solve(**args)
+
+
+def test_solve_error_names_the_bad_entry():
+    p0 = np.zeros((5, 3))
+    p0[3, 1] = np.nan
+    with pytest.raises(ValueError, match=r"p0\[3, 1\] = (np\.float64\()?nan"):
+        prim.solve(p0, Z, Z, 1.0)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        (dict(thrust=(30, 5)), "f_min"),
+        (dict(thrust=(5, 5)), "f_min"),
+        (dict(thrust=(-1, 5)), "f_min"),
+        (dict(thrust=(np.nan, 5)), "thrust"),
+        (dict(thrust=(1, np.inf)), "thrust"),
+        (dict(thrust=5), "thrust"),
+        (dict(body_rate=-1.0), "body_rate"),
+        (dict(body_rate=np.nan), "body_rate"),
+        (dict(velocity=((1, 1, 1), (0, 2, 2))), "velocity.*lo > hi"),
+        (dict(velocity=((np.nan, 0, 0), (1, 1, 1))), "velocity"),
+        (dict(velocity=((np.inf, 0, 0), (np.inf, 1, 1))), "velocity"),
+        (dict(acceleration=((0, 0, 0), (1, -1, 1))), "acceleration.*lo > hi"),
+        (dict(acceleration=(0, 1, 2)), "acceleration"),
+        (dict(halfspaces=[((0, 0, 0), 0.0)]), "halfspaces\\[0\\].*zero normal"),
+        (dict(halfspaces=[((0, 0, 1), np.nan)]), "halfspaces\\[0\\]"),
+        (dict(halfspaces=[((0, np.inf, 1), 0.0)]), "halfspaces\\[0\\]"),
+        (dict(spheres=[((0, 0, 0), 1.0), ((1, 1, 1), -0.5)]), "spheres\\[1\\].*negative radius"),
+        (dict(spheres=[((0, 0, np.nan), 1.0)]), "spheres\\[0\\]"),
+        (dict(boxes=[((0, 0, 0), (1, -1, 1))]), "boxes\\[0\\].*lo > hi"),
+        (dict(boxes=[((0, 0, 0), (1, np.inf, 1))]), "boxes\\[0\\]"),
+        (dict(boxes=[((0, 0), (1, 1))]), "boxes\\[0\\]"),
+    ],
+)
+def test_limits_bad_input(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        prim.Limits(**kwargs)
+
+
+def test_check_requires_limits():
+    b = prim.solve(P, Z, Z, 1.0, pf=P + 1)
+    with pytest.raises(ValueError, match="limits"):
+        b.check({"thrust": (5, 30)})
+
+
+def test_primitive_and_limits_repr_are_runnable():
+    rng = np.random.default_rng(2)
+    b = prim.solve(rng.uniform(0, 5, (3, 3)), rng.normal(size=3), rng.normal(size=3),
+                   rng.uniform(0.5, 3, 3), pf=rng.uniform(0, 5, (3, 3)), gravity=(0.1, 0, -9.7))
+    for p in b:
+        q = eval(repr(p), {"aerialswing": aerialswing})
+        assert isinstance(q, prim.Primitive) and q == p
+        for name in ("p0", "v0", "a0", "alpha", "beta", "gamma", "gravity"):
+            assert np.array_equal(getattr(q, name), getattr(p, name))
+        assert q.duration == p.duration and q.cost == p.cost
+    lim = prim.Limits(thrust=(5, 30), body_rate=20, velocity=(-np.inf, (1, 2, 3)),
+                      acceleration=((-1, -2, -3), 4), halfspaces=[((0, 0, 1), 0.0)],
+                      spheres=[((1, 2, 3), 0.5)], boxes=[((0, 0, 0), (1, 1, 1))])
+    lim2 = eval(repr(lim), {"aerialswing": aerialswing})
+    assert lim2 == lim and repr(lim2) == repr(lim)
+    assert lim2.velocity == ((-np.inf,) * 3, (1.0, 2.0, 3.0))
+    # the repr of a primitive reproduces its check result
+    status, witness = b.check(lim)
+    for i, p in enumerate(b):
+        q = eval(repr(p), {"aerialswing": aerialswing})
+        assert q.check(lim)[0] == status[i]
+
+
+def test_repr_runs_in_a_fresh_interpreter():
+    p = prim.solve(P, Z, Z, 1.5, pf=(1, 2, 3))[0]
+    code = f"import aerialswing.primitives\np = {p!r}\nprint(p.cost)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert float(out.stdout) == p.cost
+
+
+def test_arrays_are_read_only_and_private():
+    p0 = np.array([[0.0, 0.0, 1.0], [1.0, 1.0, 1.0]])
+    b = prim.solve(p0, Z, Z, 1.0, pf=P)
+    p0[0, 0] = 99.0  # the caller's array is not shared
+    assert b.p0[0, 0] == 0.0
+    for name in ("alpha", "beta", "gamma", "cost", "duration", "p0", "v0", "a0"):
+        arr = getattr(b, name)
+        with pytest.raises(ValueError):
+            arr[0] = 1.0
+
+
+def test_indexing():
+    rng = np.random.default_rng(4)
+    b = prim.solve(rng.uniform(0, 5, (10, 3)), Z, Z, rng.uniform(0.5, 3, 10), pf=P)
+    assert isinstance(b[-1], prim.Primitive)
+    assert np.array_equal(b[-1].alpha, b.alpha[9])
+    sub = b[b.duration > 1.5]
+    assert isinstance(sub, prim.Batch) and len(sub) == int(np.sum(b.duration > 1.5))
+    assert np.array_equal(sub.cost, b.cost[b.duration > 1.5])
+    assert np.array_equal(b[2:5].gamma, b.gamma[2:5])
+    with pytest.raises(IndexError):
+        b[10]
+    rebuilt = prim.Batch(b.p0, b.v0, b.a0, b.alpha, b.beta, b.gamma, b.duration)
+    assert np.array_equal(rebuilt.cost, b.cost)
+
+
+def test_cli_primitives_demo_runs():
+    out = subprocess.run([sys.executable, "-m", "aerialswing", "primitives-demo", "--n", "500",
+                          "--threads", "1"], capture_output=True, text=True, check=True)
+    assert "FEASIBLE" in out.stdout and "cheapest feasible" in out.stdout
