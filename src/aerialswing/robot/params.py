@@ -1,0 +1,311 @@
+"""The robot's parameter file (TOML beside the URDF): reading, validation, overrides.
+
+The parameter file carries what URDF has no element for (rotor thrust range, yaw drag ratio, spin
+signs, motor time constant, servo limits, racket sweet spot and face normal); the layout is the
+commented ``data/hydrus/hydrus.toml``. :func:`read_params` returns plain data (dicts, lists,
+floats) with every field present and checked; :func:`apply_overrides` applies the keyword overrides
+of :func:`aerialswing.robot.load_hydrus`.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import math
+import os
+import tempfile
+import tomllib
+import xml.etree.ElementTree as ET
+from pathlib import Path
+from typing import Any
+
+ROTOR_SHARED = ("thrust_min", "thrust_max", "drag_ratio", "motor_time_constant")
+ROTOR_FIELDS = ("frame", "link", "position", "axis", "spin")
+JOINT_FIELDS = ("position_min", "position_max", "velocity_max", "torque_max")
+
+#: Keyword overrides accepted by ``load_hydrus`` (besides ``racket`` and ``joints``): name -> (section, key)
+OVERRIDES = {
+    "thrust_min": ("rotor", "thrust_min"),
+    "thrust_max": ("rotor", "thrust_max"),
+    "drag_ratio": ("rotor", "drag_ratio"),
+    "motor_time_constant": ("rotor", "motor_time_constant"),
+    "gravity": ("model", "gravity"),
+    "default_q": ("model", "default_q"),
+    "sweet_spot": ("racket", "sweet_spot"),
+    "face_normal": ("racket", "face_normal"),
+    "racket_position_min": ("joints.racket_joint", "position_min"),
+    "racket_position_max": ("joints.racket_joint", "position_max"),
+    "racket_velocity_max": ("joints.racket_joint", "velocity_max"),
+    "racket_torque_max": ("joints.racket_joint", "torque_max"),
+}
+
+
+def _bad(where: str, what: str) -> ValueError:
+    return ValueError(f"{where}: {what}")
+
+
+def _number(value: Any, where: str, *, positive: bool = False, nonneg: bool = False) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise _bad(where, f"expected a number, got {value!r}")
+    x = float(value)
+    if not math.isfinite(x):
+        raise _bad(where, f"expected a finite number, got {value!r}")
+    if positive and not x > 0:
+        raise _bad(where, f"expected a positive number, got {value!r}")
+    if nonneg and x < 0:
+        raise _bad(where, f"expected a number >= 0, got {value!r}")
+    return x
+
+
+def _vector(value: Any, where: str, n: int = 3) -> list[float]:
+    if not isinstance(value, (list, tuple)) or len(value) != n:
+        raise _bad(where, f"expected a list of {n} numbers, got {value!r}")
+    return [_number(x, f"{where}[{i}]") for i, x in enumerate(value)]
+
+
+def read_params(params_path: str | Path) -> dict:
+    """Read a parameter TOML file into plain data (not yet checked against a URDF)."""
+    path = Path(params_path)
+    if not path.is_file():
+        raise ValueError(f"params_path: no such file {str(path)!r}")
+    try:
+        with path.open("rb") as fh:
+            return tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"params_path: {str(path)!r} is not valid TOML: {exc}") from exc
+
+
+def urdf_joint_limits(urdf_path: str | Path) -> dict[str, dict[str, float]]:
+    """The <limit> of every revolute/prismatic joint of a URDF, in the parameter file's field names."""
+    root = ET.parse(urdf_path).getroot()
+    out = {}
+    for joint in root.iter("joint"):
+        if joint.get("type") in ("revolute", "prismatic"):
+            lim = joint.find("limit")
+            if lim is None:
+                continue
+            out[joint.get("name")] = {
+                "position_min": float(lim.get("lower", "-inf")),
+                "position_max": float(lim.get("upper", "inf")),
+                "velocity_max": float(lim.get("velocity", "inf")),
+                "torque_max": float(lim.get("effort", "inf")),
+            }
+    return out
+
+
+def validate(raw: dict, joint_names: list[str], urdf_limits: dict, where: str = "params") -> dict:
+    """Check a parameter dict and fill defaults; return a normalised deep copy.
+
+    ``joint_names``: the model's movable joints (URDF order); ``urdf_limits``: their URDF limits,
+    used where the parameter file gives none for a joint.
+    """
+    p = copy.deepcopy(raw)
+    model = p.setdefault("model", {})
+    model["gravity"] = _number(model.get("gravity", 9.81), f"{where} [model] gravity", positive=True)
+
+    rotor = p.get("rotor")
+    if not isinstance(rotor, dict):
+        raise _bad(where, "missing table [rotor] (thrust_min, thrust_max, drag_ratio, motor_time_constant)")
+    for key in ROTOR_SHARED:
+        if key not in rotor:
+            raise _bad(f"{where} [rotor]", f"missing rotor parameter {key!r}")
+    rotor["thrust_min"] = _number(rotor["thrust_min"], f"{where} [rotor] thrust_min", nonneg=True)
+    rotor["thrust_max"] = _number(rotor["thrust_max"], f"{where} [rotor] thrust_max", positive=True)
+    if rotor["thrust_max"] <= rotor["thrust_min"]:
+        raise _bad(f"{where} [rotor]", f"thrust_max {rotor['thrust_max']} must exceed thrust_min {rotor['thrust_min']}")
+    rotor["drag_ratio"] = _number(rotor["drag_ratio"], f"{where} [rotor] drag_ratio", nonneg=True)
+    rotor["motor_time_constant"] = _number(rotor["motor_time_constant"], f"{where} [rotor] motor_time_constant",
+                                           nonneg=True)
+
+    rotors = p.get("rotors")
+    if not isinstance(rotors, list) or not rotors:
+        raise _bad(where, "missing [[rotors]] tables (one per rotor: frame, link, position, axis, spin)")
+    for i, r in enumerate(rotors):
+        w = f"{where} [[rotors]] #{i + 1}"
+        if not isinstance(r, dict):
+            raise _bad(w, f"expected a table, got {r!r}")
+        for key in ROTOR_FIELDS:
+            if key not in r:
+                raise _bad(w, f"missing rotor parameter {key!r}")
+        for key in ("frame", "link"):
+            if not isinstance(r[key], str) or not r[key]:
+                raise _bad(w, f"{key} must be a link name, got {r[key]!r}")
+        r["position"] = _vector(r["position"], f"{w} position")
+        r["axis"] = _vector(r["axis"], f"{w} axis")
+        norm = math.sqrt(sum(x * x for x in r["axis"]))
+        if abs(norm - 1.0) > 1e-9:
+            raise _bad(f"{w} axis", f"must be a unit vector, has norm {norm}")
+        if r["spin"] not in (-1, 1) or isinstance(r["spin"], bool):
+            raise _bad(f"{w} spin", f"must be +1 or -1, got {r['spin']!r}")
+        r["spin"] = int(r["spin"])
+        for key in ("thrust_min", "thrust_max"):  # optional per-rotor range, defaults to [rotor]
+            r[key] = _number(r.get(key, rotor[key]), f"{w} {key}", nonneg=True)
+
+    joints = p.setdefault("joints", {})
+    for name in joints:
+        if name not in joint_names:
+            raise _bad(f"{where} [joints.{name}]", f"no such movable joint in the URDF (joints: {joint_names})")
+    for name in joint_names:
+        j = joints.setdefault(name, {})
+        w = f"{where} [joints.{name}]"
+        for key in JOINT_FIELDS:
+            if key not in j:
+                if name in urdf_limits:
+                    j[key] = urdf_limits[name][key]
+                else:
+                    raise _bad(w, f"missing {key!r} and the URDF gives no <limit>")
+            j[key] = float(j[key]) if not isinstance(j[key], bool) else j[key]
+            if math.isnan(j[key]):
+                raise _bad(w, f"{key} is NaN")
+        if not j["position_min"] < j["position_max"]:
+            raise _bad(w, f"position_min {j['position_min']} must be below position_max {j['position_max']}")
+        if not (j["velocity_max"] > 0 and j["torque_max"] > 0):
+            raise _bad(w, "velocity_max and torque_max must be positive")
+
+    q0 = model.get("default_q", [0.0] * len(joint_names))
+    model["default_q"] = _vector(q0, f"{where} [model] default_q", len(joint_names))
+
+    racket = p.get("racket")
+    if racket is not None:
+        w = f"{where} [racket]"
+        for key in ("link", "joint", "sweet_spot", "face_normal"):
+            if key not in racket:
+                raise _bad(w, f"missing racket parameter {key!r}")
+        if racket["joint"] not in joint_names:
+            raise _bad(w, f"joint {racket['joint']!r} is not a movable joint of the URDF")
+        racket["sweet_spot"] = _vector(racket["sweet_spot"], f"{w} sweet_spot")
+        racket["face_normal"] = _vector(racket["face_normal"], f"{w} face_normal")
+        norm = math.sqrt(sum(x * x for x in racket["face_normal"]))
+        if abs(norm - 1.0) > 1e-9:
+            raise _bad(f"{w} face_normal", f"must be a unit vector, has norm {norm}")
+    contact = p.setdefault("contact", {})
+    contact.setdefault("exclude", [])
+    return p
+
+
+def apply_overrides(raw: dict, overrides: dict) -> tuple[dict, bool]:
+    """Apply ``load_hydrus`` keyword overrides to raw parameters; return (params, racket_kept).
+
+    ``racket=False`` drops the racket; ``joints={name: {field: value}}`` changes servo limits; the
+    names of :data:`OVERRIDES` change single fields.
+    """
+    p = copy.deepcopy(raw)
+    racket = overrides.pop("racket", True)
+    if not isinstance(racket, bool):
+        raise ValueError(f"racket: expected True or False, got {racket!r}")
+    joints = overrides.pop("joints", None)
+    if joints is not None:
+        if not isinstance(joints, dict):
+            raise ValueError(f"joints: expected {{joint name: {{field: value}}}}, got {joints!r}")
+        for name, fields in joints.items():
+            if not isinstance(fields, dict) or any(k not in JOINT_FIELDS for k in fields):
+                raise ValueError(f"joints[{name!r}]: expected fields among {JOINT_FIELDS}, got {fields!r}")
+            p.setdefault("joints", {}).setdefault(name, {}).update(fields)
+    for key, value in overrides.items():
+        if key not in OVERRIDES:
+            raise ValueError(f"{key}: unknown override (known: racket, joints, {', '.join(OVERRIDES)})")
+        section, field = OVERRIDES[key]
+        table = p
+        for part in section.split("."):
+            table = table.setdefault(part, {})
+        table[field] = list(value) if isinstance(value, tuple) else value
+    if not racket:
+        rk = p.pop("racket", None)
+        if rk is not None:
+            p.get("joints", {}).pop(rk.get("joint", "racket_joint"), None)
+            q0 = p.get("model", {}).get("default_q")
+            if isinstance(q0, list) and q0:
+                p["model"]["default_q"] = q0[:-1]
+    return p, racket
+
+
+def write_derived(urdf_path: Path, params: dict, drop_racket: dict | None, params_name: str) -> tuple[Path, Path]:
+    """A URDF and parameter file consistent with ``params``: joint limits rewritten, racket removed.
+
+    Written once per content into the temporary directory (``aerialswing-robot/<hash>/``), so that
+    ``model.urdf_path`` and ``model.params_path`` always describe the model they came with.
+    """
+    tree = ET.parse(urdf_path)
+    root = tree.getroot()
+    if drop_racket is not None:
+        for joint in list(root.findall("joint")):
+            if joint.get("name") == drop_racket.get("joint", "racket_joint"):
+                child = joint.find("child").get("link")
+                root.remove(joint)
+                _remove_subtree(root, child)
+    for joint in root.findall("joint"):
+        lim = params.get("joints", {}).get(joint.get("name"))
+        el = joint.find("limit")
+        if lim is not None and el is not None:
+            for key, attr in (("position_min", "lower"), ("position_max", "upper"),
+                              ("velocity_max", "velocity"), ("torque_max", "effort")):
+                if key in lim:
+                    el.set(attr, repr(float(lim[key])))
+    urdf_text = '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+    params = copy.deepcopy(params)
+    params.setdefault("model", {})["urdf"] = urdf_path.name
+    params_text = dump_toml(params)
+    digest = hashlib.sha256((urdf_text + params_text).encode()).hexdigest()[:16]
+    folder = Path(tempfile.gettempdir()) / "aerialswing-robot" / digest
+    folder.mkdir(parents=True, exist_ok=True)
+    out = []
+    for name, text in ((urdf_path.name, urdf_text), (params_name, params_text)):
+        path = folder / name
+        if not path.exists() or path.read_text() != text:
+            tmp = folder / f"{name}.{os.getpid()}.tmp"
+            tmp.write_text(text)
+            tmp.replace(path)
+        out.append(path)
+    return out[0], out[1]
+
+
+def _remove_subtree(root: ET.Element, link_name: str) -> None:
+    for link in list(root.findall("link")):
+        if link.get("name") == link_name:
+            root.remove(link)
+    for joint in list(root.findall("joint")):
+        if joint.find("parent").get("link") == link_name:
+            child = joint.find("child").get("link")
+            root.remove(joint)
+            _remove_subtree(root, child)
+
+
+def dump_toml(data: dict) -> str:
+    """Serialise the parameter dict back to TOML (tables, arrays of tables, numbers, strings, lists)."""
+    lines: list[str] = []
+
+    def scalar(x):
+        if isinstance(x, bool):
+            return "true" if x else "false"
+        if isinstance(x, (int, float)):
+            return repr(x) if not (isinstance(x, float) and math.isinf(x)) else ("inf" if x > 0 else "-inf")
+        if isinstance(x, str):
+            return '"' + x.replace("\\", "\\\\").replace('"', '\\"') + '"'
+        if isinstance(x, (list, tuple)):
+            return "[" + ", ".join(scalar(y) for y in x) + "]"
+        raise TypeError(f"cannot write {x!r} to TOML")
+
+    def table(prefix: str, d: dict):
+        plain = {k: v for k, v in d.items() if not isinstance(v, dict) and not _is_table_array(v)}
+        if prefix:
+            lines.append(f"[{prefix}]")
+        for k, v in plain.items():
+            lines.append(f"{k} = {scalar(v)}")
+        lines.append("")
+        for k, v in d.items():
+            key = f"{prefix}.{k}" if prefix else k
+            if isinstance(v, dict):
+                table(key, v)
+            elif _is_table_array(v):
+                for item in v:
+                    lines.append(f"[[{key}]]")
+                    for kk, vv in item.items():
+                        lines.append(f"{kk} = {scalar(vv)}")
+                    lines.append("")
+
+    table("", data)
+    return "\n".join(lines)
+
+
+def _is_table_array(v) -> bool:
+    return isinstance(v, list) and bool(v) and all(isinstance(x, dict) for x in v)
