@@ -100,3 +100,24 @@ def test_rotation_zyx_composition():
     Ry = np.array([[math.cos(p), 0, math.sin(p)], [0, 1, 0], [-math.sin(p), 0, math.cos(p)]])
     Rz = np.array([[math.cos(y), -math.sin(y), 0], [math.sin(y), math.cos(y), 0], [0, 0, 1]])
     assert np.allclose(rotation_zyx(r, p, y), Rz @ Ry @ Rx)
+
+
+def test_rotate_by_attitude_equals_matrix_product():
+    from aerialswing.planning.flatness import rotate_by_attitude
+    rng = np.random.default_rng(5)
+    acc = rng.uniform(-4, 4, (500, 3))
+    v1, v2 = rng.normal(size=3), rng.normal(size=3)
+    for yaw in (0.0, 0.7, -2.9):
+        R = attitude_from_acceleration(acc, yaw, G)
+        r1, r2 = rotate_by_attitude(acc, yaw, [v1, v2], G)
+        assert np.allclose(r1, R @ v1, atol=1e-12) and np.allclose(r2, R @ v2, atol=1e-12)
+
+
+def test_sampled_hit_accelerations_fill_the_ball_uniformly():
+    s = SamplingSettings(hit_acceleration_max=2.0)
+    _, acc, _ = sample_hit_states(np.random.default_rng(8), s, np.array([1.0, 0, 0]), 200000)
+    r = np.linalg.norm(acc, axis=1)
+    assert r.max() <= 2.0 and np.mean(r < 1.0) == pytest.approx(1 / 8, abs=3e-3)
+    assert np.abs(acc.mean(axis=0)).max() < 0.01
+    # isotropic: each axis has variance R²/5 for a uniform ball
+    assert np.allclose(acc.var(axis=0), 4.0 / 5.0, rtol=0.02)

@@ -77,3 +77,32 @@ def body_rate_from_jerk(acceleration, jerk, yaw, gravity=GRAVITY) -> np.ndarray:
     pitch_rate = ((n_local[..., 2] * nd_local[..., 0] - n_local[..., 0] * nd_local[..., 2])
                   / (n_local[..., 0] ** 2 + n_local[..., 2] ** 2))
     return np.stack([roll_rate, pitch_rate * np.cos(roll), -pitch_rate * np.sin(roll)], axis=-1)
+
+
+def rotate_by_attitude(acceleration, yaw: float, vectors, gravity=GRAVITY):
+    """R·v for each base-frame vector in ``vectors`` ((3,) each), R the attitude of each
+    acceleration (N, 3): list of (N, 3) arrays, without forming the (N, 3, 3) matrices.
+
+    Same rotation as ``attitude_from_acceleration``, built column-wise: b₃ = n,
+    b₁ = (y_c × b₃)/‖y_c × b₃‖ with y_c = (−sin ψ, cos ψ, 0), b₂ = b₃ × b₁ — the ZYX construction
+    (b₁ lies in the vertical plane of the heading, so the ZYX yaw is exactly ψ).
+    """
+    a = np.asarray(acceleration, dtype=float)
+    g = np.asarray(gravity, dtype=float)
+    nx, ny, nz = a[:, 0] - g[0], a[:, 1] - g[1], a[:, 2] - g[2]
+    inv = 1.0 / np.sqrt(nx * nx + ny * ny + nz * nz)
+    nx, ny, nz = nx * inv, ny * inv, nz * inv
+    c, s = np.cos(yaw), np.sin(yaw)
+    b1x, b1y, b1z = c * nz, s * nz, -s * ny - c * nx
+    inv = 1.0 / np.sqrt(b1x * b1x + b1y * b1y + b1z * b1z)
+    b1x, b1y, b1z = b1x * inv, b1y * inv, b1z * inv
+    b2x, b2y, b2z = ny * b1z - nz * b1y, nz * b1x - nx * b1z, nx * b1y - ny * b1x
+    out = []
+    for v in vectors:
+        v0, v1, v2 = (float(x) for x in v)
+        r = np.empty((len(a), 3))
+        r[:, 0] = b1x * v0 + b2x * v1 + nx * v2
+        r[:, 1] = b1y * v0 + b2y * v1 + ny * v2
+        r[:, 2] = b1z * v0 + b2z * v1 + nz * v2
+        out.append(r)
+    return out

@@ -266,3 +266,36 @@ class RobotGeometry:
         body_radius = math.hypot(body_horizontal, body_depth)
         full_radius = math.hypot(horizontal, depth)
         return horizontal, body_radius, full_radius
+
+
+def robot_outline(geometry: RobotGeometry, position, attitude, racket_angle: float) -> dict:
+    """World-frame polylines of the robot for drawing: links, propeller disks, racket.
+
+    The CoG sits at ``position``; links are drawn from the rotor hubs (each at its link's
+    midpoint, the Hydrus layout), chained back from the racket joint. Drawing only.
+    """
+    position = np.asarray(position, dtype=float)
+    R = np.asarray(attitude, dtype=float)
+    cog = geometry.cog_at(racket_angle)
+
+    def world(points_base):
+        return (np.asarray(points_base) - cog) @ R.T + position
+
+    hubs = geometry.hubs
+    ends = [geometry.joint_position]
+    for hub in hubs[::-1]:
+        ends.append(2.0 * hub - ends[-1])
+    chain = np.array(ends[::-1])
+    chain[:, 2] = hubs[:, 2].mean()
+    circle = np.linspace(0.0, 2.0 * np.pi, 33)
+    disks = [world(hub + geometry.propeller_radius * np.stack([np.cos(circle), np.sin(circle),
+                                                               np.zeros_like(circle)], -1))
+             for hub in hubs]
+    tip = geometry.tip_at(racket_angle)
+    direction = (tip - geometry.joint_position) / geometry.racket_length
+    head_center = tip - geometry.head_radius * direction
+    head = head_center + geometry.head_radius * (np.cos(circle)[:, None] * direction
+                                                 + np.sin(circle)[:, None] * np.array([0, 0, 1.0]))
+    handle = np.array([geometry.joint_position, head_center - geometry.head_radius * direction])
+    return {"links": world(chain), "propellers": disks, "racket_handle": world(handle),
+            "racket_head": world(head), "sweet_spot": world(geometry.spot_at(racket_angle)[None])[0]}

@@ -147,7 +147,7 @@ class PlannerLimits:
     acceleration_z: tuple[float, float] = (-3.0, 4.0)    # z (lower, upper)
     floor_height: float = 0.0
     floor_margin: float = 0.10   # m kept free between the lowest robot point and the floor
-    body_depth: float = 0.10     # m the robot reaches below its rotor plane (legs, batteries)
+    body_depth: float = 0.18     # m the robot reaches below its link plane (Hydrus legs: 0.17 m)
     whole_body_thrust_margin: float = 0.0  # N, passed to model.check_whole_body
 
     def __post_init__(self) -> None:
@@ -226,11 +226,11 @@ class SamplingSettings:
     velocity_cone: float = math.radians(30.0)
     hit_speed: tuple[float, float] = (0.2, 2.0)
     hit_acceleration_max: float = 2.0
-    average_speed: tuple[float, float] = (0.3, 1.5)
+    average_speed: tuple[float, float] = (0.4, 1.5)
     path_stretch: float = 1.2
-    duration: tuple[float, float] = (0.8, 5.0)
+    duration: tuple[float, float] = (0.8, 4.0)
     verify_best: int = 5
-    check_dt: float = 0.01
+    check_dt: float = 0.02
     threads: int | None = None
 
     def __post_init__(self) -> None:

@@ -52,17 +52,43 @@ def sample_ball(rng: np.random.Generator, radius: float, count: int) -> np.ndarr
 
 
 def sample_hit_states(rng: np.random.Generator, settings, direction, count: int):
-    """End velocity (count, 3), end acceleration (count, 3) and average speed (count,)."""
-    speeds = rng.uniform(settings.hit_speed[0], settings.hit_speed[1], count)
-    velocity = sample_cone(rng, direction, settings.velocity_cone, count) * speeds[:, None]
-    acceleration = sample_ball(rng, settings.hit_acceleration_max, count)
-    average_speed = rng.uniform(settings.average_speed[0], settings.average_speed[1], count)
+    """End velocity (count, 3), end acceleration (count, 3) and average speed (count,).
+
+    One draw of 7 uniforms per candidate (one generator call: the cost at 10⁶ candidates is the
+    arithmetic, not the calls), transformed exactly as ``sample_cone`` (velocity direction),
+    uniform speed, uniform-in-ball acceleration (direction uniform on the sphere: cos θ uniform in
+    [−1, 1]; radius R·u^(1/3)), and uniform average speed.
+    """
+    u = rng.random((7, count))
+    axis, e1, e2 = orthonormal_basis(direction)
+    lo, hi = settings.hit_speed
+    speed = lo + (hi - lo) * u[0]
+    cos_cone = 1.0 - (1.0 - np.cos(settings.velocity_cone)) * u[1]
+    sin_cone = np.sqrt(np.maximum(0.0, 1.0 - cos_cone * cos_cone))
+    phi = (2.0 * np.pi) * u[2]
+    a = speed * cos_cone
+    b = speed * sin_cone * np.cos(phi)
+    c = speed * sin_cone * np.sin(phi)
+    velocity = np.empty((count, 3))
+    for k in range(3):
+        velocity[:, k] = a * axis[k] + b * e1[k] + c * e2[k]
+    cos_t = 2.0 * u[3] - 1.0
+    radius = settings.hit_acceleration_max * np.cbrt(u[4])
+    rho = radius * np.sqrt(np.maximum(0.0, 1.0 - cos_t * cos_t))
+    psi = (2.0 * np.pi) * u[5]
+    acceleration = np.empty((count, 3))
+    acceleration[:, 0] = rho * np.cos(psi)
+    acceleration[:, 1] = rho * np.sin(psi)
+    acceleration[:, 2] = radius * cos_t
+    lo, hi = settings.average_speed
+    average_speed = lo + (hi - lo) * u[6]
     return velocity, acceleration, average_speed
 
 
 def durations(start_position, end_positions, average_speed, settings, duration_min: float):
     """Traverse time = stretched straight-line distance / average speed, clipped; (count,)."""
-    distance = np.linalg.norm(np.asarray(end_positions) - np.asarray(start_position), axis=1)
+    d = np.asarray(end_positions) - np.asarray(start_position)
+    distance = np.sqrt(np.einsum("ij,ij->i", d, d))
     lo = max(settings.duration[0], duration_min)
     hi = max(settings.duration[1], lo)
     return np.clip(settings.path_stretch * distance / average_speed, lo, hi)

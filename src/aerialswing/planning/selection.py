@@ -33,7 +33,7 @@ from collections import Counter
 
 import numpy as np
 
-from .flatness import attitude_from_acceleration, body_rate_from_jerk
+from .flatness import attitude_from_acceleration, body_rate_from_jerk, rotate_by_attitude
 from .hit_geometry import RobotGeometry
 from .plan import Polynomial, SwingPlan
 from .problem import (GRAVITY, TENNIS_BALL_RADIUS, Obstacles, PlannerLimits, SamplingSettings,
@@ -114,7 +114,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                normal_tolerance=math.radians(10.0), ball_radius=TENNIS_BALL_RADIUS,
                ball_clearance=0.02, recovery_position=None, obstacles=None, limits=None,
                sampling=None, candidates=None, seed=None, threads=None,
-               swing_torque_fraction=0.5) -> SwingPlan:
+               swing_torque_fraction=0.5, diagnostics=None) -> SwingPlan:
     """Plan a tennis swing that hits the (fixed) ball at ``ball_position``.
 
     Parameters (SI units, world frame, z up)
@@ -135,6 +135,8 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     limits : ``PlannerLimits``; sampling : ``SamplingSettings``; ``candidates``, ``seed`` and
         ``threads`` override the matching sampling fields.
     swing_torque_fraction : share of the rotors' yaw-torque authority given to the racket swing.
+    diagnostics : optional dict; if given, the planner stores its working arrays there
+        (``batch``, ``status``, ``normal_ok``, ``feasible``, ``verified``) for plots and studies.
 
     Returns a ``SwingPlan``; ``status`` is "ok" or the name of the check that rejected most
     candidates. Invalid input raises ``ValueError`` naming the argument.
@@ -248,9 +250,9 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     rng = np.random.default_rng(sampling.seed)
     n = sampling.candidates
     hit_velocity, hit_acceleration, average_speed = sample_hit_states(rng, sampling, direction, n)
-    attitude = attitude_from_acceleration(hit_acceleration, pose.yaw, gravity)       # (N, 3, 3)
-    hit_position = ball - attitude @ pose.offset
-    face_normal = attitude @ pose.normal
+    offset_world, face_normal = rotate_by_attitude(hit_acceleration, pose.yaw,
+                                                   [pose.offset, pose.normal], gravity)
+    hit_position = ball - offset_world
     normal_ok = face_normal @ direction >= math.cos(tolerance)
     racket_limits = JointLimits(pose.admissible, geometry.racket_velocity_max, budget["acceleration"])
     duration_min = float(backswing_duration(pose.hit_angle - q0_racket, racket_limits)) * 1.05 + 1e-3
@@ -264,6 +266,8 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     status = np.asarray(status)
     feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
     rejections = _count(status, normal_ok, prim.Status)
+    if diagnostics is not None:
+        diagnostics.update(batch=batch, status=status, normal_ok=normal_ok, feasible=feasible)
     details["limits"] = repr(approach_limits)
 
     # 4. selection: cheapest first, whole-body verified ---------------------------------------------
@@ -276,6 +280,8 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     else:
         best = index
     whole_body = Counter()
+    if diagnostics is not None:
+        diagnostics["verified"] = best
     for scale in SWING_SLOWDOWNS:
         limits_j = JointLimits(pose.admissible, geometry.racket_velocity_max,
                                budget["acceleration"] * scale)
@@ -302,12 +308,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
 
 
 def _check(batch, limits, threads):
-    if threads is None:
-        return batch.check(limits)
-    try:
-        return batch.check(limits, threads=threads)
-    except TypeError:
-        return batch.check(limits)
+    return batch.check(limits, threads=threads)
 
 
 def _count(status, normal_ok, Status) -> dict:
@@ -349,8 +350,9 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     else:
         target = recovery_point
     gravity = tuple(context["gravity"])
-    rec = prim.solve(pf, vf, af, choices, target, np.zeros(3), np.zeros(3), gravity=gravity)
-    rec_status, _ = rec.check(recovery_limits)
+    rec = prim.solve(pf, vf, af, choices, target, np.zeros(3), np.zeros(3), gravity=gravity,
+                     threads=1)
+    rec_status, _ = rec.check(recovery_limits, threads=1)
     ok = np.flatnonzero(np.asarray(rec_status) == int(prim.Status.FEASIBLE))
     if len(ok) == 0:
         return {"feasible": False, "reason": "recovery_" + prim.Status(int(np.asarray(rec_status)[0])).name.lower()}
