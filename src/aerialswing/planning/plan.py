@@ -76,8 +76,7 @@ class Polynomial:
     def evaluate(self, t):
         """Position, velocity, acceleration, jerk, snap at local times t (K,) → each (K, 3).
 
-        Times are clipped to [0, duration]; beyond the end the state is extrapolated as a hover
-        only if the end is at rest (which every recovery is)."""
+        Times are clipped to [0, duration] (``SwingPlan.sample`` zeroes the derivatives in hover)."""
         t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)[:, None]
         p0, v0, a0 = (np.asarray(x) for x in (self.p0, self.v0, self.a0))
         al, be, ga = (np.asarray(x) for x in (self.alpha, self.beta, self.gamma))
@@ -114,6 +113,7 @@ class SwingPlan:
     seed: int
     feedforward_time: list               # (K,) s
     feedforward_rotor_thrusts: list      # (K, n_rotors) N
+    hover_rotor_thrusts: list = field(default_factory=list)  # (n_rotors,) after the end
     gravity: list = field(default_factory=lambda: list(GRAVITY))
     message: str = ""                    # human-readable detail (why infeasible, what was relaxed)
     details: dict = field(default_factory=dict)   # diagnostics: swing numbers, clearances, …
@@ -141,12 +141,17 @@ class SwingPlan:
             qr, qrd, qrdd = self.racket.evaluate(np.array([t]))
             q[self.racket_joint], q_dot[self.racket_joint], q_ddot[self.racket_joint] = (
                 qr[0], qrd[0], qrdd[0])
+        hovering = phase == "hover"
+        if hovering:  # holding still: the end's jerk and snap are not part of the hover
+            vel, acc, jerk, snap = (np.zeros((1, 3)) for _ in range(4))
         acc0, jerk0 = acc[0], jerk[0]
         attitude = attitude_from_acceleration(acc0, self.yaw, self.gravity)
         body_rate = body_rate_from_jerk(acc0, jerk0, self.yaw, self.gravity)
         times = np.asarray(self.feedforward_time, dtype=float)
         table = np.asarray(self.feedforward_rotor_thrusts, dtype=float)
-        if len(times) == 1:
+        if hovering and len(self.hover_rotor_thrusts):
+            thrusts = np.array(self.hover_rotor_thrusts, dtype=float)
+        elif len(times) == 1:
             thrusts = table[0].copy()
         else:
             thrusts = np.array([np.interp(t, times, table[:, k]) for k in range(table.shape[1])])
@@ -165,6 +170,9 @@ class SwingPlan:
                 values = poly.evaluate(times[mask] - offset)
                 for key, value in zip(out, values):
                     out[key][mask] = value
+        hover = (times >= self.duration) if self.feasible else np.ones(len(times), dtype=bool)
+        for key in ("cog_velocity", "cog_acceleration", "cog_jerk", "cog_snap"):
+            out[key][hover] = 0.0
         q = np.tile(np.array(self.joint_angles, dtype=float), (len(times), 1))
         q_dot = np.zeros_like(q)
         q_ddot = np.zeros_like(q)

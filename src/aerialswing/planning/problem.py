@@ -234,13 +234,14 @@ class SamplingSettings:
     threads: int | None = None
 
     def __post_init__(self) -> None:
-        try:
-            candidates = int(self.candidates)
-        except (TypeError, ValueError) as error:
-            raise ValueError(f"candidates: must be an integer, got {self.candidates!r}") from error
-        if candidates != self.candidates or candidates < 1:
+        if isinstance(self.candidates, bool) or not isinstance(self.candidates, (int, np.integer)):
+            raise ValueError(f"candidates: must be an integer >= 1, got {self.candidates!r}")
+        candidates = int(self.candidates)
+        if candidates < 1:
             raise ValueError(f"candidates: must be an integer >= 1, got {self.candidates!r}")
         self.candidates = candidates
+        if isinstance(self.seed, bool) or not isinstance(self.seed, (int, np.integer)):
+            raise ValueError(f"seed: must be an integer, got {self.seed!r}")
         self.seed = int(self.seed)
         cone = float(self.velocity_cone)
         if not (0.0 <= cone <= math.pi):
@@ -254,12 +255,14 @@ class SamplingSettings:
         self.average_speed = interval("average_speed", self.average_speed, strictly_positive=True)
         self.path_stretch = positive("path_stretch", self.path_stretch)
         self.duration = interval("duration", self.duration, strictly_positive=True)
-        verify = int(self.verify_best)
-        if verify < 1:
+        verify = self.verify_best
+        if isinstance(verify, bool) or not isinstance(verify, (int, np.integer)) or verify < 1:
             raise ValueError(f"verify_best: must be >= 1, got {self.verify_best!r}")
-        self.verify_best = verify
+        self.verify_best = int(verify)
         self.check_dt = positive("check_dt", self.check_dt)
         if self.threads is not None:
+            if isinstance(self.threads, bool) or not isinstance(self.threads, (int, np.integer)):
+                raise ValueError(f"threads: must be an integer >= 1 or None, got {self.threads!r}")
             threads = int(self.threads)
             if threads < 1:
                 raise ValueError(f"threads: must be >= 1 or None, got {self.threads!r}")

@@ -374,8 +374,15 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
         qs[:, r], qd[:, r], qdd[:, r] = swing.trajectory.evaluate(times)
         check = model.check_whole_body(times, *states, pose.yaw, qs, qd, qdd,
                                        thrust_margin=limits.whole_body_thrust_margin)
+        hover = np.asarray(model.hover_thrusts(qs[-1]), dtype=float)
+        rotor = model.params["rotor"]
+        hover_ok = bool(np.all(np.isfinite(hover)) and hover.min() >= rotor["thrust_min"]
+                        and hover.max() <= rotor["thrust_max"])
+        if check.feasible and not hover_ok:
+            reason = "hover_thrust"
+            continue
         if check.feasible:
-            return {"feasible": True, "reason": "ok", "swing": swing, "approach": approach,
+            return {"hover_thrusts": hover, "feasible": True, "reason": "ok", "swing": swing, "approach": approach,
                     "recovery": recovery, "times": times,
                     "rotor_thrusts": np.asarray(check.inverse_dynamics.rotor_thrusts),
                     "hit_state": (pf, vf, af)}
@@ -424,7 +431,7 @@ def _assemble(context, batch, i, pose, outcome, rejections, feasible_count) -> S
         planning_time=time.perf_counter() - context["clock"], seed=context["sampling"].seed,
         feedforward_time=outcome["times"].tolist(),
         feedforward_rotor_thrusts=outcome["rotor_thrusts"].tolist(),
-        gravity=context["gravity"].tolist(), message="", details=details)
+        hover_rotor_thrusts=outcome["hover_thrusts"].tolist(), gravity=context["gravity"].tolist(), message="", details=details)
 
 
 def _infeasible(context, yaw, status, rejections, message, feasible_count=0) -> SwingPlan:
@@ -441,5 +448,5 @@ def _infeasible(context, yaw, status, rejections, message, feasible_count=0) -> 
         candidates=context["sampling"].candidates, feasible_candidates=feasible_count, selected=-1,
         cost=math.inf, planning_time=time.perf_counter() - context["clock"],
         seed=context["sampling"].seed, feedforward_time=[0.0],
-        feedforward_rotor_thrusts=[hover.tolist()], gravity=context["gravity"].tolist(),
+        feedforward_rotor_thrusts=[hover.tolist()], hover_rotor_thrusts=hover.tolist(), gravity=context["gravity"].tolist(),
         message=message, details=context.get("details", {}))

@@ -1,0 +1,257 @@
+"""The planner end to end, checked against the robot model and first principles."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings, strategies as st
+
+from aerialswing import primitives as prim
+from aerialswing.planning import (Obstacles, PlannerLimits, SamplingSettings, SwingPlan,
+                                  plan_swing)
+from aerialswing.robot import load_hydrus
+
+START = np.array([0.0, 0.0, 1.5])
+BALL = np.array([1.5, 0.5, 1.4])
+TOL = math.radians(10)
+
+
+@pytest.fixture(scope="module")
+def model():
+    return load_hydrus()
+
+
+@pytest.fixture(scope="module")
+def planned(model):
+    diagnostics = {}
+    plan = plan_swing(model, START, BALL, start_yaw=None, candidates=3000, seed=3,
+                      normal_tolerance=TOL, diagnostics=diagnostics, threads=1)
+    assert plan.status == "ok", plan.message
+    return plan, diagnostics
+
+
+def base_pose(model, plan, t):
+    s = plan.sample(t)
+    R = s.attitude
+    return s.cog_position - R @ model.cog(s.q), R, s
+
+
+def test_sweet_spot_meets_the_ball_at_the_hit_with_the_face_along_the_direction(model, planned):
+    plan, _ = planned
+    direction = np.array(plan.hit_direction)
+    p_base, R, s = base_pose(model, plan, plan.hit_time)
+    # base velocity and angular velocity by backward differences of the sampled base pose (the
+    # jerk, hence the body rate, jumps at the hit: the approach's side is the one that hits)
+    h = 1e-5
+    p_1, R_1, _ = base_pose(model, plan, plan.hit_time - h)
+    p_2, R_2, _ = base_pose(model, plan, plan.hit_time - 2 * h)
+    v_base = (3 * p_base - 4 * p_1 + p_2) / (2 * h)
+    W = (3 * R - 4 * R_1 + R_2) @ R.T / (2 * h)
+    w_world = np.array([W[2, 1], W[0, 2], W[1, 0]])
+    position, velocity, normal = model.sweet_spot((p_base, R), s.q, base_velocity=(v_base, w_world),
+                                                  q_dot=s.q_dot)
+    assert np.linalg.norm(position - BALL) < 1e-6
+    assert normal @ direction >= math.cos(TOL) - 1e-12
+    # the face moves into the ball, and the plan's prediction agrees with the model
+    assert velocity @ direction > 0.5
+    assert np.allclose(plan.sweet_spot_at_hit[0], position, atol=1e-6)
+    assert np.allclose(plan.sweet_spot_at_hit[1], velocity, atol=1e-4)
+    assert np.allclose(plan.sweet_spot_at_hit[2], normal, atol=1e-9)
+    # the racket is at full swing speed at the hit, not decelerating
+    assert abs(s.q_dot[plan.racket_joint]) > 1.0 and abs(s.q_ddot[plan.racket_joint]) < 1e-9
+
+
+def test_attitude_matches_the_model_inverse_dynamics(model, planned):
+    plan, _ = planned
+    times = np.linspace(0, plan.duration, 37)
+    samples = [plan.sample(t) for t in times]
+    stack = lambda name: np.array([getattr(s, name) for s in samples])
+    result = model.inverse_dynamics(stack("cog_position"), stack("cog_velocity"),
+                                    stack("cog_acceleration"), stack("cog_jerk"), stack("cog_snap"),
+                                    plan.yaw, stack("q"), stack("q_dot"), stack("q_ddot"))
+    assert np.allclose(result.attitude, stack("attitude"), atol=1e-9)
+    assert np.allclose(result.body_rate, stack("body_rate"), atol=1e-7)
+    # feed-forward thrusts: the model's, interpolated on a grid fine enough for ~0.05 N
+    assert np.abs(result.rotor_thrusts - stack("rotor_thrusts")).max() < 0.05
+
+
+def test_trajectory_is_continuous_and_ends_in_hover(model, planned):
+    plan, _ = planned
+    eps = 1e-9
+    a, b = plan.sample(plan.hit_time - eps), plan.sample(plan.hit_time + eps)
+    for name in ("cog_position", "cog_velocity", "cog_acceleration"):
+        assert np.allclose(getattr(a, name), getattr(b, name), atol=1e-6), name
+    assert a.phase == "approach" and b.phase == "recovery"
+    start = plan.sample(0.0)
+    assert np.allclose(start.cog_position, START) and np.allclose(start.cog_velocity, 0)
+    end = plan.sample(plan.duration + 5.0)
+    assert end.phase == "hover"
+    assert np.allclose(end.cog_velocity, 0, atol=1e-9) and np.allclose(end.cog_acceleration, 0, atol=1e-9)
+    assert np.allclose(end.q_dot, 0) and end.cog_position[2] == pytest.approx(START[2])
+    assert np.allclose(end.rotor_thrusts, model.hover_thrusts(end.q), atol=1e-6)
+
+
+def test_rotor_thrusts_and_joints_within_limits_dense(model, planned):
+    plan, _ = planned
+    times = np.linspace(0, plan.duration, 2001)
+    many = plan.sample_many(times)
+    result = model.inverse_dynamics(many["cog_position"], many["cog_velocity"],
+                                    many["cog_acceleration"], many["cog_jerk"], many["cog_snap"],
+                                    plan.yaw, many["q"], many["q_dot"], many["q_ddot"])
+    rotor = model.params["rotor"]
+    assert result.rotor_thrusts.min() >= rotor["thrust_min"] - 1e-9
+    assert result.rotor_thrusts.max() <= rotor["thrust_max"] + 1e-9
+    joint = model.params["joints"]["racket_joint"]
+    r = plan.racket_joint
+    assert np.abs(many["q_dot"][:, r]).max() <= joint["velocity_max"] + 1e-9
+    assert np.abs(result.joint_torques[:, r]).max() <= joint["torque_max"]
+
+
+def test_whole_robot_clears_floor_and_ball_dense(model, planned):
+    """Every rotor disk and the racket stay above the floor; the rotor disks and links keep off
+    the ball (the racket may touch it at the hit)."""
+    plan, _ = planned
+    prop = 0.2025
+    for t in np.linspace(0, plan.duration, 600):
+        p_base, R, s = base_pose(model, plan, t)
+        cog = model.cog(s.q)
+        hubs = (model.rotor_positions(s.q)) @ R.T + s.cog_position
+        # lowest point of a horizontal disk of radius prop tilted by R, legs 0.17 m below
+        tilt_drop = prop * math.sqrt(max(0.0, 1 - R[2, 2] ** 2))
+        assert hubs[:, 2].min() - tilt_drop - 0.17 > 0.0
+        spot, _, _ = model.sweet_spot((p_base, R), s.q)
+        assert spot[2] - 0.135 > 0.0
+        if t < plan.hit_time:
+            distance = np.linalg.norm(hubs - BALL, axis=1)
+            assert distance.min() > prop + 0.0335, t
+            assert np.linalg.norm(s.cog_position - BALL) > 0.0335
+        del cog
+
+
+def test_selected_is_the_cheapest_feasible_by_brute_force(model, planned):
+    plan, diagnostics = planned
+    batch, status, normal_ok = diagnostics["batch"], diagnostics["status"], diagnostics["normal_ok"]
+    cost = np.asarray(batch.cost)
+    assert plan.cost == pytest.approx(cost[plan.selected])
+    ok = (status == int(prim.Status.FEASIBLE)) & normal_ok
+    assert ok[plan.selected]
+    cheaper = np.flatnonzero(cost < cost[plan.selected])
+    # every cheaper candidate is rejected for a reason we can see ourselves
+    direction = np.array(plan.hit_direction)
+    lo_v, hi_v = PlannerLimits().velocity_box()
+    lo_a, hi_a = PlannerLimits().acceleration_box()
+    floor = plan.details["floor_clearance"]
+    ball_r = plan.details["ball_sphere_radius"]
+    thrust_lo, thrust_hi = plan.details["thrust_box"]
+    verified_and_failed = 0
+    for i in cheaper:
+        if ok[i]:
+            verified_and_failed += 1   # passed the batch; the whole-body check must have failed
+            continue
+        T = batch.duration[i]
+        t = np.linspace(0, T, 4001)
+        s = batch[int(i)].sample(t)
+        p, v, a, j = (np.asarray(x) for x in s)
+        f = np.linalg.norm(a - np.array([0, 0, -9.81]), axis=1)
+        n = (a - np.array([0, 0, -9.81])) / f[:, None]
+        rate = np.linalg.norm(np.cross(n, j), axis=1) / f
+        end_normal_bad = not normal_ok[i]
+        violated = (end_normal_bad or (v < lo_v).any() or (v > hi_v).any() or (a < lo_a).any()
+                    or (a > hi_a).any() or (p[:, 2] <= floor).any()
+                    or (np.linalg.norm(p - BALL, axis=1) < ball_r).any()
+                    or (f < thrust_lo).any() or (f > thrust_hi).any()
+                    or (rate > PlannerLimits().body_rate_max).any())
+        if not violated:
+            # the certified check may find a violation between our samples only barely
+            assert status[i] != int(prim.Status.FEASIBLE)
+            continue
+        assert violated
+    assert verified_and_failed == sum(plan.details["whole_body_rejections"].values())
+    # the normal check, independently: rotate the model's face normal with the end attitude
+    for i in cheaper[~normal_ok[cheaper]][:20]:
+        s = batch[int(i)].sample(batch.duration[i])
+        R = model.inverse_dynamics(np.asarray(s.position)[None], np.asarray(s.velocity)[None],
+                                   np.asarray(s.acceleration)[None], np.asarray(s.jerk)[None],
+                                   np.zeros((1, 3)), plan.yaw,
+                                   np.array([[*plan.joint_angles[:3], plan.details["hit_angle"]]]),
+                                   np.zeros((1, 4)), np.zeros((1, 4))).attitude[0]
+        p_base = np.asarray(s.position) - R @ model.cog(np.array([*plan.joint_angles[:3],
+                                                                  plan.details["hit_angle"]]))
+        spot, _, normal = model.sweet_spot((p_base, R), np.array([*plan.joint_angles[:3],
+                                                                  plan.details["hit_angle"]]))
+        assert np.linalg.norm(spot - BALL) < 1e-6       # every candidate ends with the spot on the ball
+        assert normal @ direction < math.cos(TOL)
+
+
+def test_json_round_trip_is_exact(planned):
+    plan, _ = planned
+    text = plan.to_json()
+    again = SwingPlan.from_json(text)
+    assert again.to_json() == text
+    for t in (0.0, 0.3, plan.hit_time, plan.duration * 0.8, plan.duration + 1):
+        a, b = plan.sample(t), again.sample(t)
+        for x, y in zip(a, b):
+            if isinstance(x, np.ndarray):
+                assert np.array_equal(x, y)
+            else:
+                assert x == y
+
+
+def test_infeasible_ball_too_low_reports_floor_with_counts(model):
+    plan = plan_swing(model, START, [1.5, 0.5, 0.3], start_yaw=None, candidates=2000, threads=1)
+    assert plan.status == "halfspace" and not plan.feasible
+    assert sum(plan.rejections.values()) == 2000
+    assert plan.rejections["halfspace"] == max(plan.rejections.values())
+    s = plan.sample(1.0)
+    assert s.phase == "hover" and np.allclose(s.cog_position, START) and np.allclose(s.cog_velocity, 0)
+    assert SwingPlan.from_json(plan.to_json()).status == "halfspace"
+
+
+def test_infeasible_thrust_limits_name_the_thrust(model):
+    limits = PlannerLimits(thrust=(9.0, 9.5))  # hover needs 9.81 m/s²: every candidate too high
+    plan = plan_swing(model, START, BALL, start_yaw=None, candidates=1000, limits=limits, threads=1)
+    assert not plan.feasible
+    assert plan.status == "thrust_high"
+    assert plan.rejections[plan.status] == max(plan.rejections.values())
+
+
+def test_user_obstacle_blocks_the_way(model):
+    # a wall between start and ball, covering everything: nothing gets through
+    wall = Obstacles(boxes=[((0.6, -5.0, -1.0), (0.7, 5.0, 5.0))])
+    plan = plan_swing(model, START, BALL, start_yaw=None, candidates=1000, obstacles=wall, threads=1)
+    assert plan.status == "box"
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    (dict(ball_position=[1, 2, float("nan")]), "ball_position"),
+    (dict(start_position=[1, 2]), "start_position"),
+    (dict(candidates=0), "candidates"),
+    (dict(joint_angles=[0.0, 0.0]), "joint_angles"),
+    (dict(normal_tolerance=-0.1), "normal_tolerance"),
+    (dict(limits="tight"), "limits"),
+    (dict(hit_direction=[0, 0, 0]), "hit_direction"),
+    (dict(start_velocity=[0, 0, float("inf")]), "start_velocity"),
+    (dict(sampling=SamplingSettings(), seed="x"), "seed"),
+])
+def test_bad_input_raises_value_error_naming_the_argument(model, kwargs, name):
+    args = dict(start_position=START, ball_position=BALL)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=name):
+        plan_swing(model, args.pop("start_position"), args.pop("ball_position"), **args)
+
+
+@settings(max_examples=6, deadline=None, derandomize=True)
+@given(x=st.floats(-2.0, 2.0), y=st.floats(-2.0, 2.0), z=st.floats(0.2, 2.5),
+       yaw=st.one_of(st.none(), st.floats(-3.0, 3.0)))
+def test_property_any_ball_gives_a_hit_or_a_status(model, x, y, z, yaw):
+    ball = np.array([x, y, z])
+    if np.hypot(x, y) < 0.05:
+        return
+    plan = plan_swing(model, START, ball, start_yaw=yaw, candidates=600, seed=1, threads=1)
+    if plan.feasible:
+        p_base, R, s = base_pose(model, plan, plan.hit_time)
+        spot, _, normal = model.sweet_spot((p_base, R), s.q)
+        assert np.linalg.norm(spot - ball) < 1e-6
+        assert normal @ np.array(plan.hit_direction) >= math.cos(TOL) - 1e-12
+    else:
+        assert plan.status and plan.rejections and plan.status in plan.rejections
