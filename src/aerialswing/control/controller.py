@@ -39,6 +39,7 @@ from aerialswing.control.allocation import allocate
 from aerialswing.control.state import ActuatorCommand, StateEstimate
 
 GRAVITY = 9.81
+_GRAVITY_UP = np.array([0.0, 0.0, GRAVITY])
 
 
 def _vee(m: np.ndarray) -> np.ndarray:
@@ -63,16 +64,20 @@ def yaw_of(rotation: np.ndarray) -> float:
 
 
 def desired_rotation(thrust_axis: np.ndarray, yaw: float) -> np.ndarray:
-    z = thrust_axis / _norm(thrust_axis)
-    x_c = np.array([np.cos(yaw), np.sin(yaw), 0.0])
-    y = _cross(z, x_c)
-    ny = _norm(y)
+    """Rotation with body z along ``thrust_axis`` and the heading (body x projected) at ``yaw``."""
+    zx, zy, zz = (float(v) for v in thrust_axis)
+    n = math.sqrt(zx * zx + zy * zy + zz * zz)
+    zx, zy, zz = zx / n, zy / n, zz / n
+    cx, cy = math.cos(yaw), math.sin(yaw)
+    # y = z x x_c, x_c = (cx, cy, 0)
+    yx, yy, yz = -zz * cy, zz * cx, zx * cy - zy * cx
+    ny = math.sqrt(yx * yx + yy * yy + yz * yz)
     if ny < 1e-6:  # thrust axis horizontal along the heading: degenerate, keep something valid
-        y = np.array([-np.sin(yaw), np.cos(yaw), 0.0])
+        yx, yy, yz = -cy, cx, 0.0
     else:
-        y = y / ny
-    x = _cross(y, z)
-    return np.column_stack([x, y, z])
+        yx, yy, yz = yx / ny, yy / ny, yz / ny
+    xx, xy, xz = yy * zz - yz * zy, yz * zx - yx * zz, yx * zy - yy * zx
+    return np.array([[xx, yx, zx], [xy, yy, zy], [xz, yz, zz]])
 
 
 @dataclass
@@ -106,7 +111,7 @@ class Controller:
     def __init__(self, model, reference, servo: ServoModel, *, gains: ControllerGains | None = None,
                  rate_hz: float = 500.0, thrust_range: tuple[float, float] | None = None,
                  motor_time_constant: float = 0.0, use_feedforward: bool = True,
-                 model_update_tolerance: float = 2e-3):
+                 model_update_tolerance: float = 0.03):
         self.model = model
         self.reference = reference
         self.servo = servo
@@ -115,13 +120,17 @@ class Controller:
         self.dt = 1.0 / self.rate_hz
         self.mass = float(model.mass)
         if thrust_range is None:
-            thrust_range = model.params.thrust_range if hasattr(model.params, "thrust_range") else (1.0, 20.0)
+            params = getattr(model, "params", {})
+            rotor = params.get("rotor", {}) if isinstance(params, dict) else {}
+            thrust_range = (rotor.get("thrust_min", 1.0), rotor.get("thrust_max", 20.0))
         self.thrust_min, self.thrust_max = float(thrust_range[0]), float(thrust_range[1])
         self.motor_time_constant = float(motor_time_constant)
         self.use_feedforward = use_feedforward
         self.n_joints = int(model.n_joints)
         self.model_update_tolerance = float(model_update_tolerance)
         self._cache = None
+        self._integral_limit = self.gains.integral_max / np.maximum(self.gains.position_i, 1e-9)
+        self._cos_tilt_max = math.cos(self.gains.tilt_max)
         self._integral = np.zeros(3)
         self._q_shaped: np.ndarray | None = None
         self._joint_inertia = self._joint_inertias()
@@ -142,10 +151,12 @@ class Controller:
 
     # -- estimate helpers ------------------------------------------------------------------
     def _quantities(self, q: np.ndarray):
-        """cog(q), dcog/dq, inertia_cog(q), allocation(q), recomputed when q moved by more than
-        ``model_update_tolerance`` (rad) since the last evaluation."""
+        """cog(q), dcog/dq, inertia_cog(q), allocation(q) and its inverse, recomputed when q moved
+        by more than ``model_update_tolerance`` (rad, default 0.03) since the last evaluation; the
+        CoG is corrected to first order in between (``c + dc/dq (q - q_eval)``), so its error is
+        O(0.03^2 * |d2c/dq2|) < 0.1 mm, and I(q), A(q) change by < 1 % over 0.03 rad."""
         c = self._cache
-        if c is not None and float(np.max(np.abs(q - c[0]))) <= self.model_update_tolerance:
+        if c is not None and float(np.abs(q - c[0]).max()) <= self.model_update_tolerance:
             return c[1:]
         model = self.model
         n = self.n_joints
@@ -169,6 +180,7 @@ class Controller:
         q = np.asarray(est.joint_positions, dtype=float)
         R = est.base_orientation
         c, J, _, _, _ = self._quantities(q)
+        c = c + J @ (q - self._cache[0])   # first-order update between model evaluations
         rc = R @ c
         omega_w = R @ est.base_angular_velocity
         p = est.base_position + rc
@@ -194,8 +206,8 @@ class Controller:
             e_p = e_p * (g.position_error_max / n_e)
         e_v = np.asarray(ref.cog_velocity) - v
         self._integral = self._integral + e_p * self.dt
-        i_lim = g.integral_max / np.maximum(g.position_i, 1e-9)
-        self._integral = np.clip(self._integral, -i_lim, i_lim)
+        i_lim = self._integral_limit
+        self._integral = np.minimum(np.maximum(self._integral, -i_lim), i_lim)
         a_fb = g.position_p * e_p + g.position_d * e_v + g.position_i * self._integral
         h = _norm(a_fb[:2])
         if h > g.acceleration_max:
@@ -203,16 +215,15 @@ class Controller:
         a_fb[2] = min(max(a_fb[2], -0.7 * GRAVITY), 1.2 * GRAVITY)
         a_ref = np.asarray(ref.cog_acceleration, dtype=float)
         a_cmd = a_ref + a_fb
-        F = self.mass * (a_cmd + np.array([0.0, 0.0, GRAVITY]))
+        F = self.mass * (a_cmd + _GRAVITY_UP)
         # limit the tilt that feedback can ask for beyond the reference's own tilt
-        z_ref = a_ref + np.array([0.0, 0.0, GRAVITY])
+        z_ref = a_ref + _GRAVITY_UP
         z_ref /= _norm(z_ref)
         z_des = F / _norm(F)
-        ang = np.arccos(np.clip(z_des @ z_ref, -1.0, 1.0))
-        if ang > g.tilt_max:
+        if float(z_des @ z_ref) < self._cos_tilt_max:
             axis = _cross(z_ref, z_des)
             axis /= max(_norm(axis), 1e-12)
-            c_, s_ = np.cos(g.tilt_max), np.sin(g.tilt_max)
+            c_, s_ = math.cos(g.tilt_max), math.sin(g.tilt_max)
             z_des = c_ * z_ref + s_ * _cross(axis, z_ref)
         R_des = desired_rotation(z_des, float(ref.yaw))
         z_b = R[:, 2]
@@ -229,8 +240,9 @@ class Controller:
             omega_des = np.array([-hw @ R_des[:, 1], hw @ R_des[:, 0], 0.0])
 
         # attitude loop about the CoG with I(q)
-        e_R = 0.5 * _vee(R_des.T @ R - R.T @ R_des)
-        e_w = omega - R.T @ R_des @ omega_des
+        E = R_des.T @ R
+        e_R = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
+        e_w = omega - E.T @ omega_des
         _, _, inertia, A, A_inv = self._quantities(q)
         alpha = -g.attitude_p * e_R - g.attitude_d * e_w
         ff = getattr(ref, "rotor_thrusts", None)
@@ -239,7 +251,7 @@ class Controller:
         else:
             tau_ff = _cross(omega, inertia @ omega)
         tau = tau_ff + inertia @ alpha
-        wrench = np.concatenate([[T], tau])
+        wrench = np.array([T, tau[0], tau[1], tau[2]])
         thrusts, saturated = allocate(A, wrench, self.thrust_min, self.thrust_max, A_inv)
 
         joint_targets = self._servo_targets(ref)
@@ -249,12 +261,12 @@ class Controller:
 
     def _servo_targets(self, ref) -> np.ndarray:
         s = self.servo
-        q_ref = np.clip(np.asarray(ref.q, dtype=float), s.angle_min, s.angle_max)
-        qd_ref = np.clip(np.asarray(ref.q_dot, dtype=float), -s.velocity_max, s.velocity_max)
+        q_ref = np.minimum(np.maximum(np.asarray(ref.q, dtype=float), s.angle_min), s.angle_max)
+        qd_ref = np.minimum(np.maximum(np.asarray(ref.q_dot, dtype=float), -s.velocity_max), s.velocity_max)
         qdd_ref = np.asarray(ref.q_ddot, dtype=float)
         if self._q_shaped is None:
             self._q_shaped = q_ref.copy()
         step = s.velocity_max * self.dt
-        self._q_shaped = self._q_shaped + np.clip(q_ref - self._q_shaped, -step, step)
+        self._q_shaped = self._q_shaped + np.minimum(np.maximum(q_ref - self._q_shaped, -step), step)
         lead = (s.damping * qd_ref + self._joint_inertia * qdd_ref) / s.stiffness
         return self._q_shaped + lead

@@ -9,7 +9,8 @@ Defaults are near a motion-capture rig with an IMU on the flight controller:
 * attitude from the fused IMU/mocap estimate: updates at ``imu_rate_hz`` (1 kHz, or the control
   rate if that is lower), an error rotation whose components are a first-order Gauss-Markov
   process with standard deviation ``attitude_noise_rad`` (0.5 deg) and correlation time
-  ``attitude_noise_correlation_s`` (0 gives white noise), latency ``imu_latency_s``;
+  ``attitude_noise_correlation_s`` (0.2 s: a fused estimate's error drifts slowly; 0 gives white
+  noise), latency ``imu_latency_s``;
 * body rates from the gyro: IMU updates, white noise ``gyro_noise_radps``;
 * joint angles/velocities from the servos' encoders: white noise ``joint_noise_rad`` /
   ``joint_velocity_noise_radps``.
@@ -20,6 +21,7 @@ latency) and returns a :class:`StateEstimate`.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import dataclass
 
@@ -35,7 +37,7 @@ class EstimatorConfig:
     position_rate_hz: float = 100.0
     position_latency_s: float = 0.005
     attitude_noise_rad: float = np.deg2rad(0.5)
-    attitude_noise_correlation_s: float = 0.05
+    attitude_noise_correlation_s: float = 0.2
     gyro_noise_radps: float = 0.005
     imu_rate_hz: float = 1000.0
     imu_latency_s: float = 0.001
@@ -47,12 +49,18 @@ class EstimatorConfig:
         return cls(0.0, 0.0, 1e9, 0.0, 0.0, 0.0, 0.0, 1e9, 0.0, 0.0, 0.0)
 
 
-def _exp_so3(w: np.ndarray) -> np.ndarray:
-    th = np.linalg.norm(w)
-    K = np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
-    if th < 1e-9:
-        return np.eye(3) + K
-    return np.eye(3) + np.sin(th) / th * K + (1 - np.cos(th)) / th**2 * (K @ K)
+def _exp_so3(w) -> np.ndarray:
+    """Rodrigues' formula, written out (small 3x3: faster than numpy calls)."""
+    x, y, z = float(w[0]), float(w[1]), float(w[2])
+    th2 = x * x + y * y + z * z
+    if th2 < 1e-18:
+        a, b = 1.0, 0.5
+    else:
+        th = math.sqrt(th2)
+        a, b = math.sin(th) / th, (1.0 - math.cos(th)) / th2
+    return np.array([[1 - b * (y * y + z * z), -a * z + b * x * y, a * y + b * x * z],
+                     [a * z + b * x * y, 1 - b * (x * x + z * z), -a * x + b * y * z],
+                     [-a * y + b * x * z, a * x + b * y * z, 1 - b * (x * x + y * y)]])
 
 
 class NoisyEstimator:
@@ -66,6 +74,19 @@ class NoisyEstimator:
         self._att = None
         self._gyro = None
         self._att_noise = np.zeros(3)
+        self._block = np.empty(0)
+        self._block_i = 0
+
+    def _normal(self, k: int) -> np.ndarray:
+        """``k`` standard normal numbers (drawn in blocks: one generator call per 8192 numbers)."""
+        if self._block_i + k > self._block.size:
+            self._block = self.rng.standard_normal(max(8192, k))
+            self._block_i = 0
+        self._block_i += k
+        return self._block[self._block_i - k:self._block_i]
+
+    def _normal3(self) -> np.ndarray:
+        return self._normal(3)
 
     def _delayed(self, t: float, latency: float) -> StateEstimate:
         target = t - latency
@@ -87,8 +108,8 @@ class NoisyEstimator:
         rng = self.rng
         if t - self._last_pos_update >= 1.0 / c.position_rate_hz - 1e-9 or self._pos_meas is None:
             d = self._delayed(t, c.position_latency_s)
-            pos = d.base_position + rng.normal(0.0, c.position_noise_m, 3) if c.position_noise_m else d.base_position.copy()
-            vel = d.base_linear_velocity + (rng.normal(0.0, c.velocity_noise_mps, 3) if c.velocity_noise_mps else 0.0)
+            pos = d.base_position + c.position_noise_m * self._normal3() if c.position_noise_m else d.base_position.copy()
+            vel = d.base_linear_velocity + (c.velocity_noise_mps * self._normal3() if c.velocity_noise_mps else 0.0)
             self._pos_meas = (d.time, pos, vel)
             self._last_pos_update = t
         if t - self._last_imu_update >= 1.0 / c.imu_rate_hz - 1e-9 or self._att is None:
@@ -96,17 +117,17 @@ class NoisyEstimator:
             dt = t - self._last_imu_update if np.isfinite(self._last_imu_update) else 0.0
             if c.attitude_noise_rad > 0:
                 if c.attitude_noise_correlation_s > 0 and dt > 0:
-                    a = np.exp(-dt / c.attitude_noise_correlation_s)
-                    self._att_noise = a * self._att_noise + np.sqrt(1 - a * a) * rng.normal(0.0, c.attitude_noise_rad, 3)
+                    a = math.exp(-dt / c.attitude_noise_correlation_s)
+                    self._att_noise = a * self._att_noise + math.sqrt(1 - a * a) * c.attitude_noise_rad * self._normal3()
                 else:
-                    self._att_noise = rng.normal(0.0, c.attitude_noise_rad, 3)
+                    self._att_noise = c.attitude_noise_rad * self._normal3()
                 self._att = d.base_orientation @ _exp_so3(self._att_noise)
             else:
                 self._att = d.base_orientation.copy()
-            self._gyro = d.base_angular_velocity + (rng.normal(0.0, c.gyro_noise_radps, 3) if c.gyro_noise_radps else 0.0)
+            self._gyro = d.base_angular_velocity + (c.gyro_noise_radps * self._normal3() if c.gyro_noise_radps else 0.0)
             self._last_imu_update = t
         t_m, pos, vel = self._pos_meas
         pos_pred = pos + vel * (t - t_m)
-        q = truth.joint_positions + (rng.normal(0.0, c.joint_noise_rad, truth.joint_positions.size) if c.joint_noise_rad else 0.0)
-        qd = truth.joint_velocities + (rng.normal(0.0, c.joint_velocity_noise_radps, truth.joint_velocities.size) if c.joint_velocity_noise_radps else 0.0)
+        q = truth.joint_positions + (c.joint_noise_rad * self._normal(truth.joint_positions.size) if c.joint_noise_rad else 0.0)
+        qd = truth.joint_velocities + (c.joint_velocity_noise_radps * self._normal(truth.joint_velocities.size) if c.joint_velocity_noise_radps else 0.0)
         return StateEstimate(t, pos_pred, self._att, vel, self._gyro, q, qd)

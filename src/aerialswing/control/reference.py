@@ -96,10 +96,13 @@ class QuinticReference:
         self._grid_t = np.arange(0.0, self.duration + 2 * grid_dt, grid_dt)
         kin = [self._kinematics(t) for t in self._grid_t]
         pos, vel, acc, jerk, snap, q, qd, qdd = (np.array(x) for x in zip(*kin))
-        idyn = model.inverse_dynamics(pos, vel, acc, jerk, snap, np.full(len(pos), self.yaw), q, qd, qdd)
-        self._thrusts = np.asarray(idyn.rotor_thrusts, dtype=float)
-        self._attitude = np.asarray(idyn.attitude, dtype=float)
-        self._body_rate = np.asarray(idyn.body_rate, dtype=float)
+        if hasattr(model, "inverse_dynamics"):
+            idyn = model.inverse_dynamics(pos, vel, acc, jerk, snap, np.full(len(pos), self.yaw), q, qd, qdd)
+            self._thrusts = np.asarray(idyn.rotor_thrusts, dtype=float)
+            self._attitude = np.asarray(idyn.attitude, dtype=float)
+            self._body_rate = np.asarray(idyn.body_rate, dtype=float)
+        else:  # a model without whole-body inverse dynamics: the controller uses its own feed-forward
+            self._thrusts = self._attitude = self._body_rate = None
 
     def _kinematics(self, t: float):
         s, d1, d2, d3, d4 = _quintic(t - self.t_start, self.move_duration)
@@ -111,12 +114,14 @@ class QuinticReference:
 
     def sample(self, t: float) -> ReferenceSample:
         pos, vel, acc, jerk, snap, q, qd, qdd = self._kinematics(t)
-        k = min(max(t / self._grid_dt, 0.0), len(self._grid_t) - 1.000001)
-        i = int(k)
-        w = k - i
-        thrusts = (1 - w) * self._thrusts[i] + w * self._thrusts[i + 1]
-        rate = (1 - w) * self._body_rate[i] + w * self._body_rate[i + 1]
-        att = self._attitude[i] if w < 0.5 else self._attitude[i + 1]
+        thrusts = rate = att = None
+        if self._thrusts is not None:
+            k = min(max(t / self._grid_dt, 0.0), len(self._grid_t) - 1.000001)
+            i = int(k)
+            w = k - i
+            thrusts = (1 - w) * self._thrusts[i] + w * self._thrusts[i + 1]
+            rate = (1 - w) * self._body_rate[i] + w * self._body_rate[i + 1]
+            att = self._attitude[i] if w < 0.5 else self._attitude[i + 1]
         moving = self.t_start < t < self.t_start + self.move_duration
         return ReferenceSample(pos, vel, acc, jerk, snap, self.yaw, q, qd, qdd, thrusts, att, rate,
                                "approach" if moving else "hover")

@@ -124,6 +124,7 @@ class SimConfig:
     ball_position: tuple | None = None
     start_cog_position: tuple = (0.0, 0.0, 1.5)
     start_yaw: float = 0.0
+    start_q: tuple | None = None       # joint angles of the hover keyframe (default: default_q)
 
 
 @dataclass
@@ -355,7 +356,8 @@ def build(model=None, config: SimConfig | None = None, *, description: RobotDesc
     base_body = m.body(desc.base_link).id
     # hover keyframe: CoG at the start point, default joints, hover thrusts
     data.qpos[:] = m.qpos0
-    data.qpos[qadr] = desc.default_q
+    q_start = desc.default_q if cfg.start_q is None else np.asarray(cfg.start_q, dtype=float)
+    data.qpos[qadr] = q_start
     data.qpos[3:7] = [np.cos(cfg.start_yaw / 2), 0, 0, np.sin(cfg.start_yaw / 2)]
     mujoco.mj_forward(m, data)
     com = data.subtree_com[base_body].copy()
@@ -366,7 +368,7 @@ def build(model=None, config: SimConfig | None = None, *, description: RobotDesc
     hover = np.linalg.lstsq(A, np.array([weight, 0.0, 0.0, 0.0]), rcond=None)[0]
     ctrl = np.zeros(m.nu)
     ctrl[rotor_act] = hover
-    ctrl[joint_act] = desc.default_q
+    ctrl[joint_act] = q_start
     act_state = np.zeros(m.na)
     for k, a in enumerate(rotor_act):
         if m.actuator_dyntype[a] != mujoco.mjtDyn.mjDYN_NONE:

@@ -163,6 +163,8 @@ class Simulation:
         m, d, s, cfg = self.m, self.d, self.sim, self.config
         mujoco.mj_resetDataKeyframe(m, d, m.key("hover").id)
         mujoco.mj_forward(m, d)
+        self.controller.reset()
+        self.estimator = NoisyEstimator(self.config.estimator, seed=self.config.seed)
         ref_end = float(getattr(self.reference, "duration", 0.0) or 0.0)
         total = cfg.duration if cfg.duration is not None else ref_end + cfg.settle_time
         n_steps = int(round(total / m.opt.timestep))
@@ -198,9 +200,9 @@ class Simulation:
             ticks += 1
             saturated_ticks += int(cmd.saturated)
             ref = self.controller.last_reference
-            R = d.xmat[s.base_body].reshape(3, 3)
-            tilt = math.degrees(math.acos(max(-1.0, min(1.0, R[2, 2]))))
-            yaw_err = abs(float(wrap(yaw_of(R) - float(ref.yaw))))
+            xm = d.xmat[s.base_body]
+            tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(xm[8])))))
+            yaw_err = abs((math.atan2(float(xm[3]), float(xm[0])) - float(ref.yaw) + math.pi) % (2 * math.pi) - math.pi)
             max_tilt = max(max_tilt, tilt)
             max_yaw_err = max(max_yaw_err, yaw_err)
             cog = d.subtree_com[s.base_body]
@@ -214,13 +216,13 @@ class Simulation:
                 if hmin < CRASH_HEIGHT:
                     crashed = True
                 cog, cogv = self.cog()
+                R = xm.reshape(3, 3)
                 log.time.append(d.time)
                 log.cog.append(cog)
                 log.cog_ref.append(np.asarray(ref.cog_position, dtype=float))
                 log.cog_velocity.append(cogv)
                 log.rpy.append(rpy_of(R))
-                att = getattr(ref, "attitude", None)
-                log.rpy_ref.append(rpy_of(np.asarray(att)) if att is not None else np.array([np.nan, np.nan, ref.yaw]))
+                log.rpy_ref.append(rpy_of(cmd.diagnostics["desired_rotation"]))
                 log.tilt.append(tilt)
                 log.yaw_error.append(math.degrees(yaw_err))
                 log.thrust_cmd.append(np.asarray(cmd.rotor_thrusts).copy())

@@ -1,0 +1,116 @@
+"""The main job end to end: plan a swing, fly it in MuJoCo, hit the ball, recover, measure.
+
+:func:`simulate_swing` is what ``aerialswing simulate`` / ``sweep`` / ``demo`` call.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from aerialswing.sim.build import BALL_RADIUS, SimConfig, build
+from aerialswing.sim.runner import RunConfig, SimResult, Simulation
+
+DEFAULT_START = (0.0, 0.0, 1.5)
+DEFAULT_BALL = (1.8, 0.6, 1.6)
+# the working envelope of issue 5 (sweep): horizontal distance from the start, height
+ENVELOPE_DISTANCE = (1.0, 3.0)
+ENVELOPE_HEIGHT = (0.8, 2.5)
+
+
+class ScenarioError(ValueError):
+    """Bad scenario input (ball in the floor, NaN, unreachable): the CLI prints it and exits 2."""
+
+
+@dataclass
+class SwingRun:
+    plan: object
+    result: SimResult | None
+    sim: object
+    metrics: dict
+
+
+def validate_ball(ball_position, start_position=DEFAULT_START) -> np.ndarray:
+    try:
+        ball = np.asarray(ball_position, dtype=float).reshape(3)
+    except (TypeError, ValueError):
+        raise ScenarioError(f"ball position must be 3 numbers, got {ball_position!r}") from None
+    if not np.all(np.isfinite(ball)):
+        raise ScenarioError(f"ball position must be finite, got {tuple(ball_position)}")
+    if ball[2] < BALL_RADIUS:
+        raise ScenarioError(f"ball position {tuple(ball)} is inside the floor (z must be >= the ball radius "
+                            f"{BALL_RADIUS} m)")
+    if ball[2] < 0.3:
+        raise ScenarioError(f"ball at z = {ball[2]:.3f} m is too close to the floor for the robot to reach "
+                            "without touching it (z >= 0.3 m)")
+    return ball
+
+
+def simulate_swing(ball_position, *, seed: int = 0, start_position=DEFAULT_START, robot_model=None,
+                   candidates: int | None = None, run_config: RunConfig | None = None,
+                   frame_rate: float = 0.0, progress=None, plan=None) -> SwingRun:
+    """Plan (unless ``plan`` is given) and simulate one swing. Raises :class:`ScenarioError` when the
+    ball is invalid or no feasible swing exists (the message names the limit that blocked it)."""
+    from aerialswing.planning import plan_swing
+    from aerialswing.robot import load_hydrus
+
+    ball = validate_ball(ball_position, start_position)
+    start = np.asarray(start_position, dtype=float)
+    model = robot_model if robot_model is not None else load_hydrus()
+    if plan is None:
+        kwargs = {"seed": seed, "start_yaw": None}
+        if candidates is not None:
+            kwargs["candidates"] = candidates
+        plan = plan_swing(model, start, ball, **kwargs)
+    if plan.status != "ok":
+        raise ScenarioError(f"no feasible swing to the ball at {tuple(ball)}: {plan.status}"
+                            + (f" ({plan.message})" if getattr(plan, "message", "") else ""))
+    q0 = np.asarray(plan.sample(0.0).q, dtype=float)
+    sim = build(model, SimConfig(ball_position=tuple(ball), start_cog_position=tuple(start),
+                                 start_yaw=float(plan.yaw), start_q=tuple(q0)))
+    cfg = run_config or RunConfig(seed=seed)
+    if frame_rate:
+        cfg.frame_rate = frame_rate
+    final = plan.sample(plan.duration + 10.0)
+    simulation = Simulation(sim, model, plan, config=cfg, ball_direction=plan.hit_direction,
+                            recovery_point=np.asarray(final.cog_position), hit_time=plan.hit_time)
+    result = simulation.run(progress=progress)
+    metrics = dict(result.metrics)
+    metrics["planning_ms"] = float(plan.planning_time * 1000.0)
+    metrics["planned_hit_time_s"] = float(plan.hit_time)
+    metrics["planned_racket_speed_mps"] = float(np.linalg.norm(plan.sweet_spot_at_hit[1]))
+    metrics["ball_position"] = [float(x) for x in ball]
+    metrics["seed"] = int(seed)
+    result.metrics = metrics
+    return SwingRun(plan, result, sim, metrics)
+
+
+def sample_envelope(n: int, seed: int, start_position=DEFAULT_START) -> np.ndarray:
+    """``n`` ball positions drawn uniformly from the working envelope: horizontal distance
+    1.0-3.0 m from the start (uniform in distance), any bearing, height 0.8-2.5 m."""
+    rng = np.random.default_rng(seed)
+    r = rng.uniform(*ENVELOPE_DISTANCE, n)
+    bearing = rng.uniform(-math.pi, math.pi, n)
+    z = rng.uniform(*ENVELOPE_HEIGHT, n)
+    s = np.asarray(start_position, dtype=float)
+    return np.column_stack([s[0] + r * np.cos(bearing), s[1] + r * np.sin(bearing), z])
+
+
+def aggregate(rows: list[dict]) -> dict:
+    n = len(rows)
+    speeds = [r["racket_speed_mps"] for r in rows if r.get("hit") and r.get("racket_speed_mps") is not None]
+    out = {
+        "n": n,
+        "planned": sum(1 for r in rows if r.get("status") == "ok"),
+        "hit_rate": sum(1 for r in rows if r.get("hit")) / n if n else float("nan"),
+        "crash_rate": sum(1 for r in rows if r.get("crashed")) / n if n else float("nan"),
+        "recovery_rate": sum(1 for r in rows if r.get("recovered")) / n if n else float("nan"),
+        "racket_speed_median_mps": float(np.median(speeds)) if speeds else None,
+        "racket_speed_min_mps": float(np.min(speeds)) if speeds else None,
+        "ball_speed_median_mps": float(np.median([r["ball_speed_mps"] for r in rows if r.get("hit") and r.get("ball_speed_mps")])) if speeds else None,
+        "sim_realtime_factor_median": float(np.median([r["sim_realtime_factor"] for r in rows if r.get("sim_realtime_factor")])) if any(r.get("sim_realtime_factor") for r in rows) else None,
+    }
+    return out
