@@ -128,59 +128,73 @@ def test_whole_robot_clears_floor_and_ball_dense(model, planned):
         del cog
 
 
-def test_selected_is_the_cheapest_feasible_by_brute_force(model, planned):
-    plan, diagnostics = planned
+def _violation_at(batch, i, t, details, limits, ball):
+    """Independent evaluation of every certified limit for candidate i at time t: True if any is
+    violated (tolerance 1e-9 relative, the core's indeterminate band)."""
+    s = batch[int(i)].sample(np.array([t]))
+    p, v, a, j = (np.asarray(x).reshape(3) for x in s)
+    g = np.array([0.0, 0.0, -9.81])
+    f = np.linalg.norm(a - g)
+    n = (a - g) / f
+    rate = np.linalg.norm(np.cross(n, j)) / f
+    lo_v, hi_v = limits.velocity_box()
+    lo_a, hi_a = limits.acceleration_box()
+    thrust_lo, thrust_hi = details["thrust_box"]
+    eps = 1e-9
+    return bool((v < lo_v - eps).any() or (v > hi_v + eps).any() or (a < lo_a - eps).any()
+                or (a > hi_a + eps).any() or p[2] <= details["floor_clearance"] * (1 + eps)
+                or np.linalg.norm(p - ball) < details["ball_sphere_radius"] * (1 + eps)
+                or f < thrust_lo * (1 - eps) or f > thrust_hi * (1 + eps)
+                or rate > limits.body_rate_max * (1 + eps))
+
+
+def test_selected_is_the_cheapest_feasible_by_brute_force(model):
+    """Start descending toward the floor: the cheapest (slowest) candidates sink too low, so the
+    cheapest feasible one is not the cheapest overall. Walk all candidates in cost order."""
+    diagnostics = {}
+    start = np.array([0.0, 0.0, 1.3])
+    plan = plan_swing(model, start, BALL, start_velocity=[0, 0, -1.0], start_yaw=None,
+                      candidates=3000, seed=3, diagnostics=diagnostics, threads=1)
+    assert plan.status == "ok", plan.message
     batch, status, normal_ok = diagnostics["batch"], diagnostics["status"], diagnostics["normal_ok"]
     cost = np.asarray(batch.cost)
     assert plan.cost == pytest.approx(cost[plan.selected])
-    ok = (status == int(prim.Status.FEASIBLE)) & normal_ok
-    assert ok[plan.selected]
-    cheaper = np.flatnonzero(cost < cost[plan.selected])
-    # every cheaper candidate is rejected for a reason we can see ourselves
-    direction = np.array(plan.hit_direction)
-    lo_v, hi_v = PlannerLimits().velocity_box()
-    lo_a, hi_a = PlannerLimits().acceleration_box()
-    floor = plan.details["floor_clearance"]
-    ball_r = plan.details["ball_sphere_radius"]
-    thrust_lo, thrust_hi = plan.details["thrust_box"]
-    verified_and_failed = 0
+    assert status[plan.selected] == int(prim.Status.FEASIBLE) and normal_ok[plan.selected]
+    order = np.argsort(cost, kind="stable")
+    cheaper = order[: int(np.flatnonzero(order == plan.selected)[0])]
+    assert len(cheaper) > 50                     # the scenario really tests something
+    _, witness = batch.check(prim.Limits(**_limits_kwargs(plan)))
+    limits = PlannerLimits()
+    whole_body_failed = 0
     for i in cheaper:
-        if ok[i]:
-            verified_and_failed += 1   # passed the batch; the whole-body check must have failed
+        if status[i] == int(prim.Status.FEASIBLE) and normal_ok[i]:
+            whole_body_failed += 1    # passed the batch: only the whole-body check may reject it
             continue
-        T = batch.duration[i]
-        t = np.linspace(0, T, 4001)
-        s = batch[int(i)].sample(t)
-        p, v, a, j = (np.asarray(x) for x in s)
-        f = np.linalg.norm(a - np.array([0, 0, -9.81]), axis=1)
-        n = (a - np.array([0, 0, -9.81])) / f[:, None]
-        rate = np.linalg.norm(np.cross(n, j), axis=1) / f
-        end_normal_bad = not normal_ok[i]
-        violated = (end_normal_bad or (v < lo_v).any() or (v > hi_v).any() or (a < lo_a).any()
-                    or (a > hi_a).any() or (p[:, 2] <= floor).any()
-                    or (np.linalg.norm(p - BALL, axis=1) < ball_r).any()
-                    or (f < thrust_lo).any() or (f > thrust_hi).any()
-                    or (rate > PlannerLimits().body_rate_max).any())
-        if not violated:
-            # the certified check may find a violation between our samples only barely
-            assert status[i] != int(prim.Status.FEASIBLE)
-            continue
-        assert violated
-    assert verified_and_failed == sum(plan.details["whole_body_rejections"].values())
-    # the normal check, independently: rotate the model's face normal with the end attitude
-    for i in cheaper[~normal_ok[cheaper]][:20]:
+        if not normal_ok[i]:
+            continue                  # checked independently below
+        # a certified rejection: the limit really is violated at the witness time
+        assert _violation_at(batch, i, witness[i], plan.details, limits, BALL), (i, status[i])
+    assert whole_body_failed == sum(plan.details["whole_body_rejections"].values())
+    # the face-normal test, independently: the model's face normal under the model's end attitude
+    direction = np.array(plan.hit_direction)
+    q_hit = np.array([*plan.joint_angles[:3], plan.details["hit_angle"]])
+    for i in np.flatnonzero(~normal_ok)[:20]:
         s = batch[int(i)].sample(batch.duration[i])
-        R = model.inverse_dynamics(np.asarray(s.position)[None], np.asarray(s.velocity)[None],
-                                   np.asarray(s.acceleration)[None], np.asarray(s.jerk)[None],
-                                   np.zeros((1, 3)), plan.yaw,
-                                   np.array([[*plan.joint_angles[:3], plan.details["hit_angle"]]]),
-                                   np.zeros((1, 4)), np.zeros((1, 4))).attitude[0]
-        p_base = np.asarray(s.position) - R @ model.cog(np.array([*plan.joint_angles[:3],
-                                                                  plan.details["hit_angle"]]))
-        spot, _, normal = model.sweet_spot((p_base, R), np.array([*plan.joint_angles[:3],
-                                                                  plan.details["hit_angle"]]))
-        assert np.linalg.norm(spot - BALL) < 1e-6       # every candidate ends with the spot on the ball
+        R = model.inverse_dynamics(*(np.asarray(x)[None] for x in s), np.zeros((1, 3)), plan.yaw,
+                                   q_hit[None], np.zeros((1, 4)), np.zeros((1, 4))).attitude[0]
+        p_base = np.asarray(s.position) - R @ model.cog(q_hit)
+        spot, _, normal = model.sweet_spot((p_base, R), q_hit)
+        assert np.linalg.norm(spot - BALL) < 1e-6    # every candidate ends with the spot on the ball
         assert normal @ direction < math.cos(TOL)
+
+
+def _limits_kwargs(plan):
+    d = plan.details
+    limits = PlannerLimits()
+    return dict(thrust=tuple(d["thrust_box"]), body_rate=limits.body_rate_max,
+                velocity=limits.velocity_box(), acceleration=limits.acceleration_box(),
+                halfspaces=[((0.0, 0.0, 1.0), d["floor_clearance"])],
+                spheres=[(tuple(BALL), d["ball_sphere_radius"])])
 
 
 def test_json_round_trip_is_exact(planned):
