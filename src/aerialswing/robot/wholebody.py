@@ -150,6 +150,9 @@ class PlanarKinematics:
             sub=path[1:, :].T,                              # (nb, n): body in the subtree of joint
             rotor_body=rotor_body, rotor_xy=np.array(rotor_rho)[:, 0] + 1j * np.array(rotor_rho)[:, 1],
             rotor_sign=np.array(rotor_sign), rotor_in_sub=rotor_in_sub,  # (N, n)
+            ones=np.ones(nb), Gz=float((oz + lever[:, 2]) @ mass / mass.sum()),
+            p_in=0.5 * (Ic[:, 0, 0] + Ic[:, 1, 1]), kappa=0.5 * (Ic[:, 0, 0] - Ic[:, 1, 1]) + 1j * Ic[:, 0, 1],
+            gamma=Ic[:, 0, 2] + 1j * Ic[:, 1, 2], c_in=Ic[:, 2, 2],
         )
 
 
@@ -212,8 +215,11 @@ def _normalize(v, vd, vdd):
 def flatness(mass, gravity, acc, jerk, snap, yaw, yaw_rate, yaw_acc):
     """Attitude, body rate and angular acceleration from the CoG's acceleration, jerk, snap and yaw.
 
-    Inputs (K, 3) / (K,); returns R (K,3,3), omega (K,3), omega_dot (K,3), thrust |t| (K,) and the
-    columns b1, b2, b3 as (3, K) arrays.
+    Inputs (K, 3) / (K,); returns R (K,3,3), omega (3,K), omega_dot (3,K), thrust |t| (K,) and the
+    columns b1, b2, b3 as (3, K) arrays. b3 = t/|t| and its derivatives come from the thrust vector
+    t = m (a + g e3); then b3_dot = R (omega x e3) and b3_ddot = R (omega x (omega x e3) + omega_dot x e3)
+    give the roll/pitch rates and accelerations, and the yaw convention y_c . b1 = 0 differentiated
+    once and twice gives the z components.
     """
     t = mass * acc.T
     t[2] += mass * gravity
@@ -222,130 +228,148 @@ def flatness(mass, gravity, acc, jerk, snap, yaw, yaw_rate, yaw_acc):
     zero = np.zeros_like(yaw)
     yc = np.array([-sy, cy, zero])
     w = _cross(yc, b3)
-    wd = _cross(yc, b3d)
-    wdd = _cross(yc, b3dd)
+    b1 = w / np.sqrt(_dot(w, w))
+    b2 = _cross(b3, b1)
+    wx = -_dot(b2, b3d)
+    wy = _dot(b1, b3d)
+    yb2, yb3 = _dot(yc, b2), _dot(yc, b3)
+    wz = wy * yb3 / yb2
+    ax = -_dot(b2, b3dd) + wy * wz
+    ay = _dot(b1, b3dd) - wx * wz
+    num = ay * yb3 - wx * (wy * yb2 + wz * yb3)
     if np.any(yaw_rate) or np.any(yaw_acc):
         ycd = np.array([-cy, -sy, zero]) * yaw_rate
         ycdd = np.array([sy, -cy, zero]) * yaw_rate ** 2 + np.array([-cy, -sy, zero]) * yaw_acc
-        wd = wd + _cross(ycd, b3)
-        wdd = wdd + _cross(ycdd, b3) + 2.0 * _cross(ycd, b3d)
-    b1, b1d, b1dd, _ = _normalize(w, wd, wdd)
-    b2 = _cross(b3, b1)
-    b2d = _cross(b3d, b1) + _cross(b3, b1d)
-    b2dd = _cross(b3dd, b1) + 2.0 * _cross(b3d, b1d) + _cross(b3, b1dd)
-    omega = np.array([_dot(b3, b2d), _dot(b1, b3d), _dot(b2, b1d)])
-    omega_dot = 0.5 * np.array([_dot(b3, b2dd) - _dot(b2, b3dd), _dot(b1, b3dd) - _dot(b3, b1dd),
-                                _dot(b2, b1dd) - _dot(b1, b2dd)])
+        wz = wz - _dot(ycd, b1) / yb2
+        num = ay * yb3 - wx * (wy * yb2 + wz * yb3) - _dot(ycdd, b1) \
+            - 2.0 * (wz * _dot(ycd, b2) - wy * _dot(ycd, b3))
+    az = num / yb2
     R = np.stack([b1.T, b2.T, b3.T], axis=-1)
-    return R, omega, omega_dot, thrust, (b1, b2, b3)
+    return R, np.array([wx, wy, wz]), np.array([ax, ay, az]), thrust, (b1, b2, b3)
 
 
 # ---------------------------------------------------------------------------------- fast (planar) path
 def _fast(model, fk: PlanarKinematics, acc_b, omega, omega_dot, q, qd, qdd):
     """Torque about the CoG, CoG offset, rotor positions and the joint-torque pieces, vectorised.
 
-    acc_b (3, K): CoG acceleration minus gravity in base axes (a - g, i.e. the specific force);
-    omega, omega_dot (3, K) in base axes.
+    acc_b (3, K): specific force a - g of the CoG in base axes; omega, omega_dot (3, K) base axes.
+    Planar vectors are held as complex numbers x + iy (base-frame xy) plus a real z, so that
+    (a x b)_xy = i (a_z b_xy - b_z a_xy), (a x b)_z = Im(conj(a_xy) b_xy), and a body rotated by the
+    yaw theta has base-frame inertia I_b with I_b u = p u + kappa e^{2i theta} conj(u_xy) + gamma
+    e^{i theta} u_z (xy) and Re(conj(gamma e^{i theta}) u_xy) + c u_z (z), where p = (Ixx+Iyy)/2,
+    kappa = (Ixx-Iyy)/2 + i Ixy, gamma = Ixz + i Iyz, c = Izz of the body-frame central inertia.
     """
     th = fk.alpha_cum + q @ fk.q_to_theta                # (K, nb) body yaw angles
     thd = qd @ fk.q_to_theta
     thdd = qdd @ fk.q_to_theta
     e = np.exp(1j * th)
     par = fk.parent[1:]
-    X = e[:, par] * fk.tau_xy[1:]                        # joint-origin increments (K, n)
-    Xd = 1j * thd[:, par] * X
-    Xdd = (1j * thdd[:, par] - thd[:, par] ** 2) * X
-    o = X @ fk.path_joints                               # joint origins (K, n) complex xy
-    od = Xd @ fk.path_joints
-    odd = Xdd @ fk.path_joints
-    zeros = np.zeros((q.shape[0], 1), dtype=complex)
-    o_b = np.concatenate([zeros, o], axis=1)             # body joint-frame origins (K, nb)
-    od_b = np.concatenate([zeros, od], axis=1)
-    odd_b = np.concatenate([zeros, odd], axis=1)
+    ep, thdp = e[:, par], thd[:, par]
+    X = ep * fk.tau_xy[1:]                               # joint-origin increments (K, n)
+    Xd = 1j * thdp * X
+    Xdd = (1j * thdd[:, par] - thdp * thdp) * X
+    K = q.shape[0]
+    o_b = np.zeros((K, fk.nb), dtype=complex)            # body joint-frame origins (K, nb)
+    od_b = np.zeros_like(o_b)
+    odd_b = np.zeros_like(o_b)
+    o_b[:, 1:] = X @ fk.path_joints
+    od_b[:, 1:] = Xd @ fk.path_joints
+    odd_b[:, 1:] = Xdd @ fk.path_joints
     Y = e * fk.lever_xy
-    c = o_b + Y                                          # body CoGs
+    c = o_b + Y                                          # body CoGs, xy (complex)
     cd = od_b + 1j * thd * Y
-    cdd = odd_b + (1j * thdd - thd ** 2) * Y
-    m, M = fk.mass, fk.total_mass
-    G = (c * m).sum(1) / M                               # CoG xy (K,)
-    Gz = float(fk.cz @ m / M)
-
-    wx, wy, wz = (x[:, None] for x in omega)
-    ax, ay, az = (x[:, None] for x in omega_dot)
-    cx, cy, cz = c.real, c.imag, fk.cz
-    cdx, cdy = cd.real, cd.imag
-    wdotc = wx * cx + wy * cy + wz * cz
-    w2 = wx * wx + wy * wy + wz * wz
-    # body CoG accelerations relative to the base origin's acceleration (base axes)
-    Ax = ay * cz - az * cy + wx * wdotc - cx * w2 - 2.0 * wz * cdy + cdd.real
-    Ay = az * cx - ax * cz + wy * wdotc - cy * w2 + 2.0 * wz * cdx + cdd.imag
-    Az = ax * cy - ay * cx + wz * wdotc - cz * w2 + 2.0 * (wx * cdy - wy * cdx)
-    # body angular velocity / acceleration, expressed in each body's own frame
-    einv = np.conj(e)
-    Wxy = (wx + 1j * wy) * einv
+    cdd = odd_b + (1j * thdd - thd * thd) * Y
+    m, M, cz = fk.mass, fk.total_mass, fk.cz
+    G = (c @ m) / M                                      # CoG xy (K,)
+    Gz = fk.Gz
+    wxy = (omega[0] + 1j * omega[1])[:, None]
+    wz = omega[2][:, None]
+    axy = (omega_dot[0] + 1j * omega_dot[1])[:, None]
+    az = omega_dot[2][:, None]
+    w2 = (omega * omega).sum(0)[:, None]
+    # body CoG accelerations relative to the base origin's: wd x c + w (w.c) - c |w|^2 + 2 w x cd + cdd
+    wdotc = (np.conj(wxy) * c).real + wz * cz
+    Axy = 1j * (az * c - cz * axy) + wxy * wdotc - c * w2 + 2j * wz * cd + cdd
+    Az = (np.conj(axy) * c).imag + wz * wdotc - cz * w2 + 2.0 * (np.conj(wxy) * cd).imag
+    # body inertia terms in base axes: I_b Wd + W x I_b W, W = w + thd e_z
+    kap = fk.kappa * (e * e)
+    gam = fk.gamma * e
     Wz = wz + thd
-    Dxy = ((ax + 1j * ay) - 1j * thd * (wx + 1j * wy)) * einv
+    Dxy = axy - 1j * thd * wxy
     Dz = az + thdd
-    I = fk.Ic
-    Wx_, Wy_ = Wxy.real, Wxy.imag
-    Dx_, Dy_ = Dxy.real, Dxy.imag
-    Lx = I[:, 0, 0] * Wx_ + I[:, 0, 1] * Wy_ + I[:, 0, 2] * Wz
-    Ly = I[:, 1, 0] * Wx_ + I[:, 1, 1] * Wy_ + I[:, 1, 2] * Wz
-    Lz = I[:, 2, 0] * Wx_ + I[:, 2, 1] * Wy_ + I[:, 2, 2] * Wz
-    nx = I[:, 0, 0] * Dx_ + I[:, 0, 1] * Dy_ + I[:, 0, 2] * Dz + Wy_ * Lz - Wz * Ly
-    ny = I[:, 1, 0] * Dx_ + I[:, 1, 1] * Dy_ + I[:, 1, 2] * Dz + Wz * Lx - Wx_ * Lz
-    nz = I[:, 2, 0] * Dx_ + I[:, 2, 1] * Dy_ + I[:, 2, 2] * Dz + Wx_ * Ly - Wy_ * Lx
-    nxy = (nx + 1j * ny) * e                             # back to base axes
-    # rate of change of angular momentum about the CoG (base axes)
-    dx, dy, dz = cx - G.real[:, None], cy - G.imag[:, None], cz - Gz
-    mAx, mAy, mAz = m * Ax, m * Ay, m * Az
-    torque = np.array([(dy * mAz - dz * mAy).sum(1) + nxy.real.sum(1),
-                       (dz * mAx - dx * mAz).sum(1) + nxy.imag.sum(1),
-                       (dx * mAy - dy * mAx).sum(1) + nz.sum(1)])
-    # true accelerations: base origin acceleration chosen so the CoG has the requested one
-    A0 = acc_b - np.array([mAx.sum(1), mAy.sum(1), mAz.sum(1)]) / M     # (3, K), includes -g
-    Fx = mAx + m * A0[0][:, None]
-    Fy = mAy + m * A0[1][:, None]
-    Lzb = cx * Fy - cy * Fx + nz                          # z-moment of each body about the base origin
-    sub = fk.sub
-    joint_moment = Lzb @ sub - o.real * (Fy @ sub) + o.imag * (Fx @ sub)   # (K, n), before rotors
-    rotors = o_b[:, fk.rotor_body] + e[:, fk.rotor_body] * fk.rotor_xy     # (K, N) rotor xy, base frame
-    return torque, np.stack([G.real, G.imag, np.full_like(G.real, Gz)], 1), rotors, joint_moment
+    cw = np.conj(wxy)
+    LWxy = fk.p_in * wxy + kap * cw + gam * Wz
+    LWz = (np.conj(gam) * wxy).real + fk.c_in * Wz
+    nxy = fk.p_in * Dxy + kap * np.conj(Dxy) + gam * Dz + 1j * (Wz * LWxy - LWz * wxy)
+    nz = (np.conj(gam) * Dxy).real + fk.c_in * Dz + (cw * LWxy).imag
+    # rate of change of angular momentum about the CoG (base axes): sum m d x A + n
+    dxy = c - G[:, None]
+    dz = cz - Gz
+    mAxy, mAz = m * Axy, m * Az
+    ones = fk.ones
+    txy = (1j * (dz * mAxy - mAz * dxy) + nxy) @ ones
+    tz = ((np.conj(dxy) * mAxy).imag + nz) @ ones
+    torque = np.array([txy.real, txy.imag, tz])
+    # true accelerations: base origin acceleration chosen so the CoG has the requested one (includes -g)
+    A0xy = (acc_b[0] + 1j * acc_b[1]) - (mAxy @ ones) / M
+    Fxy = mAxy + m * A0xy[:, None]
+    Lzb = (np.conj(c) * Fxy).imag + nz                   # z-moment of each body about the base origin
+    o = o_b[:, 1:]
+    joint_moment = Lzb @ fk.sub - (np.conj(o) * (Fxy @ fk.sub)).imag    # (K, n), before rotors
+    rb = fk.rotor_body
+    rotors = o_b[:, rb] + e[:, rb] * fk.rotor_xy          # (K, N) rotor hubs xy, base frame
+    return torque, np.stack([G.real, G.imag, np.full(K, Gz)], 1), rotors, joint_moment
 
 
 def _solve_allocation(model, fk, rotors_xy, G, thrust, torque):
-    """Rotor thrusts from [thrust, torque about the CoG] (planar model, vectorised over K)."""
+    """Rotor thrusts from [thrust, torque about the CoG] (planar model, vectorised over K).
+
+    A(q) = L A_r with A_r the allocation about the base origin and L unit lower-triangular (it only
+    adds G x thrust to the torque rows), so A f = w <=> A_r f = L^-1 w, det(A A^T) = det(A_r A_r^T),
+    and when the rotor hubs do not move in the base frame (link joints still, only the racket
+    swinging) one solve with K right-hand sides serves the whole grid.
+    """
     K = thrust.shape[0]
+    N = model.n_rotors
     sign = fk.rotor_sign
     drag = -model.drag_ratio * model.rotor_spin * sign
-    # A = L A_r: A_r uses positions from the base origin, L only shifts the torque rows by G x thrust
-    w = np.stack([thrust, torque[0] + G[:, 1] * thrust, torque[1] - G[:, 0] * thrust, torque[2]], 1)  # (K, 4)
-    rx = rotors_xy.real
-    ry = rotors_xy.imag
-    A = np.empty((K, 4, model.n_rotors))
+    Gx, Gy = G[:, 0], G[:, 1]
+    w = np.stack([thrust, torque[0] + Gy * thrust, torque[1] - Gx * thrust, torque[2]])   # (4, K) = L^-1 w
+    rx, ry = rotors_xy.real, rotors_xy.imag
+    f = np.full((K, N), np.nan)
+    if np.abs(rotors_xy - rotors_xy[0]).max() < 1e-12:
+        x0, y0 = rx[0], ry[0]
+        Ar = np.vstack([sign, y0 * sign, -x0 * sign, drag])
+        gram_det = np.linalg.det(Ar @ Ar.T)
+        n1 = (y0 * y0).sum() - 2.0 * Gy * y0.sum() + N * Gy * Gy          # |row 1 of A|^2
+        n2 = (x0 * x0).sum() - 2.0 * Gx * x0.sum() + N * Gx * Gx
+        with np.errstate(invalid="ignore", divide="ignore"):
+            cond = np.sqrt(np.clip(np.nan_to_num(gram_det / (N * (drag @ drag) * n1 * n2)), 0.0, 1.0))
+        ok = cond >= model.singular_tolerance
+        if ok.all():
+            f = (Ar.T @ np.linalg.solve(Ar @ Ar.T, w)).T if N != 4 else np.linalg.solve(Ar, w).T
+        elif ok.any():
+            f[ok] = ((Ar.T @ np.linalg.solve(Ar @ Ar.T, w[:, ok])).T if N != 4 else np.linalg.solve(Ar, w[:, ok]).T)
+        return f, cond
+    A = np.empty((K, 4, N))
     A[:, 0] = sign
-    A[:, 1] = (ry - G[:, 1:2]) * sign
-    A[:, 2] = -(rx - G[:, 0:1]) * sign
+    A[:, 1] = (ry - Gy[:, None]) * sign
+    A[:, 2] = -(rx - Gx[:, None]) * sign
     A[:, 3] = drag
     cond = allocation_condition(A)
     ok = cond >= model.singular_tolerance
-    f = np.full((K, model.n_rotors), np.nan)
-    constant = np.ptp(rx, axis=0).max() < 1e-12 and np.ptp(ry, axis=0).max() < 1e-12
-    if constant:
-        Ar = np.vstack([sign, ry[0] * sign, -rx[0] * sign, drag])
-        if ok.any():
-            f[ok] = w[ok] @ np.linalg.pinv(Ar).T
-    elif ok.any():
-        Ar = np.empty((int(ok.sum()), 4, model.n_rotors))
+    if ok.any():
+        Ar = np.empty((int(ok.sum()), 4, N))
         Ar[:, 0] = sign
         Ar[:, 1] = ry[ok] * sign
         Ar[:, 2] = -rx[ok] * sign
         Ar[:, 3] = drag
-        if model.n_rotors == 4:
-            f[ok] = np.linalg.solve(Ar, w[ok][:, :, None])[:, :, 0]
+        rhs = w.T[ok][:, :, None]
+        if N == 4:
+            f[ok] = np.linalg.solve(Ar, rhs)[:, :, 0]
         else:
             ArT = np.swapaxes(Ar, 1, 2)
-            f[ok] = (ArT @ np.linalg.solve(Ar @ ArT, w[ok][:, :, None]))[:, :, 0]
+            f[ok] = (ArT @ np.linalg.solve(Ar @ ArT, rhs))[:, :, 0]
     return f, cond
 
 

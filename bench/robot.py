@@ -1,0 +1,107 @@
+"""Benchmark of the whole-body inverse dynamics / feasibility check (issue 3, section 4).
+
+A 2 s swing of the Hydrus quad with its racket: the CoG moves along a quintic (rest to rest, 1.1 m),
+yaw fixed, link joints held in the square, the racket joint backswings to -0.5 rad and swings
+through +0.3 rad (1.7 rad/s at the end: the rotors' yaw authority, drag ratio 0.0172 m, limits how
+hard a yaw racket joint can accelerate while the base yaw is held). Times ``inverse_dynamics`` and ``check_whole_body`` on a 10 ms grid
+(201 samples), the Pinocchio reference path once, and checks the grid: the largest rotor thrust on
+a 0.5 ms grid against the 10 ms samples plus the check's ``sampling_error``.
+
+    python bench/robot.py [--json] [--repeat N]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+
+import numpy as np
+
+from aerialswing import robot
+
+
+def swing(model, dt: float, duration: float = 2.0):
+    t = np.arange(0.0, duration + 0.5 * dt, dt)
+    tau = t / duration
+    p0, p1 = np.array([0.0, 0.0, 1.5]), np.array([1.0, 0.4, 1.7])
+    # rest-to-rest quintic s(tau) = 10 tau^3 - 15 tau^4 + 6 tau^5 and its derivatives
+    s = [10 * tau**3 - 15 * tau**4 + 6 * tau**5, 30 * tau**2 - 60 * tau**3 + 30 * tau**4,
+         60 * tau - 180 * tau**2 + 120 * tau**3, 60 - 360 * tau + 360 * tau**2, -360 + 720 * tau]
+    d = p1 - p0
+    cog = [p0 + np.outer(s[0], d)] + [np.outer(s[k], d) / duration**k for k in range(1, 5)]
+    # racket: q(tau) = c2 tau^2 + c3 tau^3 + c4 tau^4 + c5 tau^5 with q(.6) = -.5, q'(.6) = 0, q(1) = .3, q''(1) = 0
+    rows = [[0.6**k for k in range(2, 6)], [k * 0.6**(k - 1) for k in range(2, 6)], [1, 1, 1, 1],
+            [k * (k - 1) for k in range(2, 6)]]
+    c = np.linalg.solve(np.array(rows, float), [-0.5, 0.0, 0.3, 0.0])
+    poly = np.polynomial.Polynomial([0, 0, *c])
+    n = model.n_joints
+    q = np.tile(model.default_q, (t.size, 1))
+    qd = np.zeros_like(q)
+    qdd = np.zeros_like(q)
+    q[:, -1] = poly(tau)
+    qd[:, -1] = poly.deriv(1)(tau) / duration
+    qdd[:, -1] = poly.deriv(2)(tau) / duration**2
+    assert q.shape[1] == n
+    return t, cog, q, qd, qdd
+
+
+def best_of(fn, repeat: int) -> float:
+    times = []
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        fn()
+        times.append(time.perf_counter() - t0)
+    return float(np.median(times)), float(np.min(times))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true", help="print one JSON object")
+    ap.add_argument("--repeat", type=int, default=300)
+    args = ap.parse_args()
+    model = robot.load_hydrus()
+    t, cog, q, qd, qdd = swing(model, 0.01)
+    argv = (*cog, 0.0, q, qd, qdd)
+    model.inverse_dynamics(*argv)  # warm up
+    id_med, id_min = best_of(lambda: model.inverse_dynamics(*argv), args.repeat)
+    ck_med, ck_min = best_of(lambda: model.check_whole_body(t, *argv), args.repeat)
+    t0 = time.perf_counter()
+    ref = model.inverse_dynamics(*argv, method="pinocchio")
+    pin_s = time.perf_counter() - t0
+    fast = model.inverse_dynamics(*argv)
+    check = model.check_whole_body(t, *argv)
+    td, cogd, qD, qdD, qddD = swing(model, 0.0005)
+    dense = model.inverse_dynamics(*cogd, 0.0, qD, qdD, qddD).rotor_thrusts
+    coarse = fast.rotor_thrusts
+    out = {
+        "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count()} cpus, "
+                   f"{platform.python_implementation()} {platform.python_version()}, numpy {np.__version__}".strip(),
+        "swing_duration_s": 2.0,
+        "grid_s": 0.01,
+        "samples": int(t.size),
+        "inverse_dynamics_us_median": round(id_med * 1e6, 1),
+        "inverse_dynamics_us_min": round(id_min * 1e6, 1),
+        "check_whole_body_us_median": round(ck_med * 1e6, 1),
+        "check_whole_body_us_min": round(ck_min * 1e6, 1),
+        "pinocchio_reference_path_ms": round(pin_s * 1e3, 2),
+        "fast_vs_pinocchio_max_thrust_diff_N": float(np.max(np.abs(fast.rotor_thrusts - ref.rotor_thrusts))),
+        "check": {"feasible": check.feasible, "reason": check.reason, "time": check.time},
+        "rotor_thrust_range_N": [float(coarse.min()), float(coarse.max())],
+        "racket_speed_max_rad_s": float(np.abs(qd[:, -1]).max()),
+        "sampling_error_estimate_N": check.sampling_error,
+        "dense_grid_s": 0.0005,
+        "dense_minus_coarse_max_N": float(dense.max() - coarse.max()),
+        "coarse_minus_dense_min_N": float(coarse.min() - dense.min()),
+    }
+    if args.json:
+        print(json.dumps(out))
+    else:
+        for k, v in out.items():
+            print(f"{k:40s} {v}")
+
+
+if __name__ == "__main__":
+    main()
