@@ -143,10 +143,10 @@ class PlannerLimits:
     thrust_margin: float = 0.15
     body_rate_max: float = 2.0                      # rad/s, roll/pitch rate
     velocity_max: tuple[float, float, float] = (3.0, 3.0, 2.0)
-    acceleration_max: tuple[float, float] = (3.0, 3.0)   # x, y
-    acceleration_z: tuple[float, float] = (-3.0, 4.0)    # z (lower, upper)
+    acceleration_max: tuple[float, float] = (2.5, 2.5)   # x, y
+    acceleration_z: tuple[float, float] = (-2.5, 4.0)    # z (lower, upper)
     floor_height: float = 0.0
-    floor_margin: float = 0.10   # m kept free between the lowest robot point and the floor
+    floor_margin: float = 0.05   # m kept free between the lowest robot point and the floor
     body_depth: float = 0.18     # m the robot reaches below its link plane (Hydrus legs: 0.17 m)
     whole_body_thrust_margin: float = 0.0  # N, passed to model.check_whole_body
 
