@@ -28,6 +28,7 @@ def test_structure_follows_the_description(sim_with_ball):
     # masses: robot + racket as in the URDF, ball 57 g
     assert math.isclose(m.body_subtreemass[s.base_body], 3.7246 + 0.30, rel_tol=1e-6)
     assert math.isclose(m.body_mass[s.ball_body], BALL_MASS)
+    assert np.allclose(m.body_ipos[s.ball_body], 0.0)      # centre of mass at the ball centre
     assert math.isclose(m.geom_size[s.ball_geom, 0], BALL_RADIUS)
     # servos respect the joint limits: force range = torque limit, joint range = angle limit
     for name in desc.joint_names:

@@ -12,9 +12,11 @@ from aerialswing.control.allocation import allocate
 from aerialswing.control.controller import (Controller, ControllerGains, ServoModel,
                                             desired_rotation, yaw_of)
 from aerialswing.control.estimator import EstimatorConfig, NoisyEstimator
-from aerialswing.control.reference import HoverReference, QuinticReference, ReferenceSample
+from aerialswing.control.reference import (HoverReference, QuinticReference, ReferenceSample,
+                                           TabulatedReference)
 from aerialswing.control.state import ActuatorCommand, StateEstimate
 
 __all__ = ["ActuatorCommand", "Controller", "ControllerGains", "EstimatorConfig", "HoverReference",
            "NoisyEstimator", "QuinticReference", "ReferenceSample", "ServoModel", "StateEstimate",
+           "TabulatedReference",
            "allocate", "desired_rotation", "yaw_of"]

@@ -64,20 +64,37 @@ def yaw_of(rotation: np.ndarray) -> float:
 
 
 def desired_rotation(thrust_axis: np.ndarray, yaw: float) -> np.ndarray:
-    """Rotation with body z along ``thrust_axis`` and the heading (body x projected) at ``yaw``."""
+    """Rotation with body z along ``thrust_axis`` and ZYX yaw ``yaw`` (the robot model's and the
+    planner's convention): body x lies in the vertical plane of heading ``yaw``,
+    ``x = normalize(y_c x z)`` with ``y_c = (-sin yaw, cos yaw, 0)``, ``y = z x x``."""
     zx, zy, zz = (float(v) for v in thrust_axis)
     n = math.sqrt(zx * zx + zy * zy + zz * zz)
     zx, zy, zz = zx / n, zy / n, zz / n
-    cx, cy = math.cos(yaw), math.sin(yaw)
-    # y = z x x_c, x_c = (cx, cy, 0)
-    yx, yy, yz = -zz * cy, zz * cx, zx * cy - zy * cx
-    ny = math.sqrt(yx * yx + yy * yy + yz * yz)
-    if ny < 1e-6:  # thrust axis horizontal along the heading: degenerate, keep something valid
-        yx, yy, yz = -cy, cx, 0.0
-    else:
-        yx, yy, yz = yx / ny, yy / ny, yz / ny
-    xx, xy, xz = yy * zz - yz * zy, yz * zx - yx * zz, yx * zy - yy * zx
+    c, s = math.cos(yaw), math.sin(yaw)
+    ux, uy, uz = c * zz, s * zz, -s * zy - c * zx
+    nu = math.sqrt(ux * ux + uy * uy + uz * uz)
+    if nu < 1e-6:  # thrust axis horizontal, perpendicular to the heading: degenerate
+        ux, uy, uz, nu = c, s, 0.0, 1.0
+    xx, xy, xz = ux / nu, uy / nu, uz / nu
+    yx, yy, yz = zy * xz - zz * xy, zz * xx - zx * xz, zx * xy - zy * xx
     return np.array([[xx, yx, zx], [xy, yy, zy], [xz, yz, zz]])
+
+
+def body_rate_from_jerk(acceleration, jerk, yaw: float) -> np.ndarray:
+    """Body rates of ``desired_rotation(a + g e_z, yaw)`` along a trajectory with constant yaw:
+    ``omega = (-z_dot . y, z_dot . x, y . x_dot)`` with ``z_dot = (j - (z.j) z) / |a + g|`` and
+    ``x_dot`` from ``u = y_c x z``: ``y . x_dot = y . (y_c x z_dot) / |u|``."""
+    f = np.asarray(acceleration, dtype=float) + _GRAVITY_UP
+    nf = math.sqrt(float(f @ f))
+    R = desired_rotation(f, yaw)
+    x, y, z = R[:, 0], R[:, 1], R[:, 2]
+    j = np.asarray(jerk, dtype=float)
+    z_dot = (j - float(z @ j) * z) / nf
+    c, s = math.cos(yaw), math.sin(yaw)
+    y_c = np.array([-s, c, 0.0])
+    u = _cross(y_c, z)
+    u_dot = _cross(y_c, z_dot)
+    return np.array([-float(z_dot @ y), float(z_dot @ x), float(y @ u_dot) / math.sqrt(float(u @ u))])
 
 
 @dataclass
@@ -233,11 +250,7 @@ class Controller:
         if getattr(ref, "body_rate", None) is not None and self.use_feedforward:
             omega_des = np.asarray(ref.body_rate, dtype=float)
         else:
-            j = np.asarray(ref.cog_jerk, dtype=float)
-            thrust_acc = max(_norm(a_cmd + np.array([0.0, 0.0, GRAVITY])), 1e-3)
-            zd = R_des[:, 2]
-            hw = (j - (zd @ j) * zd) / thrust_acc
-            omega_des = np.array([-hw @ R_des[:, 1], hw @ R_des[:, 0], 0.0])
+            omega_des = body_rate_from_jerk(a_ref, ref.cog_jerk, float(ref.yaw))
 
         # attitude loop about the CoG with I(q)
         E = R_des.T @ R

@@ -125,3 +125,75 @@ class QuinticReference:
         moving = self.t_start < t < self.t_start + self.move_duration
         return ReferenceSample(pos, vel, acc, jerk, snap, self.yaw, q, qd, qdd, thrusts, att, rate,
                                "approach" if moving else "hover")
+
+
+class TabulatedReference:
+    """Any reference sampled once on a uniform time grid (the control ticks), then looked up.
+
+    Sampling a ``SwingPlan`` costs a few hundred microseconds per call; at 500 Hz that alone would
+    cap the simulation near 5x real time. This wrapper evaluates the plan vectorised where it
+    offers ``sample_many`` (CoG position ... snap, joint trajectory) plus its feed-forward thrust
+    table (``feedforward_time``, ``feedforward_rotor_thrusts``: interpolated linearly, exactly as
+    ``SwingPlan.sample`` does), and falls back to one ``sample`` per grid point otherwise. Between
+    grid points it interpolates linearly. ``body_rate`` and ``attitude`` are left out (``None``): the
+    controller derives the body-rate feed-forward from the jerk with the same flatness relation.
+    Beyond the grid it holds the last sample.
+    """
+
+    def __init__(self, reference, dt: float, t_end: float | None = None):
+        self.reference = reference
+        self.dt = float(dt)
+        self.duration = float(getattr(reference, "duration", 0.0) or 0.0)
+        t_end = self.duration + 1.0 if t_end is None else float(t_end)
+        self.times = np.arange(0.0, t_end + 0.5 * self.dt, self.dt)
+        self.yaw = float(getattr(reference, "yaw", 0.0))
+        if hasattr(reference, "sample_many") and hasattr(reference, "feedforward_rotor_thrusts"):
+            tab = reference.sample_many(self.times)
+            ff_t = np.asarray(reference.feedforward_time, dtype=float)
+            ff = np.asarray(reference.feedforward_rotor_thrusts, dtype=float)
+            if len(ff_t) == 1:
+                thrusts = np.repeat(ff[:1], len(self.times), axis=0)
+            else:
+                thrusts = np.column_stack([np.interp(self.times, ff_t, ff[:, k]) for k in range(ff.shape[1])])
+            self._cols = {k: np.asarray(tab[k], dtype=float) for k in
+                          ("cog_position", "cog_velocity", "cog_acceleration", "cog_jerk", "cog_snap",
+                           "q", "q_dot", "q_ddot")}
+            self._cols["rotor_thrusts"] = thrusts
+            self._yaw = np.full(len(self.times), self.yaw)
+            self._phase = None
+        else:
+            samples = [reference.sample(t) for t in self.times]
+            self._cols = {k: np.array([getattr(s, k) for s in samples], dtype=float) for k in
+                          ("cog_position", "cog_velocity", "cog_acceleration", "cog_jerk", "cog_snap",
+                           "q", "q_dot", "q_ddot")}
+            if samples[0].rotor_thrusts is not None:
+                self._cols["rotor_thrusts"] = np.array([s.rotor_thrusts for s in samples], dtype=float)
+            self._yaw = np.array([s.yaw for s in samples], dtype=float)
+            self._phase = [s.phase for s in samples]
+        self._hit_time = getattr(reference, "hit_time", None)
+        self.final_cog_position = self._cols["cog_position"][-1].copy()
+
+    def _phase_at(self, t: float, i: int) -> str:
+        if self._phase is not None:
+            return self._phase[i]
+        if self._hit_time is not None and t < self._hit_time:
+            return "approach"
+        return "recovery" if t < self.duration else "hover"
+
+    def sample(self, t: float) -> ReferenceSample:
+        x = t / self.dt
+        n = len(self.times)
+        i = int(round(x))
+        c = self._cols
+        if abs(x - i) < 1e-6 or i >= n - 1 or x <= 0.0:
+            i = min(max(i, 0), n - 1)
+            vals = {k: v[i] for k, v in c.items()}
+            yaw = float(self._yaw[i])
+        else:
+            i = int(x)
+            w = x - i
+            vals = {k: (1.0 - w) * v[i] + w * v[i + 1] for k, v in c.items()}
+            yaw = float((1.0 - w) * self._yaw[i] + w * self._yaw[i + 1])
+        return ReferenceSample(vals["cog_position"], vals["cog_velocity"], vals["cog_acceleration"],
+                               vals["cog_jerk"], vals["cog_snap"], yaw, vals["q"], vals["q_dot"],
+                               vals["q_ddot"], vals.get("rotor_thrusts"), None, None, self._phase_at(t, i))

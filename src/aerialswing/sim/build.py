@@ -274,6 +274,8 @@ def build_spec(description: RobotDescription, config: SimConfig | None = None):
         ball.add_freejoint(name="ball")
         inertia = 2.0 / 3.0 * BALL_MASS * BALL_RADIUS**2  # thin-walled sphere
         ball.mass = BALL_MASS
+        ball.ipos = [0.0, 0.0, 0.0]
+        ball.iquat = [1.0, 0.0, 0.0, 0.0]
         ball.inertia = [inertia, inertia, inertia]
         ball.explicitinertial = True
         bg = ball.add_geom(name="ball", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[BALL_RADIUS, 0, 0],

@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 
 from aerialswing.control import (Controller, ControllerGains, EstimatorConfig, NoisyEstimator,
-                                 ServoModel, StateEstimate, yaw_of)
+                                 ServoModel, StateEstimate, TabulatedReference)
 from aerialswing.sim.build import SimModel
 
 CRASH_HEIGHT = 0.05          # m: any robot part this close to the floor is a crash
@@ -40,6 +40,7 @@ class RunConfig:
     log_every: int = 5                  # control ticks between log rows (5 -> 100 Hz at 500 Hz)
     stop_on_crash: bool = True
     frame_rate: float = 0.0             # > 0: keep qpos snapshots at this rate for a video
+    tabulate_reference: bool = True     # sample the reference once on the control grid (faster)
 
 
 @dataclass
@@ -114,6 +115,10 @@ class Simulation:
                                 angle_max=np.array([l["position_max"] for l in limits]))
         self.thrust_range = (desc.thrust_min, desc.thrust_max)
         tau_m = float(self.m.actuator_dynprm[sim.rotor_actuators[0], 0])
+        ref_end = float(getattr(reference, "duration", 0.0) or 0.0)
+        self.total_time = self.config.duration if self.config.duration is not None else ref_end + self.config.settle_time
+        if self.config.tabulate_reference:
+            reference = TabulatedReference(reference, 1.0 / self.config.control_rate_hz, self.total_time + 0.01)
         self.controller = Controller(robot_model, reference, self.servo, gains=self.config.gains,
                                      rate_hz=self.config.control_rate_hz, thrust_range=self.thrust_range,
                                      motor_time_constant=tau_m)
@@ -165,8 +170,7 @@ class Simulation:
         mujoco.mj_forward(m, d)
         self.controller.reset()
         self.estimator = NoisyEstimator(self.config.estimator, seed=self.config.seed)
-        ref_end = float(getattr(self.reference, "duration", 0.0) or 0.0)
-        total = cfg.duration if cfg.duration is not None else ref_end + cfg.settle_time
+        total = self.total_time
         n_steps = int(round(total / m.opt.timestep))
         steps_per_tick = max(1, int(round(1.0 / (cfg.control_rate_hz * m.opt.timestep))))
         log = SimLog()
