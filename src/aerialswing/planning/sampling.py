@@ -18,7 +18,17 @@ Python.
 
 from __future__ import annotations
 
+import os
+from concurrent.futures import ThreadPoolExecutor
+
 import numpy as np
+
+from .flatness import rotate_by_attitude
+
+#: candidates per chunk: each chunk's temporaries (64 KB per array) stay in cache and on the heap
+#: (no page faults from fresh large allocations), and chunks run on threads (numpy releases the
+#: GIL). Fixed, so a seed gives the same candidates for any thread count.
+CHUNK = 8192
 
 
 def orthonormal_basis(axis: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -59,26 +69,41 @@ def sample_hit_states(rng: np.random.Generator, settings, direction, count: int)
     uniform speed, uniform-in-ball acceleration (direction uniform on the sphere: cos θ uniform in
     [−1, 1]; radius R·u^(1/3)), and uniform average speed.
     """
-    u = rng.random((7, count))
-    axis, e1, e2 = orthonormal_basis(direction)
+    return hit_states_from_uniforms(rng.random((7, count)), settings, orthonormal_basis(direction))
+
+
+def _circle(u):
+    """cos and sin of 2π·u for u in [0, 1)."""
+    c = np.cos((2.0 * np.pi) * u)
+    s = np.sqrt(np.maximum(0.0, 1.0 - c * c))
+    s[u > 0.5] *= -1.0
+    return c, s
+
+
+def hit_states_from_uniforms(u: np.ndarray, settings, basis):
+    """The transform of ``sample_hit_states`` for given uniforms ``u`` (7, count)."""
+    count = u.shape[1]
+    axis, e1, e2 = basis
     lo, hi = settings.hit_speed
     speed = lo + (hi - lo) * u[0]
     cos_cone = 1.0 - (1.0 - np.cos(settings.velocity_cone)) * u[1]
     sin_cone = np.sqrt(np.maximum(0.0, 1.0 - cos_cone * cos_cone))
-    phi = (2.0 * np.pi) * u[2]
+    # azimuth φ = 2π·u: cos φ, and sin φ = ±√(1 − cos²φ) with the sign of π − φ (one
+    # transcendental call instead of two)
+    cos_phi, sin_phi = _circle(u[2])
     a = speed * cos_cone
-    b = speed * sin_cone * np.cos(phi)
-    c = speed * sin_cone * np.sin(phi)
+    b = speed * sin_cone * cos_phi
+    c = speed * sin_cone * sin_phi
     velocity = np.empty((count, 3))
     for k in range(3):
         velocity[:, k] = a * axis[k] + b * e1[k] + c * e2[k]
     cos_t = 2.0 * u[3] - 1.0
     radius = settings.hit_acceleration_max * np.cbrt(u[4])
     rho = radius * np.sqrt(np.maximum(0.0, 1.0 - cos_t * cos_t))
-    psi = (2.0 * np.pi) * u[5]
+    cos_psi, sin_psi = _circle(u[5])
     acceleration = np.empty((count, 3))
-    acceleration[:, 0] = rho * np.cos(psi)
-    acceleration[:, 1] = rho * np.sin(psi)
+    acceleration[:, 0] = rho * cos_psi
+    acceleration[:, 1] = rho * sin_psi
     acceleration[:, 2] = radius * cos_t
     lo, hi = settings.average_speed
     average_speed = lo + (hi - lo) * u[6]
@@ -92,3 +117,49 @@ def durations(start_position, end_positions, average_speed, settings, duration_m
     lo = max(settings.duration[0], duration_min)
     hi = max(settings.duration[1], lo)
     return np.clip(settings.path_stretch * distance / average_speed, lo, hi)
+
+
+def sample_candidates(seed: int, settings, direction, yaw: float, gravity, offset, normal, ball,
+                      start_position, duration_min: float, cos_tolerance: float,
+                      threads: int | None = None) -> dict:
+    """All candidates' hit states, in chunks of ``CHUNK`` (one child generator of
+    ``SeedSequence(seed)`` per chunk), on ``threads`` threads (None: all cores).
+
+    For each candidate: velocity and acceleration at the hit (``sample_hit_states``), the hit
+    attitude from the acceleration and yaw, the CoG position that puts the sweet spot
+    (``offset`` = sweet spot − CoG, base frame) on the ball, the face normal's alignment with
+    ``direction`` (``normal_ok``), and the duration (``durations``). Returns a dict of arrays
+    ``hit_position``, ``hit_velocity``, ``hit_acceleration`` (N, 3), ``duration`` (N,),
+    ``normal_ok`` (N,) bool.
+    """
+    count = settings.candidates
+    out = {"hit_position": np.empty((count, 3)), "hit_velocity": np.empty((count, 3)),
+           "hit_acceleration": np.empty((count, 3)), "duration": np.empty(count),
+           "normal_ok": np.empty(count, dtype=bool)}
+    basis = orthonormal_basis(direction)
+    ball = np.asarray(ball, dtype=float)
+    direction = np.asarray(direction, dtype=float)
+    chunks = [slice(k, min(k + CHUNK, count)) for k in range(0, count, CHUNK)]
+    children = np.random.SeedSequence(seed).spawn(len(chunks))
+
+    def fill(k: int) -> None:
+        part = chunks[k]
+        rng = np.random.default_rng(children[k])
+        velocity, acceleration, average_speed = hit_states_from_uniforms(
+            rng.random((7, part.stop - part.start)), settings, basis)
+        offset_world, normal_world = rotate_by_attitude(acceleration, yaw, [offset, normal], gravity)
+        np.subtract(ball, offset_world, out=out["hit_position"][part])
+        out["hit_velocity"][part] = velocity
+        out["hit_acceleration"][part] = acceleration
+        out["duration"][part] = durations(start_position, out["hit_position"][part], average_speed,
+                                          settings, duration_min)
+        np.greater_equal(normal_world @ direction, cos_tolerance, out=out["normal_ok"][part])
+
+    workers = threads if threads is not None else (os.cpu_count() or 1)
+    if workers <= 1 or len(chunks) == 1:
+        for k in range(len(chunks)):
+            fill(k)
+    else:
+        with ThreadPoolExecutor(max_workers=min(workers, len(chunks))) as pool:
+            list(pool.map(fill, range(len(chunks))))
+    return out

@@ -33,12 +33,12 @@ from collections import Counter
 
 import numpy as np
 
-from .flatness import attitude_from_acceleration, body_rate_from_jerk, rotate_by_attitude
+from .flatness import attitude_from_acceleration, body_rate_from_jerk
 from .hit_geometry import RobotGeometry
 from .plan import Polynomial, SwingPlan
 from .problem import (GRAVITY, TENNIS_BALL_RADIUS, Obstacles, PlannerLimits, SamplingSettings,
                       positive, vector3)
-from .sampling import durations, sample_hit_states
+from .sampling import sample_candidates
 from .swing_joint import JointLimits, JointTrajectory, backswing_duration, plan_swing_joint
 
 RECOVERY_DURATIONS = np.linspace(0.8, 4.0, 17)  # s, tried shortest first (after the follow-through)
@@ -246,23 +246,30 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     approach_limits = prim.Limits(spheres=[(tuple(ball), ball_sphere_radius)] + spheres, **common)
     recovery_limits = prim.Limits(spheres=spheres, **common)
 
+    timing = {"setup": time.perf_counter() - clock}
+    details["timing"] = timing
+    mark = time.perf_counter()
     # 2. sampling ---------------------------------------------------------------------------------
-    rng = np.random.default_rng(sampling.seed)
-    n = sampling.candidates
-    hit_velocity, hit_acceleration, average_speed = sample_hit_states(rng, sampling, direction, n)
-    offset_world, face_normal = rotate_by_attitude(hit_acceleration, pose.yaw,
-                                                   [pose.offset, pose.normal], gravity)
-    hit_position = ball - offset_world
-    normal_ok = face_normal @ direction >= math.cos(tolerance)
     racket_limits = JointLimits(pose.admissible, geometry.racket_velocity_max, budget["acceleration"])
     duration_min = float(backswing_duration(pose.hit_angle - q0_racket, racket_limits)) * 1.05 + 1e-3
-    duration = durations(p0, hit_position, average_speed, sampling, duration_min)
-
+    n = sampling.candidates
+    drawn = sample_candidates(sampling.seed, sampling, direction, pose.yaw, gravity, pose.offset,
+                              pose.normal, ball, p0, duration_min, math.cos(tolerance),
+                              sampling.threads)
+    hit_position, hit_velocity = drawn["hit_position"], drawn["hit_velocity"]
+    hit_acceleration, duration, normal_ok = (drawn["hit_acceleration"], drawn["duration"],
+                                             drawn["normal_ok"])
+    timing["sampling"] = time.perf_counter() - mark
+    mark = time.perf_counter()
     # 3. batch solve and certified check ------------------------------------------------------------
     solve_kwargs = {} if sampling.threads is None else {"threads": sampling.threads}
     batch = prim.solve(p0, v0, a0, duration, hit_position, hit_velocity, hit_acceleration,
                        gravity=tuple(gravity), **solve_kwargs)
+    timing["solve"] = time.perf_counter() - mark
+    mark = time.perf_counter()
     status, _witness = _check(batch, approach_limits, sampling.threads)
+    timing["check"] = time.perf_counter() - mark
+    mark = time.perf_counter()
     status = np.asarray(status)
     feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
     rejections = _count(status, normal_ok, prim.Status)
@@ -290,6 +297,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
             outcome = _verify(context, batch, int(i), pose, limits_j, recovery, recovery_limits,
                               limits, prim, q0_racket)
             if outcome["feasible"]:
+                timing["select_verify"] = time.perf_counter() - mark
                 details["racket_slowdown"] = scale
                 details["whole_body_rejections"] = dict(whole_body)
                 return _assemble(context, batch, int(i), pose, outcome, rejections, int(feasible.sum()))
@@ -421,6 +429,8 @@ def _assemble(context, batch, i, pose, outcome, rejections, feasible_count) -> S
                    end_angle=swing.end_angle, backswing_duration=swing.backswing_duration,
                    swing_duration=swing.swing_duration)
     spot = _sweet_spot_at_hit(context, pose, approach, swing)
+    if "timing" in details and "select_verify" in details["timing"]:
+        details["timing"]["assemble"] = time.perf_counter() - context["clock"] - sum(details["timing"].values())
     return SwingPlan(
         status="ok", hit_time=hit_time, duration=hit_time + recovery.duration, yaw=pose.yaw,
         joint_angles=context["q"].tolist(), racket_joint=context["racket_joint"],

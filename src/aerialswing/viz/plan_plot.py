@@ -68,9 +68,10 @@ def plot_plan(path, *, approach, recovery, candidates, ball, ball_radius, outlin
                 axis.plot(points[:, 0], points[:, 1], color=color, lw=2.5, label=label)
         for k, (label, outline) in enumerate(outlines):
             _draw_outline(axis, outline, POSE_COLORS[k % len(POSE_COLORS)], three_d, label)
-    _sphere(ax3, ball, max(ball_radius, 0.04), "gold")
-    ax_top.add_patch(plt.Circle(ball[:2], max(ball_radius, 0.04), color="gold", zorder=5,
-                                label="ball"))
+    # the ball is drawn at twice its size so that it shows at this scale
+    _sphere(ax3, ball, 2 * ball_radius, "gold")
+    ax_top.add_patch(plt.Circle(ball[:2], 2 * ball_radius, color="gold", ec="k", lw=0.5, zorder=5,
+                                label="ball (drawn 2x)"))
     # equal-ish scaling
     everything = np.concatenate([approach, recovery, ball[None]] +
                                 [o["links"] for _, o in outlines] + [o["racket_head"] for _, o in outlines])
@@ -84,7 +85,7 @@ def plot_plan(path, *, approach, recovery, candidates, ball, ball_radius, outlin
     ax3.set_zlabel("z [m]")
     ax3.view_init(elev=28, azim=-60)
     ax3.set_title("CoG candidates (green), selected (red), ball (yellow)")
-    ax_top.set_aspect("equal", adjustable="datalim")
+    ax_top.set_aspect("equal", adjustable="box")
     ax_top.set_xlim(center[0] - half, center[0] + half)
     ax_top.set_ylim(center[1] - half, center[1] + half)
     ax_top.set_xlabel("x [m]")

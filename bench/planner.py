@@ -1,0 +1,105 @@
+#!/usr/bin/env python3
+"""Benchmark of the tennis-swing planner (issue 4, section 7).
+
+    .venv/bin/python bench/planner.py --json
+
+End to end, ``plan_swing`` as a user calls it: sampling, batch solve, certified batch check,
+selection, whole-body check of the best, racket swing and recovery, plan assembly. Scenario:
+Hydrus hovering at (0, 0, 1.5) m, ball at (1.5, 0.5, 1.4) m, yaw chosen by the planner.
+
+Figures (milliseconds, median of --repeats runs after one warm-up run that builds the cached
+robot geometry):
+  plan5000_ms              5,000 candidates, threads=1 (target <= 2 ms)
+  plan5000_stages_ms       where those milliseconds go (planner's own stage timer)
+  plan1e6_ms_all_threads   1,000,000 candidates, all cores (target <= 200 ms)
+  plan1e6_stages_ms        its stages
+  cold_plan5000_ms         first call on a fresh model (geometry and racket budget built)
+plus the machine (nproc, CPU model) and peak memory.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import statistics
+import sys
+import time
+
+import numpy as np
+
+from aerialswing.planning import plan_swing
+from aerialswing.robot import load_hydrus
+
+START = (0.0, 0.0, 1.5)
+BALL = (1.5, 0.5, 1.4)
+
+
+def cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def run(model, candidates, threads, repeats, seed=0):
+    times, stages, plan = [], [], None
+    for k in range(repeats):
+        start = time.perf_counter()
+        plan = plan_swing(model, START, BALL, start_yaw=None, candidates=candidates, seed=seed + k,
+                          threads=threads)
+        times.append(time.perf_counter() - start)
+        stages.append(plan.details.get("timing", {}))
+    keys = stages[-1].keys()
+    median_stages = {key: round(1e3 * statistics.median(s.get(key, 0.0) for s in stages), 4)
+                     for key in keys}
+    return 1e3 * statistics.median(times), median_stages, plan
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--repeats", type=int, default=30, help="runs of the 5,000 case (default 30)")
+    parser.add_argument("--repeats-large", type=int, default=3, help="runs of the 10^6 case (default 3)")
+    parser.add_argument("--large", type=int, default=1_000_000, help="large candidate count")
+    args = parser.parse_args(argv)
+
+    model = load_hydrus()
+    start = time.perf_counter()
+    cold = plan_swing(model, START, BALL, start_yaw=None, candidates=5000, threads=1)
+    cold_ms = 1e3 * (time.perf_counter() - start)
+    small_ms, small_stages, small_plan = run(model, 5000, 1, args.repeats)
+    large_ms, large_stages, large_plan = run(model, args.large, None, args.repeats_large)
+    result = {
+        "plan5000_ms": round(small_ms, 3),
+        "plan5000_stages_ms": small_stages,
+        "plan5000_status": small_plan.status,
+        "plan1e6_ms_all_threads": round(large_ms, 2),
+        "plan1e6_stages_ms": large_stages,
+        "plan1e6_status": large_plan.status,
+        "large_candidates": args.large,
+        "cold_plan5000_ms": round(cold_ms, 2),
+        "cold_status": cold.status,
+        "targets_ms": {"plan5000": 2.0, "plan1e6_all_threads": 200.0},
+        "nproc": os.cpu_count(),
+        "cpu_model": cpu_model(),
+        "python": sys.version.split()[0],
+        "numpy": np.__version__,
+        "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
+    }
+    if args.json:
+        print(json.dumps(result))
+    else:
+        for key, value in result.items():
+            print(f"{key:28s} {value}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
