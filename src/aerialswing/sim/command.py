@@ -28,12 +28,13 @@ def _progress_bar(total: float, desc: str, enabled: bool = True):
         return None, lambda: None
     from tqdm import tqdm
 
-    bar = tqdm(total=round(total, 2), desc=desc, unit="sim s", leave=False, file=sys.stderr,
-               bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.2f}/{total:.2f} sim s [{elapsed}<{remaining}]")
+    bar = tqdm(total=round(total, 1), desc=desc, unit="sim s", leave=False, file=sys.stderr, mininterval=0.25,
+               bar_format="{desc}: {percentage:3.0f}%|{bar}| {n:.1f}/{total:.1f} sim s [{elapsed}<{remaining}]")
 
     def update(t, _total):
-        bar.n = round(min(t, bar.total), 2)
-        bar.refresh()
+        step = round(min(t, bar.total), 1) - bar.n
+        if step > 0:
+            bar.update(step)
 
     return update, bar.close
 

@@ -235,7 +235,7 @@ class Simulation:
                 log.q_ref.append(np.asarray(ref.q, dtype=float).copy())
                 log.ball.append(d.xpos[ball_body].copy() if ball_body is not None else np.full(3, np.nan))
                 log.min_height.append(hmin)
-                if progress is not None:
+                if progress is not None and tick % (10 * cfg.log_every) == 0:
                     progress(d.time, total)
             if crashed and cfg.stop_on_crash:
                 break

@@ -41,7 +41,7 @@ def validate_ball(ball_position, start_position=DEFAULT_START) -> np.ndarray:
     if not np.all(np.isfinite(ball)):
         raise ScenarioError(f"ball position must be finite, got {tuple(ball_position)}")
     if ball[2] < BALL_RADIUS:
-        raise ScenarioError(f"ball position {tuple(ball)} is inside the floor (z must be >= the ball radius "
+        raise ScenarioError(f"ball position {tuple(float(x) for x in ball)} is inside the floor (z must be >= the ball radius "
                             f"{BALL_RADIUS} m)")
     if ball[2] < 0.3:
         raise ScenarioError(f"ball at z = {ball[2]:.3f} m is too close to the floor for the robot to reach "
