@@ -35,3 +35,23 @@ def mj_set(mj, position, rotation, q, lin_vel_world=None, omega_body=None, q_dot
 
 
 SQUARE = np.array([np.pi / 2] * 3)
+
+
+def poly_trajectory(rng, n_joints, base_q, t, scale=1.0, joint_scale=0.3, yaw_rate=0.0):
+    """Random smooth trajectory: CoG degree-5 polynomials, joints degree-4 polynomials around base_q.
+
+    Returns the arguments of inverse_dynamics (cog pos..snap, yaw, q, q_dot, q_ddot) at times t and
+    a function giving them at other times.
+    """
+    P = np.polynomial.Polynomial
+    cog = [P(rng.normal(size=6) * scale * np.r_[1, 1, 0.5, 0.3, 0.2, 0.1]) for _ in range(3)]
+    joints = [P(np.r_[qb, rng.normal(size=4) * joint_scale * np.r_[1, 0.5, 0.3, 0.2]]) for qb in base_q]
+    yaw0 = rng.uniform(-3, 3)
+
+    def at(times):
+        times = np.asarray(times, float)
+        c = [np.stack([p.deriv(k)(times) if k else p(times) for p in cog], -1) for k in range(5)]
+        qs = [np.stack([p.deriv(k)(times) if k else p(times) for p in joints], -1) for k in range(3)]
+        return (*c, yaw0 + yaw_rate * times, *qs)
+
+    return at(t), at

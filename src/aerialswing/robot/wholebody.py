@@ -233,16 +233,18 @@ def flatness(mass, gravity, acc, jerk, snap, yaw, yaw_rate, yaw_acc):
     wx = -_dot(b2, b3d)
     wy = _dot(b1, b3d)
     yb2, yb3 = _dot(yc, b2), _dot(yc, b3)
-    wz = wy * yb3 / yb2
+    moving_yaw = bool(np.any(yaw_rate) or np.any(yaw_acc))
+    if moving_yaw:
+        ycd = np.array([-cy, -sy, zero]) * yaw_rate
+        ycdd = np.array([sy, -cy, zero]) * yaw_rate ** 2 + np.array([-cy, -sy, zero]) * yaw_acc
+        wz = (wy * yb3 - _dot(ycd, b1)) / yb2
+    else:
+        wz = wy * yb3 / yb2
     ax = -_dot(b2, b3dd) + wy * wz
     ay = _dot(b1, b3dd) - wx * wz
     num = ay * yb3 - wx * (wy * yb2 + wz * yb3)
-    if np.any(yaw_rate) or np.any(yaw_acc):
-        ycd = np.array([-cy, -sy, zero]) * yaw_rate
-        ycdd = np.array([sy, -cy, zero]) * yaw_rate ** 2 + np.array([-cy, -sy, zero]) * yaw_acc
-        wz = wz - _dot(ycd, b1) / yb2
-        num = ay * yb3 - wx * (wy * yb2 + wz * yb3) - _dot(ycdd, b1) \
-            - 2.0 * (wz * _dot(ycd, b2) - wy * _dot(ycd, b3))
+    if moving_yaw:
+        num = num - _dot(ycdd, b1) - 2.0 * (wz * _dot(ycd, b2) - wy * _dot(ycd, b3))
     az = num / yb2
     R = np.stack([b1.T, b2.T, b3.T], axis=-1)
     return R, np.array([wx, wy, wz]), np.array([ax, ay, az]), thrust, (b1, b2, b3)
