@@ -11,8 +11,11 @@ Figures (milliseconds, median of --repeats runs after one warm-up run that build
 robot geometry):
   plan5000_ms              5,000 candidates, threads=1 (target <= 2 ms)
   plan5000_stages_ms       where those milliseconds go (planner's own stage timer)
+  plan5000_cost_ordered_ms the same with check_all=False: candidates certified in cost order
+                           only until the best few passed (same plan, partial rejection counts)
   plan1e6_ms_all_threads   1,000,000 candidates, all cores (target <= 200 ms)
   plan1e6_stages_ms        its stages
+  plan1e6_cost_ordered_ms_all_threads   the same, check_all=False
   cold_plan5000_ms         first call on a fresh model (geometry and racket budget built)
 plus the machine (nproc, CPU model) and peak memory.
 """
@@ -30,7 +33,7 @@ import time
 
 import numpy as np
 
-from aerialswing.planning import plan_swing
+from aerialswing.planning import SamplingSettings, plan_swing
 from aerialswing.robot import load_hydrus
 
 START = (0.0, 0.0, 1.5)
@@ -48,12 +51,13 @@ def cpu_model() -> str:
     return platform.processor() or "unknown"
 
 
-def run(model, candidates, threads, repeats, seed=0):
+def run(model, candidates, threads, repeats, seed=0, check_all=True):
     times, stages, plan = [], [], None
     for k in range(repeats):
+        settings = SamplingSettings(candidates=candidates, seed=seed + k, threads=threads,
+                                    check_all=check_all)
         start = time.perf_counter()
-        plan = plan_swing(model, START, BALL, start_yaw=None, candidates=candidates, seed=seed + k,
-                          threads=threads)
+        plan = plan_swing(model, START, BALL, start_yaw=None, sampling=settings)
         times.append(time.perf_counter() - start)
         stages.append(plan.details.get("timing", {}))
     keys = stages[-1].keys()
@@ -75,14 +79,21 @@ def main(argv=None) -> int:
     cold = plan_swing(model, START, BALL, start_yaw=None, candidates=5000, threads=1)
     cold_ms = 1e3 * (time.perf_counter() - start)
     small_ms, small_stages, small_plan = run(model, 5000, 1, args.repeats)
+    lazy_ms, lazy_stages, lazy_plan = run(model, 5000, 1, args.repeats, check_all=False)
     large_ms, large_stages, large_plan = run(model, args.large, None, args.repeats_large)
+    large_lazy_ms, large_lazy_stages, _ = run(model, args.large, None, args.repeats_large,
+                                              check_all=False)
     result = {
         "plan5000_ms": round(small_ms, 3),
         "plan5000_stages_ms": small_stages,
         "plan5000_status": small_plan.status,
+        "plan5000_cost_ordered_ms": round(lazy_ms, 3),
+        "plan5000_cost_ordered_stages_ms": lazy_stages,
         "plan1e6_ms_all_threads": round(large_ms, 2),
         "plan1e6_stages_ms": large_stages,
         "plan1e6_status": large_plan.status,
+        "plan1e6_cost_ordered_ms_all_threads": round(large_lazy_ms, 2),
+        "plan1e6_cost_ordered_stages_ms": large_lazy_stages,
         "large_candidates": args.large,
         "cold_plan5000_ms": round(cold_ms, 2),
         "cold_status": cold.status,

@@ -269,3 +269,18 @@ def test_property_any_ball_gives_a_hit_or_a_status(model, x, y, z, yaw):
         assert normal @ np.array(plan.hit_direction) >= math.cos(TOL) - 1e-12
     else:
         assert plan.status and plan.rejections and plan.status in plan.rejections
+
+
+def test_cost_ordered_checking_selects_the_same_plan(model):
+    """check_all=False certifies only as many candidates as needed, cheapest first: the selected
+    candidate must be the one the full check selects."""
+    kwargs = dict(start_velocity=[0, 0, -1.0], start_yaw=None, seed=3, threads=1)
+    start = np.array([0.0, 0.0, 1.3])
+    full = plan_swing(model, start, BALL, sampling=SamplingSettings(candidates=3000), **kwargs)
+    lazy = plan_swing(model, start, BALL, sampling=SamplingSettings(candidates=3000, check_all=False),
+                      **kwargs)
+    assert full.status == lazy.status == "ok"
+    assert lazy.selected == full.selected and lazy.cost == full.cost
+    assert lazy.rejections.get("unchecked", 0) > 0
+    assert sum(lazy.rejections.values()) + lazy.feasible_candidates == 3000
+    assert sum(full.rejections.values()) + full.feasible_candidates == 3000

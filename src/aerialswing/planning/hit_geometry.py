@@ -46,6 +46,9 @@ ANGLE_GRID = 721  # racket angles scanned for self-collision (0.5Â° steps over Â
 
 
 def _rz(angle):
+    if np.ndim(angle) == 0:
+        c, s = math.cos(float(angle)), math.sin(float(angle))
+        return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     c, s = np.cos(angle), np.sin(angle)
     z, o = np.zeros_like(c), np.ones_like(c)
     return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
@@ -153,6 +156,9 @@ class RobotGeometry:
         self.racket_velocity_max = float(joint["velocity_max"])
         self.racket_torque_max = float(joint["torque_max"])
         self._collision_free = self._scan_collisions()
+        self._widest = None
+        self._reach_cache: dict = {}
+        self._interval_cache: dict = {}
 
     # ---- closed forms in the racket angle ------------------------------------------------
     def cog_at(self, angle):
@@ -191,6 +197,14 @@ class RobotGeometry:
 
     def admissible_interval(self, angle: float):
         """The collision-free, within-limits racket interval containing ``angle`` (or None)."""
+        key = float(angle)
+        if key not in self._interval_cache:
+            if len(self._interval_cache) > 256:
+                self._interval_cache.clear()
+            self._interval_cache[key] = self._admissible_interval(key)
+        return self._interval_cache[key]
+
+    def _admissible_interval(self, angle: float):
         angles, free = self._collision_free
         if not (angles[0] <= angle <= angles[-1]):
             return None
@@ -206,6 +220,11 @@ class RobotGeometry:
         return float(angles[lo]), float(angles[hi])
 
     def widest_interval(self):
+        if self._widest is None:
+            self._widest = self._widest_interval()
+        return self._widest
+
+    def _widest_interval(self):
         angles, free = self._collision_free
         best, start = None, None
         for i, ok in enumerate(np.append(free, False)):
@@ -254,6 +273,12 @@ class RobotGeometry:
     def reach(self, interval, body_depth: float):
         """(horizontal reach incl. racket, 3-D radius of the body without racket, 3-D radius with
         racket), all about the CoG, over racket angles in ``interval``."""
+        key = (tuple(interval), float(body_depth))
+        if key not in self._reach_cache:
+            self._reach_cache[key] = self._reach(interval, body_depth)
+        return self._reach_cache[key]
+
+    def _reach(self, interval, body_depth: float):
         angles = np.linspace(interval[0], interval[1], 181)
         cogs = self.cog_at(angles)                                   # (K, 3)
         hub_distance = np.linalg.norm(self.hubs[None, :, :2] - cogs[:, None, :2], axis=-1)

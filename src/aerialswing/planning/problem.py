@@ -219,6 +219,9 @@ class SamplingSettings:
       is the straight-line distance, stretched by ``path_stretch`` to allow for curved paths.
     - ``duration``: clip of the sampled durations (s).
     - ``verify_best``: how many of the cheapest certified candidates get the whole-body check.
+    - ``check_all``: certify every candidate (complete rejection counts, the default) or only as
+      many as needed, in cost order (same selected plan, counts of the checked ones only; the
+      fast mode: the batch check is most of the planning time).
     """
 
     candidates: int = 5000
@@ -232,8 +235,12 @@ class SamplingSettings:
     verify_best: int = 5
     check_dt: float = 0.02
     threads: int | None = None
+    check_all: bool = True
 
     def __post_init__(self) -> None:
+        if not isinstance(self.check_all, (bool, np.bool_)):
+            raise ValueError(f"check_all: must be True or False, got {self.check_all!r}")
+        self.check_all = bool(self.check_all)
         if isinstance(self.candidates, bool) or not isinstance(self.candidates, (int, np.integer)):
             raise ValueError(f"candidates: must be an integer >= 1, got {self.candidates!r}")
         candidates = int(self.candidates)

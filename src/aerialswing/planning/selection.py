@@ -265,12 +265,15 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     solve_kwargs = {} if sampling.threads is None else {"threads": sampling.threads}
     batch = prim.solve(p0, v0, a0, duration, hit_position, hit_velocity, hit_acceleration,
                        gravity=tuple(gravity), **solve_kwargs)
+    cost = np.asarray(batch.cost)
     timing["solve"] = time.perf_counter() - mark
     mark = time.perf_counter()
-    status, _witness = _check(batch, approach_limits, sampling.threads)
+    if sampling.check_all:
+        status = np.asarray(_check(batch, approach_limits, sampling.threads)[0])
+    else:
+        status = _check_in_cost_order(batch, cost, normal_ok, approach_limits, sampling, prim)
     timing["check"] = time.perf_counter() - mark
     mark = time.perf_counter()
-    status = np.asarray(status)
     feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
     rejections = _count(status, normal_ok, prim.Status)
     if diagnostics is not None:
@@ -278,7 +281,6 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     details["limits"] = repr(approach_limits)
 
     # 4. selection: cheapest first, whole-body verified ---------------------------------------------
-    cost = np.asarray(batch.cost)
     index = np.flatnonzero(feasible)
     k = min(sampling.verify_best, len(index))
     if k:
@@ -307,7 +309,8 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
             break
     for reason, count in whole_body.items():
         rejections[f"whole_body_{reason}"] = rejections.get(f"whole_body_{reason}", 0) + count
-    blocking = max(rejections, key=rejections.get) if rejections else "no_candidates"
+    reasons = {k_: v for k_, v in rejections.items() if k_ != "unchecked"}
+    blocking = max(reasons, key=reasons.get) if reasons else "no_candidates"
     message = (f"none of {n} candidates is feasible; certified batch rejections "
                f"{ {k_: v for k_, v in rejections.items() if not k_.startswith('whole_body')} }, "
                f"whole-body rejections of the best {len(best)}: {dict(whole_body)}")
@@ -319,11 +322,47 @@ def _check(batch, limits, threads):
     return batch.check(limits, threads=threads)
 
 
+UNCHECKED = -1
+
+
+def _check_in_cost_order(batch, cost, normal_ok, limits, sampling, prim) -> np.ndarray:
+    """Certified check of the candidates in cost order, in growing blocks, until
+    ``verify_best`` have passed (or all were checked). The cheapest feasible candidates are the
+    same as with a full check — every cheaper candidate was checked — but the rejection counts
+    cover only the checked ones (the rest count as "unchecked")."""
+    status = np.full(len(cost), UNCHECKED, dtype=np.int8)
+    candidates = np.flatnonzero(normal_ok)
+    head = min(len(candidates), 4096)   # an O(N) partition finds the cheapest few first
+    if head < len(candidates):
+        first = np.argpartition(cost[candidates], head - 1)[:head]
+        order = candidates[first[np.argsort(cost[candidates[first]], kind="stable")]]
+    else:
+        order = candidates[np.argsort(cost[candidates], kind="stable")]
+    position, block, found = 0, 64, 0
+    feasible = int(prim.Status.FEASIBLE)
+    while position < len(candidates) and found < sampling.verify_best:
+        if position + block > len(order) and len(order) < len(candidates):
+            # past the partitioned head: order the rest (rare: needs > 4096 cheap rejections)
+            rest = np.setdiff1d(candidates, order, assume_unique=True)
+            order = np.concatenate([order, rest[np.argsort(cost[rest], kind="stable")]])
+        chosen = order[position:position + block]
+        result = np.asarray(batch[chosen].check(limits, threads=sampling.threads)[0])
+        status[chosen] = result
+        found += int(np.count_nonzero(result == feasible))
+        position += block
+        block *= 4
+    return status
+
+
 def _count(status, normal_ok, Status) -> dict:
     counts = {}
-    codes, numbers = np.unique(status[normal_ok], return_counts=True)
-    for code, number in zip(codes, numbers):
-        if int(code) != int(Status.FEASIBLE):
+    numbers = np.bincount(status[normal_ok].astype(np.int64) + 1, minlength=len(Status) + 1)
+    for code, number in zip(range(-1, len(numbers) - 1), numbers):
+        if number == 0:
+            continue
+        if code == UNCHECKED:
+            counts["unchecked"] = int(number)
+        elif int(code) != int(Status.FEASIBLE):
             counts[Status(int(code)).name.lower()] = int(number)
     bad = int((~normal_ok).sum())
     if bad:
@@ -380,20 +419,20 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
         qd = np.zeros_like(qs)
         qdd = np.zeros_like(qs)
         qs[:, r], qd[:, r], qdd[:, r] = swing.trajectory.evaluate(times)
-        check = model.check_whole_body(times, *states, pose.yaw, qs, qd, qdd,
+        # one more sample: the hover that follows (at rest, final shape), checked in the same call
+        times_h = np.append(times, end + context["sampling"].check_dt)
+        states_h = [np.vstack([states[0], states[0][-1]])] + [np.vstack([x, np.zeros(3)])
+                                                             for x in states[1:]]
+        qs_h = np.vstack([qs, qs[-1]])
+        zeros = np.zeros((1, len(q)))
+        check = model.check_whole_body(times_h, *states_h, pose.yaw, qs_h, np.vstack([qd, zeros]),
+                                       np.vstack([qdd, zeros]),
                                        thrust_margin=limits.whole_body_thrust_margin)
-        hover = np.asarray(model.hover_thrusts(qs[-1]), dtype=float)
-        rotor = model.params["rotor"]
-        hover_ok = bool(np.all(np.isfinite(hover)) and hover.min() >= rotor["thrust_min"]
-                        and hover.max() <= rotor["thrust_max"])
-        if check.feasible and not hover_ok:
-            reason = "hover_thrust"
-            continue
         if check.feasible:
-            return {"hover_thrusts": hover, "feasible": True, "reason": "ok", "swing": swing, "approach": approach,
-                    "recovery": recovery, "times": times,
-                    "rotor_thrusts": np.asarray(check.inverse_dynamics.rotor_thrusts),
-                    "hit_state": (pf, vf, af)}
+            thrusts = np.asarray(check.inverse_dynamics.rotor_thrusts)
+            return {"hover_thrusts": thrusts[-1], "feasible": True, "reason": "ok", "swing": swing,
+                    "approach": approach, "recovery": recovery, "times": times,
+                    "rotor_thrusts": thrusts[:-1], "hit_state": (pf, vf, af)}
         reason = check.reason
     return {"feasible": False, "reason": reason}
 

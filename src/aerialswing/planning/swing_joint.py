@@ -171,6 +171,15 @@ def _layout(speed, q0, hit_angle, direction, limits: JointLimits):
     return back, swept, swing_time, needed
 
 
+def _needed_scalar(speed, q0, hit_angle, direction, limits: JointLimits) -> float:
+    """Scalar twin of ``_layout``'s time needed (for the bisection)."""
+    swing_time = RAMP_PEAK_ACCELERATION * speed / limits.acceleration
+    delta = abs(hit_angle - direction * RAMP_ANGLE * speed * swing_time - q0)
+    back = max(QUINTIC_PEAK_VELOCITY * delta / limits.velocity,
+               math.sqrt(QUINTIC_PEAK_ACCELERATION * delta / limits.acceleration))
+    return back + swing_time
+
+
 def plan_swing_joint(q0: float, hit_angle: float, hit_time: float, direction: float,
                      limits: JointLimits, grid: int = 256) -> SwingProfile:
     """Plan the racket joint so that q(hit_time) = hit_angle with the largest speed toward the ball.
@@ -211,7 +220,7 @@ def plan_swing_joint(q0: float, hit_angle: float, hit_time: float, direction: fl
         low, high = speed, float(speeds[best + 1])
         for _ in range(40):
             mid = 0.5 * (low + high)
-            if _layout(np.array([mid]), q0, hit_angle, direction, limits)[3][0] <= hit_time:
+            if _needed_scalar(mid, q0, hit_angle, direction, limits) <= hit_time:
                 low = mid
             else:
                 high = mid
