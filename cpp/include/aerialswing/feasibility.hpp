@@ -96,46 +96,12 @@ struct CheckResult {
 /// Relative rounding margin of the certificate and relative width of the indeterminate band.
 constexpr double kMarginRelative = 1e-12;
 constexpr double kBandRelative = 1e-9;
+/// Subdivision depth of the cheap sufficient body-rate test (|j| <= w_max f) before the exact one.
+constexpr int kSufficientDepth = 4;
 
 namespace detail {
 
 AERIALSWING_INLINE bool finite(double x) { return x - x == 0.0; }
-
-/// Scaled power coefficients (polynomials in s = t/T) of one primitive, all axes.
-struct Scaled {
-  double T;
-  double pos[3][6];
-  double vel[3][5];
-  double acc[3][4];
-  double jerk[3][3];
-};
-
-AERIALSWING_INLINE void scale(const Primitive& p, Scaled& c) {
-  const double T = p.duration;
-  const double T2 = T * T, T3 = T2 * T, T4 = T2 * T2, T5 = T4 * T;
-  c.T = T;
-  for (int k = 0; k < 3; ++k) {
-    const double al = p.alpha[k], be = p.beta[k], ga = p.gamma[k];
-    c.pos[k][0] = p.p0[k];
-    c.pos[k][1] = p.v0[k] * T;
-    c.pos[k][2] = p.a0[k] * T2 * 0.5;
-    c.pos[k][3] = ga * T3 * (1.0 / 6.0);
-    c.pos[k][4] = be * T4 * (1.0 / 24.0);
-    c.pos[k][5] = al * T5 * (1.0 / 120.0);
-    c.vel[k][0] = p.v0[k];
-    c.vel[k][1] = p.a0[k] * T;
-    c.vel[k][2] = ga * T2 * 0.5;
-    c.vel[k][3] = be * T3 * (1.0 / 6.0);
-    c.vel[k][4] = al * T4 * (1.0 / 24.0);
-    c.acc[k][0] = p.a0[k];
-    c.acc[k][1] = ga * T;
-    c.acc[k][2] = be * T2 * 0.5;
-    c.acc[k][3] = al * T3 * (1.0 / 6.0);
-    c.jerk[k][0] = ga;
-    c.jerk[k][1] = be * T;
-    c.jerk[k][2] = al * T2 * 0.5;
-  }
-}
 
 // Direct evaluations at time t (double, from the primitive's own coefficients).
 AERIALSWING_INLINE double pos_at(const Primitive& p, int k, double t) {
@@ -227,7 +193,7 @@ AERIALSWING_INLINE Outcome check_box(const Primitive& prim, const double (&pb)[3
     scale = m > scale ? m : scale;
   }
   const double margin = kMarginRelative * scale;
-  const double band = kBandRelative * scale;
+  const double band = kBandRelative * scale > 2.0 * margin ? kBandRelative * scale : 2.0 * margin;
   auto depth_at = [&](double t) {
     double d = 1e308;
     for (int k = 0; k < 3; ++k) {
@@ -297,8 +263,9 @@ AERIALSWING_INLINE Outcome check_box(const Primitive& prim, const double (&pb)[3
 }  // namespace detail
 
 /// Certified check of one primitive against the enabled limits; gravity g (m/s^2).
-/// Order: finiteness, thrust, half-spaces, acceleration box, velocity box, body rate, spheres,
-/// boxes; the first proven violation is returned.
+/// Order (cheap and likely to fail first): finiteness, thrust, half-spaces, acceleration box,
+/// velocity box, body rate, spheres, boxes. The first proven violation is returned; an undecided
+/// check is remembered and reported as INDETERMINATE only if no later check is violated.
 AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)[3],
                                         const Limits& lim) {
   using detail::Outcome;
@@ -306,8 +273,7 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
   if (!is_finite(prim) || !detail::finite(g[0]) || !detail::finite(g[1]) || !detail::finite(g[2]))
     return {Status::kNotFinite, nan};
   const double T = prim.duration;
-  detail::Scaled c;
-  detail::scale(prim, c);
+  const double T2 = T * T, T3 = T2 * T;
 
   Status und_status = Status::kFeasible;
   double und_t = nan;
@@ -318,23 +284,24 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     }
   };
 
-  // ---- thrust: f^2 = |a - g|^2, degree 6 ----
-  double u[3][4];
-  double uabs2 = 0.0;
-  for (int k = 0; k < 3; ++k) {
-    u[k][0] = c.acc[k][0] - g[k];
-    u[k][1] = c.acc[k][1];
-    u[k][2] = c.acc[k][2];
-    u[k][3] = c.acc[k][3];
-    const double s = poly::abs_sum<3>(u[k]);
-    uabs2 += s * s;
-  }
+  // u = a - g as polynomials in s = t / T (degree 3), f^2 = |u|^2 (degree 6).
   const bool need_f = lim.check_thrust || lim.check_body_rate;
+  double u[3][4];
+  double uab[3] = {0, 0, 0};
+  double uabs2 = 0.0;  // sum_k (sum_i |u_k,i|)^2: bounds every term of f^2
   double F[7] = {0, 0, 0, 0, 0, 0, 0};
-  double FB[7];
+  double FB[7] = {0, 0, 0, 0, 0, 0, 0};
   double fb_min = 0.0, fb_max = 0.0;
   if (need_f) {
-    for (int k = 0; k < 3; ++k) poly::square_add<3>(u[k], F);
+    for (int k = 0; k < 3; ++k) {
+      u[k][0] = prim.a0[k] - g[k];
+      u[k][1] = prim.gamma[k] * T;
+      u[k][2] = prim.beta[k] * T2 * 0.5;
+      u[k][3] = prim.alpha[k] * T3 * (1.0 / 6.0);
+      uab[k] = poly::abs_sum<3>(u[k]);
+      uabs2 += uab[k] * uab[k];
+      poly::square_add<3>(u[k], F);
+    }
     poly::power_to_bernstein<6>(F, FB);
     detail::minmax<6>(FB, fb_min, fb_max);
   }
@@ -346,12 +313,13 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     }
     return r;
   };
+
+  // ---- thrust: f_min^2 <= f^2 <= f_max^2, degree 6 ----
   if (lim.check_thrust) {
     const double fmin = lim.thrust_min, fmax = lim.thrust_max;
     if (!detail::finite(fmin) || !detail::finite(fmax)) return {Status::kNotFinite, nan};
     const double fmin2 = fmin * fmin, fmax2 = fmax * fmax;
     const double margin = kMarginRelative * (uabs2 + fmax2);
-    // high side first: the most common failure for aggressive primitives
     if (!(fmax2 - fb_max > margin)) {
       double s[7];
       for (int i = 0; i < 7; ++i) s[i] = fmax2 - FB[i];
@@ -372,14 +340,22 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     }
   }
 
-  // ---- position polynomials (half-spaces, spheres, boxes) ----
+  // ---- position polynomials (half-spaces, spheres, boxes), degree 5 ----
   const bool need_p = lim.n_halfspaces > 0 || lim.n_spheres > 0 || lim.n_boxes > 0;
+  double pos[3][6];
   double PB[3][6];
   double pabs[3] = {0, 0, 0};
   if (need_p) {
+    const double T4 = T2 * T2, T5 = T4 * T;
     for (int k = 0; k < 3; ++k) {
-      poly::power_to_bernstein<5>(c.pos[k], PB[k]);
-      pabs[k] = poly::abs_sum<5>(c.pos[k]);
+      pos[k][0] = prim.p0[k];
+      pos[k][1] = prim.v0[k] * T;
+      pos[k][2] = prim.a0[k] * T2 * 0.5;
+      pos[k][3] = prim.gamma[k] * T3 * (1.0 / 6.0);
+      pos[k][4] = prim.beta[k] * T4 * (1.0 / 24.0);
+      pos[k][5] = prim.alpha[k] * T5 * (1.0 / 120.0);
+      poly::power_to_bernstein<5>(pos[k], PB[k]);
+      pabs[k] = poly::abs_sum<5>(pos[k]);
     }
   }
 
@@ -390,12 +366,14 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     if (!detail::finite(n0) || !detail::finite(n1) || !detail::finite(n2) || !detail::finite(d))
       return {Status::kNotFinite, nan};
     double b[6];
-    for (int i = 0; i < 6; ++i) b[i] = n0 * PB[0][i] + n1 * PB[1][i] + n2 * PB[2][i] - d;
+    double bmin = 0.0;
+    for (int i = 0; i < 6; ++i) {
+      b[i] = n0 * PB[0][i] + n1 * PB[1][i] + n2 * PB[2][i] - d;
+      bmin = (i == 0 || b[i] < bmin) ? b[i] : bmin;
+    }
     const double A = std::fabs(d) + std::fabs(n0) * pabs[0] + std::fabs(n1) * pabs[1] +
                      std::fabs(n2) * pabs[2];
     const double margin = kMarginRelative * A;
-    double bmin, bmax;
-    detail::minmax<5>(b, bmin, bmax);
     if (bmin > margin) continue;
     auto direct = [&](double x) {
       const double t = x * T;
@@ -413,10 +391,12 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     for (int k = 0; k < 3; ++k) {
       const double lo = lim.acceleration_min[k], hi = lim.acceleration_max[k];
       if (std::isnan(lo) || std::isnan(hi)) return {Status::kNotFinite, nan};
+      const double c[4] = {prim.a0[k], prim.gamma[k] * T, prim.beta[k] * T2 * 0.5,
+                           prim.alpha[k] * T3 * (1.0 / 6.0)};
       double b[4];
-      poly::power_to_bernstein<3>(c.acc[k], b);
+      poly::power_to_bernstein<3>(c, b);
       auto value = [&](double t) { return detail::acc_at(prim, k, t); };
-      const Outcome o = detail::check_interval<3>(b, poly::abs_sum<3>(c.acc[k]), lo, hi, T, value);
+      const Outcome o = detail::check_interval<3>(b, poly::abs_sum<3>(c), lo, hi, T, value);
       if (o.code == 1) return {Status::kAcceleration, o.t};
       if (o.code == 2) note_undecided(Status::kAcceleration, o.t);
     }
@@ -427,78 +407,76 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     for (int k = 0; k < 3; ++k) {
       const double lo = lim.velocity_min[k], hi = lim.velocity_max[k];
       if (std::isnan(lo) || std::isnan(hi)) return {Status::kNotFinite, nan};
+      const double c[5] = {prim.v0[k], prim.a0[k] * T, prim.gamma[k] * T2 * 0.5,
+                           prim.beta[k] * T3 * (1.0 / 6.0),
+                           prim.alpha[k] * T2 * T2 * (1.0 / 24.0)};
       double b[5];
-      poly::power_to_bernstein<4>(c.vel[k], b);
+      poly::power_to_bernstein<4>(c, b);
       auto value = [&](double t) { return detail::vel_at(prim, k, t); };
-      const Outcome o = detail::check_interval<4>(b, poly::abs_sum<4>(c.vel[k]), lo, hi, T, value);
+      const Outcome o = detail::check_interval<4>(b, poly::abs_sum<4>(c), lo, hi, T, value);
       if (o.code == 1) return {Status::kVelocity, o.t};
       if (o.code == 2) note_undecided(Status::kVelocity, o.t);
     }
   }
 
-  // ---- body rate: w_max^2 f^4 - |(a - g) x j|^2 >= 0, degree 12 ----
+  // ---- body rate: w = |(a - g) x j| / f^2 <= w_max ----
+  // With u = a - g, |u x j|^2 = |u|^2 |j|^2 - (u . j)^2, so the slack
+  //   q = w_max^2 f^4 - |u x j|^2 = F E + D^2,  F = |u|^2, E = w_max^2 F - |j|^2, D = u . j,
+  // is a degree-12 polynomial. E >= 0 (|j| <= w_max f, degree 6) is a cheap sufficient test.
   if (lim.check_body_rate) {
     const double w = lim.body_rate_max;
     if (!detail::finite(w)) return {Status::kNotFinite, nan};
     const double w2 = w * w;
-    double jabs[3];
-    for (int k = 0; k < 3; ++k) jabs[k] = poly::abs_sum<2>(c.jerk[k]);
-    double uab[3];
-    for (int k = 0; k < 3; ++k) uab[k] = poly::abs_sum<3>(u[k]);
-    double crossabs2 = 0.0;
+    double jr[3][3];
+    double jab[3];
+    double J2[5] = {0, 0, 0, 0, 0};
+    double jabs2 = 0.0, dabs = 0.0;
     for (int k = 0; k < 3; ++k) {
-      const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
-      const double m = uab[k1] * jabs[k2] + uab[k2] * jabs[k1];
-      crossabs2 += m * m;
+      jr[k][0] = prim.gamma[k];
+      jr[k][1] = prim.beta[k] * T;
+      jr[k][2] = prim.alpha[k] * T2 * 0.5;
+      jab[k] = poly::abs_sum<2>(jr[k]);
+      jabs2 += jab[k] * jab[k];
+      dabs += uab[k] * jab[k];
+      poly::square_add<2>(jr[k], J2);
     }
-    const double A = w2 * uabs2 * uabs2 + crossabs2;
-    const double margin = kMarginRelative * A;
-    bool done = false;
-    // Cheap sufficient test: |(a-g) x j|^2 <= f^2 |j|^2, so |j|^2 <= w^2 min f^2 suffices.
-    {
-      double J[5] = {0, 0, 0, 0, 0};
-      for (int k = 0; k < 3; ++k) poly::square_add<2>(c.jerk[k], J);
-      double JB[5];
-      poly::power_to_bernstein<4>(J, JB);
-      double jmin, jmax;
-      detail::minmax<4>(JB, jmin, jmax);
-      const double jab2 = jabs[0] * jabs[0] + jabs[1] * jabs[1] + jabs[2] * jabs[2];
-      const double fmargin = kMarginRelative * uabs2;
-      const double flow = fb_min - fmargin;
-      if (flow > 0.0 && (jmax + kMarginRelative * jab2) * (1.0 + 1e-12) < w2 * flow * (1.0 - 1e-12))
-        done = true;
-    }
-    if (!done) {
-      double q[13] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
-      poly::square_add<6>(F, q);
-      for (int i = 0; i < 13; ++i) q[i] *= w2;
-      double cr[3][6];
+    double E[7];
+    for (int i = 0; i < 7; ++i) E[i] = w2 * F[i] - (i < 5 ? J2[i] : 0.0);
+    double EB[7];
+    poly::power_to_bernstein<6>(E, EB);
+    // Sufficient test with a few subdivision levels (cheap, degree 6); where it fails, look
+    // for a real violation there before building the degree-12 slack.
+    double s_fail = 0.5;
+    const bool sufficient = poly::positive_by_subdivision<6>(
+        EB, kMarginRelative * (w2 * uabs2 + jabs2), kSufficientDepth, s_fail);
+    auto direct = [&](double x) {
+      const double t = x * T;
+      double uu[3], jj[3];
       for (int k = 0; k < 3; ++k) {
-        const int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
-        for (int i = 0; i < 6; ++i) cr[k][i] = 0.0;
-        poly::mul_add<3, 2>(u[k1], c.jerk[k2], cr[k]);
-        poly::mul_add<3, 2>(u[k2], c.jerk[k1], cr[k], -1.0);
+        uu[k] = detail::acc_at(prim, k, t) - g[k];
+        jj[k] = detail::jerk_at(prim, k, t);
       }
-      double C2[11] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
-      for (int k = 0; k < 3; ++k) poly::square_add<5>(cr[k], C2);
-      for (int i = 0; i < 11; ++i) q[i] -= C2[i];
+      const double f2 = uu[0] * uu[0] + uu[1] * uu[1] + uu[2] * uu[2];
+      const double cx = uu[1] * jj[2] - uu[2] * jj[1];
+      const double cy = uu[2] * jj[0] - uu[0] * jj[2];
+      const double cz = uu[0] * jj[1] - uu[1] * jj[0];
+      return w2 * f2 * f2 - (cx * cx + cy * cy + cz * cz);
+    };
+    if (!sufficient && direct(s_fail) < 0.0) return {Status::kBodyRate, s_fail * T};
+    if (!sufficient) {
+      double q[13] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+      poly::mul_add<6, 6>(F, E, q);
+      double D[6] = {0, 0, 0, 0, 0, 0};
+      for (int k = 0; k < 3; ++k) poly::mul_add<3, 2>(u[k], jr[k], D);
+      double D2[11] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+      poly::square_add<5>(D, D2);
+      for (int i = 0; i < 11; ++i) q[i] += D2[i];
       double QB[13];
       poly::power_to_bernstein<12>(q, QB);
+      const double A = uabs2 * (w2 * uabs2 + jabs2) + dabs * dabs;
+      const double margin = kMarginRelative * A;
       const double fl = fb_min > 0.0 ? fb_min : 0.0;
       const double band = 2.0 * kBandRelative * w2 * fl * fl;
-      auto direct = [&](double x) {
-        const double t = x * T;
-        double uu[3], jj[3];
-        for (int k = 0; k < 3; ++k) {
-          uu[k] = detail::acc_at(prim, k, t) - g[k];
-          jj[k] = detail::jerk_at(prim, k, t);
-        }
-        const double f2 = uu[0] * uu[0] + uu[1] * uu[1] + uu[2] * uu[2];
-        const double cx = uu[1] * jj[2] - uu[2] * jj[1];
-        const double cy = uu[2] * jj[0] - uu[0] * jj[2];
-        const double cz = uu[0] * jj[1] - uu[1] * jj[0];
-        return w2 * f2 * f2 - (cx * cx + cy * cy + cz * cz);
-      };
       const Outcome o = detail::from_sign(poly::certify<12>(QB, margin, band, false, direct), T);
       if (o.code == 1) return {Status::kBodyRate, o.t};
       if (o.code == 2) note_undecided(Status::kBodyRate, o.t);
@@ -531,7 +509,7 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     double q[11] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
     for (int k = 0; k < 3; ++k) {
       double d[6];
-      for (int i = 0; i < 6; ++i) d[i] = c.pos[k][i];
+      for (int i = 0; i < 6; ++i) d[i] = pos[k][i];
       d[0] -= sp.center[k];
       poly::square_add<5>(d, q);
     }

@@ -40,15 +40,28 @@ AERIALSWING_INLINE double abs_sum(const double (&c)[N + 1]) {
   return r;
 }
 
-/// Power -> Bernstein on [0, 1]:  b[k] = sum_{i<=k} C(k,i)/C(N,i) c[i].
-/// Computed as d[i] = c[i]/C(N,i) followed by N passes of Pascal additions
-/// (N(N+1)/2 additions, N+1 multiplications). Each b[k] is a positive combination of the
-/// c[i] with weights <= 1, so its rounding error is below N * eps * sum_i |c[i]|.
+/// Weights of the power -> Bernstein conversion on [0, 1]: w[k][i] = C(k,i) / C(N,i), i <= k.
+template <int N>
+struct BernsteinWeights {
+  double w[N + 1][N + 1];
+  constexpr BernsteinWeights() : w() {
+    for (int k = 0; k <= N; ++k)
+      for (int i = 0; i <= N; ++i) w[k][i] = i <= k ? binomial(k, i) / binomial(N, i) : 0.0;
+  }
+};
+
+/// Power -> Bernstein on [0, 1]:  b[k] = sum_{i<=k} C(k,i)/C(N,i) c[i]  (compile-time weights).
+/// Each b[k] is a combination of the c[i] with weights in (0, 1], so its rounding error is below
+/// (N + 1) * eps * sum_i |c[i]| (plus the weights' own rounding, below eps relative).
 template <int N>
 AERIALSWING_INLINE void power_to_bernstein(const double (&c)[N + 1], double (&b)[N + 1]) {
-  for (int i = 0; i <= N; ++i) b[i] = c[i] * (1.0 / binomial(N, i));
-  for (int r = 1; r <= N; ++r)
-    for (int k = N; k >= r; --k) b[k] += b[k - 1];
+  constexpr BernsteinWeights<N> W{};
+  b[0] = c[0];
+  for (int k = 1; k <= N; ++k) {
+    double acc = c[0];
+    for (int i = 1; i <= k; ++i) acc += W.w[k][i] * c[i];
+    b[k] = acc;
+  }
 }
 
 /// Product of two power-basis polynomials (degrees A and B), added into out (degree A+B).
@@ -123,12 +136,13 @@ constexpr int kMaxPieces = 4096;
 /// (strict) on [0, 1].
 ///
 ///  * A piece is accepted when min b > margin: the exact coefficients are then > 0.
-///  * Each subdivision point s is re-evaluated with `direct(s)` (the slack computed in double
-///    from the primitive itself, not from b); a violation there (slack < 0, or <= 0 when strict)
-///    is returned as the witness.
-///  * A piece on which the exact minimum is known to lie inside [-band, band] is undecided;
-///    the search continues elsewhere, so a real violation elsewhere still wins.
-///  * The endpoints s = 0 and s = 1 are tested directly before any subdivision.
+///  * Candidate points s (the endpoints, the position k/N of the smallest coefficient, and each
+///    subdivision point whose Bernstein value is <= margin) are re-evaluated with `direct(s)`: the
+///    slack computed in double from the primitive itself, not from b. A violation there
+///    (slack < 0, or <= 0 when strict) is returned as the witness.
+///  * A piece on which the exact minimum is known to lie inside [-band, band] is undecided; the
+///    search continues elsewhere, so a real violation elsewhere still wins.
+///  * Depth and piece budgets bound the work; running out is undecided, never positive.
 template <int N, class Direct>
 AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, double band, bool strict,
                                   const Direct& direct) {
@@ -137,15 +151,22 @@ AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, doubl
   const double lo0 = min_coef<N>(b, finite);
   if (!finite || !(margin >= 0.0) || !(band >= 0.0)) return {Sign::kUndecided, nan};
   if (lo0 > margin) return {Sign::kPositive, nan};
+  // A piece whose values all lie within the rounding margin of 0 can never be certified; the
+  // undecided zone is therefore at least twice the margin wide.
+  if (band < 2.0 * margin) band = 2.0 * margin;
 
-  auto violates = [strict](double slack) { return strict ? !(slack > 0.0) && slack == slack
-                                                         : slack < 0.0; };
-  // Endpoints first: the most likely place for a violation.
-  {
-    const double v0 = direct(0.0);
-    if (violates(v0)) return {Sign::kViolated, 0.0};
-    const double v1 = direct(1.0);
-    if (violates(v1)) return {Sign::kViolated, 1.0};
+  auto violates = [strict](double slack) {
+    return strict ? (!(slack > 0.0) && slack == slack) : slack < 0.0;
+  };
+  // Likely places of a violation first: the endpoints (exact values b[0], b[N] up to rounding)
+  // and, when some coefficient is negative, the abscissa of the smallest coefficient.
+  if (b[0] <= margin && violates(direct(0.0))) return {Sign::kViolated, 0.0};
+  if (b[N] <= margin && violates(direct(1.0))) return {Sign::kViolated, 1.0};
+  if (lo0 < 0.0) {
+    int kmin = 1;
+    for (int k = 2; k < N; ++k) kmin = b[k] < b[kmin] ? k : kmin;
+    const double s = double(kmin) / double(N);
+    if (violates(direct(s))) return {Sign::kViolated, s};
   }
 
   struct Piece {
@@ -154,12 +175,11 @@ AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, doubl
     int depth;
   };
   Piece stack[kMaxDepth + 2];
-  int top = 0;
   for (int i = 0; i <= N; ++i) stack[0].b[i] = b[i];
   stack[0].s0 = 0.0;
   stack[0].s1 = 1.0;
   stack[0].depth = 0;
-  top = 1;
+  int top = 1;
   int pieces = 0;
   bool undecided = false;
   double undecided_s = nan;
@@ -168,33 +188,91 @@ AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, doubl
     Piece& p = stack[--top];
     bool ok = true;
     const double lo = min_coef<N>(p.b, ok);
-    if (lo > margin) continue;
-    const double hi = p.b[0] < p.b[N] ? p.b[0] : p.b[N];  // upper bound on the piece's minimum
-    const double mid = 0.5 * (p.s0 + p.s1);
-    if (!ok) { undecided = true; undecided_s = mid; continue; }
-    if (lo - margin >= -band && hi + margin <= band) {
-      // The exact minimum lies in [lo - margin, hi + margin], inside the band.
+    if (ok && lo > margin) continue;
+    const double s0 = p.s0, s1 = p.s1, mid = 0.5 * (s0 + s1);
+    const int depth = p.depth;
+    const double hi = p.b[0] < p.b[N] ? p.b[0] : p.b[N];  // >= the piece's minimum (rounded)
+    if (!ok || (lo - margin >= -band && hi + margin <= band) || depth >= kMaxDepth ||
+        ++pieces > kMaxPieces) {
+      // Either the exact minimum lies in [lo - margin, hi + margin], inside the band, or the
+      // budget is spent.
       if (!undecided) undecided_s = mid;
       undecided = true;
       continue;
     }
-    if (p.depth >= kMaxDepth || ++pieces > kMaxPieces) {
-      if (!undecided) undecided_s = mid;
-      undecided = true;
-      continue;
+    // Split in place: the right half overwrites p (split_half copies its input first), the left
+    // half goes on top so that it is examined first.
+    double lb[N + 1], rb[N + 1];
+    split_half<N>(p.b, lb, rb);
+    if (rb[0] <= margin && violates(direct(mid))) return {Sign::kViolated, mid};
+    // The half with the smaller lower bound is examined first (most likely to hold a violation).
+    bool ok_l = true, ok_r = true;
+    const bool left_first = min_coef<N>(lb, ok_l) <= min_coef<N>(rb, ok_r);
+    Piece& first = stack[top + 1];
+    Piece& second = stack[top];
+    for (int i = 0; i <= N; ++i) {
+      first.b[i] = left_first ? lb[i] : rb[i];
+      second.b[i] = left_first ? rb[i] : lb[i];
     }
-    const double vm = direct(mid);
-    if (violates(vm)) return {Sign::kViolated, mid};
-    // Split in place: right half goes below the left half so the left one is examined first.
-    Piece left, right;
-    split_half<N>(p.b, left.b, right.b);
-    left.s0 = p.s0; left.s1 = mid; left.depth = p.depth + 1;
-    right.s0 = mid; right.s1 = p.s1; right.depth = p.depth + 1;
-    stack[top++] = right;
-    stack[top++] = left;
+    first.s0 = left_first ? s0 : mid;
+    first.s1 = left_first ? mid : s1;
+    second.s0 = left_first ? mid : s0;
+    second.s1 = left_first ? s1 : mid;
+    first.depth = second.depth = depth + 1;
+    top += 2;
   }
   if (undecided) return {Sign::kUndecided, undecided_s};
   return {Sign::kPositive, nan};
+}
+
+/// Sufficient-condition test: true if subdivision down to `max_depth` levels proves
+/// min b > margin on every piece (so the polynomial is > 0 on [0, 1]). Otherwise false, with
+/// `s_fail` set to a point where the bound failed (the abscissa of the smallest coefficient of
+/// the first failing piece): a good place to look for a violation of the exact condition.
+template <int N>
+AERIALSWING_HD bool positive_by_subdivision(const double (&b)[N + 1], double margin, int max_depth,
+                                            double& s_fail) {
+  bool finite = true;
+  const double lo0 = min_coef<N>(b, finite);
+  if (!finite || !(margin >= 0.0)) {
+    s_fail = 0.5;
+    return false;
+  }
+  if (lo0 > margin) return true;
+  if (max_depth > kMaxDepth) max_depth = kMaxDepth;
+  struct Piece {
+    double b[N + 1];
+    double s0, s1;
+    int depth;
+  };
+  Piece stack[kMaxDepth + 2];
+  for (int i = 0; i <= N; ++i) stack[0].b[i] = b[i];
+  stack[0].s0 = 0.0;
+  stack[0].s1 = 1.0;
+  stack[0].depth = 0;
+  int top = 1;
+  while (top > 0) {
+    Piece& p = stack[--top];
+    bool ok = true;
+    const double lo = min_coef<N>(p.b, ok);
+    if (ok && lo > margin) continue;
+    const double s0 = p.s0, s1 = p.s1;
+    const int depth = p.depth;
+    if (!ok || depth >= max_depth || p.b[0] < -margin || p.b[N] < -margin) {
+      int kmin = 0;
+      for (int k = 1; k <= N; ++k) kmin = p.b[k] < p.b[kmin] ? k : kmin;
+      s_fail = s0 + (s1 - s0) * (double(kmin) / double(N));
+      return false;
+    }
+    const double mid = 0.5 * (s0 + s1);
+    Piece& left = stack[top + 1];
+    Piece& right = stack[top];
+    split_half<N>(p.b, left.b, right.b);
+    left.s0 = s0; left.s1 = mid; left.depth = depth + 1;
+    right.s0 = mid; right.s1 = s1; right.depth = depth + 1;
+    top += 2;
+  }
+  return true;
 }
 
 }  // namespace poly
