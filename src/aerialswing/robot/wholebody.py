@@ -39,7 +39,7 @@ Time grid (see ``check_whole_body``): the rotor thrusts are smooth (C^2 wherever
 C^4), so between samples h apart they leave the straight line through the samples by at most
 h^2 max|f''| / 8. The check estimates max|f''| h^2 from the samples' second differences and shrinks
 the rotor limits by that amount; on the 2 s bench swing at h = 10 ms (201 samples) the estimate is
-about 0.01 N (see ``bench/robot.py``), so a 10 ms grid is trustworthy to ~0.01 N, far below the
+about 0.002 N (see ``bench/robot.py``), so a 10 ms grid is trustworthy to a few mN, far below the
 1-20 N range and the thrust margin a planner keeps.
 """
 
