@@ -284,3 +284,17 @@ def test_cost_ordered_checking_selects_the_same_plan(model):
     assert lazy.rejections.get("unchecked", 0) > 0
     assert sum(lazy.rejections.values()) + lazy.feasible_candidates == 3000
     assert sum(full.rejections.values()) + full.feasible_candidates == 3000
+
+
+def test_racket_head_comes_to_the_ball_only_face_first(model, planned):
+    """Before the hit, wherever the racket head (around the sweet spot, from the model) is near the
+    ball, the ball is in front of the face: the racket does not brush it with its back or edge."""
+    plan, _ = planned
+    near_count = 0
+    for t in np.arange(0.0, plan.hit_time, 0.004):
+        p_base, R, s = base_pose(model, plan, t)
+        spot, _, normal = model.sweet_spot((p_base, R), s.q)
+        if np.linalg.norm(spot - BALL) < 0.135 + 0.0335:
+            near_count += 1
+            assert (BALL - spot) @ normal > 0, t
+    assert near_count > 0        # the head did come to the ball

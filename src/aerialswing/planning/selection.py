@@ -193,6 +193,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     gravity = np.array([0.0, 0.0, -float(model.params["model"].get("gravity", 9.81))])
 
     context = dict(model=model, q=q, racket_joint=racket_joint, p0=p0, v0=v0, a0=a0, ball=ball,
+                   ball_radius=ball_radius,
                    direction=direction, gravity=gravity, sampling=sampling, clock=clock)
 
     # 1. geometry -------------------------------------------------------------------------------
@@ -386,6 +387,8 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     if not swing.feasible:
         return {"feasible": False, "reason": swing.reason}
     approach = Polynomial.from_primitive(batch, i)
+    if not _racket_clear_of_ball(context, approach, swing, pose):
+        return {"feasible": False, "reason": "racket_ball"}
     pf, vf, af = (np.array(x) for x in approach.evaluate(np.array([hit_time]))[:3])
     pf, vf, af = pf[0], vf[0], af[0]
     follow = swing.follow_through_duration
@@ -435,6 +438,35 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
                     "rotor_thrusts": thrusts[:-1], "hit_state": (pf, vf, af)}
         reason = check.reason
     return {"feasible": False, "reason": reason}
+
+
+RACKET_BALL_DT = 0.005  # s, sampling step of the racket–ball test (racket ≤ 8 rad/s: ≤ 4 cm/step)
+
+
+def _racket_clear_of_ball(context, approach, swing, pose) -> bool:
+    """Before the hit, the racket may come near the ball only with its face, from behind the
+    ball: wherever the ball is within (ball radius + head radius) of the racket's axis segment
+    (a capsule that contains the head disk and the handle), it must lie on the front side of the
+    face, (ball − sweet spot)·n > 0. Sampled every ``RACKET_BALL_DT`` (not certified: the racket
+    is not part of the certified ball sphere because it must touch the ball at the hit)."""
+    geometry = _geometry(context["model"], context["q"], context["racket_joint"])
+    hit_time = approach.duration
+    times = np.arange(0.0, hit_time, RACKET_BALL_DT)
+    pos, _, acc, _, _ = approach.evaluate(times)
+    angle, _, _ = swing.trajectory.evaluate(times)
+    R = attitude_from_acceleration(acc, pose.yaw, context["gravity"])
+    cog_b = geometry.cog_at(angle)
+    joint = pos + np.einsum("kij,kj->ki", R, geometry.joint_position - cog_b)
+    tip = pos + np.einsum("kij,kj->ki", R, geometry.tip_at(angle) - cog_b)
+    spot = pos + np.einsum("kij,kj->ki", R, geometry.spot_at(angle) - cog_b)
+    normal = np.einsum("kij,kj->ki", R, geometry.normal_at(angle))
+    ball = context["ball"]
+    axis = tip - joint
+    s = np.clip(np.einsum("ki,ki->k", ball - joint, axis) / np.einsum("ki,ki->k", axis, axis), 0, 1)
+    distance = np.linalg.norm(ball - (joint + s[:, None] * axis), axis=1)
+    near = distance < context["ball_radius"] + geometry.head_radius
+    in_front = np.einsum("ki,ki->k", ball - spot, normal) > 0.0
+    return bool(np.all(~near | in_front))
 
 
 def _sweet_spot_at_hit(context, pose, approach, swing):
