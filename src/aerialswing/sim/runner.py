@@ -149,6 +149,10 @@ class Simulation:
         zh = np.einsum("nj,nj->n", np.abs(xmat[:, 2, :]), self._aabb_h)
         return float(np.min(zc - zh))
 
+    def _ball_touching(self) -> bool:
+        bg = self.sim.ball_geom
+        return any(bg == c.geom1 or bg == c.geom2 for c in self.d.contact[: self.d.ncon])
+
     def _first_contact(self, head, ss_pos, ss_vel, ball_vel_prev):
         """The ball's first contact in ``d.contact`` (the collision of the step just taken), or None.
         Switches the ball's gravity compensation off."""
@@ -181,6 +185,7 @@ class Simulation:
         head = set(int(x) for x in s.racket_head_geoms)
         contact: ContactEvent | None = None
         ball_exit = None
+        ball_launch = None
         saturated_ticks = 0
         ticks = 0
         crashed = False
@@ -259,13 +264,15 @@ class Simulation:
                         contact = self._first_contact(head, ss_pos, ss_vel, ball_vel_prev)
                         if contact is not None:
                             break
+            if contact is not None and ball_launch is None and not self._ball_touching():
+                ball_launch = (d.time, d.qvel[ball_dof:ball_dof + 3].copy())
             if contact is not None and ball_exit is None and d.time >= contact.time + BALL_EXIT_DELAY - 1e-9:
                 ball_exit = d.qvel[ball_dof:ball_dof + 3].copy()
         wall = _time.perf_counter() - wall0
         if ball_body is not None:
             m.body_gravcomp[ball_body] = 1.0   # leave the model as it was built
         logs = log.arrays()
-        metrics = compute_metrics(self, logs, contact, ball_exit, crashed=crashed, max_tilt=max_tilt,
+        metrics = compute_metrics(self, logs, contact, ball_exit, ball_launch=ball_launch, crashed=crashed, max_tilt=max_tilt,
                                   max_yaw_err=max_yaw_err, saturated_s=saturated_ticks / cfg.control_rate_hz,
                                   tracking_rms=math.sqrt(sq_err / n_err) if n_err else float("nan"),
                                   sim_time=d.time, wall=wall)
@@ -273,7 +280,7 @@ class Simulation:
 
 
 def compute_metrics(simulation: Simulation, log: dict, contact: ContactEvent | None, ball_exit,
-                    *, crashed: bool, max_tilt: float, max_yaw_err: float, saturated_s: float,
+                    *, ball_launch=None, crashed: bool, max_tilt: float, max_yaw_err: float, saturated_s: float,
                     tracking_rms: float, sim_time: float, wall: float) -> dict:
     sim = simulation
     hit = bool(contact is not None and contact.racket_head)
@@ -296,6 +303,18 @@ def compute_metrics(simulation: Simulation, log: dict, contact: ContactEvent | N
     else:
         out["ball_speed_mps"] = None
         out["ball_direction_error_deg"] = None
+    # the ball as it leaves the strings (first control tick without contact), free of gravity's
+    # 0.1 s of bending: the momentum exchange itself
+    if ball_launch is not None:
+        t_l, v_l = ball_launch
+        out["contact_duration_s"] = float(t_l - contact.time)
+        out["ball_launch_velocity"] = [float(x) for x in v_l]
+        out["ball_launch_speed_mps"] = float(np.linalg.norm(v_l))
+        if sim.ball_direction is not None and np.linalg.norm(v_l) > 1e-9:
+            c = float(v_l @ sim.ball_direction / np.linalg.norm(v_l))
+            out["ball_launch_direction_error_deg"] = math.degrees(math.acos(max(-1.0, min(1.0, c))))
+    if contact is not None:
+        out["racket_velocity"] = [float(x) for x in contact.sweet_spot_velocity]
     out["crashed"] = bool(crashed)
     # recovery: from the contact (or the planned hit time), the first time after which the CoG
     # stays within RECOVERY_RADIUS of the recovery point and below RECOVERY_SPEED to the end
