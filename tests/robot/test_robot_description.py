@@ -352,3 +352,9 @@ def test_missing_files(tmp_path):
         robot.load(tmp_path / "nope.urdf", HYDRUS / "hydrus.toml")
     with pytest.raises(ValueError, match="params_path"):
         robot.load(HYDRUS / "hydrus.urdf", tmp_path / "nope.toml")
+
+
+def test_params_bad_joint_limit_value(tmp_path):
+    u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace("velocity_max = 8.0", 'velocity_max = "fast"'))
+    with pytest.raises(ValueError, match=r"racket_joint.*velocity_max"):
+        robot.load(u, t)

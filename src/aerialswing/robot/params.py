@@ -154,9 +154,10 @@ def validate(raw: dict, joint_names: list[str], urdf_limits: dict, where: str = 
                     j[key] = urdf_limits[name][key]
                 else:
                     raise _bad(w, f"missing {key!r} and the URDF gives no <limit>")
-            j[key] = float(j[key]) if not isinstance(j[key], bool) else j[key]
-            if math.isnan(j[key]):
-                raise _bad(w, f"{key} is NaN")
+            value = j[key]
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
+                raise _bad(w, f"{key}: expected a number, got {value!r}")
+            j[key] = float(value)
         if not j["position_min"] < j["position_max"]:
             raise _bad(w, f"position_min {j['position_min']} must be below position_max {j['position_max']}")
         if not (j["velocity_max"] > 0 and j["torque_max"] > 0):
