@@ -358,3 +358,13 @@ def test_params_bad_joint_limit_value(tmp_path):
     u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace("velocity_max = 8.0", 'velocity_max = "fast"'))
     with pytest.raises(ValueError, match=r"racket_joint.*velocity_max"):
         robot.load(u, t)
+
+
+def test_model_serves_several_threads(hydrus):
+    from concurrent.futures import ThreadPoolExecutor
+    rng = np.random.default_rng(2)
+    qs = np.c_[rng.uniform(-1.5, 1.5, (64, 3)), rng.uniform(-3, 3, 64)]
+    serial = [hydrus.inertia_cog(q) for q in qs]
+    with ThreadPoolExecutor(4) as pool:
+        threaded = list(pool.map(hydrus.inertia_cog, qs))
+    assert all(np.array_equal(a, b) for a, b in zip(serial, threaded))

@@ -14,11 +14,13 @@ Conventions (see ``docs/robot.md``):
   the yaw torque ``-drag_ratio * spin_i * f_i * a_i``.
 
 Kinematics and dynamics come from Pinocchio models built from the URDF (a free-flyer root added).
-One ``pinocchio.Data`` workspace per model: a model is not thread-safe; build one per thread.
+Pinocchio workspaces (``pinocchio.Data``) are kept per thread, so one model may serve several
+threads; the vectorised whole-body path does not touch them.
 """
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -92,7 +94,7 @@ class RobotModel:
         except Exception as exc:  # Pinocchio raises its own types for malformed URDFs
             raise ValueError(f"urdf_path: Pinocchio cannot read {str(urdf_path)!r}: {exc}") from exc
         self._pin = pmodel
-        self._data = pmodel.createData()
+        self._local = threading.local()
         self.urdf_path = str(urdf_path)
         self.params_path = str(params_path)
 
@@ -168,6 +170,14 @@ class RobotModel:
 
     def __repr__(self) -> str:
         return f"aerialswing.robot.load({self.urdf_path!r}, {self.params_path!r})"
+
+    @property
+    def _data(self):
+        """This thread's Pinocchio workspace."""
+        data = getattr(self._local, "data", None)
+        if data is None:
+            data = self._local.data = self._pin.createData()
+        return data
 
     # ----------------------------------------------------------------- input checks
     def _check_q(self, q, name: str = "q") -> tuple[np.ndarray, bool]:
