@@ -91,7 +91,7 @@ def plot_plan(path, *, approach, recovery, candidates, ball, ball_radius, outlin
     ax_top.set_xlabel("x [m]")
     ax_top.set_ylabel("y [m]")
     ax_top.set_title("top view: robot at start, backswing, swing start, hit, recovery")
-    ax_top.legend(loc="best", fontsize=7)
+    ax_top.legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=7)
     ax_top.grid(alpha=0.3)
     t = timeline["time"]
     ax_time.plot(t, timeline["racket_angle"], color="tab:blue", label="racket angle [rad]")
