@@ -157,7 +157,9 @@ def test_racket_reaction_torque(hydrus):
     expect = ins.inertia @ [0, 0, 2.0] + m_r * np.cross(r - G, a_rel + a_base) \
         + (M - m_r) * np.cross(G_rest - G, a_base)
     assert out.torque[0] == pytest.approx(expect, abs=1e-12)
-    assert out.joint_torques[0, 3] != 0
+    # the racket servo drives the racket about its joint (at the base origin here): Izz q_ddot + m r x a
+    tau_r = ins.inertia[2, 2] * 2.0 + m_r * np.cross(r, a_rel + a_base)[2]
+    assert out.joint_torques[0, 3] == pytest.approx(tau_r, abs=1e-12)
 
 
 # ------------------------------------------------------------------ feasibility check
@@ -320,3 +322,15 @@ def test_bad_trajectory_input(hydrus):
         hydrus.inverse_dynamics(*args[1:6], np.zeros(3), *args[7:])
     with pytest.raises(ValueError, match="method"):
         hydrus.inverse_dynamics(*args[1:], method="magic")
+
+
+@seed(205)
+@settings(max_examples=5, deadline=None, derandomize=True)
+@given(seeds)
+def test_fast_path_matches_reference_without_racket(hydrus_bare, s):
+    rng = np.random.default_rng(s)
+    args, _ = poly_trajectory(rng, 3, rng.uniform(0.9, 1.5, 3), np.linspace(0, 1, 5), joint_scale=0.3)
+    fast = hydrus_bare.inverse_dynamics(*args)
+    ref = hydrus_bare.inverse_dynamics(*args, method="pinocchio")
+    for name in ("torque", "rotor_thrusts", "joint_torques"):
+        np.testing.assert_allclose(getattr(fast, name), getattr(ref, name), atol=1e-9, err_msg=name)
