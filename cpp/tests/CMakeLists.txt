@@ -12,3 +12,10 @@ foreach(src ${_tests})
   target_link_options(${name} PRIVATE ${_san_flags})
   add_test(NAME ${name} COMMAND ${name})
 endforeach()
+
+# The C++ example runs as a test too (examples/cpp builds it standalone via find_package).
+add_executable(example_plan_primitives ${PROJECT_SOURCE_DIR}/examples/cpp/plan_primitives.cpp)
+target_link_libraries(example_plan_primitives PRIVATE aerialswing::core)
+target_compile_options(example_plan_primitives PRIVATE -Wall -Wextra -Werror ${_san_flags})
+target_link_options(example_plan_primitives PRIVATE ${_san_flags})
+add_test(NAME example_plan_primitives COMMAND example_plan_primitives)

@@ -1,0 +1,332 @@
+// C++ tests of the primitive core (run by ctest, under ASan/UBSan in scripts/test).
+// Oracles: explicit formulas, dense sampling and Simpson quadrature, not the code under test.
+#include <aerialswing/aerialswing.hpp>
+
+#include <cmath>
+#include <cstdint>
+#include <cstdio>
+#include <random>
+#include <vector>
+
+using namespace aerialswing;
+
+static int failures = 0;
+#define EXPECT(cond, ...)                                        \
+  do {                                                           \
+    if (!(cond)) {                                               \
+      ++failures;                                                \
+      std::printf("FAIL %s:%d: %s | ", __FILE__, __LINE__, #cond); \
+      std::printf(__VA_ARGS__);                                  \
+      std::printf("\n");                                         \
+    }                                                            \
+  } while (0)
+
+static bool close(double a, double b, double rel, double scale = 1.0) {
+  return std::fabs(a - b) <= rel * std::fmax(std::fabs(b), scale);
+}
+
+static const double kG[3] = {0.0, 0.0, -9.81};
+
+// ---- polynomial helpers -------------------------------------------------------------------------
+static void test_bernstein() {
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> U(-2.0, 2.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    double c[7], b[7];
+    for (double& x : c) x = U(rng);
+    poly::power_to_bernstein<6>(c, b);
+    // explicit Bernstein evaluation equals Horner; coefficients bound the values
+    double lo = b[0], hi = b[0];
+    for (double x : b) { lo = std::fmin(lo, x); hi = std::fmax(hi, x); }
+    for (int i = 0; i <= 100; ++i) {
+      const double s = i / 100.0;
+      double bern = 0.0;
+      for (int k = 0; k <= 6; ++k)
+        bern += b[k] * poly::binomial(6, k) * std::pow(s, k) * std::pow(1 - s, 6 - k);
+      const double h = poly::horner<6>(c, s);
+      EXPECT(close(bern, h, 1e-12, 10.0), "bernstein %g vs horner %g", bern, h);
+      EXPECT(h >= lo - 1e-12 && h <= hi + 1e-12, "range");
+    }
+    EXPECT(b[0] == c[0], "b0");
+    // de Casteljau halves reproduce the polynomial on [0, 1/2] and [1/2, 1]
+    double l[7], r[7];
+    poly::split_half<6>(b, l, r);
+    for (int i = 0; i <= 20; ++i) {
+      const double s = i / 20.0;
+      double vl = 0.0, vr = 0.0;
+      for (int k = 0; k <= 6; ++k) {
+        const double w = poly::binomial(6, k) * std::pow(s, k) * std::pow(1 - s, 6 - k);
+        vl += l[k] * w;
+        vr += r[k] * w;
+      }
+      EXPECT(close(vl, poly::horner<6>(c, 0.5 * s), 1e-12, 10.0), "left half");
+      EXPECT(close(vr, poly::horner<6>(c, 0.5 + 0.5 * s), 1e-12, 10.0), "right half");
+    }
+  }
+}
+
+// ---- solve, sample, cost ------------------------------------------------------------------------
+static void test_solve_cases() {
+  std::mt19937_64 rng(2);
+  std::uniform_real_distribution<double> U(-3.0, 3.0), UT(0.5, 3.0);
+  const double nan = std::nan("");
+  for (int mask = 0; mask < 8; ++mask) {
+    for (int trial = 0; trial < 50; ++trial) {
+      double p0[3], v0[3], a0[3], pf[3], vf[3], af[3], pt[3], vt[3], at[3];
+      for (int k = 0; k < 3; ++k) {
+        p0[k] = U(rng); v0[k] = U(rng); a0[k] = U(rng);
+        pt[k] = U(rng); vt[k] = U(rng); at[k] = U(rng);
+        pf[k] = (mask & 4) ? pt[k] : nan;
+        vf[k] = (mask & 2) ? vt[k] : nan;
+        af[k] = (mask & 1) ? at[k] : nan;
+      }
+      const double T = UT(rng);
+      const Primitive p = solve(p0, v0, a0, pf, vf, af, T);
+      const State s = sample(p, T);
+      const State s0 = sample(p, 0.0);
+      for (int k = 0; k < 3; ++k) {
+        EXPECT(s0.position[k] == p0[k] && s0.velocity[k] == v0[k] && s0.acceleration[k] == a0[k],
+               "start state");
+        if (mask & 4) EXPECT(close(s.position[k], pt[k], 1e-9, 3.0), "pf mask %d", mask);
+        else EXPECT(p.alpha[k] == 0.0, "free p: alpha = 0 (mask %d)", mask);
+        const double sc = std::fabs(p.beta[k]) + std::fabs(p.alpha[k]) * T + 1e-300;
+        if (mask & 2) EXPECT(close(s.velocity[k], vt[k], 1e-9, 3.0), "vf mask %d", mask);
+        else EXPECT(std::fabs(p.beta[k] + p.alpha[k] * T) <= 1e-9 * sc, "free v (mask %d)", mask);
+        const double jc = std::fabs(p.gamma[k]) + sc * T;
+        if (mask & 1) EXPECT(close(s.acceleration[k], at[k], 1e-9, 3.0), "af mask %d", mask);
+        else EXPECT(std::fabs(s.jerk[k]) <= 1e-9 * jc, "free a: j(T) = 0 (mask %d)", mask);
+      }
+      // cost = integral of |j|^2 by composite 3-point Gauss-Legendre (exact up to degree 5;
+      // the integrand is a quartic)
+      const int m = 4;
+      const double gx[3] = {-std::sqrt(0.6), 0.0, std::sqrt(0.6)}, gw[3] = {5.0 / 9, 8.0 / 9, 5.0 / 9};
+      double integral = 0.0;
+      for (int i = 0; i < m; ++i) {
+        const double a = T * i / m, h = T / m;
+        for (int q = 0; q < 3; ++q) {
+          const State si = sample(p, a + 0.5 * h * (1.0 + gx[q]));
+          integral += 0.5 * h * gw[q] *
+                      (si.jerk[0] * si.jerk[0] + si.jerk[1] * si.jerk[1] + si.jerk[2] * si.jerk[2]);
+        }
+      }
+      EXPECT(close(cost(p), integral, 1e-9, 1e-9), "cost %g vs %g", cost(p), integral);
+    }
+  }
+}
+
+// ---- feasibility --------------------------------------------------------------------------------
+static Primitive floor_dip() {
+  const double p0[3] = {0, 0, 0.5}, v0[3] = {0, 0, -3}, a0[3] = {0, 0, 3};
+  const double pf[3] = {0, 0, 1}, vf[3] = {0, 0, 6}, af[3] = {0, 0, 15};
+  return solve(p0, v0, a0, pf, vf, af, 1.0);
+}
+
+static void test_floor_dip_and_edge_cases() {
+  const Primitive p = floor_dip();
+  HalfSpace floor{{0, 0, 1}, 0.0};
+  Limits lim;
+  lim.halfspaces = &floor;
+  lim.n_halfspaces = 1;
+  CheckResult r = check(p, kG, lim);
+  EXPECT(r.status == Status::kHalfspace, "floor dip status %d", int(r.status));
+  EXPECT(r.witness >= 0 && r.witness <= 1 && sample(p, r.witness).position[2] <= 0.0,
+         "witness %g z %g", r.witness, sample(p, r.witness).position[2]);
+
+  // hover at 1 m: thrust = g, zero body rate; feasible for all checks
+  const double h[3] = {0, 0, 1}, z[3] = {0, 0, 0};
+  const Primitive hover = solve(h, z, z, h, z, z, 2.0);
+  Limits all;
+  all.check_thrust = true; all.thrust_min = 5; all.thrust_max = 30;
+  all.check_body_rate = true; all.body_rate_max = 1.0;
+  all.check_velocity = true;
+  all.check_acceleration = true;
+  for (int k = 0; k < 3; ++k) {
+    all.velocity_min[k] = -1; all.velocity_max[k] = 1;
+    all.acceleration_min[k] = -1; all.acceleration_max[k] = 1;
+  }
+  all.halfspaces = &floor; all.n_halfspaces = 1;
+  Sphere sp{{3, 0, 1}, 1.0};
+  all.spheres = &sp; all.n_spheres = 1;
+  Box bx{{-1, -1, 2}, {1, 1, 3}};
+  all.boxes = &bx; all.n_boxes = 1;
+  r = check(hover, kG, all);
+  EXPECT(r.status == Status::kFeasible && std::isnan(r.witness), "hover %d", int(r.status));
+  // the hover sits on the face of this box (z = 1 = lo): not inside the open box
+  Box touching{{-1, -1, 1}, {1, 1, 3}};
+  Limits tl;
+  tl.boxes = &touching; tl.n_boxes = 1;
+  r = check(hover, kG, tl);
+  EXPECT(r.status == Status::kFeasible || r.status == Status::kIndeterminate, "box touch %d",
+         int(r.status));
+  Box inside{{-1, -1, 0.5}, {1, 1, 3}};
+  tl.boxes = &inside;
+  r = check(hover, kG, tl);
+  EXPECT(r.status == Status::kBox, "inside box %d", int(r.status));
+
+  // NaN anywhere is never FEASIBLE
+  Primitive bad = hover;
+  bad.beta[1] = std::nan("");
+  EXPECT(check(bad, kG, all).status == Status::kNotFinite, "nan coefficient");
+  EXPECT(check(bad, kG, Limits{}).status == Status::kNotFinite, "nan, no limits");
+  Limits nanlim = all;
+  nanlim.thrust_max = std::nan("");
+  EXPECT(check(hover, kG, nanlim).status != Status::kFeasible, "nan limit");
+  HalfSpace nanfloor{{0, 0, std::nan("")}, 0.0};
+  Limits nl;
+  nl.halfspaces = &nanfloor; nl.n_halfspaces = 1;
+  EXPECT(check(hover, kG, nl).status != Status::kFeasible, "nan normal");
+  const double ng[3] = {0, 0, std::nan("")};
+  EXPECT(check(hover, ng, all).status == Status::kNotFinite, "nan gravity");
+  Primitive zero_t = hover;
+  zero_t.duration = 0.0;
+  EXPECT(check(zero_t, kG, all).status == Status::kNotFinite, "T = 0");
+}
+
+// Dense-sampling oracle of every enabled check at time t; returns the violated status or
+// kFeasible. Written from the definitions (norms, cross products), not from the slack polynomials.
+static Status violated_at(const Primitive& p, const Limits& lim, double t, Status only) {
+  const State s = sample(p, t);
+  double u[3];
+  for (int k = 0; k < 3; ++k) u[k] = s.acceleration[k] - kG[k];
+  const double f = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+  auto want = [&](Status st) { return only == Status::kFeasible || only == st; };
+  if (lim.check_thrust && want(Status::kThrustHigh) && f > lim.thrust_max) return Status::kThrustHigh;
+  if (lim.check_thrust && want(Status::kThrustLow) && f < lim.thrust_min) return Status::kThrustLow;
+  if (lim.check_body_rate && want(Status::kBodyRate)) {
+    const double c[3] = {u[1] * s.jerk[2] - u[2] * s.jerk[1], u[2] * s.jerk[0] - u[0] * s.jerk[2],
+                         u[0] * s.jerk[1] - u[1] * s.jerk[0]};
+    const double w = std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]) / (f * f);
+    if (w > lim.body_rate_max) return Status::kBodyRate;
+  }
+  for (int k = 0; k < 3; ++k) {
+    if (lim.check_velocity && want(Status::kVelocity) &&
+        (s.velocity[k] < lim.velocity_min[k] || s.velocity[k] > lim.velocity_max[k]))
+      return Status::kVelocity;
+    if (lim.check_acceleration && want(Status::kAcceleration) &&
+        (s.acceleration[k] < lim.acceleration_min[k] || s.acceleration[k] > lim.acceleration_max[k]))
+      return Status::kAcceleration;
+  }
+  for (int h = 0; h < lim.n_halfspaces && want(Status::kHalfspace); ++h) {
+    const HalfSpace& hs = lim.halfspaces[h];
+    double d = -hs.offset;
+    for (int k = 0; k < 3; ++k) d += hs.normal[k] * s.position[k];
+    if (!(d > 0.0)) return Status::kHalfspace;
+  }
+  for (int h = 0; h < lim.n_spheres && want(Status::kSphere); ++h) {
+    double d2 = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const double e = s.position[k] - lim.spheres[h].center[k];
+      d2 += e * e;
+    }
+    if (std::sqrt(d2) < lim.spheres[h].radius) return Status::kSphere;
+  }
+  for (int h = 0; h < lim.n_boxes && want(Status::kBox); ++h) {
+    bool in = true;
+    for (int k = 0; k < 3; ++k)
+      in = in && s.position[k] > lim.boxes[h].lo[k] && s.position[k] < lim.boxes[h].hi[k];
+    if (in) return Status::kBox;
+  }
+  return Status::kFeasible;
+}
+
+static void test_random_against_sampling() {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> U5(0.0, 5.0), U3(-2.0, 2.0), UT(0.5, 3.0);
+  HalfSpace hs[2] = {{{0, 0, 1}, 0.0}, {{0.3, -0.2, 0.9}, 0.5}};
+  Sphere sp[2] = {{{2.5, 2.5, 2.5}, 1.0}, {{1, 4, 2}, 0.7}};
+  Box bx[2] = {{{1, 1, 1}, {2, 3, 2}}, {{3, 0, 0}, {4.5, 1.5, 4}}};
+  Limits lim;
+  lim.check_thrust = true; lim.thrust_min = 5; lim.thrust_max = 30;
+  lim.check_body_rate = true; lim.body_rate_max = 20;
+  lim.check_velocity = true; lim.check_acceleration = true;
+  for (int k = 0; k < 3; ++k) {
+    lim.velocity_min[k] = -5; lim.velocity_max[k] = 5;
+    lim.acceleration_min[k] = -25; lim.acceleration_max[k] = 25;
+  }
+  lim.halfspaces = hs; lim.n_halfspaces = 2;
+  lim.spheres = sp; lim.n_spheres = 2;
+  lim.boxes = bx; lim.n_boxes = 2;
+  int counts[11] = {0};
+  for (int trial = 0; trial < 400; ++trial) {
+    double p0[3], v0[3], a0[3], pf[3], vf[3], af[3];
+    for (int k = 0; k < 3; ++k) {
+      p0[k] = U5(rng); pf[k] = U5(rng); v0[k] = U3(rng); vf[k] = U3(rng);
+      a0[k] = U3(rng); af[k] = trial % 2 ? U3(rng) : std::nan("");
+    }
+    const Primitive p = solve(p0, v0, a0, pf, vf, af, UT(rng));
+    const CheckResult r = check(p, kG, lim);
+    counts[int(r.status)]++;
+    if (r.status == Status::kFeasible) {
+      for (int i = 0; i <= 1000; ++i) {
+        const Status v = violated_at(p, lim, p.duration * i / 1000.0, Status::kFeasible);
+        EXPECT(v == Status::kFeasible, "FEASIBLE but %d violated at sample %d", int(v), i);
+      }
+    } else if (r.status != Status::kIndeterminate) {
+      EXPECT(r.witness >= 0.0 && r.witness <= p.duration, "witness in range");
+      EXPECT(violated_at(p, lim, r.witness, r.status) == r.status,
+             "status %d not violated at witness %g", int(r.status), r.witness);
+    }
+  }
+  EXPECT(counts[0] > 10 && counts[0] < 390, "feasible count %d (generator degenerate?)", counts[0]);
+  EXPECT(counts[int(Status::kIndeterminate)] == 0, "indeterminate %d", counts[9]);
+}
+
+// ---- batch --------------------------------------------------------------------------------------
+static void test_batch_threads_and_broadcast() {
+  const std::size_t n = 5000;
+  std::mt19937_64 rng(4);
+  std::uniform_real_distribution<double> U5(0.0, 5.0), UT(0.5, 3.0);
+  std::vector<double> p0(3 * n), pf(3 * n), T(n);
+  for (auto& x : p0) x = U5(rng);
+  for (auto& x : pf) x = U5(rng);
+  for (auto& x : T) x = UT(rng);
+  const double zero[3] = {0, 0, 0};
+  const double nan3[3] = {std::nan(""), std::nan(""), std::nan("")};
+  std::vector<double> al1(3 * n), be1(3 * n), ga1(3 * n), c1(n), al2(3 * n), be2(3 * n),
+      ga2(3 * n), c2(n);
+  Vec3View P0{p0.data(), 3}, Z{zero, 0}, Pf{pf.data(), 3}, Free{nan3, 0};
+  ScalarView D{T.data(), 1};
+  solve_batch(n, P0, Z, Z, Pf, Z, Free, D, al1.data(), be1.data(), ga1.data(), c1.data(), 1);
+  solve_batch(n, P0, Z, Z, Pf, Z, Free, D, al2.data(), be2.data(), ga2.data(), c2.data(), 2);
+  bool same = true;
+  for (std::size_t i = 0; i < 3 * n; ++i) same = same && al1[i] == al2[i] && ga1[i] == ga2[i];
+  EXPECT(same, "threads=1 and threads=2 differ");
+  const double p00[3] = {p0[0], p0[1], p0[2]}, pf0[3] = {pf[0], pf[1], pf[2]};
+  const Primitive ref = solve(p00, zero, zero, pf0, zero, nan3, T[0]);
+  EXPECT(ref.alpha[2] == al1[2] && ref.gamma[0] == ga1[0], "batch row 0 equals solve()");
+  EXPECT(close(c1[0], cost(ref), 1e-15), "batch cost");
+
+  PrimitiveArrays arr;
+  arr.p0 = P0; arr.v0 = Z; arr.a0 = Z;
+  arr.alpha = Vec3View{al1.data(), 3}; arr.beta = Vec3View{be1.data(), 3};
+  arr.gamma = Vec3View{ga1.data(), 3}; arr.duration = D;
+  HalfSpace floor{{0, 0, 1}, 0.0};
+  Limits lim;
+  lim.check_thrust = true; lim.thrust_min = 5; lim.thrust_max = 30;
+  lim.check_body_rate = true; lim.body_rate_max = 20;
+  lim.halfspaces = &floor; lim.n_halfspaces = 1;
+  std::vector<std::int8_t> s1(n), s2(n);
+  std::vector<double> w1(n), w2(n);
+  check_batch(n, arr, kG, lim, s1.data(), w1.data(), 1);
+  check_batch(n, arr, kG, lim, s2.data(), w2.data(), 2);
+  int feasible = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    EXPECT(s1[i] == s2[i], "status differs at %zu", i);
+    feasible += s1[i] == 0;
+  }
+  EXPECT(feasible > 0 && feasible < int(n), "feasible %d", feasible);
+}
+
+int main() {
+  test_bernstein();
+  test_solve_cases();
+  test_floor_dip_and_edge_cases();
+  test_random_against_sampling();
+  test_batch_threads_and_broadcast();
+  if (failures) {
+    std::printf("%d failure(s)\n", failures);
+    return 1;
+  }
+  std::puts("ok");
+  return 0;
+}
