@@ -17,13 +17,15 @@ Each step is closed-form because ``f`` is affine in each wrench component.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 
 def _max_scale(base: np.ndarray, direction: np.ndarray, lo: float, hi: float) -> float:
     """Largest s in [0, 1] with lo <= base + s * direction <= hi (assuming base feasible)."""
     s = 1.0
-    for b, d in zip(base, direction):
+    for b, d in zip(base.tolist(), direction.tolist()):
         if d > 1e-12:
             s = min(s, (hi - b) / d)
         elif d < -1e-12:
@@ -33,8 +35,8 @@ def _max_scale(base: np.ndarray, direction: np.ndarray, lo: float, hi: float) ->
 
 def _feasible_interval(base: np.ndarray, direction: np.ndarray, lo: float, hi: float):
     """Interval of s with lo <= base + s * direction <= hi (may be empty: lo_s > hi_s)."""
-    s_lo, s_hi = -np.inf, np.inf
-    for b, d in zip(base, direction):
+    s_lo, s_hi = -math.inf, math.inf
+    for b, d in zip(base.tolist(), direction.tolist()):
         if abs(d) < 1e-12:
             if b < lo - 1e-9 or b > hi + 1e-9:
                 return 1.0, -1.0

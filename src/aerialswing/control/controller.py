@@ -40,6 +40,7 @@ from aerialswing.control.state import ActuatorCommand, StateEstimate
 
 GRAVITY = 9.81
 _GRAVITY_UP = np.array([0.0, 0.0, GRAVITY])
+_ZERO3 = np.zeros(3)
 
 
 def _vee(m: np.ndarray) -> np.ndarray:
@@ -84,17 +85,21 @@ def body_rate_from_jerk(acceleration, jerk, yaw: float) -> np.ndarray:
     """Body rates of ``desired_rotation(a + g e_z, yaw)`` along a trajectory with constant yaw:
     ``omega = (-z_dot . y, z_dot . x, y . x_dot)`` with ``z_dot = (j - (z.j) z) / |a + g|`` and
     ``x_dot`` from ``u = y_c x z``: ``y . x_dot = y . (y_c x z_dot) / |u|``."""
-    f = np.asarray(acceleration, dtype=float) + _GRAVITY_UP
-    nf = math.sqrt(float(f @ f))
-    R = desired_rotation(f, yaw)
-    x, y, z = R[:, 0], R[:, 1], R[:, 2]
-    j = np.asarray(jerk, dtype=float)
-    z_dot = (j - float(z @ j) * z) / nf
+    fx, fy, fz = (float(v) for v in acceleration)
+    fz += GRAVITY
+    nf = math.sqrt(fx * fx + fy * fy + fz * fz)
+    R = desired_rotation((fx, fy, fz), yaw)
+    (xx, yx, zx), (xy, yy, zy), (xz, yz, zz) = R.tolist()
+    jx, jy, jz = (float(v) for v in jerk)
+    zj = zx * jx + zy * jy + zz * jz
+    dzx, dzy, dzz = (jx - zj * zx) / nf, (jy - zj * zy) / nf, (jz - zj * zz) / nf
     c, s = math.cos(yaw), math.sin(yaw)
-    y_c = np.array([-s, c, 0.0])
-    u = _cross(y_c, z)
-    u_dot = _cross(y_c, z_dot)
-    return np.array([-float(z_dot @ y), float(z_dot @ x), float(y @ u_dot) / math.sqrt(float(u @ u))])
+    # u = y_c x z, y_c = (-s, c, 0); u_dot = y_c x z_dot
+    ux, uy, uz = c * zz, s * zz, -s * zy - c * zx
+    udx, udy, udz = c * dzz, s * dzz, -s * dzy - c * dzx
+    nu = math.sqrt(ux * ux + uy * uy + uz * uz)
+    return np.array([-(dzx * yx + dzy * yy + dzz * yz), dzx * xx + dzy * xy + dzz * xz,
+                     (yx * udx + yy * udy + yz * udz) / nu])
 
 
 @dataclass
@@ -146,9 +151,7 @@ class Controller:
         self.n_joints = int(model.n_joints)
         self.model_update_tolerance = float(model_update_tolerance)
         self._cache = None
-        self._integral_limit = self.gains.integral_max / np.maximum(self.gains.position_i, 1e-9)
-        self._cos_tilt_max = math.cos(self.gains.tilt_max)
-        self._integral = np.zeros(3)
+        self._set_gains()
         self._q_shaped: np.ndarray | None = None
         self._joint_inertia = self._joint_inertias()
         self.last_cog = None
@@ -162,8 +165,17 @@ class Controller:
         except Exception:  # model without a mass matrix: no inertia feed-forward
             return np.zeros(self.n_joints)
 
+    def _set_gains(self) -> None:
+        g = self.gains
+        self._kp = tuple(float(x) for x in g.position_p)
+        self._kd = tuple(float(x) for x in g.position_d)
+        self._ki = tuple(float(x) for x in g.position_i)
+        self._integral_limit_t = tuple(float(g.integral_max / max(float(x), 1e-9)) for x in g.position_i)
+        self._cos_tilt_max = math.cos(g.tilt_max)
+        self._integral = (0.0, 0.0, 0.0)
+
     def reset(self) -> None:
-        self._integral[:] = 0.0
+        self._set_gains()
         self._q_shaped = None
 
     # -- estimate helpers ------------------------------------------------------------------
@@ -216,39 +228,54 @@ class Controller:
         p, v = self.cog_state(est)
         self.last_cog = (p, v)
 
-        # position / velocity loop
-        e_p = np.asarray(ref.cog_position) - p
-        n_e = _norm(e_p)
+        # position / velocity loop (scalar arithmetic: a few dozen numpy calls on 3-vectors would
+        # cost more than the rest of the tick)
+        kp, kd, ki = self._kp, self._kd, self._ki
+        ex, ey, ez = (ref.cog_position - p).tolist()
+        n_e = math.sqrt(ex * ex + ey * ey + ez * ez)
         if n_e > g.position_error_max:
-            e_p = e_p * (g.position_error_max / n_e)
-        e_v = np.asarray(ref.cog_velocity) - v
-        self._integral = self._integral + e_p * self.dt
-        i_lim = self._integral_limit
-        self._integral = np.minimum(np.maximum(self._integral, -i_lim), i_lim)
-        a_fb = g.position_p * e_p + g.position_d * e_v + g.position_i * self._integral
-        h = _norm(a_fb[:2])
+            k = g.position_error_max / n_e
+            ex, ey, ez = ex * k, ey * k, ez * k
+        evx, evy, evz = (ref.cog_velocity - v).tolist()
+        ix, iy, iz = self._integral
+        lx, ly, lz = self._integral_limit_t
+        dt = self.dt
+        ix = min(max(ix + ex * dt, -lx), lx)
+        iy = min(max(iy + ey * dt, -ly), ly)
+        iz = min(max(iz + ez * dt, -lz), lz)
+        self._integral = (ix, iy, iz)
+        fx = kp[0] * ex + kd[0] * evx + ki[0] * ix
+        fy = kp[1] * ey + kd[1] * evy + ki[1] * iy
+        fz = kp[2] * ez + kd[2] * evz + ki[2] * iz
+        h = math.sqrt(fx * fx + fy * fy)
         if h > g.acceleration_max:
-            a_fb[:2] *= g.acceleration_max / h
-        a_fb[2] = min(max(a_fb[2], -0.7 * GRAVITY), 1.2 * GRAVITY)
-        a_ref = np.asarray(ref.cog_acceleration, dtype=float)
-        a_cmd = a_ref + a_fb
-        F = self.mass * (a_cmd + _GRAVITY_UP)
+            fx, fy = fx * g.acceleration_max / h, fy * g.acceleration_max / h
+        fz = min(max(fz, -0.7 * GRAVITY), 1.2 * GRAVITY)
+        a_ref = ref.cog_acceleration
+        arx, ary, arz = a_ref.tolist()
+        arz += GRAVITY
+        m = self.mass
+        Fx, Fy, Fz = m * (arx + fx), m * (ary + fy), m * (arz + fz)
         # limit the tilt that feedback can ask for beyond the reference's own tilt
-        z_ref = a_ref + _GRAVITY_UP
-        z_ref /= _norm(z_ref)
-        z_des = F / _norm(F)
-        if float(z_des @ z_ref) < self._cos_tilt_max:
-            axis = _cross(z_ref, z_des)
-            axis /= max(_norm(axis), 1e-12)
+        nr = math.sqrt(arx * arx + ary * ary + arz * arz)
+        zrx, zry, zrz = arx / nr, ary / nr, arz / nr
+        nF = math.sqrt(Fx * Fx + Fy * Fy + Fz * Fz)
+        zdx, zdy, zdz = Fx / nF, Fy / nF, Fz / nF
+        if zdx * zrx + zdy * zry + zdz * zrz < self._cos_tilt_max:
+            ax_, ay_, az_ = zry * zdz - zrz * zdy, zrz * zdx - zrx * zdz, zrx * zdy - zry * zdx
+            na = max(math.sqrt(ax_ * ax_ + ay_ * ay_ + az_ * az_), 1e-12)
+            ax_, ay_, az_ = ax_ / na, ay_ / na, az_ / na
             c_, s_ = math.cos(g.tilt_max), math.sin(g.tilt_max)
-            z_des = c_ * z_ref + s_ * _cross(axis, z_ref)
-        R_des = desired_rotation(z_des, float(ref.yaw))
-        z_b = R[:, 2]
-        T = max(float(F @ z_b), 0.0)
+            cx, cy, cz = ay_ * zrz - az_ * zry, az_ * zrx - ax_ * zrz, ax_ * zry - ay_ * zrx
+            zdx, zdy, zdz = c_ * zrx + s_ * cx, c_ * zry + s_ * cy, c_ * zrz + s_ * cz
+        R_des = desired_rotation((zdx, zdy, zdz), float(ref.yaw))
+        T = max(Fx * R[0, 2] + Fy * R[1, 2] + Fz * R[2, 2], 0.0)
 
         # body-rate feed-forward from the jerk
         if getattr(ref, "body_rate", None) is not None and self.use_feedforward:
             omega_des = np.asarray(ref.body_rate, dtype=float)
+        elif not ref.cog_jerk.any():
+            omega_des = _ZERO3
         else:
             omega_des = body_rate_from_jerk(a_ref, ref.cog_jerk, float(ref.yaw))
 
