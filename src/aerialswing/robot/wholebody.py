@@ -6,9 +6,10 @@ samples at once:
 
 1. Flatness (translational eq. 40): the rotors' total force is m (a + g e3) along the base z axis,
    so b3 = t/|t| with t = m (a + g e3); b1 = normalize(y_c x b3), y_c = (-sin yaw, cos yaw, 0),
-   b2 = b3 x b1 gives R = [b1 b2 b3] with exactly the requested ZYX yaw. Differentiating this
-   construction analytically with the jerk and snap gives R_dot and R_ddot, hence the body rate
-   omega (R^T R_dot = [omega]x) and the angular acceleration (skew part of R^T R_ddot).
+   b2 = b3 x b1 gives R = [b1 b2 b3] with exactly the requested ZYX yaw. The jerk and snap give
+   b3_dot and b3_ddot (derivatives of t/|t|); b3_dot = R (omega x e3) and
+   b3_ddot = R (omega x (omega x e3) + omega_dot x e3) give the roll/pitch parts of the body rate and
+   angular acceleration, the yaw convention y_c . b1 = 0 differentiated once and twice their z parts.
 2. Rotational dynamics including the moving joints (eq. 23-29, 34-35 about the CoG): the torque the
    rotors must supply about the CoG equals the rate of change of the multibody's angular momentum
    about its CoG, dh_G/dt = sum_b m_b (c_b - G) x a_b + I_b dOmega_b/dt + Omega_b x I_b Omega_b,
@@ -35,12 +36,15 @@ Two implementations:
   (``computeCentroidalMomentumTimeVariation``) and RNEA with the rotor forces as external forces.
   Slow; the reference the tests compare the fast path to, and the path for non-planar models.
 
-Time grid (see ``check_whole_body``): the rotor thrusts are smooth (C^2 wherever the trajectory is
-C^4), so between samples h apart they leave the straight line through the samples by at most
-h^2 max|f''| / 8. The check estimates max|f''| h^2 from the samples' second differences and shrinks
-the rotor limits by that amount; on the 2 s bench swing at h = 10 ms (201 samples) the estimate is
-about 0.002 N (see ``bench/robot.py``), so a 10 ms grid is trustworthy to a few mN, far below the
-1-20 N range and the thrust margin a planner keeps.
+Time grid (see ``check_whole_body``): within one polynomial piece of the trajectory the rotor
+thrusts are smooth, so between samples h apart they leave the straight line through the samples by
+at most h^2 max|f''| / 8. The check estimates max|f''| h^2 from the samples' second differences and
+shrinks the rotor limits by that amount; on the 2 s bench swing at h = 10 ms (201 samples) the
+estimate is about 0.002 N and a 0.5 ms grid confirms it (``bench/robot.py``), so a 10 ms grid is
+trustworthy to a few mN, far below the 1-20 N range and the margin a planner keeps. Where pieces
+join (the snap or a joint acceleration jumps, e.g. at the hit) the thrusts jump too: the second
+differences then inflate ``sampling_error`` (conservative); sample both sides of a junction to
+check it exactly.
 """
 
 from __future__ import annotations
