@@ -80,7 +80,7 @@ def body_rate_from_jerk(acceleration, jerk, yaw, gravity=GRAVITY) -> np.ndarray:
 
 
 def rotate_by_attitude(acceleration, yaw: float, vectors, gravity=GRAVITY):
-    """R·v for each base-frame vector in ``vectors`` ((3,) each), R the attitude of each
+    """R·v for each base-frame vector in ``vectors`` ((3,) or (N, 3) each), R the attitude of each
     acceleration (N, 3): list of (N, 3) arrays, without forming the (N, 3, 3) matrices.
 
     Same rotation as ``attitude_from_acceleration``, built column-wise: b₃ = n,
@@ -99,7 +99,8 @@ def rotate_by_attitude(acceleration, yaw: float, vectors, gravity=GRAVITY):
     b2x, b2y, b2z = ny * b1z - nz * b1y, nz * b1x - nx * b1z, nx * b1y - ny * b1x
     out = []
     for v in vectors:
-        v0, v1, v2 = (float(x) for x in v)
+        v = np.asarray(v, dtype=float)
+        v0, v1, v2 = v[..., 0], v[..., 1], v[..., 2]
         r = np.empty((len(a), 3))
         r[:, 0] = b1x * v0 + b2x * v1 + nx * v2
         r[:, 1] = b1y * v0 + b2y * v1 + ny * v2

@@ -160,23 +160,31 @@ class RobotGeometry:
         self._reach_cache: dict = {}
         self._interval_cache: dict = {}
 
-    # ---- closed forms in the racket angle ------------------------------------------------
+    # ---- closed forms in the racket angle (scalar → (3,), array (K,) → (K, 3)) --------------
+    def _turn(self, angle, vector):
+        """Rz(angle − q_ref)·vector."""
+        delta = np.asarray(angle, dtype=float) - self.q_ref
+        c, s = np.cos(delta), np.sin(delta)
+        out = np.empty(np.shape(delta) + (3,))
+        out[..., 0] = c * vector[0] - s * vector[1]
+        out[..., 1] = s * vector[0] + c * vector[1]
+        out[..., 2] = vector[2]
+        return out
+
     def cog_at(self, angle):
-        return self.cog_ref + (_rz(np.asarray(angle, dtype=float) - self.q_ref) - np.eye(3)) @ self.cog_k
+        return self.cog_ref - self.cog_k + self._turn(angle, self.cog_k)
 
     def spot_at(self, angle):
-        return self.joint_position + _rz(np.asarray(angle, dtype=float) - self.q_ref) @ (
-            self.spot_ref - self.joint_position)
+        return self.joint_position + self._turn(angle, self.spot_ref - self.joint_position)
 
     def normal_at(self, angle):
-        return _rz(np.asarray(angle, dtype=float) - self.q_ref) @ self.normal_ref
+        return self._turn(angle, self.normal_ref)
 
     def lever_at(self, angle):
-        return _rz(np.asarray(angle, dtype=float) - self.q_ref) @ self.lever_ref
+        return self._turn(angle, self.lever_ref)
 
     def tip_at(self, angle):
-        return self.joint_position + self.racket_length * (
-            _rz(np.asarray(angle, dtype=float) - self.q_ref) @ self.racket_direction_ref)
+        return self.joint_position + self.racket_length * self._turn(angle, self.racket_direction_ref)
 
     # ---- self-collision ---------------------------------------------------------------------
     def _scan_collisions(self):

@@ -50,7 +50,9 @@ class PlanSample(NamedTuple):
 
 @dataclass
 class Polynomial:
-    """One minimum-jerk primitive in the core's form: jerk(t) = γ + βt + αt²/2, t ∈ [0, duration]."""
+    """One minimum-jerk primitive in the core's form: jerk(t) = γ + βt + αt²/2, t ∈ [0, duration].
+
+    Plain data (lists, for JSON); treat as immutable (``evaluate`` caches numpy copies)."""
 
     p0: list
     v0: list
@@ -73,19 +75,29 @@ class Polynomial:
         zero = [0.0, 0.0, 0.0]
         return cls(list(map(float, position)), zero, zero, zero, zero, zero, float(duration), 0.0)
 
-    def evaluate(self, t):
-        """Position, velocity, acceleration, jerk, snap at local times t (K,) → each (K, 3).
+    def evaluate(self, t, count: int = 5):
+        """Position, velocity, acceleration, jerk, snap at local times t (K,) → each (K, 3); only
+        the first ``count`` of them (position first).
 
         Times are clipped to [0, duration] (``SwingPlan.sample`` zeroes the derivatives in hover)."""
         t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)[:, None]
-        p0, v0, a0 = (np.asarray(x) for x in (self.p0, self.v0, self.a0))
-        al, be, ga = (np.asarray(x) for x in (self.alpha, self.beta, self.gamma))
-        snap = be + al * t
-        jerk = ga + t * (be + t * al / 2.0)
-        acc = a0 + t * (ga + t * (be / 2.0 + t * al / 6.0))
-        vel = v0 + t * (a0 + t * (ga / 2.0 + t * (be / 6.0 + t * al / 24.0)))
-        pos = p0 + t * (v0 + t * (a0 / 2.0 + t * (ga / 6.0 + t * (be / 24.0 + t * al / 120.0))))
-        return pos, vel, acc, jerk, snap
+        key = (id(self.p0), id(self.v0), id(self.a0), id(self.alpha), id(self.beta), id(self.gamma))
+        cache = self.__dict__.get("_arrays")
+        if cache is None or cache[0] != key:  # lists are the data; arrays only a cache of them
+            cache = (key, tuple(np.asarray(x, dtype=float) for x in
+                                (self.p0, self.v0, self.a0, self.alpha, self.beta, self.gamma)))
+            self.__dict__["_arrays"] = cache
+        p0, v0, a0, al, be, ga = cache[1]
+        out = [p0 + t * (v0 + t * (a0 / 2.0 + t * (ga / 6.0 + t * (be / 24.0 + t * al / 120.0))))]
+        if count > 1:
+            out.append(v0 + t * (a0 + t * (ga / 2.0 + t * (be / 6.0 + t * al / 24.0))))
+        if count > 2:
+            out.append(a0 + t * (ga + t * (be / 2.0 + t * al / 6.0)))
+        if count > 3:
+            out.append(ga + t * (be + t * al / 2.0))
+        if count > 4:
+            out.append(be + al * t)
+        return tuple(out)
 
 
 @dataclass

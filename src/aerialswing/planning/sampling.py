@@ -75,8 +75,7 @@ def sample_hit_states(rng: np.random.Generator, settings, direction, count: int)
 def _circle(u):
     """cos and sin of 2π·u for u in [0, 1)."""
     c = np.cos((2.0 * np.pi) * u)
-    s = np.sqrt(np.maximum(0.0, 1.0 - c * c))
-    s[u > 0.5] *= -1.0
+    s = np.copysign(np.sqrt(np.maximum(0.0, 1.0 - c * c)), 0.5 - u)
     return c, s
 
 

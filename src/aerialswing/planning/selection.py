@@ -33,7 +33,7 @@ from collections import Counter
 
 import numpy as np
 
-from .flatness import attitude_from_acceleration, body_rate_from_jerk
+from .flatness import attitude_from_acceleration, body_rate_from_jerk, rotate_by_attitude
 from .hit_geometry import RobotGeometry
 from .plan import Polynomial, SwingPlan
 from .problem import (GRAVITY, TENNIS_BALL_RADIUS, Obstacles, PlannerLimits, SamplingSettings,
@@ -452,14 +452,24 @@ def _racket_clear_of_ball(context, approach, swing, pose) -> bool:
     geometry = _geometry(context["model"], context["q"], context["racket_joint"])
     hit_time = approach.duration
     times = np.arange(0.0, hit_time, RACKET_BALL_DT)
-    pos, _, acc, _, _ = approach.evaluate(times)
+    pos = approach.evaluate(times, 1)[0]
+    # only where the CoG is within the racket's reach of the ball can the racket be near it
+    reach = context["details"]["reach_horizontal"] + geometry.head_radius
+    d = pos - context["ball"]
+    close = np.einsum("ki,ki->k", d, d) < (reach + context["ball_radius"] + geometry.head_radius) ** 2
+    if not close.any():
+        return True
+    times = times[close]
+    pos, _, acc = approach.evaluate(times, 3)
     angle, _, _ = swing.trajectory.evaluate(times)
-    R = attitude_from_acceleration(acc, pose.yaw, context["gravity"])
     cog_b = geometry.cog_at(angle)
-    joint = pos + np.einsum("kij,kj->ki", R, geometry.joint_position - cog_b)
-    tip = pos + np.einsum("kij,kj->ki", R, geometry.tip_at(angle) - cog_b)
-    spot = pos + np.einsum("kij,kj->ki", R, geometry.spot_at(angle) - cog_b)
-    normal = np.einsum("kij,kj->ki", R, geometry.normal_at(angle))
+    joint, tip, spot, normal = rotate_by_attitude(
+        acc, pose.yaw, [geometry.joint_position - cog_b, geometry.tip_at(angle) - cog_b,
+                        geometry.spot_at(angle) - cog_b, geometry.normal_at(angle)],
+        context["gravity"])
+    joint += pos
+    tip += pos
+    spot += pos
     ball = context["ball"]
     axis = tip - joint
     s = np.clip(np.einsum("ki,ki->k", ball - joint, axis) / np.einsum("ki,ki->k", axis, axis), 0, 1)
