@@ -298,3 +298,19 @@ def test_racket_head_comes_to_the_ball_only_face_first(model, planned):
             near_count += 1
             assert (BALL - spot) @ normal > 0, t
     assert near_count > 0        # the head did come to the ball
+
+
+def test_scalar_sample_agrees_with_the_vectorised_evaluation(planned):
+    from aerialswing.planning.flatness import attitude_from_acceleration, body_rate_from_jerk
+    plan, _ = planned
+    times = np.concatenate([np.linspace(-0.5, plan.duration + 1.0, 777),
+                            [s.start for s in plan.racket.segments], [plan.hit_time, plan.duration]])
+    many = plan.sample_many(times)
+    for k, t in enumerate(times):
+        s = plan.sample(t)
+        for name in ("cog_position", "cog_velocity", "cog_acceleration", "cog_jerk", "cog_snap",
+                     "q", "q_dot", "q_ddot"):
+            assert np.allclose(getattr(s, name), many[name][k], atol=1e-12, rtol=1e-12), (name, t)
+        assert np.allclose(s.attitude, attitude_from_acceleration(s.cog_acceleration, plan.yaw), atol=1e-12)
+        assert np.allclose(s.body_rate, body_rate_from_jerk(s.cog_acceleration, s.cog_jerk, plan.yaw),
+                           atol=1e-12)

@@ -18,6 +18,7 @@ hover. The controller must look at ``status`` before flying it.
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 from dataclasses import asdict, dataclass, field
@@ -25,9 +26,29 @@ from typing import NamedTuple
 
 import numpy as np
 
-from .flatness import attitude_from_acceleration, body_rate_from_jerk
 from .problem import GRAVITY
 from .swing_joint import JointTrajectory
+
+
+def _flat_scalar(acc, jerk, yaw: float, gravity):
+    """Scalar twin of ``flatness.attitude_from_acceleration`` and ``body_rate_from_jerk``."""
+    tx, ty, tz = acc[0] - gravity[0], acc[1] - gravity[1], acc[2] - gravity[2]
+    f = math.sqrt(tx * tx + ty * ty + tz * tz)
+    nx, ny, nz = tx / f, ty / f, tz / f
+    c, s = math.cos(yaw), math.sin(yaw)
+    lx, ly, lz = c * nx + s * ny, -s * nx + c * ny, nz
+    roll = -math.asin(max(-1.0, min(1.0, ly)))
+    pitch = math.atan2(lx, lz)
+    cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
+    R = np.array([[c * cp, c * sp * sr - s * cr, c * sp * cr + s * sr],
+                  [s * cp, s * sp * sr + c * cr, s * sp * cr - c * sr],
+                  [-sp, cp * sr, cp * cr]])
+    jn = jerk[0] * nx + jerk[1] * ny + jerk[2] * nz
+    dx, dy, dz = (jerk[0] - jn * nx) / f, (jerk[1] - jn * ny) / f, (jerk[2] - jn * nz) / f
+    ldx, ldy, ldz = c * dx + s * dy, -s * dx + c * dy, dz
+    roll_rate = -ldy / cr
+    pitch_rate = (lz * ldx - lx * ldz) / (lx * lx + lz * lz)
+    return R, np.array([roll_rate, pitch_rate * cr, -pitch_rate * sr])
 
 
 class PlanSample(NamedTuple):
@@ -74,6 +95,20 @@ class Polynomial:
     def hold(cls, position, duration: float = 0.0) -> "Polynomial":
         zero = [0.0, 0.0, 0.0]
         return cls(list(map(float, position)), zero, zero, zero, zero, zero, float(duration), 0.0)
+
+    def evaluate_scalar(self, t: float):
+        """``evaluate`` at one time, in Python floats: five 3-tuples."""
+        t = min(max(float(t), 0.0), self.duration)
+        out = ([], [], [], [], [])
+        for k in range(3):
+            p0, v0, a0 = self.p0[k], self.v0[k], self.a0[k]
+            al, be, ga = self.alpha[k], self.beta[k], self.gamma[k]
+            out[0].append(p0 + t * (v0 + t * (a0 / 2.0 + t * (ga / 6.0 + t * (be / 24.0 + t * al / 120.0)))))
+            out[1].append(v0 + t * (a0 + t * (ga / 2.0 + t * (be / 6.0 + t * al / 24.0))))
+            out[2].append(a0 + t * (ga + t * (be / 2.0 + t * al / 6.0)))
+            out[3].append(ga + t * (be + t * al / 2.0))
+            out[4].append(be + al * t)
+        return tuple(tuple(x) for x in out)
 
     def evaluate(self, t, count: int = 5):
         """Position, velocity, acceleration, jerk, snap at local times t (K,) → each (K, 3); only
@@ -136,39 +171,62 @@ class SwingPlan:
 
     # ---- sampling -------------------------------------------------------------------------
     def sample(self, t: float) -> PlanSample:
-        """The reference at time ``t`` (s from the start). Beyond the end: the final hover."""
+        """The reference at time ``t`` (s from the start). Beyond the end: the final hover.
+
+        Scalar code throughout (the controller calls this every control step): the same
+        formulas as the vectorised ``Polynomial.evaluate``, ``JointTrajectory.evaluate`` and
+        ``flatness`` (the tests compare them with the robot model's inverse dynamics)."""
         t = float(t)
         if not math.isfinite(t):
             raise ValueError(f"t: must be finite, got {t!r}")
-        if t < self.hit_time or not self.feasible:
-            phase = "approach" if self.feasible and t < self.hit_time else "hover"
-            pos, vel, acc, jerk, snap = self.approach.evaluate(np.array([t]))
+        cache = self._sample_cache()
+        feasible = self.status == "ok"
+        if feasible and t < self.hit_time:
+            phase, poly, local = "approach", self.approach, t
+        elif feasible and t < self.duration:
+            phase, poly, local = "recovery", self.recovery, t - self.hit_time
         else:
-            phase = "recovery" if t < self.duration else "hover"
-            pos, vel, acc, jerk, snap = self.recovery.evaluate(np.array([t - self.hit_time]))
-        q = np.array(self.joint_angles, dtype=float)
+            phase = "hover"
+            poly = self.recovery if feasible else self.approach
+            local = poly.duration if feasible else 0.0
+        pos, vel, acc, jerk, snap = poly.evaluate_scalar(local)
+        if phase == "hover":  # holding still: the end's jerk and snap are not part of the hover
+            vel = acc = jerk = snap = (0.0, 0.0, 0.0)
+        q = cache["q"].copy()
         q_dot = np.zeros_like(q)
         q_ddot = np.zeros_like(q)
-        if self.feasible:
-            qr, qrd, qrdd = self.racket.evaluate(np.array([t]))
-            q[self.racket_joint], q_dot[self.racket_joint], q_ddot[self.racket_joint] = (
-                qr[0], qrd[0], qrdd[0])
-        hovering = phase == "hover"
-        if hovering:  # holding still: the end's jerk and snap are not part of the hover
-            vel, acc, jerk, snap = (np.zeros((1, 3)) for _ in range(4))
-        acc0, jerk0 = acc[0], jerk[0]
-        attitude = attitude_from_acceleration(acc0, self.yaw, self.gravity)
-        body_rate = body_rate_from_jerk(acc0, jerk0, self.yaw, self.gravity)
-        times = np.asarray(self.feedforward_time, dtype=float)
-        table = np.asarray(self.feedforward_rotor_thrusts, dtype=float)
-        if hovering and len(self.hover_rotor_thrusts):
-            thrusts = np.array(self.hover_rotor_thrusts, dtype=float)
-        elif len(times) == 1:
+        if feasible:
+            r = self.racket_joint
+            q[r], q_dot[r], q_ddot[r] = self.racket.evaluate_scalar(t)
+        attitude, body_rate = _flat_scalar(acc, jerk, self.yaw, self.gravity)
+        times, table = cache["times"], cache["table"]
+        if phase == "hover" and cache["hover"] is not None:
+            thrusts = cache["hover"].copy()
+        elif len(times) == 1 or t <= times[0]:
             thrusts = table[0].copy()
+        elif t >= times[-1]:
+            thrusts = table[-1].copy()
         else:
-            thrusts = np.array([np.interp(t, times, table[:, k]) for k in range(table.shape[1])])
-        return PlanSample(pos[0], vel[0], acc0, jerk0, snap[0], float(self.yaw), q, q_dot, q_ddot,
-                          thrusts, attitude, body_rate, phase)
+            k = bisect.bisect_right(cache["time_list"], t) - 1
+            w = (t - times[k]) / (times[k + 1] - times[k])
+            thrusts = (1.0 - w) * table[k] + w * table[k + 1]
+        return PlanSample(np.array(pos), np.array(vel), np.array(acc), np.array(jerk),
+                          np.array(snap), float(self.yaw), q, q_dot, q_ddot, thrusts, attitude,
+                          body_rate, phase)
+
+    def _sample_cache(self) -> dict:
+        key = (id(self.feedforward_time), id(self.feedforward_rotor_thrusts),
+               id(self.hover_rotor_thrusts), id(self.joint_angles))
+        cache = self.__dict__.get("_cache")
+        if cache is None or cache["key"] != key:
+            times = np.asarray(self.feedforward_time, dtype=float)
+            cache = {"key": key, "times": times, "time_list": times.tolist(),
+                     "table": np.asarray(self.feedforward_rotor_thrusts, dtype=float),
+                     "hover": (np.asarray(self.hover_rotor_thrusts, dtype=float)
+                               if len(self.hover_rotor_thrusts) else None),
+                     "q": np.asarray(self.joint_angles, dtype=float)}
+            self.__dict__["_cache"] = cache
+        return cache
 
     def sample_many(self, times):
         """Vectorised CoG position/velocity/acceleration/jerk/snap and q for plotting: dict of arrays."""

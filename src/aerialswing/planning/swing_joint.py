@@ -118,6 +118,27 @@ class JointTrajectory:
                 qdd[mask] = sub_qdd
         return q, qd, qdd
 
+    def evaluate_scalar(self, t: float) -> tuple[float, float, float]:
+        """``evaluate`` at one time, in Python floats."""
+        t = float(t)
+        segments = self.segments
+        index = 0
+        for i in range(len(segments) - 1, -1, -1):
+            if segments[i].start <= t:
+                index = i
+                break
+        segment = segments[index]
+        if t > segment.end or t < segment.start:   # hold before the first / after the last
+            tau, moving = min(max(t, segment.start), segment.end) - segment.start, False
+        else:
+            tau, moving = t - segment.start, True
+        q = qd = qdd = 0.0
+        for c in reversed(segment.coefficients):
+            qdd = qdd * tau + 2.0 * qd
+            qd = qd * tau + q
+            q = q * tau + c
+        return (q, qd, qdd) if moving else (q, 0.0, 0.0)
+
     @property
     def end_time(self) -> float:
         return self.segments[-1].end
