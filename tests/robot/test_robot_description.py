@@ -160,6 +160,23 @@ def test_square_is_well_conditioned(hydrus_bare):
     assert hydrus_bare.allocation_condition(SQUARE) > 0.9
 
 
+@pytest.mark.parametrize("q", [SQUARE, [0.3, 0.2, 0.1], [0.01, 0.01, 0.01], [1.5, -1.2, 1.4]])
+def test_allocation_condition_from_singular_values(hydrus_bare, q):
+    # kappa = 4 / sqrt(sum s^2 * sum 1/s^2) of the row-scaled allocation, by SVD
+    ell, c = hydrus_bare.allocation_length, hydrus_bare.drag_ratio
+    assert ell == pytest.approx(0.30, abs=0.005)
+    s = np.linalg.svd(np.diag([1, 1 / ell, 1 / ell, 1 / c]) @ hydrus_bare.allocation(q), compute_uv=False)
+    assert hydrus_bare.allocation_condition(q) == pytest.approx(4 / np.sqrt((s**2).sum() * (s**-2).sum()), rel=1e-9)
+
+
+def test_nearly_collinear_shapes_count_as_singular(hydrus_bare):
+    # 0.01 rad from the straight line: the roll arm is ~1/100 of the square's
+    q = np.full(3, 0.01)
+    assert hydrus_bare.allocation_condition(q) < hydrus_bare.singular_tolerance
+    assert np.isnan(hydrus_bare.hover_thrusts(q)).all()
+    assert hydrus_bare.allocation_condition(np.full(3, 0.3)) > hydrus_bare.singular_tolerance
+
+
 # ------------------------------------------------------------------ sweet spot
 def test_sweet_spot_square_geometry(hydrus):
     # square: link4 runs along -y and ends at the base origin; the racket continues along -y

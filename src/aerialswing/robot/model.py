@@ -148,7 +148,7 @@ class RobotModel:
         self.thrust_min = np.array([r.thrust_min for r in self.rotors])
         self.thrust_max = np.array([r.thrust_max for r in self.rotors])
         self.motor_time_constant = p["rotor"]["motor_time_constant"]
-        self.singular_tolerance = float(p["model"].get("singular_tolerance", 0.02))
+        self.singular_tolerance = float(p["model"].get("singular_tolerance", 0.05))
 
         lim = p["joints"]
         self.joint_position_min = np.array([lim[n]["position_min"] for n in joint_names])
@@ -156,6 +156,13 @@ class RobotModel:
         self.joint_velocity_max = np.array([lim[n]["velocity_max"] for n in joint_names])
         self.joint_torque_max = np.array([lim[n]["torque_max"] for n in joint_names])
         self.default_q = np.array(p["model"]["default_q"])
+        length = p["model"].get("allocation_length")
+        if length is None:
+            pos = np.asarray(self.rotor_positions(self.default_q))
+            length = float(np.sqrt(np.mean(np.sum(pos[:, :2] ** 2, axis=1))))
+        self.allocation_length = float(length)
+        if not self.allocation_length > 0:
+            raise ValueError(f"{where} [model] allocation_length: must be positive, got {length!r}")
 
         self.racket = p.get("racket")
         self._racket_fid = None
@@ -252,14 +259,16 @@ class RobotModel:
         return self._batch(q, lambda qf: self._allocation_from(*self._rotor_frames(qf)))
 
     def allocation_condition(self, q) -> np.ndarray:
-        """Row-scale-free conditioning of the allocation, sqrt(det(A A^T)) / prod(|row_i|) in [0, 1].
+        """Conditioning of the allocation at q in [0, 1] (see :func:`allocation_condition`); 0 = singular.
 
-        1 means independent, orthogonal rows (full authority on thrust, roll, pitch, yaw); 0 a
-        singular shape (collinear rotors). ``model.singular_tolerance`` (0.02 unless the
-        parameter file sets ``[model] singular_tolerance``) separates the two.
+        Scales: ``model.allocation_length`` for roll/pitch (the rotors' RMS horizontal distance from
+        the CoG at ``default_q`` unless ``[model] allocation_length`` is given; 0.30 m for Hydrus)
+        and ``drag_ratio`` for yaw. Hydrus: square 0.94, all joints at 0.1 rad 0.15, straight line or
+        (pi/2, -pi/2, pi/2) 0. Below ``model.singular_tolerance`` (0.05 unless ``[model]
+        singular_tolerance`` is set: the weakest direction then has under ~1/20 of the square's
+        authority) a shape counts as singular and is never inverted.
         """
-        A = np.asarray(self.allocation(q))
-        return allocation_condition(A)
+        return allocation_condition(self.allocation(q), self.allocation_length, self.drag_ratio)
 
     def hover_thrusts(self, q) -> np.ndarray:
         """Rotor thrusts that hold the robot level and still at joint angles q: (N,) or (B, N).
@@ -269,8 +278,8 @@ class RobotModel:
         """
         A = np.asarray(self.allocation(q))
         single = A.ndim == 2
-        A = np.atleast_3d(A) if not single else A[None]
-        cond = allocation_condition(A)
+        A = A[None] if single else A
+        cond = np.atleast_1d(allocation_condition(A, self.allocation_length, self.drag_ratio))
         w = np.array([self.mass * self.gravity, 0.0, 0.0, 0.0])
         out = np.full((A.shape[0], self.n_rotors), np.nan)
         for k in np.flatnonzero(cond >= self.singular_tolerance):
@@ -458,14 +467,29 @@ class RobotModel:
                                           yaw_rate=yaw_rate, yaw_acceleration=yaw_acceleration, method=method)
 
 
-def allocation_condition(A: np.ndarray) -> np.ndarray:
-    """sqrt(det(A A^T)) / prod of row norms for (4, N) or (K, 4, N) allocation matrices (0 = singular)."""
+def allocation_condition(A: np.ndarray, length: float, drag_ratio: float) -> np.ndarray:
+    """Conditioning of (4, N) or (K, 4, N) allocation matrices in [0, 1]; 0 = singular (collinear rotors).
+
+    The rows are first brought to comparable units with fixed, model-wide scales (thrust row 1, roll
+    and pitch rows 1/length, yaw row 1/drag_ratio), giving A~ = diag(1, 1/l, 1/l, 1/c) A; then
+    kappa = 4 / sqrt(tr(A~ A~^T) tr((A~ A~^T)^-1)) = 4 / (|A~|_F |A~^+|_F), which is 1 when all four
+    singular values are equal and falls linearly with the smallest one (kappa <= 4 s_min / |A~|_F).
+    The scales are fixed (not per row), so a shrinking roll or pitch arm shows up as a shrinking kappa.
+    """
     A = np.asarray(A, dtype=float)
-    G = A @ np.swapaxes(A, -1, -2)
-    diag = np.diagonal(G, axis1=-2, axis2=-1)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        ratio = np.linalg.det(G) / np.prod(diag, axis=-1)
-    return np.sqrt(np.clip(np.nan_to_num(ratio, nan=0.0), 0.0, 1.0))
+    c = drag_ratio if drag_ratio > 0 else length
+    D = np.array([1.0, 1.0 / length, 1.0 / length, 1.0 / c])
+    At = D[:, None] * A
+    G = At @ np.swapaxes(At, -1, -2)
+    single = G.ndim == 2
+    G = G[None] if single else G
+    tr = np.trace(G, axis1=1, axis2=2)
+    det = np.linalg.det(G)
+    ok = det > 1e-24 * (tr / 4.0) ** 4
+    out = np.zeros(G.shape[0])
+    if ok.any():
+        out[ok] = 4.0 / np.sqrt(tr[ok] * np.trace(np.linalg.inv(G[ok]), axis1=1, axis2=2))
+    return out[0] if single else out
 
 
 def load(urdf_path: str | Path, params_path: str | Path) -> RobotModel:

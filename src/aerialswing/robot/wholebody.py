@@ -357,26 +357,38 @@ def _solve_allocation(model, fk, rotors_xy, G, thrust, torque):
     w = np.stack([thrust, torque[0] + Gy * thrust, torque[1] - Gx * thrust, torque[2]])   # (4, K) = L^-1 w
     rx, ry = rotors_xy.real, rotors_xy.imag
     f = np.full((K, N), np.nan)
+    ell, c = model.allocation_length, (model.drag_ratio if model.drag_ratio > 0 else model.allocation_length)
     if np.abs(rotors_xy - rotors_xy[0]).max() < 1e-12:
+        # rotors still in the base frame: kappa in closed form (see model.allocation_condition), with
+        # G = D L S L^T D, S = A_r A_r^T: tr G from the CoG-centred row norms, and
+        # tr G^-1 = u^T S^-1 u + l^2 (S^-1_11 + S^-1_22) + c^2 S^-1_33, u = (1, Gy, -Gx, 0)
         x0, y0 = rx[0], ry[0]
         Ar = np.vstack([sign, y0 * sign, -x0 * sign, drag])
-        gram_det = np.linalg.det(Ar @ Ar.T)
+        S = Ar @ Ar.T
         n1 = (y0 * y0).sum() - 2.0 * Gy * y0.sum() + N * Gy * Gy          # |row 1 of A|^2
         n2 = (x0 * x0).sum() - 2.0 * Gx * x0.sum() + N * Gx * Gx
-        with np.errstate(invalid="ignore", divide="ignore"):
-            cond = np.sqrt(np.clip(np.nan_to_num(gram_det / (N * (drag @ drag) * n1 * n2)), 0.0, 1.0))
+        trG = N + (n1 + n2) / ell**2 + (drag @ drag) / c**2
+        scale = np.array([1.0, ell, ell, c])
+        Ds = S / np.outer(scale, scale)                                     # D S D, D = diag(1, 1/l, 1/l, 1/c)
+        if np.linalg.det(Ds) <= 1e-24 * (np.trace(Ds) / 4.0) ** 4:       # collinear: singular all along
+            return f, np.zeros(K)
+        H = np.linalg.inv(S)
+        uHu = H[0, 0] + Gy * Gy * H[1, 1] + Gx * Gx * H[2, 2] + 2.0 * Gy * H[0, 1] - 2.0 * Gx * H[0, 2] \
+            - 2.0 * Gx * Gy * H[1, 2]
+        trGi = uHu + ell**2 * (H[1, 1] + H[2, 2]) + c**2 * H[3, 3]
+        cond = 4.0 / np.sqrt(trG * trGi)
         ok = cond >= model.singular_tolerance
         if ok.all():
-            f = (Ar.T @ np.linalg.solve(Ar @ Ar.T, w)).T if N != 4 else np.linalg.solve(Ar, w).T
+            f = (Ar.T @ np.linalg.solve(S, w)).T if N != 4 else np.linalg.solve(Ar, w).T
         elif ok.any():
-            f[ok] = ((Ar.T @ np.linalg.solve(Ar @ Ar.T, w[:, ok])).T if N != 4 else np.linalg.solve(Ar, w[:, ok]).T)
+            f[ok] = ((Ar.T @ np.linalg.solve(S, w[:, ok])).T if N != 4 else np.linalg.solve(Ar, w[:, ok]).T)
         return f, cond
     A = np.empty((K, 4, N))
     A[:, 0] = sign
     A[:, 1] = (ry - Gy[:, None]) * sign
     A[:, 2] = -(rx - Gx[:, None]) * sign
     A[:, 3] = drag
-    cond = allocation_condition(A)
+    cond = allocation_condition(A, ell, model.drag_ratio)
     ok = cond >= model.singular_tolerance
     if ok.any():
         Ar = np.empty((int(ok.sum()), 4, N))
@@ -456,7 +468,7 @@ def _pinocchio_path(model, p, v, a, R, omega, omega_dot, q, qd, qdd, thrust):
         dhg = pin.computeCentroidalMomentumTimeVariation(pm, data, qf, vf, af)
         torque[k] = Rk.T @ dhg.angular
         A = model.allocation(q[k])
-        cond[k] = allocation_condition(A)
+        cond[k] = allocation_condition(A, model.allocation_length, model.drag_ratio)
         if cond[k] < model.singular_tolerance:
             continue
         f[k] = np.linalg.lstsq(A, np.concatenate([[thrust[k]], torque[k]]), rcond=None)[0]
