@@ -63,7 +63,9 @@ def test_sweet_spot_meets_the_ball_at_the_hit_with_the_face_along_the_direction(
 
 def test_attitude_matches_the_model_inverse_dynamics(model, planned):
     plan, _ = planned
-    times = np.linspace(0, plan.duration, 37)
+    # dense, and on both sides of the hit, where jerk and snap (hence the thrusts) jump
+    times = np.unique(np.concatenate([np.linspace(0, plan.duration, 1501),
+                                      plan.hit_time + np.array([-1e-9, 0.0, 1e-9])]))
     samples = [plan.sample(t) for t in times]
     stack = lambda name: np.array([getattr(s, name) for s in samples])
     result = model.inverse_dynamics(stack("cog_position"), stack("cog_velocity"),
@@ -71,8 +73,8 @@ def test_attitude_matches_the_model_inverse_dynamics(model, planned):
                                     plan.yaw, stack("q"), stack("q_dot"), stack("q_ddot"))
     assert np.allclose(result.attitude, stack("attitude"), atol=1e-9)
     assert np.allclose(result.body_rate, stack("body_rate"), atol=1e-7)
-    # feed-forward thrusts: the model's, interpolated on a grid fine enough for ~0.05 N
-    assert np.abs(result.rotor_thrusts - stack("rotor_thrusts")).max() < 0.05
+    # feed-forward thrusts: the model's, interpolated on the 20 ms grid: h² max|f''| / 8 ≈ 4 mN
+    assert np.abs(result.rotor_thrusts - stack("rotor_thrusts")).max() < 0.01
 
 
 def test_trajectory_is_continuous_and_ends_in_hover(model, planned):

@@ -407,37 +407,53 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     if len(ok) == 0:
         return {"feasible": False, "reason": "recovery_" + prim.Status(int(np.asarray(rec_status)[0])).name.lower()}
     reason = "recovery"
+    dt = context["sampling"].check_dt
+    boundaries = [seg.start for seg in swing.trajectory.segments]
+    times_a = _time_grid(hit_time, dt, boundaries)
+    # the approach up to and including the hit (the approach's end state: jerk and snap jump at
+    # the hit, so the approach and the recovery are checked as separate smooth pieces)
+    check_a, _ = _whole_body_piece(context, pose, limits, approach, times_a, 0.0, swing)
+    if not check_a.feasible:
+        return {"feasible": False, "reason": check_a.reason}
     for j in ok[:RECOVERY_TRIES]:
         recovery = Polynomial.from_primitive(rec, int(j))
         end = hit_time + recovery.duration
-        boundaries = [s.start for s in swing.trajectory.segments] + [hit_time, end]
-        times = _time_grid(end, context["sampling"].check_dt, boundaries)
-        before = times < hit_time
-        states = [np.empty((len(times), 3)) for _ in range(5)]
-        for mask, poly, offset in ((before, approach, 0.0), (~before, recovery, hit_time)):
-            values = poly.evaluate(times[mask] - offset)
-            for out, value in zip(states, values):
-                out[mask] = value
-        qs = np.tile(q, (len(times), 1))
-        qd = np.zeros_like(qs)
-        qdd = np.zeros_like(qs)
-        qs[:, r], qd[:, r], qdd[:, r] = swing.trajectory.evaluate(times)
-        # one more sample: the hover that follows (at rest, final shape), checked in the same call
-        times_h = np.append(times, end + context["sampling"].check_dt)
-        states_h = [np.vstack([states[0], states[0][-1]])] + [np.vstack([x, np.zeros(3)])
-                                                             for x in states[1:]]
-        qs_h = np.vstack([qs, qs[-1]])
-        zeros = np.zeros((1, len(q)))
-        check = model.check_whole_body(times_h, *states_h, pose.yaw, qs_h, np.vstack([qd, zeros]),
-                                       np.vstack([qdd, zeros]),
-                                       thrust_margin=limits.whole_body_thrust_margin)
+        times_r = hit_time + _time_grid(recovery.duration, dt, [b - hit_time for b in boundaries])
+        check, _ = _whole_body_piece(context, pose, limits, recovery, times_r, hit_time, swing)
         if check.feasible:
-            thrusts = np.asarray(check.inverse_dynamics.rotor_thrusts)
-            return {"hover_thrusts": thrusts[-1], "feasible": True, "reason": "ok", "swing": swing,
-                    "approach": approach, "recovery": recovery, "times": times,
-                    "rotor_thrusts": thrusts[:-1], "hit_state": (pf, vf, af)}
+            # the hover that follows: at rest, final shape (one sample, checked the same way)
+            final = recovery.evaluate(np.array([recovery.duration]), 1)[0]
+            q_end = q.copy()
+            q_end[r] = swing.end_angle
+            zeros = np.zeros((1, 3))
+            hover = model.check_whole_body(np.array([end]), final, zeros, zeros, zeros, zeros,
+                                           pose.yaw, q_end[None], np.zeros((1, len(q))),
+                                           np.zeros((1, len(q))),
+                                           thrust_margin=limits.whole_body_thrust_margin)
+            if not hover.feasible:
+                reason = "hover_" + hover.reason
+                continue
+            thrusts = np.vstack([check_a.inverse_dynamics.rotor_thrusts,
+                                 check.inverse_dynamics.rotor_thrusts])
+            return {"hover_thrusts": np.asarray(hover.inverse_dynamics.rotor_thrusts)[0],
+                    "feasible": True, "reason": "ok", "swing": swing, "approach": approach,
+                    "recovery": recovery, "times": np.concatenate([times_a, times_r]),
+                    "rotor_thrusts": thrusts, "hit_state": (pf, vf, af)}
         reason = check.reason
     return {"feasible": False, "reason": reason}
+
+
+def _whole_body_piece(context, pose, limits, poly, times, offset, swing):
+    """``model.check_whole_body`` on one smooth piece (approach or recovery) at ``times``."""
+    model, q, r = context["model"], context["q"], context["racket_joint"]
+    states = poly.evaluate(times - offset)
+    qs = np.tile(q, (len(times), 1))
+    qd = np.zeros_like(qs)
+    qdd = np.zeros_like(qs)
+    qs[:, r], qd[:, r], qdd[:, r] = swing.trajectory.evaluate(times)
+    check = model.check_whole_body(times, *states, pose.yaw, qs, qd, qdd,
+                                   thrust_margin=limits.whole_body_thrust_margin)
+    return check, states
 
 
 RACKET_BALL_DT = 0.005  # s, sampling step of the racket–ball test (racket ≤ 8 rad/s: ≤ 4 cm/step)
