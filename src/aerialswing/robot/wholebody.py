@@ -154,6 +154,7 @@ class PlanarKinematics:
             sub=path[1:, :].T,                              # (nb, n): body in the subtree of joint
             rotor_body=rotor_body, rotor_xy=np.array(rotor_rho)[:, 0] + 1j * np.array(rotor_rho)[:, 1],
             rotor_sign=np.array(rotor_sign), rotor_in_sub=rotor_in_sub,  # (N, n)
+            parent_full=np.maximum(parent, 0), tau_full=np.r_[0.0, tau[1:, 0] + 1j * tau[1:, 1]],
             ones=np.ones(nb), Gz=float((oz + lever[:, 2]) @ mass / mass.sum()),
             p_in=0.5 * (Ic[:, 0, 0] + Ic[:, 1, 1]), kappa=0.5 * (Ic[:, 0, 0] - Ic[:, 1, 1]) + 1j * Ic[:, 0, 1],
             gamma=Ic[:, 0, 2] + 1j * Ic[:, 1, 2], c_in=Ic[:, 2, 2],
@@ -282,23 +283,18 @@ def _fast(model, fk: PlanarKinematics, acc_b, omega, omega_dot, q, qd, qdd):
     th = fk.alpha_cum + q @ fk.q_to_theta                # (K, nb) body yaw angles
     thd = qd @ fk.q_to_theta
     thdd = qdd @ fk.q_to_theta
-    e = np.exp(1j * th)
-    par = fk.parent[1:]
-    ep, thdp = e[:, par], thd[:, par]
-    X = ep * fk.tau_xy[1:]                               # joint-origin increments (K, n)
-    Xd = 1j * thdp * X
-    Xdd = (1j * thdd[:, par] - thdp * thdp) * X
     K = q.shape[0]
-    o_b = np.zeros((K, fk.nb), dtype=complex)            # body joint-frame origins (K, nb)
-    od_b = np.zeros_like(o_b)
-    odd_b = np.zeros_like(o_b)
-    o_b[:, 1:] = X @ fk.path_joints
-    od_b[:, 1:] = Xd @ fk.path_joints
-    odd_b[:, 1:] = Xdd @ fk.path_joints
+    e = np.exp(1j * th)
+    ithd = 1j * thd                                      # d/dt e^{i theta} = i theta_dot e^{i theta}
+    rot2 = 1j * thdd - thd * thd                         # d2/dt2 e^{i theta} = (i theta_ddot - theta_dot^2) e^{i theta}
+    par = fk.parent_full
+    X = e[:, par] * fk.tau_full                          # joint-origin increments (K, nb), base column 0
+    O = np.concatenate([X, ithd[:, par] * X, rot2[:, par] * X]) @ fk.path
+    o_b, od_b, odd_b = O[:K], O[K:2 * K], O[2 * K:]      # body joint-frame origins and their derivatives
     Y = e * fk.lever_xy
     c = o_b + Y                                          # body CoGs, xy (complex)
-    cd = od_b + 1j * thd * Y
-    cdd = odd_b + (1j * thdd - thd * thd) * Y
+    cd = od_b + ithd * Y
+    cdd = odd_b + rot2 * Y
     m, M, cz = fk.mass, fk.total_mass, fk.cz
     G = (c @ m) / M                                      # CoG xy (K,)
     Gz = fk.Gz
@@ -315,7 +311,7 @@ def _fast(model, fk: PlanarKinematics, acc_b, omega, omega_dot, q, qd, qdd):
     kap = fk.kappa * (e * e)
     gam = fk.gamma * e
     Wz = wz + thd
-    Dxy = axy - 1j * thd * wxy
+    Dxy = axy - ithd * wxy
     Dz = az + thdd
     cw = np.conj(wxy)
     LWxy = fk.p_in * wxy + kap * cw + gam * Wz
