@@ -334,3 +334,69 @@ def test_fast_path_matches_reference_without_racket(hydrus_bare, s):
     ref = hydrus_bare.inverse_dynamics(*args, method="pinocchio")
     for name in ("torque", "rotor_thrusts", "joint_torques"):
         np.testing.assert_allclose(getattr(fast, name), getattr(ref, name), atol=1e-9, err_msg=name)
+
+
+def test_five_link_shape_with_racket_moved(tmp_path):
+    """Another multilink from files only: a fifth link (joint4, rotor5) and the racket on link5."""
+    import copy
+    import xml.etree.ElementTree as ET
+    from pathlib import Path
+
+    from robot_helpers import mujoco_model
+    src = Path(robot.model.HYDRUS_DIR)
+    root = ET.parse(src / "hydrus.urdf").getroot()
+    by_name = {(el.tag, el.get("name")): el for el in root}
+    link5 = copy.deepcopy(by_name[("link", "link4")])
+    link5.set("name", "link5")
+    rotor5 = copy.deepcopy(by_name[("link", "rotor4")])
+    rotor5.set("name", "rotor5")
+    mount = copy.deepcopy(by_name[("joint", "rotor4_mount")])
+    mount.set("name", "rotor5_mount")
+    mount.find("parent").set("link", "link5")
+    mount.find("child").set("link", "rotor5")
+    joint4 = copy.deepcopy(by_name[("joint", "joint3")])
+    joint4.set("name", "joint4")
+    joint4.find("parent").set("link", "link4")
+    joint4.find("child").set("link", "link5")
+    by_name[("joint", "racket_joint")].find("parent").set("link", "link5")
+    for el in (link5, rotor5, mount, joint4):
+        root.append(el)
+    (tmp_path / "penta.urdf").write_text(ET.tostring(root, encoding="unicode"))
+    text = (src / "hydrus.toml").read_text()
+    text = text.replace("default_q = [1.5707963267948966, 1.5707963267948966, 1.5707963267948966, 0.0]",
+                        "default_q = [1.2566370614359172, 1.2566370614359172, 1.2566370614359172, "
+                        "1.2566370614359172, 0.0]")
+    text = text.replace("[joints.racket_joint]", "[joints.joint4]\nposition_min = -1.5707963267948966\n"
+                        "position_max = 1.5707963267948966\nvelocity_max = 0.5\ntorque_max = 10.0\n\n"
+                        "[joints.racket_joint]")
+    text += '\n[[rotors]]\nframe = "rotor5"\nlink = "link5"\nposition = [0.3, 0.0, 0.013]\n' \
+            'axis = [0.0, 0.0, 1.0]\nspin = -1\n'
+    (tmp_path / "penta.toml").write_text(text)
+    m = robot.load(tmp_path / "penta.urdf", tmp_path / "penta.toml")
+    assert m.joint_names == ["joint1", "joint2", "joint3", "joint4", "racket_joint"] and m.n_rotors == 5
+    q = m.default_q
+    f = m.hover_thrusts(q)
+    assert m.allocation(q) @ f == pytest.approx([m.mass * 9.81, 0, 0, 0], abs=1e-9)
+    assert m.allocation_condition(q) > 0.5
+    rng = np.random.default_rng(8)
+    args, _ = poly_trajectory(rng, 5, np.r_[q[:4], 0.3], np.linspace(0, 1, 5), joint_scale=0.2)
+    fast = m.inverse_dynamics(*args)
+    ref = m.inverse_dynamics(*args, method="pinocchio")
+    np.testing.assert_allclose(fast.rotor_thrusts, ref.rotor_thrusts, atol=1e-9)
+    np.testing.assert_allclose(fast.joint_torques, ref.joint_torques, atol=1e-9)
+    # paper mass matrix against MuJoCo for this shape too
+    import mujoco
+    mj = mujoco_model(m.urdf_path)
+    d = mujoco.MjData(mj)
+    s = np.r_[0.1, -0.2, 1.0, 0.2, -0.1, 0.4, q[:4] * 0.7, 0.5]
+    d.qpos[:3] = s[:3]
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, robot.euler_zyx_to_matrix(*s[3:6]).ravel())
+    d.qpos[3:7] = quat
+    d.qpos[7:] = s[6:]
+    mujoco.mj_forward(mj, d)
+    M = np.zeros((mj.nv, mj.nv))
+    mujoco.mj_fullM(mj, d, M)
+    J = np.eye(mj.nv)
+    J[3:6, 3:6] = euler_rate_body(s[3], s[4])
+    assert np.abs(m.mass_matrix(s) - J.T @ M @ J).max() < 1e-9
