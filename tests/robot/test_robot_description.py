@@ -6,7 +6,6 @@ References are first principles (sums over the URDF's <inertial> elements), the 
 
 import math
 import tomllib
-import warnings
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
