@@ -112,8 +112,8 @@ class ControllerGains:
     integral_max: float = 1.0          # m/s^2 contribution of the integral term, per axis
     position_error_max: float = 0.6    # m, error clamp (bounded response to large errors)
     acceleration_max: float = 8.0      # m/s^2, horizontal feedback acceleration clamp
-    attitude_p: np.ndarray = field(default_factory=lambda: np.array([300.0, 300.0, 9.0]))
-    attitude_d: np.ndarray = field(default_factory=lambda: np.array([28.0, 28.0, 5.4]))
+    attitude_p: np.ndarray = field(default_factory=lambda: np.array([150.0, 150.0, 9.0]))
+    attitude_d: np.ndarray = field(default_factory=lambda: np.array([20.0, 20.0, 5.4]))
     tilt_max: float = np.deg2rad(40.0)  # limit of the commanded tilt from feedback
 
 

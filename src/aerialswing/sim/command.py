@@ -93,6 +93,10 @@ def run_one(ball, *, seed: int, progress: bool, frame_rate: float = 0.0, diagnos
         raise ScenarioError(f"no feasible swing to the ball at {tuple(float(x) for x in ball)}: blocked by "
                             f"{plan.status!r}" + (f" ({plan.message})" if plan.message else ""))
     cfg = RunConfig(seed=seed)
+    if frame_rate:
+        # 4x slow motion (120 frames/s played at 30) for 0.3 s either side of the planned hit
+        cfg.slow_motion_window = (plan.hit_time - 0.3, plan.hit_time + 0.3)
+        cfg.slow_motion_rate = 4 * frame_rate
     callback, close = _progress_bar(_estimated_duration(plan, cfg.settle_time), "simulating", progress)
     try:
         run = simulate_swing(ball, seed=seed, robot_model=model, plan=plan, run_config=cfg,
@@ -103,10 +107,10 @@ def run_one(ball, *, seed: int, progress: bool, frame_rate: float = 0.0, diagnos
 
 
 def run_simulate(*, ball, seed=0, json_path=None, video_path=None, progress=True) -> int:
+    if video_path:
+        _gl_default()  # before anything imports mujoco: the GL backend is chosen at import
     from aerialswing.sim.scenario import ScenarioError
 
-    if video_path:
-        _gl_default()
     try:
         _, run = run_one(ball, seed=seed, progress=progress, frame_rate=30.0 if video_path else 0.0)
     except (ScenarioError, ValueError) as error:
@@ -126,14 +130,17 @@ def _render(run, video_path, progress: bool) -> Path | None:
 
     ball = np.asarray(run.metrics["ball_position"])
     start = np.asarray(run.plan.sample(0.0).cog_position)
-    look = 0.5 * (ball + start)
+    end = np.asarray(run.plan.sample(run.plan.duration + 10.0).cog_position)
+    pts = np.array([start, ball, end])
+    look = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
     d = ball[:2] - start[:2]
-    span = float(np.linalg.norm(d)) + 1.5
+    span = float(np.max(np.linalg.norm(pts[:, None, :2] - pts[None, :, :2], axis=2))) + 1.2
     azimuth = math.degrees(math.atan2(d[1], d[0])) - 90.0  # look across the start->ball line
     path = render_video(run.sim, run.result.frames, video_path, look_at=look, span=span, azimuth=azimuth,
                         width=854, height=480)
     if path is not None:
-        print(f"  video   -> {path}")
+        print(f"  video   -> {path} ({len(run.result.frames)} frames, MUJOCO_GL={os.environ.get('MUJOCO_GL')}, "
+              "4x slow motion around the hit)")
     return path
 
 
@@ -183,6 +190,7 @@ DEMO_BALL = (1.8, 0.6, 1.6)
 
 
 def run_demo(*, out="out", seed=0, ball=DEMO_BALL, progress=True) -> int:
+    _gl_default()  # before anything imports mujoco: the GL backend is chosen at import
     from aerialswing.planning.figure import figure_data
     from aerialswing.sim.scenario import ScenarioError
     from aerialswing.viz.flight import plot_flight

@@ -40,6 +40,8 @@ class RunConfig:
     log_every: int = 5                  # control ticks between log rows (5 -> 100 Hz at 500 Hz)
     stop_on_crash: bool = True
     frame_rate: float = 0.0             # > 0: keep qpos snapshots at this rate for a video
+    slow_motion_window: tuple | None = None  # (t0, t1): frames at slow_motion_rate in it
+    slow_motion_rate: float = 120.0
     tabulate_reference: bool = True     # sample the reference once on the control grid (faster)
 
 
@@ -246,7 +248,9 @@ class Simulation:
                 break
             if frame_dt is not None and d.time >= next_frame - 1e-9:
                 frames.append((d.time, d.qpos.copy()))
-                next_frame += frame_dt
+                w = cfg.slow_motion_window
+                slow = w is not None and w[0] <= d.time < w[1]
+                next_frame += 1.0 / cfg.slow_motion_rate if slow else frame_dt
             near = (ball_geom is not None and contact is None and
                     float(np.sum((d.site_xpos[s.sweet_spot_site] - d.xpos[ball_body]) ** 2)) < NEAR_RADIUS**2)
             if not near:

@@ -31,9 +31,11 @@ def plot_flight(log: dict, path, *, thrust_range=(1.0, 20.0), contact_time: floa
     ax = axes[1]
     rpy = np.degrees(log["rpy"])
     rpy_ref = np.degrees(log["rpy_ref"])
-    for k, name in enumerate(("roll", "pitch", "yaw")):
+    for k, name in enumerate(("roll", "pitch")):
         ax.plot(t, rpy[:, k], color=colors[k], label=name)
-        ax.plot(t, rpy_ref[:, k], color=colors[k], ls="--", lw=1, label=f"{name} ref")
+        ax.plot(t, rpy_ref[:, k], color=colors[k], ls="--", lw=1, label=f"{name} desired")
+    yaw_err = (rpy[:, 2] - rpy_ref[:, 2] + 180.0) % 360.0 - 180.0
+    ax.plot(t, yaw_err, color=colors[2], label=f"yaw - desired (desired {rpy_ref[0, 2]:.0f} deg)")
     ax.set_ylabel("attitude (deg)")
     ax.legend(ncol=3, fontsize=7, loc="best")
     ax = axes[2]

@@ -23,9 +23,9 @@ def _camera(model, look_at, span: float, azimuth: float):
     cam = mujoco.MjvCamera()
     cam.type = mujoco.mjtCamera.mjCAMERA_FREE
     cam.lookat[:] = look_at
-    cam.distance = max(2.5, 1.2 * span + 1.8)
+    cam.distance = max(2.5, 0.9 * span + 1.2)
     cam.azimuth = azimuth
-    cam.elevation = -15.0
+    cam.elevation = -20.0
     return cam
 
 
@@ -82,6 +82,8 @@ def render_video(sim_model, frames, path, *, fps: float = 30.0, width: int = 960
         proc = subprocess.run([sys.executable, "-m", "aerialswing.viz.video", model_path, frames_path, str(path),
                                str(width), str(height), str(fps)], env=env, capture_output=True, text=True)
         if proc.returncode == 0 and path.exists():
+            print(f"video: MUJOCO_GL={os.environ.get('MUJOCO_GL')!r} failed ({err}); rendered with osmesa",
+                  file=sys.stderr)
             return path
         print(f"video: offscreen rendering failed with MUJOCO_GL={os.environ.get('MUJOCO_GL')!r} ({err}) "
               f"and with osmesa ({proc.stderr.strip().splitlines()[-1] if proc.stderr.strip() else 'no output'}); "
