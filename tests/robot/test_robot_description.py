@@ -384,3 +384,10 @@ def test_model_serves_several_threads(hydrus):
     with ThreadPoolExecutor(4) as pool:
         threaded = list(pool.map(hydrus.inertia_cog, qs))
     assert all(np.array_equal(a, b) for a, b in zip(serial, threaded))
+
+
+def test_params_rotor_link_must_be_a_moving_link(tmp_path):
+    u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace('frame = "rotor1"\nlink = "link1"',
+                                                                 'frame = "rotor1"\nlink = "battery1"', 1))
+    with pytest.raises(ValueError, match="battery1.*fixed joint"):
+        robot.load(u, t)

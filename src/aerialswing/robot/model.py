@@ -132,6 +132,9 @@ class RobotModel:
                 if not pmodel.existFrame(r[key]):
                     raise ValueError(f"{w} {key}: no link {r[key]!r} in the URDF")
             fid, lid = pmodel.getFrameId(r["frame"]), pmodel.getFrameId(r["link"])
+            if pmodel.frames[pmodel.frames[lid].parentFrame].type != pin.FrameType.JOINT:
+                raise ValueError(f"{w} link: {r['link']!r} hangs on a fixed joint; name the moving link that "
+                                 "carries it (MuJoCo's URDF import fuses fixed links into it)")
             rel = self._data.oMf[lid].actInv(self._data.oMf[fid])
             if not np.allclose(rel.translation, r["position"], atol=1e-9):
                 raise ValueError(f"{w} position {r['position']} disagrees with the URDF: rotor frame at "
