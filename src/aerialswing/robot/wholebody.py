@@ -511,21 +511,25 @@ def check_whole_body(model, times, cog_position, cog_velocity, cog_acceleration,
     if ids.total_thrust.shape[0] != K:
         raise ValueError(f"times: {K} samples but the trajectory arguments have {ids.total_thrust.shape[0]}")
     f = ids.rotor_thrusts
+    tau = ids.joint_torques
     qa = np.atleast_2d(np.asarray(q, dtype=float))
     qda = np.atleast_2d(np.asarray(q_dot, dtype=float))
-    finite_state = np.isfinite(ids.attitude).all((1, 2)) & np.isfinite(ids.total_thrust) & \
-        np.isfinite(ids.torque).all(1)
+    # a row sum is finite only if every entry is (physical magnitudes never overflow)
+    finite_state = np.isfinite(ids.total_thrust + ids.attitude[:, :, 0] @ _ONES3 + ids.torque @ _ONES3)
+    good = np.isfinite(f.sum(1))                       # thrusts computed (not singular, not NaN)
+    good_tau = np.isfinite(tau.sum(1))
     singular = finite_state & (ids.allocation_condition < model.singular_tolerance)
-    ok_rotor = finite_state & ~singular
-    nonfinite = ~finite_state | (ok_rotor & ~(np.isfinite(f).all(1) & np.isfinite(ids.joint_torques).all(1)))
+    nonfinite = ~finite_state | (finite_state & ~singular & ~(good & good_tau))
     err = 0.0
-    good = np.isfinite(f).all(1)
     if K >= 3:
-        h1, h2 = np.diff(t)[:-1], np.diff(t)[1:]
-        # second divided difference * 2 = f''; error bound uses the larger neighbouring step
-        dd = 2.0 * ((f[2:] - f[1:-1]) / h2[:, None] - (f[1:-1] - f[:-2]) / h1[:, None]) / (h1 + h2)[:, None]
-        hmax = np.maximum(h1, h2)[:, None]
-        e = np.abs(dd) * hmax ** 2 / 8.0
+        dt = np.diff(t)
+        if dt.max() - dt.min() <= 1e-9 * dt.max():     # uniform grid: h^2 f'' ~ second difference
+            e = np.abs(f[2:] - 2.0 * f[1:-1] + f[:-2])
+        else:
+            h1, h2 = dt[:-1, None], dt[1:, None]
+            # h^2 f'' from the second divided difference, h the larger neighbouring step
+            e = np.abs(2.0 * ((f[2:] - f[1:-1]) / h2 - (f[1:-1] - f[:-2]) / h1) / (h1 + h2)) * np.maximum(h1, h2) ** 2
+        e = np.max(e, axis=1) / 8.0
         mask = good[2:] & good[1:-1] & good[:-2]
         if mask.any():
             err = float(np.max(e[mask]))
@@ -539,8 +543,7 @@ def check_whole_body(model, times, cog_position, cog_velocity, cog_acceleration,
         "joint_velocity": (np.abs(qda) > model.joint_velocity_max + tol).any(1),
         "rotor_low": good & (f < lo).any(1),
         "rotor_high": good & (f > hi).any(1),
-        "joint_torque": np.isfinite(ids.joint_torques).all(1) & (np.abs(ids.joint_torques)
-                                                                 > model.joint_torque_max).any(1),
+        "joint_torque": good_tau & (np.abs(tau) > model.joint_torque_max).any(1),
     }
     first, reason = None, "ok"
     for name in _REASONS:
