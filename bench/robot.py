@@ -79,6 +79,7 @@ def main() -> None:
     out = {
         "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count()} cpus, "
                    f"{platform.python_implementation()} {platform.python_version()}, numpy {np.__version__}".strip(),
+        "load_average_1min": round(os.getloadavg()[0], 2),   # the machine is shared: timings vary with load
         "swing_duration_s": 2.0,
         "grid_s": 0.01,
         "samples": int(t.size),
