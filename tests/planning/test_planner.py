@@ -316,3 +316,25 @@ def test_scalar_sample_agrees_with_the_vectorised_evaluation(planned):
         assert np.allclose(s.attitude, attitude_from_acceleration(s.cog_acceleration, plan.yaw), atol=1e-12)
         assert np.allclose(s.body_rate, body_rate_from_jerk(s.cog_acceleration, s.cog_jerk, plan.yaw),
                            atol=1e-12)
+
+
+def test_singular_shape_is_a_status_not_an_exception(model):
+    plan = plan_swing(model, START, BALL, start_yaw=None, joint_angles=[0.0, 0.0, 0.0, 0.0],
+                      candidates=500, threads=1)
+    assert plan.status == "singular_allocation" and not plan.feasible
+
+
+def test_whole_body_limit_blocks_when_the_batch_box_is_too_generous():
+    """The certified collective-thrust box says yes, but single rotors cannot follow fast swings
+    (little headroom above hover): the status names a whole-body limit, nothing unsafe comes out."""
+    weak = load_hydrus(thrust_max=13.6)   # hovers (<= 13.25 N per rotor), with little headroom
+    limits = PlannerLimits(thrust=(3.8, 17.0), body_rate_max=6.0, acceleration_max=(6, 6),
+                           acceleration_z=(-5, 6))
+    sampling = SamplingSettings(candidates=1000, average_speed=(1.4, 1.5), duration=(0.8, 1.0),
+                                hit_speed=(1.8, 2.0))
+    plan = plan_swing(weak, START, BALL, start_yaw=None, threads=1, limits=limits, sampling=sampling)
+    assert not plan.feasible and plan.feasible_candidates > 0
+    assert plan.status.startswith("whole_body_"), (plan.status, plan.rejections)
+    assert plan.rejections[plan.status] >= 1
+    assert any(k.startswith("whole_body_rotor") for k in plan.rejections)
+    assert plan.sample(1.0).phase == "hover"

@@ -210,7 +210,23 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                            f"range [{lo:.3f}, {hi:.3f}] that contains the hit angle {pose.hit_angle:.3f}")
     q_hit = q.copy()
     q_hit[racket_joint] = pose.hit_angle
+    hover = np.asarray(model.hover_thrusts(q_hit), dtype=float)
+    if not np.all(np.isfinite(hover)):
+        return _infeasible(context, pose.yaw, "singular_allocation",
+                           {"singular_allocation": sampling.candidates},
+                           "the shape's rotor allocation is singular (collinear rotors): it cannot "
+                           "hold its attitude, so no swing is planned; transform first")
+    rotor_params = model.params["rotor"]
+    for name, bad in (("hover_rotor_high", hover.max() > rotor_params["thrust_max"]),
+                      ("hover_rotor_low", hover.min() < rotor_params["thrust_min"])):
+        if bad:
+            return _infeasible(context, pose.yaw, name, {name: sampling.candidates},
+                               f"hovering in this shape needs rotor thrusts {hover.round(3).tolist()} N, "
+                               f"outside [{rotor_params['thrust_min']}, {rotor_params['thrust_max']}] N")
     budget = racket_acceleration_budget(model, q_hit, racket_joint, swing_torque_fraction)
+    if not (math.isfinite(budget["acceleration"]) and budget["acceleration"] > 0):
+        return _infeasible(context, pose.yaw, "racket_torque", {"racket_torque": sampling.candidates},
+                           f"no usable racket acceleration budget: {budget}")
 
     # thrust box (mass-normalised) and reach-based clearances
     rotor = model.params["rotor"]
@@ -310,8 +326,13 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
             break
     for reason, count in whole_body.items():
         rejections[f"whole_body_{reason}"] = rejections.get(f"whole_body_{reason}", 0) + count
-    reasons = {k_: v for k_, v in rejections.items() if k_ != "unchecked"}
-    blocking = max(reasons, key=reasons.get) if reasons else "no_candidates"
+    if whole_body:
+        # candidates passed the certified checks, but none of the verified ones flies: the limit
+        # that blocked the plan is the whole-body one
+        blocking = "whole_body_" + max(whole_body, key=whole_body.get)
+    else:
+        reasons = {k_: v for k_, v in rejections.items() if k_ != "unchecked"}
+        blocking = max(reasons, key=reasons.get) if reasons else "no_candidates"
     message = (f"none of {n} candidates is feasible; certified batch rejections "
                f"{ {k_: v for k_, v in rejections.items() if not k_.startswith('whole_body')} }, "
                f"whole-body rejections of the best {len(best)}: {dict(whole_body)}")
