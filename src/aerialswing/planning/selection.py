@@ -98,7 +98,7 @@ def racket_acceleration_budget(model, q, racket_joint, torque_fraction: float) -
     joint = model.params["joints"][model.joint_names[racket_joint]]
     by_servo = float(joint["torque_max"]) / joint_inertia if joint_inertia > 0 else math.inf
     by_rotors = torque_fraction * yaw_authority / yaw_inertia if yaw_inertia > 0 else math.inf
-    cached = {"acceleration": min(by_servo, by_rotors), "by_servo_torque": by_servo,
+    cached = {"acceleration": min(by_servo, by_rotors), "by_servo_torque": by_servo, "hover": hover,
               "by_rotor_yaw_torque": by_rotors, "joint_inertia": joint_inertia,
               "yaw_inertia": yaw_inertia, "yaw_authority": yaw_authority}
     _BUDGET_CACHE[key] = cached
@@ -210,7 +210,8 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                            f"range [{lo:.3f}, {hi:.3f}] that contains the hit angle {pose.hit_angle:.3f}")
     q_hit = q.copy()
     q_hit[racket_joint] = pose.hit_angle
-    hover = np.asarray(model.hover_thrusts(q_hit), dtype=float)
+    budget = racket_acceleration_budget(model, q_hit, racket_joint, swing_torque_fraction)
+    hover = budget["hover"]
     if not np.all(np.isfinite(hover)):
         return _infeasible(context, pose.yaw, "singular_allocation",
                            {"singular_allocation": sampling.candidates},
@@ -223,7 +224,6 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
             return _infeasible(context, pose.yaw, name, {name: sampling.candidates},
                                f"hovering in this shape needs rotor thrusts {hover.round(3).tolist()} N, "
                                f"outside [{rotor_params['thrust_min']}, {rotor_params['thrust_max']}] N")
-    budget = racket_acceleration_budget(model, q_hit, racket_joint, swing_torque_fraction)
     if not (math.isfinite(budget["acceleration"]) and budget["acceleration"] > 0):
         return _infeasible(context, pose.yaw, "racket_torque", {"racket_torque": sampling.candidates},
                            f"no usable racket acceleration budget: {budget}")
@@ -245,7 +245,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     ball_sphere_radius = ball_radius + body_radius + ball_clearance
     offset_distance = float(np.linalg.norm(pose.offset))
     details = {"hit_angle": pose.hit_angle, "racket_range": list(pose.admissible),
-               "racket_budget": budget, "thrust_box": list(thrust), "max_tilt": tilt,
+               "racket_budget": {k: v for k, v in budget.items() if k != "hover"}, "thrust_box": list(thrust), "max_tilt": tilt,
                "floor_clearance": floor_offset, "reach_horizontal": horizontal,
                "body_radius": body_radius, "full_radius": full_radius,
                "ball_sphere_radius": ball_sphere_radius, "sweet_spot_distance": offset_distance}
