@@ -94,3 +94,32 @@ def test_short_sweep_hits_every_ball(robot_model):
     # the envelope of issue 5
     d = np.linalg.norm(balls[:, :2], axis=1)
     assert np.all((d >= 1.0) & (d <= 3.0)) and np.all((balls[:, 2] >= 0.8) & (balls[:, 2] <= 2.5))
+
+
+def test_a_ball_that_is_not_where_the_plan_goes_is_a_miss(robot_model):
+    """Plan for one ball, put the ball 0.4 m higher: the racket passes below it, `hit` is False,
+    and the robot still recovers (recovery is measured from the planned hit time)."""
+    from aerialswing.planning import plan_swing
+
+    plan = plan_swing(robot_model, (0.0, 0.0, 1.5), BALL, seed=0, start_yaw=None)
+    moved = (BALL[0], BALL[1], BALL[2] + 0.4)
+    r = simulate_swing(moved, seed=0, robot_model=robot_model, plan=plan)
+    m = r.metrics
+    assert not m["hit"]
+    assert m["racket_speed_mps"] is None or m["contact_offset_m"] is None or m["contact_offset_m"] > 0.05
+    assert not m["crashed"]
+    assert m["recovered"]
+    # the ball never moved (no contact at all): it still hangs at its place
+    assert np.allclose(r.result.log["ball"][-1], moved, atol=1e-6)
+
+
+def test_flying_into_the_floor_is_a_crash(robot_model):
+    from aerialswing.control import HoverReference
+    from aerialswing.sim.build import SimConfig, build
+    from aerialswing.sim.runner import RunConfig, Simulation
+
+    sim = build(robot_model, SimConfig(start_cog_position=(0.0, 0.0, 0.8)))
+    ref = HoverReference(robot_model, (0.0, 0.0, -0.5), 0.0, [math.pi / 2] * 3 + [0.0])
+    r = Simulation(sim, robot_model, ref, config=RunConfig(duration=3.0)).run()
+    assert r.metrics["crashed"]
+    assert r.log["min_height"][-1] < 0.05 + 0.01

@@ -14,6 +14,7 @@ from pathlib import Path
 import numpy as np
 
 METRIC_KEYS = ("hit", "contact_offset_m", "racket_speed_mps", "ball_speed_mps", "ball_direction_error_deg",
+               "ball_launch_speed_mps", "ball_launch_direction_error_deg",
                "crashed", "recovered", "recovery_time_s", "max_tilt_deg", "max_yaw_error_deg",
                "rotor_saturation_s", "tracking_rms_m", "planning_ms", "sim_realtime_factor")
 
@@ -137,7 +138,7 @@ def _render(run, video_path, progress: bool) -> Path | None:
     span = float(np.max(np.linalg.norm(pts[:, None, :2] - pts[None, :, :2], axis=2))) + 1.2
     azimuth = math.degrees(math.atan2(d[1], d[0])) - 90.0  # look across the start->ball line
     path = render_video(run.sim, run.result.frames, video_path, look_at=look, span=span, azimuth=azimuth,
-                        width=854, height=480)
+                        width=856, height=480, progress=progress)
     if path is not None:
         print(f"  video   -> {path} ({len(run.result.frames)} frames, MUJOCO_GL={os.environ.get('MUJOCO_GL')}, "
               "4x slow motion around the hit)")
@@ -154,7 +155,7 @@ def run_sweep(*, n=50, seed=0, json_path=None, progress=True) -> int:
     balls = sample_envelope(n, seed)
     rows = []
     header = (f"{'#':>3} {'ball x':>7} {'y':>6} {'z':>5} {'status':>14} {'hit':>4} {'v_rkt':>6} {'v_ball':>6} "
-              f"{'dir°':>5} {'off cm':>6} {'crash':>5} {'recov':>5} {'t_rec':>5} {'tilt°':>5} {'rtf':>5}")
+              f"{'dir°':>5} {'launch°':>7} {'off cm':>6} {'crash':>5} {'recov':>5} {'t_rec':>5} {'tilt°':>5} {'rtf':>5}")
     lines = [header]
     it = tqdm(list(enumerate(balls)), desc="sweep", unit="swing", file=sys.stderr, disable=not progress, leave=False)
     for i, ball in it:
@@ -170,6 +171,7 @@ def run_sweep(*, n=50, seed=0, json_path=None, progress=True) -> int:
         lines.append(f"{i:3d} {ball[0]:7.2f} {ball[1]:6.2f} {ball[2]:5.2f} {row['status']:>14} "
                      f"{_fmt(row.get('hit')):>4} {_fmt(row.get('racket_speed_mps')):>6} "
                      f"{_fmt(row.get('ball_speed_mps')):>6} {_fmt(row.get('ball_direction_error_deg')):>5} "
+                     f"{_fmt(row.get('ball_launch_direction_error_deg')):>7} "
                      f"{_fmt(off * 100 if off is not None else None):>6} {_fmt(row.get('crashed')):>5} "
                      f"{_fmt(row.get('recovered')):>5} {_fmt(row.get('recovery_time_s')):>5} "
                      f"{_fmt(row.get('max_tilt_deg')):>5} {_fmt(row.get('sim_realtime_factor')):>5}")

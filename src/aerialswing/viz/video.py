@@ -29,7 +29,8 @@ def _camera(model, look_at, span: float, azimuth: float):
     return cam
 
 
-def _render(model_path: str, frames_path: str, out_path: str, width: int, height: int, fps: float) -> int:
+def _render(model_path: str, frames_path: str, out_path: str, width: int, height: int, fps: float,
+            progress: bool = False) -> int:
     import imageio.v2 as imageio
     import mujoco
 
@@ -41,21 +42,31 @@ def _render(model_path: str, frames_path: str, out_path: str, width: int, height
     renderer = mujoco.Renderer(model, height=height, width=width)
     cam = _camera(model, look_at, span, azimuth)
     opt = mujoco.MjvOption()
-    writer = imageio.get_writer(out_path, fps=fps, codec="libx264", quality=7, macro_block_size=8)
+    writer = imageio.get_writer(out_path, fps=fps, codec="libx264", quality=7, macro_block_size=8,
+                                ffmpeg_log_level="error")
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(qpos), desc="rendering", unit="frame", leave=False, file=sys.stderr)
     try:
         for q in qpos:
+            if bar is not None:
+                bar.update(1)
             data.qpos[:] = q
             mujoco.mj_forward(model, data)
             renderer.update_scene(data, camera=cam, scene_option=opt)
             writer.append_data(renderer.render())
     finally:
+        if bar is not None:
+            bar.close()
         writer.close()
         renderer.close()
     return len(qpos)
 
 
 def render_video(sim_model, frames, path, *, fps: float = 30.0, width: int = 960, height: int = 544,
-                 look_at=None, span: float = 3.0, azimuth: float | None = None):
+                 look_at=None, span: float = 3.0, azimuth: float | None = None, progress: bool = False):
     """Render ``frames`` (list of ``(time, qpos)``) of ``sim_model`` (a ``SimModel``) to ``path``.
     Returns the path, or ``None`` with a message on stderr if no GL backend works."""
     import mujoco
@@ -74,7 +85,7 @@ def render_video(sim_model, frames, path, *, fps: float = 30.0, width: int = 960
         np.savez(frames_path, qpos=np.array([q for _, q in frames]), time=np.array([t for t, _ in frames]),
                  look_at=np.asarray(look_at, dtype=float), span=span, azimuth=azimuth)
         try:
-            _render(model_path, frames_path, str(path), width, height, fps)
+            _render(model_path, frames_path, str(path), width, height, fps, progress)
             return path
         except Exception as first:  # noqa: BLE001 - any GL failure: try the other backend
             err = f"{type(first).__name__}: {first}"
