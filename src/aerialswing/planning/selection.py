@@ -305,7 +305,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
         best = best[np.argsort(cost[best], kind="stable")]
     else:
         best = index
-    whole_body = Counter()
+    failed: dict = {}   # candidate -> whole-body reason of its last attempt
     if diagnostics is not None:
         diagnostics["verified"] = best
     for scale in SWING_SLOWDOWNS:
@@ -318,12 +318,14 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
             if outcome["feasible"]:
                 timing["select_verify"] = time.perf_counter() - mark
                 details["racket_slowdown"] = scale
-                details["whole_body_rejections"] = dict(whole_body)
+                failed.pop(int(i), None)
+                details["whole_body_rejections"] = dict(Counter(failed.values()))
                 return _assemble(context, batch, int(i), pose, outcome, rejections, int(feasible.sum()))
-            whole_body[outcome["reason"]] += 1
+            failed[int(i)] = outcome["reason"]
             retry |= outcome["reason"] in ("rotor_low", "rotor_high", "joint_torque")
         if not retry:
             break
+    whole_body = Counter(failed.values())
     for reason, count in whole_body.items():
         rejections[f"whole_body_{reason}"] = rejections.get(f"whole_body_{reason}", 0) + count
     if whole_body:
