@@ -305,7 +305,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
         best = best[np.argsort(cost[best], kind="stable")]
     else:
         best = index
-    failed: dict = {}   # candidate -> whole-body reason of its last attempt
+    failed: dict = {}   # candidate -> whole-body reason of its first (full-budget) attempt
     if diagnostics is not None:
         diagnostics["verified"] = best
     for scale in SWING_SLOWDOWNS:
@@ -321,7 +321,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                 failed.pop(int(i), None)
                 details["whole_body_rejections"] = dict(Counter(failed.values()))
                 return _assemble(context, batch, int(i), pose, outcome, rejections, int(feasible.sum()))
-            failed[int(i)] = outcome["reason"]
+            failed.setdefault(int(i), outcome["reason"])   # the full-budget reason
             retry |= outcome["reason"] in ("rotor_low", "rotor_high", "joint_torque")
         if not retry:
             break
