@@ -60,10 +60,16 @@ def figure_data(model, plan, diagnostics: dict | None = None, candidates: int = 
     timeline = {"time": times, "racket_angle": racket,
                 "racket_rate": many["q_dot"][:, plan.racket_joint],
                 "sweet_spot_distance": distance, "hit_time": plan.hit_time}
-    speed = np.linalg.norm(plan.sweet_spot_at_hit[1]) if plan.feasible else float("nan")
-    title = (f"status {plan.status}: {plan.feasible_candidates}/{plan.candidates} candidates passed the "
-             f"certified checks; hit at t={plan.hit_time:.2f} s, sweet-spot speed {speed:.2f} m/s, "
-             f"planning {plan.planning_time * 1e3:.1f} ms")
+    if plan.feasible:
+        speed = np.linalg.norm(plan.sweet_spot_at_hit[1])
+        title = (f"status ok: {plan.feasible_candidates}/{plan.candidates} candidates passed the "
+                 f"certified checks; hit at t={plan.hit_time:.2f} s, sweet-spot speed {speed:.2f} m/s, "
+                 f"planning {plan.planning_time * 1e3:.1f} ms")
+    else:
+        worst = sorted(plan.rejections.items(), key=lambda kv: -kv[1])[:3]
+        title = (f"NO FEASIBLE SWING (status {plan.status}): {plan.feasible_candidates}/{plan.candidates} "
+                 f"candidates passed the certified checks; most rejections: "
+                 + ", ".join(f"{k} {v}" for k, v in worst) + " (rejected candidates light green)")
     return dict(approach=approach, recovery=recovery, candidates=(paths, feasible),
                 ball=np.asarray(plan.ball_position), ball_radius=0.0335, outlines=outlines,
                 timeline=timeline, title=title,

@@ -94,6 +94,14 @@ def plot_plan(path, *, approach, recovery, candidates, ball, ball_radius, outlin
     ax_top.legend(loc="center left", bbox_to_anchor=(1.02, 0.5), fontsize=7)
     ax_top.grid(alpha=0.3)
     t = timeline["time"]
+    if len(t) < 2 or t[-1] - t[0] < 1e-2:
+        ax_time.text(0.5, 0.5, "no swing planned", ha="center", va="center", transform=ax_time.transAxes)
+        ax_time.set_axis_off()
+        fig.suptitle(title, fontsize=10)
+        fig.tight_layout()
+        fig.savefig(path, dpi=110)
+        plt.close(fig)
+        return path
     ax_time.plot(t, timeline["racket_angle"], color="tab:blue", label="racket angle [rad]")
     ax_time.plot(t, timeline["racket_rate"], color="tab:orange", label="racket rate [rad/s]")
     ax_time.plot(t, timeline["sweet_spot_distance"], color="tab:green",
