@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 
 
 def _primitives_demo(args: argparse.Namespace) -> int:
@@ -39,6 +40,8 @@ def _add_plan_args(p: argparse.ArgumentParser) -> None:
 
 
 def _simulate(args: argparse.Namespace) -> int:
+    if args.video:
+        os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: offscreen rendering
     from aerialswing.sim.command import run_simulate
 
     return run_simulate(ball=args.ball, seed=args.seed, json_path=args.json, video_path=args.video,
@@ -52,6 +55,7 @@ def _sweep(args: argparse.Namespace) -> int:
 
 
 def _demo(args: argparse.Namespace) -> int:
+    os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: offscreen rendering
     from aerialswing.sim.command import run_demo
 
     return run_demo(out=args.out, seed=args.seed, progress=not args.no_progress)
