@@ -121,3 +121,19 @@ def test_sampled_hit_accelerations_fill_the_ball_uniformly():
     assert np.abs(acc.mean(axis=0)).max() < 0.01
     # isotropic: each axis has variance R²/5 for a uniform ball
     assert np.allclose(acc.var(axis=0), 4.0 / 5.0, rtol=0.02)
+
+
+def test_candidates_do_not_depend_on_the_thread_count():
+    from aerialswing.planning.sampling import CHUNK, sample_candidates
+    s = SamplingSettings(candidates=3 * CHUNK + 17, seed=11)
+    args = (s.seed, s, np.array([1.0, 0.2, 0.0]) / np.hypot(1.0, 0.2), 0.4, G, np.array([0.3, -0.8, 0.0]),
+            np.array([1.0, 0.0, 0.0]), np.array([1.0, 1.0, 1.2]), np.zeros(3), 0.5, math.cos(0.2))
+    one = sample_candidates(*args, threads=1)
+    two = sample_candidates(*args, threads=2)
+    for key in one:
+        assert np.array_equal(one[key], two[key]), key
+    # and the hit positions are the ball minus the rotated offset, the normal test is the cone test
+    R = attitude_from_acceleration(one["hit_acceleration"], 0.4, G)
+    assert np.allclose(one["hit_position"], np.array([1.0, 1.0, 1.2]) - R @ np.array([0.3, -0.8, 0.0]))
+    d = np.array([1.0, 0.2, 0.0]) / np.hypot(1.0, 0.2)
+    assert np.array_equal(one["normal_ok"], (R @ np.array([1.0, 0.0, 0.0])) @ d >= math.cos(0.2))
