@@ -320,7 +320,9 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     if (!detail::finite(fmin) || !detail::finite(fmax)) return {Status::kNotFinite, nan};
     const double fmin2 = fmin * fmin, fmax2 = fmax * fmax;
     const double margin = kMarginRelative * (uabs2 + fmax2);
-    if (!(fmax2 - fb_max > margin)) {
+    bool high_ok = fmax2 - fb_max > margin;
+    bool low_ok = !(fmin > 0.0) || fb_min - fmin2 > margin;
+    if (!high_ok) {
       double s[7];
       for (int i = 0; i < 7; ++i) s[i] = fmax2 - FB[i];
       auto direct = [&](double x) { return fmax2 - f2_at(x * T); };
@@ -329,7 +331,7 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
       if (o.code == 1) return {Status::kThrustHigh, o.t};
       if (o.code == 2) note_undecided(Status::kThrustHigh, o.t);
     }
-    if (fmin > 0.0 && !(fb_min - fmin2 > margin)) {
+    if (!low_ok) {
       double s[7];
       for (int i = 0; i < 7; ++i) s[i] = FB[i] - fmin2;
       auto direct = [&](double x) { return f2_at(x * T) - fmin2; };
@@ -340,14 +342,21 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     }
   }
 
-  // ---- position polynomials (half-spaces, spheres, boxes), degree 5 ----
-  const bool need_p = lim.n_halfspaces > 0 || lim.n_spheres > 0 || lim.n_boxes > 0;
+  // Only the axes that some check uses (the floor needs z alone).
+  bool need_axis[3] = {lim.n_spheres > 0 || lim.n_boxes > 0, lim.n_spheres > 0 || lim.n_boxes > 0,
+                       lim.n_spheres > 0 || lim.n_boxes > 0};
+  for (int h = 0; h < lim.n_halfspaces; ++h)
+    for (int k = 0; k < 3; ++k) need_axis[k] = need_axis[k] || lim.halfspaces[h].normal[k] != 0.0;
   double pos[3][6];
   double PB[3][6];
   double pabs[3] = {0, 0, 0};
-  if (need_p) {
+  {
     const double T4 = T2 * T2, T5 = T4 * T;
     for (int k = 0; k < 3; ++k) {
+      if (!need_axis[k]) {
+        for (int i = 0; i < 6; ++i) pos[k][i] = PB[k][i] = 0.0;
+        continue;
+      }
       pos[k][0] = prim.p0[k];
       pos[k][1] = prim.v0[k] * T;
       pos[k][2] = prim.a0[k] * T2 * 0.5;

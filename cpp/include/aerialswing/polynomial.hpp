@@ -85,8 +85,8 @@ AERIALSWING_INLINE void square_add(const double (&x)[A + 1], double (&out)[2 * A
 }
 
 /// de Casteljau split of Bernstein coefficients at s = 1/2 into the two halves (each again
-/// expressed on [0, 1]). Halving is exact; each level rounds once, and all intermediate values
-/// stay inside [min b, max b].
+/// expressed on [0, 1]). Halving is exact (barring underflow); each level rounds once, all
+/// intermediate values stay inside [min b, max b], and finite input never overflows.
 template <int N>
 AERIALSWING_INLINE void split_half(const double (&b)[N + 1], double (&left)[N + 1],
                                    double (&right)[N + 1]) {
@@ -95,10 +95,18 @@ AERIALSWING_INLINE void split_half(const double (&b)[N + 1], double (&left)[N + 
   left[0] = w[0];
   right[N] = w[N];
   for (int r = 1; r <= N; ++r) {
-    for (int k = 0; k <= N - r; ++k) w[k] = 0.5 * (w[k] + w[k + 1]);
+    for (int k = 0; k <= N - r; ++k) w[k] = 0.5 * w[k] + 0.5 * w[k + 1];
     left[r] = w[0];
     right[N - r] = w[N - r];
   }
+}
+
+/// Minimum of the coefficients (inputs known finite).
+template <int N>
+AERIALSWING_INLINE double min_of(const double (&b)[N + 1]) {
+  double lo = b[0];
+  for (int i = 1; i <= N; ++i) lo = b[i] < lo ? b[i] : lo;
+  return lo;
 }
 
 /// Minimum of the coefficients, and whether all of them are finite.
@@ -186,13 +194,12 @@ AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, doubl
 
   while (top > 0) {
     Piece& p = stack[--top];
-    bool ok = true;
-    const double lo = min_coef<N>(p.b, ok);
-    if (ok && lo > margin) continue;
+    const double lo = min_of<N>(p.b);  // finite: split_half of finite values
+    if (lo > margin) continue;
     const double s0 = p.s0, s1 = p.s1, mid = 0.5 * (s0 + s1);
     const int depth = p.depth;
     const double hi = p.b[0] < p.b[N] ? p.b[0] : p.b[N];  // >= the piece's minimum (rounded)
-    if (!ok || (lo - margin >= -band && hi + margin <= band) || depth >= kMaxDepth ||
+    if ((lo - margin >= -band && hi + margin <= band) || depth >= kMaxDepth ||
         ++pieces > kMaxPieces) {
       // Either the exact minimum lies in [lo - margin, hi + margin], inside the band, or the
       // budget is spent.
@@ -202,18 +209,18 @@ AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, doubl
     }
     // Split in place: the right half overwrites p (split_half copies its input first), the left
     // half goes on top so that it is examined first.
-    double lb[N + 1], rb[N + 1];
-    split_half<N>(p.b, lb, rb);
-    if (rb[0] <= margin && violates(direct(mid))) return {Sign::kViolated, mid};
-    // The half with the smaller lower bound is examined first (most likely to hold a violation).
-    bool ok_l = true, ok_r = true;
-    const bool left_first = min_coef<N>(lb, ok_l) <= min_coef<N>(rb, ok_r);
+    // The half nearer the smallest coefficient is examined first (the most likely place of a
+    // violation); the halves are written straight into the stack (split_half copies its input,
+    // which may alias the output).
+    int kmin = 0;
+    for (int k = 1; k <= N; ++k) kmin = p.b[k] < p.b[kmin] ? k : kmin;
+    const bool left_first = 2 * kmin <= N;
     Piece& first = stack[top + 1];
     Piece& second = stack[top];
-    for (int i = 0; i <= N; ++i) {
-      first.b[i] = left_first ? lb[i] : rb[i];
-      second.b[i] = left_first ? rb[i] : lb[i];
-    }
+    if (left_first) split_half<N>(p.b, first.b, second.b);
+    else split_half<N>(p.b, second.b, first.b);
+    const double vmid = left_first ? second.b[0] : first.b[0];
+    if (vmid <= margin && violates(direct(mid))) return {Sign::kViolated, mid};
     first.s0 = left_first ? s0 : mid;
     first.s1 = left_first ? mid : s1;
     second.s0 = left_first ? mid : s0;
@@ -253,12 +260,11 @@ AERIALSWING_HD bool positive_by_subdivision(const double (&b)[N + 1], double mar
   int top = 1;
   while (top > 0) {
     Piece& p = stack[--top];
-    bool ok = true;
-    const double lo = min_coef<N>(p.b, ok);
-    if (ok && lo > margin) continue;
+    const double lo = min_of<N>(p.b);  // finite: split_half of finite values
+    if (lo > margin) continue;
     const double s0 = p.s0, s1 = p.s1;
     const int depth = p.depth;
-    if (!ok || depth >= max_depth || p.b[0] < -margin || p.b[N] < -margin) {
+    if (depth >= max_depth || p.b[0] < -margin || p.b[N] < -margin) {
       int kmin = 0;
       for (int k = 1; k <= N; ++k) kmin = p.b[k] < p.b[kmin] ? k : kmin;
       s_fail = s0 + (s1 - s0) * (double(kmin) / double(N));
