@@ -136,9 +136,10 @@ def _render(run, video_path, progress: bool) -> Path | None:
     look = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
     d = ball[:2] - start[:2]
     span = float(np.max(np.linalg.norm(pts[:, None, :2] - pts[None, :, :2], axis=2))) + 1.2
-    azimuth = math.degrees(math.atan2(d[1], d[0])) - 90.0  # look across the start->ball line
+    # from behind-left of the swing, 50 deg off the start->ball line: the racket face is visible
+    azimuth = math.degrees(math.atan2(d[1], d[0])) + 50.0
     path = render_video(run.sim, run.result.frames, video_path, look_at=look, span=span, azimuth=azimuth,
-                        width=856, height=480, progress=progress)
+                        width=856, height=480, progress=progress, track_body=run.sim.base_body, distance=3.4)
     if path is not None:
         print(f"  video   -> {path} ({len(run.result.frames)} frames, MUJOCO_GL={os.environ.get('MUJOCO_GL')}, "
               "4x slow motion around the hit)")

@@ -39,8 +39,12 @@ def _render(model_path: str, frames_path: str, out_path: str, width: int, height
     z = np.load(frames_path)
     qpos, times = z["qpos"], z["time"]
     look_at, span, azimuth = z["look_at"], float(z["span"]), float(z["azimuth"])
+    track = int(z["track_body"]) if "track_body" in z else -1
     renderer = mujoco.Renderer(model, height=height, width=width)
     cam = _camera(model, look_at, span, azimuth)
+    if track >= 0:
+        cam.distance = float(z["distance"])
+    smooth = None
     opt = mujoco.MjvOption()
     writer = imageio.get_writer(out_path, fps=fps, codec="libx264", quality=7, macro_block_size=8,
                                 ffmpeg_log_level="error")
@@ -55,6 +59,10 @@ def _render(model_path: str, frames_path: str, out_path: str, width: int, height
                 bar.update(1)
             data.qpos[:] = q
             mujoco.mj_forward(model, data)
+            if track >= 0:  # follow the robot's CoG, low-pass filtered so the view does not shake
+                c = data.subtree_com[track]
+                smooth = c.copy() if smooth is None else smooth + 0.15 * (c - smooth)
+                cam.lookat[:] = smooth
             renderer.update_scene(data, camera=cam, scene_option=opt)
             writer.append_data(renderer.render())
     finally:
@@ -66,8 +74,11 @@ def _render(model_path: str, frames_path: str, out_path: str, width: int, height
 
 
 def render_video(sim_model, frames, path, *, fps: float = 30.0, width: int = 960, height: int = 544,
-                 look_at=None, span: float = 3.0, azimuth: float | None = None, progress: bool = False):
+                 look_at=None, span: float = 3.0, azimuth: float | None = None, progress: bool = False,
+                 track_body: int | None = None, distance: float = 3.2):
     """Render ``frames`` (list of ``(time, qpos)``) of ``sim_model`` (a ``SimModel``) to ``path``.
+    With ``track_body`` the free camera follows that body's subtree CoG at ``distance``; otherwise
+    it looks at ``look_at`` from a distance fitted to ``span``.
     Returns the path, or ``None`` with a message on stderr if no GL backend works."""
     import mujoco
 
@@ -83,7 +94,8 @@ def render_video(sim_model, frames, path, *, fps: float = 30.0, width: int = 960
         frames_path = os.path.join(tmp, "frames.npz")
         mujoco.mj_saveModel(sim_model.model, model_path, None)
         np.savez(frames_path, qpos=np.array([q for _, q in frames]), time=np.array([t for t, _ in frames]),
-                 look_at=np.asarray(look_at, dtype=float), span=span, azimuth=azimuth)
+                 look_at=np.asarray(look_at, dtype=float), span=span, azimuth=azimuth,
+                 track_body=-1 if track_body is None else int(track_body), distance=distance)
         try:
             _render(model_path, frames_path, str(path), width, height, fps, progress)
             return path
