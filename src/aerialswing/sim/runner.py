@@ -171,6 +171,14 @@ class Simulation:
 
     # -- the loop ----------------------------------------------------------------------------
     def run(self, progress=None) -> SimResult:
+        """Simulate from the hover keyframe; ``progress(t, total)`` is called every 0.1 s."""
+        try:
+            return self._run(progress)
+        finally:
+            if self.sim.ball_body is not None:
+                self.m.body_gravcomp[self.sim.ball_body] = 1.0   # leave the model as it was built
+
+    def _run(self, progress=None) -> SimResult:
         m, d, s, cfg = self.m, self.d, self.sim, self.config
         mujoco.mj_resetDataKeyframe(m, d, m.key("hover").id)
         mujoco.mj_forward(m, d)
@@ -273,8 +281,6 @@ class Simulation:
             if contact is not None and ball_exit is None and d.time >= contact.time + BALL_EXIT_DELAY - 1e-9:
                 ball_exit = d.qvel[ball_dof:ball_dof + 3].copy()
         wall = _time.perf_counter() - wall0
-        if ball_body is not None:
-            m.body_gravcomp[ball_body] = 1.0   # leave the model as it was built
         logs = log.arrays()
         metrics = compute_metrics(self, logs, contact, ball_exit, ball_launch=ball_launch, crashed=crashed, max_tilt=max_tilt,
                                   max_yaw_err=max_yaw_err, saturated_s=saturated_ticks / cfg.control_rate_hz,
