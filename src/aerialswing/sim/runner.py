@@ -136,7 +136,10 @@ class Simulation:
     # -- state -------------------------------------------------------------------------------
     def truth(self) -> StateEstimate:
         d, s = self.d, self.sim
-        R = d.xmat[s.base_body].reshape(3, 3).copy()
+        # from qpos (the state after the last step), not xmat (computed before its integration)
+        mat = np.empty(9)
+        mujoco.mju_quat2Mat(mat, d.qpos[3:7])
+        R = mat.reshape(3, 3)
         return StateEstimate(d.time, d.qpos[0:3].copy(), R, d.qvel[0:3].copy(), d.qvel[3:6].copy(),
                              d.qpos[s.joint_qpos].copy(), d.qvel[s.joint_dof].copy())
 
