@@ -1,3 +1,7 @@
+import os
+
+os.environ.setdefault("MUJOCO_GL", "egl")  # headless offscreen rendering; before mujoco is imported
+
 import pytest
 
 from aerialswing.sim.build import SimConfig, build
