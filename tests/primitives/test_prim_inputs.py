@@ -151,3 +151,42 @@ def test_cli_primitives_demo_runs():
     out = subprocess.run([sys.executable, "-m", "aerialswing", "primitives-demo", "--n", "500",
                           "--threads", "1"], capture_output=True, text=True, check=True)
     assert "FEASIBLE" in out.stdout and "cheapest feasible" in out.stdout
+
+
+def test_batch_calls_release_the_gil():
+    """A Python loop keeps its pace while check() runs in C++ on another thread (threads=1).
+
+    Measured here: about 1.0 of its solo rate with the GIL released, about 0.15 with the GIL held
+    for the call."""
+    import threading
+    import time
+
+    rng = np.random.default_rng(8)
+    n = 400_000
+    b = prim.solve(rng.uniform(0, 5, (n, 3)), Z, Z, rng.uniform(0.5, 3, n),
+                   pf=rng.uniform(0, 5, (n, 3)))
+    lim = prim.Limits(thrust=(5, 30), body_rate=20, halfspaces=[((0, 0, 1), 0.0)])
+    ratios = []
+    for _ in range(3):
+        state = {"done": False}
+
+        def work():
+            state["t0"] = time.perf_counter()
+            b.check(lim, threads=1)
+            state["t1"] = time.perf_counter()
+            state["done"] = True
+
+        t = time.perf_counter()
+        count = 0
+        while time.perf_counter() - t < 0.05:
+            count += 1
+        solo_rate = count / 0.05
+        th = threading.Thread(target=work)
+        th.start()
+        count = 0
+        while not state["done"]:
+            time.perf_counter()
+            count += 1
+        th.join()
+        ratios.append(count / (state["t1"] - state["t0"]) / solo_rate)
+    assert max(ratios) > 0.4, ratios
