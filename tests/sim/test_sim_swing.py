@@ -123,3 +123,14 @@ def test_flying_into_the_floor_is_a_crash(robot_model):
     r = Simulation(sim, robot_model, ref, config=RunConfig(duration=3.0)).run()
     assert r.metrics["crashed"]
     assert r.log["min_height"][-1] < 0.05 + 0.01
+
+
+def test_reaction_torque_feedforward_reduces_the_yaw_error(swing, robot_model):
+    """The racket swing's reaction torque (from the whole-body inverse dynamics, carried by the
+    plan's feed-forward thrusts) is what the drag-limited yaw axis cannot afford to learn by
+    feedback: without it the yaw error during the swing is clearly larger."""
+    from aerialswing.sim.runner import RunConfig
+
+    without = simulate_swing(BALL, seed=0, robot_model=robot_model, plan=swing.plan,
+                             run_config=RunConfig(seed=0, use_feedforward=False)).metrics
+    assert swing.metrics["max_yaw_error_deg"] < 0.85 * without["max_yaw_error_deg"]

@@ -42,7 +42,8 @@ class RunConfig:
     frame_rate: float = 0.0             # > 0: keep qpos snapshots at this rate for a video
     slow_motion_window: tuple | None = None  # (t0, t1): frames at slow_motion_rate in it
     slow_motion_rate: float = 120.0
-    tabulate_reference: bool = True     # sample the reference once on the control grid (faster)
+    tabulate_reference: bool = True
+    use_feedforward: bool = True        # the plan's feed-forward rotor thrusts (reaction torques)     # sample the reference once on the control grid (faster)
 
 
 @dataclass
@@ -123,7 +124,7 @@ class Simulation:
             reference = TabulatedReference(reference, 1.0 / self.config.control_rate_hz, self.total_time + 0.01)
         self.controller = Controller(robot_model, reference, self.servo, gains=self.config.gains,
                                      rate_hz=self.config.control_rate_hz, thrust_range=self.thrust_range,
-                                     motor_time_constant=tau_m)
+                                     motor_time_constant=tau_m, use_feedforward=self.config.use_feedforward)
         self.estimator = NoisyEstimator(self.config.estimator, seed=self.config.seed)
         self.ball_direction = None if ball_direction is None else np.asarray(ball_direction, float) / np.linalg.norm(ball_direction)
         self.recovery_point = recovery_point
