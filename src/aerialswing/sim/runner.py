@@ -42,8 +42,8 @@ class RunConfig:
     frame_rate: float = 0.0             # > 0: keep qpos snapshots at this rate for a video
     slow_motion_window: tuple | None = None  # (t0, t1): frames at slow_motion_rate in it
     slow_motion_rate: float = 120.0
-    tabulate_reference: bool = True
-    use_feedforward: bool = True        # the plan's feed-forward rotor thrusts (reaction torques)     # sample the reference once on the control grid (faster)
+    tabulate_reference: bool = True     # sample the reference once on the control grid (faster)
+    use_feedforward: bool = True        # the plan's feed-forward rotor thrusts (reaction torques)
 
 
 @dataclass
