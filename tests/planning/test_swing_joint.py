@@ -12,7 +12,7 @@ from aerialswing.planning.swing_joint import (JointLimits, backswing_duration, b
 LIMITS = JointLimits((-2.2, 2.2), 8.0, 6.0)
 
 
-def dense(profile, extra=0.5, n=200001):
+def dense(profile, extra=0.5, n=100001):
     t = np.linspace(-0.1, profile.hit_time + profile.follow_through_duration + extra, n)
     return t, *profile.trajectory.evaluate(t)
 
@@ -43,7 +43,8 @@ def check_profile(profile, q0, hit_angle, hit_time, direction, limits):
     dt = t[1] - t[0]
     assert np.abs(np.diff(q)).max() <= limits.velocity * dt * 1.01
     assert np.abs(np.diff(qd)).max() <= limits.acceleration * dt * 1.01
-    assert np.abs(np.diff(qdd)).max() < 0.05 * limits.acceleration
+    assert np.abs(np.diff(qdd)).max() <= limits.jerk * dt * 1.01 + 1e-12
+    # velocity is the integral of the acceleration, acceleration the integral of the jerk
     # around the hit (swing and follow-through) the hit is the fastest moment, and the racket
     # moves only toward the ball
     window = (t >= hit_time - profile.swing_duration) & (t <= hit_time + profile.follow_through_duration)
@@ -82,9 +83,16 @@ def test_speed_is_maximal_within_limits():
 
 
 def test_long_time_saturates_velocity_or_angle():
-    p = plan_swing_joint(0.0, 0.0, 20.0, 1, LIMITS)
-    room_speed = math.sqrt(2.2 * LIMITS.acceleration / 0.75)
-    assert abs(p.hit_velocity) == pytest.approx(min(LIMITS.velocity, room_speed), rel=1e-6)
+    """With time to spare the speed is set by the room (2.2 rad each side): a trapezoidal
+    acceleration (ramps at the jerk limit) sweeping exactly the room, from first principles:
+    ω²/(2a) + ωa/(2J) = room."""
+    for limits in (LIMITS, JointLimits((-2.2, 2.2), 8.0, 1.5, 10.0), JointLimits((-2.2, 2.2), 2.0, 6.0)):
+        p = plan_swing_joint(0.0, 0.0, 20.0, 1, limits)
+        a, J, room = limits.acceleration, limits.jerk, 2.2
+        trapezoid = a * (-a / (2 * J) + math.sqrt(a * a / (4 * J * J) + 2 * room / a))
+        triangle = (room * room * J) ** (1 / 3)
+        room_speed = trapezoid if trapezoid >= a * a / J else triangle
+        assert abs(p.hit_velocity) == pytest.approx(min(limits.velocity, room_speed), rel=1e-6)
 
 
 def test_impossible_timing_is_reported_not_raised():
@@ -100,13 +108,15 @@ def test_backswing_duration_is_the_quintic_bound():
     s = np.linspace(0, 1, 100001)
     vel = d / T * (30 * s**2 - 60 * s**3 + 30 * s**4)
     acc = d / T**2 * (60 * s - 180 * s**2 + 120 * s**3)
-    assert max(np.abs(vel).max() / LIMITS.velocity, np.abs(acc).max() / LIMITS.acceleration) == \
-        pytest.approx(1.0, rel=1e-6)
+    jerk = d / T**3 * (60 - 360 * s + 360 * s**2)
+    assert max(np.abs(vel).max() / LIMITS.velocity, np.abs(acc).max() / LIMITS.acceleration,
+               np.abs(jerk).max() / LIMITS.jerk) == pytest.approx(1.0, rel=1e-6)
 
 
 @pytest.mark.parametrize("bad", [dict(angle=(1, 0), velocity=1, acceleration=1),
                                  dict(angle=(0, 1), velocity=0, acceleration=1),
-                                 dict(angle=(0, 1), velocity=1, acceleration=float("nan"))])
+                                 dict(angle=(0, 1), velocity=1, acceleration=float("nan")),
+                                 dict(angle=(0, 1), velocity=1, acceleration=1, jerk=-1.0)])
 def test_bad_limits_raise(bad):
     with pytest.raises(ValueError):
         JointLimits(**bad)
@@ -121,9 +131,10 @@ def test_bad_arguments_name_themselves():
 
 @settings(max_examples=60, deadline=None, derandomize=True)
 @given(q0=st.floats(-2.2, 2.2), hit=st.floats(-1.5, 1.5), T=st.floats(0.3, 6.0),
-       d=st.sampled_from([-1, 1]), v=st.floats(0.5, 10.0), a=st.floats(0.5, 50.0))
-def test_property_profiles_respect_everything(q0, hit, T, d, v, a):
-    limits = JointLimits((-2.2, 2.2), v, a)
+       d=st.sampled_from([-1, 1]), v=st.floats(0.5, 10.0), a=st.floats(0.5, 50.0),
+       ramp=st.floats(0.01, 0.5))
+def test_property_profiles_respect_everything(q0, hit, T, d, v, a, ramp):
+    limits = JointLimits((-2.2, 2.2), v, a, a / ramp)
     p = plan_swing_joint(q0, hit, T, d, limits)
     if p.feasible:
         check_profile(p, q0, hit, T, d, limits)

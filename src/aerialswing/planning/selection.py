@@ -267,7 +267,12 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     details["timing"] = timing
     mark = time.perf_counter()
     # 2. sampling ---------------------------------------------------------------------------------
-    racket_limits = JointLimits(pose.admissible, geometry.racket_velocity_max, budget["acceleration"])
+    # the racket's acceleration ramps over five rotor time constants (≥ 50 ms): the reaction torque
+    # it puts on the body then changes slowly enough for the rotors to follow
+    ramp_time = max(0.05, 5.0 * float(model.params["rotor"].get("motor_time_constant", 0.01)))
+    details["racket_ramp_time"] = ramp_time
+    racket_limits = JointLimits(pose.admissible, geometry.racket_velocity_max, budget["acceleration"],
+                                budget["acceleration"] / ramp_time)
     duration_min = float(backswing_duration(pose.hit_angle - q0_racket, racket_limits)) * 1.05 + 1e-3
     n = sampling.candidates
     drawn = sample_candidates(sampling.seed, sampling, direction, pose.yaw, gravity, pose.offset,
@@ -310,7 +315,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
         diagnostics["verified"] = best
     for scale in SWING_SLOWDOWNS:
         limits_j = JointLimits(pose.admissible, geometry.racket_velocity_max,
-                               budget["acceleration"] * scale)
+                               budget["acceleration"] * scale, budget["acceleration"] * scale / ramp_time)
         retry = False
         for i in best:
             outcome = _verify(context, batch, int(i), pose, limits_j, recovery, recovery_limits,

@@ -9,18 +9,24 @@ Segments (all closed form, position polynomials in local time):
 
 1. hold the start angle ``q0`` (only when ``q0`` already equals the backswing angle);
 2. backswing ``q0 → q_back``, rest to rest, the minimum-jerk quintic
-   ``q = q0 + Δ(10s³ − 15s⁴ + 6s⁵)``; its peak speed is ``15/8·|Δ|/τ`` and its peak
-   acceleration ``10/√3·|Δ|/τ²``, so the shortest admissible duration is known in closed form;
+   ``q = q0 + Δ(10s³ − 15s⁴ + 6s⁵)``; its peak speed is ``15/8·|Δ|/τ``, its peak
+   acceleration ``10/√3·|Δ|/τ²`` and its peak jerk ``60|Δ|/τ³``, so the shortest admissible
+   duration is known in closed form;
 3. hold ``q_back`` until the swing starts;
-4. swing ``q_back → q_hit``: velocity ``ω(3s² − 2s³)`` (a smoothstep), i.e. from rest to the hit
-   speed ``ω`` with zero acceleration at both ends, so the speed peaks exactly at the hit.
-   Peak acceleration ``1.5|ω|/τ``; angle swept ``|ω|τ/2``;
-5. follow-through: the mirror image, velocity ``ω(1 − 3s² + 2s³)``, back to rest;
+4. swing ``q_back → q_hit``: jerk-limited, from rest to the hit speed ω with zero acceleration at
+   the hit, so the speed peaks exactly there: acceleration ramps up at jerk J to a_p, holds a_p,
+   ramps down at −J to 0 (three cubic/quadratic pieces). a_p = min(a_max, √(ωJ)) (a triangle when
+   the speed is too small to reach a_max); ramp time τ_j = a_p/J, plateau τ_c = ω/a_p − τ_j,
+   swing time τ_s = 2τ_j + τ_c, and, the acceleration profile being symmetric, swept angle ωτ_s/2;
+5. follow-through: the mirror image back to rest;
 6. hold ``q_end``.
 
-Acceleration is continuous everywhere (zero at every segment boundary), so the swing's reaction
-torque on the body — which the rotors must cancel to hold yaw — has no jumps. Jerk jumps at the
-boundaries; the servo and the rotors only ever see acceleration.
+Why jerk-limited rather than a smoothstep velocity ω(3s² − 2s³): for the same peak acceleration
+the plateau sweeps less angle per speed (ω²/(2a) + ωa/(2J) against 0.75ω²/a), and the racket's
+room is what limits its speed, so the same room gives up to √1.5 ≈ 1.22 × the hit speed. The jerk
+limit keeps the acceleration — hence the reaction torque the rotors must cancel to hold yaw —
+continuous: it ramps over τ_j (the planner uses five rotor time constants, ≥ 50 ms, so the rotors
+can follow it).
 
 The hit speed is maximised within the angle limits (``q_back`` and ``q_end`` must be inside),
 the velocity limit (reached only at the hit), the acceleration limit (the smaller of the servo's,
@@ -40,18 +46,19 @@ import numpy as np
 # peak |velocity| and |acceleration| of the unit rest-to-rest quintic 10s³ − 15s⁴ + 6s⁵, s ∈ [0, 1]
 QUINTIC_PEAK_VELOCITY = 15.0 / 8.0
 QUINTIC_PEAK_ACCELERATION = 10.0 / math.sqrt(3.0)
-# peak acceleration (× ω/τ) and swept angle (× ωτ) of the smoothstep speed ramp ω(3s² − 2s³)
-RAMP_PEAK_ACCELERATION = 1.5
-RAMP_ANGLE = 0.5
+QUINTIC_PEAK_JERK = 60.0  # at both ends
+DEFAULT_RAMP_TIME = 0.05  # s: jerk = acceleration / ramp time when JointLimits.jerk is None
 
 
 @dataclass(frozen=True)
 class JointLimits:
-    """Limits of one joint (rad, rad/s, rad/s²). ``angle`` is (lower, upper)."""
+    """Limits of one joint (rad, rad/s, rad/s², rad/s³). ``angle`` is (lower, upper); ``jerk``
+    None means acceleration / ``DEFAULT_RAMP_TIME``."""
 
     angle: tuple[float, float]
     velocity: float
     acceleration: float
+    jerk: float | None = None
 
     def __post_init__(self) -> None:
         lo, hi = (float(x) for x in self.angle)
@@ -64,6 +71,10 @@ class JointLimits:
         object.__setattr__(self, "angle", (lo, hi))
         object.__setattr__(self, "velocity", float(self.velocity))
         object.__setattr__(self, "acceleration", float(self.acceleration))
+        jerk = self.acceleration / DEFAULT_RAMP_TIME if self.jerk is None else float(self.jerk)
+        if not (math.isfinite(jerk) and jerk > 0):
+            raise ValueError(f"jerk: must be finite and > 0, got {self.jerk!r}")
+        object.__setattr__(self, "jerk", jerk)
 
 
 @dataclass
@@ -178,27 +189,42 @@ class SwingProfile:
 def backswing_duration(delta, limits: JointLimits):
     """Shortest rest-to-rest quintic duration for an angle change ``delta`` (array-friendly)."""
     d = np.abs(np.asarray(delta, dtype=float))
-    return np.maximum(QUINTIC_PEAK_VELOCITY * d / limits.velocity,
-                      np.sqrt(QUINTIC_PEAK_ACCELERATION * d / limits.acceleration))
+    return np.maximum(np.maximum(QUINTIC_PEAK_VELOCITY * d / limits.velocity,
+                                 np.sqrt(QUINTIC_PEAK_ACCELERATION * d / limits.acceleration)),
+                      np.cbrt(QUINTIC_PEAK_JERK * d / limits.jerk))
+
+
+def ramp_times(speed, limits: JointLimits):
+    """Peak acceleration a_p, ramp time τ_j, plateau τ_c and swing time τ_s of the jerk-limited
+    rest → ω ramp, for unsigned speeds (array-friendly; zero speed gives zeros)."""
+    speed = np.asarray(speed, dtype=float)
+    peak = np.minimum(limits.acceleration, np.sqrt(speed * limits.jerk))
+    ramp = peak / limits.jerk
+    with np.errstate(divide="ignore", invalid="ignore"):
+        plateau = np.where(peak > 0, np.maximum(speed / np.where(peak > 0, peak, 1.0) - ramp, 0.0), 0.0)
+    return peak, ramp, plateau, 2.0 * ramp + plateau
 
 
 def _layout(speed, q0, hit_angle, direction, limits: JointLimits):
-    """For unsigned hit speeds ``speed`` (array): backswing angle, swept angle, and time needed."""
-    a = limits.acceleration
-    swing_time = RAMP_PEAK_ACCELERATION * speed / a
-    swept = RAMP_ANGLE * speed * swing_time
+    """For unsigned hit speeds (array): backswing angle, swept angle, swing time, time needed."""
+    _, _, _, swing_time = ramp_times(speed, limits)
+    swept = 0.5 * speed * swing_time
     back = hit_angle - direction * swept
     needed = backswing_duration(back - q0, limits) + swing_time
     return back, swept, swing_time, needed
 
 
-def _needed_scalar(speed, q0, hit_angle, direction, limits: JointLimits) -> float:
-    """Scalar twin of ``_layout``'s time needed (for the bisection)."""
-    swing_time = RAMP_PEAK_ACCELERATION * speed / limits.acceleration
-    delta = abs(hit_angle - direction * RAMP_ANGLE * speed * swing_time - q0)
+def _scalar_layout(speed, q0, hit_angle, direction, limits: JointLimits):
+    """Scalar twin of ``_layout`` (for the bisection): (swept angle, time needed)."""
+    peak = min(limits.acceleration, math.sqrt(speed * limits.jerk))
+    ramp = peak / limits.jerk
+    swing_time = 2.0 * ramp + (max(speed / peak - ramp, 0.0) if peak > 0 else 0.0)
+    swept = 0.5 * speed * swing_time
+    delta = abs(hit_angle - direction * swept - q0)
     back = max(QUINTIC_PEAK_VELOCITY * delta / limits.velocity,
-               math.sqrt(QUINTIC_PEAK_ACCELERATION * delta / limits.acceleration))
-    return back + swing_time
+               math.sqrt(QUINTIC_PEAK_ACCELERATION * delta / limits.acceleration),
+               (QUINTIC_PEAK_JERK * delta / limits.jerk) ** (1.0 / 3.0))
+    return swept, back + swing_time
 
 
 def plan_swing_joint(q0: float, hit_angle: float, hit_time: float, direction: float,
@@ -226,22 +252,45 @@ def plan_swing_joint(q0: float, hit_angle: float, hit_time: float, direction: fl
     room_back = (hit_angle - lo) if direction > 0 else (hi - hit_angle)
     room_follow = (hi - hit_angle) if direction > 0 else (hit_angle - lo)
     room = min(room_back, room_follow)
-    speed_max = min(limits.velocity, math.sqrt(max(room, 0.0) * limits.acceleration
-                                              / (RAMP_ANGLE * RAMP_PEAK_ACCELERATION)))
-    if speed_max <= 0.0:
+    if room <= 0.0:
         return _infeasible(q0, hit_angle, hit_time, "racket_angle")
+    # the swept angle grows with the speed: the largest speed the room allows, by bisection
+    low, high = 0.0, limits.velocity
+    if _scalar_layout(high, q0, hit_angle, direction, limits)[0] > room:
+        for _ in range(60):
+            mid = 0.5 * (low + high)
+            if _scalar_layout(mid, q0, hit_angle, direction, limits)[0] <= room:
+                low = mid
+            else:
+                high = mid
+        high = low
+    speed_max = high
     speeds = np.linspace(0.0, speed_max, grid + 1)
     *_, needed = _layout(speeds, q0, hit_angle, direction, limits)
     ok = needed <= hit_time
     if not ok[1:].any():
-        return _infeasible(q0, hit_angle, hit_time, "racket_timing")
+        # even the first grid speed is too slow to set up; needed(ω) is continuous, so if a
+        # vanishing swing fits (needed(0) < hit_time) a small one does: bisect below it
+        if not needed[0] < hit_time:
+            return _infeasible(q0, hit_angle, hit_time, "racket_timing")
+        best, speed = 0, 0.0
+        low, high = 0.0, float(speeds[1])
+        for _ in range(60):
+            mid = 0.5 * (low + high)
+            if _scalar_layout(mid, q0, hit_angle, direction, limits)[1] <= hit_time:
+                low = mid
+            else:
+                high = mid
+        if low <= 0.0:
+            return _infeasible(q0, hit_angle, hit_time, "racket_timing")
+        return build_swing(q0, hit_angle, hit_time, direction * low, limits)
     best = int(np.nonzero(ok)[0][-1])
     speed = float(speeds[best])
     if best < grid:  # the next grid point fails: bisect between them
         low, high = speed, float(speeds[best + 1])
         for _ in range(40):
             mid = 0.5 * (low + high)
-            if _needed_scalar(mid, q0, hit_angle, direction, limits) <= hit_time:
+            if _scalar_layout(mid, q0, hit_angle, direction, limits)[1] <= hit_time:
                 low = mid
             else:
                 high = mid
@@ -267,18 +316,32 @@ def build_swing(q0: float, hit_angle: float, hit_time: float, hit_velocity: floa
     swing_start = hit_time - swing_time
     segments.append(Segment(back_time, swing_start, [back], "hold_backswing"))
     if swing_time > 0.0:
-        w = hit_velocity
-        segments.append(Segment(swing_start, hit_time,
-                                [back, 0.0, 0.0, w / swing_time**2, -w / (2.0 * swing_time**3)],
-                                "swing"))
-        segments.append(Segment(hit_time, hit_time + swing_time,
-                                [hit_angle, w, 0.0, -w / swing_time**2, w / (2.0 * swing_time**3)],
-                                "follow_through"))
+        peak, ramp, plateau, _ = (float(x) for x in ramp_times(speed, limits))
+        jerk = direction * limits.jerk
+        acc = direction * peak
+        segments += _ramp(swing_start, back, 0.0, acc, jerk, ramp, plateau, "swing")
+        segments += _ramp(hit_time, hit_angle, hit_velocity, -acc, -jerk, ramp, plateau,
+                          "follow_through")
     end_angle = hit_angle + direction * swept
     end_time = hit_time + swing_time
     segments.append(Segment(end_time, end_time, [end_angle], "hold_end"))
     return SwingProfile(JointTrajectory(segments), hit_time, hit_angle, hit_velocity, back,
                         end_angle, back_time, swing_time, swing_time, True, "ok")
+
+
+def _ramp(start, q, v, acc, jerk, ramp, plateau, name) -> list[Segment]:
+    """Jerk +``jerk`` for ``ramp``, constant ``acc`` for ``plateau``, jerk −``jerk`` for ``ramp``,
+    from angle q and velocity v at rest acceleration: three polynomial pieces."""
+    pieces = []
+    t = start
+    pieces.append(Segment(t, t + ramp, [q, v, 0.0, jerk / 6.0], name))
+    q, v = q + v * ramp + jerk * ramp**3 / 6.0, v + jerk * ramp**2 / 2.0
+    t += ramp
+    pieces.append(Segment(t, t + plateau, [q, v, acc / 2.0], name + "_plateau"))
+    q, v = q + v * plateau + acc * plateau**2 / 2.0, v + acc * plateau
+    t += plateau
+    pieces.append(Segment(t, t + ramp, [q, v, acc / 2.0, -jerk / 6.0], name + "_ramp_down"))
+    return pieces
 
 
 def _infeasible(q0, hit_angle, hit_time, reason) -> SwingProfile:
