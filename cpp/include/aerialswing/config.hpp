@@ -11,3 +11,12 @@
 #endif
 
 #define AERIALSWING_INLINE AERIALSWING_HD inline
+
+// Full unrolling of the small fixed-trip loops of the polynomial kernels.
+#if defined(__CUDACC__) || defined(__clang__)
+#define AERIALSWING_UNROLL _Pragma("unroll")
+#elif defined(__GNUC__)
+#define AERIALSWING_UNROLL _Pragma("GCC unroll 16")
+#else
+#define AERIALSWING_UNROLL
+#endif

@@ -322,6 +322,24 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     const double margin = kMarginRelative * (uabs2 + fmax2);
     bool high_ok = fmax2 - fb_max > margin;
     bool low_ok = !(fmin > 0.0) || fb_min - fmin2 > margin;
+    if (!low_ok) {
+      // f >= e . u for the unit vector e against gravity: a cubic, whose Bernstein bound is often
+      // tighter than that of f^2 (thrust mostly points up).
+      const double gn = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+      if (gn > 0.0) {
+        const double e0 = -g[0] / gn, e1 = -g[1] / gn, e2 = -g[2] / gn;
+        double c[4], b[4];
+        double cabs = 0.0;
+        for (int i = 0; i < 4; ++i) {
+          c[i] = e0 * u[0][i] + e1 * u[1][i] + e2 * u[2][i];
+          cabs += std::fabs(c[i]);
+        }
+        poly::power_to_bernstein<3>(c, b);
+        const double lo = poly::min_of<3>(b);
+        // lo > f_min >= 0 with margin: then f >= e . u > f_min everywhere
+        if (lo - kMarginRelative * (cabs + 1.0) > fmin) low_ok = true;
+      }
+    }
     if (!high_ok) {
       double s[7];
       for (int i = 0; i < 7; ++i) s[i] = fmax2 - FB[i];

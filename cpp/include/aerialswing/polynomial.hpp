@@ -28,6 +28,7 @@ AERIALSWING_HD constexpr double binomial(int n, int k) {
 template <int N>
 AERIALSWING_INLINE double horner(const double (&c)[N + 1], double s) {
   double r = c[N];
+  AERIALSWING_UNROLL
   for (int i = N - 1; i >= 0; --i) r = r * s + c[i];
   return r;
 }
@@ -36,6 +37,7 @@ AERIALSWING_INLINE double horner(const double (&c)[N + 1], double s) {
 template <int N>
 AERIALSWING_INLINE double abs_sum(const double (&c)[N + 1]) {
   double r = 0.0;
+  AERIALSWING_UNROLL
   for (int i = 0; i <= N; ++i) r += std::fabs(c[i]);
   return r;
 }
@@ -57,8 +59,10 @@ template <int N>
 AERIALSWING_INLINE void power_to_bernstein(const double (&c)[N + 1], double (&b)[N + 1]) {
   constexpr BernsteinWeights<N> W{};
   b[0] = c[0];
+  AERIALSWING_UNROLL
   for (int k = 1; k <= N; ++k) {
     double acc = c[0];
+    AERIALSWING_UNROLL
     for (int i = 1; i <= k; ++i) acc += W.w[k][i] * c[i];
     b[k] = acc;
   }
@@ -68,8 +72,10 @@ AERIALSWING_INLINE void power_to_bernstein(const double (&c)[N + 1], double (&b)
 template <int A, int B>
 AERIALSWING_INLINE void mul_add(const double (&x)[A + 1], const double (&y)[B + 1],
                                 double (&out)[A + B + 1], double scale = 1.0) {
+  AERIALSWING_UNROLL
   for (int i = 0; i <= A; ++i) {
     const double xi = scale * x[i];
+    AERIALSWING_UNROLL
     for (int j = 0; j <= B; ++j) out[i + j] += xi * y[j];
   }
 }
@@ -77,9 +83,11 @@ AERIALSWING_INLINE void mul_add(const double (&x)[A + 1], const double (&y)[B + 
 /// Square of a power-basis polynomial of degree A, added into out (degree 2A), using symmetry.
 template <int A>
 AERIALSWING_INLINE void square_add(const double (&x)[A + 1], double (&out)[2 * A + 1]) {
+  AERIALSWING_UNROLL
   for (int i = 0; i <= A; ++i) {
     out[2 * i] += x[i] * x[i];
     const double two_xi = 2.0 * x[i];
+    AERIALSWING_UNROLL
     for (int j = i + 1; j <= A; ++j) out[i + j] += two_xi * x[j];
   }
 }
@@ -94,7 +102,9 @@ AERIALSWING_INLINE void split_half(const double (&b)[N + 1], double (&left)[N + 
   for (int i = 0; i <= N; ++i) w[i] = b[i];
   left[0] = w[0];
   right[N] = w[N];
+  AERIALSWING_UNROLL
   for (int r = 1; r <= N; ++r) {
+    AERIALSWING_UNROLL
     for (int k = 0; k <= N - r; ++k) w[k] = 0.5 * w[k] + 0.5 * w[k + 1];
     left[r] = w[0];
     right[N - r] = w[N - r];
@@ -105,6 +115,7 @@ AERIALSWING_INLINE void split_half(const double (&b)[N + 1], double (&left)[N + 
 template <int N>
 AERIALSWING_INLINE double min_of(const double (&b)[N + 1]) {
   double lo = b[0];
+  AERIALSWING_UNROLL
   for (int i = 1; i <= N; ++i) lo = b[i] < lo ? b[i] : lo;
   return lo;
 }
