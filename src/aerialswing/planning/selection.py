@@ -15,14 +15,18 @@ Pipeline (one vectorised pass, then a short loop over the best few):
    radius ball + the body's bounding radius *without* the racket (the racket must touch the ball
    at the hit, so it cannot be part of the sphere — see docs/planning.md); user obstacles,
    inflated by the bounding radius *with* the racket.
-4. Selection: the cheapest (∫‖jerk‖²) candidates that passed, in cost order; for each, the racket
-   swing (``swing_joint``) and the recovery to hover are planned and the whole trajectory goes
-   through ``model.check_whole_body`` (each rotor's thrust including the swing's reaction torque,
-   joint limits). The first that passes is the plan. If every verified candidate fails on rotor
-   or joint-torque limits, the racket's acceleration budget is halved and the same candidates are
-   tried again (twice at most): a slower swing, but a flyable one.
-5. Nothing feasible: the plan's ``status`` is the rejection reason with the largest count — never
-   an exception, never a plan that was not checked.
+4. Selection: the cheapest (∫‖jerk‖²) candidates that passed, in cost order (``check_all=False``
+   certifies candidates in cost order only until enough have passed: the same choice, less work).
+   For each: the racket swing (``swing_joint``), a sampled racket–ball test (the racket may come
+   near the ball only face first), the recovery to hover, and ``model.check_whole_body`` on the
+   approach, the recovery and the final hover as separate smooth pieces (each rotor's thrust
+   including the swing's reaction torque, joint limits). The first that passes is the plan. If
+   every verified candidate fails on rotor or joint-torque limits, the racket's acceleration budget
+   is halved and the same candidates are tried again (twice at most): a slower swing, but a
+   flyable one.
+5. Nothing feasible: ``status`` names what blocked the plan (the whole-body reason if certified
+   candidates existed, else the certified rejection with the largest count) — never an
+   exception, never a plan that was not checked.
 """
 
 from __future__ import annotations
@@ -36,7 +40,7 @@ import numpy as np
 from .flatness import attitude_from_acceleration, body_rate_from_jerk, rotate_by_attitude
 from .hit_geometry import RobotGeometry
 from .plan import Polynomial, SwingPlan
-from .problem import (GRAVITY, TENNIS_BALL_RADIUS, Obstacles, PlannerLimits, SamplingSettings,
+from .problem import (TENNIS_BALL_RADIUS, Obstacles, PlannerLimits, SamplingSettings,
                       positive, vector3)
 from .sampling import sample_candidates
 from .swing_joint import JointLimits, JointTrajectory, backswing_duration, plan_swing_joint
