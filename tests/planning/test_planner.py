@@ -338,3 +338,13 @@ def test_whole_body_limit_blocks_when_the_batch_box_is_too_generous():
     assert plan.rejections[plan.status] >= 1
     assert any(k.startswith("whole_body_rotor") for k in plan.rejections)
     assert plan.sample(1.0).phase == "hover"
+
+
+def test_infeasible_plan_json_is_strict_and_round_trips(model):
+    import json as json_module
+    plan = plan_swing(model, START, [1.5, 0.5, 0.3], start_yaw=None, candidates=300, threads=1)
+    text = plan.to_json()
+    json_module.loads(text, parse_constant=lambda c: pytest.fail(f"non-strict JSON constant {c}"))
+    again = SwingPlan.from_json(text)
+    assert again.cost == math.inf and all(math.isnan(x) for x in again.sweet_spot_at_hit[0])
+    assert again.to_json() == text

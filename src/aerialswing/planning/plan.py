@@ -51,6 +51,24 @@ def _flat_scalar(acc, jerk, yaw: float, gravity):
     return R, np.array([roll_rate, pitch_rate * cr, -pitch_rate * sr])
 
 
+def _finite_or_none(value):
+    if isinstance(value, float):
+        return value if math.isfinite(value) else None
+    if isinstance(value, dict):
+        return {k: _finite_or_none(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite_or_none(v) for v in value]
+    return value
+
+
+def _none_to_nan(value):
+    if value is None:
+        return math.nan
+    if isinstance(value, (list, tuple)):
+        return [_none_to_nan(v) for v in value]
+    return value
+
+
 class PlanSample(NamedTuple):
     """Everything the controller needs at one time (see docs/CONTRACTS.md)."""
 
@@ -254,17 +272,23 @@ class SwingPlan:
 
     # ---- JSON -----------------------------------------------------------------------------
     def to_dict(self) -> dict:
+        """Plain, strict-JSON data: non-finite numbers (an infeasible plan's NaN sweet spot and
+        infinite cost) become None and come back from ``from_dict``."""
         data = asdict(self)
         data["racket"] = self.racket.to_dict()
         data["sweet_spot_at_hit"] = [list(map(float, v)) for v in self.sweet_spot_at_hit]
-        return data
+        return _finite_or_none(data)
 
     def to_json(self, **kwargs) -> str:
-        return json.dumps(self.to_dict(), **kwargs)
+        return json.dumps(self.to_dict(), allow_nan=False, **kwargs)
 
     @classmethod
     def from_dict(cls, data: dict) -> "SwingPlan":
         data = dict(data)
+        data["cost"] = math.inf if data.get("cost") is None else data["cost"]
+        for key in ("sweet_spot_at_hit", "feedforward_rotor_thrusts", "hover_rotor_thrusts"):
+            if key in data:
+                data[key] = _none_to_nan(data[key])
         data["approach"] = Polynomial(**data["approach"])
         data["recovery"] = Polynomial(**data["recovery"])
         data["racket"] = JointTrajectory.from_dict(data["racket"])
