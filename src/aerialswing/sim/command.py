@@ -51,7 +51,7 @@ def _fmt(v) -> str:
 
 
 def summary_lines(metrics: dict) -> list[str]:
-    return [f"  {k:26s} {_fmt(metrics.get(k))}" for k in METRIC_KEYS]
+    return [f"  {k:32s} {_fmt(metrics.get(k))}" for k in METRIC_KEYS]
 
 
 def _json_default(o):
