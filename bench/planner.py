@@ -8,7 +8,7 @@ selection, whole-body check of the best, racket swing and recovery, plan assembl
 Hydrus hovering at (0, 0, 1.5) m, ball at (1.5, 0.5, 1.4) m, yaw chosen by the planner.
 
 Figures (milliseconds, median of --repeats runs after one warm-up run that builds the cached
-robot geometry):
+robot geometry; ``*_min_ms``: the fastest run, the better estimate on a shared machine):
   plan5000_ms              5,000 candidates, threads=1 (target <= 2 ms)
   plan5000_stages_ms       where those milliseconds go (planner's own stage timer)
   plan5000_cost_ordered_ms the same with check_all=False: candidates certified in cost order
@@ -63,6 +63,7 @@ def run(model, candidates, threads, repeats, seed=0, check_all=True):
     keys = stages[-1].keys()
     median_stages = {key: round(1e3 * statistics.median(s.get(key, 0.0) for s in stages), 4)
                      for key in keys}
+    run.last_min_ms = 1e3 * min(times)
     return 1e3 * statistics.median(times), median_stages, plan
 
 
@@ -79,20 +80,28 @@ def main(argv=None) -> int:
     cold = plan_swing(model, START, BALL, start_yaw=None, candidates=5000, threads=1)
     cold_ms = 1e3 * (time.perf_counter() - start)
     small_ms, small_stages, small_plan = run(model, 5000, 1, args.repeats)
+    small_min = run.last_min_ms
     lazy_ms, lazy_stages, lazy_plan = run(model, 5000, 1, args.repeats, check_all=False)
+    lazy_min = run.last_min_ms
     large_ms, large_stages, large_plan = run(model, args.large, None, args.repeats_large)
+    large_min = run.last_min_ms
     large_lazy_ms, large_lazy_stages, _ = run(model, args.large, None, args.repeats_large,
                                               check_all=False)
+    large_lazy_min = run.last_min_ms
     result = {
         "plan5000_ms": round(small_ms, 3),
+        "plan5000_min_ms": round(small_min, 3),
         "plan5000_stages_ms": small_stages,
         "plan5000_status": small_plan.status,
         "plan5000_cost_ordered_ms": round(lazy_ms, 3),
+        "plan5000_cost_ordered_min_ms": round(lazy_min, 3),
         "plan5000_cost_ordered_stages_ms": lazy_stages,
         "plan1e6_ms_all_threads": round(large_ms, 2),
+        "plan1e6_min_ms_all_threads": round(large_min, 2),
         "plan1e6_stages_ms": large_stages,
         "plan1e6_status": large_plan.status,
         "plan1e6_cost_ordered_ms_all_threads": round(large_lazy_ms, 2),
+        "plan1e6_cost_ordered_min_ms_all_threads": round(large_lazy_min, 2),
         "plan1e6_cost_ordered_stages_ms": large_lazy_stages,
         "large_candidates": args.large,
         "cold_plan5000_ms": round(cold_ms, 2),
@@ -103,6 +112,7 @@ def main(argv=None) -> int:
         "python": sys.version.split()[0],
         "numpy": np.__version__,
         "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
+        "load_average": [round(x, 2) for x in os.getloadavg()],
     }
     if args.json:
         print(json.dumps(result))
