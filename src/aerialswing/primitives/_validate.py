@@ -34,13 +34,11 @@ def vec3_rows(name: str, value, *, free_nan: bool = False) -> np.ndarray:
     elif not (arr.ndim == 2 and arr.shape[1] == 3):
         raise ValueError(f"{name} must have shape (3,) or (N, 3), got shape {arr.shape}")
     if free_nan:
-        bad = np.isinf(arr)
-        if bad.any():
-            raise ValueError(f"{name} must be finite or NaN (free), got {first_bad(name, arr, bad)}")
-    else:
-        bad = ~np.isfinite(arr)
-        if bad.any():
-            raise ValueError(f"{name} must be finite, got {first_bad(name, arr, bad)}")
+        if np.isinf(arr).any():
+            raise ValueError(
+                f"{name} must be finite or NaN (free), got {first_bad(name, arr, np.isinf(arr))}")
+    elif not np.isfinite(arr).all():
+        raise ValueError(f"{name} must be finite, got {first_bad(name, arr, ~np.isfinite(arr))}")
     return np.ascontiguousarray(arr)
 
 

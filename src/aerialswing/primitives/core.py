@@ -37,7 +37,13 @@ Sample = namedtuple("Sample", ["position", "velocity", "acceleration", "jerk"])
 Sample.__doc__ = "State of primitives at given times: position, velocity, acceleration, jerk."
 
 
+_DEFAULT_G = np.array(DEFAULT_GRAVITY)
+_DEFAULT_G.flags.writeable = False
+
+
 def _gravity(value) -> np.ndarray:
+    if value is DEFAULT_GRAVITY:
+        return _DEFAULT_G
     g = as_float_array("gravity", value)
     if g.shape != (3,):
         raise ValueError(f"gravity must have shape (3,), got shape {g.shape}")
