@@ -86,15 +86,14 @@ def main(argv=None) -> int:
     p0, v0, a0, pf, vf, af, T = workload(n, args.seed)
     alpha, beta, gamma = (np.empty((n, 3)) for _ in range(3))
     cost = np.empty(n)
-    status = np.empty(n, dtype=np.int8)
-    witness = np.empty(n)
-    g = np.array([0.0, 0.0, -9.81])
 
     gen = median_time(lambda: _core.solve(p0, v0, a0, pf, vf, af, T, alpha, beta, gamma, None, 1),
                       args.repeats)
     cst = median_time(lambda: _core.cost(p0, v0, a0, alpha, beta, gamma, T, cost, 1), args.repeats)
 
+    del alpha, beta, gamma, cost  # the batch below holds its own
     batch = prim.solve(p0, v0, a0, T, pf=pf, vf=vf, af=af, threads=1)
+    del pf, vf, af
     thrust_rate = prim.Limits(thrust=(5.0, 30.0), body_rate=20.0)
     full = prim.Limits(thrust=(5.0, 30.0), body_rate=20.0, halfspaces=[((0.0, 0.0, 1.0), 0.0)])
     tr = median_time(lambda: batch.check(thrust_rate, threads=1), args.repeats)
