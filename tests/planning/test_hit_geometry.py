@@ -57,6 +57,16 @@ def test_hit_pose_turns_the_face_onto_the_direction(geometry):
                 assert pose.hit_angle == pytest.approx((lo + hi) / 2, abs=1e-9)
 
 
+def test_two_faces_cover_most_headings_at_a_fixed_yaw(geometry):
+    """One face covers the collision-free range (2.9 rad of 2π); with both faces, twice that."""
+    headings = np.linspace(-math.pi, math.pi, 360, endpoint=False)
+    poses = [geometry.hit_pose(np.array([math.cos(h), math.sin(h), 0.0]), 0.3) for h in headings]
+    found = [p for p in poses if p is not None]
+    lo, hi = geometry.widest_interval()
+    assert len(found) / len(headings) == pytest.approx(min(1.0, 2 * (hi - lo) / (2 * math.pi)), abs=0.02)
+    assert {p.face for p in found} == {1.0, -1.0}
+
+
 def test_collision_free_range_keeps_the_racket_off_the_propellers(model, geometry):
     """Inside the admissible range no racket point comes within a propeller radius of a hub;
     just outside it, one does (the range is as wide as it can be, to the grid step)."""

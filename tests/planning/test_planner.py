@@ -256,6 +256,24 @@ def test_bad_input_raises_value_error_naming_the_argument(model, kwargs, name):
         plan_swing(model, args.pop("start_position"), args.pop("ball_position"), **args)
 
 
+def test_fixed_yaw_backhand_hits_with_the_other_face(model):
+    """With the yaw fixed at 0 the ball straight ahead in -x needs the racket turned where only the
+    reverse face aligns within the collision-free range: a backhand, verified via the model."""
+    hits = {1.0: 0, -1.0: 0}
+    for bearing in np.linspace(-math.pi, math.pi, 12, endpoint=False):
+        ball = START + np.array([1.6 * math.cos(bearing), 1.6 * math.sin(bearing), -0.1])
+        plan = plan_swing(model, START, ball, start_yaw=0.0, candidates=600, seed=2, threads=1)
+        if not plan.feasible:
+            continue
+        face = plan.details["face"]
+        hits[face] += 1
+        p_base, R, s = base_pose(model, plan, plan.hit_time)
+        spot, _, normal = model.sweet_spot((p_base, R), s.q)
+        assert np.linalg.norm(spot - ball) < 1e-6
+        assert face * normal @ np.array(plan.hit_direction) >= math.cos(TOL) - 1e-12
+    assert hits[1.0] >= 3 and hits[-1.0] >= 3, hits
+
+
 @settings(max_examples=6, deadline=None, derandomize=True)
 @given(x=st.floats(-2.0, 2.0), y=st.floats(-2.0, 2.0), z=st.floats(0.2, 2.5),
        yaw=st.one_of(st.none(), st.floats(-3.0, 3.0)))
@@ -268,7 +286,9 @@ def test_property_any_ball_gives_a_hit_or_a_status(model, x, y, z, yaw):
         p_base, R, s = base_pose(model, plan, plan.hit_time)
         spot, _, normal = model.sweet_spot((p_base, R), s.q)
         assert np.linalg.norm(spot - ball) < 1e-6
-        assert normal @ np.array(plan.hit_direction) >= math.cos(TOL) - 1e-12
+        face = plan.details["face"]          # +1 forehand (model's face normal), -1 backhand
+        assert face * normal @ np.array(plan.hit_direction) >= math.cos(TOL) - 1e-12
+        assert np.allclose(plan.sweet_spot_at_hit[2], face * normal, atol=1e-9)
     else:
         assert plan.status and plan.rejections and plan.status in plan.rejections
 
@@ -298,7 +318,7 @@ def test_racket_head_comes_to_the_ball_only_face_first(model, planned):
         spot, _, normal = model.sweet_spot((p_base, R), s.q)
         if np.linalg.norm(spot - BALL) < 0.135 + 0.0335:
             near_count += 1
-            assert (BALL - spot) @ normal > 0, t
+            assert (BALL - spot) @ (plan.details["face"] * normal) > 0, t
     assert near_count > 0        # the head did come to the ball
 
 

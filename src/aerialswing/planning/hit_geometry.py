@@ -100,9 +100,10 @@ class HitPose:
     hit_angle: float
     swing_direction: float      # +1/−1: joint-velocity sign that moves the face along the normal
     offset: np.ndarray          # sweet spot − CoG, base frame (3,)
-    normal: np.ndarray          # face normal, base frame (3,)
+    normal: np.ndarray          # normal of the hitting face, base frame (3,)
     lever: np.ndarray           # ∂(sweet spot)/∂q_racket, base frame (3,)
     admissible: tuple           # (low, high) collision-free racket interval containing hit_angle
+    face: float = 1.0           # +1: the model's face normal hits (forehand), −1: the other face
 
 
 class RobotGeometry:
@@ -246,36 +247,49 @@ class RobotGeometry:
 
     # ---- hit pose ------------------------------------------------------------------------------
     def hit_pose(self, direction: np.ndarray, yaw: float | None) -> HitPose | None:
-        """Racket angle (and yaw if ``yaw`` is None) putting the face normal on ``direction``'s
-        heading. None if no collision-free racket angle does."""
+        """Racket angle (and yaw if ``yaw`` is None) putting a face normal on ``direction``'s
+        heading. None if no collision-free racket angle does.
+
+        The strings have two faces: the model's face normal n (forehand) and −n (backhand, the
+        racket turned by π). With the yaw free, the forehand mid-range. With the yaw fixed, of the
+        collision-free angles that align either face, the one with the most room on both sides
+        (the fastest swing)."""
         heading = math.atan2(direction[1], direction[0])
         normal_heading_ref = math.atan2(self.normal_ref[1], self.normal_ref[0])
         if yaw is None:
             interval = self.widest_interval()
             if interval is None:
                 return None
-            angle = 0.5 * (interval[0] + interval[1])
+            angle, face = 0.5 * (interval[0] + interval[1]), 1.0
             yaw = float(wrap_angle(heading - normal_heading_ref - (angle - self.q_ref)))
         else:
-            angle = self.q_ref + float(wrap_angle(heading - yaw - normal_heading_ref))
+            forehand = self.q_ref + float(wrap_angle(heading - yaw - normal_heading_ref))
             lo, hi = self.joint_limits
-            # the same physical angle may be reachable one turn away within wide joint limits
-            for candidate in (angle, angle - 2 * math.pi, angle + 2 * math.pi):
-                if lo <= candidate <= hi and self.admissible_interval(candidate) is not None:
-                    angle = candidate
-                    break
-            else:
+            best = None
+            for face, base in ((1.0, forehand), (-1.0, forehand + math.pi)):
+                # the same physical angle may be reachable one turn away within wide joint limits
+                for candidate in (base, base - 2 * math.pi, base + 2 * math.pi):
+                    if not lo <= candidate <= hi:
+                        continue
+                    interval = self.admissible_interval(candidate)
+                    if interval is None:
+                        continue
+                    room = min(candidate - interval[0], interval[1] - candidate)
+                    if best is None or room > best[0] + 1e-12:
+                        best = (room, candidate, face)
+            if best is None:
                 return None
+            _, angle, face = best
         interval = self.admissible_interval(angle)
         if interval is None:
             return None
         lever = self.lever_at(angle)
-        normal = self.normal_at(angle)
+        normal = face * self.normal_at(angle)
         direction_body = _rz(-yaw) @ direction
         sign = 1.0 if float(lever @ direction_body) >= 0.0 else -1.0
         return HitPose(yaw=float(yaw), hit_angle=float(angle), swing_direction=sign,
                        offset=self.spot_at(angle) - self.cog_at(angle), normal=normal, lever=lever,
-                       admissible=interval)
+                       admissible=interval, face=face)
 
     # ---- reach bounds ----------------------------------------------------------------------
     def reach(self, interval, body_depth: float):

@@ -248,7 +248,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     floor_offset = horizontal * math.sin(tilt) + depth + limits.floor_margin
     ball_sphere_radius = ball_radius + body_radius + ball_clearance
     offset_distance = float(np.linalg.norm(pose.offset))
-    details = {"hit_angle": pose.hit_angle, "racket_range": list(pose.admissible),
+    details = {"hit_angle": pose.hit_angle, "face": pose.face, "racket_range": list(pose.admissible),
                "racket_budget": {k: v for k, v in budget.items() if k != "hover"}, "thrust_box": list(thrust), "max_tilt": tilt,
                "floor_clearance": floor_offset, "reach_horizontal": horizontal,
                "body_radius": body_radius, "full_radius": full_radius,
@@ -513,7 +513,7 @@ def _racket_clear_of_ball(context, approach, swing, pose) -> bool:
     cog_b = geometry.cog_at(angle)
     joint, tip, spot, normal = rotate_by_attitude(
         acc, pose.yaw, [geometry.joint_position - cog_b, geometry.tip_at(angle) - cog_b,
-                        geometry.spot_at(angle) - cog_b, geometry.normal_at(angle)],
+                        geometry.spot_at(angle) - cog_b, pose.face * geometry.normal_at(angle)],
         context["gravity"])
     joint += pos
     tip += pos
@@ -546,8 +546,9 @@ def _sweet_spot_at_hit(context, pose, approach, swing):
     spot, spot_velocity, normal = model.sweet_spot((base_position, R), q,
                                                    base_velocity=(base_velocity, R @ omega_body),
                                                    q_dot=q_dot)
+    # the hitting face: the model's face normal, or its reverse for a backhand
     return (np.asarray(spot, float).tolist(), np.asarray(spot_velocity, float).tolist(),
-            np.asarray(normal, float).tolist())
+            (pose.face * np.asarray(normal, float)).tolist())
 
 
 def _assemble(context, batch, i, pose, outcome, rejections, feasible_count) -> SwingPlan:
