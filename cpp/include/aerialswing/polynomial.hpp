@@ -155,8 +155,8 @@ constexpr int kMaxPieces = 4096;
 /// (strict) on [0, 1].
 ///
 ///  * A piece is accepted when min b > margin: the exact coefficients are then > 0.
-///  * Candidate points s (the endpoints, the position k/N of the smallest coefficient, and each
-///    subdivision point whose Bernstein value is <= margin) are re-evaluated with `direct(s)`: the
+///  * Candidate points s (the endpoints and each subdivision point whose Bernstein value is
+///    <= margin) are re-evaluated with `direct(s)`: the
 ///    slack computed in double from the primitive itself, not from b. A violation there
 ///    (slack < 0, or <= 0 when strict) is returned as the witness.
 ///  * A piece on which the exact minimum is known to lie inside [-band, band] is undecided; the
@@ -177,16 +177,9 @@ AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, doubl
   auto violates = [strict](double slack) {
     return strict ? (!(slack > 0.0) && slack == slack) : slack < 0.0;
   };
-  // Likely places of a violation first: the endpoints (exact values b[0], b[N] up to rounding)
-  // and, when some coefficient is negative, the abscissa of the smallest coefficient.
+  // Likely places of a violation first: the endpoints (exact values b[0], b[N] up to rounding).
   if (b[0] <= margin && violates(direct(0.0))) return {Sign::kViolated, 0.0};
   if (b[N] <= margin && violates(direct(1.0))) return {Sign::kViolated, 1.0};
-  if (lo0 < 0.0) {
-    int kmin = 1;
-    for (int k = 2; k < N; ++k) kmin = b[k] < b[kmin] ? k : kmin;
-    const double s = double(kmin) / double(N);
-    if (violates(direct(s))) return {Sign::kViolated, s};
-  }
 
   struct Piece {
     double b[N + 1];
