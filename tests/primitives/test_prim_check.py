@@ -238,3 +238,40 @@ def test_indeterminate_only_inside_band():
         assert s in expected, (d, s)
         if s == prim.Status.HALFSPACE:
             assert b[0].sample(w).position[2] <= d
+
+
+# Regression cases found on the benchmark workload (pasted from Primitive reprs).
+# Low thrust makes the degree-12 body-rate slack tiny next to its largest terms: before the probes
+# of undecided pieces these came out INDETERMINATE although the body rate exceeds the limit.
+LOW_THRUST_VIOLATIONS = [
+    "aerialswing.primitives.Primitive(p0=(4.916535490437574, 4.931390724021596, 4.443629660865303), v0=(-0.38688662714400657, -1.9429451251983592, 2.1640995731335066), a0=(1.1306782658024637, -2.5642584477253063, -0.19370146388004428), alpha=(-22.50299320182127, -58.39386098384112, -252.86075860172494), beta=(22.055154382426135, 35.57932427747651, 217.89742915511627), gamma=(-7.379490047889208, -0.8021560349632872, -62.47244432490799), duration=1.7483971636292845)",
+    "aerialswing.primitives.Primitive(p0=(0.6510605628600896, 3.370265819158628, 0.45912375748731415), v0=(1.4702719239019277, -1.9019114527899728, 1.3150755606493105), a0=(-0.5680098530877059, 0.2218713942277146, 0.4935509480128005), alpha=(113.64616568634382, 373.0328035512805, 718.2891118812249), beta=(-68.42147248457492, -256.6583211146643, -444.40174472116064), gamma=(12.814772691963631, 60.66969147872753, 87.48659917413333), duration=1.2815796356508553)",
+]
+# Body rate just below the limit at t = 0, where the slack is exact but small next to the
+# uniform rounding margin: decided by the per-coefficient margins (was INDETERMINATE).
+ENDPOINT_NEAR_LIMIT = "aerialswing.primitives.Primitive(p0=(0.6231282775352287, 0.8078849577531927, 3.4975169994497204), v0=(-0.7893738380604719, -0.8342046511879216, -0.25462223216057284), a0=(-0.00785149525310017, -2.5220454850588503, 1.1390086798498267), alpha=(1372.25140456868, 1284.0284576277381, 355.7354152763532), beta=(-810.5718704805115, -754.5501328275549, -183.66359046781707), gamma=(162.30103900298192, 153.20867966888514, 27.276884170848067), duration=1.1537428128508056)"
+
+
+def _rate(p, t):
+    s = p.sample(np.atleast_1d(t))
+    return twin.body_rate(s.acceleration, s.jerk)
+
+
+@pytest.mark.parametrize("text", LOW_THRUST_VIOLATIONS)
+def test_low_thrust_body_rate_violation_is_found(text):
+    import aerialswing
+    p = eval(text, {"aerialswing": aerialswing})
+    rate = _rate(p, np.linspace(0, p.duration, 100001))
+    assert rate.max() > 20.0  # the oracle: a real violation
+    status, witness = p.check(prim.Limits(body_rate=20.0))
+    assert status == prim.Status.BODY_RATE
+    assert _rate(p, witness)[0] > 20.0
+
+
+def test_body_rate_near_limit_at_start_is_decided():
+    import aerialswing
+    p = eval(ENDPOINT_NEAR_LIMIT, {"aerialswing": aerialswing})
+    rate = _rate(p, np.linspace(0, p.duration, 100001))
+    assert 19.99 < rate.max() < 20.0  # the oracle: feasible, close to the limit, at t = 0
+    assert np.argmax(rate) == 0
+    assert p.check(prim.Limits(body_rate=20.0))[0] == prim.Status.FEASIBLE

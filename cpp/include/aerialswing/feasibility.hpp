@@ -123,6 +123,21 @@ AERIALSWING_INLINE double jerk_at(const Primitive& p, int k, double t) {
   return p.gamma[k] + t * (p.beta[k] + t * (p.alpha[k] * 0.5));
 }
 
+/// Per-coefficient rounding bounds: kMarginRelative times the Bernstein coefficients of the
+/// absolute-value polynomial `abs_c` (power coefficients, all >= 0) plus a constant.
+template <int N>
+AERIALSWING_INLINE void local_margins(const double (&abs_c)[N + 1], double constant,
+                                      double (&m)[N + 1]) {
+  double b[N + 1];
+  poly::power_to_bernstein<N>(abs_c, b);
+  for (int i = 0; i <= N; ++i) m[i] = kMarginRelative * (b[i] + constant);
+}
+
+template <int N>
+AERIALSWING_INLINE void abs_coefs(const double (&c)[N + 1], double (&a)[N + 1]) {
+  for (int i = 0; i <= N; ++i) a[i] = std::fabs(c[i]);
+}
+
 /// Map a result of poly::certify to a check result for status `fail`.
 struct Outcome {
   int code;  // 0 ok, 1 violated, 2 undecided
@@ -146,8 +161,9 @@ AERIALSWING_INLINE void minmax(const double (&b)[N + 1], double& lo, double& hi)
 /// Lower/upper box-side slacks of one scalar polynomial (Bernstein coefficients b, abs-size A).
 /// kind: the limits; direct(t) evaluates the quantity itself in double.
 template <int N, class Direct>
-AERIALSWING_INLINE Outcome check_interval(const double (&b)[N + 1], double A, double lo_lim,
-                                          double hi_lim, double T, const Direct& value_at) {
+AERIALSWING_INLINE Outcome check_interval(const double (&c)[N + 1], const double (&b)[N + 1],
+                                          double A, double lo_lim, double hi_lim, double T,
+                                          const Direct& value_at) {
   double bmin, bmax;
   minmax<N>(b, bmin, bmax);
   const bool use_lo = !(std::isinf(lo_lim) && lo_lim < 0);
@@ -160,7 +176,13 @@ AERIALSWING_INLINE Outcome check_interval(const double (&b)[N + 1], double A, do
       double s[N + 1];
       for (int i = 0; i <= N; ++i) s[i] = b[i] - lo_lim;
       auto direct = [&](double u) { return value_at(u * T) - lo_lim; };
-      const Outcome o = from_sign(poly::certify<N>(s, margin, kBandRelative * scale, false, direct), T);
+      Outcome o = from_sign(poly::certify<N>(s, margin, kBandRelative * scale, false, direct), T);
+      if (o.code == 2) {
+        double ac[N + 1], m[N + 1];
+        abs_coefs<N>(c, ac);
+        local_margins<N>(ac, std::fabs(lo_lim), m);
+        o = from_sign(poly::certify_local<N>(s, m, kBandRelative * scale, false, direct), T);
+      }
       if (o.code == 1) return o;
       if (o.code == 2) und = o;
     }
@@ -172,7 +194,13 @@ AERIALSWING_INLINE Outcome check_interval(const double (&b)[N + 1], double A, do
       double s[N + 1];
       for (int i = 0; i <= N; ++i) s[i] = hi_lim - b[i];
       auto direct = [&](double u) { return hi_lim - value_at(u * T); };
-      const Outcome o = from_sign(poly::certify<N>(s, margin, kBandRelative * scale, false, direct), T);
+      Outcome o = from_sign(poly::certify<N>(s, margin, kBandRelative * scale, false, direct), T);
+      if (o.code == 2) {
+        double ac[N + 1], m[N + 1];
+        abs_coefs<N>(c, ac);
+        local_margins<N>(ac, std::fabs(hi_lim), m);
+        o = from_sign(poly::certify_local<N>(s, m, kBandRelative * scale, false, direct), T);
+      }
       if (o.code == 1) return o;
       if (o.code == 2 && und.code == 0) und = o;
     }
@@ -314,6 +342,21 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     return r;
   };
 
+  // Per-coefficient rounding bounds of f^2 (retry of an undecided certificate).
+  auto abs_F = [&](double (&Fa)[7]) {
+    for (int i = 0; i < 7; ++i) Fa[i] = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      double ua[4];
+      detail::abs_coefs<3>(u[k], ua);
+      poly::square_add<3>(ua, Fa);
+    }
+  };
+  auto thrust_margins = [&](double (&m)[7], double constant) {
+    double Fa[7];
+    abs_F(Fa);
+    detail::local_margins<6>(Fa, constant, m);
+  };
+
   // ---- thrust: f_min^2 <= f^2 <= f_max^2, degree 6 ----
   if (lim.check_thrust) {
     const double fmin = lim.thrust_min, fmax = lim.thrust_max;
@@ -344,8 +387,14 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
       double s[7];
       for (int i = 0; i < 7; ++i) s[i] = fmax2 - FB[i];
       auto direct = [&](double x) { return fmax2 - f2_at(x * T); };
-      const Outcome o = detail::from_sign(
+      Outcome o = detail::from_sign(
           poly::certify<6>(s, margin, 2.0 * kBandRelative * fmax2, false, direct), T);
+      if (o.code == 2) {
+        double m[7];
+        thrust_margins(m, fmax2);
+        o = detail::from_sign(
+            poly::certify_local<6>(s, m, 2.0 * kBandRelative * fmax2, false, direct), T);
+      }
       if (o.code == 1) return {Status::kThrustHigh, o.t};
       if (o.code == 2) note_undecided(Status::kThrustHigh, o.t);
     }
@@ -353,8 +402,14 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
       double s[7];
       for (int i = 0; i < 7; ++i) s[i] = FB[i] - fmin2;
       auto direct = [&](double x) { return f2_at(x * T) - fmin2; };
-      const Outcome o = detail::from_sign(
+      Outcome o = detail::from_sign(
           poly::certify<6>(s, margin, 2.0 * kBandRelative * fmin2, false, direct), T);
+      if (o.code == 2) {
+        double m[7];
+        thrust_margins(m, fmax2);
+        o = detail::from_sign(
+            poly::certify_local<6>(s, m, 2.0 * kBandRelative * fmin2, false, direct), T);
+      }
       if (o.code == 1) return {Status::kThrustLow, o.t};
       if (o.code == 2) note_undecided(Status::kThrustLow, o.t);
     }
@@ -407,8 +462,16 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
       return n0 * detail::pos_at(prim, 0, t) + n1 * detail::pos_at(prim, 1, t) +
              n2 * detail::pos_at(prim, 2, t) - d;
     };
-    const Outcome o =
+    Outcome o =
         detail::from_sign(poly::certify<5>(b, margin, kBandRelative * A, true, direct), T);
+    if (o.code == 2) {
+      double ca[6], m[6];
+      for (int i = 0; i < 6; ++i)
+        ca[i] = std::fabs(n0) * std::fabs(pos[0][i]) + std::fabs(n1) * std::fabs(pos[1][i]) +
+                std::fabs(n2) * std::fabs(pos[2][i]) + (i == 0 ? std::fabs(d) : 0.0);
+      detail::local_margins<5>(ca, 0.0, m);
+      o = detail::from_sign(poly::certify_local<5>(b, m, kBandRelative * A, true, direct), T);
+    }
     if (o.code == 1) return {Status::kHalfspace, o.t};
     if (o.code == 2) note_undecided(Status::kHalfspace, o.t);
   }
@@ -423,7 +486,7 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
       double b[4];
       poly::power_to_bernstein<3>(c, b);
       auto value = [&](double t) { return detail::acc_at(prim, k, t); };
-      const Outcome o = detail::check_interval<3>(b, poly::abs_sum<3>(c), lo, hi, T, value);
+      const Outcome o = detail::check_interval<3>(c, b, poly::abs_sum<3>(c), lo, hi, T, value);
       if (o.code == 1) return {Status::kAcceleration, o.t};
       if (o.code == 2) note_undecided(Status::kAcceleration, o.t);
     }
@@ -440,7 +503,7 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
       double b[5];
       poly::power_to_bernstein<4>(c, b);
       auto value = [&](double t) { return detail::vel_at(prim, k, t); };
-      const Outcome o = detail::check_interval<4>(b, poly::abs_sum<4>(c), lo, hi, T, value);
+      const Outcome o = detail::check_interval<4>(c, b, poly::abs_sum<4>(c), lo, hi, T, value);
       if (o.code == 1) return {Status::kVelocity, o.t};
       if (o.code == 2) note_undecided(Status::kVelocity, o.t);
     }
@@ -504,7 +567,29 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
       const double margin = kMarginRelative * A;
       const double fl = fb_min > 0.0 ? fb_min : 0.0;
       const double band = 2.0 * kBandRelative * w2 * fl * fl;
-      const Outcome o = detail::from_sign(poly::certify<12>(QB, margin, band, false, direct), T);
+      Outcome o = detail::from_sign(poly::certify<12>(QB, margin, band, false, direct), T);
+      if (o.code == 2) {
+        // per-coefficient bounds from |F| |E| + |D|^2 built with absolute values
+        double Fa[7], J2a[5] = {0, 0, 0, 0, 0}, Da[6] = {0, 0, 0, 0, 0, 0};
+        abs_F(Fa);
+        for (int k = 0; k < 3; ++k) {
+          double ua[4], ja[3];
+          detail::abs_coefs<3>(u[k], ua);
+          detail::abs_coefs<2>(jr[k], ja);
+          poly::square_add<2>(ja, J2a);
+          poly::mul_add<3, 2>(ua, ja, Da);
+        }
+        double Ea[7];
+        for (int i = 0; i < 7; ++i) Ea[i] = w2 * Fa[i] + (i < 5 ? J2a[i] : 0.0);
+        double qa[13] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+        poly::mul_add<6, 6>(Fa, Ea, qa);
+        double Da2[11] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+        poly::square_add<5>(Da, Da2);
+        for (int i = 0; i < 11; ++i) qa[i] += Da2[i];
+        double m[13];
+        detail::local_margins<12>(qa, 0.0, m);
+        o = detail::from_sign(poly::certify_local<12>(QB, m, band, false, direct), T);
+      }
       if (o.code == 1) return {Status::kBodyRate, o.t};
       if (o.code == 2) note_undecided(Status::kBodyRate, o.t);
     }
@@ -552,8 +637,20 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
       }
       return s;
     };
-    const Outcome o =
+    Outcome o =
         detail::from_sign(poly::certify<10>(QB, margin, kBandRelative * A, false, direct), T);
+    if (o.code == 2) {
+      double qa[11] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+      for (int k = 0; k < 3; ++k) {
+        double da[6];
+        for (int i = 0; i < 6; ++i) da[i] = std::fabs(pos[k][i]);
+        da[0] += std::fabs(sp.center[k]);
+        poly::square_add<5>(da, qa);
+      }
+      double m[11];
+      detail::local_margins<10>(qa, r * r, m);
+      o = detail::from_sign(poly::certify_local<10>(QB, m, kBandRelative * A, false, direct), T);
+    }
     if (o.code == 1) return {Status::kSphere, o.t};
     if (o.code == 2) note_undecided(Status::kSphere, o.t);
   }

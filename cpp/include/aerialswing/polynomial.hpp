@@ -149,6 +149,8 @@ struct SignResult {
 /// number of pieces examined. Running out gives kUndecided, never kPositive.
 constexpr int kMaxDepth = 40;
 constexpr int kMaxPieces = 4096;
+/// Direct evaluations probing a piece before it is left undecided.
+constexpr int kProbes = 16;
 
 /// Certified test that a polynomial slack, given by its Bernstein coefficients b on [0, 1]
 /// (computed in floating point with absolute error <= margin), stays >= 0 (non-strict) or > 0
@@ -206,13 +208,17 @@ AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, doubl
     if ((lo - margin >= -band && hi + margin <= band) || depth >= kMaxDepth ||
         ++pieces > kMaxPieces) {
       // Either the exact minimum lies in [lo - margin, hi + margin], inside the band, or the
-      // budget is spent.
+      // budget is spent. The Bernstein values cannot tell more here, but direct evaluation (whose
+      // rounding is relative to the local magnitudes, not to the whole interval's) still can
+      // show a violation: probe the piece before giving up on it.
+      for (int k = 1; k < kProbes; ++k) {
+        const double x = s0 + (s1 - s0) * (double(k) / double(kProbes));
+        if (violates(direct(x))) return {Sign::kViolated, x};
+      }
       if (!undecided) undecided_s = mid;
       undecided = true;
       continue;
     }
-    // Split in place: the right half overwrites p (split_half copies its input first), the left
-    // half goes on top so that it is examined first.
     // The half nearer the smallest coefficient is examined first (the most likely place of a
     // violation); the halves are written straight into the stack (split_half copies its input,
     // which may alias the output).
@@ -225,6 +231,91 @@ AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, doubl
     else split_half<N>(p.b, second.b, first.b);
     const double vmid = left_first ? second.b[0] : first.b[0];
     if (vmid <= margin && violates(direct(mid))) return {Sign::kViolated, mid};
+    first.s0 = left_first ? s0 : mid;
+    first.s1 = left_first ? mid : s1;
+    second.s0 = left_first ? mid : s0;
+    second.s1 = left_first ? s1 : mid;
+    first.depth = second.depth = depth + 1;
+    top += 2;
+  }
+  if (undecided) return {Sign::kUndecided, undecided_s};
+  return {Sign::kPositive, nan};
+}
+
+/// certify() with a rounding bound per coefficient: m[k] bounds the error of b[k] (computed, like
+/// b, from the absolute-value polynomial, so it is small where the terms are small -- e.g. at an
+/// end of the interval whose value is exact but tiny next to the largest terms elsewhere). It is
+/// the retry when the uniform margin leaves a piece undecided. m is subdivided with b (the error
+/// of a convex combination is at most the combination of the errors; the extra rounding per level
+/// is covered by the 1e-12 relative factor).
+template <int N, class Direct>
+AERIALSWING_HD SignResult certify_local(const double (&b)[N + 1], const double (&m)[N + 1],
+                                        double band, bool strict, const Direct& direct) {
+  const double nan = std::nan("");
+  bool finite = true, finite_m = true;
+  min_coef<N>(b, finite);
+  min_coef<N>(m, finite_m);
+  if (!finite || !finite_m || !(band >= 0.0)) return {Sign::kUndecided, nan};
+  auto violates = [strict](double slack) {
+    return strict ? (!(slack > 0.0) && slack == slack) : slack < 0.0;
+  };
+  if (b[0] <= m[0] && violates(direct(0.0))) return {Sign::kViolated, 0.0};
+  if (b[N] <= m[N] && violates(direct(1.0))) return {Sign::kViolated, 1.0};
+
+  struct Piece {
+    double b[N + 1];
+    double m[N + 1];
+    double s0, s1;
+    int depth;
+  };
+  Piece stack[kMaxDepth + 2];
+  for (int i = 0; i <= N; ++i) {
+    stack[0].b[i] = b[i];
+    stack[0].m[i] = m[i];
+  }
+  stack[0].s0 = 0.0;
+  stack[0].s1 = 1.0;
+  stack[0].depth = 0;
+  int top = 1;
+  int pieces = 0;
+  bool undecided = false;
+  double undecided_s = nan;
+  while (top > 0) {
+    Piece& p = stack[--top];
+    double lo = p.b[0] - p.m[0], mmax = p.m[0];
+    int kmin = 0;
+    for (int k = 1; k <= N; ++k) {
+      const double v = p.b[k] - p.m[k];
+      if (v < lo) { lo = v; kmin = k; }
+      mmax = p.m[k] > mmax ? p.m[k] : mmax;
+    }
+    if (lo > 0.0) continue;  // every exact coefficient > 0
+    const double s0 = p.s0, s1 = p.s1, mid = 0.5 * (s0 + s1);
+    const int depth = p.depth;
+    const double h0 = p.b[0] + p.m[0], h1 = p.b[N] + p.m[N];
+    const double hi = h0 < h1 ? h0 : h1;  // >= the exact minimum of the piece
+    const double band_p = band > 2.0 * mmax ? band : 2.0 * mmax;
+    if ((lo >= -band_p && hi <= band_p) || depth >= kMaxDepth || ++pieces > kMaxPieces) {
+      for (int k = 1; k < kProbes; ++k) {
+        const double x = s0 + (s1 - s0) * (double(k) / double(kProbes));
+        if (violates(direct(x))) return {Sign::kViolated, x};
+      }
+      if (!undecided) undecided_s = mid;
+      undecided = true;
+      continue;
+    }
+    const bool left_first = 2 * kmin <= N;
+    Piece& first = stack[top + 1];
+    Piece& second = stack[top];
+    if (left_first) {
+      split_half<N>(p.m, first.m, second.m);
+      split_half<N>(p.b, first.b, second.b);
+    } else {
+      split_half<N>(p.m, second.m, first.m);
+      split_half<N>(p.b, second.b, first.b);
+    }
+    const Piece& right = left_first ? second : first;
+    if (right.b[0] <= right.m[0] && violates(direct(mid))) return {Sign::kViolated, mid};
     first.s0 = left_first ? s0 : mid;
     first.s1 = left_first ? mid : s1;
     second.s0 = left_first ? mid : s0;
