@@ -79,13 +79,13 @@ def body_rate_from_jerk(acceleration, jerk, yaw, gravity=GRAVITY) -> np.ndarray:
     return np.stack([roll_rate, pitch_rate * np.cos(roll), -pitch_rate * np.sin(roll)], axis=-1)
 
 
-def rotate_by_attitude(acceleration, yaw: float, vectors, gravity=GRAVITY):
-    """R·v for each base-frame vector in ``vectors`` ((3,) or (N, 3) each), R the attitude of each
-    acceleration (N, 3): list of (N, 3) arrays, without forming the (N, 3, 3) matrices.
+def attitude_columns(acceleration, yaw: float, gravity=GRAVITY):
+    """The columns b₁, b₂, b₃ (each (N, 3)) of the attitude R of each acceleration (N, 3) at yaw ψ.
 
     Same rotation as ``attitude_from_acceleration``, built column-wise: b₃ = n,
     b₁ = (y_c × b₃)/‖y_c × b₃‖ with y_c = (−sin ψ, cos ψ, 0), b₂ = b₃ × b₁ — the ZYX construction
-    (b₁ lies in the vertical plane of the heading, so the ZYX yaw is exactly ψ).
+    (b₁ lies in the vertical plane of the heading, so the ZYX yaw is exactly ψ). Rᵀx of a world
+    vector x is (b₁·x, b₂·x, b₃·x).
     """
     a = np.asarray(acceleration, dtype=float)
     g = np.asarray(gravity, dtype=float)
@@ -97,11 +97,20 @@ def rotate_by_attitude(acceleration, yaw: float, vectors, gravity=GRAVITY):
     inv = 1.0 / np.sqrt(b1x * b1x + b1y * b1y + b1z * b1z)
     b1x, b1y, b1z = b1x * inv, b1y * inv, b1z * inv
     b2x, b2y, b2z = ny * b1z - nz * b1y, nz * b1x - nx * b1z, nx * b1y - ny * b1x
+    return (b1x, b1y, b1z), (b2x, b2y, b2z), (nx, ny, nz)
+
+
+def rotate_by_attitude(acceleration, yaw: float, vectors, gravity=GRAVITY):
+    """R·v for each base-frame vector in ``vectors`` ((3,) or (N, 3) each), R the attitude of each
+    acceleration (N, 3): list of (N, 3) arrays, without forming the (N, 3, 3) matrices
+    (columns from ``attitude_columns``)."""
+    (b1x, b1y, b1z), (b2x, b2y, b2z), (nx, ny, nz) = attitude_columns(acceleration, yaw, gravity)
+    count = len(nx)
     out = []
     for v in vectors:
         v = np.asarray(v, dtype=float)
         v0, v1, v2 = v[..., 0], v[..., 1], v[..., 2]
-        r = np.empty((len(a), 3))
+        r = np.empty((count, 3))
         r[:, 0] = b1x * v0 + b2x * v1 + nx * v2
         r[:, 1] = b1y * v0 + b2y * v1 + ny * v2
         r[:, 2] = b1z * v0 + b2z * v1 + nz * v2

@@ -181,6 +181,9 @@ class SwingPlan:
     hover_rotor_thrusts: list = field(default_factory=list)  # (n_rotors,) after the end
     gravity: list = field(default_factory=lambda: list(GRAVITY))
     message: str = ""                    # human-readable detail (why infeasible, what was relaxed)
+    hit_speed: float = math.nan          # sweet-spot speed along hit_direction at the hit (m/s),
+                                         # from the model (NaN when infeasible)
+    hit_speed_target: float = 0.0        # what the selection asked for (m/s; 0: cheapest only)
     details: dict = field(default_factory=dict)   # diagnostics: swing numbers, clearances, …
 
     @property
@@ -286,6 +289,8 @@ class SwingPlan:
     def from_dict(cls, data: dict) -> "SwingPlan":
         data = dict(data)
         data["cost"] = math.inf if data.get("cost") is None else data["cost"]
+        if "hit_speed" in data and data["hit_speed"] is None:
+            data["hit_speed"] = math.nan
         for key in ("sweet_spot_at_hit", "feedforward_rotor_thrusts", "hover_rotor_thrusts"):
             if key in data:
                 data[key] = _none_to_nan(data[key])

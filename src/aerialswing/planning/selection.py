@@ -37,17 +37,27 @@ from collections import Counter
 
 import numpy as np
 
-from .flatness import attitude_from_acceleration, body_rate_from_jerk, rotate_by_attitude
+from .flatness import (attitude_columns, attitude_from_acceleration, body_rate_from_jerk,
+                       rotate_by_attitude)
 from .hit_geometry import RobotGeometry
+from .hit_speed import HitSpeedPredictor, select_order
 from .plan import Polynomial, SwingPlan
 from .problem import (TENNIS_BALL_RADIUS, Obstacles, PlannerLimits, SamplingSettings,
                       positive, vector3)
 from .sampling import sample_candidates
-from .swing_joint import JointLimits, JointTrajectory, backswing_duration, plan_swing_joint
+from .swing_joint import (HitSpeedTable, JointLimits, JointTrajectory, backswing_duration,
+                          plan_swing_joint)
 
 RECOVERY_DURATIONS = np.linspace(0.8, 4.0, 17)  # s, tried shortest first (after the follow-through)
 RECOVERY_TRIES = 3                                # whole-body checks per candidate's recovery
 SWING_SLOWDOWNS = (1.0, 0.5, 0.25)                # racket acceleration budget scales, in order
+#: default sweet-spot speed along the desired direction that the selection asks for (m/s): issue 5
+#: aims at >= 5 m/s at the hit; the planned speed is what the closed loop reproduces (within a few
+#: %), so the target sits a little above 5 (see docs/planning.md, "hit speed")
+HIT_SPEED_TARGET = 5.5
+#: when no feasible candidate reaches the target: the candidates within this much (m/s) of the
+#: fastest feasible one count as equally fast, and the cheapest of them is taken
+HIT_SPEED_BAND = 0.2
 
 
 # ---- geometry and racket budget, cached per model and shape ------------------------------------
@@ -118,7 +128,8 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                normal_tolerance=math.radians(10.0), ball_radius=TENNIS_BALL_RADIUS,
                ball_clearance=0.02, recovery_position=None, obstacles=None, limits=None,
                sampling=None, candidates=None, seed=None, threads=None,
-               swing_torque_fraction=0.5, diagnostics=None) -> SwingPlan:
+               swing_torque_fraction=0.5, hit_speed_target=HIT_SPEED_TARGET,
+               hit_speed_band=HIT_SPEED_BAND, diagnostics=None) -> SwingPlan:
     """Plan a tennis swing that hits the (fixed) ball at ``ball_position``.
 
     Parameters (SI units, world frame, z up)
@@ -139,6 +150,11 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     limits : ``PlannerLimits``; sampling : ``SamplingSettings``; ``candidates``, ``seed`` and
         ``threads`` override the matching sampling fields.
     swing_torque_fraction : share of the rotors' yaw-torque authority given to the racket swing.
+    hit_speed_target : sweet-spot speed along ``hit_direction`` at the hit (m/s) the selection
+        asks for: among the feasible candidates, those predicted to reach it, cheapest first; if
+        none does, those within ``hit_speed_band`` (m/s) of the fastest, cheapest first (then one
+        band slower, and so on). 0 gives the paper's selection (the cheapest). See
+        ``planning.hit_speed`` and docs/planning.md.
     diagnostics : optional dict; if given, the planner stores its working arrays there
         (``batch``, ``status``, ``normal_ok``, ``feasible``, ``verified``) for plots and studies.
 
@@ -194,10 +210,12 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     if overrides:
         sampling = SamplingSettings(**{**sampling.__dict__, **overrides})
     swing_torque_fraction = positive("swing_torque_fraction", swing_torque_fraction)
+    hit_speed_target = positive("hit_speed_target", hit_speed_target, allow_zero=True)
+    hit_speed_band = positive("hit_speed_band", hit_speed_band)
     gravity = np.array([0.0, 0.0, -float(model.params["model"].get("gravity", 9.81))])
 
     context = dict(model=model, q=q, racket_joint=racket_joint, p0=p0, v0=v0, a0=a0, ball=ball,
-                   ball_radius=ball_radius,
+                   ball_radius=ball_radius, hit_speed_target=hit_speed_target,
                    direction=direction, gravity=gravity, sampling=sampling, clock=clock)
 
     # 1. geometry -------------------------------------------------------------------------------
@@ -292,12 +310,24 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     batch = prim.solve(p0, v0, a0, duration, hit_position, hit_velocity, hit_acceleration,
                        gravity=tuple(gravity), **solve_kwargs)
     cost = np.asarray(batch.cost)
+    predict = HitSpeedPredictor(batch, hit_velocity, hit_acceleration, pose, geometry,
+                                _speed_table(q0_racket, pose, racket_limits), direction, gravity)
     timing["solve"] = time.perf_counter() - mark
     mark = time.perf_counter()
     if sampling.check_all:
         status = np.asarray(_check(batch, approach_limits, sampling.threads)[0])
+        speed_of = None
     else:
-        status = _check_in_cost_order(batch, cost, normal_ok, approach_limits, sampling, prim)
+        # cost-ordered certification of the candidates the selection prefers (predicted to reach
+        # the target); everything else is certified only when the selection needs it
+        speed_of = np.full(n, -np.inf)
+        ok_index = np.flatnonzero(normal_ok)
+        speed_of[ok_index] = predict(ok_index)
+        meets = normal_ok & (speed_of >= hit_speed_target)
+        status = np.full(n, UNCHECKED, dtype=np.int8)
+        found = _check_in_cost_order(batch, cost, meets, approach_limits, sampling, status)
+        if found < sampling.verify_best:
+            _check_rest(batch, normal_ok, approach_limits, sampling, status)
     timing["check"] = time.perf_counter() - mark
     mark = time.perf_counter()
     feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
@@ -306,34 +336,51 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
         diagnostics.update(batch=batch, status=status, normal_ok=normal_ok, feasible=feasible)
     details["limits"] = repr(approach_limits)
 
-    # 4. selection: cheapest first, whole-body verified ---------------------------------------------
+    # 4. selection (lexicographic: the hit-speed target, then the cost), whole-body verified -------
     index = np.flatnonzero(feasible)
-    k = min(sampling.verify_best, len(index))
-    if k:
-        best = index[np.argpartition(cost[index], k - 1)[:k]] if k < len(index) else index
-        best = best[np.argsort(cost[best], kind="stable")]
-    else:
-        best = index
-    failed: dict = {}   # candidate -> whole-body reason of its first (full-budget) attempt
+    speed = predict(index) if speed_of is None else speed_of[index]
+    best, threshold = select_order(cost[index], speed, hit_speed_target, hit_speed_band,
+                                   sampling.verify_best)
+    best = index[best]
+    details.update(hit_speed_target=hit_speed_target, hit_speed_band=hit_speed_band,
+                   hit_speed_threshold=threshold,
+                   hit_speed_best_predicted=float(speed.max()) if len(speed) else math.nan)
     if diagnostics is not None:
         diagnostics["verified"] = best
-    for scale in SWING_SLOWDOWNS:
-        limits_j = JointLimits(pose.admissible, geometry.racket_velocity_max,
-                               budget["acceleration"] * scale, budget["acceleration"] * scale / ramp_time)
-        retry = False
-        for i in best:
-            outcome = _verify(context, batch, int(i), pose, limits_j, recovery, recovery_limits,
-                              limits, prim, q0_racket)
-            if outcome["feasible"]:
-                timing["select_verify"] = time.perf_counter() - mark
-                details["racket_slowdown"] = scale
-                failed.pop(int(i), None)
-                details["whole_body_rejections"] = dict(Counter(failed.values()))
-                return _assemble(context, batch, int(i), pose, outcome, rejections, int(feasible.sum()))
-            failed.setdefault(int(i), outcome["reason"])   # the full-budget reason
-            retry |= outcome["reason"] in ("rotor_low", "rotor_high", "joint_torque")
-        if not retry:
-            break
+        diagnostics["predicted_speed"] = np.full(n, np.nan)
+        diagnostics["predicted_speed"][index] = speed
+    groups = [("hit_speed", best)]
+    failed: dict = {}   # candidate -> whole-body reason of its first (full-budget) attempt
+    for group_name, group in _groups(groups, lambda: _cheapest_fallback(
+            batch, cost, normal_ok, status, approach_limits, sampling, best, prim)):
+        for scale in SWING_SLOWDOWNS:
+            limits_j = JointLimits(pose.admissible, geometry.racket_velocity_max,
+                                   budget["acceleration"] * scale,
+                                   budget["acceleration"] * scale / ramp_time)
+            retry = False
+            for i in group:
+                outcome = _verify(context, batch, int(i), pose, limits_j, recovery, recovery_limits,
+                                  limits, prim, q0_racket)
+                if outcome["feasible"]:
+                    timing["select_verify"] = time.perf_counter() - mark
+                    details["racket_slowdown"] = scale
+                    details["selection"] = group_name
+                    failed.pop(int(i), None)
+                    details["whole_body_rejections"] = dict(Counter(failed.values()))
+                    if not sampling.check_all:   # the fallback may have certified more
+                        feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
+                        rejections = _count(status, normal_ok, prim.Status)
+                    details["hit_speed_predicted"] = float(
+                        predict(np.array([int(i)]))[0] if speed_of is None else speed_of[int(i)])
+                    return _assemble(context, batch, int(i), pose, outcome, rejections,
+                                     int(feasible.sum()))
+                failed.setdefault(int(i), outcome["reason"])   # the full-budget reason
+                retry |= outcome["reason"] in ("rotor_low", "rotor_high", "joint_torque")
+            if not retry:
+                break
+    if not sampling.check_all:
+        feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
+        rejections = _count(status, normal_ok, prim.Status)
     whole_body = Counter(failed.values())
     for reason, count in whole_body.items():
         rejections[f"whole_body_{reason}"] = rejections.get(f"whole_body_{reason}", 0) + count
@@ -346,7 +393,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
         blocking = max(reasons, key=reasons.get) if reasons else "no_candidates"
     message = (f"none of {n} candidates is feasible; certified batch rejections "
                f"{ {k_: v for k_, v in rejections.items() if not k_.startswith('whole_body')} }, "
-               f"whole-body rejections of the best {len(best)}: {dict(whole_body)}")
+               f"whole-body rejections of the best {len(failed)}: {dict(whole_body)}")
     return _infeasible(context, pose.yaw, blocking, rejections, message,
                        feasible_count=int(feasible.sum()))
 
@@ -358,13 +405,14 @@ def _check(batch, limits, threads):
 UNCHECKED = -1
 
 
-def _check_in_cost_order(batch, cost, normal_ok, limits, sampling, prim) -> np.ndarray:
-    """Certified check of the candidates in cost order, in growing blocks, until
-    ``verify_best`` have passed (or all were checked). The cheapest feasible candidates are the
-    same as with a full check — every cheaper candidate was checked — but the rejection counts
-    cover only the checked ones (the rest count as "unchecked")."""
-    status = np.full(len(cost), UNCHECKED, dtype=np.int8)
-    candidates = np.flatnonzero(normal_ok)
+def _check_in_cost_order(batch, cost, mask, limits, sampling, status) -> int:
+    """Certified check of the candidates in ``mask`` in cost order, in growing blocks, until
+    ``verify_best`` of them have passed (or all were checked); writes ``status`` (``UNCHECKED``
+    elsewhere) and returns how many passed. The cheapest feasible candidates of ``mask`` are the
+    same as with a full check — every cheaper one was checked — but the rejection counts cover
+    only the checked ones (the rest count as "unchecked")."""
+    from aerialswing import primitives as prim
+    candidates = np.flatnonzero(mask & (status == UNCHECKED))
     head = min(len(candidates), 4096)   # an O(N) partition finds the cheapest few first
     if head < len(candidates):
         first = np.argpartition(cost[candidates], head - 1)[:head]
@@ -384,7 +432,54 @@ def _check_in_cost_order(batch, cost, normal_ok, limits, sampling, prim) -> np.n
         found += int(np.count_nonzero(result == feasible))
         position += block
         block *= 4
-    return status
+    return found
+
+
+def _check_rest(batch, mask, limits, sampling, status) -> None:
+    """Certify every candidate of ``mask`` not checked yet (in place)."""
+    rest = np.flatnonzero(mask & (status == UNCHECKED))
+    if len(rest):
+        status[rest] = np.asarray(batch[rest].check(limits, threads=sampling.threads)[0])
+
+
+def _speed_table(q0_racket, pose, racket_limits) -> HitSpeedTable:
+    key = (float(q0_racket), pose.hit_angle, pose.swing_direction, racket_limits)
+    table = _TABLE_CACHE.get(key)
+    if table is None:
+        if len(_TABLE_CACHE) > 64:
+            _TABLE_CACHE.clear()
+        table = HitSpeedTable(q0_racket, pose.hit_angle, pose.swing_direction, racket_limits)
+        _TABLE_CACHE[key] = table
+    return table
+
+
+_TABLE_CACHE: dict = {}
+
+
+def _groups(first, fallback):
+    """The verification groups: the selection's own, then (only if needed) the paper's
+    cheapest candidates not yet tried — a fast candidate that fails the whole-body check must not
+    leave the robot without a plan when a slower one flies."""
+    yield from first
+    extra = fallback()
+    if len(extra):
+        yield "cheapest_fallback", extra
+
+
+def _cheapest_fallback(batch, cost, normal_ok, status, limits, sampling, tried, prim):
+    """The ``verify_best`` cheapest feasible candidates not in ``tried`` (certifying the rest
+    first when ``check_all=False`` left some unchecked)."""
+    if not sampling.check_all:
+        _check_rest(batch, normal_ok, limits, sampling, status)
+    feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
+    feasible[np.asarray(tried, dtype=np.int64)] = False
+    index = np.flatnonzero(feasible)
+    k = min(sampling.verify_best, len(index))
+    if k == 0:
+        return index
+    if k < len(index):
+        index = index[np.argpartition(cost[index], k - 1)[:k]]
+    return index[np.argsort(cost[index], kind="stable")]
 
 
 def _count(status, normal_ok, Status) -> dict:
@@ -559,6 +654,9 @@ def _assemble(context, batch, i, pose, outcome, rejections, feasible_count) -> S
                    end_angle=swing.end_angle, backswing_duration=swing.backswing_duration,
                    swing_duration=swing.swing_duration)
     spot = _sweet_spot_at_hit(context, pose, approach, swing)
+    hit_speed = float(np.dot(spot[1], context["direction"]))
+    details.update(hit_speed=hit_speed, hit_speed_magnitude=float(np.linalg.norm(spot[1])),
+                   hit_speed_met=bool(hit_speed >= context["hit_speed_target"]))
     if "timing" in details and "select_verify" in details["timing"]:
         details["timing"]["assemble"] = time.perf_counter() - context["clock"] - sum(details["timing"].values())
     return SwingPlan(
@@ -571,7 +669,9 @@ def _assemble(context, batch, i, pose, outcome, rejections, feasible_count) -> S
         planning_time=time.perf_counter() - context["clock"], seed=context["sampling"].seed,
         feedforward_time=outcome["times"].tolist(),
         feedforward_rotor_thrusts=outcome["rotor_thrusts"].tolist(),
-        hover_rotor_thrusts=outcome["hover_thrusts"].tolist(), gravity=context["gravity"].tolist(), message="", details=details)
+        hover_rotor_thrusts=outcome["hover_thrusts"].tolist(), gravity=context["gravity"].tolist(),
+        message="", details=details, hit_speed=hit_speed,
+        hit_speed_target=context["hit_speed_target"])
 
 
 def _infeasible(context, yaw, status, rejections, message, feasible_count=0) -> SwingPlan:
@@ -589,4 +689,5 @@ def _infeasible(context, yaw, status, rejections, message, feasible_count=0) -> 
         cost=math.inf, planning_time=time.perf_counter() - context["clock"],
         seed=context["sampling"].seed, feedforward_time=[0.0],
         feedforward_rotor_thrusts=[hover.tolist()], hover_rotor_thrusts=hover.tolist(), gravity=context["gravity"].tolist(),
-        message=message, details=context.get("details", {}))
+        message=message, details=context.get("details", {}),
+        hit_speed_target=context["hit_speed_target"])

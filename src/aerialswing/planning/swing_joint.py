@@ -347,3 +347,52 @@ def _ramp(start, q, v, acc, jerk, ramp, plateau, name) -> list[Segment]:
 def _infeasible(q0, hit_angle, hit_time, reason) -> SwingProfile:
     return SwingProfile(JointTrajectory.hold(q0, hit_time), hit_time, hit_angle, 0.0, q0, q0,
                         0.0, 0.0, 0.0, False, reason)
+
+
+def room_limited_speed(q0: float, hit_angle: float, direction: float, limits: JointLimits) -> float:
+    """The largest unsigned hit speed whose swept angle fits the room on both sides of the hit
+    angle (and the velocity limit): the bisection ``plan_swing_joint`` starts from."""
+    lo, hi = limits.angle
+    room_back = (hit_angle - lo) if direction > 0 else (hi - hit_angle)
+    room_follow = (hi - hit_angle) if direction > 0 else (hit_angle - lo)
+    room = min(room_back, room_follow)
+    if room <= 0.0:
+        return 0.0
+    low, high = 0.0, limits.velocity
+    if _scalar_layout(high, q0, hit_angle, direction, limits)[0] > room:
+        for _ in range(60):
+            mid = 0.5 * (low + high)
+            if _scalar_layout(mid, q0, hit_angle, direction, limits)[0] <= room:
+                low = mid
+            else:
+                high = mid
+        high = low
+    return high
+
+
+class HitSpeedTable:
+    """Lower bound of the racket's largest hit speed as a function of the hit time, vectorised.
+
+    The planner needs the racket's hit speed for *every* candidate (its timing differs) to predict
+    the sweet-spot speed, and ``plan_swing_joint`` is a scalar search. Two facts make a table exact
+    up to its speed grid: a swing that fits in T also fits in any T' > T (hold longer at the
+    backswing), so the best speed ω*(T) is non-decreasing in T; and for the speeds ω_k of a grid on
+    [0, ω_room] the time a swing needs, ``needed(ω_k)``, is closed form (``_layout``). With the
+    suffix minimum s_k = min_{j ≥ k} needed(ω_j) (non-decreasing in k), the largest grid speed that
+    fits in T is ω_k for the largest k with s_k ≤ T: one ``searchsorted`` per candidate. The result
+    is a lower bound of ``plan_swing_joint``'s speed within ω_room/grid (tests compare the two).
+    """
+
+    def __init__(self, q0: float, hit_angle: float, direction: float, limits: JointLimits,
+                 grid: int = 256):
+        self.speed_max = room_limited_speed(float(q0), float(hit_angle), float(direction), limits)
+        self.speeds = np.linspace(0.0, self.speed_max, grid + 1)
+        *_, needed = _layout(self.speeds, float(q0), float(hit_angle), float(direction), limits)
+        # a vanishing swing (ω = 0) still has to get from q0 to the hit angle: needed(0) is finite
+        self.needed = np.minimum.accumulate(needed[::-1])[::-1]
+
+    def __call__(self, hit_time) -> np.ndarray:
+        """Unsigned racket speed at the hit for hit times ``hit_time`` (array); 0 where even the
+        slowest swing does not fit (``plan_swing_joint`` then reports ``racket_timing``)."""
+        k = np.searchsorted(self.needed, np.asarray(hit_time, dtype=float), side="right") - 1
+        return np.where(k >= 0, self.speeds[np.maximum(k, 0)], 0.0)
