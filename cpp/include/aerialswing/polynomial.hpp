@@ -161,9 +161,10 @@ constexpr int kProbes = 16;
 ///    <= margin) are re-evaluated with `direct(s)`: the
 ///    slack computed in double from the primitive itself, not from b. A violation there
 ///    (slack < 0, or <= 0 when strict) is returned as the witness.
-///  * A piece on which the exact minimum is known to lie inside [-band, band] is undecided; the
-///    search continues elsewhere, so a real violation elsewhere still wins.
-///  * Depth and piece budgets bound the work; running out is undecided, never positive.
+///  * A piece on which the exact minimum is known to lie inside [-band, band], or running out of
+///    the depth/piece budget, ends the search as undecided (never positive); callers then rerun it
+///    with certify_local, which continues past undecided pieces so that a real violation elsewhere
+///    still wins.
 template <int N, class Direct>
 AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, double band, bool strict,
                                   const Direct& direct) {
@@ -195,8 +196,6 @@ AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, doubl
   stack[0].depth = 0;
   int top = 1;
   int pieces = 0;
-  bool undecided = false;
-  double undecided_s = nan;
 
   while (top > 0) {
     Piece& p = stack[--top];
@@ -208,16 +207,9 @@ AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, doubl
     if ((lo - margin >= -band && hi + margin <= band) || depth >= kMaxDepth ||
         ++pieces > kMaxPieces) {
       // Either the exact minimum lies in [lo - margin, hi + margin], inside the band, or the
-      // budget is spent. The Bernstein values cannot tell more here, but direct evaluation (whose
-      // rounding is relative to the local magnitudes, not to the whole interval's) still can
-      // show a violation: probe the piece before giving up on it.
-      for (int k = 1; k < kProbes; ++k) {
-        const double x = s0 + (s1 - s0) * (double(k) / double(kProbes));
-        if (violates(direct(x))) return {Sign::kViolated, x};
-      }
-      if (!undecided) undecided_s = mid;
-      undecided = true;
-      continue;
+      // budget is spent. Stop here: the caller reruns the whole search with per-coefficient
+      // rounding bounds (certify_local), which also probes undecided pieces for violations.
+      return {Sign::kUndecided, mid};
     }
     // The half nearer the smallest coefficient is examined first (the most likely place of a
     // violation); the halves are written straight into the stack (split_half copies its input,
@@ -238,7 +230,6 @@ AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, doubl
     first.depth = second.depth = depth + 1;
     top += 2;
   }
-  if (undecided) return {Sign::kUndecided, undecided_s};
   return {Sign::kPositive, nan};
 }
 
