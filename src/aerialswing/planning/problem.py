@@ -141,10 +141,25 @@ class PlannerLimits:
 
     thrust: tuple[float, float] | None = None      # mass-normalised, m/s²
     thrust_margin: float = 0.15
-    body_rate_max: float = 2.0                      # rad/s, roll/pitch rate
-    velocity_max: tuple[float, float, float] = (3.0, 3.0, 2.0)
-    acceleration_max: tuple[float, float] = (2.5, 2.5)   # x, y
-    acceleration_z: tuple[float, float] = (-2.5, 4.0)    # z (lower, upper)
+    # Defaults (docs/planning.md §4 gives the derivation): with Hydrus' rotors (1–20 N, 4.02 kg) the
+    # certified thrust box is [3.83, 17.05] m/s²; every corner of the acceleration box below has
+    # ‖a − g‖ ≤ √(4² + 4² + (9.81 + 5)²) = 15.85 m/s², so the box lies inside the thrust box with
+    # 1.2 m/s² to spare (and the lower end: 9.81 − 3 = 6.81 ≥ 3.83). The body rate (≈ 170°/s) is a
+    # quarter of the attitude loop's bandwidth (≈ 12 rad/s); per-rotor thrusts, including the
+    # angular accelerations and the racket's reaction, are the whole-body check's to judge.
+    body_rate_max: float = 3.0                      # rad/s, roll/pitch rate
+    # Velocity is not limited by the robot model's dynamics (it has no aerodynamic drag, nor has
+    # the simulator): the box is a validated-envelope bound — the closed-loop sweeps were run with
+    # it — and it keeps the stopping distance after the hit, v²/(2a) = 2.5 m, moderate.
+    velocity_max: tuple[float, float, float] = (4.5, 4.5, 2.0)
+    acceleration_max: tuple[float, float] = (4.0, 4.0)   # x, y
+    acceleration_z: tuple[float, float] = (-3.0, 5.0)    # z (lower, upper)
+    # A second, smaller acceleration box for trajectories near the floor: a candidate that the
+    # floor rejects under the main box is certified again under this one, with the floor raised
+    # only by the smaller tilt this box allows (25.8° instead of 39.7°: floor clearance 0.68 m
+    # instead of 0.89 m for the square). Both are certified; None disables the second check.
+    near_floor_acceleration_max: tuple[float, float] | None = (2.5, 2.5)
+    near_floor_acceleration_z: tuple[float, float] = (-2.5, 4.0)
     floor_height: float = 0.0
     floor_margin: float = 0.05   # m kept free between the lowest robot point and the floor
     body_depth: float = 0.18     # m the robot reaches below its link plane (Hydrus legs: 0.17 m)
@@ -172,6 +187,19 @@ class PlannerLimits:
         if not (lo < 0 < hi):
             raise ValueError(f"limits.acceleration_z: need low < 0 < high, got {self.acceleration_z!r}")
         self.acceleration_z = (lo, hi)
+        if self.near_floor_acceleration_max is not None:
+            try:
+                nx, ny = (positive("limits.near_floor_acceleration_max", v)
+                          for v in self.near_floor_acceleration_max)
+            except TypeError as error:
+                raise ValueError("limits.near_floor_acceleration_max: need (x, y) or None, got "
+                                 f"{self.near_floor_acceleration_max!r}") from error
+            self.near_floor_acceleration_max = (nx, ny)
+        lo, hi = interval("limits.near_floor_acceleration_z", self.near_floor_acceleration_z)
+        if not (lo < 0 < hi):
+            raise ValueError("limits.near_floor_acceleration_z: need low < 0 < high, got "
+                             f"{self.near_floor_acceleration_z!r}")
+        self.near_floor_acceleration_z = (lo, hi)
         if not math.isfinite(float(self.floor_height)):
             raise ValueError(f"limits.floor_height: must be finite, got {self.floor_height!r}")
         self.floor_height = float(self.floor_height)
@@ -180,15 +208,16 @@ class PlannerLimits:
         self.whole_body_thrust_margin = positive("limits.whole_body_thrust_margin",
                                                  self.whole_body_thrust_margin, allow_zero=True)
 
-    def acceleration_box(self) -> tuple[np.ndarray, np.ndarray]:
-        ax, ay = self.acceleration_max
-        return np.array([-ax, -ay, self.acceleration_z[0]]), np.array([ax, ay, self.acceleration_z[1]])
+    def acceleration_box(self, near_floor: bool = False) -> tuple[np.ndarray, np.ndarray]:
+        ax, ay = self.near_floor_acceleration_max if near_floor else self.acceleration_max
+        lo, hi = self.near_floor_acceleration_z if near_floor else self.acceleration_z
+        return np.array([-ax, -ay, lo]), np.array([ax, ay, hi])
 
     def velocity_box(self) -> tuple[np.ndarray, np.ndarray]:
         v = np.array(self.velocity_max)
         return -v, v
 
-    def max_tilt(self, thrust_max: float, gravity: float = 9.81) -> float:
+    def max_tilt(self, thrust_max: float, gravity: float = 9.81, near_floor: bool = False) -> float:
         """Largest tilt any trajectory inside these boxes can have (rad).
 
         The thrust direction is n = (a − g)/‖a − g‖; with a_z ≥ a_z,min and ‖a − g‖ ≤ f_max,
@@ -196,11 +225,12 @@ class PlannerLimits:
         ‖a_xy,max‖/(g + a_z,min). Both hold for all t because the boxes are certified; the
         smaller angle is the bound.
         """
-        vertical = gravity + self.acceleration_z[0]
+        horizontal = self.near_floor_acceleration_max if near_floor else self.acceleration_max
+        vertical = gravity + (self.near_floor_acceleration_z if near_floor else self.acceleration_z)[0]
         if vertical <= 0:
             return math.pi / 2
         by_thrust = math.acos(min(1.0, vertical / thrust_max))
-        by_box = math.atan(math.hypot(*self.acceleration_max) / vertical)
+        by_box = math.atan(math.hypot(*horizontal) / vertical)
         return min(by_thrust, by_box)
 
     def __repr__(self) -> str:
@@ -227,9 +257,13 @@ class SamplingSettings:
     candidates: int = 5000
     seed: int = 0
     velocity_cone: float = math.radians(30.0)
-    hit_speed: tuple[float, float] = (0.2, 2.0)
+    # up to the horizontal velocity box (a faster end velocity only fails the certified check):
+    # the body's speed into the ball is most of the racket's speed at the hit
+    hit_speed: tuple[float, float] = (0.2, 4.5)
     hit_acceleration_max: float = 2.0
-    average_speed: tuple[float, float] = (0.4, 1.5)
+    # down to 0.3 m/s: long traverses for short distances, which leave room to back off first
+    # and come in fast; up to 3 m/s: short, direct ones (clipped by ``duration``)
+    average_speed: tuple[float, float] = (0.3, 3.0)
     path_stretch: float = 1.2
     duration: tuple[float, float] = (0.8, 4.0)
     verify_best: int = 5

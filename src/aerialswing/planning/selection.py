@@ -49,7 +49,11 @@ from .swing_joint import (HitSpeedTable, JointLimits, JointTrajectory, backswing
                           plan_swing_joint)
 
 RECOVERY_DURATIONS = np.linspace(0.8, 4.0, 17)  # s, tried shortest first (after the follow-through)
-RECOVERY_TRIES = 3                                # whole-body checks per candidate's recovery
+RECOVERY_TRIES = 4                                # whole-body checks per candidate's recovery
+#: successive recovery tries are at least this factor longer: after a fast hit the shortest
+#: recoveries fail together (their initial snap — angular acceleration — is what the rotors
+#: cannot give), so the tries spread over the range instead of taking its first few durations
+RECOVERY_SPREAD = 1.4
 SWING_SLOWDOWNS = (1.0, 0.5, 0.25)                # racket acceleration budget scales, in order
 #: default sweet-spot speed along the desired direction that the selection asks for (m/s): issue 5
 #: aims at >= 5 m/s at the hit; the planned speed is what the closed loop reproduces (within a few
@@ -264,10 +268,16 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     tilt = limits.max_tilt(thrust[1], float(-gravity[2]))
     depth = max(limits.body_depth, geometry.head_radius)
     floor_offset = horizontal * math.sin(tilt) + depth + limits.floor_margin
+    tiered = limits.near_floor_acceleration_max is not None
+    if tiered:
+        tilt_near = limits.max_tilt(thrust[1], float(-gravity[2]), near_floor=True)
+        floor_offset_near = horizontal * math.sin(tilt_near) + depth + limits.floor_margin
     ball_sphere_radius = ball_radius + body_radius + ball_clearance
     offset_distance = float(np.linalg.norm(pose.offset))
     details = {"hit_angle": pose.hit_angle, "face": pose.face, "racket_range": list(pose.admissible),
                "racket_budget": {k: v for k, v in budget.items() if k != "hover"}, "thrust_box": list(thrust), "max_tilt": tilt,
+               "max_tilt_near_floor": tilt_near if tiered else None,
+               "floor_clearance_near_floor": floor_offset_near if tiered else None,
                "floor_clearance": floor_offset, "reach_horizontal": horizontal,
                "body_radius": body_radius, "full_radius": full_radius,
                "ball_sphere_radius": ball_sphere_radius, "sweet_spot_distance": offset_distance}
@@ -276,14 +286,23 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
         return _infeasible(context, pose.yaw, "ball_geometry", {"ball_geometry": sampling.candidates},
                            f"the sweet spot is {offset_distance:.3f} m from the CoG, inside the "
                            f"ball keep-out radius {ball_sphere_radius:.3f} m")
-    halfspaces = [((0.0, 0.0, 1.0), limits.floor_height + floor_offset)]
-    halfspaces += [(tuple(n), d + full_radius) for n, d in obstacles.halfspaces]
+    user_halfspaces = [(tuple(n), d + full_radius) for n, d in obstacles.halfspaces]
+    halfspaces = [((0.0, 0.0, 1.0), limits.floor_height + floor_offset)] + user_halfspaces
     spheres = [(tuple(c), r + full_radius) for c, r in obstacles.spheres]
     boxes = [(tuple(lo_ - full_radius), tuple(hi_ + full_radius)) for lo_, hi_ in obstacles.boxes]
     common = dict(thrust=thrust, body_rate=limits.body_rate_max, velocity=limits.velocity_box(),
                   acceleration=limits.acceleration_box(), halfspaces=halfspaces, boxes=boxes)
-    approach_limits = prim.Limits(spheres=[(tuple(ball), ball_sphere_radius)] + spheres, **common)
-    recovery_limits = prim.Limits(spheres=spheres, **common)
+    ball_spheres = [(tuple(ball), ball_sphere_radius)] + spheres
+    main = (prim.Limits(spheres=ball_spheres, **common), prim.Limits(spheres=spheres, **common))
+    near = (None, None)
+    if tiered:
+        common_near = dict(common, acceleration=limits.acceleration_box(near_floor=True),
+                           halfspaces=[((0.0, 0.0, 1.0), limits.floor_height + floor_offset_near)]
+                           + user_halfspaces)
+        near = (prim.Limits(spheres=ball_spheres, **common_near),
+                prim.Limits(spheres=spheres, **common_near))
+    approach_limits = TieredLimits(main[0], near[0], int(prim.Status.HALFSPACE))
+    recovery_limits = TieredLimits(main[1], near[1], int(prim.Status.HALFSPACE))
 
     timing = {"setup": time.perf_counter() - clock}
     details["timing"] = timing
@@ -315,7 +334,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     timing["solve"] = time.perf_counter() - mark
     mark = time.perf_counter()
     if sampling.check_all:
-        status = np.asarray(_check(batch, approach_limits, sampling.threads)[0])
+        status = approach_limits.check(batch, sampling.threads)
         speed_of = None
     else:
         # cost-ordered certification of the candidates the selection prefers (predicted to reach
@@ -334,7 +353,9 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     rejections = _count(status, normal_ok, prim.Status)
     if diagnostics is not None:
         diagnostics.update(batch=batch, status=status, normal_ok=normal_ok, feasible=feasible)
-    details["limits"] = repr(approach_limits)
+    details["limits"] = repr(approach_limits.main)
+    if approach_limits.near_floor is not None:
+        details["limits_near_floor"] = repr(approach_limits.near_floor)
 
     # 4. selection (lexicographic: the hit-speed target, then the cost), whole-body verified -------
     index = np.flatnonzero(feasible)
@@ -398,8 +419,23 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                        feasible_count=int(feasible.sum()))
 
 
-def _check(batch, limits, threads):
-    return batch.check(limits, threads=threads)
+class TieredLimits:
+    """The certified check with a second chance near the floor: candidates that ``main`` rejects
+    for a half-space (the floor, whose clearance grows with the tilt ``main``'s acceleration box
+    allows) are certified again under ``near_floor`` — a smaller acceleration box, hence a smaller
+    tilt bound and a lower floor clearance, everything else the same. A candidate passes if either
+    certifies it; a rejected one keeps the reason of the last check that rejected it."""
+
+    def __init__(self, main, near_floor, halfspace_code: int):
+        self.main, self.near_floor, self.halfspace = main, near_floor, halfspace_code
+
+    def check(self, batch, threads) -> np.ndarray:
+        status = np.array(batch.check(self.main, threads=threads)[0], dtype=np.int8)
+        if self.near_floor is not None:
+            again = np.flatnonzero(status == self.halfspace)
+            if len(again):
+                status[again] = np.asarray(batch[again].check(self.near_floor, threads=threads)[0])
+        return status
 
 
 UNCHECKED = -1
@@ -427,7 +463,7 @@ def _check_in_cost_order(batch, cost, mask, limits, sampling, status) -> int:
             rest = np.setdiff1d(candidates, order, assume_unique=True)
             order = np.concatenate([order, rest[np.argsort(cost[rest], kind="stable")]])
         chosen = order[position:position + block]
-        result = np.asarray(batch[chosen].check(limits, threads=sampling.threads)[0])
+        result = limits.check(batch[chosen], sampling.threads)
         status[chosen] = result
         found += int(np.count_nonzero(result == feasible))
         position += block
@@ -439,7 +475,7 @@ def _check_rest(batch, mask, limits, sampling, status) -> None:
     """Certify every candidate of ``mask`` not checked yet (in place)."""
     rest = np.flatnonzero(mask & (status == UNCHECKED))
     if len(rest):
-        status[rest] = np.asarray(batch[rest].check(limits, threads=sampling.threads)[0])
+        status[rest] = limits.check(batch[rest], sampling.threads)
 
 
 def _speed_table(q0_racket, pose, racket_limits) -> HitSpeedTable:
@@ -529,7 +565,7 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     gravity = tuple(context["gravity"])
     rec = prim.solve(pf, vf, af, choices, target, np.zeros(3), np.zeros(3), gravity=gravity,
                      threads=1)
-    rec_status, _ = rec.check(recovery_limits, threads=1)
+    rec_status = recovery_limits.check(rec, 1)
     ok = np.flatnonzero(np.asarray(rec_status) == int(prim.Status.FEASIBLE))
     if len(ok) == 0:
         return {"feasible": False, "reason": "recovery_" + prim.Status(int(np.asarray(rec_status)[0])).name.lower()}
@@ -542,7 +578,7 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     check_a, _ = _whole_body_piece(context, pose, limits, approach, times_a, 0.0, swing)
     if not check_a.feasible:
         return {"feasible": False, "reason": check_a.reason}
-    for j in ok[:RECOVERY_TRIES]:
+    for j in _recovery_tries(choices, ok):
         recovery = Polynomial.from_primitive(rec, int(j))
         end = hit_time + recovery.duration
         times_r = hit_time + _time_grid(recovery.duration, dt, [b - hit_time for b in boundaries])
@@ -568,6 +604,19 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
                     "rotor_thrusts": thrusts, "hit_state": (pf, vf, af)}
         reason = check.reason
     return {"feasible": False, "reason": reason}
+
+
+def _recovery_tries(durations, ok):
+    """Indices (into ``durations``) of the certified recoveries to verify: the shortest, then each
+    next one at least ``RECOVERY_SPREAD`` times longer, ``RECOVERY_TRIES`` at most."""
+    tries, last = [], 0.0
+    for j in ok:
+        if durations[j] >= last * RECOVERY_SPREAD:
+            tries.append(int(j))
+            last = float(durations[j])
+            if len(tries) == RECOVERY_TRIES:
+                break
+    return tries
 
 
 def _whole_body_piece(context, pose, limits, poly, times, offset, swing):
