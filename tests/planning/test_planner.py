@@ -73,8 +73,28 @@ def test_attitude_matches_the_model_inverse_dynamics(model, planned):
                                     plan.yaw, stack("q"), stack("q_dot"), stack("q_ddot"))
     assert np.allclose(result.attitude, stack("attitude"), atol=1e-9)
     assert np.allclose(result.body_rate, stack("body_rate"), atol=1e-7)
-    # feed-forward thrusts: the model's, interpolated on the 20 ms grid: h² max|f''| / 8 ≈ 4 mN
-    assert np.abs(result.rotor_thrusts - stack("rotor_thrusts")).max() < 0.01
+    # feed-forward thrusts: the model's, linearly interpolated on the checked grid (20 ms, 5 ms for
+    # 0.115 s on each side of the hit). Linear interpolation errs by at most h²/8·max|f''| on each
+    # grid interval (every kink — racket segment boundary, the hit — is a grid point), so each
+    # sample must lie within its own interval's bound, with f'' from the model on a 0.5 ms grid
+    error = np.abs(result.rotor_thrusts - stack("rotor_thrusts"))
+    grid = np.asarray(plan.feedforward_time)
+    steps = np.diff(grid)   # increasing; the hit time appears twice (approach end, recovery start)
+    assert np.all(steps >= 0) and np.array_equal(grid[1:][steps == 0], [plan.hit_time])
+    for k in range(len(grid) - 1):
+        inside = (times > grid[k]) & (times < grid[k + 1])
+        if not inside.any():
+            continue
+        h = grid[k + 1] - grid[k]
+        fine = np.linspace(grid[k], grid[k + 1], max(5, int(h / 5e-4) + 1))
+        many = plan.sample_many(fine)
+        f = model.inverse_dynamics(many["cog_position"], many["cog_velocity"],
+                                   many["cog_acceleration"], many["cog_jerk"], many["cog_snap"],
+                                   plan.yaw, many["q"], many["q_dot"], many["q_ddot"]).rotor_thrusts
+        curvature = np.abs(np.diff(f, 2, axis=0)).max() / (fine[1] - fine[0]) ** 2
+        assert error[inside].max() <= 1.05 * h * h / 8 * curvature + 1e-6, (grid[k], h)
+    # and in absolute terms (this fixture's fast swing: ≈ 16 mN at most, at the end of the recovery)
+    assert error.max() < 0.03
 
 
 def test_trajectory_is_continuous_and_ends_in_hover(model, planned):
@@ -130,9 +150,10 @@ def test_whole_robot_clears_floor_and_ball_dense(model, planned):
         del cog
 
 
-def _violation_at(batch, i, t, details, limits, ball):
+def _violation_at(batch, i, t, details, limits, ball, near_floor=False):
     """Independent evaluation of every certified limit for candidate i at time t: True if any is
-    violated (tolerance 1e-9 relative, the core's indeterminate band)."""
+    violated (tolerance 1e-9 relative, the core's indeterminate band). ``near_floor``: the second
+    check's smaller acceleration box and lower floor clearance."""
     s = batch[int(i)].sample(np.array([t]))
     p, v, a, j = (np.asarray(x).reshape(3) for x in s)
     g = np.array([0.0, 0.0, -9.81])
@@ -140,23 +161,26 @@ def _violation_at(batch, i, t, details, limits, ball):
     n = (a - g) / f
     rate = np.linalg.norm(np.cross(n, j)) / f
     lo_v, hi_v = limits.velocity_box()
-    lo_a, hi_a = limits.acceleration_box()
+    lo_a, hi_a = limits.acceleration_box(near_floor=near_floor)
+    floor = details["floor_clearance_near_floor" if near_floor else "floor_clearance"]
     thrust_lo, thrust_hi = details["thrust_box"]
     eps = 1e-9
     return bool((v < lo_v - eps).any() or (v > hi_v + eps).any() or (a < lo_a - eps).any()
-                or (a > hi_a + eps).any() or p[2] <= details["floor_clearance"] * (1 + eps)
+                or (a > hi_a + eps).any() or p[2] <= floor * (1 + eps)
                 or np.linalg.norm(p - ball) < details["ball_sphere_radius"] * (1 + eps)
                 or f < thrust_lo * (1 - eps) or f > thrust_hi * (1 + eps)
                 or rate > limits.body_rate_max * (1 + eps))
 
 
 def test_selected_is_the_cheapest_feasible_by_brute_force(model):
-    """Start descending toward the floor: the cheapest (slowest) candidates sink too low, so the
-    cheapest feasible one is not the cheapest overall. Walk all candidates in cost order."""
+    """The paper's selection (hit_speed_target=0). Start descending toward the floor: the cheapest
+    (slowest) candidates sink too low, so the cheapest feasible one is not the cheapest overall.
+    Walk all candidates in cost order."""
     diagnostics = {}
     start = np.array([0.0, 0.0, 1.3])
     plan = plan_swing(model, start, BALL, start_velocity=[0, 0, -1.0], start_yaw=None,
-                      candidates=3000, seed=3, diagnostics=diagnostics, threads=1)
+                      candidates=3000, seed=3, diagnostics=diagnostics, threads=1,
+                      hit_speed_target=0.0)
     assert plan.status == "ok", plan.message
     batch, status, normal_ok = diagnostics["batch"], diagnostics["status"], diagnostics["normal_ok"]
     cost = np.asarray(batch.cost)
@@ -165,9 +189,10 @@ def test_selected_is_the_cheapest_feasible_by_brute_force(model):
     order = np.argsort(cost, kind="stable")
     cheaper = order[: int(np.flatnonzero(order == plan.selected)[0])]
     assert len(cheaper) > 50                     # the scenario really tests something
-    _, witness = batch.check(prim.Limits(**_limits_kwargs(plan)))
+    main_status, witness = batch.check(prim.Limits(**_limits_kwargs(plan)))
+    _, witness_near = batch.check(prim.Limits(**_limits_kwargs(plan, near_floor=True)))
     limits = PlannerLimits()
-    whole_body_failed = 0
+    whole_body_failed = near_checked = 0
     for i in cheaper:
         if status[i] == int(prim.Status.FEASIBLE) and normal_ok[i]:
             whole_body_failed += 1    # passed the batch: only the whole-body check may reject it
@@ -176,6 +201,11 @@ def test_selected_is_the_cheapest_feasible_by_brute_force(model):
             continue                  # checked independently below
         # a certified rejection: the limit really is violated at the witness time
         assert _violation_at(batch, i, witness[i], plan.details, limits, BALL), (i, status[i])
+        if main_status[i] == int(prim.Status.HALFSPACE):   # and also under the near-floor check
+            assert _violation_at(batch, i, witness_near[i], plan.details, limits, BALL,
+                                 near_floor=True), (i, status[i])
+            near_checked += 1
+    assert near_checked > 0
     assert whole_body_failed == sum(plan.details["whole_body_rejections"].values())
     # the face-normal test, independently: the model's face normal under the model's end attitude
     direction = np.array(plan.hit_direction)
@@ -190,12 +220,13 @@ def test_selected_is_the_cheapest_feasible_by_brute_force(model):
         assert normal @ direction < math.cos(TOL)
 
 
-def _limits_kwargs(plan):
+def _limits_kwargs(plan, near_floor=False):
     d = plan.details
     limits = PlannerLimits()
+    floor = d["floor_clearance_near_floor" if near_floor else "floor_clearance"]
     return dict(thrust=tuple(d["thrust_box"]), body_rate=limits.body_rate_max,
-                velocity=limits.velocity_box(), acceleration=limits.acceleration_box(),
-                halfspaces=[((0.0, 0.0, 1.0), d["floor_clearance"])],
+                velocity=limits.velocity_box(), acceleration=limits.acceleration_box(near_floor),
+                halfspaces=[((0.0, 0.0, 1.0), floor)],
                 spheres=[(tuple(BALL), d["ball_sphere_radius"])])
 
 
@@ -293,17 +324,23 @@ def test_property_any_ball_gives_a_hit_or_a_status(model, x, y, z, yaw):
         assert plan.status and plan.rejections and plan.status in plan.rejections
 
 
-def test_cost_ordered_checking_selects_the_same_plan(model):
-    """check_all=False certifies only as many candidates as needed, cheapest first: the selected
-    candidate must be the one the full check selects."""
+@pytest.mark.parametrize("target, partial", [(0.0, True), (3.0, True), (None, False)])
+def test_cost_ordered_checking_selects_the_same_plan(model, target, partial):
+    """check_all=False certifies only as many candidates as needed — those predicted to reach the
+    hit-speed target, cheapest first; everything when fewer than verify_best of them pass —: the
+    selected candidate must be the one the full check selects. ``partial``: the target is easy
+    enough here that the lazy check leaves candidates unchecked (the default target is not)."""
     kwargs = dict(start_velocity=[0, 0, -1.0], start_yaw=None, seed=3, threads=1)
+    if target is not None:
+        kwargs["hit_speed_target"] = target
     start = np.array([0.0, 0.0, 1.3])
     full = plan_swing(model, start, BALL, sampling=SamplingSettings(candidates=3000), **kwargs)
     lazy = plan_swing(model, start, BALL, sampling=SamplingSettings(candidates=3000, check_all=False),
                       **kwargs)
     assert full.status == lazy.status == "ok"
     assert lazy.selected == full.selected and lazy.cost == full.cost
-    assert lazy.rejections.get("unchecked", 0) > 0
+    assert lazy.hit_speed == full.hit_speed
+    assert (lazy.rejections.get("unchecked", 0) > 0) == partial
     assert sum(lazy.rejections.values()) + lazy.feasible_candidates == 3000
     assert sum(full.rejections.values()) + full.feasible_candidates == 3000
 

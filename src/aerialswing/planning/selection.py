@@ -274,7 +274,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
         floor_offset_near = horizontal * math.sin(tilt_near) + depth + limits.floor_margin
     ball_sphere_radius = ball_radius + body_radius + ball_clearance
     offset_distance = float(np.linalg.norm(pose.offset))
-    details = {"hit_angle": pose.hit_angle, "face": pose.face, "racket_range": list(pose.admissible),
+    details = {"hit_angle": pose.hit_angle, "face": pose.face, "swing_direction": pose.swing_direction, "racket_range": list(pose.admissible),
                "racket_budget": {k: v for k, v in budget.items() if k != "hover"}, "thrust_box": list(thrust), "max_tilt": tilt,
                "max_tilt_near_floor": tilt_near if tiered else None,
                "floor_clearance_near_floor": floor_offset_near if tiered else None,
@@ -537,8 +537,15 @@ def _count(status, normal_ok, Status) -> dict:
 def _time_grid(end: float, dt: float, extra) -> np.ndarray:
     steps = max(2, int(math.ceil(end / dt)) + 1)
     grid = np.linspace(0.0, end, steps)
-    extra = [t for t in extra if 0.0 <= t <= end]
-    return np.unique(np.concatenate([grid, extra]))
+    extra = [t for t in extra if 0.0 < t < end]
+    times = np.unique(np.concatenate([grid, extra]))
+    # drop points that (up to rounding) repeat the previous one, never the ends: strictly
+    # increasing, also after the caller shifts the grid by the hit time
+    keep = np.concatenate([[True], np.diff(times) > 1e-9])
+    keep[-1] = True
+    if len(times) > 2 and times[-1] - times[-2] <= 1e-9:
+        keep[-2] = False
+    return times[keep]
 
 
 def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limits, limits, prim,
@@ -572,7 +579,11 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     reason = "recovery"
     dt = context["sampling"].check_dt
     boundaries = [seg.start for seg in swing.trajectory.segments]
-    times_a = _time_grid(hit_time, dt, boundaries)
+    # the hit is where the plan is most violent (the recovery's snap starts there, the racket's
+    # reaction ramps down): a 4× finer grid for six steps on each side — a denser check, and a
+    # feed-forward table that interpolates the rotor thrusts there to ≈ 0.01 N like elsewhere
+    fine = dt / 4.0 * np.arange(1, 24)
+    times_a = _time_grid(hit_time, dt, boundaries + list(hit_time - fine))
     # the approach up to and including the hit (the approach's end state: jerk and snap jump at
     # the hit, so the approach and the recovery are checked as separate smooth pieces)
     check_a, _ = _whole_body_piece(context, pose, limits, approach, times_a, 0.0, swing)
@@ -581,7 +592,8 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     for j in _recovery_tries(choices, ok):
         recovery = Polynomial.from_primitive(rec, int(j))
         end = hit_time + recovery.duration
-        times_r = hit_time + _time_grid(recovery.duration, dt, [b - hit_time for b in boundaries])
+        times_r = hit_time + _time_grid(recovery.duration, dt,
+                                        [b - hit_time for b in boundaries] + list(fine))
         check, _ = _whole_body_piece(context, pose, limits, recovery, times_r, hit_time, swing)
         if check.feasible:
             # the hover that follows: at rest, final shape (one sample, checked the same way)

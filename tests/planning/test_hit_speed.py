@@ -1,0 +1,235 @@
+"""The hit-speed objective: predicted sweet-spot speed against the robot model, the lexicographic
+selection by brute force, the racket's speed table against the scalar swing planner."""
+
+import math
+
+import numpy as np
+import pytest
+
+from aerialswing import primitives as prim
+from aerialswing.planning import JointLimits, PlannerLimits, SwingPlan, plan_swing, plan_swing_joint
+from aerialswing.planning.hit_speed import select_order
+from aerialswing.planning.swing_joint import HitSpeedTable
+from aerialswing.robot import load_hydrus
+
+START = np.array([0.0, 0.0, 1.5])
+BALL = np.array([1.5, 0.5, 1.4])
+#: the racket's speed table is a lower bound within ω_room/256 ≈ 0.01 rad/s of the scalar planner;
+#: times the ≈ 0.5 m effective lever: ≤ 5 mm/s. Stated tolerance on the predicted speed:
+SPEED_TOL = 0.01   # m/s
+
+
+@pytest.fixture(scope="module")
+def model():
+    return load_hydrus()
+
+
+def racket_limits(model, plan):
+    d = plan.details
+    budget = d["racket_budget"]["acceleration"] * d.get("racket_slowdown", 1.0)
+    return JointLimits(tuple(d["racket_range"]), float(model.joint_velocity_max[plan.racket_joint]),
+                       budget, budget / d["racket_ramp_time"])
+
+
+def exact_speed(model, plan, batch, i):
+    """Sweet-spot velocity along the desired direction at candidate i's hit, from the robot model
+    (inverse dynamics for the attitude and body rate, ``model.sweet_spot`` for the velocity) and
+    the scalar racket planner — independent of the planner's vectorised prediction."""
+    d = plan.details
+    T = float(batch.duration[i])
+    p, v, a, j = (np.asarray(x).reshape(3) for x in batch[int(i)].sample(T))
+    r = plan.racket_joint
+    q = np.array(plan.joint_angles, dtype=float)
+    swing = plan_swing_joint(q[r], d["hit_angle"], T, d["swing_direction"], racket_limits(model, plan))
+    if not swing.feasible:
+        return -math.inf
+    q[r] = d["hit_angle"]
+    q_dot = np.zeros_like(q)
+    q_dot[r] = swing.hit_velocity
+    result = model.inverse_dynamics(p[None], v[None], a[None], j[None], np.zeros((1, 3)), plan.yaw,
+                                    q[None], q_dot[None], np.zeros((1, len(q))))
+    R, omega = result.attitude[0], result.body_rate[0]
+    c = np.asarray(model.cog(q))
+    h = 1e-6
+    qp, qm = q.copy(), q.copy()
+    qp[r] += h
+    qm[r] -= h
+    c_rate = (np.asarray(model.cog(qp)) - np.asarray(model.cog(qm))) / (2 * h)
+    v_base = v - R @ (np.cross(omega, c) + c_rate * swing.hit_velocity)
+    _, velocity, _ = model.sweet_spot((p - R @ c, R), q, base_velocity=(v_base, R @ omega),
+                                      q_dot=q_dot)
+    return float(np.asarray(velocity) @ np.array(plan.hit_direction))
+
+
+@pytest.fixture(scope="module")
+def fast(model):
+    diagnostics = {}
+    plan = plan_swing(model, START, BALL, start_yaw=None, candidates=3000, seed=3, threads=1,
+                      diagnostics=diagnostics)
+    assert plan.status == "ok", plan.message
+    return plan, diagnostics
+
+
+def test_predicted_speed_agrees_with_the_model(model, fast):
+    plan, diagnostics = fast
+    feasible = np.flatnonzero(diagnostics["feasible"])
+    rng = np.random.default_rng(0)
+    # the fastest few, and a random sample of the rest
+    predicted = diagnostics["predicted_speed"]
+    fastest = feasible[np.argsort(-predicted[feasible])[:20]]
+    chosen = np.unique(np.concatenate([fastest, rng.choice(feasible, 60, replace=False)]))
+    for i in chosen:
+        exact = exact_speed(model, plan, diagnostics["batch"], i)
+        # a lower bound (the racket table rounds the racket's speed down), and a tight one
+        assert predicted[i] <= exact + 1e-9, i
+        assert exact - predicted[i] <= SPEED_TOL, (i, exact, predicted[i])
+
+
+def test_plan_reports_the_speed_from_the_model(model, fast):
+    plan, diagnostics = fast
+    direction = np.array(plan.hit_direction)
+    assert plan.hit_speed == pytest.approx(np.dot(plan.sweet_spot_at_hit[1], direction), abs=1e-12)
+    assert plan.hit_speed == pytest.approx(exact_speed(model, plan, diagnostics["batch"],
+                                                       plan.selected), abs=1e-9)
+    assert plan.hit_speed_target == plan.details["hit_speed_target"] > 0
+    assert plan.details["hit_speed"] == plan.hit_speed
+    assert plan.details["hit_speed_predicted"] == pytest.approx(plan.hit_speed, abs=SPEED_TOL)
+    again = SwingPlan.from_json(plan.to_json())
+    assert again.hit_speed == plan.hit_speed and again.hit_speed_target == plan.hit_speed_target
+    # the fast swing is what the objective is for
+    assert plan.hit_speed >= plan.hit_speed_target and plan.details["hit_speed_met"]
+
+
+def _whole_body_failures(plan):
+    return sum(plan.details["whole_body_rejections"].values())
+
+
+def test_selected_is_the_cheapest_meeting_the_target_by_brute_force(model, fast):
+    """Brute force over every feasible candidate with the model's own speed: the selected one
+    reaches the target, and every cheaper one that surely reaches it (by more than the prediction's
+    tolerance) was verified and failed the whole-body check."""
+    plan, diagnostics = fast
+    target = plan.hit_speed_target
+    batch, status, normal_ok = diagnostics["batch"], diagnostics["status"], diagnostics["normal_ok"]
+    cost = np.asarray(batch.cost)
+    assert status[plan.selected] == int(prim.Status.FEASIBLE) and normal_ok[plan.selected]
+    assert plan.cost == pytest.approx(cost[plan.selected])
+    assert plan.details["selection"] == "hit_speed" and plan.details["racket_slowdown"] == 1.0
+    feasible = np.flatnonzero(status == int(prim.Status.FEASIBLE) & normal_ok)
+    cheaper = feasible[cost[feasible] < cost[plan.selected]]
+    exact = {int(i): exact_speed(model, plan, batch, i) for i in cheaper}
+    assert exact_speed(model, plan, batch, plan.selected) >= target
+    surely = [i for i, v in exact.items() if v >= target + SPEED_TOL]
+    verified = set(int(i) for i in diagnostics["verified"])
+    assert set(surely) <= verified
+    # those that meet the target by the prediction are exactly the verified ones before it
+    predicted = diagnostics["predicted_speed"]
+    meeting = [i for i in cheaper if predicted[i] >= target]
+    assert set(meeting) <= verified
+    assert len(meeting) == _whole_body_failures(plan)
+    # and the objective really changed the choice: the paper's cheapest is slower
+    cheapest = cheaper[np.argsort(cost[cheaper])[:20]]
+    assert len(cheaper) > 50 and max(exact[int(i)] for i in cheapest) < target
+
+
+def test_no_candidate_meets_the_target_takes_the_cheapest_of_the_fastest_band(model):
+    """An unreachable target: the selection takes the feasible candidates within the band of the
+    fastest (by the prediction, checked against the model), cheapest first."""
+    diagnostics = {}
+    band = 0.2
+    plan = plan_swing(model, START, BALL, start_yaw=None, candidates=3000, seed=3, threads=1,
+                      hit_speed_target=50.0, hit_speed_band=band, diagnostics=diagnostics)
+    assert plan.status == "ok", plan.message
+    assert not plan.details["hit_speed_met"] and plan.hit_speed_target == 50.0
+    batch, feasible = diagnostics["batch"], np.flatnonzero(diagnostics["feasible"])
+    predicted = diagnostics["predicted_speed"]
+    cost = np.asarray(batch.cost)
+    best = predicted[feasible].max()
+    assert plan.details["hit_speed_best_predicted"] == best
+    assert plan.details["hit_speed_threshold"] == pytest.approx(best - band)
+    in_band = feasible[predicted[feasible] >= best - band]
+    assert plan.selected in in_band
+    cheaper = in_band[cost[in_band] < cost[plan.selected]]
+    assert len(cheaper) == _whole_body_failures(plan)
+    assert set(int(i) for i in cheaper) <= set(int(i) for i in diagnostics["verified"])
+    # the band is what the model says: its members are within band + tolerance of the fastest
+    fastest = feasible[np.argmax(predicted[feasible])]
+    top = exact_speed(model, plan, batch, fastest)
+    assert top >= best - 1e-9
+    assert plan.hit_speed >= top - band - SPEED_TOL
+    # the cheapest feasible candidate overall is much slower than the band
+    cheapest = feasible[np.argmin(cost[feasible])]
+    assert exact_speed(model, plan, batch, cheapest) < best - band
+
+
+def test_zero_target_is_the_papers_selection(model):
+    diagnostics = {}
+    plan = plan_swing(model, START, BALL, start_yaw=None, candidates=2000, seed=4, threads=1,
+                      hit_speed_target=0.0, diagnostics=diagnostics)
+    feasible = np.flatnonzero(diagnostics["feasible"])
+    cost = np.asarray(diagnostics["batch"].cost)
+    order = feasible[np.argsort(cost[feasible], kind="stable")]
+    assert plan.selected == order[_whole_body_failures(plan)]
+
+
+def test_select_order_is_lexicographic_by_brute_force():
+    rng = np.random.default_rng(5)
+    for trial in range(200):
+        n = int(rng.integers(1, 60))
+        cost = rng.uniform(0, 10, n)
+        speed = rng.uniform(0, 6, n)
+        target = float(rng.uniform(0, 7))
+        band = float(rng.uniform(0.05, 1.0))
+        count = int(rng.integers(1, 8))
+        order, threshold = select_order(cost, speed, target, band, count)
+        best = speed.max()
+        assert threshold == (target if best >= target else best - band)
+        # brute force: class 0 at or above the threshold, then one class per band, cost within
+        klass = [0 if s >= threshold else 1 + math.floor((threshold - s) / band) for s in speed]
+        expected = sorted(range(n), key=lambda i: (klass[i], cost[i]))[:count]
+        assert list(order) == expected, trial
+
+
+def test_hit_speed_table_is_a_tight_lower_bound_of_the_swing_planner():
+    limits = JointLimits((-2.25, 0.68), 8.0, 2.41, 2.41 / 0.05)
+    for q0, hit, direction in [(0.0, -0.785, 1.0), (0.0, -0.785, -1.0), (0.5, 0.0, 1.0),
+                               (-2.0, -1.0, -1.0)]:
+        table = HitSpeedTable(q0, hit, direction, limits)
+        times = np.linspace(0.2, 4.5, 90)
+        predicted = table(times)
+        exact = np.array([abs(plan_swing_joint(q0, hit, T, direction, limits).hit_velocity)
+                          for T in times])
+        assert np.all(predicted <= exact + 1e-12)
+        assert np.all(exact - predicted <= table.speed_max / 256 + 1e-12)
+        assert np.all(np.diff(predicted) >= 0)        # more time never makes the racket slower
+
+
+def test_near_floor_check_lets_a_low_ball_plan_and_keeps_the_robot_above_the_floor(model):
+    """A low ball: the main box's tilt bound would keep the CoG too high to reach it; the near-floor
+    check (smaller acceleration box, smaller tilt, lower floor clearance) certifies the swing. Dense
+    check with the model: the whole robot stays above the floor, and wherever the CoG is below the
+    main clearance the acceleration is inside the near-floor box."""
+    ball = np.array([1.6, -0.8, 0.8])
+    without = plan_swing(model, START, ball, start_yaw=None, candidates=3000, seed=1, threads=1,
+                         limits=PlannerLimits(near_floor_acceleration_max=None))
+    plan = plan_swing(model, START, ball, start_yaw=None, candidates=3000, seed=1, threads=1)
+    assert plan.status == "ok", plan.message
+    assert without.status != "ok" or without.hit_speed < plan.hit_speed
+    d = plan.details
+    assert d["floor_clearance_near_floor"] < d["floor_clearance"]
+    limits = PlannerLimits()
+    lo, hi = limits.acceleration_box(near_floor=True)
+    low_samples = 0
+    for t in np.linspace(0, plan.duration, 1500):
+        s = plan.sample(t)
+        R = s.attitude
+        hubs = model.rotor_positions(s.q) @ R.T + s.cog_position
+        tilt_drop = 0.2025 * math.sqrt(max(0.0, 1 - R[2, 2] ** 2))
+        assert hubs[:, 2].min() - tilt_drop - 0.17 > 0.0, t
+        p_base = s.cog_position - R @ model.cog(s.q)
+        spot, _, _ = model.sweet_spot((p_base, R), s.q)
+        assert spot[2] - 0.135 > 0.0, t
+        if s.cog_position[2] <= d["floor_clearance"]:
+            low_samples += 1
+            assert np.all(s.cog_acceleration >= lo - 1e-9) and np.all(s.cog_acceleration <= hi + 1e-9)
+    assert low_samples > 0      # the near-floor check was what made this plan possible
