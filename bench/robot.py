@@ -4,7 +4,9 @@ A 2 s swing of the Hydrus quad with its racket: the CoG moves along a quintic (r
 yaw fixed, link joints held in the square, the racket joint backswings to -0.5 rad and swings
 through +0.3 rad (1.7 rad/s at the end: the rotors' yaw authority, drag ratio 0.0172 m, limits how
 hard a yaw racket joint can accelerate while the base yaw is held). Times ``inverse_dynamics`` and ``check_whole_body`` on a 10 ms grid
-(201 samples), the Pinocchio reference path once, and checks the grid: the largest rotor thrust on
+(201 samples), the planner's three checks (approach 61 + recovery 41 samples + final hover on its
+20 ms grid) as three ``check_whole_body`` calls and as one ``check_whole_body_pieces`` call, the
+Pinocchio reference path once, and checks the grid: the largest rotor thrust on
 a 0.5 ms grid against the 10 ms samples plus the check's ``sampling_error``.
 
     python bench/robot.py [--json] [--repeat N]
@@ -68,6 +70,18 @@ def main() -> None:
     model.inverse_dynamics(*argv)  # warm up
     id_med, id_min = best_of(lambda: model.inverse_dynamics(*argv), args.repeat)
     ck_med, ck_min = best_of(lambda: model.check_whole_body(t, *argv), args.repeat)
+    # the planner's three checks (approach, recovery, final hover) on its 20 ms grid: three
+    # check_whole_body calls against one check_whole_body_pieces call
+    t2, cog2, q2, qd2, qdd2 = swing(model, 0.02)
+    z1, zq = np.zeros((1, 3)), np.zeros((1, model.n_joints))
+    cut = 61
+    pieces = [(t2[:cut], *(c[:cut] for c in cog2), 0.0, q2[:cut], qd2[:cut], qdd2[:cut]),
+              (t2[cut - 1:], *(c[cut - 1:] for c in cog2), 0.0, q2[cut - 1:], qd2[cut - 1:], qdd2[cut - 1:]),
+              (np.array([t2[-1] + 0.5]), cog2[0][-1:], z1, z1, z1, z1, 0.0, q2[-1:], zq, zq)]
+    sep_med, sep_min = best_of(lambda: [model.check_whole_body(*p) for p in pieces], args.repeat)
+    pcs_med, pcs_min = best_of(lambda: model.check_whole_body_pieces(pieces), args.repeat)
+    assert [c.reason for c in model.check_whole_body_pieces(pieces)] == [model.check_whole_body(*p).reason
+                                                                         for p in pieces]
     t0 = time.perf_counter()
     ref = model.inverse_dynamics(*argv, method="pinocchio")
     pin_s = time.perf_counter() - t0
@@ -87,6 +101,11 @@ def main() -> None:
         "inverse_dynamics_us_min": round(id_min * 1e6, 1),
         "check_whole_body_us_median": round(ck_med * 1e6, 1),
         "check_whole_body_us_min": round(ck_min * 1e6, 1),
+        "planner_three_checks_samples": [len(p[0]) for p in pieces],
+        "planner_three_checks_separate_us_median": round(sep_med * 1e6, 1),
+        "planner_three_checks_separate_us_min": round(sep_min * 1e6, 1),
+        "planner_three_checks_pieces_us_median": round(pcs_med * 1e6, 1),
+        "planner_three_checks_pieces_us_min": round(pcs_min * 1e6, 1),
         "pinocchio_reference_path_ms": round(pin_s * 1e3, 2),
         "fast_vs_pinocchio_max_thrust_diff_N": float(np.max(np.abs(fast.rotor_thrusts - ref.rotor_thrusts))),
         "check": {"feasible": check.feasible, "reason": check.reason, "time": check.time},

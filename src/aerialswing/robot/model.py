@@ -469,6 +469,13 @@ class RobotModel:
                                           cog_snap, yaw, q, q_dot, q_ddot, thrust_margin=thrust_margin,
                                           yaw_rate=yaw_rate, yaw_acceleration=yaw_acceleration, method=method)
 
+    def check_whole_body_pieces(self, pieces, thrust_margin: float = 0.0, *, method: str = "fast"):
+        """``check_whole_body`` on several pieces ``(times, cog_position, ..., q_ddot)`` in one evaluation:
+        a list of results, one per piece, each equal to checking that piece alone; see
+        :func:`aerialswing.robot.wholebody.check_whole_body_pieces`."""
+        from . import wholebody  # noqa: PLC0415
+        return wholebody.check_whole_body_pieces(self, pieces, thrust_margin=thrust_margin, method=method)
+
 
 def allocation_condition(A: np.ndarray, length: float, drag_ratio: float) -> np.ndarray:
     """Conditioning of (4, N) or (K, 4, N) allocation matrices in [0, 1]; 0 = singular (collinear rotors).

@@ -49,6 +49,7 @@ check it exactly.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -158,6 +159,13 @@ class PlanarKinematics:
             ones=np.ones(nb), Gz=float((oz + lever[:, 2]) @ mass / mass.sum()),
             p_in=0.5 * (Ic[:, 0, 0] + Ic[:, 1, 1]), kappa=0.5 * (Ic[:, 0, 0] - Ic[:, 1, 1]) + 1j * Ic[:, 0, 1],
             gamma=Ic[:, 0, 2] + 1j * Ic[:, 1, 2], c_in=Ic[:, 2, 2],
+            # fast-path constants (see _fast): [q | q_dot | q_ddot] -> [theta - alpha | theta_dot | theta_ddot]
+            q3_to_theta=np.kron(np.eye(3), q_to_theta), rotor_sign_t=np.array(rotor_sign),
+            dz=oz + lever[:, 2] - float((oz + lever[:, 2]) @ mass / mass.sum()),
+            m_icz=-1j * (oz + lever[:, 2]), conj_gamma=np.conj(Ic[:, 0, 2] + 1j * Ic[:, 1, 2]),
+            allocation_cache={},
+            drag_to_joint=(model.drag_ratio * model.rotor_spin * np.array(rotor_sign))[:, None] * rotor_in_sub
+            * sign[None, 1:],                               # (N, n): rotor drag moments on the joints
         )
 
 
@@ -401,6 +409,233 @@ def _solve_allocation(model, fk, rotors_xy, G, thrust, torque):
     return f, cond
 
 
+# ---------------------------------------------------------------------------------- lean fast path
+# The functions below are the default path. They compute what flatness / _fast / _solve_allocation
+# compute, with fewer and larger numpy operations: per call the cost is dominated by numpy's
+# per-operation overhead (a few microseconds each), not by the K samples. Results agree with the
+# general functions above to rounding (tests/robot/test_robot_wholebody_fast.py).
+def _packed_inputs(model, p, v, a, j, s, yaw, q, qd, qdd, yaw_rate, yaw_acc):
+    """Validated inputs as one (K, 15 + 3n) array [a | j | s | p | v | q | q_dot | q_ddot] and the
+    yaw arguments (float when scalar, else (K,) arrays). Bad input raises the same ValueError as
+    :func:`_inputs` (which it falls back to)."""
+    n = model.n_joints
+    xs = [x if type(x) is np.ndarray and x.dtype == np.float64 else np.asarray(x, dtype=float)
+          for x in (a, j, s, p, v, q, qd, qdd)]
+    K = xs[3].shape[0] if xs[3].ndim == 2 else -1
+    ok = K >= 1
+    if ok:
+        for i, x in enumerate(xs):
+            if x.ndim != 2 or x.shape[0] != K or x.shape[1] != (3 if i < 5 else n):
+                ok = False
+                break
+    ys = []
+    for y in (yaw, yaw_rate, yaw_acc):
+        if type(y) is float or type(y) is int or np.ndim(y) == 0:
+            ys.append(float(y))
+        else:
+            y = np.asarray(y, dtype=float)
+            ok = ok and y.shape == (K,)
+            ys.append(y)
+    if ok:
+        packed = np.concatenate(xs, axis=1)
+        with np.errstate(over="ignore", invalid="ignore"):
+            total = float(packed.sum())
+            for y in ys:
+                total += float(np.sum(y)) if type(y) is not float else y
+        if math.isfinite(total):
+            return K, packed, ys[0], ys[1], ys[2]
+    # not the plain layout, or not finite: the general validation raises the precise error or
+    # normalises (e.g. (3,) vectors for K = 1)
+    p, v, a, j, s, yaw_, q, qd, qdd, yr, ya = _inputs(model, p, v, a, j, s, yaw, q, qd, qdd, yaw_rate, yaw_acc)
+    packed = np.concatenate([a, j, s, p, v, q, qd, qdd], axis=1)
+    return p.shape[0], packed, ys[0] if type(ys[0]) is float else yaw_, \
+        ys[1] if type(ys[1]) is float else yr, ys[2] if type(ys[2]) is float else ya
+
+
+def _flatness_rows(mass, gravity, T, yaw):
+    """flatness() for a constant yaw with zero yaw rate and acceleration, in base axes.
+
+    T: rows 0-2 acceleration, 3-5 jerk, 6-8 snap ((>= 9, K), contiguous). With t = m (a + g e3),
+    n = |t|, b3 = t/n, r = m/n: R^T b3_dot = r (b1.j, b2.j, 0) and
+    R^T b3_ddot = (r b1.s - 2 w_y r b3.j, r b2.s + 2 w_x r b3.j, .) (derivatives of t/|t|, using
+    b1.b3 = b2.b3 = 0), so w_x = -r b2.j, w_y = r b1.j; b1 = normalize(y_c x b3),
+    b2 = b3 x b1 = (y_c - b3 (b3.y_c)) / |y_c x b3|. Returns B (3, 3, K) = [b1, b2, b3] (rows of
+    R^T), the body rate and angular acceleration components (K,) and the thrust n (K,).
+    """
+    t = mass * T[0:3]
+    t[2] += mass * gravity
+    n = np.sqrt(_ONES3 @ (t * t))
+    b3 = t / n
+    cy, sy = math.cos(yaw), math.sin(yaw)
+    yc = np.array([-sy, cy, 0.0])
+    w = np.array([[0.0, 0.0, cy], [0.0, 0.0, sy], [-cy, -sy, 0.0]]) @ b3     # y_c x b3
+    nw = np.sqrt(_ONES3 @ (w * w))
+    yb3 = yc @ b3
+    B = np.empty((3, 3, t.shape[1]))
+    np.divide(w, nw, out=B[0])
+    np.divide(yc[:, None] - b3 * yb3, nw, out=B[1])
+    B[2] = b3
+    yb2 = yc @ B[1]
+    W = (B[:, None] * T[3:9].reshape(2, 3, -1)[None]).sum(2) * (mass / n)  # (3, 2, K): r b_i.j, r b_i.s
+    wx = -W[1, 0]
+    wy = W[0, 0]
+    ndp = W[2, 0]
+    wz = wy * (yb3 / yb2)
+    two_nd = 2.0 * ndp
+    ax = wy * wz - (W[1, 1] + wx * two_nd)
+    ay = W[0, 1] - wy * two_nd - wx * wz
+    az = (ay * yb3 - wx * (wy * yb2 + wz * yb3)) / yb2
+    return B, wx, wy, wz, ax, ay, az, n
+
+
+def _fast_rows(fk, K, Q, wx, wy, wz, ax, ay, az):
+    """_fast with the joint rows packed (Q = [q | q_dot | q_ddot], (K, 3n)) and the base specific
+    force along base z (its x, y components are 0: b1 and b2 are orthogonal to a + g e3).
+    Returns the torque about the CoG (txy complex, tz), G xy (complex), rotor hubs, joint moments."""
+    nb = fk.nb
+    TH = Q @ fk.q3_to_theta
+    th = TH[:, :nb] + fk.alpha_cum
+    e = np.empty((K, nb), complex)                # e^{i theta}: cos/sin on reals, 2x faster than np.exp
+    np.cos(th, out=e.real)
+    np.sin(th, out=e.imag)
+    thd = TH[:, nb:2 * nb]
+    thdd = TH[:, 2 * nb:]
+    D = np.empty((3, K, nb), complex)             # 1, d/dt, d2/dt2 of e^{i theta} over e^{i theta}
+    D[0] = 1.0
+    np.multiply(thd, 1j, out=D[1])
+    np.multiply(thdd, 1j, out=D[2])
+    D[2] -= thd * thd
+    par = fk.parent_full
+    O = (D[:, :, par] * (e[:, par] * fk.tau_full)) @ fk.path    # joint origins and derivatives
+    C = O + D * (e * fk.lever_xy)                 # body CoGs xy and derivatives
+    c, cd, cdd = C[0], C[1], C[2]
+    m, M, cz = fk.mass, fk.total_mass, fk.cz
+    G = (c @ m) / M
+    wxy = (wx + 1j * wy)[:, None]
+    axy = (ax + 1j * ay)[:, None]
+    wzc = wz[:, None]
+    azc = az[:, None]
+    w2 = (wx * wx + wy * wy + wz * wz)[:, None]
+    cw = np.conj(wxy)
+    wdotc = (cw * c).real + wzc * cz
+    Axy = c * (1j * azc - w2) + axy * fk.m_icz + wxy * wdotc + cd * (2j * wzc) + cdd
+    Az = (np.conj(axy) * c).imag + wzc * wdotc - cz * w2 + 2.0 * (cw * cd).imag
+    kap = fk.kappa * (e * e)
+    gam = fk.gamma * e
+    cgam = np.conj(gam)
+    Wz = wzc + thd
+    Dxy = axy - D[1] * wxy
+    Dz = azc + thdd
+    LWxy = fk.p_in * wxy + kap * cw + gam * Wz
+    LWz = (cgam * wxy).real + fk.c_in * Wz
+    nxy = fk.p_in * Dxy + kap * np.conj(Dxy) + gam * Dz + 1j * (Wz * LWxy - LWz * wxy)
+    nz = (cgam * Dxy).real + fk.c_in * Dz + (cw * LWxy).imag
+    dxy = c - G[:, None]
+    mAxy = m * Axy
+    ones = fk.ones
+    txy = (1j * (fk.dz * mAxy - (m * Az) * dxy) + nxy) @ ones
+    tz = ((np.conj(dxy) * mAxy).imag + nz) @ ones
+    Fxy = mAxy - m * ((mAxy @ ones) / M)[:, None]
+    Lzb = (np.conj(c) * Fxy).imag + nz
+    joint_moment = Lzb @ fk.sub - (np.conj(O[0, :, 1:]) * (Fxy @ fk.sub)).imag
+    rb = fk.rotor_body
+    rotors = O[0][:, rb] + e[:, rb] * fk.rotor_xy
+    return txy, tz, G, rotors, joint_moment
+
+
+def _static_allocation(model, fk, rotors0):
+    """Per rotor layout (hubs fixed in the base frame) constants of _solve_allocation's closed form,
+    cached: the inverse (N = 4) or min-norm map, and trG, trG^-1 as quadratics in the CoG (Gx, Gy)."""
+    key = rotors0.tobytes()
+    hit = fk.allocation_cache.get(key)
+    if hit is not None:
+        return hit
+    N = model.n_rotors
+    sign = fk.rotor_sign
+    drag = -model.drag_ratio * model.rotor_spin * sign
+    ell, c = model.allocation_length, (model.drag_ratio if model.drag_ratio > 0 else model.allocation_length)
+    x0, y0 = rotors0.real, rotors0.imag
+    Ar = np.vstack([sign, y0 * sign, -x0 * sign, drag])
+    S = Ar @ Ar.T
+    scale = np.array([1.0, ell, ell, c])
+    Ds = S / np.outer(scale, scale)
+    if np.linalg.det(Ds) <= 1e-24 * (np.trace(Ds) / 4.0) ** 4:
+        out = None
+    else:
+        H = np.linalg.inv(S)
+        solve = np.linalg.inv(Ar) if N == 4 else Ar.T @ H
+        # monomials [1, Gx, Gy, Gx^2, Gy^2, Gx Gy] -> trG, trG^-1
+        coef = np.zeros((6, 2))
+        coef[:, 0] = [N + ((y0 * y0).sum() + (x0 * x0).sum()) / ell**2 + (drag @ drag) / c**2,
+                      -2.0 * x0.sum() / ell**2, -2.0 * y0.sum() / ell**2, N / ell**2, N / ell**2, 0.0]
+        coef[:, 1] = [H[0, 0] + ell**2 * (H[1, 1] + H[2, 2]) + c**2 * H[3, 3], -2.0 * H[0, 2], 2.0 * H[0, 1],
+                      H[2, 2], H[1, 1], -2.0 * H[1, 2]]
+        out = (solve, coef)
+    if len(fk.allocation_cache) > 64:
+        fk.allocation_cache.clear()
+    fk.allocation_cache[key] = out
+    return out
+
+
+def _allocate_rows(model, fk, K, rotors, G, thrust, txy, tz):
+    """_solve_allocation with the static-layout constants cached (see _static_allocation)."""
+    Gx, Gy = G.real, G.imag
+    if K == 1 or np.abs(rotors - rotors[0]).max() < 1e-12:
+        st = _static_allocation(model, fk, rotors[0])
+        if st is None:                                # collinear: singular all along
+            return np.full((K, model.n_rotors), np.nan), np.zeros(K)
+        solve, coef = st
+        mono = np.empty((K, 6))
+        mono[:, 0] = 1.0
+        mono[:, 1] = Gx
+        mono[:, 2] = Gy
+        np.multiply(Gx, Gx, out=mono[:, 3])
+        np.multiply(Gy, Gy, out=mono[:, 4])
+        np.multiply(Gx, Gy, out=mono[:, 5])
+        tr = mono @ coef
+        cond = 4.0 / np.sqrt(tr[:, 0] * tr[:, 1])
+        w = np.empty((4, K))
+        w[0] = thrust
+        np.add(txy.real, Gy * thrust, out=w[1])
+        np.subtract(txy.imag, Gx * thrust, out=w[2])
+        w[3] = tz
+        f = (solve @ w).T
+        if not (cond >= model.singular_tolerance).all():
+            f = f.copy()
+            f[~(cond >= model.singular_tolerance)] = np.nan
+        return f, cond
+    torque = np.array([txy.real, txy.imag, tz])
+    return _solve_allocation(model, fk, rotors, np.stack([Gx, Gy], 1), thrust, torque)
+
+
+def _inverse_fast(model, fk, K, packed, yaw, yr, ya) -> InverseDynamics:
+    T = np.ascontiguousarray(packed[:, :9].T)
+    n = model.n_joints
+    with np.errstate(invalid="ignore", divide="ignore"):
+        if type(yaw) is float and type(yr) is float and type(ya) is float and yr == 0.0 and ya == 0.0:
+            B, wx, wy, wz, ax, ay, az, thrust = _flatness_rows(model.mass, model.gravity, T, yaw)
+            R = np.ascontiguousarray(B.transpose(2, 1, 0))
+        else:
+            yaw_, yr_, ya_ = (np.full(K, y) if type(y) is float else y for y in (yaw, yr, ya))
+            R, omega, omega_dot, thrust, bs = flatness(model.mass, model.gravity, packed[:, 0:3], packed[:, 3:6],
+                                                       packed[:, 6:9], yaw_, yr_, ya_)
+            B = np.stack(bs)
+            wx, wy, wz = omega
+            ax, ay, az = omega_dot
+        txy, tz, G, rotors, joint_moment = _fast_rows(fk, K, packed[:, 15:], wx, wy, wz, ax, ay, az)
+        f, cond = _allocate_rows(model, fk, K, rotors, G, thrust, txy, tz)
+        joint_torques = joint_moment * fk.sign[1:] + f @ fk.drag_to_joint
+    Gxyz = np.empty((3, K))
+    Gxyz[0] = G.real
+    Gxyz[1] = G.imag
+    Gxyz[2] = fk.Gz
+    base_position = packed[:, 9:12] - (B * Gxyz[:, None, :]).sum(0).T
+    return InverseDynamics(attitude=R, body_rate=np.stack([wx, wy, wz], 1),
+                           angular_acceleration=np.stack([ax, ay, az], 1), total_thrust=thrust,
+                           torque=np.stack([txy.real, txy.imag, tz], 1), rotor_thrusts=f,
+                           joint_torques=joint_torques, allocation_condition=cond, base_position=base_position)
+
+
 def inverse_dynamics(model, cog_position, cog_velocity, cog_acceleration, cog_jerk, cog_snap, yaw, q, q_dot,
                      q_ddot, *, yaw_rate=0.0, yaw_acceleration=0.0, method="fast") -> InverseDynamics:
     """Whole-body inverse dynamics over K samples (module docstring: method, grid, conventions).
@@ -408,6 +643,10 @@ def inverse_dynamics(model, cog_position, cog_velocity, cog_acceleration, cog_je
     Inputs: cog_* (K, 3) world frame; yaw scalar or (K,) (ZYX yaw of the base link; yaw_rate and
     yaw_acceleration default to 0, the paper's fixed yaw); q, q_dot, q_ddot (K, n_joints).
     """
+    if method == "fast" and model._fast is not None:
+        return _inverse_fast(model, model._fast, *_packed_inputs(model, cog_position, cog_velocity, cog_acceleration,
+                                                                 cog_jerk, cog_snap, yaw, q, q_dot, q_ddot,
+                                                                 yaw_rate, yaw_acceleration))
     p, v, a, j, s, yaw, q, qd, qdd, yr, ya = _inputs(model, cog_position, cog_velocity, cog_acceleration,
                                                      cog_jerk, cog_snap, yaw, q, q_dot, q_ddot, yaw_rate,
                                                      yaw_acceleration)
@@ -484,6 +723,24 @@ def _pinocchio_path(model, p, v, a, R, omega, omega_dot, q, qd, qdd, thrust):
 
 
 # ---------------------------------------------------------------------------------- feasibility
+def _check_times(times):
+    """``times`` as a float array, validated (finite, 1-D, strictly increasing)."""
+    t = times if type(times) is np.ndarray and times.dtype == np.float64 else np.asarray(times, dtype=float)
+    if t.ndim == 1 and t.shape[0] >= 1 and math.isfinite(t[0]) and math.isfinite(t[-1]) \
+            and (t.shape[0] == 1 or float(np.diff(t).min()) > 0):
+        return t          # finite ends and positive steps (NaN fails the min): all finite, increasing
+    if t.ndim != 1 or t.shape[0] < 1 or not np.all(np.isfinite(t)):
+        raise ValueError(f"times: expected a finite 1-D array, got shape {t.shape}")
+    raise ValueError("times: must be strictly increasing")
+
+
+def _check_margin(thrust_margin) -> float:
+    margin = float(thrust_margin)
+    if not np.isfinite(margin) or margin < 0:
+        raise ValueError(f"thrust_margin: expected a finite number >= 0, got {thrust_margin!r}")
+    return margin
+
+
 def check_whole_body(model, times, cog_position, cog_velocity, cog_acceleration, cog_jerk, cog_snap, yaw, q,
                      q_dot, q_ddot, thrust_margin=0.0, *, yaw_rate=0.0, yaw_acceleration=0.0,
                      method="fast") -> WholeBodyCheck:
@@ -497,29 +754,75 @@ def check_whole_body(model, times, cog_position, cog_velocity, cog_acceleration,
     at one sample the order is non_finite, singular_allocation, joint_angle, joint_velocity,
     rotor_low, rotor_high, joint_torque.
     """
-    t = np.asarray(times, dtype=float)
-    if t.ndim != 1 or t.shape[0] < 1 or not np.all(np.isfinite(t)):
-        raise ValueError(f"times: expected a finite 1-D array, got shape {t.shape}")
-    if t.shape[0] > 1 and not np.all(np.diff(t) > 0):
-        raise ValueError("times: must be strictly increasing")
-    margin = float(thrust_margin)
-    if not np.isfinite(margin) or margin < 0:
-        raise ValueError(f"thrust_margin: expected a finite number >= 0, got {thrust_margin!r}")
+    t = _check_times(times)
+    margin = _check_margin(thrust_margin)
     ids = inverse_dynamics(model, cog_position, cog_velocity, cog_acceleration, cog_jerk, cog_snap, yaw, q, q_dot,
                            q_ddot, yaw_rate=yaw_rate, yaw_acceleration=yaw_acceleration, method=method)
     K = t.shape[0]
     if ids.total_thrust.shape[0] != K:
         raise ValueError(f"times: {K} samples but the trajectory arguments have {ids.total_thrust.shape[0]}")
-    f = ids.rotor_thrusts
-    tau = ids.joint_torques
-    qa = np.atleast_2d(np.asarray(q, dtype=float))
-    qda = np.atleast_2d(np.asarray(q_dot, dtype=float))
-    # a row sum is finite only if every entry is (physical magnitudes never overflow)
-    finite_state = np.isfinite(ids.total_thrust + ids.attitude[:, :, 0] @ _ONES3 + ids.torque @ _ONES3)
-    good = np.isfinite(f.sum(1))                       # thrusts computed (not singular, not NaN)
-    good_tau = np.isfinite(tau.sum(1))
-    singular = finite_state & (ids.allocation_condition < model.singular_tolerance)
-    nonfinite = ~finite_state | (finite_state & ~singular & ~(good & good_tau))
+    qa = q if type(q) is np.ndarray and q.ndim == 2 else np.atleast_2d(np.asarray(q, dtype=float))
+    qda = q_dot if type(q_dot) is np.ndarray and q_dot.ndim == 2 else np.atleast_2d(np.asarray(q_dot, dtype=float))
+    return _evaluate(model, t, ids, qa, qda, margin)
+
+
+def check_whole_body_pieces(model, pieces, thrust_margin=0.0, *, method="fast") -> list:
+    """:func:`check_whole_body` on several trajectory pieces with one inverse-dynamics evaluation.
+
+    ``pieces``: a sequence of tuples ``(times, cog_position, cog_velocity, cog_acceleration, cog_jerk,
+    cog_snap, yaw, q, q_dot, q_ddot)`` laid out as the arguments of ``check_whole_body`` (fixed yaw:
+    yaw rate and acceleration 0). Returns one :class:`WholeBodyCheck` per piece, equal to calling
+    ``check_whole_body`` on each piece alone (same sampling error per piece, same first limit and
+    time; the inverse-dynamics fields are views into the joint evaluation): the pieces are
+    concatenated, evaluated once (numpy's per-call overhead, not the samples, dominates the cost),
+    and checked one by one. The pieces' times need not continue one another.
+    """
+    pieces = list(pieces)
+    if method not in ("fast", "pinocchio"):
+        raise ValueError(f"method: expected 'fast' or 'pinocchio', got {method!r}")
+    if not pieces:
+        return []
+    margin = _check_margin(thrust_margin)
+    times, packs, yaws = [], [], []
+    for k, piece in enumerate(pieces):
+        if len(piece) != 10:
+            raise ValueError(f"pieces[{k}]: expected (times, cog_position, cog_velocity, cog_acceleration, cog_jerk, "
+                             f"cog_snap, yaw, q, q_dot, q_ddot), got {len(piece)} items")
+        t = _check_times(piece[0])
+        K, packed, yaw, _, _ = _packed_inputs(model, *piece[1:], 0.0, 0.0)
+        if K != t.shape[0]:
+            raise ValueError(f"pieces[{k}] times: {t.shape[0]} samples but the trajectory arguments have {K}")
+        times.append(t)
+        packs.append(packed)
+        yaws.append(yaw)
+    P = packs[0] if len(packs) == 1 else np.concatenate(packs)
+    Ktot = P.shape[0]
+    if all(type(y) is float and y == yaws[0] for y in yaws):
+        yaw = yaws[0]                               # one fixed yaw: the scalar (fast) flatness path
+    else:
+        yaw = np.concatenate([np.full(t.shape[0], y) if type(y) is float else y for t, y in zip(times, yaws)])
+    n = model.n_joints
+    if method == "fast" and model._fast is not None:
+        ids = _inverse_fast(model, model._fast, Ktot, P, yaw, 0.0, 0.0)
+    else:
+        ids = inverse_dynamics(model, P[:, 9:12], P[:, 12:15], P[:, 0:3], P[:, 3:6], P[:, 6:9], yaw,
+                               P[:, 15:15 + n], P[:, 15 + n:15 + 2 * n], P[:, 15 + 2 * n:], method=method)
+    out = []
+    start = 0
+    for t in times:
+        K = t.shape[0]
+        sl = slice(start, start + K)
+        start += K
+        part = ids if len(packs) == 1 else InverseDynamics(**{f: getattr(ids, f)[sl] for f in _ID_FIELDS})
+        out.append(_evaluate(model, t, part, P[sl, 15:15 + n], P[sl, 15 + n:15 + 2 * n], margin))
+    return out
+
+
+_ID_FIELDS = tuple(InverseDynamics.__dataclass_fields__)
+
+
+def _sampling_error(t, f, good) -> float:
+    K = t.shape[0]
     err = 0.0
     if K >= 3:
         dt = np.diff(t)
@@ -530,12 +833,43 @@ def check_whole_body(model, times, cog_position, cog_velocity, cog_acceleration,
             # h^2 f'' from the second divided difference, h the larger neighbouring step
             e = np.abs(2.0 * ((f[2:] - f[1:-1]) / h2 - (f[1:-1] - f[:-2]) / h1) / (h1 + h2)) * np.maximum(h1, h2) ** 2
         e = np.max(e, axis=1) / 8.0
-        mask = good[2:] & good[1:-1] & good[:-2]
-        if mask.any():
-            err = float(np.max(e[mask]))
+        if good is None:                                # every sample's thrusts computed
+            err = float(np.max(e))
+        else:
+            mask = good[2:] & good[1:-1] & good[:-2]
+            if mask.any():
+                err = float(np.max(e[mask]))
+    return err
+
+
+def _evaluate(model, t, ids, qa, qda, margin) -> WholeBodyCheck:
+    """The limits of check_whole_body on computed inverse dynamics (first binding one, its time)."""
+    f = ids.rotor_thrusts
+    tau = ids.joint_torques
+    tol = 1e-9
+    with np.errstate(over="ignore", invalid="ignore"):
+        total = float(f.sum()) + float(tau.sum()) + float(ids.total_thrust.sum()) + float(ids.torque.sum()) \
+            + float(ids.attitude.sum())
+    if math.isfinite(total):
+        # fast path: every sample finite and not singular (singular samples have NaN thrusts), so
+        # only the limits remain; if none is crossed anywhere the trajectory is feasible
+        err = _sampling_error(t, f, None)
+        lo = model.thrust_min + margin + err
+        hi = model.thrust_max - margin - err
+        if not ((qa < model.joint_position_min - tol).any() or (qa > model.joint_position_max + tol).any()
+                or (np.abs(qda) > model.joint_velocity_max + tol).any() or (f < lo).any() or (f > hi).any()
+                or (np.abs(tau) > model.joint_torque_max).any()):
+            return WholeBodyCheck(feasible=True, reason="ok", time=None, index=None, sampling_error=err,
+                                  inverse_dynamics=ids)
+    # a row sum is finite only if every entry is (physical magnitudes never overflow)
+    finite_state = np.isfinite(ids.total_thrust + ids.attitude[:, :, 0] @ _ONES3 + ids.torque @ _ONES3)
+    good = np.isfinite(f.sum(1))                       # thrusts computed (not singular, not NaN)
+    good_tau = np.isfinite(tau.sum(1))
+    singular = finite_state & (ids.allocation_condition < model.singular_tolerance)
+    nonfinite = ~finite_state | (finite_state & ~singular & ~(good & good_tau))
+    err = _sampling_error(t, f, good)
     lo = model.thrust_min + margin + err
     hi = model.thrust_max - margin - err
-    tol = 1e-9
     flags = {
         "non_finite": nonfinite,
         "singular_allocation": singular,
