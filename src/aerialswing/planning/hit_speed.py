@@ -25,7 +25,6 @@ import math
 
 import numpy as np
 
-from .flatness import attitude_columns, body_rate_from_jerk
 
 
 def cog_rate(geometry, angle: float, step: float = 1e-6) -> np.ndarray:
@@ -62,15 +61,39 @@ class HitSpeedPredictor:
         jerk = (np.asarray(batch.gamma)[index] + np.asarray(batch.beta)[index] * T[:, None]
                 + np.asarray(batch.alpha)[index] * half_t2[:, None])
         acc = self.hit_acceleration[index]
-        d = self.direction
-        b1, b2, b3 = attitude_columns(acc, self.yaw, self.gravity)
-        e = np.empty((len(index), 3))           # Rᵀd, the direction in the base frame
-        for k, b in enumerate((b1, b2, b3)):
-            e[:, k] = b[0] * d[0] + b[1] * d[1] + b[2] * d[2]
-        omega = body_rate_from_jerk(acc, jerk, self.yaw, self.gravity)
-        spin = np.einsum("ki,ki->k", omega, np.cross(self.offset, e))   # e·(ω × o) = ω·(o × e)
-        racket = self.table(T) * (e @ self.lever)
-        return self.hit_velocity[index] @ d + spin + racket
+        d, g, o, k = self.direction, self.gravity, self.offset, self.lever
+        # attitude columns b₁, b₂, n (``flatness.attitude_columns``) and ‖a − g‖, inline: the
+        # components are needed again for the body rate
+        nx, ny, nz = acc[:, 0] - g[0], acc[:, 1] - g[1], acc[:, 2] - g[2]
+        f = np.sqrt(nx * nx + ny * ny + nz * nz)
+        inv = 1.0 / f
+        nx, ny, nz = nx * inv, ny * inv, nz * inv
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        b1x, b1y, b1z = c * nz, s * nz, -s * ny - c * nx
+        inv1 = 1.0 / np.sqrt(b1x * b1x + b1y * b1y + b1z * b1z)
+        b1x, b1y, b1z = b1x * inv1, b1y * inv1, b1z * inv1
+        b2x, b2y, b2z = ny * b1z - nz * b1y, nz * b1x - nx * b1z, nx * b1y - ny * b1x
+        # e = Rᵀd: the desired direction in the base frame
+        ex = b1x * d[0] + b1y * d[1] + b1z * d[2]
+        ey = b2x * d[0] + b2y * d[1] + b2z * d[2]
+        ez = nx * d[0] + ny * d[1] + nz * d[2]
+        # body rate at fixed yaw (``flatness.body_rate_from_jerk``): ṅ = (j − (j·n) n)/‖a − g‖ in
+        # the yaw frame, roll φ = −asin(n'_y), so cos φ = √(1 − n'_y²), sin φ = −n'_y
+        jx, jy, jz = jerk[:, 0], jerk[:, 1], jerk[:, 2]
+        jn = jx * nx + jy * ny + jz * nz
+        dx, dy, dz = (jx - jn * nx) * inv, (jy - jn * ny) * inv, (jz - jn * nz) * inv
+        lx, ly = c * nx + s * ny, -s * nx + c * ny
+        ldx, ldy = c * dx + s * dy, -s * dx + c * dy
+        cos_roll = np.sqrt(np.maximum(0.0, 1.0 - ly * ly))
+        roll_rate = -ldy / cos_roll
+        pitch_rate = (nz * ldx - lx * dz) / (lx * lx + nz * nz)
+        wx, wy, wz = roll_rate, pitch_rate * cos_roll, pitch_rate * ly
+        # d·R(ω × o) = e·(ω × o) = ω·(o × e)
+        spin = (wx * (o[1] * ez - o[2] * ey) + wy * (o[2] * ex - o[0] * ez)
+                + wz * (o[0] * ey - o[1] * ex))
+        racket = self.table(T) * (ex * k[0] + ey * k[1] + ez * k[2])
+        v = self.hit_velocity[index]
+        return v[:, 0] * d[0] + v[:, 1] * d[1] + v[:, 2] * d[2] + spin + racket
 
 
 def select_order(cost, speed, target: float, band: float, count: int):
