@@ -22,6 +22,8 @@ needed: d·R·x = (Rᵀd)·x.
 from __future__ import annotations
 
 import math
+import os
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
@@ -32,13 +34,22 @@ def cog_rate(geometry, angle: float, step: float = 1e-6) -> np.ndarray:
     return (geometry.cog_at(angle + step) - geometry.cog_at(angle - step)) / (2.0 * step)
 
 
+#: candidates per prediction chunk (as in ``sampling``)
+CHUNK = 8192
+
+
 class HitSpeedPredictor:
     """``predictor(index)`` → predicted sweet-spot speed along ``direction`` (m/s) of the candidates
     ``index`` of ``batch`` (whose end states are ``hit_velocity``, ``hit_acceleration``)."""
 
     def __init__(self, batch, hit_velocity, hit_acceleration, pose, geometry, speed_table,
-                 direction, gravity):
+                 direction, gravity, threads=None):
+        self.threads = threads
         self.batch = batch
+        # the coefficient arrays once (the batch's properties return fresh views)
+        self.duration = np.asarray(batch.duration)
+        self.alpha, self.beta, self.gamma = (np.asarray(x) for x in (batch.alpha, batch.beta,
+                                                                     batch.gamma))
         self.hit_velocity = hit_velocity
         self.hit_acceleration = hit_acceleration
         self.yaw = pose.yaw
@@ -52,14 +63,33 @@ class HitSpeedPredictor:
         self.gravity = gravity
 
     def __call__(self, index) -> np.ndarray:
+        """Predicted speeds (len(index),), in chunks of ``CHUNK`` (temporaries stay in cache) on
+        ``threads`` threads (None: all cores; numpy releases the GIL in the arithmetic)."""
         index = np.asarray(index, dtype=np.int64)
+        if len(index) <= CHUNK:
+            return self._predict(index)
+        out = np.empty(len(index))
+        starts = range(0, len(index), CHUNK)
+
+        def fill(k):
+            out[k:k + CHUNK] = self._predict(index[k:k + CHUNK])
+
+        workers = self.threads if self.threads is not None else (os.cpu_count() or 1)
+        if workers <= 1:
+            for k in starts:
+                fill(k)
+        else:
+            with ThreadPoolExecutor(max_workers=min(workers, len(starts))) as pool:
+                list(pool.map(fill, starts))
+        return out
+
+    def _predict(self, index) -> np.ndarray:
         if len(index) == 0:
             return np.empty(0)
-        batch = self.batch
-        T = np.asarray(batch.duration)[index]
+        T = self.duration[index]
         half_t2 = 0.5 * T * T
-        jerk = (np.asarray(batch.gamma)[index] + np.asarray(batch.beta)[index] * T[:, None]
-                + np.asarray(batch.alpha)[index] * half_t2[:, None])
+        jerk = (self.gamma[index] + self.beta[index] * T[:, None]
+                + self.alpha[index] * half_t2[:, None])
         acc = self.hit_acceleration[index]
         d, g, o, k = self.direction, self.gravity, self.offset, self.lever
         # attitude columns b₁, b₂, n (``flatness.attitude_columns``) and ‖a − g‖, inline: the

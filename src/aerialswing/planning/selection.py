@@ -330,7 +330,8 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                        gravity=tuple(gravity), **solve_kwargs)
     cost = np.asarray(batch.cost)
     predict = HitSpeedPredictor(batch, hit_velocity, hit_acceleration, pose, geometry,
-                                _speed_table(q0_racket, pose, racket_limits), direction, gravity)
+                                _speed_table(q0_racket, pose, racket_limits), direction, gravity,
+                                sampling.threads)
     timing["solve"] = time.perf_counter() - mark
     mark = time.perf_counter()
     if sampling.check_all:
