@@ -17,6 +17,10 @@ def test_plan_command_writes_json_and_png(tmp_path, capsys):
     assert png[:8] == b"\x89PNG\r\n\x1a\n" and len(png) > 20000
     summary = json.loads(capsys.readouterr().out)
     assert summary["status"] == "ok" and summary["sweet_spot_speed_mps"] > 0
+    # the hit-speed objective: achieved (from the model, along the ball direction) and asked for
+    assert summary["hit_speed_mps"] == round(plan.hit_speed, 3) > 0
+    assert summary["hit_speed_target_mps"] == round(plan.hit_speed_target, 3) > 0
+    assert summary["hit_speed_met"] == (plan.hit_speed >= plan.hit_speed_target)
 
 
 def test_plan_command_infeasible_exit_code_and_files(tmp_path, capsys):

@@ -36,6 +36,10 @@ def run_plan(*, ball, start=(0.0, 0.0, 1.5), candidates=5000, seed=0, out="out/p
         summary.update(hit_time_s=round(plan.hit_time, 3), duration_s=round(plan.duration, 3),
                        yaw_rad=round(plan.yaw, 4), cost=round(plan.cost, 4),
                        sweet_spot_speed_mps=round(float(np.linalg.norm(plan.sweet_spot_at_hit[1])), 3),
+                       hit_speed_mps=round(plan.hit_speed, 3),
+                       hit_speed_target_mps=round(plan.hit_speed_target, 3),
+                       hit_speed_met=bool(plan.details.get("hit_speed_met", False)),
+                       selection=plan.details.get("selection"),
                        racket_rate_at_hit=round(plan.details["hit_velocity_racket"], 3))
     else:
         summary["message"] = plan.message

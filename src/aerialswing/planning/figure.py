@@ -63,7 +63,8 @@ def figure_data(model, plan, diagnostics: dict | None = None, candidates: int = 
     if plan.feasible:
         speed = np.linalg.norm(plan.sweet_spot_at_hit[1])
         title = (f"status ok: {plan.feasible_candidates}/{plan.candidates} candidates passed the "
-                 f"certified checks; hit at t={plan.hit_time:.2f} s, sweet-spot speed {speed:.2f} m/s, "
+                 f"certified checks; hit at t={plan.hit_time:.2f} s, sweet-spot speed {speed:.2f} m/s "
+                 f"({plan.hit_speed:.2f} along the ball direction, target {plan.hit_speed_target:.2f}), "
                  f"planning {plan.planning_time * 1e3:.1f} ms")
     else:
         worst = sorted(plan.rejections.items(), key=lambda kv: -kv[1])[:3]
