@@ -74,7 +74,7 @@ def test_attitude_matches_the_model_inverse_dynamics(model, planned):
     assert np.allclose(result.attitude, stack("attitude"), atol=1e-9)
     assert np.allclose(result.body_rate, stack("body_rate"), atol=1e-7)
     # feed-forward thrusts: the model's, linearly interpolated on the checked grid (20 ms, 5 ms for
-    # 75 ms on each side of the hit). Linear interpolation errs by at most h²/8·max|f''| on each
+    # 35 ms on each side of the hit). Linear interpolation errs by at most h²/8·max|f''| on each
     # grid interval (every kink — racket segment boundary, the hit — is a grid point), so each
     # sample must lie within its own interval's bound, with f'' from the model on a 0.5 ms grid
     error = np.abs(result.rotor_thrusts - stack("rotor_thrusts"))

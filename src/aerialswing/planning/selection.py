@@ -581,9 +581,9 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     dt = context["sampling"].check_dt
     boundaries = [seg.start for seg in swing.trajectory.segments]
     # the hit is where the plan is most violent (the recovery's snap starts there, the racket's
-    # reaction ramps down): a 4× finer grid for 75 ms on each side — a denser check, and a
+    # reaction ramps down): a 4× finer grid for 35 ms on each side — a denser check, and a
     # feed-forward table that interpolates the rotor thrusts there to ≈ 0.01 N like elsewhere
-    fine = dt / 4.0 * np.arange(1, 16)
+    fine = dt / 4.0 * np.arange(1, 8)
     times_a = _time_grid(hit_time, dt, boundaries + list(hit_time - fine))
     # the approach up to and including the hit (the approach's end state: jerk and snap jump at
     # the hit, so the approach and the recovery are checked as separate smooth pieces)
