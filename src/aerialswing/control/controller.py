@@ -102,6 +102,35 @@ def body_rate_from_jerk(acceleration, jerk, yaw: float) -> np.ndarray:
                      (yx * udx + yy * udy + yz * udz) / nu])
 
 
+def _desired_rotation_t(zx: float, zy: float, zz: float, yaw: float):
+    """desired_rotation as a row-major 9-tuple of floats (the same arithmetic, no arrays)."""
+    n = math.sqrt(zx * zx + zy * zy + zz * zz)
+    zx, zy, zz = zx / n, zy / n, zz / n
+    c, s = math.cos(yaw), math.sin(yaw)
+    ux, uy, uz = c * zz, s * zz, -s * zy - c * zx
+    nu = math.sqrt(ux * ux + uy * uy + uz * uz)
+    if nu < 1e-6:
+        ux, uy, uz, nu = c, s, 0.0, 1.0
+    xx, xy, xz = ux / nu, uy / nu, uz / nu
+    yx, yy, yz = zy * xz - zz * xy, zz * xx - zx * xz, zx * xy - zy * xx
+    return xx, yx, zx, xy, yy, zy, xz, yz, zz
+
+
+def _body_rate_t(fx: float, fy: float, fz: float, jx: float, jy: float, jz: float, yaw: float):
+    """body_rate_from_jerk for acceleration (fx, fy, fz) and jerk (jx, jy, jz), as a 3-tuple."""
+    fz += GRAVITY
+    nf = math.sqrt(fx * fx + fy * fy + fz * fz)
+    xx, yx, zx, xy, yy, zy, xz, yz, zz = _desired_rotation_t(fx, fy, fz, yaw)
+    zj = zx * jx + zy * jy + zz * jz
+    dzx, dzy, dzz = (jx - zj * zx) / nf, (jy - zj * zy) / nf, (jz - zj * zz) / nf
+    c, s = math.cos(yaw), math.sin(yaw)
+    ux, uy, uz = c * zz, s * zz, -s * zy - c * zx
+    udx, udy, udz = c * dzz, s * dzz, -s * dzy - c * dzx
+    nu = math.sqrt(ux * ux + uy * uy + uz * uz)
+    return (-(dzx * yx + dzy * yy + dzz * yz), dzx * xx + dzy * xy + dzz * xz,
+            (yx * udx + yy * udy + yz * udz) / nu)
+
+
 @dataclass
 class ControllerGains:
     """Gains in acceleration units (s^-2, s^-1, s^-3), i.e. independent of mass and inertia."""
@@ -152,7 +181,8 @@ class Controller:
         self.model_update_tolerance = float(model_update_tolerance)
         self._cache = None
         self._set_gains()
-        self._q_shaped: np.ndarray | None = None
+        self._q_shaped: list | None = None      # rate-limited joint references (floats)
+        self._servo_t = None                      # servo constants as float tuples
         self._joint_inertia = self._joint_inertias()
         self.last_cog = None
         self.last_reference = None
@@ -172,6 +202,8 @@ class Controller:
         self._ki = tuple(float(x) for x in g.position_i)
         self._integral_limit_t = tuple(float(g.integral_max / max(float(x), 1e-9)) for x in g.position_i)
         self._cos_tilt_max = math.cos(g.tilt_max)
+        self._kR = tuple(float(x) for x in np.broadcast_to(g.attitude_p, 3))
+        self._kw = tuple(float(x) for x in np.broadcast_to(g.attitude_d, 3))
         self._integral = (0.0, 0.0, 0.0)
 
     def reset(self) -> None:
@@ -185,58 +217,92 @@ class Controller:
         CoG is corrected to first order in between (``c + dc/dq (q - q_eval)``), so its error is
         O(0.03^2 * |d2c/dq2|) < 0.1 mm, and I(q), A(q) change by < 1 % over 0.03 rad."""
         c = self._cache
-        if c is not None and float(np.abs(q - c[0]).max()) <= self.model_update_tolerance:
-            return c[1:]
+        if c is not None:
+            ql, q0 = q.tolist(), self._scalars[0]
+            if max([abs(a - b) for a, b in zip(ql, q0)]) <= self.model_update_tolerance:
+                return c[1:]
         model = self.model
         n = self.n_joints
         eps = 1e-5
-        qs = np.repeat(q[None, :], 2 * n + 1, axis=0)
-        for k in range(n):
-            qs[2 * k, k] += eps
-            qs[2 * k + 1, k] -= eps
-        try:
-            cs = np.asarray(model.cog(qs), dtype=float).reshape(2 * n + 1, 3)
-        except Exception:
-            cs = np.array([model.cog(x) for x in qs], dtype=float)
+        fast = getattr(model, "control_quantities", None)
+        if fast is not None and np.all(np.isfinite(q)):
+            # the robot model's one-call path: the same numbers as cog / inertia_cog / allocation
+            cs, inertia, A = fast(q, eps)
+        else:
+            qs = np.repeat(q[None, :], 2 * n + 1, axis=0)
+            for k in range(n):
+                qs[2 * k, k] += eps
+                qs[2 * k + 1, k] -= eps
+            try:
+                cs = np.asarray(model.cog(qs), dtype=float).reshape(2 * n + 1, 3)
+            except Exception:
+                cs = np.array([model.cog(x) for x in qs], dtype=float)
+            inertia = np.asarray(model.inertia_cog(q), dtype=float)
+            A = np.asarray(model.allocation(q), dtype=float)
         J = ((cs[0:2 * n:2] - cs[1:2 * n:2]) / (2 * eps)).T  # 3 x n
-        inertia = np.asarray(model.inertia_cog(q), dtype=float)
-        A = np.asarray(model.allocation(q), dtype=float)
         inverse = np.linalg.pinv(A) if A.shape[0] != A.shape[1] else np.linalg.inv(A)
         self._cache = (q.copy(), cs[-1].copy(), J, inertia, A, inverse)
+        # the same numbers as Python floats for the scalar arithmetic of update()
+        self._scalars = (tuple(q.tolist()), tuple(cs[-1].tolist()), tuple(tuple(r) for r in J.tolist()),
+                         tuple(inertia.ravel().tolist()), tuple(tuple(r) for r in A[1:4].tolist()),
+                         tuple(tuple(r) for r in inverse.tolist()))
         return self._cache[1:]
 
-    def cog_state(self, est: StateEstimate):
-        q = np.asarray(est.joint_positions, dtype=float)
-        R = est.base_orientation
-        c, J, _, _, _ = self._quantities(q)
-        c = c + J @ (q - self._cache[0])   # first-order update between model evaluations
-        rc = R @ c
-        omega_w = R @ est.base_angular_velocity
-        p = est.base_position + rc
-        v = est.base_linear_velocity + _cross(omega_w, rc) + R @ (J @ est.joint_velocities)
+    def _cog_state_t(self, pb, Rt, vb, wb, q, qd):
+        """cog_state with floats: p, v as 3-tuples (R row-major 9-tuple, the rest sequences)."""
+        q0, c0, J, _, _, _ = self._scalars
+        n = self.n_joints
+        dq = [q[k] - q0[k] for k in range(n)]
+        J0, J1, J2 = J
+        cx = c0[0] + sum([J0[k] * dq[k] for k in range(n)])
+        cy = c0[1] + sum([J1[k] * dq[k] for k in range(n)])
+        cz = c0[2] + sum([J2[k] * dq[k] for k in range(n)])
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = Rt
+        rcx = r00 * cx + r01 * cy + r02 * cz
+        rcy = r10 * cx + r11 * cy + r12 * cz
+        rcz = r20 * cx + r21 * cy + r22 * cz
+        w0, w1, w2 = wb
+        owx = r00 * w0 + r01 * w1 + r02 * w2
+        owy = r10 * w0 + r11 * w1 + r12 * w2
+        owz = r20 * w0 + r21 * w1 + r22 * w2
+        jx = sum([J0[k] * qd[k] for k in range(n)])
+        jy = sum([J1[k] * qd[k] for k in range(n)])
+        jz = sum([J2[k] * qd[k] for k in range(n)])
+        p = (pb[0] + rcx, pb[1] + rcy, pb[2] + rcz)
+        v = (vb[0] + (owy * rcz - owz * rcy) + (r00 * jx + r01 * jy + r02 * jz),
+             vb[1] + (owz * rcx - owx * rcz) + (r10 * jx + r11 * jy + r12 * jz),
+             vb[2] + (owx * rcy - owy * rcx) + (r20 * jx + r21 * jy + r22 * jz))
         return p, v
 
     # -- the loop --------------------------------------------------------------------------
     def update(self, est: StateEstimate) -> ActuatorCommand:
+        """One control tick. Written with Python floats (3-vectors and 3x3 matrices as tuples):
+        at these sizes each numpy call costs more than the arithmetic it does."""
         g = self.gains
         t = est.time
         ref = self.reference.sample(t)
         self.last_reference = ref
         q = np.asarray(est.joint_positions, dtype=float)
-        R = np.asarray(est.base_orientation, dtype=float)
-        omega = np.asarray(est.base_angular_velocity, dtype=float)
-        p, v = self.cog_state(est)
-        self.last_cog = (p, v)
+        self._quantities(q)
+        Rt = tuple(np.asarray(est.base_orientation, dtype=float).ravel().tolist())
+        omega = np.asarray(est.base_angular_velocity, dtype=float).tolist()
+        pb = np.asarray(est.base_position, dtype=float).tolist()
+        vb = np.asarray(est.base_linear_velocity, dtype=float).tolist()
+        p, v = self._cog_state_t(pb, Rt, vb, omega, q.tolist(),
+                                 np.asarray(est.joint_velocities, dtype=float).tolist())
+        p_arr, v_arr = np.array(p), np.array(v)
+        self.last_cog = (p_arr, v_arr)
 
-        # position / velocity loop (scalar arithmetic: a few dozen numpy calls on 3-vectors would
-        # cost more than the rest of the tick)
+        # position / velocity loop
         kp, kd, ki = self._kp, self._kd, self._ki
-        ex, ey, ez = (ref.cog_position - p).tolist()
+        rp = ref.cog_position.tolist()
+        ex, ey, ez = rp[0] - p[0], rp[1] - p[1], rp[2] - p[2]
         n_e = math.sqrt(ex * ex + ey * ey + ez * ez)
         if n_e > g.position_error_max:
             k = g.position_error_max / n_e
             ex, ey, ez = ex * k, ey * k, ez * k
-        evx, evy, evz = (ref.cog_velocity - v).tolist()
+        rv = ref.cog_velocity.tolist()
+        evx, evy, evz = rv[0] - v[0], rv[1] - v[1], rv[2] - v[2]
         ix, iy, iz = self._integral
         lx, ly, lz = self._integral_limit_t
         dt = self.dt
@@ -252,8 +318,8 @@ class Controller:
             fx, fy = fx * g.acceleration_max / h, fy * g.acceleration_max / h
         fz = min(max(fz, -0.7 * GRAVITY), 1.2 * GRAVITY)
         a_ref = ref.cog_acceleration
-        arx, ary, arz = a_ref.tolist()
-        arz += GRAVITY
+        ar0, ar1, ar2 = a_ref.tolist()
+        arx, ary, arz = ar0, ar1, ar2 + GRAVITY
         m = self.mass
         Fx, Fy, Fz = m * (arx + fx), m * (ary + fy), m * (arz + fz)
         # limit the tilt that feedback can ask for beyond the reference's own tilt
@@ -268,45 +334,105 @@ class Controller:
             c_, s_ = math.cos(g.tilt_max), math.sin(g.tilt_max)
             cx, cy, cz = ay_ * zrz - az_ * zry, az_ * zrx - ax_ * zrz, ax_ * zry - ay_ * zrx
             zdx, zdy, zdz = c_ * zrx + s_ * cx, c_ * zry + s_ * cy, c_ * zrz + s_ * cz
-        R_des = desired_rotation((zdx, zdy, zdz), float(ref.yaw))
-        T = max(Fx * R[0, 2] + Fy * R[1, 2] + Fz * R[2, 2], 0.0)
+        yaw = float(ref.yaw)
+        Rd = _desired_rotation_t(zdx, zdy, zdz, yaw)
+        r00, r01, r02, r10, r11, r12, r20, r21, r22 = Rt
+        T = max(Fx * r02 + Fy * r12 + Fz * r22, 0.0)
 
         # body-rate feed-forward from the jerk
         if getattr(ref, "body_rate", None) is not None and self.use_feedforward:
-            omega_des = np.asarray(ref.body_rate, dtype=float)
-        elif not ref.cog_jerk.any():
-            omega_des = _ZERO3
+            od0, od1, od2 = np.asarray(ref.body_rate, dtype=float).tolist()
         else:
-            omega_des = body_rate_from_jerk(a_ref, ref.cog_jerk, float(ref.yaw))
+            jx, jy, jz = ref.cog_jerk.tolist()
+            if jx == 0.0 and jy == 0.0 and jz == 0.0:
+                od0 = od1 = od2 = 0.0
+            else:
+                od0, od1, od2 = _body_rate_t(ar0, ar1, ar2, jx, jy, jz, yaw)
 
-        # attitude loop about the CoG with I(q)
-        E = R_des.T @ R
-        e_R = 0.5 * np.array([E[2, 1] - E[1, 2], E[0, 2] - E[2, 0], E[1, 0] - E[0, 1]])
-        e_w = omega - E.T @ omega_des
-        _, _, inertia, A, A_inv = self._quantities(q)
-        alpha = -g.attitude_p * e_R - g.attitude_d * e_w
+        # attitude loop about the CoG with I(q): E = R_des^T R
+        d00, d01, d02, d10, d11, d12, d20, d21, d22 = Rd
+        E00 = d00 * r00 + d10 * r10 + d20 * r20
+        E01 = d00 * r01 + d10 * r11 + d20 * r21
+        E02 = d00 * r02 + d10 * r12 + d20 * r22
+        E10 = d01 * r00 + d11 * r10 + d21 * r20
+        E11 = d01 * r01 + d11 * r11 + d21 * r21
+        E12 = d01 * r02 + d11 * r12 + d21 * r22
+        E20 = d02 * r00 + d12 * r10 + d22 * r20
+        E21 = d02 * r01 + d12 * r11 + d22 * r21
+        E22 = d02 * r02 + d12 * r12 + d22 * r22
+        eR0, eR1, eR2 = 0.5 * (E21 - E12), 0.5 * (E02 - E20), 0.5 * (E10 - E01)
+        w0, w1, w2 = omega
+        ew0 = w0 - (E00 * od0 + E10 * od1 + E20 * od2)
+        ew1 = w1 - (E01 * od0 + E11 * od1 + E21 * od2)
+        ew2 = w2 - (E02 * od0 + E12 * od1 + E22 * od2)
+        kR, kw = self._kR, self._kw
+        al0 = -kR[0] * eR0 - kw[0] * ew0
+        al1 = -kR[1] * eR1 - kw[1] * ew1
+        al2 = -kR[2] * eR2 - kw[2] * ew2
+        _, _, _, I, _, Ainv = self._scalars
+        i00, i01, i02, i10, i11, i12, i20, i21, i22 = I
         ff = getattr(ref, "rotor_thrusts", None)
         if ff is not None and self.use_feedforward:
-            tau_ff = A[1:4] @ np.asarray(ff, dtype=float)
+            tf0, tf1, tf2 = (self._cache[4][1:4] @ np.asarray(ff, dtype=float)).tolist()
         else:
-            tau_ff = _cross(omega, inertia @ omega)
-        tau = tau_ff + inertia @ alpha
-        wrench = np.array([T, tau[0], tau[1], tau[2]])
-        thrusts, saturated = allocate(A, wrench, self.thrust_min, self.thrust_max, A_inv)
+            Iw0 = i00 * w0 + i01 * w1 + i02 * w2
+            Iw1 = i10 * w0 + i11 * w1 + i12 * w2
+            Iw2 = i20 * w0 + i21 * w1 + i22 * w2
+            tf0, tf1, tf2 = w1 * Iw2 - w2 * Iw1, w2 * Iw0 - w0 * Iw2, w0 * Iw1 - w1 * Iw0
+        tau0 = tf0 + (i00 * al0 + i01 * al1 + i02 * al2)
+        tau1 = tf1 + (i10 * al0 + i11 * al1 + i12 * al2)
+        tau2 = tf2 + (i20 * al0 + i21 * al1 + i22 * al2)
+        wr = (T, tau0, tau1, tau2)
+        f = [r[0] * T + r[1] * tau0 + r[2] * tau1 + r[3] * tau2 for r in Ainv]
+        lo, hi = self.thrust_min, self.thrust_max
+        wrench = np.array(wr)
+        if min(f) >= lo - 1e-9 and max(f) <= hi + 1e-9:
+            thrusts, saturated = np.array(f), False
+        else:
+            _, _, _, _, A, A_inv = self._cache
+            thrusts, saturated = allocate(A, wrench, lo, hi, A_inv)
 
         joint_targets = self._servo_targets(ref)
         return ActuatorCommand(thrusts, joint_targets, saturated,
-                               {"cog_position": p, "cog_velocity": v, "attitude_error": e_R,
-                                "desired_rotation": R_des, "wrench": wrench})
+                               {"cog_position": p_arr, "cog_velocity": v_arr,
+                                "attitude_error": np.array((eR0, eR1, eR2)),
+                                "desired_rotation": np.array(Rd).reshape(3, 3), "wrench": wrench})
+
+    def cog_state(self, est: StateEstimate):
+        """CoG position and velocity (world) from the base-link estimate (module docstring, 1.)."""
+        q = np.asarray(est.joint_positions, dtype=float)
+        self._quantities(q)
+        p, v = self._cog_state_t(np.asarray(est.base_position, dtype=float).tolist(),
+                                 tuple(np.asarray(est.base_orientation, dtype=float).ravel().tolist()),
+                                 np.asarray(est.base_linear_velocity, dtype=float).tolist(),
+                                 np.asarray(est.base_angular_velocity, dtype=float).tolist(), q.tolist(),
+                                 np.asarray(est.joint_velocities, dtype=float).tolist())
+        return np.array(p), np.array(v)
 
     def _servo_targets(self, ref) -> np.ndarray:
-        s = self.servo
-        q_ref = np.minimum(np.maximum(np.asarray(ref.q, dtype=float), s.angle_min), s.angle_max)
-        qd_ref = np.minimum(np.maximum(np.asarray(ref.q_dot, dtype=float), -s.velocity_max), s.velocity_max)
-        qdd_ref = np.asarray(ref.q_ddot, dtype=float)
-        if self._q_shaped is None:
-            self._q_shaped = q_ref.copy()
-        step = s.velocity_max * self.dt
-        self._q_shaped = self._q_shaped + np.minimum(np.maximum(q_ref - self._q_shaped, -step), step)
-        lead = (s.damping * qd_ref + self._joint_inertia * qdd_ref) / s.stiffness
-        return self._q_shaped + lead
+        """Joint position targets (module docstring, 5.), per joint with Python floats."""
+        sv = self._servo_t
+        if sv is None:
+            s = self.servo
+            n = self.n_joints
+            sv = self._servo_t = tuple(tuple(float(x) for x in np.broadcast_to(np.asarray(a, dtype=float), n))
+                                       for a in (s.angle_min, s.angle_max, s.velocity_max, s.damping, s.stiffness,
+                                                 self._joint_inertia))
+        amin, amax, vmax, kv, kp, J = sv
+        q_ref = np.asarray(ref.q, dtype=float).tolist()
+        qd_ref = np.asarray(ref.q_dot, dtype=float).tolist()
+        qdd_ref = np.asarray(ref.q_ddot, dtype=float).tolist()
+        shaped = self._q_shaped
+        first = shaped is None
+        dt = self.dt
+        out, new = [], []
+        for k in range(len(q_ref)):
+            qr = min(max(q_ref[k], amin[k]), amax[k])
+            qdr = min(max(qd_ref[k], -vmax[k]), vmax[k])
+            qs = qr if first else shaped[k]
+            step = vmax[k] * dt
+            qs = qs + min(max(qr - qs, -step), step)
+            new.append(qs)
+            out.append(qs + (kv[k] * qdr + J[k] * qdd_ref[k]) / kp[k])
+        self._q_shaped = new
+        return np.array(out)

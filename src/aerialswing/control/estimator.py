@@ -74,6 +74,7 @@ class NoisyEstimator:
         self._att = None
         self._gyro = None
         self._att_noise = np.zeros(3)
+        self._att_noise_t = (0.0, 0.0, 0.0)      # the same as floats
         self._block = np.empty(0)
         self._block_i = 0
 
@@ -114,14 +115,23 @@ class NoisyEstimator:
             self._last_pos_update = t
         if t - self._last_imu_update >= 1.0 / c.imu_rate_hz - 1e-9 or self._att is None:
             d = self._delayed(t, c.imu_latency_s)
-            dt = t - self._last_imu_update if np.isfinite(self._last_imu_update) else 0.0
+            last = self._last_imu_update
+            dt = t - last if math.isfinite(last) else 0.0
             if c.attitude_noise_rad > 0:
+                # per component with floats: the same operations as the 3-vector expressions
                 if c.attitude_noise_correlation_s > 0 and dt > 0:
                     a = math.exp(-dt / c.attitude_noise_correlation_s)
-                    self._att_noise = a * self._att_noise + math.sqrt(1 - a * a) * c.attitude_noise_rad * self._normal3()
+                    k = math.sqrt(1 - a * a) * c.attitude_noise_rad
+                    n0, n1, n2 = self._normal3().tolist()
+                    x0, x1, x2 = self._att_noise_t
+                    x = (a * x0 + k * n0, a * x1 + k * n1, a * x2 + k * n2)
                 else:
-                    self._att_noise = c.attitude_noise_rad * self._normal3()
-                self._att = d.base_orientation @ _exp_so3(self._att_noise)
+                    k = c.attitude_noise_rad
+                    n0, n1, n2 = self._normal3().tolist()
+                    x = (k * n0, k * n1, k * n2)
+                self._att_noise_t = x
+                self._att_noise = np.array(x)
+                self._att = d.base_orientation @ _exp_so3(x)
             else:
                 self._att = d.base_orientation.copy()
             self._gyro = d.base_angular_velocity + (c.gyro_noise_radps * self._normal3() if c.gyro_noise_radps else 0.0)

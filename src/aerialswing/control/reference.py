@@ -172,6 +172,16 @@ class TabulatedReference:
             self._phase = [s.phase for s in samples]
         self._hit_time = getattr(reference, "hit_time", None)
         self.final_cog_position = self._cols["cog_position"][-1].copy()
+        # all columns side by side: one interpolation per sample instead of one per column
+        keys = list(self._cols)
+        self._table = np.concatenate([self._cols[k].reshape(len(self.times), -1) for k in keys], axis=1)
+        self._slices = []
+        start = 0
+        for k in keys:
+            width = self._cols[k].reshape(len(self.times), -1).shape[1]
+            self._slices.append((k, slice(start, start + width)))
+            start += width
+        self._yaw_list = self._yaw.tolist()
 
     def _phase_at(self, t: float, i: int) -> str:
         if self._phase is not None:
@@ -184,16 +194,17 @@ class TabulatedReference:
         x = t / self.dt
         n = len(self.times)
         i = int(round(x))
-        c = self._cols
+        tab = self._table
         if abs(x - i) < 1e-6 or i >= n - 1 or x <= 0.0:
             i = min(max(i, 0), n - 1)
-            vals = {k: v[i] for k, v in c.items()}
-            yaw = float(self._yaw[i])
+            row = tab[i]
+            yaw = self._yaw_list[i]
         else:
             i = int(x)
             w = x - i
-            vals = {k: (1.0 - w) * v[i] + w * v[i + 1] for k, v in c.items()}
-            yaw = float((1.0 - w) * self._yaw[i] + w * self._yaw[i + 1])
+            row = (1.0 - w) * tab[i] + w * tab[i + 1]       # elementwise as per column before
+            yaw = (1.0 - w) * self._yaw_list[i] + w * self._yaw_list[i + 1]
+        vals = {k: row[sl] for k, sl in self._slices}
         return ReferenceSample(vals["cog_position"], vals["cog_velocity"], vals["cog_acceleration"],
                                vals["cog_jerk"], vals["cog_snap"], yaw, vals["q"], vals["q_dot"],
                                vals["q_ddot"], vals.get("rotor_thrusts"), None, None, self._phase_at(t, i))

@@ -289,6 +289,27 @@ class RobotModel:
             out[k] = np.linalg.lstsq(A[k], w, rcond=None)[0]
         return out[0] if single else out
 
+    def control_quantities(self, q, eps: float):
+        """What a controller re-evaluates when the joints moved, in one call without input checks
+        (``q`` a finite (n,) float array): ``cog`` at q + eps e_k, q - eps e_k (k = 0..n-1, in that
+        order) and at q, as (2n + 1, 3); ``inertia_cog(q)``; ``allocation(q)``. The same Pinocchio
+        calls as those methods, so the same numbers, at a fraction of their per-call overhead."""
+        pm, data = self._pin, self._data
+        n = self.n_joints
+        qf = self._full_q(np.asarray(q, dtype=float))
+        cs = np.empty((2 * n + 1, 3))
+        for k in range(n):
+            base = qf[7 + k]
+            qf[7 + k] = base + eps
+            cs[2 * k] = pin.centerOfMass(pm, data, qf, False)
+            qf[7 + k] = base - eps
+            cs[2 * k + 1] = pin.centerOfMass(pm, data, qf, False)
+            qf[7 + k] = base
+        cs[2 * n] = pin.centerOfMass(pm, data, qf, False)
+        pin.ccrba(pm, data, qf, np.zeros(pm.nv))
+        inertia = data.Ig.inertia.copy()
+        return cs, inertia, self._allocation_from(*self._rotor_frames(qf))
+
     def sweet_spot(self, base_pose, q, base_velocity=None, q_dot=None):
         """Racket sweet-spot position, velocity and hitting-face normal in the world.
 

@@ -88,6 +88,14 @@ class SimResult:
     hit_time_planned: float | None
 
 
+def _as_slice(index):
+    """A contiguous increasing index array as the equivalent slice (else the array itself)."""
+    idx = np.asarray(index)
+    if idx.ndim == 1 and idx.size and idx.dtype.kind in "iu" and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
+        return slice(int(idx[0]), int(idx[0]) + idx.size)
+    return index
+
+
 def rpy_of(R: np.ndarray) -> np.ndarray:
     """ZYX Euler angles (roll, pitch, yaw)."""
     pitch = -math.asin(max(-1.0, min(1.0, R[2, 0])))
@@ -133,26 +141,33 @@ class Simulation:
         g = sim.robot_geoms
         self._aabb_c = self.m.geom_aabb[g, :3]
         self._aabb_h = self.m.geom_aabb[g, 3:]
+        # index arrays that are contiguous ranges as slices (a slice is cheaper than fancy indexing)
+        self._geoms = _as_slice(g)
+        self._rotor_ctrl = _as_slice(sim.rotor_actuators)
+        self._joint_ctrl = _as_slice(sim.joint_actuators)
+        self._joint_qpos = _as_slice(sim.joint_qpos)
+        self._joint_dof = _as_slice(sim.joint_dof)
 
     # -- state -------------------------------------------------------------------------------
     def truth(self) -> StateEstimate:
-        d, s = self.d, self.sim
-        # from qpos (the state after the last step), not xmat (computed before its integration)
+        d = self.d
+        # from qpos (the state after the last step), not xmat (computed before its integration);
+        # one copy of qpos and of qvel, the fields are views into them
+        qpos, qvel = d.qpos.copy(), d.qvel.copy()
         mat = np.empty(9)
-        mujoco.mju_quat2Mat(mat, d.qpos[3:7])
-        R = mat.reshape(3, 3)
-        return StateEstimate(d.time, d.qpos[0:3].copy(), R, d.qvel[0:3].copy(), d.qvel[3:6].copy(),
-                             d.qpos[s.joint_qpos].copy(), d.qvel[s.joint_dof].copy())
+        mujoco.mju_quat2Mat(mat, qpos[3:7])
+        return StateEstimate(d.time, qpos[0:3], mat.reshape(3, 3), qvel[0:3], qvel[3:6], qpos[self._joint_qpos],
+                             qvel[self._joint_dof])
 
     def cog(self):
         b = self.sim.base_body
         return self.d.subtree_com[b].copy(), self.d.subtree_linvel[b].copy()
 
     def min_robot_height(self) -> float:
-        d, g = self.d, self.sim.robot_geoms
-        xmat = d.geom_xmat[g].reshape(-1, 3, 3)
-        zc = d.geom_xpos[g, 2] + np.einsum("nj,nj->n", xmat[:, 2, :], self._aabb_c)
-        zh = np.einsum("nj,nj->n", np.abs(xmat[:, 2, :]), self._aabb_h)
+        d, g = self.d, self._geoms
+        z_row = d.geom_xmat[g, 6:9]                      # third row of each geom's rotation
+        zc = d.geom_xpos[g, 2] + np.einsum("nj,nj->n", z_row, self._aabb_c)
+        zh = np.einsum("nj,nj->n", np.abs(z_row), self._aabb_h)
         return float(np.min(zc - zh))
 
     def _ball_touching(self) -> bool:
@@ -215,22 +230,28 @@ class Simulation:
         cmd = None
         n_ticks = int(math.ceil(n_steps / steps_per_tick))
         ball_dof = m.jnt_dofadr[m.body_jntadr[ball_body]] if ball_body is not None else None
+        rotor_ctrl, joint_ctrl = self._rotor_ctrl, self._joint_ctrl
+        base = s.base_body
+        ss_site = s.sweet_spot_site
+        truth, estimate, control = self.truth, self.estimator.update, self.controller.update
         for tick in range(n_ticks):
-            est = self.estimator.update(self.truth())
-            cmd = self.controller.update(est)
-            d.ctrl[s.rotor_actuators] = cmd.rotor_thrusts
-            d.ctrl[s.joint_actuators] = cmd.joint_targets
+            est = estimate(truth())
+            cmd = control(est)
+            d.ctrl[rotor_ctrl] = cmd.rotor_thrusts
+            d.ctrl[joint_ctrl] = cmd.joint_targets
             ticks += 1
             saturated_ticks += int(cmd.saturated)
             ref = self.controller.last_reference
-            xm = d.xmat[s.base_body]
-            tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(xm[8])))))
-            yaw_err = abs((math.atan2(float(xm[3]), float(xm[0])) - float(ref.yaw) + math.pi) % (2 * math.pi) - math.pi)
+            xm = d.xmat[base]
+            xm0, _, _, xm3, _, _, _, _, xm8 = xm.tolist()
+            tilt = math.degrees(math.acos(max(-1.0, min(1.0, xm8))))
+            yaw_err = abs((math.atan2(xm3, xm0) - float(ref.yaw) + math.pi) % (2 * math.pi) - math.pi)
             max_tilt = max(max_tilt, tilt)
             max_yaw_err = max(max_yaw_err, yaw_err)
-            cog = d.subtree_com[s.base_body]
-            e = cog - ref.cog_position
-            sq_err += float(e @ e)
+            cx, cy, cz = d.subtree_com[base].tolist()
+            rx, ry, rz = ref.cog_position.tolist()
+            ex, ey, ez = cx - rx, cy - ry, cz - rz
+            sq_err += ex * ex + ey * ey + ez * ez
             n_err += 1
             if tilt > CRASH_TILT_DEG:
                 crashed = True
@@ -263,8 +284,12 @@ class Simulation:
                 w = cfg.slow_motion_window
                 slow = w is not None and w[0] <= d.time < w[1]
                 next_frame += 1.0 / cfg.slow_motion_rate if slow else frame_dt
-            near = (ball_geom is not None and contact is None and
-                    float(np.sum((d.site_xpos[s.sweet_spot_site] - d.xpos[ball_body]) ** 2)) < NEAR_RADIUS**2)
+            near = False
+            if ball_geom is not None and contact is None:
+                sx, sy, sz = d.site_xpos[ss_site].tolist()
+                bx, by, bz = d.xpos[ball_body].tolist()
+                dx, dy, dz = sx - bx, sy - by, sz - bz
+                near = dx * dx + dy * dy + dz * dz < NEAR_RADIUS**2
             if not near:
                 mujoco.mj_step(m, d, nstep=steps_per_tick)
                 if ball_geom is not None and contact is None and d.ncon:
