@@ -50,3 +50,24 @@ def test_impossible_roll_is_scaled_within_range(A):
     assert saturated
     assert f.min() >= LO - 1e-9 and f.max() <= HI + 1e-9
     assert (A @ f)[1] > 0.0
+
+
+def test_float_twin_equals_allocate_in_every_branch(robot_model):
+    """allocate_floats (the controller's per-tick path) against allocate on random wrenches around
+    hover, many saturated: the same branch (saturated flag) and the same thrusts to rounding."""
+    from aerialswing.control.allocation import allocate_floats
+
+    rng = np.random.default_rng(2)
+    seen = {False: 0, True: 0}
+    for _ in range(400):
+        q = np.r_[rng.uniform(0.6, 1.9, 3), rng.uniform(-2, 2)]
+        A = robot_model.allocation(q)
+        inv = np.linalg.inv(A)
+        w = np.array([rng.uniform(0, 90), *rng.normal(0, [1.5, 1.5, 0.6])])
+        want, sat = allocate(A, w, LO, HI, inv)
+        cols = [inv[:, k].tolist() for k in range(4)]
+        got, sat_f = allocate_floats(cols, w.tolist(), (inv @ w).tolist(), LO, HI)
+        assert sat_f == sat
+        np.testing.assert_allclose(got, want, rtol=0, atol=1e-9)
+        seen[sat] += 1
+    assert seen[False] > 20 and seen[True] > 100

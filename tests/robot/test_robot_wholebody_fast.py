@@ -200,3 +200,20 @@ def test_pieces_planner_layout_and_errors(hydrus):
         hydrus.check_whole_body_pieces([bad])
     with pytest.raises(ValueError, match="thrust_margin"):
         hydrus.check_whole_body_pieces(pieces, thrust_margin=-1.0)
+
+
+def test_control_quantities_equal_the_per_method_calls(hydrus):
+    """model.control_quantities (the controller's re-evaluation) gives the very numbers of cog,
+    inertia_cog and allocation."""
+    rng = np.random.default_rng(4)
+    n = hydrus.n_joints
+    for _ in range(10):
+        q = rng.uniform(-1.5, 1.5, n)
+        cs, inertia, A = hydrus.control_quantities(q, 1e-5)
+        qs = np.repeat(q[None], 2 * n + 1, 0)
+        for k in range(n):
+            qs[2 * k, k] += 1e-5
+            qs[2 * k + 1, k] -= 1e-5
+        np.testing.assert_array_equal(cs, hydrus.cog(qs))
+        np.testing.assert_array_equal(inertia, hydrus.inertia_cog(q))
+        np.testing.assert_array_equal(A, hydrus.allocation(q))

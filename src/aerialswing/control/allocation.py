@@ -85,3 +85,57 @@ def allocate(allocation: np.ndarray, wrench: np.ndarray, thrust_min: float, thru
     s = _max_scale(f_t, rp, lo, hi) if np.all(f_t >= lo - 1e-9) and np.all(f_t <= hi + 1e-9) else 0.0
     f = f_t + s * rp
     return np.clip(f, lo, hi), True
+
+
+# ---------------------------------------------------------------------------------------------
+# The same priorities with Python floats (the controller's per-tick path: numpy calls on 4-vectors
+# cost more than the arithmetic). ``cols`` are the columns of the inverse (pinv[:, k] as lists),
+# ``f`` = pinv @ wrench already computed; the operations are those of ``allocate`` above.
+def _max_scale_f(base, direction, lo: float, hi: float) -> float:
+    s = 1.0
+    for b, d in zip(base, direction):
+        if d > 1e-12:
+            s = min(s, (hi - b) / d)
+        elif d < -1e-12:
+            s = min(s, (lo - b) / d)
+    return max(0.0, s)
+
+
+def _feasible_interval_f(base, direction, lo: float, hi: float):
+    s_lo, s_hi = -math.inf, math.inf
+    for b, d in zip(base, direction):
+        if abs(d) < 1e-12:
+            if b < lo - 1e-9 or b > hi + 1e-9:
+                return 1.0, -1.0
+            continue
+        a1, a2 = (lo - b) / d, (hi - b) / d
+        if a1 > a2:
+            a1, a2 = a2, a1
+        s_lo, s_hi = max(s_lo, a1), min(s_hi, a2)
+    return s_lo, s_hi
+
+
+def allocate_floats(cols, wrench, f, thrust_min: float, thrust_max: float):
+    """:func:`allocate` with floats: ``cols`` = the inverse's four columns (sequences of N floats),
+    ``wrench`` 4 floats, ``f`` = inverse @ wrench (N floats). Returns (list of N thrusts, saturated)."""
+    lo, hi = thrust_min, thrust_max
+    if min(f) >= lo - 1e-9 and max(f) <= hi + 1e-9:
+        return list(f), False
+    c0, c1, c2, c3 = cols
+    w0, w1, w2, w3 = wrench
+    yaw = [c * w3 for c in c3]
+    f_no_yaw = [a - b for a, b in zip(f, yaw)]
+    s_lo, s_hi = _feasible_interval_f(f_no_yaw, c0, lo, hi)
+    if s_lo <= 0.0 <= s_hi:
+        s = _max_scale_f(f_no_yaw, yaw, lo, hi)
+        return [a + (s * c) * w3 for a, c in zip(f_no_yaw, c3)], True
+    if s_lo <= s_hi:
+        dT = min(max(0.0, s_lo), s_hi)
+        return [a + dT * c for a, c in zip(f_no_yaw, c0)], True
+    t_lo, t_hi = _feasible_interval_f([0.0] * len(c0), c0, lo, hi)
+    T_best = min(max(w0, t_lo), t_hi) if t_lo <= t_hi else w0
+    f_t = [c * T_best for c in c0]
+    rp = [a * w1 + b * w2 for a, b in zip(c1, c2)]
+    ok = all(x >= lo - 1e-9 for x in f_t) and all(x <= hi + 1e-9 for x in f_t)
+    s = _max_scale_f(f_t, rp, lo, hi) if ok else 0.0
+    return [min(max(a + s * b, lo), hi) for a, b in zip(f_t, rp)], True

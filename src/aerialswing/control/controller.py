@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aerialswing.control.allocation import allocate
+from aerialswing.control.allocation import allocate, allocate_floats  # noqa: F401 (allocate: API)
 from aerialswing.control.state import ActuatorCommand, StateEstimate
 
 GRAVITY = 9.81
@@ -246,17 +246,14 @@ class Controller:
         self._scalars = (tuple(q.tolist()), tuple(cs[-1].tolist()), tuple(tuple(r) for r in J.tolist()),
                          tuple(inertia.ravel().tolist()), tuple(tuple(r) for r in A[1:4].tolist()),
                          tuple(tuple(r) for r in inverse.tolist()))
+        self._inv_cols = tuple(tuple(c) for c in inverse.T.tolist())
         return self._cache[1:]
 
     def _cog_state_t(self, pb, Rt, vb, wb, q, qd):
-        """cog_state with floats: p, v as 3-tuples (R row-major 9-tuple, the rest sequences)."""
-        q0, c0, J, _, _, _ = self._scalars
-        n = self.n_joints
-        dq = [q[k] - q0[k] for k in range(n)]
-        J0, J1, J2 = J
-        cx = c0[0] + sum([J0[k] * dq[k] for k in range(n)])
-        cy = c0[1] + sum([J1[k] * dq[k] for k in range(n)])
-        cz = c0[2] + sum([J2[k] * dq[k] for k in range(n)])
+        """cog_state with floats: p, v as 3-tuples (R row-major 9-tuple; q, qd float arrays)."""
+        _, c0, J, _, _, _ = self._cache
+        cx, cy, cz = (c0 + J @ (q - self._cache[0])).tolist()   # first-order update between evaluations
+        jx, jy, jz = (J @ qd).tolist()
         r00, r01, r02, r10, r11, r12, r20, r21, r22 = Rt
         rcx = r00 * cx + r01 * cy + r02 * cz
         rcy = r10 * cx + r11 * cy + r12 * cz
@@ -265,9 +262,6 @@ class Controller:
         owx = r00 * w0 + r01 * w1 + r02 * w2
         owy = r10 * w0 + r11 * w1 + r12 * w2
         owz = r20 * w0 + r21 * w1 + r22 * w2
-        jx = sum([J0[k] * qd[k] for k in range(n)])
-        jy = sum([J1[k] * qd[k] for k in range(n)])
-        jz = sum([J2[k] * qd[k] for k in range(n)])
         p = (pb[0] + rcx, pb[1] + rcy, pb[2] + rcz)
         v = (vb[0] + (owy * rcz - owz * rcy) + (r00 * jx + r01 * jy + r02 * jz),
              vb[1] + (owz * rcx - owx * rcz) + (r10 * jx + r11 * jy + r12 * jz),
@@ -288,8 +282,7 @@ class Controller:
         omega = np.asarray(est.base_angular_velocity, dtype=float).tolist()
         pb = np.asarray(est.base_position, dtype=float).tolist()
         vb = np.asarray(est.base_linear_velocity, dtype=float).tolist()
-        p, v = self._cog_state_t(pb, Rt, vb, omega, q.tolist(),
-                                 np.asarray(est.joint_velocities, dtype=float).tolist())
+        p, v = self._cog_state_t(pb, Rt, vb, omega, q, np.asarray(est.joint_velocities, dtype=float))
         p_arr, v_arr = np.array(p), np.array(v)
         self.last_cog = (p_arr, v_arr)
 
@@ -306,9 +299,10 @@ class Controller:
         ix, iy, iz = self._integral
         lx, ly, lz = self._integral_limit_t
         dt = self.dt
-        ix = min(max(ix + ex * dt, -lx), lx)
-        iy = min(max(iy + ey * dt, -ly), ly)
-        iz = min(max(iz + ez * dt, -lz), lz)
+        ix, iy, iz = ix + ex * dt, iy + ey * dt, iz + ez * dt
+        ix = -lx if -lx > ix else (lx if lx < ix else ix)          # min(max(i, -l), l)
+        iy = -ly if -ly > iy else (ly if ly < iy else iy)
+        iz = -lz if -lz > iz else (lz if lz < iz else iz)
         self._integral = (ix, iy, iz)
         fx = kp[0] * ex + kd[0] * evx + ki[0] * ix
         fy = kp[1] * ey + kd[1] * evy + ki[1] * iy
@@ -389,8 +383,8 @@ class Controller:
         if min(f) >= lo - 1e-9 and max(f) <= hi + 1e-9:
             thrusts, saturated = np.array(f), False
         else:
-            _, _, _, _, A, A_inv = self._cache
-            thrusts, saturated = allocate(A, wrench, lo, hi, A_inv)
+            f, saturated = allocate_floats(self._inv_cols, wr, f, lo, hi)
+            thrusts = np.array(f)
 
         joint_targets = self._servo_targets(ref)
         return ActuatorCommand(thrusts, joint_targets, saturated,
@@ -405,8 +399,8 @@ class Controller:
         p, v = self._cog_state_t(np.asarray(est.base_position, dtype=float).tolist(),
                                  tuple(np.asarray(est.base_orientation, dtype=float).ravel().tolist()),
                                  np.asarray(est.base_linear_velocity, dtype=float).tolist(),
-                                 np.asarray(est.base_angular_velocity, dtype=float).tolist(), q.tolist(),
-                                 np.asarray(est.joint_velocities, dtype=float).tolist())
+                                 np.asarray(est.base_angular_velocity, dtype=float).tolist(), q,
+                                 np.asarray(est.joint_velocities, dtype=float))
         return np.array(p), np.array(v)
 
     def _servo_targets(self, ref) -> np.ndarray:
@@ -415,23 +409,33 @@ class Controller:
         if sv is None:
             s = self.servo
             n = self.n_joints
-            sv = self._servo_t = tuple(tuple(float(x) for x in np.broadcast_to(np.asarray(a, dtype=float), n))
-                                       for a in (s.angle_min, s.angle_max, s.velocity_max, s.damping, s.stiffness,
-                                                 self._joint_inertia))
-        amin, amax, vmax, kv, kp, J = sv
+            sv = tuple(tuple(float(x) for x in np.broadcast_to(np.asarray(a, dtype=float), n))
+                       for a in (s.angle_min, s.angle_max, s.velocity_max, s.damping, s.stiffness,
+                                 self._joint_inertia, np.asarray(s.velocity_max, dtype=float) * self.dt))
+            self._servo_t = sv
+        amin, amax, vmax, kv, kp, J, steps = sv
         q_ref = np.asarray(ref.q, dtype=float).tolist()
         qd_ref = np.asarray(ref.q_dot, dtype=float).tolist()
         qdd_ref = np.asarray(ref.q_ddot, dtype=float).tolist()
         shaped = self._q_shaped
         first = shaped is None
-        dt = self.dt
         out, new = [], []
+        # clamps as conditionals: min(max(x, lo), hi) without the builtin calls (floats, no NaN)
         for k in range(len(q_ref)):
-            qr = min(max(q_ref[k], amin[k]), amax[k])
-            qdr = min(max(qd_ref[k], -vmax[k]), vmax[k])
+            lo, hi = amin[k], amax[k]
+            qr = q_ref[k]
+            qr = lo if lo > qr else qr
+            qr = hi if hi < qr else qr
+            vm = vmax[k]
+            qdr = qd_ref[k]
+            qdr = -vm if -vm > qdr else qdr
+            qdr = vm if vm < qdr else qdr
             qs = qr if first else shaped[k]
-            step = vmax[k] * dt
-            qs = qs + min(max(qr - qs, -step), step)
+            step = steps[k]
+            d = qr - qs
+            d = -step if -step > d else d
+            d = step if step < d else d
+            qs = qs + d
             new.append(qs)
             out.append(qs + (kv[k] * qdr + J[k] * qdd_ref[k]) / kp[k])
         self._q_shaped = new

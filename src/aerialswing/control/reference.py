@@ -182,6 +182,9 @@ class TabulatedReference:
             self._slices.append((k, slice(start, start + width)))
             start += width
         self._yaw_list = self._yaw.tolist()
+        where = dict(self._slices)
+        self._order = tuple(where.get(k) for k in ("cog_position", "cog_velocity", "cog_acceleration", "cog_jerk",
+                                                   "cog_snap", "q", "q_dot", "q_ddot", "rotor_thrusts"))
 
     def _phase_at(self, t: float, i: int) -> str:
         if self._phase is not None:
@@ -204,7 +207,6 @@ class TabulatedReference:
             w = x - i
             row = (1.0 - w) * tab[i] + w * tab[i + 1]       # elementwise as per column before
             yaw = (1.0 - w) * self._yaw_list[i] + w * self._yaw_list[i + 1]
-        vals = {k: row[sl] for k, sl in self._slices}
-        return ReferenceSample(vals["cog_position"], vals["cog_velocity"], vals["cog_acceleration"],
-                               vals["cog_jerk"], vals["cog_snap"], yaw, vals["q"], vals["q_dot"],
-                               vals["q_ddot"], vals.get("rotor_thrusts"), None, None, self._phase_at(t, i))
+        s = self._order
+        return ReferenceSample(row[s[0]], row[s[1]], row[s[2]], row[s[3]], row[s[4]], yaw, row[s[5]], row[s[6]],
+                               row[s[7]], None if s[8] is None else row[s[8]], None, None, self._phase_at(t, i))

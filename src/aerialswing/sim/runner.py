@@ -89,10 +89,15 @@ class SimResult:
 
 
 def _as_slice(index):
-    """A contiguous increasing index array as the equivalent slice (else the array itself)."""
+    """An increasing, evenly spaced index array as the equivalent slice (else the array itself):
+    basic slicing is cheaper than fancy indexing."""
     idx = np.asarray(index)
-    if idx.ndim == 1 and idx.size and idx.dtype.kind in "iu" and np.array_equal(idx, np.arange(idx[0], idx[0] + idx.size)):
-        return slice(int(idx[0]), int(idx[0]) + idx.size)
+    if idx.ndim != 1 or not idx.size or idx.dtype.kind not in "iu":
+        return index
+    start = int(idx[0])
+    step = int(idx[1] - idx[0]) if idx.size > 1 else 1
+    if step >= 1 and np.array_equal(idx, start + step * np.arange(idx.size)):
+        return slice(start, start + step * (idx.size - 1) + 1, step)
     return index
 
 
@@ -166,9 +171,9 @@ class Simulation:
     def min_robot_height(self) -> float:
         d, g = self.d, self._geoms
         z_row = d.geom_xmat[g, 6:9]                      # third row of each geom's rotation
-        zc = d.geom_xpos[g, 2] + np.einsum("nj,nj->n", z_row, self._aabb_c)
-        zh = np.einsum("nj,nj->n", np.abs(z_row), self._aabb_h)
-        return float(np.min(zc - zh))
+        zc = d.geom_xpos[g, 2] + (z_row * self._aabb_c).sum(1)
+        zh = (np.abs(z_row) * self._aabb_h).sum(1)
+        return float((zc - zh).min())
 
     def _ball_touching(self) -> bool:
         bg = self.sim.ball_geom
@@ -225,7 +230,7 @@ class Simulation:
         ss_pos = np.zeros(3)
         ball_vel_prev = np.zeros(3)
         vel6 = np.zeros(6)
-        rotor_act_adr = m.actuator_actadr[s.rotor_actuators]
+        rotor_act_adr = _as_slice(m.actuator_actadr[s.rotor_actuators])
         wall0 = _time.perf_counter()
         cmd = None
         n_ticks = int(math.ceil(n_steps / steps_per_tick))
@@ -270,8 +275,8 @@ class Simulation:
                 log.tilt.append(tilt)
                 log.yaw_error.append(math.degrees(yaw_err))
                 log.thrust_cmd.append(np.asarray(cmd.rotor_thrusts).copy())
-                log.thrust.append(d.act[rotor_act_adr].copy() if m.na else d.ctrl[s.rotor_actuators].copy())
-                log.q.append(d.qpos[s.joint_qpos].copy())
+                log.thrust.append(d.act[rotor_act_adr].copy() if m.na else d.ctrl[rotor_ctrl].copy())
+                log.q.append(d.qpos[self._joint_qpos].copy())
                 log.q_ref.append(np.asarray(ref.q, dtype=float).copy())
                 log.ball.append(d.xpos[ball_body].copy() if ball_body is not None else np.full(3, np.nan))
                 log.min_height.append(hmin)
