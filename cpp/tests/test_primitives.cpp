@@ -317,12 +317,55 @@ static void test_batch_threads_and_broadcast() {
   EXPECT(feasible > 0 && feasible < int(n), "feasible %d", feasible);
 }
 
+// Cheap sufficient body-rate test (w <= max|j| / f_low): constant lateral jerk J from hover has
+// w(t) = 9.81 J / (J^2 t^2 + 9.81^2), largest at t = 0 (J / 9.81), exactly where the cheap test
+// is tight. Just above the maximum it must prove FEASIBLE, just below find the violation at t = 0;
+// jerk along the thrust (w = 0) must be proven by the exact slack although the cheap test fails.
+static void test_body_rate_cheap_test() {
+  for (double J : {3.0, 50.0, 400.0}) {
+    for (double rel : {1e-3, 1e-6, -1e-6, -1e-3}) {
+      for (int with_thrust = 0; with_thrust < 2; ++with_thrust) {
+        Primitive p{};
+        p.p0[2] = 1.0;
+        p.gamma[0] = J;
+        p.duration = 1.0;
+        Limits lim;
+        lim.check_body_rate = true;
+        lim.body_rate_max = J / 9.81 * (1.0 + rel);
+        lim.check_thrust = with_thrust == 1;
+        lim.thrust_min = 5.0;
+        lim.thrust_max = 1.01 * std::sqrt(9.81 * 9.81 + J * J);
+        const CheckResult r = check(p, kG, lim);
+        if (rel > 0) {
+          EXPECT(r.status == Status::kFeasible, "J %g rel %g status %d", J, rel, int(r.status));
+          for (int i = 0; i <= 2000; ++i)
+            EXPECT(violated_at(p, lim, i / 2000.0, Status::kFeasible) == Status::kFeasible,
+                   "J %g rel %g t %g", J, rel, i / 2000.0);
+        } else {
+          EXPECT(r.status == Status::kBodyRate, "J %g rel %g status %d", J, rel, int(r.status));
+          EXPECT(violated_at(p, lim, r.witness, Status::kBodyRate) == Status::kBodyRate,
+                 "J %g rel %g witness %g", J, rel, r.witness);
+        }
+      }
+    }
+  }
+  Primitive q{};
+  q.p0[2] = 1.0;
+  q.gamma[2] = 1000.0;
+  q.duration = 1.0;
+  Limits lim;
+  lim.check_body_rate = true;
+  lim.body_rate_max = 1.0;
+  EXPECT(check(q, kG, lim).status == Status::kFeasible, "jerk along thrust");
+}
+
 int main() {
   test_bernstein();
   test_solve_cases();
   test_floor_dip_and_edge_cases();
   test_random_against_sampling();
   test_batch_threads_and_broadcast();
+  test_body_rate_cheap_test();
   if (failures) {
     std::printf("%d failure(s)\n", failures);
     return 1;

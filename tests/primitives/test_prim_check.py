@@ -275,3 +275,55 @@ def test_body_rate_near_limit_at_start_is_decided():
     assert 19.99 < rate.max() < 20.0  # the oracle: feasible, close to the limit, at t = 0
     assert np.argmax(rate) == 0
     assert p.check(prim.Limits(body_rate=20.0))[0] == prim.Status.FEASIBLE
+
+
+# The cheap sufficient body-rate test (w <= max|j| / f_low, from the exact range of each jerk
+# component and a proven lower bound of f) decides most primitives before the degree-6/12 slacks.
+def _lateral_jerk(J, T=1.0):
+    """Constant jerk J along x from hover: w(t) = 9.81 J / (J^2 t^2 + 9.81^2), largest at t = 0
+    (J / 9.81), exactly where the cheap test is tight (max|j| = J, f_low = 9.81)."""
+    return prim.Primitive(p0=(0.0, 0.0, 1.0), v0=(0.0, 0.0, 0.0), a0=(0.0, 0.0, 0.0),
+                          alpha=(0.0, 0.0, 0.0), beta=(0.0, 0.0, 0.0), gamma=(J, 0.0, 0.0),
+                          duration=T)
+
+
+@pytest.mark.parametrize("thrust", [None, (5.0, 60.0)])
+@pytest.mark.parametrize("rel", [1e-3, 1e-6, -1e-6, -1e-3])
+@pytest.mark.parametrize("J", [3.0, 50.0, 400.0])
+def test_near_tangent_body_rate_cheap_test(J, rel, thrust):
+    p = _lateral_jerk(J)
+    rate = _rate(p, np.linspace(0, p.duration, 20001))
+    assert np.argmax(rate) == 0 and rate[0] == pytest.approx(J / 9.81, rel=1e-12)
+    w = J / 9.81 * (1 + rel)
+    if thrust is not None and 9.81 ** 2 + J ** 2 > thrust[1] ** 2:
+        thrust = (thrust[0], 1.01 * np.sqrt(9.81 ** 2 + J ** 2))
+    status, witness = p.check(prim.Limits(thrust=thrust, body_rate=w))
+    if rel > 0:
+        assert status == prim.Status.FEASIBLE, (J, rel)
+        assert rate.max() <= w
+    else:
+        assert status == prim.Status.BODY_RATE, (J, rel, status)
+        assert _rate(p, witness)[0] > w
+
+
+def test_body_rate_jerk_along_thrust_needs_the_exact_slack():
+    """Jerk parallel to u = a - g: w = 0, while max|j| / f_low is far above the limit, so the
+    cheap test cannot decide and the exact slack proves it."""
+    p = prim.Primitive(p0=(0.0, 0.0, 1.0), v0=(0.0, 0.0, 0.0), a0=(0.0, 0.0, 0.0),
+                       alpha=(0.0, 0.0, 0.0), beta=(0.0, 0.0, 0.0), gamma=(0.0, 0.0, 1000.0),
+                       duration=1.0)
+    assert p.check(prim.Limits(body_rate=1.0))[0] == prim.Status.FEASIBLE
+    assert p.check(prim.Limits(thrust=(5.0, 2000.0), body_rate=1.0))[0] == prim.Status.FEASIBLE
+
+
+@pytest.mark.parametrize("seed", [12, 13])
+def test_benchmark_limits_against_dense_sampling(seed):
+    """The benchmark's limits (thrust, body rate, floor) on its workload: every FEASIBLE is
+    confirmed by dense sampling, every violation at its witness."""
+    rng = np.random.default_rng(seed)
+    b = workload(rng, 1500)
+    for lim in (prim.Limits(thrust=(5.0, 30.0), body_rate=20.0, halfspaces=[FLOOR]),
+                prim.Limits(body_rate=20.0), prim.Limits(body_rate=5.0),
+                prim.Limits(thrust=(8.0, 30.0), body_rate=10.0)):
+        status, witness = b.check(lim)
+        verify(b, lim, status, witness)

@@ -357,6 +357,11 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     detail::local_margins<6>(Fa, constant, m);
   };
 
+  // A proven lower bound of f^2 on [0, 1] (0: none): the thrust check's f_min^2 once its lower
+  // side is proven, else the Bernstein bound of f^2 less its rounding margin. Used by the cheap
+  // body-rate test.
+  double f2_low = need_f ? fb_min - kMarginRelative * uabs2 : 0.0;
+
   // ---- thrust: f_min^2 <= f^2 <= f_max^2, degree 6 ----
   if (lim.check_thrust) {
     const double fmin = lim.thrust_min, fmax = lim.thrust_max;
@@ -368,14 +373,22 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     if (!low_ok) {
       // f >= e . u for the unit vector e against gravity: a cubic, whose Bernstein bound is often
       // tighter than that of f^2 (thrust mostly points up).
-      const double gn = std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+      // Gravity along z (the usual case): e . u = -sign(g_z) u_z exactly, no sqrt or division.
+      const bool gz_only = g[0] == 0.0 && g[1] == 0.0;
+      const double gn = gz_only ? std::fabs(g[2]) : std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
       if (gn > 0.0) {
-        const double e0 = -g[0] / gn, e1 = -g[1] / gn, e2 = -g[2] / gn;
         double c[4], b[4];
         double cabs = 0.0;
-        for (int i = 0; i < 4; ++i) {
-          c[i] = e0 * u[0][i] + e1 * u[1][i] + e2 * u[2][i];
-          cabs += std::fabs(c[i]);
+        if (gz_only) {
+          const double sg = g[2] < 0.0 ? 1.0 : -1.0;
+          for (int i = 0; i < 4; ++i) c[i] = sg * u[2][i];
+          cabs = uab[2];
+        } else {
+          const double e0 = -g[0] / gn, e1 = -g[1] / gn, e2 = -g[2] / gn;
+          for (int i = 0; i < 4; ++i) {
+            c[i] = e0 * u[0][i] + e1 * u[1][i] + e2 * u[2][i];
+            cabs += std::fabs(c[i]);
+          }
         }
         poly::power_to_bernstein<3>(c, b);
         const double lo = poly::min_of<3>(b);
@@ -412,7 +425,10 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
       }
       if (o.code == 1) return {Status::kThrustLow, o.t};
       if (o.code == 2) note_undecided(Status::kThrustLow, o.t);
+      if (o.code == 0) low_ok = true;
     }
+    // f >= f_min on [0, 1] once the lower side is proven (certify proves f^2 - f_min^2 >= 0)
+    if (low_ok && fmin > 0.0 && fmin2 > f2_low) f2_low = fmin2;
   }
 
   // Only the axes that some check uses (the floor needs z alone).
@@ -426,10 +442,7 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
   {
     const double T4 = T2 * T2, T5 = T4 * T;
     for (int k = 0; k < 3; ++k) {
-      if (!need_axis[k]) {
-        for (int i = 0; i < 6; ++i) pos[k][i] = PB[k][i] = 0.0;
-        continue;
-      }
+      if (!need_axis[k]) continue;  // pos[k], PB[k] unused (only axes with a nonzero normal)
       pos[k][0] = prim.p0[k];
       pos[k][1] = prim.v0[k] * T;
       pos[k][2] = prim.a0[k] * T2 * 0.5;
@@ -447,14 +460,23 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     const double n0 = hs.normal[0], n1 = hs.normal[1], n2 = hs.normal[2], d = hs.offset;
     if (!detail::finite(n0) || !detail::finite(n1) || !detail::finite(n2) || !detail::finite(d))
       return {Status::kNotFinite, nan};
-    double b[6];
+    // Only the axes with a nonzero normal component (adding the exact zeros of the others would
+    // not change any value); their position polynomials were computed above.
+    double b[6] = {0, 0, 0, 0, 0, 0};
+    if (n0 != 0.0)
+      for (int i = 0; i < 6; ++i) b[i] = n0 * PB[0][i];
+    if (n1 != 0.0)
+      for (int i = 0; i < 6; ++i) b[i] += n1 * PB[1][i];
+    if (n2 != 0.0)
+      for (int i = 0; i < 6; ++i) b[i] += n2 * PB[2][i];
     double bmin = 0.0;
     for (int i = 0; i < 6; ++i) {
-      b[i] = n0 * PB[0][i] + n1 * PB[1][i] + n2 * PB[2][i] - d;
+      b[i] -= d;
       bmin = (i == 0 || b[i] < bmin) ? b[i] : bmin;
     }
-    const double A = std::fabs(d) + std::fabs(n0) * pabs[0] + std::fabs(n1) * pabs[1] +
-                     std::fabs(n2) * pabs[2];
+    const double A = std::fabs(d) + (n0 != 0.0 ? std::fabs(n0) * pabs[0] : 0.0) +
+                     (n1 != 0.0 ? std::fabs(n1) * pabs[1] : 0.0) +
+                     (n2 != 0.0 ? std::fabs(n2) * pabs[2] : 0.0);
     const double margin = kMarginRelative * A;
     if (bmin > margin) continue;
     auto direct = [&](double x) {
@@ -466,9 +488,12 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
         detail::from_sign(poly::certify<5>(b, margin, kBandRelative * A, true, direct), T);
     if (o.code == 2) {
       double ca[6], m[6];
-      for (int i = 0; i < 6; ++i)
-        ca[i] = std::fabs(n0) * std::fabs(pos[0][i]) + std::fabs(n1) * std::fabs(pos[1][i]) +
-                std::fabs(n2) * std::fabs(pos[2][i]) + (i == 0 ? std::fabs(d) : 0.0);
+      for (int i = 0; i < 6; ++i) {
+        ca[i] = 0.0;
+        for (int k = 0; k < 3; ++k)
+          if (hs.normal[k] != 0.0) ca[i] += std::fabs(hs.normal[k]) * std::fabs(pos[k][i]);
+        ca[i] += i == 0 ? std::fabs(d) : 0.0;
+      }
       detail::local_margins<5>(ca, 0.0, m);
       o = detail::from_sign(poly::certify_local<5>(b, m, kBandRelative * A, true, direct), T);
     }
@@ -519,14 +544,35 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     const double w2 = w * w;
     double jr[3][3];
     double jab[3];
-    double J2[5] = {0, 0, 0, 0, 0};
-    double jabs2 = 0.0, dabs = 0.0;
+    double jabs2 = 0.0, jmax2 = 0.0;
     for (int k = 0; k < 3; ++k) {
-      jr[k][0] = prim.gamma[k];
-      jr[k][1] = prim.beta[k] * T;
-      jr[k][2] = prim.alpha[k] * T2 * 0.5;
-      jab[k] = poly::abs_sum<2>(jr[k]);
+      const double c0 = prim.gamma[k], c1 = prim.beta[k] * T, c2 = prim.alpha[k] * T2 * 0.5;
+      jr[k][0] = c0;
+      jr[k][1] = c1;
+      jr[k][2] = c2;
+      const double a0 = std::fabs(c0), a1 = std::fabs(c1), a2 = std::fabs(c2);
+      jab[k] = a0 + a1 + a2;
       jabs2 += jab[k] * jab[k];
+      // max |j_k(s)| on [0, 1] of the quadratic c0 + c1 s + c2 s^2: the ends, and the vertex
+      // s = -c1 / (2 c2) whenever |s| <= 1.25 (a superset of [0, 1], so rounding of the test
+      // cannot drop a vertex inside; |c1^2 / (4 c2)| <= 0.625 |c1| there).
+      const double e1 = std::fabs(c0 + c1 + c2);
+      double m = a0 > e1 ? a0 : e1;
+      if (a1 <= 2.5 * a2) {
+        const double v = std::fabs(c0 - c1 * c1 / (4.0 * c2));
+        m = v > m ? v : m;
+      }
+      jmax2 += m * m;
+    }
+    // Cheap sufficient test: w = |u x j| / f^2 <= |j| / f, so w_max^2 f_low^2 > max_s |j|^2
+    // proves the body rate on the whole interval (f_low^2 a proven lower bound of f^2; the
+    // margin covers the rounding of both sides, each within a few eps of w^2 uabs2 + jabs2).
+    const bool cheap_ok =
+        f2_low > 0.0 && w2 * f2_low - jmax2 > kMarginRelative * (w2 * uabs2 + jabs2);
+    if (!cheap_ok) {
+    double J2[5] = {0, 0, 0, 0, 0};
+    double dabs = 0.0;
+    for (int k = 0; k < 3; ++k) {
       dabs += uab[k] * jab[k];
       poly::square_add<2>(jr[k], J2);
     }
@@ -593,6 +639,7 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
       if (o.code == 1) return {Status::kBodyRate, o.t};
       if (o.code == 2) note_undecided(Status::kBodyRate, o.t);
     }
+    }  // !cheap_ok
   }
 
   // ---- spheres |p - c|^2 >= r^2, degree 10 ----

@@ -152,12 +152,14 @@ AERIALSWING_INLINE State sample(const Primitive& p, double t) {
 
 /// True when every number of the primitive is finite and the duration is > 0.
 AERIALSWING_INLINE bool is_finite(const Primitive& p) {
-  double acc = p.duration - p.duration;
+  // x * 0 is 0 for finite x and NaN for inf or NaN; two independent sums of adjacent fields
+  // (the compiler packs them into vector operations).
+  double acc0 = p.duration * 0.0, acc1 = 0.0;
   for (int k = 0; k < 3; ++k) {
-    acc += (p.p0[k] - p.p0[k]) + (p.v0[k] - p.v0[k]) + (p.a0[k] - p.a0[k]);
-    acc += (p.alpha[k] - p.alpha[k]) + (p.beta[k] - p.beta[k]) + (p.gamma[k] - p.gamma[k]);
+    acc0 += p.p0[k] * 0.0 + p.a0[k] * 0.0 + p.beta[k] * 0.0;
+    acc1 += p.v0[k] * 0.0 + p.alpha[k] * 0.0 + p.gamma[k] * 0.0;
   }
-  return acc == 0.0 && p.duration > 0.0;
+  return acc0 + acc1 == 0.0 && p.duration > 0.0;
 }
 
 }  // namespace aerialswing
