@@ -1,11 +1,13 @@
 """aerialswing.planning: the tennis-swing planner (paper §2.2–2.3).
 
-``plan_swing(model, start_position, ball_position, ...)`` samples hit states, keeps the cheapest
-candidate that passes the certified batch checks and the whole-body check, plans the racket swing
-and the recovery, and returns a ``SwingPlan`` (plain data; ``sample(t)``; JSON round trip).
+``plan_swing(model, start_position, ball_position, ...)`` samples hit states, keeps — among the
+candidates that pass the certified batch checks and the whole-body check — the cheapest one that
+reaches the hit-speed target (or, if none does, the cheapest of the fastest), plans the racket
+swing and the recovery, and returns a ``SwingPlan`` (plain data; ``sample(t)``; JSON round trip).
 Modules: ``problem`` (inputs, limits), ``sampling`` (end states), ``hit_geometry`` (racket angle,
 yaw, reach), ``flatness`` (attitude from acceleration), ``swing_joint`` (racket profile),
-``selection`` (the pipeline), ``plan`` (the result). See docs/planning.md.
+``hit_speed`` (predicted sweet-spot speed, selection order), ``selection`` (the pipeline),
+``plan`` (the result). See docs/planning.md.
 """
 
 from .plan import PlanSample, Polynomial, SwingPlan

@@ -15,8 +15,11 @@ Pipeline (one vectorised pass, then a short loop over the best few):
    radius ball + the body's bounding radius *without* the racket (the racket must touch the ball
    at the hit, so it cannot be part of the sphere — see docs/planning.md); user obstacles,
    inflated by the bounding radius *with* the racket.
-4. Selection: the cheapest (∫‖jerk‖²) candidates that passed, in cost order (``check_all=False``
-   certifies candidates in cost order only until enough have passed: the same choice, less work).
+4. Selection, lexicographic (``hit_speed``): among the candidates that passed, those predicted
+   to reach ``hit_speed_target`` (sweet-spot speed along the desired direction) — or, if none
+   does, those within ``hit_speed_band`` of the fastest —, cheapest (∫‖jerk‖²) first
+   (``check_all=False`` certifies those candidates in cost order only until enough have passed:
+   the same choice, less work). If none of them flies, the paper's cheapest are verified too.
    For each: the racket swing (``swing_joint``), a sampled racket–ball test (the racket may come
    near the ball only face first), the recovery to hover, and ``model.check_whole_body`` on the
    approach, the recovery and the final hover as separate smooth pieces (each rotor's thrust
@@ -587,9 +590,9 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     times_a = _time_grid(hit_time, dt, boundaries + list(hit_time - fine))
     # the approach up to and including the hit (the approach's end state: jerk and snap jump at
     # the hit, so the approach and the recovery are checked as separate smooth pieces)
-    check_a, _ = _whole_body_piece(context, pose, limits, approach, times_a, 0.0, swing)
-    if not check_a.feasible:
-        return {"feasible": False, "reason": check_a.reason}
+    # (checked once a recovery passed: fast hits fail mostly in the recovery, just after the hit,
+    # and the approach is the longest piece)
+    check_a = None
     for j in _recovery_tries(choices, ok):
         recovery = Polynomial.from_primitive(rec, int(j))
         end = hit_time + recovery.duration
@@ -609,6 +612,10 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
             if not hover.feasible:
                 reason = "hover_" + hover.reason
                 continue
+            if check_a is None:
+                check_a, _ = _whole_body_piece(context, pose, limits, approach, times_a, 0.0, swing)
+                if not check_a.feasible:
+                    return {"feasible": False, "reason": check_a.reason}
             thrusts = np.vstack([check_a.inverse_dynamics.rotor_thrusts,
                                  check.inverse_dynamics.rotor_thrusts])
             return {"hover_thrusts": np.asarray(hover.inverse_dynamics.rotor_thrusts)[0],
