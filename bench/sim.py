@@ -7,6 +7,7 @@ The process is pinned to one CPU core. Figures (median of --repeats runs):
   swing_realtime_factor   simulated seconds / wall seconds of ``Simulation.run`` for the default
                           demo swing (plan -> flight -> hit -> 2.5 s of hover after the recovery):
                           MuJoCo at 2 kHz, estimator + controller at 500 Hz, contact checks, logging
+  swing_cpu_realtime_factor  the same per CPU second of the process (less load-sensitive)
   hover_realtime_factor   the same for 10 s of hover (no planner, no ball contact)
   physics_only_realtime_factor   MuJoCo stepping alone (no controller), for scale
   controller_tick_us      wall time of one controller update (incl. the estimator) during the swing
@@ -62,7 +63,7 @@ def main() -> int:
     sim = build(model, SimConfig(ball_position=BALL, start_cog_position=START, start_yaw=plan.yaw, start_q=q0))
     final = plan.sample(plan.duration + 10).cog_position
 
-    swing_rtf, hit, tick_us = [], [], []
+    swing_rtf, swing_cpu_rtf, hit, tick_us = [], [], [], []
     for k in range(args.repeats):
         s = Simulation(sim, model, plan, config=RunConfig(seed=k), ball_direction=plan.hit_direction,
                        recovery_point=final, hit_time=plan.hit_time)
@@ -77,7 +78,9 @@ def main() -> int:
             return out
 
         s.controller.update = timed
+        c0 = time.process_time()
         r = s.run()
+        swing_cpu_rtf.append(r.metrics["sim_time_s"] / (time.process_time() - c0))
         swing_rtf.append(r.metrics["sim_realtime_factor"])
         hit.append(r.metrics["hit"])
         tick_us.append(acc[0] / acc[1] * 1e6)
@@ -99,6 +102,11 @@ def main() -> int:
     out = {
         "swing_realtime_factor": round(statistics.median(swing_rtf), 2),
         "swing_realtime_factor_runs": [round(x, 2) for x in swing_rtf],
+        "swing_realtime_factor_max": round(max(swing_rtf), 2),
+        # simulated seconds per CPU second of this process: less sensitive to the other jobs on a
+        # shared machine than the wall-clock factor (which the target refers to)
+        "swing_cpu_realtime_factor": round(statistics.median(swing_cpu_rtf), 2),
+        "load_average_1min": round(os.getloadavg()[0], 2),
         "swing_hit": all(hit),
         "swing_sim_seconds": round(plan.duration + RunConfig().settle_time, 3),
         "hover_realtime_factor": round(statistics.median(hover_rtf), 2),

@@ -217,3 +217,23 @@ def test_control_quantities_equal_the_per_method_calls(hydrus):
         np.testing.assert_array_equal(cs, hydrus.cog(qs))
         np.testing.assert_array_equal(inertia, hydrus.inertia_cog(q))
         np.testing.assert_array_equal(A, hydrus.allocation(q))
+
+
+def test_pieces_reference_path(hydrus):
+    """method="pinocchio" goes through the reference path and gives the separate checks' results."""
+    rng = np.random.default_rng(21)
+    pieces = []
+    for K, t0 in ((5, 0.0), (3, 1.0)):
+        args = random_case(rng, hydrus, True, True, K=K)
+        pieces.append((t0 + np.linspace(0.0, 0.4, K), *args))
+    joint = hydrus.check_whole_body_pieces(pieces, method="pinocchio")
+    for piece, got in zip(pieces, joint):
+        want = hydrus.check_whole_body(*piece, method="pinocchio")
+        assert (got.reason, got.index) == (want.reason, want.index)
+        np.testing.assert_allclose(got.inverse_dynamics.rotor_thrusts, want.inverse_dynamics.rotor_thrusts,
+                                   rtol=0, atol=1e-12)
+        fast = hydrus.check_whole_body(*piece)
+        np.testing.assert_allclose(got.inverse_dynamics.rotor_thrusts, fast.inverse_dynamics.rotor_thrusts,
+                                   rtol=0, atol=1e-9)
+    with pytest.raises(ValueError, match="method"):
+        hydrus.check_whole_body_pieces(pieces, method="magic")

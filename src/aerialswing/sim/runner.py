@@ -107,6 +107,12 @@ def rpy_of(R: np.ndarray) -> np.ndarray:
     return np.array([math.atan2(R[2, 1], R[2, 2]), pitch, math.atan2(R[1, 0], R[0, 0])])
 
 
+def _rpy9(r):
+    """rpy_of for a row-major 9-sequence of floats, as a tuple (the same arithmetic)."""
+    pitch = -math.asin(max(-1.0, min(1.0, r[6])))
+    return math.atan2(r[7], r[8]), pitch, math.atan2(r[3], r[0])
+
+
 def wrap(a):
     return (np.asarray(a) + np.pi) % (2 * np.pi) - np.pi
 
@@ -248,7 +254,8 @@ class Simulation:
             saturated_ticks += int(cmd.saturated)
             ref = self.controller.last_reference
             xm = d.xmat[base]
-            xm0, _, _, xm3, _, _, _, _, xm8 = xm.tolist()
+            xl = xm.tolist()
+            xm0, _, _, xm3, _, _, _, _, xm8 = xl
             tilt = math.degrees(math.acos(max(-1.0, min(1.0, xm8))))
             yaw_err = abs((math.atan2(xm3, xm0) - float(ref.yaw) + math.pi) % (2 * math.pi) - math.pi)
             max_tilt = max(max_tilt, tilt)
@@ -265,13 +272,12 @@ class Simulation:
                 if hmin < CRASH_HEIGHT:
                     crashed = True
                 cog, cogv = self.cog()
-                R = xm.reshape(3, 3)
                 log.time.append(d.time)
                 log.cog.append(cog)
                 log.cog_ref.append(np.asarray(ref.cog_position, dtype=float))
                 log.cog_velocity.append(cogv)
-                log.rpy.append(rpy_of(R))
-                log.rpy_ref.append(rpy_of(cmd.diagnostics["desired_rotation"]))
+                log.rpy.append(_rpy9(xl))          # rows as float tuples: the same arrays at the end
+                log.rpy_ref.append(_rpy9(np.asarray(cmd.diagnostics["desired_rotation"]).ravel().tolist()))
                 log.tilt.append(tilt)
                 log.yaw_error.append(math.degrees(yaw_err))
                 log.thrust_cmd.append(np.asarray(cmd.rotor_thrusts).copy())
