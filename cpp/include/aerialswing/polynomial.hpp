@@ -199,7 +199,15 @@ AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, doubl
 
   while (top > 0) {
     Piece& p = stack[--top];
-    const double lo = min_of<N>(p.b);  // finite: split_half of finite values
+    // smallest coefficient and its (first) index in one pass; finite: halves of finite values
+    double lo = p.b[0];
+    int kmin = 0;
+    AERIALSWING_UNROLL
+    for (int k = 1; k <= N; ++k) {
+      const bool lt = p.b[k] < lo;
+      lo = lt ? p.b[k] : lo;
+      kmin = lt ? k : kmin;
+    }
     if (lo > margin) continue;
     const double s0 = p.s0, s1 = p.s1, mid = 0.5 * (s0 + s1);
     const int depth = p.depth;
@@ -214,8 +222,6 @@ AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, doubl
     // The half nearer the smallest coefficient is examined first (the most likely place of a
     // violation); the halves are written straight into the stack (split_half copies its input,
     // which may alias the output).
-    int kmin = 0;
-    for (int k = 1; k <= N; ++k) kmin = p.b[k] < p.b[kmin] ? k : kmin;
     const bool left_first = 2 * kmin <= N;
     Piece& first = stack[top + 1];
     Piece& second = stack[top];
