@@ -736,7 +736,7 @@ def _check_times(times):
 
 def _check_margin(thrust_margin) -> float:
     margin = float(thrust_margin)
-    if not np.isfinite(margin) or margin < 0:
+    if not math.isfinite(margin) or margin < 0:
         raise ValueError(f"thrust_margin: expected a finite number >= 0, got {thrust_margin!r}")
     return margin
 
