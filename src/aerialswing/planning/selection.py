@@ -588,34 +588,44 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     # feed-forward table that interpolates the rotor thrusts there to ≈ 0.01 N like elsewhere
     fine = dt / 4.0 * np.arange(1, 8)
     times_a = _time_grid(hit_time, dt, boundaries + list(hit_time - fine))
-    # the approach up to and including the hit (the approach's end state: jerk and snap jump at
-    # the hit, so the approach and the recovery are checked as separate smooth pieces)
-    # (checked once a recovery passed: fast hits fail mostly in the recovery, just after the hit,
-    # and the approach is the longest piece)
+    # The whole-body checks go to the model in one ``check_whole_body_pieces`` call per recovery
+    # try (its cost is mostly per call, not per sample): the recovery, the hover that follows it
+    # and — in the first call only — the approach up to and including the hit (the approach's end
+    # state: jerk and snap jump at the hit, so the approach and the recovery are separate smooth
+    # pieces). The decisions are taken in the same order as with separate checks: a recovery
+    # must pass, then its hover, then the approach (fast hits fail mostly in the recovery, just
+    # after the hit), so the reasons and the selected plan are those of separate checks.
+    n = len(q)
+    q_end = q.copy()
+    q_end[r] = swing.end_angle
+    zeros = np.zeros((1, 3))
+    joint_zeros = np.zeros((1, n))
+    q_end = q_end[None]
+    margin = limits.whole_body_thrust_margin
+    approach_piece = _piece(context, pose, approach, times_a, 0.0, swing)
     check_a = None
     for j in _recovery_tries(choices, ok):
         recovery = Polynomial.from_primitive(rec, int(j))
         end = hit_time + recovery.duration
         times_r = hit_time + _time_grid(recovery.duration, dt,
                                         [b - hit_time for b in boundaries] + list(fine))
-        check, _ = _whole_body_piece(context, pose, limits, recovery, times_r, hit_time, swing)
+        # the hover that follows: at rest, final shape (one sample, checked the same way)
+        final = recovery.evaluate(np.array([recovery.duration]), 1)[0]
+        pieces = [_piece(context, pose, recovery, times_r, hit_time, swing),
+                  (np.array([end]), final, zeros, zeros, zeros, zeros, pose.yaw, q_end,
+                   joint_zeros, joint_zeros)]
+        if check_a is None:
+            pieces.append(approach_piece)
+        results = model.check_whole_body_pieces(pieces, thrust_margin=margin)
+        check, hover = results[0], results[1]
+        if check_a is None:
+            check_a = results[2]
         if check.feasible:
-            # the hover that follows: at rest, final shape (one sample, checked the same way)
-            final = recovery.evaluate(np.array([recovery.duration]), 1)[0]
-            q_end = q.copy()
-            q_end[r] = swing.end_angle
-            zeros = np.zeros((1, 3))
-            hover = model.check_whole_body(np.array([end]), final, zeros, zeros, zeros, zeros,
-                                           pose.yaw, q_end[None], np.zeros((1, len(q))),
-                                           np.zeros((1, len(q))),
-                                           thrust_margin=limits.whole_body_thrust_margin)
             if not hover.feasible:
                 reason = "hover_" + hover.reason
                 continue
-            if check_a is None:
-                check_a, _ = _whole_body_piece(context, pose, limits, approach, times_a, 0.0, swing)
-                if not check_a.feasible:
-                    return {"feasible": False, "reason": check_a.reason}
+            if not check_a.feasible:
+                return {"feasible": False, "reason": check_a.reason}
             thrusts = np.vstack([check_a.inverse_dynamics.rotor_thrusts,
                                  check.inverse_dynamics.rotor_thrusts])
             return {"hover_thrusts": np.asarray(hover.inverse_dynamics.rotor_thrusts)[0],
@@ -639,17 +649,18 @@ def _recovery_tries(durations, ok):
     return tries
 
 
-def _whole_body_piece(context, pose, limits, poly, times, offset, swing):
-    """``model.check_whole_body`` on one smooth piece (approach or recovery) at ``times``."""
-    model, q, r = context["model"], context["q"], context["racket_joint"]
+def _piece(context, pose, poly, times, offset, swing):
+    """The arguments of ``model.check_whole_body`` for one smooth piece (approach or recovery) at
+    ``times``: the CoG state from ``poly`` (local time ``times - offset``), the racket from the
+    swing, every other joint at rest in the start shape."""
+    q, r = context["q"], context["racket_joint"]
     states = poly.evaluate(times - offset)
-    qs = np.tile(q, (len(times), 1))
+    qs = np.empty((len(times), len(q)))
+    qs[:] = q
     qd = np.zeros_like(qs)
     qdd = np.zeros_like(qs)
     qs[:, r], qd[:, r], qdd[:, r] = swing.trajectory.evaluate(times)
-    check = model.check_whole_body(times, *states, pose.yaw, qs, qd, qdd,
-                                   thrust_margin=limits.whole_body_thrust_margin)
-    return check, states
+    return (times, *states, pose.yaw, qs, qd, qdd)
 
 
 RACKET_BALL_DT = 0.005  # s, sampling step of the racket–ball test (racket ≤ 8 rad/s: ≤ 4 cm/step)

@@ -106,28 +106,45 @@ class JointTrajectory:
     segments: list[Segment] = field(default_factory=list)
 
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Angle, velocity and acceleration at times ``t`` (any shape)."""
+        """Angle, velocity and acceleration at times ``t`` (any shape).
+
+        One vectorised Horner pass over all samples: each sample takes its segment's coefficients
+        (zero-padded to the highest degree, which leaves Horner's arithmetic exact) and its time
+        clipped to the segment (hold before the first and after the last: zero rates there)."""
         t = np.asarray(t, dtype=float)
-        q = np.empty(t.shape)
-        qd = np.empty(t.shape)
-        qdd = np.empty(t.shape)
-        starts = np.array([s.start for s in self.segments])
-        index = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(self.segments) - 1)
-        for i, segment in enumerate(self.segments):
-            mask = index == i
-            if not mask.any():
-                continue
-            tt = np.clip(t[mask], segment.start, segment.end)  # hold before/after
-            q[mask], qd[mask], qdd[mask] = segment.evaluate(tt)
-            beyond = (t[mask] > segment.end) | (t[mask] < segment.start)
-            if beyond.any():
-                sub_qd = qd[mask]
-                sub_qdd = qdd[mask]
-                sub_qd[beyond] = 0.0
-                sub_qdd[beyond] = 0.0
-                qd[mask] = sub_qd
-                qdd[mask] = sub_qdd
+        starts, ends, table = self._tables()
+        index = np.searchsorted(starts, t, side="right") - 1
+        np.clip(index, 0, len(starts) - 1, out=index)
+        lo, hi = starts[index], ends[index]
+        tau = np.minimum(np.maximum(t, lo), hi) - lo
+        coefficients = table[index]                   # t.shape + (degree + 1,)
+        q = np.zeros(t.shape)
+        qd = np.zeros(t.shape)
+        qdd = np.zeros(t.shape)
+        for k in range(table.shape[1] - 1, -1, -1):  # Horner for q, q̇, q̈ together
+            qdd = qdd * tau + 2.0 * qd
+            qd = qd * tau + q
+            q = q * tau + coefficients[..., k]
+        beyond = (t > hi) | (t < lo)
+        if beyond.any():
+            qd[beyond] = 0.0
+            qdd[beyond] = 0.0
         return q, qd, qdd
+
+    def _tables(self):
+        """Segment starts, ends and the zero-padded coefficient table (cached; the segments are
+        treated as immutable once the trajectory is evaluated)."""
+        key = tuple((s.start, s.end, *s.coefficients) for s in self.segments)
+        cache = self.__dict__.get("_table_cache")
+        if cache is None or cache[0] != key:
+            width = max(len(s.coefficients) for s in self.segments)
+            table = np.zeros((len(self.segments), width))
+            for i, segment in enumerate(self.segments):
+                table[i, :len(segment.coefficients)] = segment.coefficients
+            cache = (key, np.array([s.start for s in self.segments]),
+                     np.array([s.end for s in self.segments]), table)
+            self.__dict__["_table_cache"] = cache
+        return cache[1], cache[2], cache[3]
 
     def evaluate_scalar(self, t: float) -> tuple[float, float, float]:
         """``evaluate`` at one time, in Python floats."""
