@@ -164,6 +164,9 @@ class PlanarKinematics:
             dz=oz + lever[:, 2] - float((oz + lever[:, 2]) @ mass / mass.sum()),
             m_icz=-1j * (oz + lever[:, 2]), conj_gamma=np.conj(Ic[:, 0, 2] + 1j * Ic[:, 1, 2]),
             allocation_cache={},
+            # O = (D e) @ parent_path: joint origins from the parents' e^{i theta} (and derivatives)
+            parent_path=sum(np.outer(np.eye(nb)[max(parent[b], 0)], (tau[b, 0] + 1j * tau[b, 1]) * path[b])
+                            for b in range(1, nb)) + np.zeros((nb, nb), complex),
             drag_to_joint=(model.drag_ratio * model.rotor_spin * np.array(rotor_sign))[:, None] * rotor_in_sub
             * sign[None, 1:],                               # (N, n): rotor drag moments on the joints
         )
@@ -322,9 +325,12 @@ def _fast(model, fk: PlanarKinematics, acc_b, omega, omega_dot, q, qd, qdd):
     Dxy = axy - ithd * wxy
     Dz = az + thdd
     cw = np.conj(wxy)
-    LWxy = fk.p_in * wxy + kap * cw + gam * Wz
+    LWxy = fk.p_in * wxy + kap * cw
+    LWxy += gam * Wz
     LWz = (np.conj(gam) * wxy).real + fk.c_in * Wz
-    nxy = fk.p_in * Dxy + kap * np.conj(Dxy) + gam * Dz + 1j * (Wz * LWxy - LWz * wxy)
+    nxy = fk.p_in * Dxy + kap * np.conj(Dxy)
+    nxy += gam * Dz
+    nxy += 1j * (Wz * LWxy - LWz * wxy)
     nz = (np.conj(gam) * Dxy).real + fk.c_in * Dz + (cw * LWxy).imag
     # rate of change of angular momentum about the CoG (base axes): sum m d x A + n
     dxy = c - G[:, None]
@@ -505,9 +511,9 @@ def _fast_rows(fk, K, Q, wx, wy, wz, ax, ay, az):
     np.multiply(thd, 1j, out=D[1])
     np.multiply(thdd, 1j, out=D[2])
     D[2] -= thd * thd
-    par = fk.parent_full
-    O = (D[:, :, par] * (e[:, par] * fk.tau_full)) @ fk.path    # joint origins and derivatives
-    C = O + D * (e * fk.lever_xy)                 # body CoGs xy and derivatives
+    De = D * e                                    # e^{i theta} and its two time derivatives
+    O = De @ fk.parent_path                       # joint origins and derivatives
+    C = O + De * fk.lever_xy                      # body CoGs xy and derivatives
     c, cd, cdd = C[0], C[1], C[2]
     m, M, cz = fk.mass, fk.total_mass, fk.cz
     G = (c @ m) / M
@@ -518,7 +524,11 @@ def _fast_rows(fk, K, Q, wx, wy, wz, ax, ay, az):
     w2 = (wx * wx + wy * wy + wz * wz)[:, None]
     cw = np.conj(wxy)
     wdotc = (cw * c).real + wzc * cz
-    Axy = c * (1j * azc - w2) + axy * fk.m_icz + wxy * wdotc + cd * (2j * wzc) + cdd
+    Axy = c * (1j * azc - w2)                     # accumulated in place (the same order of sums)
+    Axy += axy * fk.m_icz
+    Axy += wxy * wdotc
+    Axy += cd * (2j * wzc)
+    Axy += cdd
     Az = (np.conj(axy) * c).imag + wzc * wdotc - cz * w2 + 2.0 * (cw * cd).imag
     kap = fk.kappa * (e * e)
     gam = fk.gamma * e
@@ -526,9 +536,12 @@ def _fast_rows(fk, K, Q, wx, wy, wz, ax, ay, az):
     Wz = wzc + thd
     Dxy = axy - D[1] * wxy
     Dz = azc + thdd
-    LWxy = fk.p_in * wxy + kap * cw + gam * Wz
+    LWxy = fk.p_in * wxy + kap * cw
+    LWxy += gam * Wz
     LWz = (cgam * wxy).real + fk.c_in * Wz
-    nxy = fk.p_in * Dxy + kap * np.conj(Dxy) + gam * Dz + 1j * (Wz * LWxy - LWz * wxy)
+    nxy = fk.p_in * Dxy + kap * np.conj(Dxy)
+    nxy += gam * Dz
+    nxy += 1j * (Wz * LWxy - LWz * wxy)
     nz = (cgam * Dxy).real + fk.c_in * Dz + (cw * LWxy).imag
     dxy = c - G[:, None]
     mAxy = m * Axy
@@ -832,13 +845,12 @@ def _sampling_error(t, f, good) -> float:
             h1, h2 = dt[:-1, None], dt[1:, None]
             # h^2 f'' from the second divided difference, h the larger neighbouring step
             e = np.abs(2.0 * ((f[2:] - f[1:-1]) / h2 - (f[1:-1] - f[:-2]) / h1) / (h1 + h2)) * np.maximum(h1, h2) ** 2
+        if good is None:                                # every sample's thrusts computed (/8 is exact)
+            return float(e.max()) / 8.0
         e = np.max(e, axis=1) / 8.0
-        if good is None:                                # every sample's thrusts computed
-            err = float(np.max(e))
-        else:
-            mask = good[2:] & good[1:-1] & good[:-2]
-            if mask.any():
-                err = float(np.max(e[mask]))
+        mask = good[2:] & good[1:-1] & good[:-2]
+        if mask.any():
+            err = float(np.max(e[mask]))
     return err
 
 
