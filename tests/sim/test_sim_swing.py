@@ -132,5 +132,18 @@ def test_reaction_torque_feedforward_reduces_the_yaw_error(swing, robot_model):
     from aerialswing.sim.runner import RunConfig
 
     without = simulate_swing(BALL, seed=0, robot_model=robot_model, plan=swing.plan,
-                             run_config=RunConfig(seed=0, use_feedforward=False)).metrics
-    assert swing.metrics["max_yaw_error_deg"] < 0.85 * without["max_yaw_error_deg"]
+                             run_config=RunConfig(seed=0, use_feedforward=False))
+
+    def max_yaw_error_before_contact(run):
+        # The swing's reaction acts before the contact; after it the ball's kick (0.057 kg at
+        # ~8 m/s, ~0.9 m from the CoG) saturates the drag-limited yaw axis with or without the
+        # feed-forward, so the whole-run maximum says nothing about the feed-forward.
+        log = run.result.log
+        contact = run.metrics["contact_time_s"]
+        assert contact is not None
+        before = log["time"] < contact
+        assert before.sum() > 50
+        return float(np.max(log["yaw_error"][before]))
+
+    with_ff, without_ff = max_yaw_error_before_contact(swing), max_yaw_error_before_contact(without)
+    assert with_ff < 0.85 * without_ff, (with_ff, without_ff)
