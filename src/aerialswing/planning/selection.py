@@ -588,38 +588,51 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     # feed-forward table that interpolates the rotor thrusts there to ≈ 0.01 N like elsewhere
     fine = dt / 4.0 * np.arange(1, 8)
     times_a = _time_grid(hit_time, dt, boundaries + list(hit_time - fine))
-    # The whole-body checks go to the model in one ``check_whole_body_pieces`` call per recovery
-    # try (its cost is mostly per call, not per sample): the recovery, the hover that follows it
-    # and — in the first call only — the approach up to and including the hit (the approach's end
-    # state: jerk and snap jump at the hit, so the approach and the recovery are separate smooth
-    # pieces). The decisions are taken in the same order as with separate checks: a recovery
-    # must pass, then its hover, then the approach (fast hits fail mostly in the recovery, just
-    # after the hit), so the reasons and the selected plan are those of separate checks.
+    # The whole-body checks go to the model in ``check_whole_body_pieces`` calls (their cost is
+    # mostly per call, not per sample). The first call holds the shortest recovery try, the hover
+    # that follows the recovery (at rest in the final shape: the same for every try — the hover
+    # position does not enter the dynamics), the approach up to and including the hit (the
+    # approach's end state: jerk and snap jump at the hit, so approach and recovery are separate
+    # smooth pieces), and a pre-screen of the other recovery tries: the first PRESCREEN_SAMPLES
+    # points of each one's own check grid (fast hits fail just after the hit). A try is skipped
+    # only if the pre-screen finds a *real* violation at one of its grid points — a rotor thrust
+    # or joint torque beyond the untightened limit by more than rounding —, which the full check
+    # of that try (its limits tightened further by the sampling error) would report too; every
+    # other try gets the full check, the last one always (its reason is the one reported). The
+    # decisions are those of separate checks in the order recovery, hover, approach, so the
+    # reasons and the selected plan are unchanged.
     n = len(q)
     q_end = q.copy()
     q_end[r] = swing.end_angle
     zeros = np.zeros((1, 3))
     joint_zeros = np.zeros((1, n))
-    q_end = q_end[None]
     margin = limits.whole_body_thrust_margin
-    approach_piece = _piece(context, pose, approach, times_a, 0.0, swing)
-    check_a = None
-    for j in _recovery_tries(choices, ok):
-        recovery = Polynomial.from_primitive(rec, int(j))
-        end = hit_time + recovery.duration
-        times_r = hit_time + _time_grid(recovery.duration, dt,
-                                        [b - hit_time for b in boundaries] + list(fine))
-        # the hover that follows: at rest, final shape (one sample, checked the same way)
-        final = recovery.evaluate(np.array([recovery.duration]), 1)[0]
-        pieces = [_piece(context, pose, recovery, times_r, hit_time, swing),
-                  (np.array([end]), final, zeros, zeros, zeros, zeros, pose.yaw, q_end,
-                   joint_zeros, joint_zeros)]
-        if check_a is None:
-            pieces.append(approach_piece)
-        results = model.check_whole_body_pieces(pieces, thrust_margin=margin)
-        check, hover = results[0], results[1]
-        if check_a is None:
-            check_a = results[2]
+    tries = _recovery_tries(choices, ok)
+    recoveries = [Polynomial.from_primitive(rec, int(j)) for j in tries]
+    grids = [hit_time + _time_grid(rc.duration, dt, [b - hit_time for b in boundaries] + list(fine))
+             for rc in recoveries]
+    final = recoveries[0].evaluate(np.array([recoveries[0].duration]), 1)[0]
+    full = min(len(tries), FIRST_CALL_TRIES)
+    pieces = [(np.array([grids[0][-1]]), final, zeros, zeros, zeros, zeros, pose.yaw, q_end[None],
+               joint_zeros, joint_zeros),
+              _piece(context, pose, approach, times_a, 0.0, swing)]
+    pieces += [_piece(context, pose, recoveries[k], grids[k], hit_time, swing) for k in range(full)]
+    if len(tries) > full:
+        pieces.append(_prescreen_piece(context, pose, recoveries[full:], grids[full:], hit_time, swing))
+    results = model.check_whole_body_pieces(pieces, thrust_margin=margin)
+    hover, check_a = results[0], results[1]
+    skip = [False] * full
+    if len(tries) > full:
+        skip += _prescreen_rejects(model, results[-1],
+                                   [min(len(g), PRESCREEN_SAMPLES) for g in grids[full:]], margin)
+    for k, recovery in enumerate(recoveries):
+        if k < full:
+            check = results[2 + k]
+        elif skip[k] and k < len(tries) - 1:
+            continue     # fails its full check for sure; a later try's reason is the one reported
+        else:
+            check = model.check_whole_body_pieces(
+                [_piece(context, pose, recovery, grids[k], hit_time, swing)], thrust_margin=margin)[0]
         if check.feasible:
             if not hover.feasible:
                 reason = "hover_" + hover.reason
@@ -630,10 +643,54 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
                                  check.inverse_dynamics.rotor_thrusts])
             return {"hover_thrusts": np.asarray(hover.inverse_dynamics.rotor_thrusts)[0],
                     "feasible": True, "reason": "ok", "swing": swing, "approach": approach,
-                    "recovery": recovery, "times": np.concatenate([times_a, times_r]),
+                    "recovery": recovery, "times": np.concatenate([times_a, grids[k]]),
                     "rotor_thrusts": thrusts, "hit_state": (pf, vf, af)}
         reason = check.reason
     return {"feasible": False, "reason": reason}
+
+
+#: recovery tries fully checked in the first whole-body call (the shortest one mostly fails after
+#: a fast hit and the next one passes: checking both in one call saves a call)
+FIRST_CALL_TRIES = 2
+#: grid points per recovery try in the pre-screen (the fine 35 ms after the hit and ~0.3 s more:
+#: where fast hits fail)
+PRESCREEN_SAMPLES = 24
+#: a pre-screen violation must exceed the limit by this much (N, N·m) to count as real: far above
+#: the rounding differences between evaluations, far below any sampling error
+PRESCREEN_TOLERANCE = 1e-9
+
+
+def _prescreen_piece(context, pose, recoveries, grids, hit_time, swing):
+    """One piece holding the first ``PRESCREEN_SAMPLES`` grid points of each recovery try (only
+    its inverse dynamics are used: its times are placeholders, its own check is ignored)."""
+    q, r = context["q"], context["racket_joint"]
+    heads = [g[:PRESCREEN_SAMPLES] for g in grids]
+    states = [rc.evaluate(h - hit_time) for rc, h in zip(recoveries, heads)]
+    stacked = [np.concatenate([st[i] for st in states]) for i in range(5)]
+    times = np.concatenate(heads)
+    qs = np.empty((len(times), len(q)))
+    qs[:] = q
+    qd = np.zeros_like(qs)
+    qdd = np.zeros_like(qs)
+    qs[:, r], qd[:, r], qdd[:, r] = swing.trajectory.evaluate(times)
+    return (np.arange(len(times), dtype=float), *stacked, pose.yaw, qs, qd, qdd)
+
+
+def _prescreen_rejects(model, check, lengths, margin) -> list:
+    """For each pre-screened try (``lengths``: its points in the pre-screen piece, in order):
+    whether one of its grid points violates the rotor-thrust or joint-torque limits
+    (untightened, beyond ``PRESCREEN_TOLERANCE``)."""
+    ids = check.inverse_dynamics
+    f, tau = ids.rotor_thrusts, ids.joint_torques
+    with np.errstate(invalid="ignore"):
+        bad = ((f < model.thrust_min + (margin - PRESCREEN_TOLERANCE)).any(1)
+               | (f > model.thrust_max - (margin - PRESCREEN_TOLERANCE)).any(1)
+               | (np.abs(tau) > model.joint_torque_max + PRESCREEN_TOLERANCE).any(1))
+    out, start = [], 0
+    for length in lengths:
+        out.append(bool(bad[start:start + length].any()))
+        start += length
+    return out
 
 
 def _recovery_tries(durations, ok):
