@@ -94,7 +94,7 @@ def main() -> None:
            '  <material name="prop"><color rgba="0.6 0.6 0.7 0.4"/></material>\n',
            '  <material name="module"><color rgba="0.2 0.4 0.8 1"/></material>\n',
            '  <material name="racket"><color rgba="0.8 0.2 0.1 1"/></material>\n',
-           '  <material name="strings"><color rgba="0.9 0.9 0.3 0.6"/></material>\n']
+           '  <material name="strings"><color rgba="0.92 0.92 0.95 0.55"/></material>\n']
     for i in range(1, 5):
         name = f"link{i}"
         m, c, ixx, iyy, izz, ixz = BARE[name]

@@ -8,7 +8,7 @@
   <material name="prop"><color rgba="0.6 0.6 0.7 0.4"/></material>
   <material name="module"><color rgba="0.2 0.4 0.8 1"/></material>
   <material name="racket"><color rgba="0.8 0.2 0.1 1"/></material>
-  <material name="strings"><color rgba="0.9 0.9 0.3 0.6"/></material>
+  <material name="strings"><color rgba="0.92 0.92 0.95 0.55"/></material>
   <link name="link1">
     <inertial>
       <origin xyz="0.357 0 0.018" rpy="0 0 0"/>
