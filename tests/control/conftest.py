@@ -10,9 +10,7 @@ def sim_with_ball():
 
 @pytest.fixture(scope="session")
 def robot_model(sim_with_ball):
-    """The controller's model: aerialswing.robot (Pinocchio) where it exists."""
-    try:
-        from aerialswing.robot import load_hydrus
-    except ImportError:
-        pytest.skip("aerialswing.robot.load_hydrus not available yet")
+    """The controller's model: aerialswing.robot (Pinocchio)."""
+    from aerialswing.robot import load_hydrus
+
     return load_hydrus()

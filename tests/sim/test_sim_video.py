@@ -30,7 +30,10 @@ def test_short_clip_is_rendered(small, tmp_path):
     out = render_video(small, frames, tmp_path / "clip.mp4", width=160, height=96, look_at=(0.5, 0.2, 1.5),
                        span=2.0, azimuth=90.0)
     if out is None:
-        pytest.skip("no offscreen GL backend on this machine")
+        # scripts/bootstrap installs Mesa (EGL, OSMesa); in CI a missing backend is a failure.
+        if os.environ.get("CI"):
+            pytest.fail("no offscreen GL backend although scripts/bootstrap installs Mesa")
+        pytest.skip("no offscreen GL backend on this machine (Mesa EGL/OSMesa not installed)")
     images = [f for f in imageio.get_reader(str(out))]
     assert len(images) == 5
     assert images[0].shape[:2] == (96, 160)
