@@ -133,23 +133,58 @@ class Polynomial:
         the first ``count`` of them (position first).
 
         Times are clipped to [0, duration] (``SwingPlan.sample`` zeroes the derivatives in hover)."""
-        t = np.clip(np.asarray(t, dtype=float), 0.0, self.duration)[:, None]
+        t = np.asarray(t, dtype=float)
+        t = np.minimum(np.maximum(t, 0.0), self.duration)[:, None]
         key = (id(self.p0), id(self.v0), id(self.a0), id(self.alpha), id(self.beta), id(self.gamma))
         cache = self.__dict__.get("_arrays")
         if cache is None or cache[0] != key:  # lists are the data; arrays only a cache of them
-            cache = (key, tuple(np.asarray(x, dtype=float) for x in
-                                (self.p0, self.v0, self.a0, self.alpha, self.beta, self.gamma)))
+            p0, v0, a0, al, be, ga = (np.asarray(x, dtype=float) for x in
+                                      (self.p0, self.v0, self.a0, self.alpha, self.beta, self.gamma))
+            # the constant quotients of the Horner forms below, computed once
+            cache = (key, (p0, v0, a0, al, be, ga, a0 / 2.0, ga / 6.0, be / 24.0, ga / 2.0,
+                           be / 6.0, be / 2.0))
             self.__dict__["_arrays"] = cache
-        p0, v0, a0, al, be, ga = cache[1]
-        out = [p0 + t * (v0 + t * (a0 / 2.0 + t * (ga / 6.0 + t * (be / 24.0 + t * al / 120.0))))]
+        p0, v0, a0, al, be, ga, a0_2, ga_6, be_24, ga_2, be_6, be_2 = cache[1]
+        # the same operations as p0 + t·(v0 + t·(a0/2 + t·(γ/6 + t·(β/24 + t·α/120)))) etc.,
+        # in place (bit-identical: the same roundings in the same order)
+        ta = t * al
+        x = ta / 120.0
+        x += be_24
+        x *= t
+        x += ga_6
+        x *= t
+        x += a0_2
+        x *= t
+        x += v0
+        x *= t
+        x += p0
+        out = [x]
         if count > 1:
-            out.append(v0 + t * (a0 + t * (ga / 2.0 + t * (be / 6.0 + t * al / 24.0))))
+            x = ta / 24.0
+            x += be_6
+            x *= t
+            x += ga_2
+            x *= t
+            x += a0
+            x *= t
+            x += v0
+            out.append(x)
         if count > 2:
-            out.append(a0 + t * (ga + t * (be / 2.0 + t * al / 6.0)))
+            x = ta / 6.0
+            x += be_2
+            x *= t
+            x += ga
+            x *= t
+            x += a0
+            out.append(x)
         if count > 3:
-            out.append(ga + t * (be + t * al / 2.0))
+            x = ta / 2.0
+            x += be
+            x *= t
+            x += ga
+            out.append(x)
         if count > 4:
-            out.append(be + al * t)
+            out.append(be + ta)
         return tuple(out)
 
 

@@ -40,11 +40,10 @@ from collections import Counter
 
 import numpy as np
 
-from .flatness import (attitude_columns, attitude_from_acceleration, body_rate_from_jerk,
-                       rotate_by_attitude)
+from .flatness import rotate_by_attitude
 from .hit_geometry import RobotGeometry
 from .hit_speed import HitSpeedPredictor, select_order
-from .plan import Polynomial, SwingPlan
+from .plan import Polynomial, SwingPlan, _flat_scalar
 from .problem import (TENNIS_BALL_RADIUS, Obstacles, PlannerLimits, SamplingSettings,
                       positive, vector3)
 from .sampling import sample_candidates
@@ -763,9 +762,10 @@ def _sweet_spot_at_hit(context, pose, approach, swing):
     """Sweet-spot position, velocity and normal at the hit, from the robot model."""
     model, q, r = context["model"], context["q"].copy(), context["racket_joint"]
     t = approach.duration
-    pos, vel, acc, jerk, _ = (x[0] for x in approach.evaluate(np.array([t])))
-    R = attitude_from_acceleration(acc, pose.yaw, context["gravity"])
-    omega_body = body_rate_from_jerk(acc, jerk, pose.yaw, context["gravity"])
+    pos, vel, acc, jerk = (np.array(x) for x in approach.evaluate_scalar(t)[:4])
+    # attitude and body rate in scalar code (the twin of flatness.attitude_from_acceleration and
+    # body_rate_from_jerk that SwingPlan.sample uses)
+    R, omega_body = _flat_scalar(acc, jerk, pose.yaw, context["gravity"])
     q[r] = pose.hit_angle
     q_dot = np.zeros_like(q)
     q_dot[r] = swing.hit_velocity
