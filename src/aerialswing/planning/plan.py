@@ -110,6 +110,18 @@ class Polynomial:
                    duration=float(batch.duration[index]), cost=float(batch.cost[index]))
 
     @classmethod
+    def from_primitives(cls, batch, indices) -> list:
+        """``from_primitive`` for several indices, reading each batch array once."""
+        index = np.asarray(indices, dtype=np.int64)
+        rows = [np.asarray(getattr(batch, name))[index].tolist()
+                for name in ("p0", "v0", "a0", "alpha", "beta", "gamma")]
+        duration = np.asarray(batch.duration)[index].tolist()
+        cost = np.asarray(batch.cost)[index].tolist()
+        return [cls(p0=rows[0][k], v0=rows[1][k], a0=rows[2][k], alpha=rows[3][k],
+                    beta=rows[4][k], gamma=rows[5][k], duration=duration[k], cost=cost[k])
+                for k in range(len(index))]
+
+    @classmethod
     def hold(cls, position, duration: float = 0.0) -> "Polynomial":
         zero = [0.0, 0.0, 0.0]
         return cls(list(map(float, position)), zero, zero, zero, zero, zero, float(duration), 0.0)

@@ -540,11 +540,20 @@ def _count(status, normal_ok, Status) -> dict:
 def _time_grid(end: float, dt: float, extra) -> np.ndarray:
     steps = max(2, int(math.ceil(end / dt)) + 1)
     grid = np.linspace(0.0, end, steps)
-    extra = [t for t in extra if 0.0 < t < end]
-    times = np.unique(np.concatenate([grid, extra]))
-    # drop points that (up to rounding) repeat the previous one, never the ends: strictly
-    # increasing, also after the caller shifts the grid by the hit time
-    keep = np.concatenate([[True], np.diff(times) > 1e-9])
+    extra = np.asarray(extra, dtype=float)
+    extra = extra[(extra > 0.0) & (extra < end)]
+    times = np.concatenate([grid, extra])
+    times.sort()
+    # drop exact repeats (np.unique's own step) and points that (up to rounding) repeat the
+    # previous one, never the ends: strictly increasing, also after the caller shifts the grid by
+    # the hit time
+    distinct = np.empty(len(times), dtype=bool)
+    distinct[0] = True
+    np.not_equal(times[1:], times[:-1], out=distinct[1:])
+    times = times[distinct]
+    keep = np.empty(len(times), dtype=bool)
+    keep[0] = True
+    np.greater(times[1:] - times[:-1], 1e-9, out=keep[1:])
     keep[-1] = True
     if len(times) > 2 and times[-1] - times[-2] <= 1e-9:
         keep[-2] = False
@@ -607,7 +616,7 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     joint_zeros = np.zeros((1, n))
     margin = limits.whole_body_thrust_margin
     tries = _recovery_tries(choices, ok)
-    recoveries = [Polynomial.from_primitive(rec, int(j)) for j in tries]
+    recoveries = Polynomial.from_primitives(rec, tries)
     grids = [hit_time + _time_grid(rc.duration, dt, [b - hit_time for b in boundaries] + list(fine))
              for rc in recoveries]
     final = recoveries[0].evaluate(np.array([recoveries[0].duration]), 1)[0]

@@ -271,19 +271,18 @@ def plan_swing_joint(q0: float, hit_angle: float, hit_time: float, direction: fl
     room = min(room_back, room_follow)
     if room <= 0.0:
         return _infeasible(q0, hit_angle, hit_time, "racket_angle")
-    # the swept angle grows with the speed: the largest speed the room allows, by bisection
-    low, high = 0.0, limits.velocity
-    if _scalar_layout(high, q0, hit_angle, direction, limits)[0] > room:
-        for _ in range(60):
-            mid = 0.5 * (low + high)
-            if _scalar_layout(mid, q0, hit_angle, direction, limits)[0] <= room:
-                low = mid
-            else:
-                high = mid
-        high = low
-    speed_max = high
-    speeds = np.linspace(0.0, speed_max, grid + 1)
-    *_, needed = _layout(speeds, q0, hit_angle, direction, limits)
+    # the swept angle grows with the speed: the largest speed the room allows (by bisection), and
+    # the time each grid speed needs — neither depends on the hit time: cached per swing setup
+    key = (q0, hit_angle, direction, limits, grid)
+    cached = _GRID_CACHE.get(key)
+    if cached is None:
+        speed_max = room_limited_speed(q0, hit_angle, direction, limits)
+        speeds = np.linspace(0.0, speed_max, grid + 1)
+        *_, needed = _layout(speeds, q0, hit_angle, direction, limits)
+        if len(_GRID_CACHE) > 64:
+            _GRID_CACHE.clear()
+        cached = _GRID_CACHE[key] = (speeds, needed)
+    speeds, needed = cached
     ok = needed <= hit_time
     if not ok[1:].any():
         # even the first grid speed is too slow to set up; needed(ω) is continuous, so if a
@@ -313,6 +312,9 @@ def plan_swing_joint(q0: float, hit_angle: float, hit_time: float, direction: fl
                 high = mid
         speed = low
     return build_swing(q0, hit_angle, hit_time, direction * speed, limits)
+
+
+_GRID_CACHE: dict = {}
 
 
 def build_swing(q0: float, hit_angle: float, hit_time: float, hit_velocity: float,
