@@ -359,6 +359,40 @@ static void test_body_rate_cheap_test() {
   EXPECT(check(q, kG, lim).status == Status::kFeasible, "jerk along thrust");
 }
 
+// Interior body-rate maximum 5e-4 below the limit at low thrust (f ~ 5.4): the degree-12 slack's
+// rounding bound over the whole primitive exceeds the band (was INDETERMINATE); the undecided
+// pieces are re-expanded from the restricted primitive and decided. Oracle: dense sampling.
+static void test_body_rate_local_reexpansion() {
+  Primitive p{{4.835294444393872, 0.057180267743868196, 0.39298753396361574},
+              {1.4906315025382104, 0.4614298137440038, -0.9825232564094427},
+              {0.2973391000074455, 1.0019519484709225, -0.9471605511145135},
+              {-365.66408825837266, 566.3350877093834, 938.3489302399871},
+              {237.99133579337303, -360.72259831508484, -610.6563304020187},
+              {-52.72406917598639, 76.52873572735685, 135.84801368503437},
+              1.2889251167960714};
+  Limits lim;
+  lim.check_body_rate = true;
+  lim.body_rate_max = 20.0;
+  double wmax = 0.0;
+  for (int i = 0; i <= 200000; ++i) {
+    const State s = sample(p, p.duration * i / 200000.0);
+    double u[3];
+    for (int k = 0; k < 3; ++k) u[k] = s.acceleration[k] - kG[k];
+    const double c[3] = {u[1] * s.jerk[2] - u[2] * s.jerk[1], u[2] * s.jerk[0] - u[0] * s.jerk[2],
+                         u[0] * s.jerk[1] - u[1] * s.jerk[0]};
+    const double f2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+    wmax = std::fmax(wmax, std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]) / f2);
+  }
+  EXPECT(wmax > 19.98 && wmax < 20.0, "oracle %g", wmax);
+  CheckResult r = check(p, kG, lim);
+  EXPECT(r.status == Status::kFeasible, "status %d", int(r.status));
+  lim.body_rate_max = wmax * (1.0 - 1e-6);
+  r = check(p, kG, lim);
+  EXPECT(r.status == Status::kBodyRate, "below max: status %d", int(r.status));
+  EXPECT(violated_at(p, lim, r.witness, Status::kBodyRate) == Status::kBodyRate, "witness %g",
+         r.witness);
+}
+
 int main() {
   test_bernstein();
   test_solve_cases();
@@ -366,6 +400,7 @@ int main() {
   test_random_against_sampling();
   test_batch_threads_and_broadcast();
   test_body_rate_cheap_test();
+  test_body_rate_local_reexpansion();
   if (failures) {
     std::printf("%d failure(s)\n", failures);
     return 1;

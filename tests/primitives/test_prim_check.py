@@ -316,7 +316,7 @@ def test_body_rate_jerk_along_thrust_needs_the_exact_slack():
     assert p.check(prim.Limits(thrust=(5.0, 2000.0), body_rate=1.0))[0] == prim.Status.FEASIBLE
 
 
-@pytest.mark.parametrize("seed", [12, 13])
+@pytest.mark.parametrize("seed", [11, 12])
 def test_benchmark_limits_against_dense_sampling(seed):
     """The benchmark's limits (thrust, body rate, floor) on its workload: every FEASIBLE is
     confirmed by dense sampling, every violation at its witness."""
@@ -327,3 +327,40 @@ def test_benchmark_limits_against_dense_sampling(seed):
                 prim.Limits(thrust=(8.0, 30.0), body_rate=10.0)):
         status, witness = b.check(lim)
         verify(b, lim, status, witness)
+
+
+# Feasible primitives whose body-rate extremum lies in the interior, 2e-5 to 0.15 (relative) below
+# the limit, often at low thrust: the degree-12 slack's rounding bound, relative to the whole
+# primitive's largest terms, exceeded the band, and they came out INDETERMINATE. Undecided pieces
+# are now re-expanded from the primitive restricted to the piece (local magnitudes, the
+# restriction's own rounding carried as a perturbation bound) and decided.
+LOCAL_REEXPANSION = [
+    "aerialswing.primitives.Primitive(p0=(4.835294444393872, 0.057180267743868196, 0.39298753396361574), v0=(1.4906315025382104, 0.4614298137440038, -0.9825232564094427), a0=(0.2973391000074455, 1.0019519484709225, -0.9471605511145135), alpha=(-365.66408825837266, 566.3350877093834, 938.3489302399871), beta=(237.99133579337303, -360.72259831508484, -610.6563304020187), gamma=(-52.72406917598639, 76.52873572735685, 135.84801368503437), duration=1.2889251167960714)",
+    "aerialswing.primitives.Primitive(p0=(4.622737281930353, 0.04705777772509634, 2.929788055206761), v0=(-0.1589928926170247, -2.1642243209068153, 0.2899930098749613), a0=(-1.3434827774709541, 1.8761724836716778, 0.39085616897352976), alpha=(-1396.98315998588, 639.370602683304, -504.72864472947253), beta=(839.1661283622248, -399.992556795544, 299.8302913243711), gamma=(-162.87064316402214, 82.66985969170507, -57.46061017547122), duration=1.2288786662949078)",
+    "aerialswing.primitives.Primitive(p0=(0.37215228818219426, 4.3327663592302486, 4.900973394483645), v0=(1.2597211493187843, 2.0436124547892938, -0.05366845078987786), a0=(0.3735472429120638, -0.7627621187098176, 1.8432881674377273), alpha=(1468.9764542520186, -1320.5860191471136, -1088.5572361747352), beta=(-715.5269246308861, 704.879575111168, 583.2586532883194), gamma=(109.9409359546501, -127.1112669403259, -110.39569687268514), duration=1.0300481316340009)",
+    "aerialswing.primitives.Primitive(p0=(3.6988614588081763, 0.9603236892534045, 0.7497140357985854), v0=(-2.9199766000034915, 0.10264815763992513, -0.12122328310155175), a0=(0.8855833667922949, -2.1762173501872573, -0.0607397683332542), alpha=(127.47230445299994, 660.2300851583224, 992.3384452421419), beta=(-84.91284856660523, -429.5103013427215, -623.7725767294005), gamma=(19.111637736047605, 95.3220750086986, 128.7576750037782), duration=1.2935685496710332)",
+    "aerialswing.primitives.Primitive(p0=(3.327196209449181, 2.2227900262942524, 1.7628295064312298), v0=(0.13567847901964253, -1.5283270242372657, -1.5044946742196115), a0=(-0.665005925874079, 1.935791044585835, -1.5205255392909465), alpha=(-37.18973357195919, 6.306478941809644, 622.4158764149059), beta=(26.943698501998778, -5.817024242314006, -434.8816745465501), gamma=(-6.278454034023964, 0.19158390392698021, 106.2118745676619), duration=1.357682712051817)",
+    "aerialswing.primitives.Primitive(p0=(1.6629250171163075, 2.587853392017384, 2.6752951459958063), v0=(-0.325882419772669, 0.3806444241287737, -2.0303965023903223), a0=(-2.125814948789026, 0.5509929547817612, -1.7528041492260256), alpha=(1.0598344109390743, -26.77586689176461, 188.42604552719618), beta=(-7.493228375115327, 27.042796039844873, -182.29871962199658), gamma=(7.103542354320364, -10.574489701814933, 60.68998981940821), duration=1.929543173851121)",
+]
+
+
+def _max_rate(p):
+    t = np.linspace(0, p.duration, 200001)
+    r = _rate(p, t)
+    f = lambda x: -float(_rate(p, min(max(x, 0.0), p.duration))[0])  # noqa: E731
+    return -true_min(f, p.duration, t, -r)
+
+
+@pytest.mark.parametrize("text", LOCAL_REEXPANSION)
+def test_body_rate_decided_by_local_reexpansion(text):
+    import aerialswing
+    p = eval(text, {"aerialswing": aerialswing})
+    rmax = _max_rate(p)
+    assert rmax < 20.0  # the oracle: feasible
+    assert p.check(prim.Limits(body_rate=20.0))[0] == prim.Status.FEASIBLE
+    assert p.check(prim.Limits(thrust=(0.0, 1e4), body_rate=20.0))[0] == prim.Status.FEASIBLE
+    # near-tangent limits on both sides of the true maximum
+    assert p.check(prim.Limits(body_rate=rmax * (1 + 1e-6)))[0] == prim.Status.FEASIBLE
+    status, witness = p.check(prim.Limits(body_rate=rmax * (1 - 1e-6)))
+    assert status == prim.Status.BODY_RATE
+    assert _rate(p, witness)[0] > rmax * (1 - 1e-6)

@@ -20,3 +20,12 @@
 #else
 #define AERIALSWING_UNROLL
 #endif
+
+// Rarely taken paths kept out of line, so that they do not weigh on the common path's code.
+#if defined(__CUDACC__) || defined(__GNUC__) || defined(__clang__)
+#define AERIALSWING_NOINLINE __attribute__((noinline))
+#elif defined(_MSC_VER)
+#define AERIALSWING_NOINLINE __declspec(noinline)
+#else
+#define AERIALSWING_NOINLINE
+#endif

@@ -208,6 +208,97 @@ AERIALSWING_INLINE Outcome check_interval(const double (&c)[N + 1], const double
   return und;
 }
 
+/// Degree-12 body-rate slack w^2 f^4 - |u x j|^2 of the primitive restricted to [ta, ta + d],
+/// expanded in its own s in [0, 1] from the restriction's start acceleration, jerk and snap (so
+/// its magnitudes, and with them the rounding margin, are those of the piece, not of the whole
+/// primitive). Out: Bernstein coefficients QB, the abs-size A of its terms (margin 1e-12 A, as for
+/// the whole primitive), and dq, a bound of the change of the slack caused by the rounding of the
+/// restriction itself (a(ta), j(ta), snap(ta) are computed in double): with |du| and |dj| the
+/// resulting perturbations of u = a - g and j on [0, d], and |u| <= U, |j| <= J there,
+///   |d(w^2 |u|^4)| <= w^2 ((U + |du|)^4 - U^4),  |d |u x j|^2| <= 2 U J dC + dC^2,
+///   dC = |du| (J + |dj|) + U |dj|.
+AERIALSWING_INLINE void body_rate_local(const Primitive& prim, const double (&g)[3], double w2,
+                                        double ta, double d, double (&QB)[13], double& A,
+                                        double& dq) {
+  double F[7] = {0, 0, 0, 0, 0, 0, 0}, J2[5] = {0, 0, 0, 0, 0}, D[6] = {0, 0, 0, 0, 0, 0};
+  double uabs2 = 0.0, jabs2 = 0.0, dabs = 0.0, du2 = 0.0, dj2 = 0.0;
+  const double d2 = d * d, d3 = d2 * d;
+  for (int k = 0; k < 3; ++k) {
+    const double al = prim.alpha[k], be = prim.beta[k], ga = prim.gamma[k];
+    const double ak = acc_at(prim, k, ta), jk = jerk_at(prim, k, ta), sk = be + al * ta;
+    // Horner rounding (< 8 roundings each), relative to the absolute-value polynomials
+    const double aal = std::fabs(al), abe = std::fabs(be), aga = std::fabs(ga);
+    const double ea = 2e-15 * (std::fabs(prim.a0[k]) +
+                               ta * (aga + ta * (abe * 0.5 + ta * (aal * (1.0 / 6.0)))));
+    const double ej = 2e-15 * (aga + ta * (abe + ta * (aal * 0.5)));
+    const double es = 2e-15 * (abe + ta * aal);
+    const double eu = ea + d * (ej + d * (es * 0.5));  // alpha is exact
+    const double ejj = ej + d * es;
+    du2 += eu * eu;
+    dj2 += ejj * ejj;
+    const double u[4] = {ak - g[k], jk * d, sk * d2 * 0.5, al * d3 * (1.0 / 6.0)};
+    const double jr[3] = {jk, sk * d, al * d2 * 0.5};
+    const double uab = poly::abs_sum<3>(u), jab = poly::abs_sum<2>(jr);
+    uabs2 += uab * uab;
+    jabs2 += jab * jab;
+    dabs += uab * jab;
+    poly::square_add<3>(u, F);
+    poly::square_add<2>(jr, J2);
+    poly::mul_add<3, 2>(u, jr, D);
+  }
+  double E[7];
+  for (int i = 0; i < 7; ++i) E[i] = w2 * F[i] - (i < 5 ? J2[i] : 0.0);
+  double q[13] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+  poly::mul_add<6, 6>(F, E, q);
+  double D2[11] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+  poly::square_add<5>(D, D2);
+  for (int i = 0; i < 11; ++i) q[i] += D2[i];
+  poly::power_to_bernstein<12>(q, QB);
+  A = uabs2 * (w2 * uabs2 + jabs2) + dabs * dabs;
+  const double U = std::sqrt(uabs2), J = std::sqrt(jabs2);
+  const double dU = std::sqrt(du2), dJ = std::sqrt(dj2);
+  const double dU4 = dU * (4.0 * U * U * U + dU * (6.0 * U * U + dU * (4.0 * U + dU)));
+  const double dC = dU * (J + dJ) + U * dJ;
+  dq = 1.01 * (w2 * dU4 + 2.0 * U * J * dC + dC * dC);
+}
+
+/// Body-rate slack w^2 f^4 - |u x j|^2 evaluated directly in double at time t.
+AERIALSWING_INLINE double body_rate_slack_at(const Primitive& prim, const double (&g)[3], double w2,
+                                             double t) {
+  double uu[3], jj[3];
+  for (int k = 0; k < 3; ++k) {
+    uu[k] = acc_at(prim, k, t) - g[k];
+    jj[k] = jerk_at(prim, k, t);
+  }
+  const double f2 = uu[0] * uu[0] + uu[1] * uu[1] + uu[2] * uu[2];
+  const double cx = uu[1] * jj[2] - uu[2] * jj[1];
+  const double cy = uu[2] * jj[0] - uu[0] * jj[2];
+  const double cz = uu[0] * jj[1] - uu[1] * jj[0];
+  return w2 * f2 * f2 - (cx * cx + cy * cy + cz * cz);
+}
+
+/// Decide an undecided piece [s0, s1] (s = t / T) of the body-rate slack again, re-expanded from
+/// the primitive restricted to the piece (body_rate_local). Witnesses are global s, evaluated
+/// directly at s T like every other witness.
+AERIALSWING_HD AERIALSWING_NOINLINE inline poly::SignResult body_rate_refine(
+    const Primitive& prim, const double (&g)[3], double w2, double band, double s0, double s1) {
+  const double T = prim.duration;
+  const double ta = s0 * T * (1.0 - 0x1p-50);    // <= s0 T
+  const double tb = s1 * T * (1.0 + 0x1p-50);    // >= s1 T
+  const double d = (tb - ta) * (1.0 + 0x1p-50);  // [ta, ta + d] covers [s0 T, s1 T]
+  double QL[13], AL = 0.0, dq = 0.0;
+  body_rate_local(prim, g, w2, ta, d, QL, AL, dq);
+  auto to_global = [&](double x) {
+    const double sg = (ta + x * d) / T;
+    return sg < 1.0 ? sg : 1.0;
+  };
+  auto direct_local = [&](double x) { return body_rate_slack_at(prim, g, w2, to_global(x) * T); };
+  const poly::SignResult r =
+      poly::certify<12>(QL, kMarginRelative * AL + dq, band, false, direct_local);
+  if (r.sign == poly::Sign::kViolated) return {poly::Sign::kViolated, to_global(r.s)};
+  return r;
+}
+
 /// Keep-out box: p(t) must not be inside the open box for any t. With the face slacks
 /// e_k^- = p_k - lo_k and e_k^+ = hi_k - p_k, p is inside iff all six are > 0, so
 /// depth(t) = min over the six must be <= 0 for all t. On each piece the Bernstein coefficients
@@ -634,7 +725,13 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
         for (int i = 0; i < 11; ++i) qa[i] += Da2[i];
         double m[13];
         detail::local_margins<12>(qa, 0.0, m);
-        o = detail::from_sign(poly::certify_local<12>(QB, m, band, false, direct), T);
+        // Pieces left undecided (the slack tiny next to the primitive's largest terms, e.g. at
+        // low thrust) are re-expanded on the piece from the restricted primitive, whose margin
+        // is relative to the piece's own magnitudes, and certified again.
+        auto refine = [&](double s0, double s1) {
+          return detail::body_rate_refine(prim, g, w2, band, s0, s1);
+        };
+        o = detail::from_sign(poly::certify_local<12>(QB, m, band, false, direct, refine), T);
       }
       if (o.code == 1) return {Status::kBodyRate, o.t};
       if (o.code == 2) note_undecided(Status::kBodyRate, o.t);

@@ -245,9 +245,17 @@ AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, doubl
 /// the retry when the uniform margin leaves a piece undecided. m is subdivided with b (the error
 /// of a convex combination is at most the combination of the errors; the extra rounding per level
 /// is covered by the 1e-12 relative factor).
-template <int N, class Direct>
+/// Default refinement of an undecided piece: none (it stays undecided).
+struct NoRefine {
+  AERIALSWING_HD SignResult operator()(double, double) const {
+    return {Sign::kUndecided, 0.0};
+  }
+};
+
+template <int N, class Direct, class Refine = NoRefine>
 AERIALSWING_HD SignResult certify_local(const double (&b)[N + 1], const double (&m)[N + 1],
-                                        double band, bool strict, const Direct& direct) {
+                                        double band, bool strict, const Direct& direct,
+                                        const Refine& refine = Refine()) {
   const double nan = std::nan("");
   bool finite = true, finite_m = true;
   min_coef<N>(b, finite);
@@ -297,6 +305,11 @@ AERIALSWING_HD SignResult certify_local(const double (&b)[N + 1], const double (
         const double x = s0 + (s1 - s0) * (double(k) / double(kProbes));
         if (violates(direct(x))) return {Sign::kViolated, x};
       }
+      // The caller may decide the piece another way (e.g. re-expanded on [s0, s1] with local
+      // magnitudes); a violation it finds is a witness, evaluated directly like the others.
+      const SignResult r = refine(s0, s1);
+      if (r.sign == Sign::kPositive) continue;
+      if (r.sign == Sign::kViolated) return r;
       if (!undecided) undecided_s = mid;
       undecided = true;
       continue;
