@@ -128,6 +128,44 @@ def racket_acceleration_budget(model, q, racket_joint, torque_fraction: float) -
 _BUDGET_CACHE: dict = {}
 
 
+def _frozen(value):
+    """A hashable, exact image of nested tuples/lists/arrays of numbers (a cache key)."""
+    if isinstance(value, (tuple, list)):
+        return tuple(_frozen(v) for v in value)
+    if isinstance(value, np.ndarray):
+        return ("array", value.shape, tuple(value.ravel().tolist()))
+    if value is None:
+        return None
+    return float(value)
+
+
+_LIMITS_CACHE: dict = {}
+
+
+def _limits(prim, **arguments):
+    """``prim.Limits(**arguments)``, cached by the exact argument values (the planner builds the
+    same few limit sets on every call with the same settings; ``Limits`` is immutable data), with
+    its repr (for ``details``)."""
+    key = tuple((name, _frozen(value)) for name, value in sorted(arguments.items()))
+    limits = _LIMITS_CACHE.get(key)
+    if limits is None:
+        if len(_LIMITS_CACHE) > 64:
+            _LIMITS_CACHE.clear()
+            _REPR_CACHE.clear()
+        limits = _LIMITS_CACHE[key] = prim.Limits(**arguments)
+    return limits
+
+
+_REPR_CACHE: dict = {}
+
+
+def _repr(limits) -> str:
+    text = _REPR_CACHE.get(id(limits))
+    if text is None or text[0] is not limits:
+        text = _REPR_CACHE[id(limits)] = (limits, repr(limits))
+    return text[1]
+
+
 # ---- the planner ---------------------------------------------------------------------------------
 def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                start_acceleration=None, start_yaw=0.0, joint_angles=None, hit_direction=None,
@@ -295,14 +333,14 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     common = dict(thrust=thrust, body_rate=limits.body_rate_max, velocity=limits.velocity_box(),
                   acceleration=limits.acceleration_box(), halfspaces=halfspaces, boxes=boxes)
     ball_spheres = [(tuple(ball), ball_sphere_radius)] + spheres
-    main = (prim.Limits(spheres=ball_spheres, **common), prim.Limits(spheres=spheres, **common))
+    main = (_limits(prim, spheres=ball_spheres, **common), _limits(prim, spheres=spheres, **common))
     near = (None, None)
     if tiered:
         common_near = dict(common, acceleration=limits.acceleration_box(near_floor=True),
                            halfspaces=[((0.0, 0.0, 1.0), limits.floor_height + floor_offset_near)]
                            + user_halfspaces)
-        near = (prim.Limits(spheres=ball_spheres, **common_near),
-                prim.Limits(spheres=spheres, **common_near))
+        near = (_limits(prim, spheres=ball_spheres, **common_near),
+                _limits(prim, spheres=spheres, **common_near))
     approach_limits = TieredLimits(main[0], near[0], int(prim.Status.HALFSPACE))
     recovery_limits = TieredLimits(main[1], near[1], int(prim.Status.HALFSPACE))
 
@@ -356,9 +394,9 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     rejections = _count(status, normal_ok, prim.Status)
     if diagnostics is not None:
         diagnostics.update(batch=batch, status=status, normal_ok=normal_ok, feasible=feasible)
-    details["limits"] = repr(approach_limits.main)
+    details["limits"] = _repr(approach_limits.main)
     if approach_limits.near_floor is not None:
-        details["limits_near_floor"] = repr(approach_limits.near_floor)
+        details["limits_near_floor"] = _repr(approach_limits.near_floor)
 
     # 4. selection (lexicographic: the hit-speed target, then the cost), whole-body verified -------
     index = np.flatnonzero(feasible)
@@ -394,8 +432,8 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                     if not sampling.check_all:   # the fallback may have certified more
                         feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
                         rejections = _count(status, normal_ok, prim.Status)
-                    details["hit_speed_predicted"] = float(
-                        predict(np.array([int(i)]))[0] if speed_of is None else speed_of[int(i)])
+                    details["hit_speed_predicted"] = _predicted(int(i), index, speed, speed_of,
+                                                                predict)
                     return _assemble(context, batch, int(i), pose, outcome, rejections,
                                      int(feasible.sum()))
                 failed.setdefault(int(i), outcome["reason"])   # the full-budget reason
@@ -420,6 +458,17 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                f"whole-body rejections of the best {len(failed)}: {dict(whole_body)}")
     return _infeasible(context, pose.yaw, blocking, rejections, message,
                        feasible_count=int(feasible.sum()))
+
+
+def _predicted(i, index, speed, speed_of, predict) -> float:
+    """Predicted hit speed of candidate ``i``: from the selection's own prediction when ``i`` was
+    among the candidates it ranked (``index``, sorted, with speeds ``speed``), else computed."""
+    if speed_of is not None:
+        return float(speed_of[i])
+    position = int(np.searchsorted(index, i))
+    if position < len(index) and index[position] == i:
+        return float(speed[position])
+    return float(predict(np.array([i]))[0])
 
 
 class TieredLimits:
