@@ -670,12 +670,20 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
              for rc in recoveries]
     final = recoveries[0].evaluate(np.array([recoveries[0].duration]), 1)[0]
     full = min(len(tries), FIRST_CALL_TRIES)
+    # the CoG pieces: approach, the fully checked tries, the pre-screen heads of the others (one
+    # racket evaluation for all of them)
+    heads = [g[:PRESCREEN_SAMPLES] for g in grids[full:]]
+    parts = ([(approach, times_a, 0.0)] + [(recoveries[k], grids[k], hit_time) for k in range(full)]
+             + [(rc, h, hit_time) for rc, h in zip(recoveries[full:], heads)])
+    cog = _pieces(context, pose, parts, swing)
     pieces = [(np.array([grids[0][-1]]), final, zeros, zeros, zeros, zeros, pose.yaw, q_end[None],
-               joint_zeros, joint_zeros),
-              _piece(context, pose, approach, times_a, 0.0, swing)]
-    pieces += [_piece(context, pose, recoveries[k], grids[k], hit_time, swing) for k in range(full)]
-    if len(tries) > full:
-        pieces.append(_prescreen_piece(context, pose, recoveries[full:], grids[full:], hit_time, swing))
+               joint_zeros, joint_zeros)] + cog[:1 + full]
+    if heads:
+        # one piece for all heads: only its inverse dynamics are used, its times are placeholders
+        rows = cog[1 + full:]
+        stacked = [np.concatenate([piece[i] for piece in rows]) for i in range(1, 10) if i != 6]
+        pieces.append((np.arange(len(stacked[0]), dtype=float), *stacked[:5], pose.yaw,
+                       *stacked[5:]))
     results = model.check_whole_body_pieces(pieces, thrust_margin=margin)
     hover, check_a = results[0], results[1]
     skip = [False] * full
@@ -717,22 +725,6 @@ PRESCREEN_SAMPLES = 24
 PRESCREEN_TOLERANCE = 1e-9
 
 
-def _prescreen_piece(context, pose, recoveries, grids, hit_time, swing):
-    """One piece holding the first ``PRESCREEN_SAMPLES`` grid points of each recovery try (only
-    its inverse dynamics are used: its times are placeholders, its own check is ignored)."""
-    q, r = context["q"], context["racket_joint"]
-    heads = [g[:PRESCREEN_SAMPLES] for g in grids]
-    states = [rc.evaluate(h - hit_time) for rc, h in zip(recoveries, heads)]
-    stacked = [np.concatenate([st[i] for st in states]) for i in range(5)]
-    times = np.concatenate(heads)
-    qs = np.empty((len(times), len(q)))
-    qs[:] = q
-    qd = np.zeros_like(qs)
-    qdd = np.zeros_like(qs)
-    qs[:, r], qd[:, r], qdd[:, r] = swing.trajectory.evaluate(times)
-    return (np.arange(len(times), dtype=float), *stacked, pose.yaw, qs, qd, qdd)
-
-
 def _prescreen_rejects(model, check, lengths, margin) -> list:
     """For each pre-screened try (``lengths``: its points in the pre-screen piece, in order):
     whether one of its grid points violates the rotor-thrust or joint-torque limits
@@ -761,6 +753,24 @@ def _recovery_tries(durations, ok):
             if len(tries) == RECOVERY_TRIES:
                 break
     return tries
+
+
+def _pieces(context, pose, parts, swing) -> list:
+    """``_piece`` for several ``(poly, times, offset)``, with one racket evaluation and one joint
+    array for all of them (each piece's arrays are row slices)."""
+    q, r = context["q"], context["racket_joint"]
+    times = np.concatenate([t for _, t, _ in parts])
+    qs = np.empty((len(times), len(q)))
+    qs[:] = q
+    qd = np.zeros_like(qs)
+    qdd = np.zeros_like(qs)
+    qs[:, r], qd[:, r], qdd[:, r] = swing.trajectory.evaluate(times)
+    out, start = [], 0
+    for poly, t, offset in parts:
+        sl = slice(start, start + len(t))
+        start += len(t)
+        out.append((t, *poly.evaluate(t - offset), pose.yaw, qs[sl], qd[sl], qdd[sl]))
+    return out
 
 
 def _piece(context, pose, poly, times, offset, swing):
