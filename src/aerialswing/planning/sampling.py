@@ -74,38 +74,67 @@ def sample_hit_states(rng: np.random.Generator, settings, direction, count: int)
 
 def _circle(u):
     """cos and sin of 2π·u for u in [0, 1)."""
-    c = np.cos((2.0 * np.pi) * u)
-    s = np.copysign(np.sqrt(np.maximum(0.0, 1.0 - c * c)), 0.5 - u)
+    c = u * (2.0 * np.pi)
+    np.cos(c, out=c)
+    s = c * c
+    np.subtract(1.0, s, out=s)
+    np.maximum(0.0, s, out=s)
+    np.sqrt(s, out=s)
+    np.copysign(s, 0.5 - u, out=s)
     return c, s
 
 
 def hit_states_from_uniforms(u: np.ndarray, settings, basis):
-    """The transform of ``sample_hit_states`` for given uniforms ``u`` (7, count)."""
+    """The transform of ``sample_hit_states`` for given uniforms ``u`` (7, count).
+
+    In-place arithmetic (fewer temporaries), each value computed with the same operations in the
+    same order as the plain formulas in the comments (the same bits)."""
     count = u.shape[1]
     axis, e1, e2 = basis
     lo, hi = settings.hit_speed
-    speed = lo + (hi - lo) * u[0]
-    cos_cone = 1.0 - (1.0 - np.cos(settings.velocity_cone)) * u[1]
-    sin_cone = np.sqrt(np.maximum(0.0, 1.0 - cos_cone * cos_cone))
+    speed = u[0] * (hi - lo)                 # lo + (hi − lo)·u₀
+    speed += lo
+    cos_cone = u[1] * (1.0 - np.cos(settings.velocity_cone))
+    np.subtract(1.0, cos_cone, out=cos_cone)  # 1 − (1 − cos cone)·u₁
+    sin_cone = cos_cone * cos_cone            # √max(0, 1 − cos²)
+    np.subtract(1.0, sin_cone, out=sin_cone)
+    np.maximum(0.0, sin_cone, out=sin_cone)
+    np.sqrt(sin_cone, out=sin_cone)
     # azimuth φ = 2π·u: cos φ, and sin φ = ±√(1 − cos²φ) with the sign of π − φ (one
     # transcendental call instead of two)
     cos_phi, sin_phi = _circle(u[2])
     a = speed * cos_cone
-    b = speed * sin_cone * cos_phi
-    c = speed * sin_cone * sin_phi
+    sin_cone *= speed                         # speed·sin(cone)
+    b = sin_cone * cos_phi
+    c = sin_phi
+    c *= sin_cone
     velocity = np.empty((count, 3))
-    for k in range(3):
-        velocity[:, k] = a * axis[k] + b * e1[k] + c * e2[k]
-    cos_t = 2.0 * u[3] - 1.0
-    radius = settings.hit_acceleration_max * np.cbrt(u[4])
-    rho = radius * np.sqrt(np.maximum(0.0, 1.0 - cos_t * cos_t))
+    t1 = np.empty(count)
+    t2 = np.empty(count)
+    for k in range(3):                        # a·axis + b·e₁ + c·e₂
+        np.multiply(a, axis[k], out=t1)
+        np.multiply(b, e1[k], out=t2)
+        t1 += t2
+        np.multiply(c, e2[k], out=t2)
+        t1 += t2
+        velocity[:, k] = t1
+    cos_t = u[3] * 2.0                        # 2·u₃ − 1
+    cos_t -= 1.0
+    radius = np.cbrt(u[4])                    # R·∛u₄
+    radius *= settings.hit_acceleration_max
+    rho = cos_t * cos_t                       # radius·√max(0, 1 − cos²θ)
+    np.subtract(1.0, rho, out=rho)
+    np.maximum(0.0, rho, out=rho)
+    np.sqrt(rho, out=rho)
+    rho *= radius
     cos_psi, sin_psi = _circle(u[5])
     acceleration = np.empty((count, 3))
-    acceleration[:, 0] = rho * cos_psi
-    acceleration[:, 1] = rho * sin_psi
-    acceleration[:, 2] = radius * cos_t
+    np.multiply(rho, cos_psi, out=acceleration[:, 0])
+    np.multiply(rho, sin_psi, out=acceleration[:, 1])
+    np.multiply(radius, cos_t, out=acceleration[:, 2])
     lo, hi = settings.average_speed
-    average_speed = lo + (hi - lo) * u[6]
+    average_speed = u[6] * (hi - lo)          # lo + (hi − lo)·u₆
+    average_speed += lo
     return velocity, acceleration, average_speed
 
 
