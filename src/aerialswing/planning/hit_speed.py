@@ -86,11 +86,12 @@ class HitSpeedPredictor:
     def _predict(self, index) -> np.ndarray:
         if len(index) == 0:
             return np.empty(0)
-        T = self.duration[index]
+        # gathers with np.take (≈ 3× faster than fancy indexing for (N, 3) rows; the same values)
+        T = self.duration.take(index)
         half_t2 = 0.5 * T * T
-        jerk = (self.gamma[index] + self.beta[index] * T[:, None]
-                + self.alpha[index] * half_t2[:, None])
-        acc = self.hit_acceleration[index]
+        jerk = (np.take(self.gamma, index, axis=0) + np.take(self.beta, index, axis=0) * T[:, None]
+                + np.take(self.alpha, index, axis=0) * half_t2[:, None])
+        acc = np.take(self.hit_acceleration, index, axis=0)
         d, g, o, k = self.direction, self.gravity, self.offset, self.lever
         # attitude columns b₁, b₂, n (``flatness.attitude_columns``) and ‖a − g‖, inline: the
         # components are needed again for the body rate
@@ -122,7 +123,7 @@ class HitSpeedPredictor:
         spin = (wx * (o[1] * ez - o[2] * ey) + wy * (o[2] * ex - o[0] * ez)
                 + wz * (o[0] * ey - o[1] * ex))
         racket = self.table(T) * (ex * k[0] + ey * k[1] + ez * k[2])
-        v = self.hit_velocity[index]
+        v = np.take(self.hit_velocity, index, axis=0)
         return v[:, 0] * d[0] + v[:, 1] * d[1] + v[:, 2] * d[2] + spin + racket
 
 
