@@ -364,3 +364,22 @@ def test_body_rate_decided_by_local_reexpansion(text):
     status, witness = p.check(prim.Limits(body_rate=rmax * (1 - 1e-6)))
     assert status == prim.Status.BODY_RATE
     assert _rate(p, witness)[0] > rmax * (1 - 1e-6)
+
+
+# Body rate 0.2-0.3 % above the limit in the interior at low thrust (benchmark workload, seed 7):
+# the probes of the undecided pieces missed the violation and these came out INDETERMINATE; the
+# re-expanded piece finds it.
+LOCAL_REEXPANSION_VIOLATIONS = [
+    "aerialswing.primitives.Primitive(p0=(4.166584679712836, 0.40526704394934165, 0.41379458676667036), v0=(-1.8756754548696732, 1.9014662050530835, -1.2280902314105353), a0=(-0.5525077952911955, -0.230652151052077, -0.49082117433348316), alpha=(49.485999061363, -32.62914577420618, 140.28444948317392), beta=(-51.709674958539466, 33.97519177889539, -138.20448081505526), gamma=(20.401166943475832, -13.264046604943339, 44.73840713366488), duration=1.5620111926614273)",
+    "aerialswing.primitives.Primitive(p0=(1.965446214757418, 1.634967716664767, 1.4766590523648686), v0=(1.7802497340427832, -0.32794617517744584, -1.7989212155500274), a0=(-1.7107694629696066, -2.1584240006915936, -0.7072185185287099), alpha=(-24.62636790076186, 21.16903976322264, 139.3246281446515), beta=(22.203647422137493, -25.083380570924493, -146.86350362766103), gamma=(-5.2940081587161325, 12.076919878263572, 51.862228235736886), duration=2.067489388685306)",
+]
+
+
+@pytest.mark.parametrize("text", LOCAL_REEXPANSION_VIOLATIONS)
+def test_body_rate_violation_found_by_local_reexpansion(text):
+    import aerialswing
+    p = eval(text, {"aerialswing": aerialswing})
+    assert _max_rate(p) > 20.0  # the oracle: a real violation
+    status, witness = p.check(prim.Limits(body_rate=20.0))
+    assert status == prim.Status.BODY_RATE
+    assert _rate(p, witness)[0] > 20.0
