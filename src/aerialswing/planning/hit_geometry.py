@@ -172,6 +172,24 @@ class RobotGeometry:
         out[..., 2] = vector[2]
         return out
 
+    def racket_frames_at(self, angle):
+        """(``cog_at``, ``tip_at``, ``spot_at``, ``normal_at``) at ``angle`` (each (K, 3) for angles
+        (K,)): the same values as the four functions, with the cosine and sine computed once."""
+        delta = np.asarray(angle, dtype=float) - self.q_ref
+        c, s = np.cos(delta), np.sin(delta)
+
+        def turn(vector):
+            out = np.empty(np.shape(delta) + (3,))
+            out[..., 0] = c * vector[0] - s * vector[1]
+            out[..., 1] = s * vector[0] + c * vector[1]
+            out[..., 2] = vector[2]
+            return out
+
+        cog = self.cog_ref - self.cog_k + turn(self.cog_k)
+        tip = self.joint_position + self.racket_length * turn(self.racket_direction_ref)
+        spot = self.joint_position + turn(self.spot_ref - self.joint_position)
+        return cog, tip, spot, turn(self.normal_ref)
+
     def cog_at(self, angle):
         return self.cog_ref - self.cog_k + self._turn(angle, self.cog_k)
 

@@ -140,6 +140,32 @@ class Polynomial:
             out[4].append(be + al * t)
         return tuple(tuple(x) for x in out)
 
+    def _coefficients(self):
+        """The coefficients as arrays and the constant quotients of the Horner forms (cached)."""
+        key = (id(self.p0), id(self.v0), id(self.a0), id(self.alpha), id(self.beta), id(self.gamma))
+        cache = self.__dict__.get("_arrays")
+        if cache is None or cache[0] != key:  # lists are the data; arrays only a cache of them
+            p0, v0, a0, al, be, ga = (np.asarray(x, dtype=float) for x in
+                                      (self.p0, self.v0, self.a0, self.alpha, self.beta, self.gamma))
+            cache = (key, (p0, v0, a0, al, be, ga, a0 / 2.0, ga / 6.0, be / 24.0, ga / 2.0,
+                           be / 6.0, be / 2.0))
+            self.__dict__["_arrays"] = cache
+        return cache[1]
+
+    def acceleration(self, t):
+        """``evaluate(t, 3)[2]`` alone (the same operations: the same values)."""
+        t = np.asarray(t, dtype=float)
+        t = np.minimum(np.maximum(t, 0.0), self.duration)[:, None]
+        p0, v0, a0, al, be, ga, a0_2, ga_6, be_24, ga_2, be_6, be_2 = self._coefficients()
+        x = t * al
+        x /= 6.0
+        x += be_2
+        x *= t
+        x += ga
+        x *= t
+        x += a0
+        return x
+
     def evaluate(self, t, count: int = 5):
         """Position, velocity, acceleration, jerk, snap at local times t (K,) → each (K, 3); only
         the first ``count`` of them (position first).
@@ -147,16 +173,7 @@ class Polynomial:
         Times are clipped to [0, duration] (``SwingPlan.sample`` zeroes the derivatives in hover)."""
         t = np.asarray(t, dtype=float)
         t = np.minimum(np.maximum(t, 0.0), self.duration)[:, None]
-        key = (id(self.p0), id(self.v0), id(self.a0), id(self.alpha), id(self.beta), id(self.gamma))
-        cache = self.__dict__.get("_arrays")
-        if cache is None or cache[0] != key:  # lists are the data; arrays only a cache of them
-            p0, v0, a0, al, be, ga = (np.asarray(x, dtype=float) for x in
-                                      (self.p0, self.v0, self.a0, self.alpha, self.beta, self.gamma))
-            # the constant quotients of the Horner forms below, computed once
-            cache = (key, (p0, v0, a0, al, be, ga, a0 / 2.0, ga / 6.0, be / 24.0, ga / 2.0,
-                           be / 6.0, be / 2.0))
-            self.__dict__["_arrays"] = cache
-        p0, v0, a0, al, be, ga, a0_2, ga_6, be_24, ga_2, be_6, be_2 = cache[1]
+        p0, v0, a0, al, be, ga, a0_2, ga_6, be_24, ga_2, be_6, be_2 = self._coefficients()
         # the same operations as p0 + t·(v0 + t·(a0/2 + t·(γ/6 + t·(β/24 + t·α/120)))) etc.,
         # in place (bit-identical: the same roundings in the same order)
         ta = t * al

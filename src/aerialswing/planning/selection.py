@@ -807,12 +807,13 @@ def _racket_clear_of_ball(context, approach, swing, pose) -> bool:
     if not close.any():
         return True
     times = times[close]
-    pos, _, acc = approach.evaluate(times, 3)
+    pos = pos[close]                          # the same times: the same positions
+    acc = approach.acceleration(times)
     angle, _, _ = swing.trajectory.evaluate(times)
-    cog_b = geometry.cog_at(angle)
+    cog_b, tip_b, spot_b, normal_b = geometry.racket_frames_at(angle)
     joint, tip, spot, normal = rotate_by_attitude(
-        acc, pose.yaw, [geometry.joint_position - cog_b, geometry.tip_at(angle) - cog_b,
-                        geometry.spot_at(angle) - cog_b, pose.face * geometry.normal_at(angle)],
+        acc, pose.yaw, [geometry.joint_position - cog_b, tip_b - cog_b, spot_b - cog_b,
+                        pose.face * normal_b],
         context["gravity"])
     joint += pos
     tip += pos
