@@ -419,7 +419,22 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
       u[k][3] = prim.alpha[k] * T3 * (1.0 / 6.0);
       uab[k] = poly::abs_sum<3>(u[k]);
       uabs2 += uab[k] * uab[k];
-      poly::square_add<3>(u[k], F);
+    }
+    // f^2 = sum_k u_k^2 coefficient by coefficient (the same products and sums, in registers)
+    {
+      const double* x = u[0];
+      const double* y = u[1];
+      const double* z = u[2];
+      F[0] = x[0] * x[0] + y[0] * y[0] + z[0] * z[0];
+      F[1] = 2.0 * (x[0] * x[1] + y[0] * y[1] + z[0] * z[1]);
+      F[2] = (x[1] * x[1] + 2.0 * (x[0] * x[2])) + (y[1] * y[1] + 2.0 * (y[0] * y[2])) +
+             (z[1] * z[1] + 2.0 * (z[0] * z[2]));
+      F[3] = 2.0 * ((x[0] * x[3] + x[1] * x[2]) + (y[0] * y[3] + y[1] * y[2]) +
+                    (z[0] * z[3] + z[1] * z[2]));
+      F[4] = (x[2] * x[2] + 2.0 * (x[1] * x[3])) + (y[2] * y[2] + 2.0 * (y[1] * y[3])) +
+             (z[2] * z[2] + 2.0 * (z[1] * z[3]));
+      F[5] = 2.0 * (x[2] * x[3] + y[2] * y[3] + z[2] * z[3]);
+      F[6] = x[3] * x[3] + y[3] * y[3] + z[3] * z[3];
     }
     poly::power_to_bernstein<6>(F, FB);
     detail::minmax<6>(FB, fb_min, fb_max);
