@@ -7,7 +7,6 @@ did not change which plan they check."""
 
 import json
 import math
-import pathlib
 
 import numpy as np
 import pytest
