@@ -383,3 +383,50 @@ def test_body_rate_violation_found_by_local_reexpansion(text):
     status, witness = p.check(prim.Limits(body_rate=20.0))
     assert status == prim.Status.BODY_RATE
     assert _rate(p, witness)[0] > 20.0
+
+
+@settings(derandomize=True, max_examples=25, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), rel=st.sampled_from([1e-2, 1e-4, 1e-6, -1e-6, -1e-3]))
+def test_near_tangent_thrust_low(seed, rel):
+    """Lower thrust limit a relative `rel` below (rel > 0) or above (rel < 0) the true minimum of
+    f: exercises the gravity-axis bound f >= e . u with its subdivided cubic, the Bernstein bound
+    of f^2 and the subdivision, which must agree with the oracle beyond the band."""
+    rng = np.random.default_rng(seed)
+    b = workload(rng, 1)
+    T = b.duration[0]
+    grid = np.linspace(0, T, 20001)
+    f = twin.thrust(b.sample(grid[None, :]).acceleration[0])
+    ff = lambda t: float(twin.thrust(b[0].sample(t).acceleration))  # noqa: E731
+    fmin = true_min(ff, T, grid, f)
+    lim_lo = fmin * (1 - rel)
+    # upper limit out of the way but not huge: the rounding margin scales with f_max^2 too
+    status, witness = b[0].check(prim.Limits(thrust=(lim_lo, 1.5 * f.max())))
+    if rel > 0:
+        assert status == prim.Status.FEASIBLE, repr(b[0])
+    else:
+        assert status == prim.Status.THRUST_LOW, repr(b[0])
+        assert ff(witness) < lim_lo
+
+
+@pytest.mark.parametrize("dip", [0.5, 2.0, 4.0])
+@pytest.mark.parametrize("rel", [1e-3, 1e-6, -1e-6, -1e-3])
+def test_thrust_low_vertical_dip(dip, rel):
+    """Vertical motion only (f = u_z: the gravity-axis bound is the exact thrust), with u_z
+    dipping to 9.81 - dip in the interior, where the level-0 Bernstein hulls are loose; the
+    limit is placed just below or above that minimum."""
+    T = 1.0
+    # a_z(t) = -4 dip t (1 - t): minimum -dip at t = 1/2 (cubic coefficients: gamma = -4 dip,
+    # beta = 8 dip, alpha = 0)
+    p = prim.Primitive(p0=(0.0, 0.0, 5.0), v0=(0.0, 0.0, 0.0), a0=(0.0, 0.0, 0.0),
+                       alpha=(0.0, 0.0, 0.0), beta=(0.0, 0.0, 8.0 * dip),
+                       gamma=(0.0, 0.0, -4.0 * dip), duration=T)
+    fz = 9.81 - dip
+    f = twin.thrust(p.sample(np.linspace(0, T, 20001)).acceleration)
+    assert f.min() == pytest.approx(fz, rel=1e-12)
+    lim_lo = fz * (1 - rel)
+    status, witness = p.check(prim.Limits(thrust=(lim_lo, 100.0)))
+    if rel > 0:
+        assert status == prim.Status.FEASIBLE
+    else:
+        assert status == prim.Status.THRUST_LOW
+        assert twin.thrust(p.sample(np.atleast_1d(witness)).acceleration)[0] < lim_lo
