@@ -393,31 +393,6 @@ static void test_body_rate_local_reexpansion() {
          r.witness);
 }
 
-// cubic_positive: bisection of a cubic's Bernstein hull to a fixed depth. (s - 1/2)^2 (1 + s) + c
-// has its minimum c in the interior, where the level-0 hull dips below; it is proven for c a little
-// above 0 within 3 levels only if the hull converges, never for c < 0 (a real dip).
-static void test_cubic_positive() {
-  // power coefficients of (s - 1/2)^2 (1 + s) = s^3 - 0.75 s + 0.25 (plus c)
-  for (double c : {0.2, 0.05, 0.01, -1e-3, -0.1}) {
-    const double pw[4] = {0.25 + c, -0.75, 0.0, 1.0};
-    double b[4];
-    poly::power_to_bernstein<3>(pw, b);
-    const bool p0 = poly::cubic_positive<0>(b[0], b[1], b[2], b[3], 1e-14);
-    const bool p3 = poly::cubic_positive<3>(b[0], b[1], b[2], b[3], 1e-14);
-    const bool p6 = poly::cubic_positive<6>(b[0], b[1], b[2], b[3], 1e-14);
-    double mn = 1e300;
-    for (int i = 0; i <= 10000; ++i) {
-      const double s = i / 10000.0;
-      mn = std::fmin(mn, ((s * s * s) - 0.75 * s + 0.25) + c);
-    }
-    if (c < 0) EXPECT(!p0 && !p3 && !p6, "c %g proven", c);
-    if (p0 || p3 || p6) EXPECT(mn > 0.0, "c %g proven but min %g", c, mn);
-    EXPECT(!p0 || p3, "depth 3 weaker than depth 0 at c %g", c);
-    if (c == 0.2) EXPECT(p3, "c 0.2 not proven at depth 3");
-    if (c == 0.05) EXPECT(p6, "c 0.05 not proven at depth 6");
-  }
-}
-
 int main() {
   test_bernstein();
   test_solve_cases();
@@ -426,7 +401,6 @@ int main() {
   test_batch_threads_and_broadcast();
   test_body_rate_cheap_test();
   test_body_rate_local_reexpansion();
-  test_cubic_positive();
   if (failures) {
     std::printf("%d failure(s)\n", failures);
     return 1;

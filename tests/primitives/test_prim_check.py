@@ -389,8 +389,8 @@ def test_body_rate_violation_found_by_local_reexpansion(text):
 @given(seed=st.integers(0, 2**31 - 1), rel=st.sampled_from([1e-2, 1e-4, 1e-6, -1e-6, -1e-3]))
 def test_near_tangent_thrust_low(seed, rel):
     """Lower thrust limit a relative `rel` below (rel > 0) or above (rel < 0) the true minimum of
-    f: exercises the gravity-axis bound f >= e . u with its subdivided cubic, the Bernstein bound
-    of f^2 and the subdivision, which must agree with the oracle beyond the band."""
+    f: exercises the gravity-axis bound f >= e . u, the Bernstein bound of f^2 and the
+    subdivision, which must agree with the oracle beyond the band."""
     rng = np.random.default_rng(seed)
     b = workload(rng, 1)
     T = b.duration[0]

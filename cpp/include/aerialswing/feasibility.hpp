@@ -98,8 +98,6 @@ constexpr double kMarginRelative = 1e-12;
 constexpr double kBandRelative = 1e-9;
 /// Subdivision depth of the cheap sufficient body-rate test (|j| <= w_max f) before the exact one.
 constexpr int kSufficientDepth = 4;
-/// Subdivision depth of the gravity-direction bound f >= e . u (a cubic) of the thrust lower side.
-constexpr int kGravityDepth = 3;
 
 namespace detail {
 
@@ -499,16 +497,9 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
           }
         }
         poly::power_to_bernstein<3>(c, b);
-        // e . u - f_min > margin on every piece of a few subdivision levels of the cubic (its
-        // Bernstein hull converges quadratically to its range): then f >= e . u > f_min
-        // everywhere. The margin covers the rounding of the cubic, its subdivision, the
-        // subtraction of f_min (< e . u <= cabs) and |e| = 1 up to rounding.
-        bool fin = true;
-        poly::min_coef<3>(b, fin);
-        for (int i = 0; i < 4; ++i) b[i] -= fmin;
-        if (fin && poly::cubic_positive<kGravityDepth>(b[0], b[1], b[2], b[3],
-                                                        kMarginRelative * (cabs + 1.0)))
-          low_ok = true;
+        const double lo = poly::min_of<3>(b);
+        // lo > f_min >= 0 with margin: then f >= e . u > f_min everywhere
+        if (lo - kMarginRelative * (cabs + 1.0) > fmin) low_ok = true;
       }
     }
     if (!high_ok) {

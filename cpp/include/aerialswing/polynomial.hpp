@@ -337,27 +337,6 @@ AERIALSWING_HD SignResult certify_local(const double (&b)[N + 1], const double (
   return {Sign::kPositive, nan};
 }
 
-/// Sufficient test for a cubic given by its Bernstein coefficients (finite): true if bisection
-/// down to D levels proves min b > margin on every piece. Gives up (false) as soon as a piece's
-/// end coefficient -- its exact value there, up to rounding -- is <= margin. Compile-time depth:
-/// straight-line code on scalars.
-template <int D>
-AERIALSWING_INLINE bool cubic_positive(double c0, double c1, double c2, double c3,
-                                       double margin) {
-  const double lo01 = c0 < c1 ? c0 : c1, lo23 = c2 < c3 ? c2 : c3;
-  if ((lo01 < lo23 ? lo01 : lo23) > margin) return true;
-  if constexpr (D == 0) {
-    return false;
-  } else {
-    if (!(c0 > margin) || !(c3 > margin)) return false;
-    const double w01 = 0.5 * c0 + 0.5 * c1, w12 = 0.5 * c1 + 0.5 * c2, w23 = 0.5 * c2 + 0.5 * c3;
-    const double w012 = 0.5 * w01 + 0.5 * w12, w123 = 0.5 * w12 + 0.5 * w23;
-    const double w0123 = 0.5 * w012 + 0.5 * w123;
-    return cubic_positive<D - 1>(c0, w01, w012, w0123, margin) &&
-           cubic_positive<D - 1>(w0123, w123, w23, c3, margin);
-  }
-}
-
 /// Sufficient-condition test: true if subdivision down to `max_depth` levels proves
 /// min b > margin on every piece (so the polynomial is > 0 on [0, 1]). Otherwise false, with
 /// `s_fail` set to a point where the bound failed (the abscissa of the smallest coefficient of
