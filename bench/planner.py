@@ -25,7 +25,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import resource
 import statistics
 import sys
@@ -36,19 +35,10 @@ import numpy as np
 from aerialswing.planning import SamplingSettings, plan_swing
 from aerialswing.robot import load_hydrus
 
+from _machine import cpu_model  # noqa: E402  (bench/ is on sys.path when run as a script)
+
 START = (0.0, 0.0, 1.5)
 BALL = (1.5, 0.5, 1.4)
-
-
-def cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def run(model, candidates, threads, repeats, seed=0, check_all=True):

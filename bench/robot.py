@@ -24,6 +24,8 @@ import numpy as np
 
 from aerialswing import robot
 
+from _machine import machine  # noqa: E402  (bench/ is on sys.path when run as a script)
+
 
 def swing(model, dt: float, duration: float = 2.0):
     t = np.arange(0.0, duration + 0.5 * dt, dt)
@@ -91,8 +93,7 @@ def main() -> None:
     dense = model.inverse_dynamics(*cogd, 0.0, qD, qdD, qddD).rotor_thrusts
     coarse = fast.rotor_thrusts
     out = {
-        "machine": f"{platform.machine()} {platform.processor() or ''} {os.cpu_count()} cpus, "
-                   f"{platform.python_implementation()} {platform.python_version()}, numpy {np.__version__}".strip(),
+        "machine": {**machine(), "arch": platform.machine(), "numpy": np.__version__},
         "load_average_1min": round(os.getloadavg()[0], 2),   # the machine is shared: timings vary with load
         "swing_duration_s": 2.0,
         "grid_s": 0.01,

@@ -20,7 +20,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import statistics
 import sys
 import time
@@ -34,18 +33,10 @@ from aerialswing.robot import load_hydrus
 from aerialswing.sim.build import SimConfig, build
 from aerialswing.sim.runner import RunConfig, Simulation
 
+from _machine import cpu_model  # noqa: E402  (bench/ is on sys.path when run as a script)
+
 START = (0.0, 0.0, 1.5)
 BALL = (1.8, 0.6, 1.6)
-
-
-def cpu_model() -> str:
-    try:
-        for line in open("/proc/cpuinfo"):
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor()
 
 
 def main() -> int:
