@@ -276,23 +276,9 @@ def test_unknown_override_is_rejected():
         robot.load_hydrus(racket="no")
 
 
-def test_five_rotor_variant_loads_without_code_changes(tmp_path):
+def test_five_rotor_variant_loads_without_code_changes(five_rotor_files):
     """Another multilink (a fifth rotor on link3) from files only; min-norm allocation."""
-    root = ET.parse(HYDRUS / "hydrus.urdf").getroot()
-    link = ET.SubElement(root, "link", name="rotor5")
-    inertial = ET.SubElement(link, "inertial")
-    ET.SubElement(inertial, "mass", value="0.0001")
-    ET.SubElement(inertial, "inertia", ixx="1e-5", iyy="1e-5", izz="2e-5", ixy="0", ixz="0", iyz="0")
-    joint = ET.SubElement(root, "joint", name="rotor5_mount", type="fixed")
-    ET.SubElement(joint, "parent", link="link3")
-    ET.SubElement(joint, "child", link="rotor5")
-    ET.SubElement(joint, "origin", xyz="0.1 0.05 0.013", rpy="0 0 0")
-    (tmp_path / "five.urdf").write_text(ET.tostring(root, encoding="unicode"))
-    text = (HYDRUS / "hydrus.toml").read_text()
-    text += '\n[[rotors]]\nframe = "rotor5"\nlink = "link3"\nposition = [0.1, 0.05, 0.013]\naxis = [0.0, 0.0, 1.0]\nspin = 1\n'
-    text = text.replace('urdf = "hydrus.urdf"', 'urdf = "five.urdf"')
-    (tmp_path / "five.toml").write_text(text)
-    m = robot.load(tmp_path / "five.urdf", tmp_path / "five.toml")
+    m = robot.load(*five_rotor_files)
     assert m.n_rotors == 5
     q = np.r_[SQUARE, 0.4]
     f = m.hover_thrusts(q)

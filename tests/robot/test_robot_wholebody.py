@@ -272,25 +272,9 @@ def test_sampling_error_brackets_a_dense_grid(hydrus):
     assert dense.min() >= f.min() - chk.sampling_error - 1e-9
 
 
-def test_five_rotors_fast_matches_reference(tmp_path):
+def test_five_rotors_fast_matches_reference(five_rotor_files):
     """Min-norm allocation with moving rotor hubs (N = 5, link joints moving)."""
-    import xml.etree.ElementTree as ET
-    from pathlib import Path
-    src = Path(robot.model.HYDRUS_DIR)
-    root = ET.parse(src / "hydrus.urdf").getroot()
-    link = ET.SubElement(root, "link", name="rotor5")
-    inertial = ET.SubElement(link, "inertial")
-    ET.SubElement(inertial, "mass", value="0.0001")
-    ET.SubElement(inertial, "inertia", ixx="1e-5", iyy="1e-5", izz="2e-5", ixy="0", ixz="0", iyz="0")
-    joint = ET.SubElement(root, "joint", name="rotor5_mount", type="fixed")
-    ET.SubElement(joint, "parent", link="link3")
-    ET.SubElement(joint, "child", link="rotor5")
-    ET.SubElement(joint, "origin", xyz="0.1 0.05 0.013", rpy="0 0 0")
-    (tmp_path / "five.urdf").write_text(ET.tostring(root, encoding="unicode"))
-    text = (src / "hydrus.toml").read_text() + \
-        '\n[[rotors]]\nframe = "rotor5"\nlink = "link3"\nposition = [0.1, 0.05, 0.013]\naxis = [0.0, 0.0, 1.0]\nspin = 1\n'
-    (tmp_path / "five.toml").write_text(text)
-    m = robot.load(tmp_path / "five.urdf", tmp_path / "five.toml")
+    m = robot.load(*five_rotor_files)
     rng = np.random.default_rng(4)
     args, _ = poly_trajectory(rng, 4, np.r_[1.2, 1.3, 1.1, 0.0], np.linspace(0, 1, 6))
     fast = m.inverse_dynamics(*args)

@@ -35,17 +35,7 @@ def _max_scale(base: np.ndarray, direction: np.ndarray, lo: float, hi: float) ->
 
 def _feasible_interval(base: np.ndarray, direction: np.ndarray, lo: float, hi: float):
     """Interval of s with lo <= base + s * direction <= hi (may be empty: lo_s > hi_s)."""
-    s_lo, s_hi = -math.inf, math.inf
-    for b, d in zip(base.tolist(), direction.tolist()):
-        if abs(d) < 1e-12:
-            if b < lo - 1e-9 or b > hi + 1e-9:
-                return 1.0, -1.0
-            continue
-        a1, a2 = (lo - b) / d, (hi - b) / d
-        if a1 > a2:
-            a1, a2 = a2, a1
-        s_lo, s_hi = max(s_lo, a1), min(s_hi, a2)
-    return s_lo, s_hi
+    return _feasible_interval_f(base.tolist(), direction.tolist(), lo, hi)
 
 
 def allocate(allocation: np.ndarray, wrench: np.ndarray, thrust_min: float, thrust_max: float,
@@ -102,6 +92,7 @@ def _max_scale_f(base, direction, lo: float, hi: float) -> float:
 
 
 def _feasible_interval_f(base, direction, lo: float, hi: float):
+    """`_feasible_interval` on sequences of floats (the control loop's allocation path)."""
     s_lo, s_hi = -math.inf, math.inf
     for b, d in zip(base, direction):
         if abs(d) < 1e-12:
