@@ -664,7 +664,7 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
       // cannot drop a vertex inside; |c1^2 / (4 c2)| <= 0.625 |c1| there).
       const double e1 = std::fabs(c0 + c1 + c2);
       double m = a0 > e1 ? a0 : e1;
-      if (a1 <= 2.5 * a2) {
+      if (a1 <= 2.5 * a2) {  // a2 = 0 (then c1 = 0): 0/0 = NaN, ignored by the max below
         const double v = std::fabs(c0 - c1 * c1 / (4.0 * c2));
         m = v > m ? v : m;
       }
