@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 import resource
 import statistics
 import sys
@@ -32,6 +31,8 @@ import numpy as np
 
 from aerialswing import _core
 from aerialswing import primitives as prim
+
+from _machine import cpu_model  # noqa: E402  (bench/ is on sys.path when run as a script)
 
 
 def ball(rng, n, r):
@@ -52,17 +53,6 @@ def workload(n: int, seed: int):
     af = af[rng.permutation(n)]
     T = rng.uniform(0.5, 3.0, n)
     return p0, v0, a0, pf, vf, af, T
-
-
-def cpu_model() -> str:
-    try:
-        with open("/proc/cpuinfo") as f:
-            for line in f:
-                if line.startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or "unknown"
 
 
 def median_time(fn, repeats: int) -> float:
