@@ -1,10 +1,15 @@
 """Fixtures shared by every layer's tests."""
 
-import xml.etree.ElementTree as ET
+import os
 
-import pytest
+# Headless offscreen rendering, set before anything imports mujoco (else it may try GLFW/X11).
+os.environ.setdefault("MUJOCO_GL", "egl")
 
-from aerialswing.robot.model import HYDRUS_DIR
+import xml.etree.ElementTree as ET  # noqa: E402
+
+import pytest  # noqa: E402
+
+from aerialswing.robot.model import HYDRUS_DIR  # noqa: E402
 
 
 @pytest.fixture
