@@ -20,7 +20,7 @@ def first_bad(name: str, arr: np.ndarray, bad: np.ndarray) -> str:
     """A short description of the first flagged entry: ``name[i, k] = value``."""
     idx = np.unravel_index(int(np.flatnonzero(bad)[0]), arr.shape) if arr.ndim else ()
     where = "[" + ", ".join(str(int(i)) for i in idx) + "]" if idx else ""
-    return f"{name}{where} = {arr[idx]!r}"
+    return f"{name}{where} = {float(arr[idx])!r}"
 
 
 def vec3_rows(name: str, value, *, free_nan: bool = False) -> np.ndarray:
