@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from aerialswing.control.allocation import allocate, allocate_floats  # noqa: F401 (allocate: API)
+from aerialswing.control.allocation import allocate_floats
 from aerialswing.control.state import ActuatorCommand, StateEstimate
 
 GRAVITY = 9.81
@@ -69,16 +69,7 @@ def desired_rotation(thrust_axis: np.ndarray, yaw: float) -> np.ndarray:
     planner's convention): body x lies in the vertical plane of heading ``yaw``,
     ``x = normalize(y_c x z)`` with ``y_c = (-sin yaw, cos yaw, 0)``, ``y = z x x``."""
     zx, zy, zz = (float(v) for v in thrust_axis)
-    n = math.sqrt(zx * zx + zy * zy + zz * zz)
-    zx, zy, zz = zx / n, zy / n, zz / n
-    c, s = math.cos(yaw), math.sin(yaw)
-    ux, uy, uz = c * zz, s * zz, -s * zy - c * zx
-    nu = math.sqrt(ux * ux + uy * uy + uz * uz)
-    if nu < 1e-6:  # thrust axis horizontal, perpendicular to the heading: degenerate
-        ux, uy, uz, nu = c, s, 0.0, 1.0
-    xx, xy, xz = ux / nu, uy / nu, uz / nu
-    yx, yy, yz = zy * xz - zz * xy, zz * xx - zx * xz, zx * xy - zy * xx
-    return np.array([[xx, yx, zx], [xy, yy, zy], [xz, yz, zz]])
+    return np.array(_desired_rotation_t(zx, zy, zz, float(yaw))).reshape(3, 3)
 
 
 def body_rate_from_jerk(acceleration, jerk, yaw: float) -> np.ndarray:
@@ -86,24 +77,12 @@ def body_rate_from_jerk(acceleration, jerk, yaw: float) -> np.ndarray:
     ``omega = (-z_dot . y, z_dot . x, y . x_dot)`` with ``z_dot = (j - (z.j) z) / |a + g|`` and
     ``x_dot`` from ``u = y_c x z``: ``y . x_dot = y . (y_c x z_dot) / |u|``."""
     fx, fy, fz = (float(v) for v in acceleration)
-    fz += GRAVITY
-    nf = math.sqrt(fx * fx + fy * fy + fz * fz)
-    R = desired_rotation((fx, fy, fz), yaw)
-    (xx, yx, zx), (xy, yy, zy), (xz, yz, zz) = R.tolist()
     jx, jy, jz = (float(v) for v in jerk)
-    zj = zx * jx + zy * jy + zz * jz
-    dzx, dzy, dzz = (jx - zj * zx) / nf, (jy - zj * zy) / nf, (jz - zj * zz) / nf
-    c, s = math.cos(yaw), math.sin(yaw)
-    # u = y_c x z, y_c = (-s, c, 0); u_dot = y_c x z_dot
-    ux, uy, uz = c * zz, s * zz, -s * zy - c * zx
-    udx, udy, udz = c * dzz, s * dzz, -s * dzy - c * dzx
-    nu = math.sqrt(ux * ux + uy * uy + uz * uz)
-    return np.array([-(dzx * yx + dzy * yy + dzz * yz), dzx * xx + dzy * xy + dzz * xz,
-                     (yx * udx + yy * udy + yz * udz) / nu])
+    return np.array(_body_rate_t(fx, fy, fz, jx, jy, jz, float(yaw)))
 
 
 def _desired_rotation_t(zx: float, zy: float, zz: float, yaw: float):
-    """desired_rotation as a row-major 9-tuple of floats (the same arithmetic, no arrays)."""
+    """desired_rotation as a row-major 9-tuple of floats (the control loop's path: no arrays)."""
     n = math.sqrt(zx * zx + zy * zy + zz * zz)
     zx, zy, zz = zx / n, zy / n, zz / n
     c, s = math.cos(yaw), math.sin(yaw)

@@ -106,7 +106,6 @@ class NoisyEstimator:
         keep = max(c.position_latency_s, c.imu_latency_s) + 0.05
         while len(self._history) > 2 and self._history[1].time < t - keep:
             self._history.popleft()
-        rng = self.rng
         if t - self._last_pos_update >= 1.0 / c.position_rate_hz - 1e-9 or self._pos_meas is None:
             d = self._delayed(t, c.position_latency_s)
             pos = d.base_position + c.position_noise_m * self._normal3() if c.position_noise_m else d.base_position.copy()
