@@ -8,7 +8,7 @@ is a regression pin only (the first-principles tests elsewhere stay the real che
 import json
 import pathlib
 
-from aerialswing.planning import PlannerLimits, SamplingSettings, plan_swing
+from aerialswing.planning import SamplingSettings, plan_swing
 from aerialswing.robot import load_hydrus
 
 SCENARIOS = [

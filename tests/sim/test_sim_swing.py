@@ -5,7 +5,6 @@ import math
 import numpy as np
 import pytest
 
-from aerialswing.sim.calibration import measure_restitution
 from aerialswing.sim.scenario import aggregate, sample_envelope, simulate_swing
 
 BALL = (1.8, 0.6, 1.6)

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import enum
-import math
 from collections import namedtuple
 
 import numpy as np

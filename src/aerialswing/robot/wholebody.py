@@ -623,7 +623,6 @@ def _allocate_rows(model, fk, K, rotors, G, thrust, txy, tz):
 
 def _inverse_fast(model, fk, K, packed, yaw, yr, ya) -> InverseDynamics:
     T = np.ascontiguousarray(packed[:, :9].T)
-    n = model.n_joints
     with np.errstate(invalid="ignore", divide="ignore"):
         if type(yaw) is float and type(yr) is float and type(ya) is float and yr == 0.0 and ya == 0.0:
             B, wx, wy, wz, ax, ay, az, thrust = _flatness_rows(model.mass, model.gravity, T, yaw)

@@ -378,8 +378,8 @@ def build(model=None, config: SimConfig | None = None, *, description: RobotDesc
     spec.add_key(name="hover", qpos=data.qpos.copy(), ctrl=ctrl, act=act_state)
     # camera: fixed position looking at the robot
     look = np.asarray(cfg.start_cog_position, dtype=float)
-    cam = spec.worldbody.add_camera(name="side", mode=mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODYCOM,
-                                    targetbody=desc.base_link, pos=look + np.array([-1.0, -5.5, 1.6]), fovy=55)
+    spec.worldbody.add_camera(name="side", mode=mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODYCOM,
+                              targetbody=desc.base_link, pos=look + np.array([-1.0, -5.5, 1.6]), fovy=55)
     m = spec.compile()
 
     robot_bodies = np.array([b for b in range(m.nbody) if m.body_rootid[b] == base_body])

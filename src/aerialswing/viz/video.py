@@ -37,7 +37,7 @@ def _render(model_path: str, frames_path: str, out_path: str, width: int, height
     model = mujoco.MjModel.from_binary_path(model_path)
     data = mujoco.MjData(model)
     z = np.load(frames_path)
-    qpos, times = z["qpos"], z["time"]
+    qpos = z["qpos"]
     look_at, span, azimuth = z["look_at"], float(z["span"]), float(z["azimuth"])
     track = int(z["track_body"]) if "track_body" in z else -1
     renderer = mujoco.Renderer(model, height=height, width=width)
