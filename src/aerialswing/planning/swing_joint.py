@@ -265,11 +265,7 @@ def plan_swing_joint(q0: float, hit_angle: float, hit_time: float, direction: fl
     lo, hi = limits.angle
     if not (lo <= q0 <= hi and lo <= hit_angle <= hi):
         return _infeasible(q0, hit_angle, hit_time, "racket_angle")
-    # room on the backswing side and on the follow-through side bounds the swept angle
-    room_back = (hit_angle - lo) if direction > 0 else (hi - hit_angle)
-    room_follow = (hi - hit_angle) if direction > 0 else (hit_angle - lo)
-    room = min(room_back, room_follow)
-    if room <= 0.0:
+    if _room(hit_angle, direction, limits) <= 0.0:
         return _infeasible(q0, hit_angle, hit_time, "racket_angle")
     # the swept angle grows with the speed: the largest speed the room allows (by bisection), and
     # the time each grid speed needs — neither depends on the hit time: cached per swing setup
@@ -289,28 +285,16 @@ def plan_swing_joint(q0: float, hit_angle: float, hit_time: float, direction: fl
         # vanishing swing fits (needed(0) < hit_time) a small one does: bisect below it
         if not needed[0] < hit_time:
             return _infeasible(q0, hit_angle, hit_time, "racket_timing")
-        best, speed = 0, 0.0
-        low, high = 0.0, float(speeds[1])
-        for _ in range(60):
-            mid = 0.5 * (low + high)
-            if _scalar_layout(mid, q0, hit_angle, direction, limits)[1] <= hit_time:
-                low = mid
-            else:
-                high = mid
+        low = _bisect_speed(0.0, float(speeds[1]), 60, lambda w: _scalar_layout(
+            w, q0, hit_angle, direction, limits)[1] <= hit_time)
         if low <= 0.0:
             return _infeasible(q0, hit_angle, hit_time, "racket_timing")
         return build_swing(q0, hit_angle, hit_time, direction * low, limits)
     best = int(np.nonzero(ok)[0][-1])
     speed = float(speeds[best])
     if best < grid:  # the next grid point fails: bisect between them
-        low, high = speed, float(speeds[best + 1])
-        for _ in range(40):
-            mid = 0.5 * (low + high)
-            if _scalar_layout(mid, q0, hit_angle, direction, limits)[1] <= hit_time:
-                low = mid
-            else:
-                high = mid
-        speed = low
+        speed = _bisect_speed(speed, float(speeds[best + 1]), 40, lambda w: _scalar_layout(
+            w, q0, hit_angle, direction, limits)[1] <= hit_time)
     return build_swing(q0, hit_angle, hit_time, direction * speed, limits)
 
 
@@ -371,22 +355,35 @@ def _infeasible(q0, hit_angle, hit_time, reason) -> SwingProfile:
 def room_limited_speed(q0: float, hit_angle: float, direction: float, limits: JointLimits) -> float:
     """The largest unsigned hit speed whose swept angle fits the room on both sides of the hit
     angle (and the velocity limit): the bisection ``plan_swing_joint`` starts from."""
+    room = _room(hit_angle, direction, limits)
+    if room <= 0.0:
+        return 0.0
+    high = limits.velocity
+    if _scalar_layout(high, q0, hit_angle, direction, limits)[0] > room:
+        high = _bisect_speed(0.0, high, 60, lambda w: _scalar_layout(
+            w, q0, hit_angle, direction, limits)[0] <= room)
+    return high
+
+
+def _room(hit_angle: float, direction: float, limits: JointLimits) -> float:
+    """Angle room about the hit angle: the smaller of the backswing and follow-through sides
+    (it bounds the swept angle on each side)."""
     lo, hi = limits.angle
     room_back = (hit_angle - lo) if direction > 0 else (hi - hit_angle)
     room_follow = (hi - hit_angle) if direction > 0 else (hit_angle - lo)
-    room = min(room_back, room_follow)
-    if room <= 0.0:
-        return 0.0
-    low, high = 0.0, limits.velocity
-    if _scalar_layout(high, q0, hit_angle, direction, limits)[0] > room:
-        for _ in range(60):
-            mid = 0.5 * (low + high)
-            if _scalar_layout(mid, q0, hit_angle, direction, limits)[0] <= room:
-                low = mid
-            else:
-                high = mid
-        high = low
-    return high
+    return min(room_back, room_follow)
+
+
+def _bisect_speed(low: float, high: float, iterations: int, fits) -> float:
+    """Largest speed in [low, high] with ``fits(speed)`` (monotone: fits below, fails above), by
+    ``iterations`` halvings; returns the last speed known to fit."""
+    for _ in range(iterations):
+        mid = 0.5 * (low + high)
+        if fits(mid):
+            low = mid
+        else:
+            high = mid
+    return low
 
 
 class HitSpeedTable:
