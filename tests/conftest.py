@@ -10,6 +10,21 @@ import xml.etree.ElementTree as ET  # noqa: E402
 import pytest  # noqa: E402
 
 from aerialswing.robot.model import HYDRUS_DIR  # noqa: E402
+from aerialswing.sim.build import SimConfig, build  # noqa: E402
+
+
+@pytest.fixture(scope="session")
+def sim_with_ball():
+    """The MuJoCo scene (robot from the shipped description, ball at (1.2, 0.8, 1.6))."""
+    return build(config=SimConfig(ball_position=(1.2, 0.8, 1.6)))
+
+
+@pytest.fixture(scope="session")
+def robot_model():
+    """The controller's and planner's model: aerialswing.robot (Pinocchio)."""
+    from aerialswing.robot import load_hydrus
+
+    return load_hydrus()
 
 
 @pytest.fixture
