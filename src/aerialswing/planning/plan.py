@@ -51,6 +51,19 @@ def _flat_scalar(acc, jerk, yaw: float, gravity):
     return R, np.array([roll_rate, pitch_rate * cr, -pitch_rate * sr])
 
 
+def powers(tau, degree: int = 5) -> np.ndarray:
+    """[1, τ, τ², …, τ^degree] for times τ (K,): (K, degree + 1), built row-wise (contiguous
+    rows of τ^k, one multiply each: cheaper than ``np.power`` or ``np.cumprod`` for small K)."""
+    tau = np.asarray(tau, dtype=float)
+    out = np.empty((degree + 1, tau.shape[0]))
+    out[0] = 1.0
+    if degree >= 1:
+        out[1] = tau
+    for k in range(2, degree + 1):
+        np.multiply(out[k - 1], tau, out=out[k])
+    return out.T
+
+
 def _finite_or_none(value):
     if isinstance(value, float):
         return value if math.isfinite(value) else None
@@ -150,6 +163,28 @@ class Polynomial:
             cache = (key, (p0, v0, a0, al, be, ga, a0 / 2.0, ga / 6.0, be / 24.0, ga / 2.0,
                            be / 6.0, be / 2.0))
             self.__dict__["_arrays"] = cache
+        return cache[1]
+
+    def power_table(self) -> np.ndarray:
+        """(6, 15) M with [1, τ, τ², …, τ⁵]·M = [position, velocity, acceleration, jerk, snap]
+        (each 3 columns): the five polynomials in the power basis (cached, like ``evaluate``'s
+        arrays). ``powers(τ) @ M`` evaluates all of them at K times in one matrix product — the
+        planner's hot path, where numpy's per-operation overhead, not the arithmetic, is the
+        cost; it agrees with the Horner forms of ``evaluate`` to rounding (≈ 1e-15 relative)."""
+        key = (id(self.p0), id(self.v0), id(self.a0), id(self.alpha), id(self.beta), id(self.gamma))
+        cache = self.__dict__.get("_power_table")
+        if cache is None or cache[0] != key:
+            p0, v0, a0, al, be, ga = (np.asarray(x, dtype=float) for x in
+                                      (self.p0, self.v0, self.a0, self.alpha, self.beta, self.gamma))
+            m = np.zeros((6, 5, 3))
+            m[0, 0], m[1, 0], m[2, 0], m[3, 0], m[4, 0], m[5, 0] = (
+                p0, v0, a0 / 2.0, ga / 6.0, be / 24.0, al / 120.0)
+            m[0, 1], m[1, 1], m[2, 1], m[3, 1], m[4, 1] = v0, a0, ga / 2.0, be / 6.0, al / 24.0
+            m[0, 2], m[1, 2], m[2, 2], m[3, 2] = a0, ga, be / 2.0, al / 6.0
+            m[0, 3], m[1, 3], m[2, 3] = ga, be, al / 2.0
+            m[0, 4], m[1, 4] = be, al
+            cache = (key, m.reshape(6, 15))
+            self.__dict__["_power_table"] = cache
         return cache[1]
 
     def acceleration(self, t):

@@ -40,10 +40,9 @@ from collections import Counter
 
 import numpy as np
 
-from .flatness import rotate_by_attitude
 from .hit_geometry import RobotGeometry
-from .hit_speed import HitSpeedPredictor, select_order
-from .plan import Polynomial, SwingPlan, _flat_scalar
+from .hit_speed import HitSpeedPredictor, cog_rate, select_order
+from .plan import Polynomial, SwingPlan, _flat_scalar, powers
 from .problem import (TENNIS_BALL_RADIUS, Obstacles, PlannerLimits, SamplingSettings,
                       positive, vector3)
 from .sampling import sample_candidates
@@ -322,6 +321,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                "body_radius": body_radius, "full_radius": full_radius,
                "ball_sphere_radius": ball_sphere_radius, "sweet_spot_distance": offset_distance}
     context["details"] = details
+    context["geometry"] = geometry
     if offset_distance <= ball_sphere_radius:
         return _infeasible(context, pose.yaw, "ball_geometry", {"ball_geometry": sampling.candidates},
                            f"the sweet spot is {offset_distance:.3f} m from the CoG, inside the "
@@ -756,20 +756,32 @@ def _recovery_tries(durations, ok):
 
 
 def _pieces(context, pose, parts, swing) -> list:
-    """``_piece`` for several ``(poly, times, offset)``, with one racket evaluation and one joint
-    array for all of them (each piece's arrays are row slices)."""
+    """``_piece`` for several ``(poly, times, offset)``, with one racket evaluation, one joint
+    array and one power-basis matrix for all of them (each piece's arrays are row slices): the
+    CoG states are ``powers(τ) @ poly.power_table()``, one matrix product per piece."""
     q, r = context["q"], context["racket_joint"]
-    times = np.concatenate([t for _, t, _ in parts])
-    qs = np.empty((len(times), len(q)))
+    lengths = [len(t) for _, t, _ in parts]
+    times = np.concatenate([t for _, t, _ in parts]) if len(parts) > 1 else parts[0][1]
+    count = len(times)
+    # local times, clipped to each polynomial's [0, duration] (as ``Polynomial.evaluate`` does)
+    local = times - np.repeat([offset for _, _, offset in parts], lengths)
+    np.maximum(local, 0.0, out=local)
+    np.minimum(local, np.repeat([poly.duration for poly, _, _ in parts], lengths), out=local)
+    basis = powers(local)
+    states = np.empty((count, 15))
+    qs = np.empty((count, len(q)))
     qs[:] = q
     qd = np.zeros_like(qs)
     qdd = np.zeros_like(qs)
     qs[:, r], qd[:, r], qdd[:, r] = swing.trajectory.evaluate(times)
     out, start = [], 0
-    for poly, t, offset in parts:
-        sl = slice(start, start + len(t))
-        start += len(t)
-        out.append((t, *poly.evaluate(t - offset), pose.yaw, qs[sl], qd[sl], qdd[sl]))
+    for (poly, t, _), length in zip(parts, lengths):
+        end = start + length
+        x = states[start:end]
+        np.matmul(basis[start:end], poly.power_table(), out=x)
+        out.append((t, x[:, 0:3], x[:, 3:6], x[:, 6:9], x[:, 9:12], x[:, 12:15], pose.yaw,
+                    qs[start:end], qd[start:end], qdd[start:end]))
+        start = end
     return out
 
 
@@ -777,17 +789,31 @@ def _piece(context, pose, poly, times, offset, swing):
     """The arguments of ``model.check_whole_body`` for one smooth piece (approach or recovery) at
     ``times``: the CoG state from ``poly`` (local time ``times - offset``), the racket from the
     swing, every other joint at rest in the start shape."""
-    q, r = context["q"], context["racket_joint"]
-    states = poly.evaluate(times - offset)
-    qs = np.empty((len(times), len(q)))
-    qs[:] = q
-    qd = np.zeros_like(qs)
-    qdd = np.zeros_like(qs)
-    qs[:, r], qd[:, r], qdd[:, r] = swing.trajectory.evaluate(times)
-    return (times, *states, pose.yaw, qs, qd, qdd)
+    return _pieces(context, pose, [(poly, times, offset)], swing)[0]
 
 
 RACKET_BALL_DT = 0.005  # s, sampling step of the racket–ball test (racket ≤ 8 rad/s: ≤ 4 cm/step)
+
+
+def _racket_ball_constants(context, pose) -> dict:
+    """The per-plan constants of ``_racket_clear_of_ball`` (geometry, pose, ball), computed once."""
+    cached = context.get("racket_ball")
+    if cached is None:
+        geometry = context["geometry"]
+        c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+        reach = context["details"]["reach_horizontal"] + geometry.head_radius
+        spot = geometry.spot_ref - geometry.joint_position
+        face_normal = pose.face * geometry.normal_ref
+        cached = context["racket_ball"] = dict(
+            # row vector x ↦ x·Rz(ψ) = (Rz(−ψ)·xᵀ)ᵀ: world → yaw frame
+            to_yaw=np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]),
+            close=(reach + context["ball_radius"] + geometry.head_radius) ** 2,
+            near=(context["ball_radius"] + geometry.head_radius) ** 2,
+            cog=(geometry.cog_ref - geometry.cog_k - geometry.joint_position).tolist(),
+            k=geometry.cog_k.tolist(), q_ref=geometry.q_ref,
+            axis=geometry.racket_direction_ref.tolist(), length=geometry.racket_length,
+            normal=face_normal.tolist(), front=float(spot @ face_normal))
+    return cached
 
 
 def _racket_clear_of_ball(context, approach, swing, pose) -> bool:
@@ -795,61 +821,82 @@ def _racket_clear_of_ball(context, approach, swing, pose) -> bool:
     ball: wherever the ball is within (ball radius + head radius) of the racket's axis segment
     (a capsule that contains the head disk and the handle), it must lie on the front side of the
     face, (ball − sweet spot)·n > 0. Sampled every ``RACKET_BALL_DT`` (not certified: the racket
-    is not part of the certified ball sphere because it must touch the ball at the hit)."""
-    geometry = _geometry(context["model"], context["q"], context["racket_joint"])
-    hit_time = approach.duration
-    times = np.arange(0.0, hit_time, RACKET_BALL_DT)
-    pos = approach.evaluate(times, 1)[0]
+    is not part of the certified ball sphere because it must touch the ball at the hit).
+
+    Computed in the racket's own frame (the base frame turned back by the racket angle about the
+    racket joint), where the racket's segment, sweet spot and face normal are constants: only
+    the ball moves there, w = Rz(−δ)·(Rᵀ(ball − p) + cog_b(δ) − joint) with R the attitude of
+    the CoG acceleration at the fixed yaw (``flatness``: in the yaw frame, with m = a − g,
+    b₁ = (m_z, 0, −m_x)/h, b₂ = (−m_x m_y, h², −m_z m_y)/(f h), n = m/f, h = ‖(m_x, m_z)‖,
+    f = ‖m‖). One matrix product gives ball − p and a − g, already in the yaw frame."""
+    k = _racket_ball_constants(context, pose)
+    times = np.arange(0.0, approach.duration, RACKET_BALL_DT)
+    table = approach.power_table()
+    columns = np.empty((6, 6))
+    columns[:, 0:3] = -table[:, 0:3]
+    columns[0, 0:3] += context["ball"]
+    columns[:, 3:6] = table[:, 6:9]
+    columns[0, 3:6] -= context["gravity"]
+    columns = (columns.reshape(12, 3) @ k["to_yaw"]).reshape(6, 6)
+    rows = columns.T @ powers(times).T          # (6, K): ball − p, a − g (yaw frame)
+    ex, ey, ez = rows[0], rows[1], rows[2]
     # only where the CoG is within the racket's reach of the ball can the racket be near it
-    reach = context["details"]["reach_horizontal"] + geometry.head_radius
-    d = pos - context["ball"]
-    close = np.einsum("ki,ki->k", d, d) < (reach + context["ball_radius"] + geometry.head_radius) ** 2
+    close = ex * ex + ey * ey + ez * ez < k["close"]
     if not close.any():
         return True
-    times = times[close]
-    pos = pos[close]                          # the same times: the same positions
-    acc = approach.acceleration(times)
-    angle, _, _ = swing.trajectory.evaluate(times)
-    cog_b, tip_b, spot_b, normal_b = geometry.racket_frames_at(angle)
-    joint, tip, spot, normal = rotate_by_attitude(
-        acc, pose.yaw, [geometry.joint_position - cog_b, tip_b - cog_b, spot_b - cog_b,
-                        pose.face * normal_b],
-        context["gravity"])
-    joint += pos
-    tip += pos
-    spot += pos
-    ball = context["ball"]
-    axis = tip - joint
-    s = np.clip(np.einsum("ki,ki->k", ball - joint, axis) / np.einsum("ki,ki->k", axis, axis), 0, 1)
-    distance = np.linalg.norm(ball - (joint + s[:, None] * axis), axis=1)
-    near = distance < context["ball_radius"] + geometry.head_radius
-    in_front = np.einsum("ki,ki->k", ball - spot, normal) > 0.0
-    return bool(np.all(~near | in_front))
+    if not close.all():
+        rows = rows[:, close]
+        times = times[close]
+    ex, ey, ez, mx, my, mz = rows
+    h2 = mx * mx + mz * mz
+    f2 = h2 + my * my
+    u = mx * ex + mz * ez
+    c = k["cog"]
+    px = (mz * ex - mx * ez) / np.sqrt(h2) + c[0]
+    py = (h2 * ey - my * u) / np.sqrt(f2 * h2) + c[1]
+    pz = (u + my * ey) / np.sqrt(f2) + c[2]
+    delta = swing.trajectory.evaluate(times)[0] - k["q_ref"]
+    cd, sd = np.cos(delta), np.sin(delta)
+    kk = k["k"]
+    wx = cd * px + sd * py + kk[0]
+    wy = cd * py - sd * px + kk[1]
+    wz = pz + kk[2]
+    d, length = k["axis"], k["length"]
+    along = np.clip(wx * d[0] + wy * d[1] + wz * d[2], 0.0, length)
+    gx, gy, gz = wx - along * d[0], wy - along * d[1], wz - along * d[2]
+    near = gx * gx + gy * gy + gz * gz < k["near"]
+    n = k["normal"]
+    behind = wx * n[0] + wy * n[1] + wz * n[2] <= k["front"]
+    return not (near & behind).any()
 
 
 def _sweet_spot_at_hit(context, pose, approach, swing):
-    """Sweet-spot position, velocity and normal at the hit, from the robot model."""
-    model, q, r = context["model"], context["q"].copy(), context["racket_joint"]
-    t = approach.duration
-    pos, vel, acc, jerk = (np.array(x) for x in approach.evaluate_scalar(t)[:4])
-    # attitude and body rate in scalar code (the twin of flatness.attitude_from_acceleration and
-    # body_rate_from_jerk that SwingPlan.sample uses)
-    R, omega_body = _flat_scalar(acc, jerk, pose.yaw, context["gravity"])
-    q[r] = pose.hit_angle
-    q_dot = np.zeros_like(q)
-    q_dot[r] = swing.hit_velocity
-    geometry = _geometry(model, context["q"], r)
-    h = 1e-6
-    cog_rate = (geometry.cog_at(pose.hit_angle + h) - geometry.cog_at(pose.hit_angle - h)) / (2 * h)
-    cog_b = geometry.cog_at(pose.hit_angle)
-    base_position = pos - R @ cog_b
-    base_velocity = vel - R @ (np.cross(omega_body, cog_b) + cog_rate * swing.hit_velocity)
-    spot, spot_velocity, normal = model.sweet_spot((base_position, R), q,
-                                                   base_velocity=(base_velocity, R @ omega_body),
-                                                   q_dot=q_dot)
-    # the hitting face: the model's face normal, or its reverse for a backhand
-    return (np.asarray(spot, float).tolist(), np.asarray(spot_velocity, float).tolist(),
-            (pose.face * np.asarray(normal, float)).tolist())
+    """Sweet-spot position, velocity and normal at the hit (world frame), in scalar code.
+
+    From the robot geometry's closed forms (``RobotGeometry``: the model's own sweet spot, face
+    normal and CoG at the reference angle, turned rigidly about the racket joint — verified
+    against the model when the geometry is built): with the attitude R and body rate ω of the
+    hit state (``_flat_scalar``), s = p + R·o, v_s = v + R·(ω × o + (∂s/∂q − ∂c/∂q)·q̇),
+    n = R·n_b, o = s_b − c_b (``pose.offset``). ``model.sweet_spot`` (forward kinematics) gives
+    the same to rounding; the tests compare the two."""
+    geometry = context["geometry"]
+    pos, vel, acc, jerk = approach.evaluate_scalar(approach.duration)[:4]
+    R, w = _flat_scalar(acc, jerk, pose.yaw, context["gravity"])
+    R, w = R.tolist(), w.tolist()
+    o = pose.offset.tolist()
+    lever = (pose.lever - cog_rate(geometry, pose.hit_angle)).tolist()
+    q_dot = swing.hit_velocity
+    rel = (w[1] * o[2] - w[2] * o[1] + lever[0] * q_dot,
+           w[2] * o[0] - w[0] * o[2] + lever[1] * q_dot,
+           w[0] * o[1] - w[1] * o[0] + lever[2] * q_dot)
+    n = pose.normal.tolist()
+    spot, velocity, normal = [], [], []
+    for i in range(3):
+        row = R[i]
+        spot.append(pos[i] + (row[0] * o[0] + row[1] * o[1] + row[2] * o[2]))
+        velocity.append(vel[i] + (row[0] * rel[0] + row[1] * rel[1] + row[2] * rel[2]))
+        normal.append(row[0] * n[0] + row[1] * n[1] + row[2] * n[2])
+    return spot, velocity, normal
 
 
 def _assemble(context, batch, i, pose, outcome, rejections, feasible_count) -> SwingPlan:
@@ -860,8 +907,9 @@ def _assemble(context, batch, i, pose, outcome, rejections, feasible_count) -> S
                    end_angle=swing.end_angle, backswing_duration=swing.backswing_duration,
                    swing_duration=swing.swing_duration)
     spot = _sweet_spot_at_hit(context, pose, approach, swing)
-    hit_speed = float(np.dot(spot[1], context["direction"]))
-    details.update(hit_speed=hit_speed, hit_speed_magnitude=float(np.linalg.norm(spot[1])),
+    d, v = context["direction"].tolist(), spot[1]
+    hit_speed = v[0] * d[0] + v[1] * d[1] + v[2] * d[2]
+    details.update(hit_speed=hit_speed, hit_speed_magnitude=math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]),
                    hit_speed_met=bool(hit_speed >= context["hit_speed_target"]))
     if "timing" in details and "select_verify" in details["timing"]:
         details["timing"]["assemble"] = time.perf_counter() - context["clock"] - sum(details["timing"].values())

@@ -108,41 +108,53 @@ class JointTrajectory:
     def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Angle, velocity and acceleration at times ``t`` (any shape).
 
-        One vectorised Horner pass over all samples: each sample takes its segment's coefficients
-        (zero-padded to the highest degree, which leaves Horner's arithmetic exact) and its time
-        clipped to the segment (hold before the first and after the last: zero rates there)."""
+        One vectorised pass over all samples: each sample takes its segment and its time τ
+        clipped to the segment (hold before the first and after the last: zero rates there),
+        then q, q̇, q̈ = Σ_k c_k·τ^k with the power-basis coefficients of the segment's angle and
+        of its two derivatives. Laid out as (degree + 1, 3, samples), gathered in one ``take``:
+        a few large numpy operations instead of a Horner loop over small ones (the planner's
+        whole-body check evaluates the racket at every grid point). Agrees with
+        ``evaluate_scalar`` (Horner) to rounding."""
         t = np.asarray(t, dtype=float)
+        shape = t.shape
+        t = t.reshape(-1)
         starts, ends, table = self._tables()
-        index = np.searchsorted(starts, t, side="right") - 1
-        np.clip(index, 0, len(starts) - 1, out=index)
-        lo, hi = starts[index], ends[index]
-        tau = np.minimum(np.maximum(t, lo), hi) - lo
-        coefficients = table[index]                   # t.shape + (degree + 1,)
-        q = np.zeros(t.shape)
-        qd = np.zeros(t.shape)
-        qdd = np.zeros(t.shape)
-        for k in range(table.shape[1] - 1, -1, -1):  # Horner for q, q̇, q̈ together
-            qdd = qdd * tau + 2.0 * qd
-            qd = qd * tau + q
-            q = q * tau + coefficients[..., k]
+        index = np.searchsorted(starts, t, side="right")
+        index -= 1
+        np.maximum(index, 0, out=index)
+        lo, hi = starts.take(index), ends.take(index)
+        tau = np.minimum(np.maximum(t, lo), hi)
+        tau -= lo
+        width = table.shape[0] // 3
+        coefficients = table.take(index, axis=1).reshape(width, 3, -1)
+        power = np.ones(t.shape)
+        for k in range(1, width):       # c_k·τ^k, row block by row block
+            power *= tau
+            coefficients[k] *= power
+        out = coefficients.sum(axis=0)
         beyond = (t > hi) | (t < lo)
         if beyond.any():
-            qd[beyond] = 0.0
-            qdd[beyond] = 0.0
-        return q, qd, qdd
+            out[1:, beyond] = 0.0
+        return out[0].reshape(shape), out[1].reshape(shape), out[2].reshape(shape)
 
     def _tables(self):
-        """Segment starts, ends and the zero-padded coefficient table (cached; the segments are
-        treated as immutable once the trajectory is evaluated)."""
+        """Segment starts, ends and the power-basis coefficient table (cached; the segments are
+        treated as immutable once the trajectory is evaluated): row 3k + d holds, per segment,
+        the τ^k coefficient of the d-th derivative of the angle (zero-padded)."""
         key = tuple((s.start, s.end, *s.coefficients) for s in self.segments)
         cache = self.__dict__.get("_table_cache")
         if cache is None or cache[0] != key:
             width = max(len(s.coefficients) for s in self.segments)
-            table = np.zeros((len(self.segments), width))
+            table = np.zeros((width, 3, len(self.segments)))
             for i, segment in enumerate(self.segments):
-                table[i, :len(segment.coefficients)] = segment.coefficients
+                for k, c in enumerate(segment.coefficients):
+                    table[k, 0, i] = c
+                    if k >= 1:
+                        table[k - 1, 1, i] = k * c
+                    if k >= 2:
+                        table[k - 2, 2, i] = k * (k - 1) * c
             cache = (key, np.array([s.start for s in self.segments]),
-                     np.array([s.end for s in self.segments]), table)
+                     np.array([s.end for s in self.segments]), table.reshape(3 * width, -1))
             self.__dict__["_table_cache"] = cache
         return cache[1], cache[2], cache[3]
 
