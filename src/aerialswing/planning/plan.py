@@ -64,6 +64,22 @@ def powers(tau, degree: int = 5) -> np.ndarray:
     return out.T
 
 
+# the power-basis coefficient of τ^k in derivative d (``Polynomial.power_table``) is
+# c[_POWER_SOURCE[k, d]] / _POWER_DIVISOR[k, d] with c = (p0, v0, a0, γ, β, α, 0)
+_POWER_SOURCE = np.array([[0, 1, 2, 3, 4],      # τ⁰: p0, v0, a0, γ, β
+                          [1, 2, 3, 4, 5],      # τ¹: v0, a0, γ, β, α
+                          [2, 3, 4, 5, 6],      # τ²: a0/2, γ/2, β/2, α/2, 0
+                          [3, 4, 5, 6, 6],      # τ³: γ/6, β/6, α/6
+                          [4, 5, 6, 6, 6],      # τ⁴: β/24, α/24
+                          [5, 6, 6, 6, 6]])     # τ⁵: α/120
+_POWER_DIVISOR = np.array([[1.0, 1.0, 1.0, 1.0, 1.0],
+                           [1.0, 1.0, 1.0, 1.0, 1.0],
+                           [2.0, 2.0, 2.0, 2.0, 1.0],
+                           [6.0, 6.0, 6.0, 1.0, 1.0],
+                           [24.0, 24.0, 1.0, 1.0, 1.0],
+                           [120.0, 1.0, 1.0, 1.0, 1.0]])[:, :, None]
+
+
 def _finite_or_none(value):
     if isinstance(value, float):
         return value if math.isfinite(value) else None
@@ -174,16 +190,9 @@ class Polynomial:
         key = (id(self.p0), id(self.v0), id(self.a0), id(self.alpha), id(self.beta), id(self.gamma))
         cache = self.__dict__.get("_power_table")
         if cache is None or cache[0] != key:
-            p0, v0, a0, al, be, ga = (np.asarray(x, dtype=float) for x in
-                                      (self.p0, self.v0, self.a0, self.alpha, self.beta, self.gamma))
-            m = np.zeros((6, 5, 3))
-            m[0, 0], m[1, 0], m[2, 0], m[3, 0], m[4, 0], m[5, 0] = (
-                p0, v0, a0 / 2.0, ga / 6.0, be / 24.0, al / 120.0)
-            m[0, 1], m[1, 1], m[2, 1], m[3, 1], m[4, 1] = v0, a0, ga / 2.0, be / 6.0, al / 24.0
-            m[0, 2], m[1, 2], m[2, 2], m[3, 2] = a0, ga, be / 2.0, al / 6.0
-            m[0, 3], m[1, 3], m[2, 3] = ga, be, al / 2.0
-            m[0, 4], m[1, 4] = be, al
-            cache = (key, m.reshape(6, 15))
+            rows = np.array([self.p0, self.v0, self.a0, self.gamma, self.beta, self.alpha,
+                             (0.0, 0.0, 0.0)], dtype=float)
+            cache = (key, (rows[_POWER_SOURCE] / _POWER_DIVISOR).reshape(6, 15))
             self.__dict__["_power_table"] = cache
         return cache[1]
 

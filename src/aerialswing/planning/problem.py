@@ -23,6 +23,11 @@ def vector3(name: str, value, *, allow_none: bool = False) -> np.ndarray | None:
         if allow_none:
             return None
         raise ValueError(f"{name}: required, got None")
+    if (type(value) is tuple or type(value) is list) and len(value) == 3 and all(
+            type(v) is float or type(v) is int for v in value):
+        # the common case, three Python numbers, without numpy's conversion machinery
+        if math.isfinite(value[0]) and math.isfinite(value[1]) and math.isfinite(value[2]):
+            return np.array(value, dtype=float)
     try:
         array = np.array(value, dtype=float).reshape(-1)
     except (TypeError, ValueError) as error:

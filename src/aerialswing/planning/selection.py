@@ -34,6 +34,7 @@ Pipeline (one vectorised pass, then a short loop over the best few):
 
 from __future__ import annotations
 
+import bisect
 import math
 import time
 from collections import Counter
@@ -50,6 +51,9 @@ from .swing_joint import (HitSpeedTable, JointLimits, JointTrajectory, backswing
                           plan_swing_joint)
 
 RECOVERY_DURATIONS = np.linspace(0.8, 4.0, 17)  # s, tried shortest first (after the follow-through)
+_RECOVERY_LIST = RECOVERY_DURATIONS.tolist()
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
 RECOVERY_TRIES = 4                                # whole-body checks per candidate's recovery
 #: successive recovery tries are at least this factor longer: after a fast hit the shortest
 #: recoveries fail together (their initial snap — angular acceleration — is what the rotors
@@ -165,6 +169,12 @@ def _repr(limits) -> str:
     return text[1]
 
 
+#: the defaults, built once (read only: the planner never changes its inputs)
+_NO_OBSTACLES = Obstacles()
+_DEFAULT_LIMITS = PlannerLimits()
+_DEFAULT_SAMPLING = SamplingSettings()
+
+
 # ---- the planner ---------------------------------------------------------------------------------
 def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                start_acceleration=None, start_yaw=0.0, joint_angles=None, hit_direction=None,
@@ -226,26 +236,28 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     if hit_direction is None:
         direction = ball - p0
         direction[2] = 0.0
-        if np.linalg.norm(direction) < 1e-9:
+        norm = np.linalg.norm(direction)
+        if norm < 1e-9:
             raise ValueError("hit_direction: the ball is straight above or below the start; "
                              "give hit_direction explicitly")
     else:
         direction = vector3("hit_direction", hit_direction)
-        if np.linalg.norm(direction) == 0:
+        norm = np.linalg.norm(direction)
+        if norm == 0:
             raise ValueError("hit_direction: zero vector")
-    direction = direction / np.linalg.norm(direction)
+    direction = direction / norm
     tolerance = positive("normal_tolerance", normal_tolerance, allow_zero=True)
     ball_radius = positive("ball_radius", ball_radius, allow_zero=True)
     ball_clearance = positive("ball_clearance", ball_clearance, allow_zero=True)
     recovery = None if recovery_position is None else vector3("recovery_position", recovery_position)
     if obstacles is None:
-        obstacles = Obstacles()
+        obstacles = _NO_OBSTACLES
     elif not isinstance(obstacles, Obstacles):
         raise ValueError(f"obstacles: expected aerialswing.planning.Obstacles, got {type(obstacles).__name__}")
-    limits = PlannerLimits() if limits is None else limits
+    limits = _DEFAULT_LIMITS if limits is None else limits
     if not isinstance(limits, PlannerLimits):
         raise ValueError(f"limits: expected PlannerLimits, got {type(limits).__name__}")
-    sampling = SamplingSettings() if sampling is None else sampling
+    sampling = _DEFAULT_SAMPLING if sampling is None else sampling
     if not isinstance(sampling, SamplingSettings):
         raise ValueError(f"sampling: expected SamplingSettings, got {type(sampling).__name__}")
     overrides = {k: v for k, v in (("candidates", candidates), ("seed", seed), ("threads", threads))
@@ -259,102 +271,40 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
 
     context = dict(model=model, q=q, racket_joint=racket_joint, p0=p0, v0=v0, a0=a0, ball=ball,
                    ball_radius=ball_radius, hit_speed_target=hit_speed_target,
-                   direction=direction, gravity=gravity, sampling=sampling, clock=clock)
+                   direction=direction, gravity=gravity, sampling=sampling, clock=clock,
+                   gravity_tuple=tuple(gravity.tolist()), feasible_code=int(prim.Status.FEASIBLE))
 
-    # 1. geometry -------------------------------------------------------------------------------
-    geometry = _geometry(model, q, racket_joint)
-    pose = geometry.hit_pose(direction, start_yaw)
-    if pose is None:
-        return _infeasible(context, start_yaw or 0.0, "racket_angle", {"racket_angle": sampling.candidates},
-                           "no collision-free racket angle turns the face onto hit_direction at this yaw")
-    q0_racket = float(q[racket_joint])
-    lo, hi = pose.admissible
-    if not (lo <= q0_racket <= hi):
-        return _infeasible(context, pose.yaw, "racket_angle", {"racket_angle": sampling.candidates},
-                           f"the racket starts at {q0_racket:.3f} rad, outside the collision-free "
-                           f"range [{lo:.3f}, {hi:.3f}] that contains the hit angle {pose.hit_angle:.3f}")
-    q_hit = q.copy()
-    q_hit[racket_joint] = pose.hit_angle
-    budget = racket_acceleration_budget(model, q_hit, racket_joint, swing_torque_fraction)
-    hover = budget["hover"]
-    if not np.all(np.isfinite(hover)):
-        return _infeasible(context, pose.yaw, "singular_allocation",
-                           {"singular_allocation": sampling.candidates},
-                           "the shape's rotor allocation is singular (collinear rotors): it cannot "
-                           "hold its attitude, so no swing is planned; transform first")
-    rotor_params = model.params["rotor"]
-    for name, bad in (("hover_rotor_high", hover.max() > rotor_params["thrust_max"]),
-                      ("hover_rotor_low", hover.min() < rotor_params["thrust_min"])):
-        if bad:
-            return _infeasible(context, pose.yaw, name, {name: sampling.candidates},
-                               f"hovering in this shape needs rotor thrusts {hover.round(3).tolist()} N, "
-                               f"outside [{rotor_params['thrust_min']}, {rotor_params['thrust_max']}] N")
-    if not (math.isfinite(budget["acceleration"]) and budget["acceleration"] > 0):
-        return _infeasible(context, pose.yaw, "racket_torque", {"racket_torque": sampling.candidates},
-                           f"no usable racket acceleration budget: {budget}")
-
-    # thrust box (mass-normalised) and reach-based clearances
-    rotor = model.params["rotor"]
-    n_rotors = len(model.params["rotors"])
-    if limits.thrust is None:
-        f_lo = n_rotors * float(rotor["thrust_min"]) / model.mass
-        f_hi = n_rotors * float(rotor["thrust_max"]) / model.mass
-        span = f_hi - f_lo
-        thrust = (f_lo + limits.thrust_margin * span, f_hi - limits.thrust_margin * span)
-    else:
-        thrust = limits.thrust
-    horizontal, body_radius, full_radius = geometry.reach(pose.admissible, limits.body_depth)
-    tilt = limits.max_tilt(thrust[1], float(-gravity[2]))
-    depth = max(limits.body_depth, geometry.head_radius)
-    floor_offset = horizontal * math.sin(tilt) + depth + limits.floor_margin
-    tiered = limits.near_floor_acceleration_max is not None
-    if tiered:
-        tilt_near = limits.max_tilt(thrust[1], float(-gravity[2]), near_floor=True)
-        floor_offset_near = horizontal * math.sin(tilt_near) + depth + limits.floor_margin
-    ball_sphere_radius = ball_radius + body_radius + ball_clearance
-    offset_distance = float(np.linalg.norm(pose.offset))
-    details = {"hit_angle": pose.hit_angle, "face": pose.face, "swing_direction": pose.swing_direction, "racket_range": list(pose.admissible),
-               "racket_budget": {k: v for k, v in budget.items() if k != "hover"}, "thrust_box": list(thrust), "max_tilt": tilt,
-               "max_tilt_near_floor": tilt_near if tiered else None,
-               "floor_clearance_near_floor": floor_offset_near if tiered else None,
-               "floor_clearance": floor_offset, "reach_horizontal": horizontal,
-               "body_radius": body_radius, "full_radius": full_radius,
-               "ball_sphere_radius": ball_sphere_radius, "sweet_spot_distance": offset_distance}
-    context["details"] = details
+    key = _setup_key(model, q, racket_joint, direction, start_yaw, swing_torque_fraction, limits,
+                     ball, ball_radius, ball_clearance, obstacles, gravity)
+    setup = None if key is None else _SETUP_CACHE.get(key)
+    if setup is None or setup.get("model") is not model:
+        setup = _setup(prim, model, q, racket_joint, direction, start_yaw, swing_torque_fraction,
+                       limits, ball, ball_radius, ball_clearance, obstacles, gravity)
+        setup["model"] = model
+        if key is not None:
+            if len(_SETUP_CACHE) > 64:
+                _SETUP_CACHE.clear()
+            _SETUP_CACHE[key] = setup
+    if setup["details"] is not None:
+        # the plan's own copy (the caller may change it; the cached setup must stay as computed)
+        details = dict(setup["details"], racket_range=list(setup["details"]["racket_range"]),
+                       thrust_box=list(setup["details"]["thrust_box"]),
+                       racket_budget=dict(setup["details"]["racket_budget"]))
+        context["details"] = details
+    if setup["failure"] is not None:
+        yaw, status, message = setup["failure"]
+        return _infeasible(context, yaw, status, {status: sampling.candidates}, message)
+    geometry, pose, budget = setup["geometry"], setup["pose"], setup["budget"]
+    q0_racket = setup["q0_racket"]
+    approach_limits, recovery_limits = setup["approach_limits"], setup["recovery_limits"]
+    ramp_time, racket_limits = setup["ramp_time"], setup["racket_limits"]
+    duration_min = setup["duration_min"]
     context["geometry"] = geometry
-    if offset_distance <= ball_sphere_radius:
-        return _infeasible(context, pose.yaw, "ball_geometry", {"ball_geometry": sampling.candidates},
-                           f"the sweet spot is {offset_distance:.3f} m from the CoG, inside the "
-                           f"ball keep-out radius {ball_sphere_radius:.3f} m")
-    user_halfspaces = [(tuple(n), d + full_radius) for n, d in obstacles.halfspaces]
-    halfspaces = [((0.0, 0.0, 1.0), limits.floor_height + floor_offset)] + user_halfspaces
-    spheres = [(tuple(c), r + full_radius) for c, r in obstacles.spheres]
-    boxes = [(tuple(lo_ - full_radius), tuple(hi_ + full_radius)) for lo_, hi_ in obstacles.boxes]
-    common = dict(thrust=thrust, body_rate=limits.body_rate_max, velocity=limits.velocity_box(),
-                  acceleration=limits.acceleration_box(), halfspaces=halfspaces, boxes=boxes)
-    ball_spheres = [(tuple(ball), ball_sphere_radius)] + spheres
-    main = (_limits(prim, spheres=ball_spheres, **common), _limits(prim, spheres=spheres, **common))
-    near = (None, None)
-    if tiered:
-        common_near = dict(common, acceleration=limits.acceleration_box(near_floor=True),
-                           halfspaces=[((0.0, 0.0, 1.0), limits.floor_height + floor_offset_near)]
-                           + user_halfspaces)
-        near = (_limits(prim, spheres=ball_spheres, **common_near),
-                _limits(prim, spheres=spheres, **common_near))
-    approach_limits = TieredLimits(main[0], near[0], int(prim.Status.HALFSPACE))
-    recovery_limits = TieredLimits(main[1], near[1], int(prim.Status.HALFSPACE))
 
     timing = {"setup": time.perf_counter() - clock}
     details["timing"] = timing
     mark = time.perf_counter()
     # 2. sampling ---------------------------------------------------------------------------------
-    # the racket's acceleration ramps over five rotor time constants (≥ 50 ms): the reaction torque
-    # it puts on the body then changes slowly enough for the rotors to follow
-    ramp_time = max(0.05, 5.0 * float(model.params["rotor"].get("motor_time_constant", 0.01)))
-    details["racket_ramp_time"] = ramp_time
-    racket_limits = JointLimits(pose.admissible, geometry.racket_velocity_max, budget["acceleration"],
-                                budget["acceleration"] / ramp_time)
-    duration_min = float(backswing_duration(pose.hit_angle - q0_racket, racket_limits)) * 1.05 + 1e-3
     n = sampling.candidates
     drawn = sample_candidates(sampling.seed, sampling, direction, pose.yaw, gravity, pose.offset,
                               pose.normal, ball, p0, duration_min, math.cos(tolerance),
@@ -458,6 +408,132 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                f"whole-body rejections of the best {len(failed)}: {dict(whole_body)}")
     return _infeasible(context, pose.yaw, blocking, rejections, message,
                        feasible_count=int(feasible.sum()))
+
+
+def _setup(prim, model, q, racket_joint, direction, start_yaw, swing_torque_fraction, limits,
+           ball, ball_radius, ball_clearance, obstacles, gravity) -> dict:
+    """What a plan needs before sampling — geometry, hit pose, racket budget, clearances, the
+    certified limit sets, the racket's limits — for one (model, shape, direction, yaw, limits,
+    ball, obstacles): a pure function of them, cached by ``plan_swing`` (``_SETUP_CACHE``)."""
+    # 1. geometry -------------------------------------------------------------------------------
+    geometry = _geometry(model, q, racket_joint)
+    pose = geometry.hit_pose(direction, start_yaw)
+    if pose is None:
+        return _setup_failure(start_yaw or 0.0, "racket_angle",
+                              "no collision-free racket angle turns the face onto hit_direction at this yaw")
+    q0_racket = float(q[racket_joint])
+    lo, hi = pose.admissible
+    if not (lo <= q0_racket <= hi):
+        return _setup_failure(pose.yaw, "racket_angle",
+                           f"the racket starts at {q0_racket:.3f} rad, outside the collision-free "
+                           f"range [{lo:.3f}, {hi:.3f}] that contains the hit angle {pose.hit_angle:.3f}")
+    q_hit = q.copy()
+    q_hit[racket_joint] = pose.hit_angle
+    budget = racket_acceleration_budget(model, q_hit, racket_joint, swing_torque_fraction)
+    hover = budget["hover"]
+    if not np.all(np.isfinite(hover)):
+        return _setup_failure(pose.yaw, "singular_allocation",
+                           "the shape's rotor allocation is singular (collinear rotors): it cannot "
+                           "hold its attitude, so no swing is planned; transform first")
+    rotor_params = model.params["rotor"]
+    for name, bad in (("hover_rotor_high", hover.max() > rotor_params["thrust_max"]),
+                      ("hover_rotor_low", hover.min() < rotor_params["thrust_min"])):
+        if bad:
+            return _setup_failure(pose.yaw, name,
+                               f"hovering in this shape needs rotor thrusts {hover.round(3).tolist()} N, "
+                               f"outside [{rotor_params['thrust_min']}, {rotor_params['thrust_max']}] N")
+    if not (math.isfinite(budget["acceleration"]) and budget["acceleration"] > 0):
+        return _setup_failure(pose.yaw, "racket_torque",
+                           f"no usable racket acceleration budget: {budget}")
+
+    # thrust box (mass-normalised) and reach-based clearances
+    rotor = model.params["rotor"]
+    n_rotors = len(model.params["rotors"])
+    if limits.thrust is None:
+        f_lo = n_rotors * float(rotor["thrust_min"]) / model.mass
+        f_hi = n_rotors * float(rotor["thrust_max"]) / model.mass
+        span = f_hi - f_lo
+        thrust = (f_lo + limits.thrust_margin * span, f_hi - limits.thrust_margin * span)
+    else:
+        thrust = limits.thrust
+    horizontal, body_radius, full_radius = geometry.reach(pose.admissible, limits.body_depth)
+    tilt = limits.max_tilt(thrust[1], float(-gravity[2]))
+    depth = max(limits.body_depth, geometry.head_radius)
+    floor_offset = horizontal * math.sin(tilt) + depth + limits.floor_margin
+    tiered = limits.near_floor_acceleration_max is not None
+    if tiered:
+        tilt_near = limits.max_tilt(thrust[1], float(-gravity[2]), near_floor=True)
+        floor_offset_near = horizontal * math.sin(tilt_near) + depth + limits.floor_margin
+    ball_sphere_radius = ball_radius + body_radius + ball_clearance
+    offset_distance = float(np.linalg.norm(pose.offset))
+    details = {"hit_angle": pose.hit_angle, "face": pose.face, "swing_direction": pose.swing_direction, "racket_range": list(pose.admissible),
+               "racket_budget": {k: v for k, v in budget.items() if k != "hover"}, "thrust_box": list(thrust), "max_tilt": tilt,
+               "max_tilt_near_floor": tilt_near if tiered else None,
+               "floor_clearance_near_floor": floor_offset_near if tiered else None,
+               "floor_clearance": floor_offset, "reach_horizontal": horizontal,
+               "body_radius": body_radius, "full_radius": full_radius,
+               "ball_sphere_radius": ball_sphere_radius, "sweet_spot_distance": offset_distance}
+    if offset_distance <= ball_sphere_radius:
+        return _setup_failure(pose.yaw, "ball_geometry", details=details, message=(
+                           f"the sweet spot is {offset_distance:.3f} m from the CoG, inside the "
+                           f"ball keep-out radius {ball_sphere_radius:.3f} m"))
+    user_halfspaces = [(tuple(n), d + full_radius) for n, d in obstacles.halfspaces]
+    halfspaces = [((0.0, 0.0, 1.0), limits.floor_height + floor_offset)] + user_halfspaces
+    spheres = [(tuple(c), r + full_radius) for c, r in obstacles.spheres]
+    boxes = [(tuple(lo_ - full_radius), tuple(hi_ + full_radius)) for lo_, hi_ in obstacles.boxes]
+    common = dict(thrust=thrust, body_rate=limits.body_rate_max, velocity=limits.velocity_box(),
+                  acceleration=limits.acceleration_box(), halfspaces=halfspaces, boxes=boxes)
+    ball_spheres = [(tuple(ball), ball_sphere_radius)] + spheres
+    main = (_limits(prim, spheres=ball_spheres, **common), _limits(prim, spheres=spheres, **common))
+    near = (None, None)
+    if tiered:
+        common_near = dict(common, acceleration=limits.acceleration_box(near_floor=True),
+                           halfspaces=[((0.0, 0.0, 1.0), limits.floor_height + floor_offset_near)]
+                           + user_halfspaces)
+        near = (_limits(prim, spheres=ball_spheres, **common_near),
+                _limits(prim, spheres=spheres, **common_near))
+    approach_limits = TieredLimits(main[0], near[0], int(prim.Status.HALFSPACE))
+    recovery_limits = TieredLimits(main[1], near[1], int(prim.Status.HALFSPACE))
+
+
+    # the racket's acceleration ramps over five rotor time constants (≥ 50 ms): the reaction torque
+    # it puts on the body then changes slowly enough for the rotors to follow
+    ramp_time = max(0.05, 5.0 * float(model.params["rotor"].get("motor_time_constant", 0.01)))
+    details["racket_ramp_time"] = ramp_time
+    racket_limits = JointLimits(pose.admissible, geometry.racket_velocity_max, budget["acceleration"],
+                                budget["acceleration"] / ramp_time)
+    duration_min = float(backswing_duration(pose.hit_angle - q0_racket, racket_limits)) * 1.05 + 1e-3
+    return {"failure": None, "geometry": geometry, "pose": pose, "budget": budget,
+            "q0_racket": q0_racket, "details": details, "approach_limits": approach_limits,
+            "recovery_limits": recovery_limits, "ramp_time": ramp_time,
+            "racket_limits": racket_limits, "duration_min": duration_min}
+
+
+def _setup_failure(yaw, status, message, details=None) -> dict:
+    return {"failure": (float(yaw), status, message), "details": details}
+
+
+_SETUP_CACHE: dict = {}
+
+
+def _setup_key(model, q, racket_joint, direction, start_yaw, swing_torque_fraction, limits, ball,
+               ball_radius, ball_clearance, obstacles, gravity):
+    """The exact values ``_setup`` depends on, hashable (None when some value is not: then the
+    setup is computed afresh)."""
+    try:
+        key = (id(model), tuple(q.tolist()), racket_joint, tuple(direction.tolist()), start_yaw,
+               swing_torque_fraction, tuple(ball.tolist()), ball_radius, ball_clearance,
+               tuple(gravity.tolist()), tuple(getattr(limits, f) for f in _LIMIT_FIELDS),
+               tuple((tuple(c.tolist()), r) for c, r in obstacles.spheres),
+               tuple((tuple(lo.tolist()), tuple(hi.tolist())) for lo, hi in obstacles.boxes),
+               tuple((tuple(n.tolist()), d) for n, d in obstacles.halfspaces))
+        hash(key)
+    except (TypeError, AttributeError):
+        return None
+    return key
+
+
+_LIMIT_FIELDS = tuple(PlannerLimits.__dataclass_fields__)
 
 
 def _predicted(i, index, speed, speed_of, predict) -> float:
@@ -587,77 +663,77 @@ def _count(status, normal_ok, Status) -> dict:
 
 
 def _time_grid(end: float, dt: float, extra) -> np.ndarray:
+    """The uniform grid over [0, end] (step ≤ dt) with the points of ``extra`` inside (0, end)
+    added, sorted; a point that repeats the previous one up to 1e-9 s is dropped, never an end:
+    strictly increasing, also after the caller shifts the grid by the hit time."""
     steps = max(2, int(math.ceil(end / dt)) + 1)
     grid = np.linspace(0.0, end, steps)
-    extra = np.asarray(extra, dtype=float)
-    extra = extra[(extra > 0.0) & (extra < end)]
-    times = np.concatenate([grid, extra])
-    times.sort()
-    # drop exact repeats (np.unique's own step) and points that (up to rounding) repeat the
-    # previous one, never the ends: strictly increasing, also after the caller shifts the grid by
-    # the hit time
-    distinct = np.empty(len(times), dtype=bool)
-    distinct[0] = True
-    np.not_equal(times[1:], times[:-1], out=distinct[1:])
-    times = times[distinct]
+    inside = [x for x in extra if 0.0 < x < end]      # a few floats: cheaper in Python
+    if inside:
+        times = np.concatenate([grid, inside])
+        times.sort()
+    else:
+        times = grid
     keep = np.empty(len(times), dtype=bool)
     keep[0] = True
     np.greater(times[1:] - times[:-1], 1e-9, out=keep[1:])
     keep[-1] = True
     if len(times) > 2 and times[-1] - times[-2] <= 1e-9:
-        keep[-2] = False
+        # the point before the end goes, with its exact repeats (compared with its predecessor,
+        # a repeat is dropped anyway, but the last copy is the one before the end)
+        keep[times == times[-2]] = False
+        keep[-1] = True
     return times[keep]
+
+
+def _approach(context, batch, i) -> Polynomial:
+    """``Polynomial.from_primitive(batch, i)``, reading the batch's arrays once per plan (its
+    properties return fresh views)."""
+    arrays = context.get("batch_arrays")
+    if arrays is None or arrays[0] is not batch:
+        arrays = context["batch_arrays"] = (batch, [np.asarray(getattr(batch, name)) for name in (
+            "p0", "v0", "a0", "alpha", "beta", "gamma", "duration", "cost")])
+    p0, v0, a0, alpha, beta, gamma, duration, cost = arrays[1]
+    return Polynomial(p0=p0[i].tolist(), v0=v0[i].tolist(), a0=a0[i].tolist(),
+                      alpha=alpha[i].tolist(), beta=beta[i].tolist(), gamma=gamma[i].tolist(),
+                      duration=float(duration[i]), cost=float(cost[i]))
 
 
 def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limits, limits, prim,
             q0_racket) -> dict:
     """Racket swing + recovery + whole-body check for candidate ``i``."""
     model, q, r = context["model"], context["q"], context["racket_joint"]
-    hit_time = float(batch.duration[i])
+    approach = _approach(context, batch, i)
+    hit_time = approach.duration
     swing = plan_swing_joint(q0_racket, pose.hit_angle, hit_time, pose.swing_direction, joint_limits)
     if not swing.feasible:
         return {"feasible": False, "reason": swing.reason}
-    approach = Polynomial.from_primitive(batch, i)
     if not _racket_clear_of_ball(context, approach, swing, pose):
         return {"feasible": False, "reason": "racket_ball"}
-    pf, vf, af = (np.array(x) for x in approach.evaluate(np.array([hit_time]))[:3])
-    pf, vf, af = pf[0], vf[0], af[0]
+    pf, vf, af = approach.evaluate_scalar(hit_time)[:3]   # the same arithmetic as ``evaluate``
     follow = swing.follow_through_duration
-    choices = RECOVERY_DURATIONS[RECOVERY_DURATIONS >= follow]
+    # RECOVERY_DURATIONS[RECOVERY_DURATIONS >= follow] (sorted: a suffix)
+    choices = RECOVERY_DURATIONS[bisect.bisect_left(_RECOVERY_LIST, follow):]
     if len(choices) == 0:
         choices = np.array([follow * 1.2])
     if recovery_point is None:
-        target = np.array([np.nan, np.nan, context["p0"][2]])
+        target = (math.nan, math.nan, float(context["p0"][2]))
     else:
         target = recovery_point
-    gravity = tuple(context["gravity"])
-    rec = prim.solve(pf, vf, af, choices, target, np.zeros(3), np.zeros(3), gravity=gravity,
+    rec = prim.solve(pf, vf, af, choices, target, _ZERO3, _ZERO3, gravity=context["gravity_tuple"],
                      threads=1)
     rec_status = recovery_limits.check(rec, 1)
-    ok = np.flatnonzero(np.asarray(rec_status) == int(prim.Status.FEASIBLE))
+    ok = np.flatnonzero(rec_status == context["feasible_code"])
     if len(ok) == 0:
-        return {"feasible": False, "reason": "recovery_" + prim.Status(int(np.asarray(rec_status)[0])).name.lower()}
+        return {"feasible": False, "reason": "recovery_" + prim.Status(int(rec_status[0])).name.lower()}
     reason = "recovery"
     dt = context["sampling"].check_dt
     boundaries = [seg.start for seg in swing.trajectory.segments]
     # the hit is where the plan is most violent (the recovery's snap starts there, the racket's
     # reaction ramps down): a 4× finer grid for 35 ms on each side — a denser check, and a
     # feed-forward table that interpolates the rotor thrusts there to ≈ 0.01 N like elsewhere
-    fine = dt / 4.0 * np.arange(1, 8)
-    times_a = _time_grid(hit_time, dt, boundaries + list(hit_time - fine))
-    # The whole-body checks go to the model in ``check_whole_body_pieces`` calls (their cost is
-    # mostly per call, not per sample). The first call holds the shortest recovery try, the hover
-    # that follows the recovery (at rest in the final shape: the same for every try — the hover
-    # position does not enter the dynamics), the approach up to and including the hit (the
-    # approach's end state: jerk and snap jump at the hit, so approach and recovery are separate
-    # smooth pieces), and a pre-screen of the other recovery tries: the first PRESCREEN_SAMPLES
-    # points of each one's own check grid (fast hits fail just after the hit). A try is skipped
-    # only if the pre-screen finds a *real* violation at one of its grid points — a rotor thrust
-    # or joint torque beyond the untightened limit by more than rounding —, which the full check
-    # of that try (its limits tightened further by the sampling error) would report too; every
-    # other try gets the full check, the last one always (its reason is the one reported). The
-    # decisions are those of separate checks in the order recovery, hover, approach, so the
-    # reasons and the selected plan are unchanged.
+    fine = [dt / 4.0 * k for k in range(1, 8)]
+    times_a = _time_grid(hit_time, dt, boundaries + [hit_time - x for x in fine])
     n = len(q)
     q_end = q.copy()
     q_end[r] = swing.end_angle
@@ -666,9 +742,9 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     margin = limits.whole_body_thrust_margin
     tries = _recovery_tries(choices, ok)
     recoveries = Polynomial.from_primitives(rec, tries)
-    grids = [hit_time + _time_grid(rc.duration, dt, [b - hit_time for b in boundaries] + list(fine))
-             for rc in recoveries]
-    final = recoveries[0].evaluate(np.array([recoveries[0].duration]), 1)[0]
+    after = [b - hit_time for b in boundaries] + fine
+    grids = [hit_time + _time_grid(rc.duration, dt, after) for rc in recoveries]
+    final = np.array([recoveries[0].evaluate_scalar(recoveries[0].duration)[0]])
     full = min(len(tries), FIRST_CALL_TRIES)
     # the CoG pieces: approach, the fully checked tries, the pre-screen heads of the others (one
     # racket evaluation for all of them)
