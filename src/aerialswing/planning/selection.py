@@ -647,19 +647,28 @@ def _cheapest_fallback(batch, cost, normal_ok, status, limits, sampling, tried, 
 
 
 def _count(status, normal_ok, Status) -> dict:
+    """Rejections by reason among the candidates whose face normal passed, in code order
+    (``unchecked`` first), then ``normal_tolerance``: one ``bincount`` of the int8 codes seen as
+    bytes (−1, ``UNCHECKED``, is 255)."""
+    numbers = np.bincount(status.view(np.uint8)[normal_ok], minlength=256)
+    names = _STATUS_NAMES.get(Status)
+    if names is None:
+        names = _STATUS_NAMES[Status] = [(code, "unchecked" if code == UNCHECKED
+                                          else Status(code).name.lower()) for code in
+                                         [UNCHECKED] + [int(c) for c in Status
+                                                        if int(c) != int(Status.FEASIBLE)]]
     counts = {}
-    numbers = np.bincount(status[normal_ok].astype(np.int64) + 1, minlength=len(Status) + 1)
-    for code, number in zip(range(-1, len(numbers) - 1), numbers):
-        if number == 0:
-            continue
-        if code == UNCHECKED:
-            counts["unchecked"] = int(number)
-        elif int(code) != int(Status.FEASIBLE):
-            counts[Status(int(code)).name.lower()] = int(number)
-    bad = int((~normal_ok).sum())
+    for code, name in names:
+        number = int(numbers[code & 0xFF])
+        if number:
+            counts[name] = number
+    bad = len(normal_ok) - int(np.count_nonzero(normal_ok))
     if bad:
         counts["normal_tolerance"] = bad
     return counts
+
+
+_STATUS_NAMES: dict = {}
 
 
 def _time_grid(end: float, dt: float, extra) -> np.ndarray:

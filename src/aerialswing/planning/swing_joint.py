@@ -234,6 +234,24 @@ def ramp_times(speed, limits: JointLimits):
     return peak, ramp, plateau, 2.0 * ramp + plateau
 
 
+def _ramp_times_scalar(speed: float, limits: JointLimits):
+    """``ramp_times`` for one Python float, in scalar code (the same operations, hence the same
+    values: ``build_swing`` runs for every verified candidate)."""
+    peak = min(limits.acceleration, math.sqrt(speed * limits.jerk))
+    ramp = peak / limits.jerk
+    plateau = max(speed / peak - ramp, 0.0) if peak > 0 else 0.0
+    return peak, ramp, plateau, 2.0 * ramp + plateau
+
+
+def _backswing_duration_scalar(delta: float, limits: JointLimits) -> float:
+    """``backswing_duration`` for one Python float (the same operations; numpy's cbrt, which
+    differs from ``math.cbrt`` in the last bit for some arguments)."""
+    d = abs(delta)
+    return max(QUINTIC_PEAK_VELOCITY * d / limits.velocity,
+               math.sqrt(QUINTIC_PEAK_ACCELERATION * d / limits.acceleration),
+               float(np.cbrt(QUINTIC_PEAK_JERK * d / limits.jerk)))
+
+
 def _layout(speed, q0, hit_angle, direction, limits: JointLimits):
     """For unsigned hit speeds (array): backswing angle, swept angle, swing time, time needed."""
     _, _, _, swing_time = ramp_times(speed, limits)
@@ -318,9 +336,11 @@ def build_swing(q0: float, hit_angle: float, hit_time: float, hit_velocity: floa
     """The profile for a given signed hit velocity (which must fit: see ``plan_swing_joint``)."""
     speed = abs(hit_velocity)
     direction = 1.0 if hit_velocity >= 0 else -1.0
-    back, swept, swing_time, _ = (float(x[0]) for x in
-                                  _layout(np.array([speed]), q0, hit_angle, direction, limits))
-    back_time = float(backswing_duration(back - q0, limits))
+    # ``_layout`` of this one speed, in scalar code
+    peak, ramp, plateau, swing_time = _ramp_times_scalar(speed, limits)
+    swept = 0.5 * speed * swing_time
+    back = hit_angle - direction * swept
+    back_time = _backswing_duration_scalar(back - q0, limits)
     segments: list[Segment] = []
     delta = back - q0
     if back_time > 0.0:
@@ -331,7 +351,6 @@ def build_swing(q0: float, hit_angle: float, hit_time: float, hit_velocity: floa
     swing_start = hit_time - swing_time
     segments.append(Segment(back_time, swing_start, [back], "hold_backswing"))
     if swing_time > 0.0:
-        peak, ramp, plateau, _ = (float(x) for x in ramp_times(speed, limits))
         jerk = direction * limits.jerk
         acc = direction * peak
         segments += _ramp(swing_start, back, 0.0, acc, jerk, ramp, plateau, "swing")
