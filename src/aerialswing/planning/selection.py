@@ -676,7 +676,15 @@ def _time_grid(end: float, dt: float, extra) -> np.ndarray:
     added, sorted; a point that repeats the previous one up to 1e-9 s is dropped, never an end:
     strictly increasing, also after the caller shifts the grid by the hit time."""
     steps = max(2, int(math.ceil(end / dt)) + 1)
-    grid = np.linspace(0.0, end, steps)
+    step = end / (steps - 1)
+    if step > 0.0:
+        # ``np.linspace(0, end, steps)`` with its own operations (the same values), without its
+        # Python-level argument handling
+        grid = np.arange(steps, dtype=float)
+        grid *= step
+        grid[-1] = end
+    else:
+        grid = np.linspace(0.0, end, steps)
     inside = [x for x in extra if 0.0 < x < end]      # a few floats: cheaper in Python
     if inside:
         times = np.concatenate([grid, inside])
@@ -695,16 +703,30 @@ def _time_grid(end: float, dt: float, extra) -> np.ndarray:
     return times[keep]
 
 
+def _recoveries(rec, tries, pf, vf, af) -> list:
+    """``Polynomial.from_primitives(rec, tries)`` for the recovery batch, whose start state is
+    the hit state (pf, vf, af) for every duration (the batch holds exactly these values)."""
+    index = np.asarray(tries, dtype=np.int64)
+    alpha, beta, gamma = (np.asarray(x)[index].tolist() for x in (rec.alpha, rec.beta, rec.gamma))
+    duration = np.asarray(rec.duration)[index].tolist()
+    cost = np.asarray(rec.cost)[index].tolist()
+    pf, vf, af = list(pf), list(vf), list(af)
+    return [Polynomial(p0=pf, v0=vf, a0=af, alpha=alpha[k], beta=beta[k], gamma=gamma[k],
+                       duration=duration[k], cost=cost[k]) for k in range(len(index))]
+
+
 def _approach(context, batch, i) -> Polynomial:
     """``Polynomial.from_primitive(batch, i)``, reading the batch's arrays once per plan (its
-    properties return fresh views)."""
+    properties return fresh views); every approach starts at the plan's start state (the batch
+    holds exactly these values)."""
     arrays = context.get("batch_arrays")
     if arrays is None or arrays[0] is not batch:
         arrays = context["batch_arrays"] = (batch, [np.asarray(getattr(batch, name)) for name in (
-            "p0", "v0", "a0", "alpha", "beta", "gamma", "duration", "cost")])
-    p0, v0, a0, alpha, beta, gamma, duration, cost = arrays[1]
-    return Polynomial(p0=p0[i].tolist(), v0=v0[i].tolist(), a0=a0[i].tolist(),
-                      alpha=alpha[i].tolist(), beta=beta[i].tolist(), gamma=gamma[i].tolist(),
+            "alpha", "beta", "gamma", "duration", "cost")], [context[name].tolist() for name in
+                                                            ("p0", "v0", "a0")])
+    (alpha, beta, gamma, duration, cost), (p0, v0, a0) = arrays[1], arrays[2]
+    return Polynomial(p0=list(p0), v0=list(v0), a0=list(a0), alpha=alpha[i].tolist(),
+                      beta=beta[i].tolist(), gamma=gamma[i].tolist(),
                       duration=float(duration[i]), cost=float(cost[i]))
 
 
@@ -750,7 +772,7 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     joint_zeros = np.zeros((1, n))
     margin = limits.whole_body_thrust_margin
     tries = _recovery_tries(choices, ok)
-    recoveries = Polynomial.from_primitives(rec, tries)
+    recoveries = _recoveries(rec, tries, pf, vf, af)
     after = [b - hit_time for b in boundaries] + fine
     grids = [hit_time + _time_grid(rc.duration, dt, after) for rc in recoveries]
     final = np.array([recoveries[0].evaluate_scalar(recoveries[0].duration)[0]])
@@ -849,15 +871,21 @@ def _pieces(context, pose, parts, swing) -> list:
     times = np.concatenate([t for _, t, _ in parts]) if len(parts) > 1 else parts[0][1]
     count = len(times)
     # local times, clipped to each polynomial's [0, duration] (as ``Polynomial.evaluate`` does)
-    local = times - np.repeat([offset for _, _, offset in parts], lengths)
-    np.maximum(local, 0.0, out=local)
-    np.minimum(local, np.repeat([poly.duration for poly, _, _ in parts], lengths), out=local)
+    if len(parts) > 1:
+        local = times - np.array([offset for _, _, offset in parts]).repeat(lengths)
+        np.maximum(local, 0.0, out=local)
+        np.minimum(local, np.array([poly.duration for poly, _, _ in parts]).repeat(lengths),
+                   out=local)
+    else:
+        local = times - parts[0][2]
+        np.maximum(local, 0.0, out=local)
+        np.minimum(local, parts[0][0].duration, out=local)
     basis = powers(local)
     states = np.empty((count, 15))
     qs = np.empty((count, len(q)))
     qs[:] = q
-    qd = np.zeros_like(qs)
-    qdd = np.zeros_like(qs)
+    qd = np.zeros((count, len(q)))
+    qdd = np.zeros((count, len(q)))
     qs[:, r], qd[:, r], qdd[:, r] = swing.trajectory.evaluate(times)
     out, start = [], 0
     for (poly, t, _), length in zip(parts, lengths):

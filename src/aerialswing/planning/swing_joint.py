@@ -127,10 +127,11 @@ class JointTrajectory:
         tau -= lo
         width = table.shape[0] // 3
         coefficients = table.take(index, axis=1).reshape(width, 3, -1)
-        power = np.ones(t.shape)
-        for k in range(1, width):       # c_k·τ^k, row block by row block
-            power *= tau
+        power = tau                     # c_k·τ^k, row block by row block
+        for k in range(1, width):
             coefficients[k] *= power
+            if k + 1 < width:
+                power = power * tau
         out = coefficients.sum(axis=0)
         beyond = (t > hi) | (t < lo)
         if beyond.any():
@@ -141,7 +142,9 @@ class JointTrajectory:
         """Segment starts, ends and the power-basis coefficient table (cached; the segments are
         treated as immutable once the trajectory is evaluated): row 3k + d holds, per segment,
         the τ^k coefficient of the d-th derivative of the angle (zero-padded)."""
-        key = tuple((s.start, s.end, *s.coefficients) for s in self.segments)
+        # by identity (like ``Polynomial``'s caches): the segments are plain data, not changed
+        # in place once evaluated
+        key = (id(self.segments), len(self.segments), *map(id, self.segments))
         cache = self.__dict__.get("_table_cache")
         if cache is None or cache[0] != key:
             width = max(len(s.coefficients) for s in self.segments)
