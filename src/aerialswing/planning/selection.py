@@ -379,7 +379,8 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                     details["selection"] = group_name
                     failed.pop(int(i), None)
                     details["whole_body_rejections"] = dict(Counter(failed.values()))
-                    if not sampling.check_all:   # the fallback may have certified more
+                    if not sampling.check_all and group_name != "hit_speed":
+                        # the fallback certified the rest (``_cheapest_fallback``): count again
                         feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
                         rejections = _count(status, normal_ok, prim.Status)
                     details["hit_speed_predicted"] = _predicted(int(i), index, speed, speed_of,
