@@ -366,9 +366,9 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     for group_name, group in _groups(groups, lambda: _cheapest_fallback(
             batch, cost, normal_ok, status, approach_limits, sampling, best, prim)):
         for scale in SWING_SLOWDOWNS:
-            limits_j = JointLimits(pose.admissible, geometry.racket_velocity_max,
-                                   budget["acceleration"] * scale,
-                                   budget["acceleration"] * scale / ramp_time)
+            limits_j = racket_limits if scale == 1.0 else JointLimits(
+                pose.admissible, geometry.racket_velocity_max, budget["acceleration"] * scale,
+                budget["acceleration"] * scale / ramp_time)
             retry = False
             for i in group:
                 outcome = _verify(context, batch, int(i), pose, limits_j, recovery, recovery_limits,
@@ -969,7 +969,7 @@ def _racket_clear_of_ball(context, approach, swing, pose) -> bool:
     px = (mz * ex - mx * ez) / np.sqrt(h2) + c[0]
     py = (h2 * ey - my * u) / np.sqrt(f2 * h2) + c[1]
     pz = (u + my * ey) / np.sqrt(f2) + c[2]
-    delta = swing.trajectory.evaluate(times)[0] - k["q_ref"]
+    delta = swing.trajectory.evaluate(times, 1)[0] - k["q_ref"]
     cd, sd = np.cos(delta), np.sin(delta)
     kk = k["k"]
     wx = cd * px + sd * py + kk[0]

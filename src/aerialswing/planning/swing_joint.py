@@ -105,8 +105,9 @@ class JointTrajectory:
 
     segments: list[Segment] = field(default_factory=list)
 
-    def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Angle, velocity and acceleration at times ``t`` (any shape).
+    def evaluate(self, t, count: int = 3) -> tuple:
+        """Angle, velocity and acceleration at times ``t`` (any shape); only the first ``count``
+        of them (the angle first).
 
         One vectorised pass over all samples: each sample takes its segment and its time τ
         clipped to the segment (hold before the first and after the last: zero rates there),
@@ -126,17 +127,31 @@ class JointTrajectory:
         tau = np.minimum(np.maximum(t, lo), hi)
         tau -= lo
         width = table.shape[0] // 3
-        coefficients = table.take(index, axis=1).reshape(width, 3, -1)
+        rows = 3 if count > 1 else 1
+        if rows == 3:
+            coefficients = table.take(index, axis=1).reshape(width, 3, -1)
+        else:   # the angle's rows alone
+            coefficients = self._angle_table().take(index, axis=1).reshape(width, 1, -1)
         power = tau                     # c_k·τ^k, row block by row block
         for k in range(1, width):
             coefficients[k] *= power
             if k + 1 < width:
                 power = power * tau
         out = coefficients.sum(axis=0)
+        if rows == 1:
+            return (out[0].reshape(shape),)
         beyond = (t > hi) | (t < lo)
         if beyond.any():
             out[1:, beyond] = 0.0
-        return out[0].reshape(shape), out[1].reshape(shape), out[2].reshape(shape)
+        return tuple(out[d].reshape(shape) for d in range(min(count, 3)))
+
+    def _angle_table(self):
+        """The angle's rows of ``_tables``' coefficient table (cached with it)."""
+        table = self._tables()[2]
+        cache = self.__dict__.get("_angle_cache")
+        if cache is None or cache[0] is not table:
+            cache = self.__dict__["_angle_cache"] = (table, np.ascontiguousarray(table[0::3]))
+        return cache[1]
 
     def _tables(self):
         """Segment starts, ends and the power-basis coefficient table (cached; the segments are
