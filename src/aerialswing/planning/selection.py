@@ -299,7 +299,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     approach_limits, recovery_limits = setup["approach_limits"], setup["recovery_limits"]
     ramp_time, racket_limits = setup["ramp_time"], setup["racket_limits"]
     duration_min = setup["duration_min"]
-    context["geometry"] = geometry
+    context["geometry"], context["racket_ball"] = geometry, setup["racket_ball"]
 
     timing = {"setup": time.perf_counter() - clock}
     details["timing"] = timing
@@ -507,7 +507,8 @@ def _setup(prim, model, q, racket_joint, direction, start_yaw, swing_torque_frac
     return {"failure": None, "geometry": geometry, "pose": pose, "budget": budget,
             "q0_racket": q0_racket, "details": details, "approach_limits": approach_limits,
             "recovery_limits": recovery_limits, "ramp_time": ramp_time,
-            "racket_limits": racket_limits, "duration_min": duration_min}
+            "racket_limits": racket_limits, "duration_min": duration_min,
+            "racket_ball": _racket_ball_constants(geometry, pose, horizontal, ball_radius)}
 
 
 def _setup_failure(yaw, status, message, details=None) -> dict:
@@ -909,25 +910,21 @@ def _piece(context, pose, poly, times, offset, swing):
 RACKET_BALL_DT = 0.005  # s, sampling step of the racket–ball test (racket ≤ 8 rad/s: ≤ 4 cm/step)
 
 
-def _racket_ball_constants(context, pose) -> dict:
-    """The per-plan constants of ``_racket_clear_of_ball`` (geometry, pose, ball), computed once."""
-    cached = context.get("racket_ball")
-    if cached is None:
-        geometry = context["geometry"]
-        c, s = math.cos(pose.yaw), math.sin(pose.yaw)
-        reach = context["details"]["reach_horizontal"] + geometry.head_radius
-        spot = geometry.spot_ref - geometry.joint_position
-        face_normal = pose.face * geometry.normal_ref
-        cached = context["racket_ball"] = dict(
-            # row vector x ↦ x·Rz(ψ) = (Rz(−ψ)·xᵀ)ᵀ: world → yaw frame
-            to_yaw=np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]),
-            close=(reach + context["ball_radius"] + geometry.head_radius) ** 2,
-            near=(context["ball_radius"] + geometry.head_radius) ** 2,
-            cog=(geometry.cog_ref - geometry.cog_k - geometry.joint_position).tolist(),
-            k=geometry.cog_k.tolist(), q_ref=geometry.q_ref,
-            axis=geometry.racket_direction_ref.tolist(), length=geometry.racket_length,
-            normal=face_normal.tolist(), front=float(spot @ face_normal))
-    return cached
+def _racket_ball_constants(geometry, pose, reach_horizontal: float, ball_radius: float) -> dict:
+    """The constants of ``_racket_clear_of_ball`` (geometry, pose, ball size): part of the setup."""
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    reach = reach_horizontal + geometry.head_radius
+    spot = geometry.spot_ref - geometry.joint_position
+    face_normal = pose.face * geometry.normal_ref
+    return dict(
+        # row vector x ↦ x·Rz(ψ) = (Rz(−ψ)·xᵀ)ᵀ: world → yaw frame
+        to_yaw=np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]),
+        close=(reach + ball_radius + geometry.head_radius) ** 2,
+        near=(ball_radius + geometry.head_radius) ** 2,
+        cog=(geometry.cog_ref - geometry.cog_k - geometry.joint_position).tolist(),
+        k=geometry.cog_k.tolist(), q_ref=geometry.q_ref,
+        axis=geometry.racket_direction_ref.tolist(), length=geometry.racket_length,
+        normal=face_normal.tolist(), front=float(spot @ face_normal))
 
 
 def _racket_clear_of_ball(context, approach, swing, pose) -> bool:
@@ -943,7 +940,7 @@ def _racket_clear_of_ball(context, approach, swing, pose) -> bool:
     the CoG acceleration at the fixed yaw (``flatness``: in the yaw frame, with m = a − g,
     b₁ = (m_z, 0, −m_x)/h, b₂ = (−m_x m_y, h², −m_z m_y)/(f h), n = m/f, h = ‖(m_x, m_z)‖,
     f = ‖m‖). One matrix product gives ball − p and a − g, already in the yaw frame."""
-    k = _racket_ball_constants(context, pose)
+    k = context["racket_ball"]
     times = np.arange(0.0, approach.duration, RACKET_BALL_DT)
     table = approach.power_table()
     columns = np.empty((6, 6))
