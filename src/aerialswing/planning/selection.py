@@ -378,7 +378,10 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                     details["racket_slowdown"] = scale
                     details["selection"] = group_name
                     failed.pop(int(i), None)
-                    details["whole_body_rejections"] = dict(Counter(failed.values()))
+                    counts: dict = {}          # Counter(failed.values()), without the class
+                    for reason in failed.values():
+                        counts[reason] = counts.get(reason, 0) + 1
+                    details["whole_body_rejections"] = counts
                     if not sampling.check_all and group_name != "hit_speed":
                         # the fallback certified the rest (``_cheapest_fallback``): count again
                         feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
