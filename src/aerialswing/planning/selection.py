@@ -528,8 +528,8 @@ def _setup_key(model, q, racket_joint, direction, start_yaw, swing_torque_fracti
     try:
         key = (id(model), tuple(q.tolist()), racket_joint, tuple(direction.tolist()), start_yaw,
                swing_torque_fraction, tuple(ball.tolist()), ball_radius, ball_clearance,
-               tuple(gravity.tolist()), tuple(getattr(limits, f) for f in _LIMIT_FIELDS),
-               tuple((tuple(c.tolist()), r) for c, r in obstacles.spheres),
+               tuple(gravity.tolist()), type(limits), tuple(limits.__dict__.items()),
+               type(obstacles), tuple((tuple(c.tolist()), r) for c, r in obstacles.spheres),
                tuple((tuple(lo.tolist()), tuple(hi.tolist())) for lo, hi in obstacles.boxes),
                tuple((tuple(n.tolist()), d) for n, d in obstacles.halfspaces))
         hash(key)
@@ -537,8 +537,6 @@ def _setup_key(model, q, racket_joint, direction, start_yaw, swing_torque_fracti
         return None
     return key
 
-
-_LIMIT_FIELDS = tuple(PlannerLimits.__dataclass_fields__)
 
 
 def _predicted(i, index, speed, speed_of, predict) -> float:
