@@ -429,26 +429,26 @@ def _setup(prim, model, q, racket_joint, direction, start_yaw, swing_torque_frac
     lo, hi = pose.admissible
     if not (lo <= q0_racket <= hi):
         return _setup_failure(pose.yaw, "racket_angle",
-                           f"the racket starts at {q0_racket:.3f} rad, outside the collision-free "
-                           f"range [{lo:.3f}, {hi:.3f}] that contains the hit angle {pose.hit_angle:.3f}")
+                              f"the racket starts at {q0_racket:.3f} rad, outside the collision-free "
+                              f"range [{lo:.3f}, {hi:.3f}] that contains the hit angle {pose.hit_angle:.3f}")
     q_hit = q.copy()
     q_hit[racket_joint] = pose.hit_angle
     budget = racket_acceleration_budget(model, q_hit, racket_joint, swing_torque_fraction)
     hover = budget["hover"]
     if not np.all(np.isfinite(hover)):
         return _setup_failure(pose.yaw, "singular_allocation",
-                           "the shape's rotor allocation is singular (collinear rotors): it cannot "
-                           "hold its attitude, so no swing is planned; transform first")
+                              "the shape's rotor allocation is singular (collinear rotors): it cannot "
+                              "hold its attitude, so no swing is planned; transform first")
     rotor_params = model.params["rotor"]
     for name, bad in (("hover_rotor_high", hover.max() > rotor_params["thrust_max"]),
                       ("hover_rotor_low", hover.min() < rotor_params["thrust_min"])):
         if bad:
             return _setup_failure(pose.yaw, name,
-                               f"hovering in this shape needs rotor thrusts {hover.round(3).tolist()} N, "
-                               f"outside [{rotor_params['thrust_min']}, {rotor_params['thrust_max']}] N")
+                                  f"hovering in this shape needs rotor thrusts {hover.round(3).tolist()} N, "
+                                  f"outside [{rotor_params['thrust_min']}, {rotor_params['thrust_max']}] N")
     if not (math.isfinite(budget["acceleration"]) and budget["acceleration"] > 0):
         return _setup_failure(pose.yaw, "racket_torque",
-                           f"no usable racket acceleration budget: {budget}")
+                              f"no usable racket acceleration budget: {budget}")
 
     # thrust box (mass-normalised) and reach-based clearances
     rotor = model.params["rotor"]
@@ -479,8 +479,8 @@ def _setup(prim, model, q, racket_joint, direction, start_yaw, swing_torque_frac
                "ball_sphere_radius": ball_sphere_radius, "sweet_spot_distance": offset_distance}
     if offset_distance <= ball_sphere_radius:
         return _setup_failure(pose.yaw, "ball_geometry", details=details, message=(
-                           f"the sweet spot is {offset_distance:.3f} m from the CoG, inside the "
-                           f"ball keep-out radius {ball_sphere_radius:.3f} m"))
+            f"the sweet spot is {offset_distance:.3f} m from the CoG, inside the ball keep-out "
+            f"radius {ball_sphere_radius:.3f} m"))
     user_halfspaces = [(tuple(n), d + full_radius) for n, d in obstacles.halfspaces]
     halfspaces = [((0.0, 0.0, 1.0), limits.floor_height + floor_offset)] + user_halfspaces
     spheres = [(tuple(c), r + full_radius) for c, r in obstacles.spheres]
@@ -498,7 +498,6 @@ def _setup(prim, model, q, racket_joint, direction, start_yaw, swing_torque_frac
                 _limits(prim, spheres=spheres, **common_near))
     approach_limits = TieredLimits(main[0], near[0], int(prim.Status.HALFSPACE))
     recovery_limits = TieredLimits(main[1], near[1], int(prim.Status.HALFSPACE))
-
 
     # the racket's acceleration ramps over five rotor time constants (≥ 50 ms): the reaction torque
     # it puts on the body then changes slowly enough for the rotors to follow
@@ -536,7 +535,6 @@ def _setup_key(model, q, racket_joint, direction, start_yaw, swing_torque_fracti
     except (TypeError, AttributeError):
         return None
     return key
-
 
 
 def _predicted(i, index, speed, speed_of, predict) -> float:
@@ -653,7 +651,8 @@ def _count(status, normal_ok, Status) -> dict:
     """Rejections by reason among the candidates whose face normal passed, in code order
     (``unchecked`` first), then ``normal_tolerance``: one ``bincount`` of the int8 codes seen as
     bytes (−1, ``UNCHECKED``, is 255)."""
-    numbers = np.bincount(status.view(np.uint8)[normal_ok], minlength=256)
+    numbers = np.bincount(status.astype(np.int8, copy=False).view(np.uint8)[normal_ok],
+                          minlength=256)
     names = _STATUS_NAMES.get(Status)
     if names is None:
         names = _STATUS_NAMES[Status] = [(code, "unchecked" if code == UNCHECKED
