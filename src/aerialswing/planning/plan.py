@@ -64,6 +64,16 @@ def powers(tau, degree: int = 5) -> np.ndarray:
     return out.T
 
 
+def power_tables(p0, v0, a0, alpha, beta, gamma) -> np.ndarray:
+    """``Polynomial.power_table`` of T polynomials from (T, 3) coefficient arrays: (T, 6, 15)."""
+    count = p0.shape[0]
+    rows = np.empty((count, 7, 3))
+    rows[:, 0], rows[:, 1], rows[:, 2] = p0, v0, a0
+    rows[:, 3], rows[:, 4], rows[:, 5] = gamma, beta, alpha
+    rows[:, 6] = 0.0
+    return (rows[:, _POWER_SOURCE] / _POWER_DIVISOR).reshape(count, 6, 15)
+
+
 # the power-basis coefficient of τ^k in derivative d (``Polynomial.power_table``) is
 # c[_POWER_SOURCE[k, d]] / _POWER_DIVISOR[k, d] with c = (p0, v0, a0, γ, β, α, 0)
 _POWER_SOURCE = np.array([[0, 1, 2, 3, 4],      # τ⁰: p0, v0, a0, γ, β
@@ -151,6 +161,25 @@ class Polynomial:
                 for k in range(len(index))]
 
     @classmethod
+    def many(cls, p0, v0, a0, alpha, beta, gamma, duration, cost) -> list:
+        """Polynomials from (T, 3) coefficient arrays (rows; a (3,) start is shared), durations
+        and costs (T,), with their power tables built in one pass (``power_tables``)."""
+        count = len(duration)
+        arrays = [np.broadcast_to(np.asarray(x, dtype=float), (count, 3))
+                  for x in (p0, v0, a0, alpha, beta, gamma)]
+        tables = power_tables(*arrays)
+        lists = [x.tolist() for x in arrays]
+        duration = np.asarray(duration, dtype=float).tolist()
+        cost = np.asarray(cost, dtype=float).tolist()
+        out = []
+        for k in range(count):
+            poly = cls(lists[0][k], lists[1][k], lists[2][k], lists[3][k], lists[4][k], lists[5][k],
+                       duration[k], cost[k])
+            poly.__dict__["_power_table"] = (poly._table_key(), tables[k])
+            out.append(poly)
+        return out
+
+    @classmethod
     def hold(cls, position, duration: float = 0.0) -> "Polynomial":
         zero = [0.0, 0.0, 0.0]
         return cls(list(map(float, position)), zero, zero, zero, zero, zero, float(duration), 0.0)
@@ -187,14 +216,18 @@ class Polynomial:
         arrays). ``powers(τ) @ M`` evaluates all of them at K times in one matrix product — the
         planner's hot path, where numpy's per-operation overhead, not the arithmetic, is the
         cost; it agrees with the Horner forms of ``evaluate`` to rounding (≈ 1e-15 relative)."""
-        key = (id(self.p0), id(self.v0), id(self.a0), id(self.alpha), id(self.beta), id(self.gamma))
+        key = self._table_key()
         cache = self.__dict__.get("_power_table")
         if cache is None or cache[0] != key:
-            rows = np.array([self.p0, self.v0, self.a0, self.gamma, self.beta, self.alpha,
-                             (0.0, 0.0, 0.0)], dtype=float)
-            cache = (key, (rows[_POWER_SOURCE] / _POWER_DIVISOR).reshape(6, 15))
+            rows = np.array([[self.p0, self.v0, self.a0, self.gamma, self.beta, self.alpha,
+                              (0.0, 0.0, 0.0)]], dtype=float)
+            cache = (key, (rows[:, _POWER_SOURCE] / _POWER_DIVISOR).reshape(6, 15))
             self.__dict__["_power_table"] = cache
         return cache[1]
+
+    def _table_key(self):
+        """The identity of the coefficient lists (the data; the cached arrays derive from them)."""
+        return (id(self.p0), id(self.v0), id(self.a0), id(self.alpha), id(self.beta), id(self.gamma))
 
     def acceleration(self, t):
         """``evaluate(t, 3)[2]`` alone (the same operations: the same values)."""

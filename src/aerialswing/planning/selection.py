@@ -709,12 +709,9 @@ def _recoveries(rec, tries, pf, vf, af) -> list:
     """``Polynomial.from_primitives(rec, tries)`` for the recovery batch, whose start state is
     the hit state (pf, vf, af) for every duration (the batch holds exactly these values)."""
     index = np.asarray(tries, dtype=np.int64)
-    alpha, beta, gamma = (np.asarray(x)[index].tolist() for x in (rec.alpha, rec.beta, rec.gamma))
-    duration = np.asarray(rec.duration)[index].tolist()
-    cost = np.asarray(rec.cost)[index].tolist()
-    pf, vf, af = list(pf), list(vf), list(af)
-    return [Polynomial(p0=pf, v0=vf, a0=af, alpha=alpha[k], beta=beta[k], gamma=gamma[k],
-                       duration=duration[k], cost=cost[k]) for k in range(len(index))]
+    alpha, beta, gamma, duration, cost = (np.asarray(x)[index] for x in (
+        rec.alpha, rec.beta, rec.gamma, rec.duration, rec.cost))
+    return Polynomial.many(pf, vf, af, alpha, beta, gamma, duration, cost)
 
 
 def _approach(context, batch, i) -> Polynomial:
