@@ -65,8 +65,9 @@ def powers(tau, degree: int = 5) -> np.ndarray:
 
 
 def power_tables(p0, v0, a0, alpha, beta, gamma) -> np.ndarray:
-    """``Polynomial.power_table`` of T polynomials from (T, 3) coefficient arrays: (T, 6, 15)."""
-    count = p0.shape[0]
+    """``Polynomial.power_table`` of T polynomials from (T, 3) coefficient arrays (or (3,) ones,
+    shared): (T, 6, 15)."""
+    count = np.shape(alpha)[0]
     rows = np.empty((count, 7, 3))
     rows[:, 0], rows[:, 1], rows[:, 2] = p0, v0, a0
     rows[:, 3], rows[:, 4], rows[:, 5] = gamma, beta, alpha
@@ -162,19 +163,18 @@ class Polynomial:
 
     @classmethod
     def many(cls, p0, v0, a0, alpha, beta, gamma, duration, cost) -> list:
-        """Polynomials from (T, 3) coefficient arrays (rows; a (3,) start is shared), durations
-        and costs (T,), with their power tables built in one pass (``power_tables``)."""
-        count = len(duration)
-        arrays = [np.broadcast_to(np.asarray(x, dtype=float), (count, 3))
-                  for x in (p0, v0, a0, alpha, beta, gamma)]
-        tables = power_tables(*arrays)
-        lists = [x.tolist() for x in arrays]
+        """Polynomials from one start state (p0, v0, a0: 3 floats each, shared) and (T, 3) jerk
+        coefficients, durations and costs (T,), with their power tables built in one pass
+        (``power_tables``; the same values as ``power_table``)."""
+        alpha, beta, gamma = (np.asarray(x, dtype=float) for x in (alpha, beta, gamma))
+        tables = power_tables(p0, v0, a0, alpha, beta, gamma)
+        p0, v0, a0 = [float(x) for x in p0], [float(x) for x in v0], [float(x) for x in a0]
+        alpha, beta, gamma = alpha.tolist(), beta.tolist(), gamma.tolist()
         duration = np.asarray(duration, dtype=float).tolist()
         cost = np.asarray(cost, dtype=float).tolist()
         out = []
-        for k in range(count):
-            poly = cls(lists[0][k], lists[1][k], lists[2][k], lists[3][k], lists[4][k], lists[5][k],
-                       duration[k], cost[k])
+        for k in range(len(duration)):
+            poly = cls(p0, v0, a0, alpha[k], beta[k], gamma[k], duration[k], cost[k])
             poly.__dict__["_power_table"] = (poly._table_key(), tables[k])
             out.append(poly)
         return out
