@@ -51,6 +51,46 @@ def _flat_scalar(acc, jerk, yaw: float, gravity):
     return R, np.array([roll_rate, pitch_rate * cr, -pitch_rate * sr])
 
 
+def powers(tau, degree: int = 5) -> np.ndarray:
+    """[1, τ, τ², …, τ^degree] for times τ (K,): (K, degree + 1), built row-wise (contiguous
+    rows of τ^k, one multiply each: cheaper than ``np.power`` or ``np.cumprod`` for small K)."""
+    tau = np.asarray(tau, dtype=float)
+    out = np.empty((degree + 1, tau.shape[0]))
+    out[0] = 1.0
+    if degree >= 1:
+        out[1] = tau
+    for k in range(2, degree + 1):
+        np.multiply(out[k - 1], tau, out=out[k])
+    return out.T
+
+
+def power_tables(p0, v0, a0, alpha, beta, gamma) -> np.ndarray:
+    """``Polynomial.power_table`` of T polynomials from (T, 3) coefficient arrays (or (3,) ones,
+    shared): (T, 6, 15)."""
+    count = np.shape(alpha)[0]
+    rows = np.empty((count, 7, 3))
+    rows[:, 0], rows[:, 1], rows[:, 2] = p0, v0, a0
+    rows[:, 3], rows[:, 4], rows[:, 5] = gamma, beta, alpha
+    rows[:, 6] = 0.0
+    return (rows[:, _POWER_SOURCE] / _POWER_DIVISOR).reshape(count, 6, 15)
+
+
+# the power-basis coefficient of τ^k in derivative d (``Polynomial.power_table``) is
+# c[_POWER_SOURCE[k, d]] / _POWER_DIVISOR[k, d] with c = (p0, v0, a0, γ, β, α, 0)
+_POWER_SOURCE = np.array([[0, 1, 2, 3, 4],      # τ⁰: p0, v0, a0, γ, β
+                          [1, 2, 3, 4, 5],      # τ¹: v0, a0, γ, β, α
+                          [2, 3, 4, 5, 6],      # τ²: a0/2, γ/2, β/2, α/2, 0
+                          [3, 4, 5, 6, 6],      # τ³: γ/6, β/6, α/6
+                          [4, 5, 6, 6, 6],      # τ⁴: β/24, α/24
+                          [5, 6, 6, 6, 6]])     # τ⁵: α/120
+_POWER_DIVISOR = np.array([[1.0, 1.0, 1.0, 1.0, 1.0],
+                           [1.0, 1.0, 1.0, 1.0, 1.0],
+                           [2.0, 2.0, 2.0, 2.0, 1.0],
+                           [6.0, 6.0, 6.0, 1.0, 1.0],
+                           [24.0, 24.0, 1.0, 1.0, 1.0],
+                           [120.0, 1.0, 1.0, 1.0, 1.0]])[:, :, None]
+
+
 def _finite_or_none(value):
     if isinstance(value, float):
         return value if math.isfinite(value) else None
@@ -122,6 +162,24 @@ class Polynomial:
                 for k in range(len(index))]
 
     @classmethod
+    def many(cls, p0, v0, a0, alpha, beta, gamma, duration, cost) -> list:
+        """Polynomials from one start state (p0, v0, a0: 3 floats each, shared) and (T, 3) jerk
+        coefficients, durations and costs (T,), with their power tables built in one pass
+        (``power_tables``; the same values as ``power_table``)."""
+        alpha, beta, gamma = (np.asarray(x, dtype=float) for x in (alpha, beta, gamma))
+        tables = power_tables(p0, v0, a0, alpha, beta, gamma)
+        p0, v0, a0 = [float(x) for x in p0], [float(x) for x in v0], [float(x) for x in a0]
+        alpha, beta, gamma = alpha.tolist(), beta.tolist(), gamma.tolist()
+        duration = np.asarray(duration, dtype=float).tolist()
+        cost = np.asarray(cost, dtype=float).tolist()
+        out = []
+        for k in range(len(duration)):
+            poly = cls(p0, v0, a0, alpha[k], beta[k], gamma[k], duration[k], cost[k])
+            poly.__dict__["_power_table"] = (poly._table_key(), tables[k])
+            out.append(poly)
+        return out
+
+    @classmethod
     def hold(cls, position, duration: float = 0.0) -> "Polynomial":
         zero = [0.0, 0.0, 0.0]
         return cls(list(map(float, position)), zero, zero, zero, zero, zero, float(duration), 0.0)
@@ -151,6 +209,25 @@ class Polynomial:
                            be / 6.0, be / 2.0))
             self.__dict__["_arrays"] = cache
         return cache[1]
+
+    def power_table(self) -> np.ndarray:
+        """(6, 15) M with [1, τ, τ², …, τ⁵]·M = [position, velocity, acceleration, jerk, snap]
+        (each 3 columns): the five polynomials in the power basis (cached, like ``evaluate``'s
+        arrays). ``powers(τ) @ M`` evaluates all of them at K times in one matrix product — the
+        planner's hot path, where numpy's per-operation overhead, not the arithmetic, is the
+        cost; it agrees with the Horner forms of ``evaluate`` to rounding (≈ 1e-15 relative)."""
+        key = self._table_key()
+        cache = self.__dict__.get("_power_table")
+        if cache is None or cache[0] != key:
+            rows = np.array([[self.p0, self.v0, self.a0, self.gamma, self.beta, self.alpha,
+                              (0.0, 0.0, 0.0)]], dtype=float)
+            cache = (key, (rows[:, _POWER_SOURCE] / _POWER_DIVISOR).reshape(6, 15))
+            self.__dict__["_power_table"] = cache
+        return cache[1]
+
+    def _table_key(self):
+        """The identity of the coefficient lists (the data; the cached arrays derive from them)."""
+        return (id(self.p0), id(self.v0), id(self.a0), id(self.alpha), id(self.beta), id(self.gamma))
 
     def acceleration(self, t):
         """``evaluate(t, 3)[2]`` alone (the same operations: the same values)."""

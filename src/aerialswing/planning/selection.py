@@ -34,16 +34,16 @@ Pipeline (one vectorised pass, then a short loop over the best few):
 
 from __future__ import annotations
 
+import bisect
 import math
 import time
 from collections import Counter
 
 import numpy as np
 
-from .flatness import rotate_by_attitude
 from .hit_geometry import RobotGeometry
-from .hit_speed import HitSpeedPredictor, select_order
-from .plan import Polynomial, SwingPlan, _flat_scalar
+from .hit_speed import HitSpeedPredictor, cog_rate, select_order
+from .plan import Polynomial, SwingPlan, _flat_scalar, powers
 from .problem import (TENNIS_BALL_RADIUS, Obstacles, PlannerLimits, SamplingSettings,
                       positive, vector3)
 from .sampling import sample_candidates
@@ -51,6 +51,9 @@ from .swing_joint import (HitSpeedTable, JointLimits, JointTrajectory, backswing
                           plan_swing_joint)
 
 RECOVERY_DURATIONS = np.linspace(0.8, 4.0, 17)  # s, tried shortest first (after the follow-through)
+_RECOVERY_LIST = RECOVERY_DURATIONS.tolist()
+_ZERO3 = np.zeros(3)
+_ZERO3.flags.writeable = False
 RECOVERY_TRIES = 4                                # whole-body checks per candidate's recovery
 #: successive recovery tries are at least this factor longer: after a fast hit the shortest
 #: recoveries fail together (their initial snap — angular acceleration — is what the rotors
@@ -166,6 +169,12 @@ def _repr(limits) -> str:
     return text[1]
 
 
+#: the defaults, built once (read only: the planner never changes its inputs)
+_NO_OBSTACLES = Obstacles()
+_DEFAULT_LIMITS = PlannerLimits()
+_DEFAULT_SAMPLING = SamplingSettings()
+
+
 # ---- the planner ---------------------------------------------------------------------------------
 def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                start_acceleration=None, start_yaw=0.0, joint_angles=None, hit_direction=None,
@@ -227,26 +236,28 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     if hit_direction is None:
         direction = ball - p0
         direction[2] = 0.0
-        if np.linalg.norm(direction) < 1e-9:
+        norm = np.linalg.norm(direction)
+        if norm < 1e-9:
             raise ValueError("hit_direction: the ball is straight above or below the start; "
                              "give hit_direction explicitly")
     else:
         direction = vector3("hit_direction", hit_direction)
-        if np.linalg.norm(direction) == 0:
+        norm = np.linalg.norm(direction)
+        if norm == 0:
             raise ValueError("hit_direction: zero vector")
-    direction = direction / np.linalg.norm(direction)
+    direction = direction / norm
     tolerance = positive("normal_tolerance", normal_tolerance, allow_zero=True)
     ball_radius = positive("ball_radius", ball_radius, allow_zero=True)
     ball_clearance = positive("ball_clearance", ball_clearance, allow_zero=True)
     recovery = None if recovery_position is None else vector3("recovery_position", recovery_position)
     if obstacles is None:
-        obstacles = Obstacles()
+        obstacles = _NO_OBSTACLES
     elif not isinstance(obstacles, Obstacles):
         raise ValueError(f"obstacles: expected aerialswing.planning.Obstacles, got {type(obstacles).__name__}")
-    limits = PlannerLimits() if limits is None else limits
+    limits = _DEFAULT_LIMITS if limits is None else limits
     if not isinstance(limits, PlannerLimits):
         raise ValueError(f"limits: expected PlannerLimits, got {type(limits).__name__}")
-    sampling = SamplingSettings() if sampling is None else sampling
+    sampling = _DEFAULT_SAMPLING if sampling is None else sampling
     if not isinstance(sampling, SamplingSettings):
         raise ValueError(f"sampling: expected SamplingSettings, got {type(sampling).__name__}")
     overrides = {k: v for k, v in (("candidates", candidates), ("seed", seed), ("threads", threads))
@@ -260,101 +271,40 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
 
     context = dict(model=model, q=q, racket_joint=racket_joint, p0=p0, v0=v0, a0=a0, ball=ball,
                    ball_radius=ball_radius, hit_speed_target=hit_speed_target,
-                   direction=direction, gravity=gravity, sampling=sampling, clock=clock)
+                   direction=direction, gravity=gravity, sampling=sampling, clock=clock,
+                   gravity_tuple=tuple(gravity.tolist()), feasible_code=int(prim.Status.FEASIBLE))
 
-    # 1. geometry -------------------------------------------------------------------------------
-    geometry = _geometry(model, q, racket_joint)
-    pose = geometry.hit_pose(direction, start_yaw)
-    if pose is None:
-        return _infeasible(context, start_yaw or 0.0, "racket_angle", {"racket_angle": sampling.candidates},
-                           "no collision-free racket angle turns the face onto hit_direction at this yaw")
-    q0_racket = float(q[racket_joint])
-    lo, hi = pose.admissible
-    if not (lo <= q0_racket <= hi):
-        return _infeasible(context, pose.yaw, "racket_angle", {"racket_angle": sampling.candidates},
-                           f"the racket starts at {q0_racket:.3f} rad, outside the collision-free "
-                           f"range [{lo:.3f}, {hi:.3f}] that contains the hit angle {pose.hit_angle:.3f}")
-    q_hit = q.copy()
-    q_hit[racket_joint] = pose.hit_angle
-    budget = racket_acceleration_budget(model, q_hit, racket_joint, swing_torque_fraction)
-    hover = budget["hover"]
-    if not np.all(np.isfinite(hover)):
-        return _infeasible(context, pose.yaw, "singular_allocation",
-                           {"singular_allocation": sampling.candidates},
-                           "the shape's rotor allocation is singular (collinear rotors): it cannot "
-                           "hold its attitude, so no swing is planned; transform first")
-    rotor_params = model.params["rotor"]
-    for name, bad in (("hover_rotor_high", hover.max() > rotor_params["thrust_max"]),
-                      ("hover_rotor_low", hover.min() < rotor_params["thrust_min"])):
-        if bad:
-            return _infeasible(context, pose.yaw, name, {name: sampling.candidates},
-                               f"hovering in this shape needs rotor thrusts {hover.round(3).tolist()} N, "
-                               f"outside [{rotor_params['thrust_min']}, {rotor_params['thrust_max']}] N")
-    if not (math.isfinite(budget["acceleration"]) and budget["acceleration"] > 0):
-        return _infeasible(context, pose.yaw, "racket_torque", {"racket_torque": sampling.candidates},
-                           f"no usable racket acceleration budget: {budget}")
-
-    # thrust box (mass-normalised) and reach-based clearances
-    rotor = model.params["rotor"]
-    n_rotors = len(model.params["rotors"])
-    if limits.thrust is None:
-        f_lo = n_rotors * float(rotor["thrust_min"]) / model.mass
-        f_hi = n_rotors * float(rotor["thrust_max"]) / model.mass
-        span = f_hi - f_lo
-        thrust = (f_lo + limits.thrust_margin * span, f_hi - limits.thrust_margin * span)
-    else:
-        thrust = limits.thrust
-    horizontal, body_radius, full_radius = geometry.reach(pose.admissible, limits.body_depth)
-    tilt = limits.max_tilt(thrust[1], float(-gravity[2]))
-    depth = max(limits.body_depth, geometry.head_radius)
-    floor_offset = horizontal * math.sin(tilt) + depth + limits.floor_margin
-    tiered = limits.near_floor_acceleration_max is not None
-    if tiered:
-        tilt_near = limits.max_tilt(thrust[1], float(-gravity[2]), near_floor=True)
-        floor_offset_near = horizontal * math.sin(tilt_near) + depth + limits.floor_margin
-    ball_sphere_radius = ball_radius + body_radius + ball_clearance
-    offset_distance = float(np.linalg.norm(pose.offset))
-    details = {"hit_angle": pose.hit_angle, "face": pose.face, "swing_direction": pose.swing_direction, "racket_range": list(pose.admissible),
-               "racket_budget": {k: v for k, v in budget.items() if k != "hover"}, "thrust_box": list(thrust), "max_tilt": tilt,
-               "max_tilt_near_floor": tilt_near if tiered else None,
-               "floor_clearance_near_floor": floor_offset_near if tiered else None,
-               "floor_clearance": floor_offset, "reach_horizontal": horizontal,
-               "body_radius": body_radius, "full_radius": full_radius,
-               "ball_sphere_radius": ball_sphere_radius, "sweet_spot_distance": offset_distance}
-    context["details"] = details
-    if offset_distance <= ball_sphere_radius:
-        return _infeasible(context, pose.yaw, "ball_geometry", {"ball_geometry": sampling.candidates},
-                           f"the sweet spot is {offset_distance:.3f} m from the CoG, inside the "
-                           f"ball keep-out radius {ball_sphere_radius:.3f} m")
-    user_halfspaces = [(tuple(n), d + full_radius) for n, d in obstacles.halfspaces]
-    halfspaces = [((0.0, 0.0, 1.0), limits.floor_height + floor_offset)] + user_halfspaces
-    spheres = [(tuple(c), r + full_radius) for c, r in obstacles.spheres]
-    boxes = [(tuple(lo_ - full_radius), tuple(hi_ + full_radius)) for lo_, hi_ in obstacles.boxes]
-    common = dict(thrust=thrust, body_rate=limits.body_rate_max, velocity=limits.velocity_box(),
-                  acceleration=limits.acceleration_box(), halfspaces=halfspaces, boxes=boxes)
-    ball_spheres = [(tuple(ball), ball_sphere_radius)] + spheres
-    main = (_limits(prim, spheres=ball_spheres, **common), _limits(prim, spheres=spheres, **common))
-    near = (None, None)
-    if tiered:
-        common_near = dict(common, acceleration=limits.acceleration_box(near_floor=True),
-                           halfspaces=[((0.0, 0.0, 1.0), limits.floor_height + floor_offset_near)]
-                           + user_halfspaces)
-        near = (_limits(prim, spheres=ball_spheres, **common_near),
-                _limits(prim, spheres=spheres, **common_near))
-    approach_limits = TieredLimits(main[0], near[0], int(prim.Status.HALFSPACE))
-    recovery_limits = TieredLimits(main[1], near[1], int(prim.Status.HALFSPACE))
+    key = _setup_key(model, q, racket_joint, direction, start_yaw, swing_torque_fraction, limits,
+                     ball, ball_radius, ball_clearance, obstacles, gravity)
+    setup = None if key is None else _SETUP_CACHE.get(key)
+    if setup is None or setup.get("model") is not model:
+        setup = _setup(prim, model, q, racket_joint, direction, start_yaw, swing_torque_fraction,
+                       limits, ball, ball_radius, ball_clearance, obstacles, gravity)
+        setup["model"] = model
+        if key is not None:
+            if len(_SETUP_CACHE) > 64:
+                _SETUP_CACHE.clear()
+            _SETUP_CACHE[key] = setup
+    if setup["details"] is not None:
+        # the plan's own copy (the caller may change it; the cached setup must stay as computed)
+        details = dict(setup["details"], racket_range=list(setup["details"]["racket_range"]),
+                       thrust_box=list(setup["details"]["thrust_box"]),
+                       racket_budget=dict(setup["details"]["racket_budget"]))
+        context["details"] = details
+    if setup["failure"] is not None:
+        yaw, status, message = setup["failure"]
+        return _infeasible(context, yaw, status, {status: sampling.candidates}, message)
+    geometry, pose, budget = setup["geometry"], setup["pose"], setup["budget"]
+    q0_racket = setup["q0_racket"]
+    approach_limits, recovery_limits = setup["approach_limits"], setup["recovery_limits"]
+    ramp_time, racket_limits = setup["ramp_time"], setup["racket_limits"]
+    duration_min = setup["duration_min"]
+    context["geometry"], context["racket_ball"] = geometry, setup["racket_ball"]
 
     timing = {"setup": time.perf_counter() - clock}
     details["timing"] = timing
     mark = time.perf_counter()
     # 2. sampling ---------------------------------------------------------------------------------
-    # the racket's acceleration ramps over five rotor time constants (≥ 50 ms): the reaction torque
-    # it puts on the body then changes slowly enough for the rotors to follow
-    ramp_time = max(0.05, 5.0 * float(model.params["rotor"].get("motor_time_constant", 0.01)))
-    details["racket_ramp_time"] = ramp_time
-    racket_limits = JointLimits(pose.admissible, geometry.racket_velocity_max, budget["acceleration"],
-                                budget["acceleration"] / ramp_time)
-    duration_min = float(backswing_duration(pose.hit_angle - q0_racket, racket_limits)) * 1.05 + 1e-3
     n = sampling.candidates
     drawn = sample_candidates(sampling.seed, sampling, direction, pose.yaw, gravity, pose.offset,
                               pose.normal, ball, p0, duration_min, math.cos(tolerance),
@@ -416,9 +366,9 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     for group_name, group in _groups(groups, lambda: _cheapest_fallback(
             batch, cost, normal_ok, status, approach_limits, sampling, best, prim)):
         for scale in SWING_SLOWDOWNS:
-            limits_j = JointLimits(pose.admissible, geometry.racket_velocity_max,
-                                   budget["acceleration"] * scale,
-                                   budget["acceleration"] * scale / ramp_time)
+            limits_j = racket_limits if scale == 1.0 else JointLimits(
+                pose.admissible, geometry.racket_velocity_max, budget["acceleration"] * scale,
+                budget["acceleration"] * scale / ramp_time)
             retry = False
             for i in group:
                 outcome = _verify(context, batch, int(i), pose, limits_j, recovery, recovery_limits,
@@ -428,8 +378,12 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                     details["racket_slowdown"] = scale
                     details["selection"] = group_name
                     failed.pop(int(i), None)
-                    details["whole_body_rejections"] = dict(Counter(failed.values()))
-                    if not sampling.check_all:   # the fallback may have certified more
+                    counts: dict = {}          # Counter(failed.values()), without the class
+                    for reason in failed.values():
+                        counts[reason] = counts.get(reason, 0) + 1
+                    details["whole_body_rejections"] = counts
+                    if not sampling.check_all and group_name != "hit_speed":
+                        # the fallback certified the rest (``_cheapest_fallback``): count again
                         feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
                         rejections = _count(status, normal_ok, prim.Status)
                     details["hit_speed_predicted"] = _predicted(int(i), index, speed, speed_of,
@@ -458,6 +412,129 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                f"whole-body rejections of the best {len(failed)}: {dict(whole_body)}")
     return _infeasible(context, pose.yaw, blocking, rejections, message,
                        feasible_count=int(feasible.sum()))
+
+
+def _setup(prim, model, q, racket_joint, direction, start_yaw, swing_torque_fraction, limits,
+           ball, ball_radius, ball_clearance, obstacles, gravity) -> dict:
+    """What a plan needs before sampling — geometry, hit pose, racket budget, clearances, the
+    certified limit sets, the racket's limits — for one (model, shape, direction, yaw, limits,
+    ball, obstacles): a pure function of them, cached by ``plan_swing`` (``_SETUP_CACHE``)."""
+    # 1. geometry -------------------------------------------------------------------------------
+    geometry = _geometry(model, q, racket_joint)
+    pose = geometry.hit_pose(direction, start_yaw)
+    if pose is None:
+        return _setup_failure(start_yaw or 0.0, "racket_angle",
+                              "no collision-free racket angle turns the face onto hit_direction at this yaw")
+    q0_racket = float(q[racket_joint])
+    lo, hi = pose.admissible
+    if not (lo <= q0_racket <= hi):
+        return _setup_failure(pose.yaw, "racket_angle",
+                              f"the racket starts at {q0_racket:.3f} rad, outside the collision-free "
+                              f"range [{lo:.3f}, {hi:.3f}] that contains the hit angle {pose.hit_angle:.3f}")
+    q_hit = q.copy()
+    q_hit[racket_joint] = pose.hit_angle
+    budget = racket_acceleration_budget(model, q_hit, racket_joint, swing_torque_fraction)
+    hover = budget["hover"]
+    if not np.all(np.isfinite(hover)):
+        return _setup_failure(pose.yaw, "singular_allocation",
+                              "the shape's rotor allocation is singular (collinear rotors): it cannot "
+                              "hold its attitude, so no swing is planned; transform first")
+    rotor_params = model.params["rotor"]
+    for name, bad in (("hover_rotor_high", hover.max() > rotor_params["thrust_max"]),
+                      ("hover_rotor_low", hover.min() < rotor_params["thrust_min"])):
+        if bad:
+            return _setup_failure(pose.yaw, name,
+                                  f"hovering in this shape needs rotor thrusts {hover.round(3).tolist()} N, "
+                                  f"outside [{rotor_params['thrust_min']}, {rotor_params['thrust_max']}] N")
+    if not (math.isfinite(budget["acceleration"]) and budget["acceleration"] > 0):
+        return _setup_failure(pose.yaw, "racket_torque",
+                              f"no usable racket acceleration budget: {budget}")
+
+    # thrust box (mass-normalised) and reach-based clearances
+    rotor = model.params["rotor"]
+    n_rotors = len(model.params["rotors"])
+    if limits.thrust is None:
+        f_lo = n_rotors * float(rotor["thrust_min"]) / model.mass
+        f_hi = n_rotors * float(rotor["thrust_max"]) / model.mass
+        span = f_hi - f_lo
+        thrust = (f_lo + limits.thrust_margin * span, f_hi - limits.thrust_margin * span)
+    else:
+        thrust = limits.thrust
+    horizontal, body_radius, full_radius = geometry.reach(pose.admissible, limits.body_depth)
+    tilt = limits.max_tilt(thrust[1], float(-gravity[2]))
+    depth = max(limits.body_depth, geometry.head_radius)
+    floor_offset = horizontal * math.sin(tilt) + depth + limits.floor_margin
+    tiered = limits.near_floor_acceleration_max is not None
+    if tiered:
+        tilt_near = limits.max_tilt(thrust[1], float(-gravity[2]), near_floor=True)
+        floor_offset_near = horizontal * math.sin(tilt_near) + depth + limits.floor_margin
+    ball_sphere_radius = ball_radius + body_radius + ball_clearance
+    offset_distance = float(np.linalg.norm(pose.offset))
+    details = {"hit_angle": pose.hit_angle, "face": pose.face, "swing_direction": pose.swing_direction, "racket_range": list(pose.admissible),
+               "racket_budget": {k: v for k, v in budget.items() if k != "hover"}, "thrust_box": list(thrust), "max_tilt": tilt,
+               "max_tilt_near_floor": tilt_near if tiered else None,
+               "floor_clearance_near_floor": floor_offset_near if tiered else None,
+               "floor_clearance": floor_offset, "reach_horizontal": horizontal,
+               "body_radius": body_radius, "full_radius": full_radius,
+               "ball_sphere_radius": ball_sphere_radius, "sweet_spot_distance": offset_distance}
+    if offset_distance <= ball_sphere_radius:
+        return _setup_failure(pose.yaw, "ball_geometry", details=details, message=(
+            f"the sweet spot is {offset_distance:.3f} m from the CoG, inside the ball keep-out "
+            f"radius {ball_sphere_radius:.3f} m"))
+    user_halfspaces = [(tuple(n), d + full_radius) for n, d in obstacles.halfspaces]
+    halfspaces = [((0.0, 0.0, 1.0), limits.floor_height + floor_offset)] + user_halfspaces
+    spheres = [(tuple(c), r + full_radius) for c, r in obstacles.spheres]
+    boxes = [(tuple(lo_ - full_radius), tuple(hi_ + full_radius)) for lo_, hi_ in obstacles.boxes]
+    common = dict(thrust=thrust, body_rate=limits.body_rate_max, velocity=limits.velocity_box(),
+                  acceleration=limits.acceleration_box(), halfspaces=halfspaces, boxes=boxes)
+    ball_spheres = [(tuple(ball), ball_sphere_radius)] + spheres
+    main = (_limits(prim, spheres=ball_spheres, **common), _limits(prim, spheres=spheres, **common))
+    near = (None, None)
+    if tiered:
+        common_near = dict(common, acceleration=limits.acceleration_box(near_floor=True),
+                           halfspaces=[((0.0, 0.0, 1.0), limits.floor_height + floor_offset_near)]
+                           + user_halfspaces)
+        near = (_limits(prim, spheres=ball_spheres, **common_near),
+                _limits(prim, spheres=spheres, **common_near))
+    approach_limits = TieredLimits(main[0], near[0], int(prim.Status.HALFSPACE))
+    recovery_limits = TieredLimits(main[1], near[1], int(prim.Status.HALFSPACE))
+
+    # the racket's acceleration ramps over five rotor time constants (≥ 50 ms): the reaction torque
+    # it puts on the body then changes slowly enough for the rotors to follow
+    ramp_time = max(0.05, 5.0 * float(model.params["rotor"].get("motor_time_constant", 0.01)))
+    details["racket_ramp_time"] = ramp_time
+    racket_limits = JointLimits(pose.admissible, geometry.racket_velocity_max, budget["acceleration"],
+                                budget["acceleration"] / ramp_time)
+    duration_min = float(backswing_duration(pose.hit_angle - q0_racket, racket_limits)) * 1.05 + 1e-3
+    return {"failure": None, "geometry": geometry, "pose": pose, "budget": budget,
+            "q0_racket": q0_racket, "details": details, "approach_limits": approach_limits,
+            "recovery_limits": recovery_limits, "ramp_time": ramp_time,
+            "racket_limits": racket_limits, "duration_min": duration_min,
+            "racket_ball": _racket_ball_constants(geometry, pose, horizontal, ball_radius)}
+
+
+def _setup_failure(yaw, status, message, details=None) -> dict:
+    return {"failure": (float(yaw), status, message), "details": details}
+
+
+_SETUP_CACHE: dict = {}
+
+
+def _setup_key(model, q, racket_joint, direction, start_yaw, swing_torque_fraction, limits, ball,
+               ball_radius, ball_clearance, obstacles, gravity):
+    """The exact values ``_setup`` depends on, hashable (None when some value is not: then the
+    setup is computed afresh)."""
+    try:
+        key = (id(model), tuple(q.tolist()), racket_joint, tuple(direction.tolist()), start_yaw,
+               swing_torque_fraction, tuple(ball.tolist()), ball_radius, ball_clearance,
+               tuple(gravity.tolist()), type(limits), tuple(limits.__dict__.items()),
+               type(obstacles), tuple((tuple(c.tolist()), r) for c, r in obstacles.spheres),
+               tuple((tuple(lo.tolist()), tuple(hi.tolist())) for lo, hi in obstacles.boxes),
+               tuple((tuple(n.tolist()), d) for n, d in obstacles.halfspaces))
+        hash(key)
+    except (TypeError, AttributeError):
+        return None
+    return key
 
 
 def _predicted(i, index, speed, speed_of, predict) -> float:
@@ -571,93 +648,122 @@ def _cheapest_fallback(batch, cost, normal_ok, status, limits, sampling, tried, 
 
 
 def _count(status, normal_ok, Status) -> dict:
+    """Rejections by reason among the candidates whose face normal passed, in code order
+    (``unchecked`` first), then ``normal_tolerance``: one ``bincount`` of the int8 codes seen as
+    bytes (−1, ``UNCHECKED``, is 255)."""
+    numbers = np.bincount(status.astype(np.int8, copy=False).view(np.uint8)[normal_ok],
+                          minlength=256)
+    names = _STATUS_NAMES.get(Status)
+    if names is None:
+        names = _STATUS_NAMES[Status] = [(code, "unchecked" if code == UNCHECKED
+                                          else Status(code).name.lower()) for code in
+                                         [UNCHECKED] + [int(c) for c in Status
+                                                        if int(c) != int(Status.FEASIBLE)]]
     counts = {}
-    numbers = np.bincount(status[normal_ok].astype(np.int64) + 1, minlength=len(Status) + 1)
-    for code, number in zip(range(-1, len(numbers) - 1), numbers):
-        if number == 0:
-            continue
-        if code == UNCHECKED:
-            counts["unchecked"] = int(number)
-        elif int(code) != int(Status.FEASIBLE):
-            counts[Status(int(code)).name.lower()] = int(number)
-    bad = int((~normal_ok).sum())
+    for code, name in names:
+        number = int(numbers[code & 0xFF])
+        if number:
+            counts[name] = number
+    bad = len(normal_ok) - int(np.count_nonzero(normal_ok))
     if bad:
         counts["normal_tolerance"] = bad
     return counts
 
 
+_STATUS_NAMES: dict = {}
+
+
 def _time_grid(end: float, dt: float, extra) -> np.ndarray:
+    """The uniform grid over [0, end] (step ≤ dt) with the points of ``extra`` inside (0, end)
+    added, sorted; a point that repeats the previous one up to 1e-9 s is dropped, never an end:
+    strictly increasing, also after the caller shifts the grid by the hit time."""
     steps = max(2, int(math.ceil(end / dt)) + 1)
-    grid = np.linspace(0.0, end, steps)
-    extra = np.asarray(extra, dtype=float)
-    extra = extra[(extra > 0.0) & (extra < end)]
-    times = np.concatenate([grid, extra])
-    times.sort()
-    # drop exact repeats (np.unique's own step) and points that (up to rounding) repeat the
-    # previous one, never the ends: strictly increasing, also after the caller shifts the grid by
-    # the hit time
-    distinct = np.empty(len(times), dtype=bool)
-    distinct[0] = True
-    np.not_equal(times[1:], times[:-1], out=distinct[1:])
-    times = times[distinct]
+    step = end / (steps - 1)
+    if step > 0.0:
+        # ``np.linspace(0, end, steps)`` with its own operations (the same values), without its
+        # Python-level argument handling
+        grid = np.arange(steps, dtype=float)
+        grid *= step
+        grid[-1] = end
+    else:
+        grid = np.linspace(0.0, end, steps)
+    inside = [x for x in extra if 0.0 < x < end]      # a few floats: cheaper in Python
+    if inside:
+        times = np.concatenate([grid, inside])
+        times.sort()
+    else:
+        times = grid
     keep = np.empty(len(times), dtype=bool)
     keep[0] = True
     np.greater(times[1:] - times[:-1], 1e-9, out=keep[1:])
     keep[-1] = True
     if len(times) > 2 and times[-1] - times[-2] <= 1e-9:
-        keep[-2] = False
+        # the point before the end goes, with its exact repeats (compared with its predecessor,
+        # a repeat is dropped anyway, but the last copy is the one before the end)
+        keep[times == times[-2]] = False
+        keep[-1] = True
     return times[keep]
+
+
+def _recoveries(rec, tries, pf, vf, af) -> list:
+    """``Polynomial.from_primitives(rec, tries)`` for the recovery batch, whose start state is
+    the hit state (pf, vf, af) for every duration (the batch holds exactly these values)."""
+    index = np.asarray(tries, dtype=np.int64)
+    alpha, beta, gamma, duration, cost = (np.asarray(x)[index] for x in (
+        rec.alpha, rec.beta, rec.gamma, rec.duration, rec.cost))
+    return Polynomial.many(pf, vf, af, alpha, beta, gamma, duration, cost)
+
+
+def _approach(context, batch, i) -> Polynomial:
+    """``Polynomial.from_primitive(batch, i)``, reading the batch's arrays once per plan (its
+    properties return fresh views); every approach starts at the plan's start state (the batch
+    holds exactly these values)."""
+    arrays = context.get("batch_arrays")
+    if arrays is None or arrays[0] is not batch:
+        arrays = context["batch_arrays"] = (batch, [np.asarray(getattr(batch, name)) for name in (
+            "alpha", "beta", "gamma", "duration", "cost")], [context[name].tolist() for name in
+                                                            ("p0", "v0", "a0")])
+    (alpha, beta, gamma, duration, cost), (p0, v0, a0) = arrays[1], arrays[2]
+    return Polynomial(p0=list(p0), v0=list(v0), a0=list(a0), alpha=alpha[i].tolist(),
+                      beta=beta[i].tolist(), gamma=gamma[i].tolist(),
+                      duration=float(duration[i]), cost=float(cost[i]))
 
 
 def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limits, limits, prim,
             q0_racket) -> dict:
     """Racket swing + recovery + whole-body check for candidate ``i``."""
     model, q, r = context["model"], context["q"], context["racket_joint"]
-    hit_time = float(batch.duration[i])
+    approach = _approach(context, batch, i)
+    hit_time = approach.duration
     swing = plan_swing_joint(q0_racket, pose.hit_angle, hit_time, pose.swing_direction, joint_limits)
     if not swing.feasible:
         return {"feasible": False, "reason": swing.reason}
-    approach = Polynomial.from_primitive(batch, i)
     if not _racket_clear_of_ball(context, approach, swing, pose):
         return {"feasible": False, "reason": "racket_ball"}
-    pf, vf, af = (np.array(x) for x in approach.evaluate(np.array([hit_time]))[:3])
-    pf, vf, af = pf[0], vf[0], af[0]
+    pf, vf, af = approach.evaluate_scalar(hit_time)[:3]   # the same arithmetic as ``evaluate``
     follow = swing.follow_through_duration
-    choices = RECOVERY_DURATIONS[RECOVERY_DURATIONS >= follow]
+    # RECOVERY_DURATIONS[RECOVERY_DURATIONS >= follow] (sorted: a suffix)
+    choices = RECOVERY_DURATIONS[bisect.bisect_left(_RECOVERY_LIST, follow):]
     if len(choices) == 0:
         choices = np.array([follow * 1.2])
     if recovery_point is None:
-        target = np.array([np.nan, np.nan, context["p0"][2]])
+        target = (math.nan, math.nan, float(context["p0"][2]))
     else:
         target = recovery_point
-    gravity = tuple(context["gravity"])
-    rec = prim.solve(pf, vf, af, choices, target, np.zeros(3), np.zeros(3), gravity=gravity,
+    rec = prim.solve(pf, vf, af, choices, target, _ZERO3, _ZERO3, gravity=context["gravity_tuple"],
                      threads=1)
     rec_status = recovery_limits.check(rec, 1)
-    ok = np.flatnonzero(np.asarray(rec_status) == int(prim.Status.FEASIBLE))
+    ok = np.flatnonzero(rec_status == context["feasible_code"])
     if len(ok) == 0:
-        return {"feasible": False, "reason": "recovery_" + prim.Status(int(np.asarray(rec_status)[0])).name.lower()}
+        return {"feasible": False, "reason": "recovery_" + prim.Status(int(rec_status[0])).name.lower()}
     reason = "recovery"
     dt = context["sampling"].check_dt
     boundaries = [seg.start for seg in swing.trajectory.segments]
     # the hit is where the plan is most violent (the recovery's snap starts there, the racket's
     # reaction ramps down): a 4× finer grid for 35 ms on each side — a denser check, and a
     # feed-forward table that interpolates the rotor thrusts there to ≈ 0.01 N like elsewhere
-    fine = dt / 4.0 * np.arange(1, 8)
-    times_a = _time_grid(hit_time, dt, boundaries + list(hit_time - fine))
-    # The whole-body checks go to the model in ``check_whole_body_pieces`` calls (their cost is
-    # mostly per call, not per sample). The first call holds the shortest recovery try, the hover
-    # that follows the recovery (at rest in the final shape: the same for every try — the hover
-    # position does not enter the dynamics), the approach up to and including the hit (the
-    # approach's end state: jerk and snap jump at the hit, so approach and recovery are separate
-    # smooth pieces), and a pre-screen of the other recovery tries: the first PRESCREEN_SAMPLES
-    # points of each one's own check grid (fast hits fail just after the hit). A try is skipped
-    # only if the pre-screen finds a *real* violation at one of its grid points — a rotor thrust
-    # or joint torque beyond the untightened limit by more than rounding —, which the full check
-    # of that try (its limits tightened further by the sampling error) would report too; every
-    # other try gets the full check, the last one always (its reason is the one reported). The
-    # decisions are those of separate checks in the order recovery, hover, approach, so the
-    # reasons and the selected plan are unchanged.
+    fine = [dt / 4.0 * k for k in range(1, 8)]
+    times_a = _time_grid(hit_time, dt, boundaries + [hit_time - x for x in fine])
     n = len(q)
     q_end = q.copy()
     q_end[r] = swing.end_angle
@@ -665,10 +771,10 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     joint_zeros = np.zeros((1, n))
     margin = limits.whole_body_thrust_margin
     tries = _recovery_tries(choices, ok)
-    recoveries = Polynomial.from_primitives(rec, tries)
-    grids = [hit_time + _time_grid(rc.duration, dt, [b - hit_time for b in boundaries] + list(fine))
-             for rc in recoveries]
-    final = recoveries[0].evaluate(np.array([recoveries[0].duration]), 1)[0]
+    recoveries = _recoveries(rec, tries, pf, vf, af)
+    after = [b - hit_time for b in boundaries] + fine
+    grids = [hit_time + _time_grid(rc.duration, dt, after) for rc in recoveries]
+    final = np.array([recoveries[0].evaluate_scalar(recoveries[0].duration)[0]])
     full = min(len(tries), FIRST_CALL_TRIES)
     # the CoG pieces: approach, the fully checked tries, the pre-screen heads of the others (one
     # racket evaluation for all of them)
@@ -756,20 +862,38 @@ def _recovery_tries(durations, ok):
 
 
 def _pieces(context, pose, parts, swing) -> list:
-    """``_piece`` for several ``(poly, times, offset)``, with one racket evaluation and one joint
-    array for all of them (each piece's arrays are row slices)."""
+    """``_piece`` for several ``(poly, times, offset)``, with one racket evaluation, one joint
+    array and one power-basis matrix for all of them (each piece's arrays are row slices): the
+    CoG states are ``powers(τ) @ poly.power_table()``, one matrix product per piece."""
     q, r = context["q"], context["racket_joint"]
-    times = np.concatenate([t for _, t, _ in parts])
-    qs = np.empty((len(times), len(q)))
+    lengths = [len(t) for _, t, _ in parts]
+    times = np.concatenate([t for _, t, _ in parts]) if len(parts) > 1 else parts[0][1]
+    count = len(times)
+    # local times, clipped to each polynomial's [0, duration] (as ``Polynomial.evaluate`` does)
+    if len(parts) > 1:
+        local = times - np.array([offset for _, _, offset in parts]).repeat(lengths)
+        np.maximum(local, 0.0, out=local)
+        np.minimum(local, np.array([poly.duration for poly, _, _ in parts]).repeat(lengths),
+                   out=local)
+    else:
+        local = times - parts[0][2]
+        np.maximum(local, 0.0, out=local)
+        np.minimum(local, parts[0][0].duration, out=local)
+    basis = powers(local)
+    states = np.empty((count, 15))
+    qs = np.empty((count, len(q)))
     qs[:] = q
-    qd = np.zeros_like(qs)
-    qdd = np.zeros_like(qs)
+    qd = np.zeros((count, len(q)))
+    qdd = np.zeros((count, len(q)))
     qs[:, r], qd[:, r], qdd[:, r] = swing.trajectory.evaluate(times)
     out, start = [], 0
-    for poly, t, offset in parts:
-        sl = slice(start, start + len(t))
-        start += len(t)
-        out.append((t, *poly.evaluate(t - offset), pose.yaw, qs[sl], qd[sl], qdd[sl]))
+    for (poly, t, _), length in zip(parts, lengths):
+        end = start + length
+        x = states[start:end]
+        np.matmul(basis[start:end], poly.power_table(), out=x)
+        out.append((t, x[:, 0:3], x[:, 3:6], x[:, 6:9], x[:, 9:12], x[:, 12:15], pose.yaw,
+                    qs[start:end], qd[start:end], qdd[start:end]))
+        start = end
     return out
 
 
@@ -777,17 +901,27 @@ def _piece(context, pose, poly, times, offset, swing):
     """The arguments of ``model.check_whole_body`` for one smooth piece (approach or recovery) at
     ``times``: the CoG state from ``poly`` (local time ``times - offset``), the racket from the
     swing, every other joint at rest in the start shape."""
-    q, r = context["q"], context["racket_joint"]
-    states = poly.evaluate(times - offset)
-    qs = np.empty((len(times), len(q)))
-    qs[:] = q
-    qd = np.zeros_like(qs)
-    qdd = np.zeros_like(qs)
-    qs[:, r], qd[:, r], qdd[:, r] = swing.trajectory.evaluate(times)
-    return (times, *states, pose.yaw, qs, qd, qdd)
+    return _pieces(context, pose, [(poly, times, offset)], swing)[0]
 
 
 RACKET_BALL_DT = 0.005  # s, sampling step of the racket–ball test (racket ≤ 8 rad/s: ≤ 4 cm/step)
+
+
+def _racket_ball_constants(geometry, pose, reach_horizontal: float, ball_radius: float) -> dict:
+    """The constants of ``_racket_clear_of_ball`` (geometry, pose, ball size): part of the setup."""
+    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+    reach = reach_horizontal + geometry.head_radius
+    spot = geometry.spot_ref - geometry.joint_position
+    face_normal = pose.face * geometry.normal_ref
+    return dict(
+        # row vector x ↦ x·Rz(ψ) = (Rz(−ψ)·xᵀ)ᵀ: world → yaw frame
+        to_yaw=np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]),
+        close=(reach + ball_radius + geometry.head_radius) ** 2,
+        near=(ball_radius + geometry.head_radius) ** 2,
+        cog=(geometry.cog_ref - geometry.cog_k - geometry.joint_position).tolist(),
+        k=geometry.cog_k.tolist(), q_ref=geometry.q_ref,
+        axis=geometry.racket_direction_ref.tolist(), length=geometry.racket_length,
+        normal=face_normal.tolist(), front=float(spot @ face_normal))
 
 
 def _racket_clear_of_ball(context, approach, swing, pose) -> bool:
@@ -795,61 +929,82 @@ def _racket_clear_of_ball(context, approach, swing, pose) -> bool:
     ball: wherever the ball is within (ball radius + head radius) of the racket's axis segment
     (a capsule that contains the head disk and the handle), it must lie on the front side of the
     face, (ball − sweet spot)·n > 0. Sampled every ``RACKET_BALL_DT`` (not certified: the racket
-    is not part of the certified ball sphere because it must touch the ball at the hit)."""
-    geometry = _geometry(context["model"], context["q"], context["racket_joint"])
-    hit_time = approach.duration
-    times = np.arange(0.0, hit_time, RACKET_BALL_DT)
-    pos = approach.evaluate(times, 1)[0]
+    is not part of the certified ball sphere because it must touch the ball at the hit).
+
+    Computed in the racket's own frame (the base frame turned back by the racket angle about the
+    racket joint), where the racket's segment, sweet spot and face normal are constants: only
+    the ball moves there, w = Rz(−δ)·(Rᵀ(ball − p) + cog_b(δ) − joint) with R the attitude of
+    the CoG acceleration at the fixed yaw (``flatness``: in the yaw frame, with m = a − g,
+    b₁ = (m_z, 0, −m_x)/h, b₂ = (−m_x m_y, h², −m_z m_y)/(f h), n = m/f, h = ‖(m_x, m_z)‖,
+    f = ‖m‖). One matrix product gives ball − p and a − g, already in the yaw frame."""
+    k = context["racket_ball"]
+    times = np.arange(0.0, approach.duration, RACKET_BALL_DT)
+    table = approach.power_table()
+    columns = np.empty((6, 6))
+    columns[:, 0:3] = -table[:, 0:3]
+    columns[0, 0:3] += context["ball"]
+    columns[:, 3:6] = table[:, 6:9]
+    columns[0, 3:6] -= context["gravity"]
+    columns = (columns.reshape(12, 3) @ k["to_yaw"]).reshape(6, 6)
+    rows = columns.T @ powers(times).T          # (6, K): ball − p, a − g (yaw frame)
+    ex, ey, ez = rows[0], rows[1], rows[2]
     # only where the CoG is within the racket's reach of the ball can the racket be near it
-    reach = context["details"]["reach_horizontal"] + geometry.head_radius
-    d = pos - context["ball"]
-    close = np.einsum("ki,ki->k", d, d) < (reach + context["ball_radius"] + geometry.head_radius) ** 2
+    close = ex * ex + ey * ey + ez * ez < k["close"]
     if not close.any():
         return True
-    times = times[close]
-    pos = pos[close]                          # the same times: the same positions
-    acc = approach.acceleration(times)
-    angle, _, _ = swing.trajectory.evaluate(times)
-    cog_b, tip_b, spot_b, normal_b = geometry.racket_frames_at(angle)
-    joint, tip, spot, normal = rotate_by_attitude(
-        acc, pose.yaw, [geometry.joint_position - cog_b, tip_b - cog_b, spot_b - cog_b,
-                        pose.face * normal_b],
-        context["gravity"])
-    joint += pos
-    tip += pos
-    spot += pos
-    ball = context["ball"]
-    axis = tip - joint
-    s = np.clip(np.einsum("ki,ki->k", ball - joint, axis) / np.einsum("ki,ki->k", axis, axis), 0, 1)
-    distance = np.linalg.norm(ball - (joint + s[:, None] * axis), axis=1)
-    near = distance < context["ball_radius"] + geometry.head_radius
-    in_front = np.einsum("ki,ki->k", ball - spot, normal) > 0.0
-    return bool(np.all(~near | in_front))
+    if not close.all():
+        rows = rows[:, close]
+        times = times[close]
+    ex, ey, ez, mx, my, mz = rows
+    h2 = mx * mx + mz * mz
+    f2 = h2 + my * my
+    u = mx * ex + mz * ez
+    c = k["cog"]
+    px = (mz * ex - mx * ez) / np.sqrt(h2) + c[0]
+    py = (h2 * ey - my * u) / np.sqrt(f2 * h2) + c[1]
+    pz = (u + my * ey) / np.sqrt(f2) + c[2]
+    delta = swing.trajectory.evaluate(times, 1)[0] - k["q_ref"]
+    cd, sd = np.cos(delta), np.sin(delta)
+    kk = k["k"]
+    wx = cd * px + sd * py + kk[0]
+    wy = cd * py - sd * px + kk[1]
+    wz = pz + kk[2]
+    d, length = k["axis"], k["length"]
+    along = np.clip(wx * d[0] + wy * d[1] + wz * d[2], 0.0, length)
+    gx, gy, gz = wx - along * d[0], wy - along * d[1], wz - along * d[2]
+    near = gx * gx + gy * gy + gz * gz < k["near"]
+    n = k["normal"]
+    behind = wx * n[0] + wy * n[1] + wz * n[2] <= k["front"]
+    return not (near & behind).any()
 
 
 def _sweet_spot_at_hit(context, pose, approach, swing):
-    """Sweet-spot position, velocity and normal at the hit, from the robot model."""
-    model, q, r = context["model"], context["q"].copy(), context["racket_joint"]
-    t = approach.duration
-    pos, vel, acc, jerk = (np.array(x) for x in approach.evaluate_scalar(t)[:4])
-    # attitude and body rate in scalar code (the twin of flatness.attitude_from_acceleration and
-    # body_rate_from_jerk that SwingPlan.sample uses)
-    R, omega_body = _flat_scalar(acc, jerk, pose.yaw, context["gravity"])
-    q[r] = pose.hit_angle
-    q_dot = np.zeros_like(q)
-    q_dot[r] = swing.hit_velocity
-    geometry = _geometry(model, context["q"], r)
-    h = 1e-6
-    cog_rate = (geometry.cog_at(pose.hit_angle + h) - geometry.cog_at(pose.hit_angle - h)) / (2 * h)
-    cog_b = geometry.cog_at(pose.hit_angle)
-    base_position = pos - R @ cog_b
-    base_velocity = vel - R @ (np.cross(omega_body, cog_b) + cog_rate * swing.hit_velocity)
-    spot, spot_velocity, normal = model.sweet_spot((base_position, R), q,
-                                                   base_velocity=(base_velocity, R @ omega_body),
-                                                   q_dot=q_dot)
-    # the hitting face: the model's face normal, or its reverse for a backhand
-    return (np.asarray(spot, float).tolist(), np.asarray(spot_velocity, float).tolist(),
-            (pose.face * np.asarray(normal, float)).tolist())
+    """Sweet-spot position, velocity and normal at the hit (world frame), in scalar code.
+
+    From the robot geometry's closed forms (``RobotGeometry``: the model's own sweet spot, face
+    normal and CoG at the reference angle, turned rigidly about the racket joint — verified
+    against the model when the geometry is built): with the attitude R and body rate ω of the
+    hit state (``_flat_scalar``), s = p + R·o, v_s = v + R·(ω × o + (∂s/∂q − ∂c/∂q)·q̇),
+    n = R·n_b, o = s_b − c_b (``pose.offset``). ``model.sweet_spot`` (forward kinematics) gives
+    the same to rounding; the tests compare the two."""
+    geometry = context["geometry"]
+    pos, vel, acc, jerk = approach.evaluate_scalar(approach.duration)[:4]
+    R, w = _flat_scalar(acc, jerk, pose.yaw, context["gravity"])
+    R, w = R.tolist(), w.tolist()
+    o = pose.offset.tolist()
+    lever = (pose.lever - cog_rate(geometry, pose.hit_angle)).tolist()
+    q_dot = swing.hit_velocity
+    rel = (w[1] * o[2] - w[2] * o[1] + lever[0] * q_dot,
+           w[2] * o[0] - w[0] * o[2] + lever[1] * q_dot,
+           w[0] * o[1] - w[1] * o[0] + lever[2] * q_dot)
+    n = pose.normal.tolist()
+    spot, velocity, normal = [], [], []
+    for i in range(3):
+        row = R[i]
+        spot.append(pos[i] + (row[0] * o[0] + row[1] * o[1] + row[2] * o[2]))
+        velocity.append(vel[i] + (row[0] * rel[0] + row[1] * rel[1] + row[2] * rel[2]))
+        normal.append(row[0] * n[0] + row[1] * n[1] + row[2] * n[2])
+    return spot, velocity, normal
 
 
 def _assemble(context, batch, i, pose, outcome, rejections, feasible_count) -> SwingPlan:
@@ -860,8 +1015,9 @@ def _assemble(context, batch, i, pose, outcome, rejections, feasible_count) -> S
                    end_angle=swing.end_angle, backswing_duration=swing.backswing_duration,
                    swing_duration=swing.swing_duration)
     spot = _sweet_spot_at_hit(context, pose, approach, swing)
-    hit_speed = float(np.dot(spot[1], context["direction"]))
-    details.update(hit_speed=hit_speed, hit_speed_magnitude=float(np.linalg.norm(spot[1])),
+    d, v = context["direction"].tolist(), spot[1]
+    hit_speed = v[0] * d[0] + v[1] * d[1] + v[2] * d[2]
+    details.update(hit_speed=hit_speed, hit_speed_magnitude=math.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]),
                    hit_speed_met=bool(hit_speed >= context["hit_speed_target"]))
     if "timing" in details and "select_verify" in details["timing"]:
         details["timing"]["assemble"] = time.perf_counter() - context["clock"] - sum(details["timing"].values())

@@ -105,44 +105,74 @@ class JointTrajectory:
 
     segments: list[Segment] = field(default_factory=list)
 
-    def evaluate(self, t) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Angle, velocity and acceleration at times ``t`` (any shape).
+    def evaluate(self, t, count: int = 3) -> tuple:
+        """Angle, velocity and acceleration at times ``t`` (any shape); only the first ``count``
+        of them (the angle first).
 
-        One vectorised Horner pass over all samples: each sample takes its segment's coefficients
-        (zero-padded to the highest degree, which leaves Horner's arithmetic exact) and its time
-        clipped to the segment (hold before the first and after the last: zero rates there)."""
+        One vectorised pass over all samples: each sample takes its segment and its time τ
+        clipped to the segment (hold before the first and after the last: zero rates there),
+        then q, q̇, q̈ = Σ_k c_k·τ^k with the power-basis coefficients of the segment's angle and
+        of its two derivatives. Laid out as (degree + 1, 3, samples), gathered in one ``take``:
+        a few large numpy operations instead of a Horner loop over small ones (the planner's
+        whole-body check evaluates the racket at every grid point). Agrees with
+        ``evaluate_scalar`` (Horner) to rounding."""
         t = np.asarray(t, dtype=float)
+        shape = t.shape
+        t = t.reshape(-1)
         starts, ends, table = self._tables()
-        index = np.searchsorted(starts, t, side="right") - 1
-        np.clip(index, 0, len(starts) - 1, out=index)
-        lo, hi = starts[index], ends[index]
-        tau = np.minimum(np.maximum(t, lo), hi) - lo
-        coefficients = table[index]                   # t.shape + (degree + 1,)
-        q = np.zeros(t.shape)
-        qd = np.zeros(t.shape)
-        qdd = np.zeros(t.shape)
-        for k in range(table.shape[1] - 1, -1, -1):  # Horner for q, q̇, q̈ together
-            qdd = qdd * tau + 2.0 * qd
-            qd = qd * tau + q
-            q = q * tau + coefficients[..., k]
+        index = np.searchsorted(starts, t, side="right")
+        index -= 1
+        np.maximum(index, 0, out=index)
+        lo, hi = starts.take(index), ends.take(index)
+        tau = np.minimum(np.maximum(t, lo), hi)
+        tau -= lo
+        width = table.shape[0] // 3
+        rows = 3 if count > 1 else 1
+        if rows == 3:
+            coefficients = table.take(index, axis=1).reshape(width, 3, -1)
+        else:   # the angle's rows alone
+            coefficients = self._angle_table().take(index, axis=1).reshape(width, 1, -1)
+        power = tau                     # c_k·τ^k, row block by row block
+        for k in range(1, width):
+            coefficients[k] *= power
+            if k + 1 < width:
+                power = power * tau
+        out = coefficients.sum(axis=0)
+        if rows == 1:
+            return (out[0].reshape(shape),)
         beyond = (t > hi) | (t < lo)
         if beyond.any():
-            qd[beyond] = 0.0
-            qdd[beyond] = 0.0
-        return q, qd, qdd
+            out[1:, beyond] = 0.0
+        return tuple(out[d].reshape(shape) for d in range(min(count, 3)))
+
+    def _angle_table(self):
+        """The angle's rows of ``_tables``' coefficient table (cached with it)."""
+        table = self._tables()[2]
+        cache = self.__dict__.get("_angle_cache")
+        if cache is None or cache[0] is not table:
+            cache = self.__dict__["_angle_cache"] = (table, np.ascontiguousarray(table[0::3]))
+        return cache[1]
 
     def _tables(self):
-        """Segment starts, ends and the zero-padded coefficient table (cached; the segments are
-        treated as immutable once the trajectory is evaluated)."""
-        key = tuple((s.start, s.end, *s.coefficients) for s in self.segments)
+        """Segment starts, ends and the power-basis coefficient table (cached; the segments are
+        treated as immutable once the trajectory is evaluated): row 3k + d holds, per segment,
+        the τ^k coefficient of the d-th derivative of the angle (zero-padded)."""
+        # by identity (like ``Polynomial``'s caches): the segments are plain data, not changed
+        # in place once evaluated
+        key = (id(self.segments), len(self.segments), *map(id, self.segments))
         cache = self.__dict__.get("_table_cache")
         if cache is None or cache[0] != key:
             width = max(len(s.coefficients) for s in self.segments)
-            table = np.zeros((len(self.segments), width))
+            table = np.zeros((width, 3, len(self.segments)))
             for i, segment in enumerate(self.segments):
-                table[i, :len(segment.coefficients)] = segment.coefficients
+                for k, c in enumerate(segment.coefficients):
+                    table[k, 0, i] = c
+                    if k >= 1:
+                        table[k - 1, 1, i] = k * c
+                    if k >= 2:
+                        table[k - 2, 2, i] = k * (k - 1) * c
             cache = (key, np.array([s.start for s in self.segments]),
-                     np.array([s.end for s in self.segments]), table)
+                     np.array([s.end for s in self.segments]), table.reshape(3 * width, -1))
             self.__dict__["_table_cache"] = cache
         return cache[1], cache[2], cache[3]
 
@@ -220,6 +250,24 @@ def ramp_times(speed, limits: JointLimits):
     with np.errstate(divide="ignore", invalid="ignore"):
         plateau = np.where(peak > 0, np.maximum(speed / np.where(peak > 0, peak, 1.0) - ramp, 0.0), 0.0)
     return peak, ramp, plateau, 2.0 * ramp + plateau
+
+
+def _ramp_times_scalar(speed: float, limits: JointLimits):
+    """``ramp_times`` for one Python float, in scalar code (the same operations, hence the same
+    values: ``build_swing`` runs for every verified candidate)."""
+    peak = min(limits.acceleration, math.sqrt(speed * limits.jerk))
+    ramp = peak / limits.jerk
+    plateau = max(speed / peak - ramp, 0.0) if peak > 0 else 0.0
+    return peak, ramp, plateau, 2.0 * ramp + plateau
+
+
+def _backswing_duration_scalar(delta: float, limits: JointLimits) -> float:
+    """``backswing_duration`` for one Python float (the same operations; numpy's cbrt, which
+    differs from ``math.cbrt`` in the last bit for some arguments)."""
+    d = abs(delta)
+    return max(QUINTIC_PEAK_VELOCITY * d / limits.velocity,
+               math.sqrt(QUINTIC_PEAK_ACCELERATION * d / limits.acceleration),
+               float(np.cbrt(QUINTIC_PEAK_JERK * d / limits.jerk)))
 
 
 def _layout(speed, q0, hit_angle, direction, limits: JointLimits):
@@ -306,9 +354,11 @@ def build_swing(q0: float, hit_angle: float, hit_time: float, hit_velocity: floa
     """The profile for a given signed hit velocity (which must fit: see ``plan_swing_joint``)."""
     speed = abs(hit_velocity)
     direction = 1.0 if hit_velocity >= 0 else -1.0
-    back, swept, swing_time, _ = (float(x[0]) for x in
-                                  _layout(np.array([speed]), q0, hit_angle, direction, limits))
-    back_time = float(backswing_duration(back - q0, limits))
+    # ``_layout`` of this one speed, in scalar code
+    peak, ramp, plateau, swing_time = _ramp_times_scalar(speed, limits)
+    swept = 0.5 * speed * swing_time
+    back = hit_angle - direction * swept
+    back_time = _backswing_duration_scalar(back - q0, limits)
     segments: list[Segment] = []
     delta = back - q0
     if back_time > 0.0:
@@ -319,7 +369,6 @@ def build_swing(q0: float, hit_angle: float, hit_time: float, hit_velocity: floa
     swing_start = hit_time - swing_time
     segments.append(Segment(back_time, swing_start, [back], "hold_backswing"))
     if swing_time > 0.0:
-        peak, ramp, plateau, _ = (float(x) for x in ramp_times(speed, limits))
         jerk = direction * limits.jerk
         acc = direction * peak
         segments += _ramp(swing_start, back, 0.0, acc, jerk, ramp, plateau, "swing")
