@@ -1,14 +1,15 @@
-"""The lean default path of the whole-body check pins the general vectorised code it replaces.
+"""The C++ default path of the whole-body check against the numpy implementation it replaced.
 
-``inverse_dynamics(method="fast")`` runs ``_packed_inputs`` -> ``_flatness_rows`` (constant yaw) ->
-``_fast_rows`` -> ``_allocate_rows`` (cached static-layout constants); the general functions
-``flatness`` / ``_fast`` / ``_solve_allocation`` stay in the module (fallbacks for moving yaw and
-moving rotor hubs). Here the two are composed side by side and must agree to rounding, the fast
-feasible-path decision of ``check_whole_body`` must agree with the full per-sample flags, and
-``check_whole_body_pieces`` must equal separate ``check_whole_body`` calls.
+``inverse_dynamics(method="fast")`` runs the C++ kernels (``aerialswing/wholebody.hpp``); the
+previous numpy implementation (``flatness`` / ``_fast`` / ``_solve_allocation`` /
+``_sampling_error``, now in ``numpy_wholebody.py`` beside this file, used only here) is composed
+side by side and must agree to rounding, the feasibility decision of ``check_whole_body`` must
+agree with the full per-sample flags, and ``check_whole_body_pieces`` must equal separate
+``check_whole_body`` calls.
 """
 
 import numpy as np
+import numpy_wholebody as ref_np
 import pytest
 from robot_helpers import SQUARE, poly_trajectory
 
@@ -17,16 +18,16 @@ from aerialswing.robot import wholebody as wb
 
 
 def general_path(model, p, v, a, j, s, yaw, q, qd, qdd, yaw_rate=0.0, yaw_acc=0.0):
-    """The general vectorised implementation (flatness + _fast + _solve_allocation), as before."""
+    """The previous numpy implementation (flatness + _fast + _solve_allocation)."""
     p, v, a, j, s, yaw, q, qd, qdd, yr, ya = wb._inputs(model, p, v, a, j, s, yaw, q, qd, qdd, yaw_rate, yaw_acc)
-    fk = model._fast
+    fk = ref_np.PlanarKinematics.from_model(model)
     with np.errstate(invalid="ignore", divide="ignore"):
-        R, omega, omega_dot, thrust, (b1, b2, b3) = wb.flatness(model.mass, model.gravity, a, j, s, yaw, yr, ya)
+        R, omega, omega_dot, thrust, (b1, b2, b3) = ref_np.flatness(model.mass, model.gravity, a, j, s, yaw, yr, ya)
         ag = a.T.copy()
         ag[2] += model.gravity
-        acc_b = np.array([wb._dot(b1, ag), wb._dot(b2, ag), wb._dot(b3, ag)])
-        torque, G, rotors, joint_moment = wb._fast(model, fk, acc_b, omega, omega_dot, q, qd, qdd)
-        f, cond = wb._solve_allocation(model, fk, rotors, G, thrust, torque)
+        acc_b = np.array([ref_np._dot(b1, ag), ref_np._dot(b2, ag), ref_np._dot(b3, ag)])
+        torque, G, rotors, joint_moment = ref_np._fast(model, fk, acc_b, omega, omega_dot, q, qd, qdd)
+        f, cond = ref_np._solve_allocation(model, fk, rotors, G, thrust, torque)
         drag = model.drag_ratio * model.rotor_spin * fk.rotor_sign
         joint_torques = fk.sign[1:] * (joint_moment + (f * drag) @ fk.rotor_in_sub)
     return dict(attitude=R, body_rate=omega.T, angular_acceleration=omega_dot.T, total_thrust=thrust,
@@ -42,7 +43,7 @@ def reference_check(model, t, ids, q, qd, margin):
     good_tau = np.isfinite(tau.sum(1))
     singular = finite_state & (ids.allocation_condition < model.singular_tolerance)
     nonfinite = ~finite_state | (finite_state & ~singular & ~(good & good_tau))
-    err = wb._sampling_error(t, f, good)
+    err = ref_np._sampling_error(t, f, good)
     lo, hi, tol = model.thrust_min + margin + err, model.thrust_max - margin - err, 1e-9
     flags = {
         "non_finite": nonfinite, "singular_allocation": singular,

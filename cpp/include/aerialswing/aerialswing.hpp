@@ -1,4 +1,4 @@
-// aerialswing core: umbrella header (primitives, certified feasibility, batch loops).
+// aerialswing core: umbrella header (primitives, certified feasibility, batch loops, whole body).
 #pragma once
 
 #include "batch.hpp"
@@ -6,3 +6,4 @@
 #include "feasibility.hpp"
 #include "polynomial.hpp"
 #include "primitive.hpp"
+#include "wholebody.hpp"

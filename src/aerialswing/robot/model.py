@@ -176,7 +176,7 @@ class RobotModel:
             self.racket_joint_index = joint_names.index(self.racket["joint"])
 
         from . import wholebody  # noqa: PLC0415 (wholebody imports this module's helpers)
-        self._fast = wholebody.PlanarKinematics.from_model(self)
+        self._fast = wholebody.planar_model(self)   # the C++ kernels' description, None if not planar
 
     def __repr__(self) -> str:
         return f"aerialswing.robot.load({self.urdf_path!r}, {self.params_path!r})"

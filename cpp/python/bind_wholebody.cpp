@@ -1,0 +1,475 @@
+// nanobind bindings of the whole-body kernels (aerialswing/wholebody.hpp).
+//
+// WholeBodyModel holds one robot's planar-multilink description and limits (built once per model
+// by aerialswing.robot.wholebody and cached on the model). wholebody_pieces evaluates a list of
+// trajectory pieces, laid out as the Python API's tuples, in one call: it validates every piece
+// (ValueError naming the piece and the argument), takes the pointers with the GIL held, releases
+// it for the computation and returns one (reason, index, time, sampling_error) per piece.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+
+#include <cmath>
+#include <cstdint>
+#include <deque>
+#include <stdexcept>
+#include <string>
+#include <tuple>
+#include <vector>
+
+#include <aerialswing/wholebody.hpp>
+
+namespace nb = nanobind;
+using namespace aerialswing;
+namespace wb = aerialswing::wholebody;
+
+namespace {
+
+using AnyArray = nb::ndarray<const double, nb::device::cpu>;
+using In1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using In2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+using InI = nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Out1 = nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Out2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+using Out3 = nb::ndarray<double, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
+
+[[noreturn]] void fail(const std::string& what) { throw std::invalid_argument(what); }
+
+std::string shape_of(const AnyArray& a) {
+  std::string s = "(";
+  for (std::size_t d = 0; d < a.ndim(); ++d) {
+    if (d) s += ", ";
+    s += std::to_string(a.shape(d));
+  }
+  return s + (a.ndim() == 1 ? ",)" : ")");
+}
+
+/// One robot: limits always, the planar description when the model has one (n_bodies > 0).
+struct WholeBodyModel {
+  double mass = 0.0, gravity = 0.0;
+  std::vector<double> thrust_min, thrust_max, position_min, position_max, velocity_max, torque_max;
+  std::vector<int> parent, rotor_body;
+  std::vector<double> alpha, offset, axis_sign, body_mass, lever, inertia, rotor_hub, rotor_axis,
+      rotor_spin;
+  double drag_ratio = 0.0, allocation_length = 1.0, singular_tolerance = 0.05;
+
+  int n_rotors() const { return static_cast<int>(thrust_min.size()); }
+  int n_joints() const { return static_cast<int>(position_min.size()); }
+  bool planar() const { return !parent.empty(); }
+
+  wb::PlanarMultilink view() const {
+    wb::PlanarMultilink m;
+    m.n_bodies = static_cast<int>(parent.size());
+    m.n_rotors = n_rotors();
+    m.parent = parent.data();
+    m.alpha = alpha.data();
+    m.offset = offset.data();
+    m.axis_sign = axis_sign.data();
+    m.body_mass = body_mass.data();
+    m.lever = lever.data();
+    m.inertia = inertia.data();
+    m.rotor_body = rotor_body.data();
+    m.rotor_hub = rotor_hub.data();
+    m.rotor_axis = rotor_axis.data();
+    m.rotor_spin = rotor_spin.data();
+    m.drag_ratio = drag_ratio;
+    m.allocation_length = allocation_length;
+    m.singular_tolerance = singular_tolerance;
+    return m;
+  }
+
+  wb::Limits limits() const {
+    wb::Limits l;
+    l.n_rotors = n_rotors();
+    l.n_joints = n_joints();
+    l.thrust_min = thrust_min.data();
+    l.thrust_max = thrust_max.data();
+    l.position_min = position_min.data();
+    l.position_max = position_max.data();
+    l.velocity_max = velocity_max.data();
+    l.torque_max = torque_max.data();
+    l.singular_tolerance = singular_tolerance;
+    return l;
+  }
+};
+
+std::vector<double> vec(const In1& a, std::size_t n, const char* name, bool allow_inf = false) {
+  if (a.shape(0) != n)
+    fail(std::string(name) + ": expected shape (" + std::to_string(n) + ",), got (" +
+         std::to_string(a.shape(0)) + ",)");
+  std::vector<double> v(a.data(), a.data() + n);
+  for (double x : v)
+    if (std::isnan(x) || (!allow_inf && !std::isfinite(x)))
+      fail(std::string(name) + (allow_inf ? ": contains NaN" : ": contains NaN or inf"));
+  return v;
+}
+
+std::vector<double> rows(const In2& a, std::size_t n, std::size_t width, const char* name) {
+  if (a.shape(0) != n || a.shape(1) != width)
+    fail(std::string(name) + ": expected shape (" + std::to_string(n) + ", " +
+         std::to_string(width) + ")");
+  std::vector<double> v(a.data(), a.data() + n * width);
+  for (double x : v)
+    if (!std::isfinite(x)) fail(std::string(name) + ": contains NaN or inf");
+  return v;
+}
+
+void make_model(WholeBodyModel* self, double mass, double gravity, In1 thrust_min,
+                           In1 thrust_max, In1 position_min, In1 position_max, In1 velocity_max,
+                           In1 torque_max, double singular_tolerance, double drag_ratio,
+                           double allocation_length, In1 rotor_spin, InI parent, In1 alpha,
+                           In2 offset, In1 axis_sign, In1 body_mass, In2 lever, In2 inertia,
+                           InI rotor_body, In2 rotor_hub, In1 rotor_axis) {
+  WholeBodyModel m;
+  if (!(std::isfinite(mass) && mass > 0)) fail("mass: expected a positive number, got " + std::to_string(mass));
+  if (!std::isfinite(gravity)) fail("gravity: expected a finite number");
+  if (!(singular_tolerance >= 0 && std::isfinite(singular_tolerance)))
+    fail("singular_tolerance: expected a finite number >= 0");
+  if (!(std::isfinite(drag_ratio) && drag_ratio >= 0)) fail("drag_ratio: expected a finite number >= 0");
+  if (!(std::isfinite(allocation_length) && allocation_length > 0))
+    fail("allocation_length: expected a positive number");
+  m.mass = mass;
+  m.gravity = gravity;
+  m.singular_tolerance = singular_tolerance;
+  m.drag_ratio = drag_ratio;
+  m.allocation_length = allocation_length;
+  const std::size_t N = thrust_min.shape(0), n = position_min.shape(0);
+  if (N < 1 || N > static_cast<std::size_t>(wb::kMaxRotors))
+    fail("thrust_min: expected 1 to " + std::to_string(wb::kMaxRotors) + " rotors, got " + std::to_string(N));
+  if (n + 1 > static_cast<std::size_t>(wb::kMaxBodies))
+    fail("position_min: at most " + std::to_string(wb::kMaxBodies - 1) + " joints, got " + std::to_string(n));
+  m.thrust_min = vec(thrust_min, N, "thrust_min", true);
+  m.thrust_max = vec(thrust_max, N, "thrust_max", true);
+  m.position_min = vec(position_min, n, "position_min", true);
+  m.position_max = vec(position_max, n, "position_max", true);
+  m.velocity_max = vec(velocity_max, n, "velocity_max", true);
+  m.torque_max = vec(torque_max, n, "torque_max", true);
+  m.rotor_spin = vec(rotor_spin, N, "rotor_spin");
+  const std::size_t nb = parent.shape(0);
+  if (nb > 0) {  // planar description
+    if (nb != n + 1) fail("parent: expected " + std::to_string(n + 1) + " bodies (base + joints), got " + std::to_string(nb));
+    for (std::size_t b = 0; b < nb; ++b) {
+      const std::int64_t p = parent.data()[b];
+      if (b == 0 ? p != -1 : (p < 0 || p >= static_cast<std::int64_t>(b)))
+        fail("parent: body " + std::to_string(b) + " has parent " + std::to_string(p) +
+             " (expected -1 for the base, else an earlier body)");
+      m.parent.push_back(static_cast<int>(p));
+    }
+    m.alpha = vec(alpha, nb, "alpha");
+    m.offset = rows(offset, nb, 3, "offset");
+    m.axis_sign = vec(axis_sign, nb, "axis_sign");
+    m.body_mass = vec(body_mass, nb, "body_mass");
+    m.lever = rows(lever, nb, 3, "lever");
+    m.inertia = rows(inertia, nb, 9, "inertia");
+    double total = 0.0;
+    for (double x : m.body_mass) {
+      if (x < 0) fail("body_mass: expected masses >= 0");
+      total += x;
+    }
+    if (!(total > 0)) fail("body_mass: the bodies' total mass must be positive");
+    if (rotor_body.shape(0) != N) fail("rotor_body: expected shape (" + std::to_string(N) + ",)");
+    for (std::size_t i = 0; i < N; ++i) {
+      const std::int64_t b = rotor_body.data()[i];
+      if (b < 0 || b >= static_cast<std::int64_t>(nb))
+        fail("rotor_body: rotor " + std::to_string(i) + " on body " + std::to_string(b) + ", not in [0, " + std::to_string(nb) + ")");
+      m.rotor_body.push_back(static_cast<int>(b));
+    }
+    m.rotor_hub = rows(rotor_hub, N, 3, "rotor_hub");
+    m.rotor_axis = vec(rotor_axis, N, "rotor_axis");
+  }
+  new (self) WholeBodyModel(std::move(m));
+}
+
+// ---------------------------------------------------------------------------- piece parsing
+const char* const kItemNames[12] = {"times", "cog_position", "cog_velocity", "cog_acceleration",
+                                    "cog_jerk", "cog_snap", "yaw", "q", "q_dot", "q_ddot",
+                                    "yaw_rate", "yaw_acceleration"};
+
+struct Piece {
+  wb::PieceInputs in;
+  std::size_t K = 0;
+  std::vector<double> times;  // contiguous copy (only when checking)
+};
+
+/// A (K, width) float64 array (any strides) as a Strided view; NaN/inf rejected.
+wb::Strided matrix(nb::handle h, std::size_t K, std::size_t width, const std::string& where,
+                   const char* name, std::vector<AnyArray>& keep) {
+  AnyArray a;
+  if (!nb::try_cast(h, a, false) || a.dtype() != nb::dtype<double>())
+    fail(where + name + ": expected a float64 array of shape (K, " + std::to_string(width) + ")");
+  if (a.ndim() != 2 || a.shape(0) != K || a.shape(1) != width)
+    fail(where + name + ": expected shape (" + std::to_string(K) + ", " + std::to_string(width) +
+         "), got shape " + shape_of(a));
+  wb::Strided s{a.data(), static_cast<std::ptrdiff_t>(a.stride(0)), static_cast<std::ptrdiff_t>(a.stride(1))};
+  for (std::size_t k = 0; k < K; ++k)
+    for (std::size_t c = 0; c < width; ++c)
+      if (!std::isfinite(s.at(k, static_cast<int>(c))))
+        fail(where + name + ": contains NaN or inf (first bad sample " + std::to_string(k) + ")");
+  keep.push_back(a);
+  return s;
+}
+
+/// A scalar (broadcast) or a (K,) float64 array.
+wb::Strided series(nb::handle h, std::size_t K, const std::string& where, const char* name,
+                   std::vector<AnyArray>& keep, std::deque<double>& scalars) {
+  AnyArray a;
+  if (nb::try_cast(h, a, false) && a.ndim() == 1) {
+    if (a.dtype() != nb::dtype<double>() || a.shape(0) != K)
+      fail(where + name + ": expected a scalar or a float64 array of shape (" + std::to_string(K) + ",), got shape " + shape_of(a));
+    wb::Strided s{a.data(), static_cast<std::ptrdiff_t>(a.stride(0)), 1};
+    for (std::size_t k = 0; k < K; ++k)
+      if (!std::isfinite(s.at(k)))
+        fail(where + name + ": contains NaN or inf (first bad sample " + std::to_string(k) + ")");
+    keep.push_back(a);
+    return s;
+  }
+  double x;
+  if (!nb::try_cast(h, x, true)) fail(where + name + ": expected a scalar or a (K,) array");
+  if (!std::isfinite(x)) fail(where + name + ": contains NaN or inf");
+  scalars.push_back(x);  // a deque: earlier addresses stay valid
+  return wb::Strided{&scalars.back(), 0, 1};
+}
+
+nb::object run_pieces(const WholeBodyModel& model, nb::handle pieces, std::size_t items, bool check,
+                      double margin, Out3 attitude, Out2 body_rate, Out2 angular_acceleration,
+                      Out1 total_thrust, Out2 torque, Out2 rotor_thrusts, Out2 joint_torques,
+                      Out1 allocation_condition, Out2 base_position, int threads) {
+  if (!model.planar()) fail("model: no planar-multilink description (use method='pinocchio')");
+  if (items != 10 && items != 12) fail("items: expected 10 or 12");
+  if (check && !(std::isfinite(margin) && margin >= 0))
+    fail("thrust_margin: expected a finite number >= 0, got " + std::to_string(margin));
+  nb::object seq = nb::steal(PySequence_Fast(pieces.ptr(), "pieces: expected a sequence"));
+  if (!seq.is_valid()) throw nb::python_error();
+  const Py_ssize_t P = PySequence_Fast_GET_SIZE(seq.ptr());
+  PyObject** pitems = PySequence_Fast_ITEMS(seq.ptr());
+  const std::size_t n = static_cast<std::size_t>(model.n_joints());
+  const int N = model.n_rotors();
+  std::vector<Piece> parsed(static_cast<std::size_t>(P));
+  std::vector<AnyArray> keep;
+  keep.reserve(static_cast<std::size_t>(P) * 12);
+  std::deque<double> scalars;  // broadcast scalars: stable addresses
+  std::size_t total = 0;
+  for (Py_ssize_t p = 0; p < P; ++p) {
+    const std::string where = "pieces[" + std::to_string(p) + "] ";
+    nb::object tup = nb::steal(PySequence_Fast(pitems[p], "piece: expected a tuple"));
+    if (!tup.is_valid()) {
+      PyErr_Clear();
+      fail(where + ": expected a tuple");
+    }
+    if (static_cast<std::size_t>(PySequence_Fast_GET_SIZE(tup.ptr())) != items)
+      fail("pieces[" + std::to_string(p) + "]: expected " + std::to_string(items) + " items, got " +
+           std::to_string(PySequence_Fast_GET_SIZE(tup.ptr())));
+    PyObject** it = PySequence_Fast_ITEMS(tup.ptr());
+    AnyArray pos;
+    if (!nb::try_cast(nb::handle(it[1]), pos, false) || pos.ndim() != 2 || pos.shape(0) < 1)
+      fail(where + "cog_position: expected a float64 array of shape (K, 3)");
+    const std::size_t K = pos.shape(0);
+    Piece& pc = parsed[static_cast<std::size_t>(p)];
+    pc.K = K;
+    pc.in.position = matrix(it[1], K, 3, where, kItemNames[1], keep);
+    matrix(it[2], K, 3, where, kItemNames[2], keep);  // velocity: validated, not needed
+    pc.in.acceleration = matrix(it[3], K, 3, where, kItemNames[3], keep);
+    pc.in.jerk = matrix(it[4], K, 3, where, kItemNames[4], keep);
+    pc.in.snap = matrix(it[5], K, 3, where, kItemNames[5], keep);
+    pc.in.yaw = series(it[6], K, where, kItemNames[6], keep, scalars);
+    pc.in.q = matrix(it[7], K, n, where, kItemNames[7], keep);
+    pc.in.q_dot = matrix(it[8], K, n, where, kItemNames[8], keep);
+    pc.in.q_ddot = matrix(it[9], K, n, where, kItemNames[9], keep);
+    if (items == 12) {
+      pc.in.yaw_rate = series(it[10], K, where, kItemNames[10], keep, scalars);
+      pc.in.yaw_acceleration = series(it[11], K, where, kItemNames[11], keep, scalars);
+    } else {
+      scalars.push_back(0.0);
+      pc.in.yaw_rate = pc.in.yaw_acceleration = wb::Strided{&scalars.back(), 0, 1};
+    }
+    if (check) {
+      AnyArray t;
+      if (!nb::try_cast(nb::handle(it[0]), t, false) || t.dtype() != nb::dtype<double>() ||
+          t.ndim() != 1)
+        fail(where + "times: expected a finite 1-D float64 array");
+      if (t.shape(0) != K)
+        fail(where + "times: " + std::to_string(t.shape(0)) + " samples but the trajectory arguments have " + std::to_string(K));
+      pc.times.resize(K);
+      for (std::size_t k = 0; k < K; ++k) {
+        pc.times[k] = t.data()[static_cast<std::ptrdiff_t>(k) * t.stride(0)];
+        if (!std::isfinite(pc.times[k])) fail(where + "times: contains NaN or inf");
+        if (k > 0 && !(pc.times[k] > pc.times[k - 1])) fail(where + "times: must be strictly increasing");
+      }
+    }
+    total += K;
+  }
+  const std::size_t Kt = total;
+  if (attitude.shape(0) != Kt || attitude.shape(1) != 3 || attitude.shape(2) != 3)
+    fail("attitude: expected shape (" + std::to_string(Kt) + ", 3, 3)");
+  for (const auto& [o, w, name] : {std::tuple<const Out2*, std::size_t, const char*>{&body_rate, 3, "body_rate"},
+                                   {&angular_acceleration, 3, "angular_acceleration"},
+                                   {&torque, 3, "torque"},
+                                   {&rotor_thrusts, static_cast<std::size_t>(N), "rotor_thrusts"},
+                                   {&joint_torques, n, "joint_torques"},
+                                   {&base_position, 3, "base_position"}})
+    if (o->shape(0) != Kt || o->shape(1) != w)
+      fail(std::string(name) + ": expected shape (" + std::to_string(Kt) + ", " + std::to_string(w) + ")");
+  if (total_thrust.shape(0) != Kt) fail("total_thrust: expected shape (" + std::to_string(Kt) + ",)");
+  if (allocation_condition.shape(0) != Kt)
+    fail("allocation_condition: expected shape (" + std::to_string(Kt) + ",)");
+  wb::Outputs out;
+  out.attitude = attitude.data();
+  out.body_rate = body_rate.data();
+  out.angular_acceleration = angular_acceleration.data();
+  out.total_thrust = total_thrust.data();
+  out.torque = torque.data();
+  out.rotor_thrusts = rotor_thrusts.data();
+  out.joint_torques = joint_torques.data();
+  out.allocation_condition = allocation_condition.data();
+  out.base_position = base_position.data();
+  const wb::PlanarMultilink m = model.view();
+  const wb::Limits lim = model.limits();
+  std::vector<wb::CheckResult> results(parsed.size());
+  {
+    nb::gil_scoped_release release;
+    std::size_t first = 0;
+    for (std::size_t p = 0; p < parsed.size(); ++p) {
+      const Piece& pc = parsed[p];
+      wb::inverse_dynamics_piece(m, model.mass, model.gravity, pc.in, pc.K, out, first, threads);
+      if (check)
+        results[p] = wb::evaluate(lim, pc.K, pc.times.data(), pc.in.q, pc.in.q_dot,
+                                  out.total_thrust + first, out.attitude + 9 * first,
+                                  out.torque + 3 * first, out.rotor_thrusts + N * first,
+                                  out.joint_torques + n * first,
+                                  out.allocation_condition + first, margin);
+      first += pc.K;
+    }
+  }
+  if (!check) return nb::none();
+  nb::list res;
+  for (std::size_t p = 0; p < parsed.size(); ++p) {
+    const wb::CheckResult& r = results[p];
+    if (r.index < 0)
+      res.append(nb::make_tuple(r.reason, nb::none(), nb::none(), r.sampling_error, parsed[p].K));
+    else
+      res.append(nb::make_tuple(r.reason, r.index, parsed[p].times[static_cast<std::size_t>(r.index)],
+                                r.sampling_error, parsed[p].K));
+  }
+  return res;
+}
+
+}  // namespace
+
+void bind_wholebody(nb::module_& m) {
+  nb::class_<WholeBodyModel>(m, "WholeBodyModel",
+                             "One robot's limits and (planar models) multilink description for "
+                             "the whole-body kernels (aerialswing/wholebody.hpp)")
+      .def("__init__", &make_model, nb::arg("mass"), nb::arg("gravity"), nb::arg("thrust_min"),
+           nb::arg("thrust_max"), nb::arg("position_min"), nb::arg("position_max"),
+           nb::arg("velocity_max"), nb::arg("torque_max"), nb::arg("singular_tolerance"),
+           nb::arg("drag_ratio"), nb::arg("allocation_length"), nb::arg("rotor_spin"),
+           nb::arg("parent"), nb::arg("alpha"), nb::arg("offset"), nb::arg("axis_sign"),
+           nb::arg("body_mass"), nb::arg("lever"), nb::arg("inertia"), nb::arg("rotor_body"),
+           nb::arg("rotor_hub"), nb::arg("rotor_axis"),
+           "Limits (per rotor / per joint) and, when parent is non-empty, the planar description: "
+           "bodies (base first, parents before children) with joint placement yaw alpha and "
+           "translation offset (nb, 3), joint axis signs, masses, CoMs lever (nb, 3), central "
+           "inertias (nb, 9) in body frames; rotors' body, hub (N, 3) and axis sign.")
+      .def_prop_ro("planar", &WholeBodyModel::planar)
+      .def_prop_ro("n_rotors", &WholeBodyModel::n_rotors)
+      .def_prop_ro("n_joints", &WholeBodyModel::n_joints);
+
+  m.attr("WHOLEBODY_REASONS") =
+      nb::make_tuple("ok", "non_finite", "singular_allocation", "joint_angle", "joint_velocity",
+                     "rotor_low", "rotor_high", "joint_torque");
+
+  m.def("wholebody_pieces", &run_pieces, nb::arg("model"), nb::arg("pieces"), nb::arg("items"),
+        nb::arg("check"), nb::arg("thrust_margin"), nb::arg("attitude"), nb::arg("body_rate"),
+        nb::arg("angular_acceleration"), nb::arg("total_thrust"), nb::arg("torque"),
+        nb::arg("rotor_thrusts"), nb::arg("joint_torques"), nb::arg("allocation_condition"),
+        nb::arg("base_position"), nb::arg("threads") = 1,
+        "Whole-body inverse dynamics of the pieces (tuples of `items` = 10: times, cog position, "
+        "velocity, acceleration, jerk, snap, yaw, q, q_dot, q_ddot; 12: plus yaw_rate, "
+        "yaw_acceleration) into the concatenated (K_total, ...) outputs; with check, the limit "
+        "check of each piece: a list of (reason code, index or None, time or None, "
+        "sampling_error, K).");
+
+  m.def(
+      "wholebody_flatness",
+      [](double mass, double gravity, nb::handle acc, nb::handle jerk, nb::handle snap,
+         nb::handle yaw, nb::handle yaw_rate, nb::handle yaw_acc, Out3 attitude, Out2 body_rate,
+         Out2 angular_acceleration, Out1 total_thrust, int threads) {
+        const std::size_t K = total_thrust.shape(0);
+        std::vector<AnyArray> keep;
+        std::deque<double> scalars;
+        const wb::Strided a = matrix(acc, K, 3, "", "cog_acceleration", keep);
+        const wb::Strided j = matrix(jerk, K, 3, "", "cog_jerk", keep);
+        const wb::Strided s = matrix(snap, K, 3, "", "cog_snap", keep);
+        const wb::Strided y = series(yaw, K, "", "yaw", keep, scalars);
+        const wb::Strided yr = series(yaw_rate, K, "", "yaw_rate", keep, scalars);
+        const wb::Strided ya = series(yaw_acc, K, "", "yaw_acceleration", keep, scalars);
+        if (attitude.shape(0) != K || attitude.shape(1) != 3 || attitude.shape(2) != 3)
+          fail("attitude: expected shape (K, 3, 3)");
+        if (body_rate.shape(0) != K || body_rate.shape(1) != 3) fail("body_rate: expected (K, 3)");
+        if (angular_acceleration.shape(0) != K || angular_acceleration.shape(1) != 3)
+          fail("angular_acceleration: expected (K, 3)");
+        double *R = attitude.data(), *w = body_rate.data(), *wd = angular_acceleration.data(),
+               *th = total_thrust.data();
+        nb::gil_scoped_release release;
+        parallel_for(K, threads, [&](std::size_t b, std::size_t e) {
+          for (std::size_t k = b; k < e; ++k) {
+            double av[3], jv[3], sv[3];
+            for (int c = 0; c < 3; ++c) {
+              av[c] = a.at(k, c);
+              jv[c] = j.at(k, c);
+              sv[c] = s.at(k, c);
+            }
+            wb::flatness(mass, gravity, av, jv, sv, y.at(k), yr.at(k), ya.at(k), R + 9 * k,
+                         w + 3 * k, wd + 3 * k, th + k);
+          }
+        });
+      },
+      nb::arg("mass"), nb::arg("gravity"), nb::arg("acceleration"), nb::arg("jerk"),
+      nb::arg("snap"), nb::arg("yaw"), nb::arg("yaw_rate"), nb::arg("yaw_acceleration"),
+      nb::arg("attitude"), nb::arg("body_rate"), nb::arg("angular_acceleration"),
+      nb::arg("total_thrust"), nb::arg("threads") = 1,
+      "The flatness map alone (any model): attitude, body rate, angular acceleration and total "
+      "thrust of K samples into the given outputs.");
+
+  m.def(
+      "wholebody_evaluate",
+      [](const WholeBodyModel& model, In1 times, nb::handle q, nb::handle q_dot, In1 total_thrust,
+         nb::ndarray<const double, nb::ndim<3>, nb::c_contig, nb::device::cpu> attitude,
+         In2 torque, In2 rotor_thrusts, In2 joint_torques, In1 allocation_condition,
+         double margin) {
+        const std::size_t K = times.shape(0);
+        const std::size_t n = static_cast<std::size_t>(model.n_joints());
+        const std::size_t N = static_cast<std::size_t>(model.n_rotors());
+        if (!(std::isfinite(margin) && margin >= 0)) fail("thrust_margin: expected a finite number >= 0");
+        for (std::size_t k = 0; k < K; ++k) {
+          if (!std::isfinite(times.data()[k])) fail("times: contains NaN or inf");
+          if (k > 0 && !(times.data()[k] > times.data()[k - 1])) fail("times: must be strictly increasing");
+        }
+        std::vector<AnyArray> keep;
+        const wb::Strided Q = matrix(q, K, n, "", "q", keep);
+        const wb::Strided QD = matrix(q_dot, K, n, "", "q_dot", keep);
+        if (total_thrust.shape(0) != K) fail("total_thrust: expected shape (K,)");
+        if (attitude.shape(0) != K || attitude.shape(1) != 3 || attitude.shape(2) != 3)
+          fail("attitude: expected shape (K, 3, 3)");
+        if (torque.shape(0) != K || torque.shape(1) != 3) fail("torque: expected shape (K, 3)");
+        if (rotor_thrusts.shape(0) != K || rotor_thrusts.shape(1) != N)
+          fail("rotor_thrusts: expected shape (K, N)");
+        if (joint_torques.shape(0) != K || joint_torques.shape(1) != n)
+          fail("joint_torques: expected shape (K, n)");
+        if (allocation_condition.shape(0) != K) fail("allocation_condition: expected shape (K,)");
+        const wb::Limits lim = model.limits();
+        wb::CheckResult r;
+        {
+          nb::gil_scoped_release release;
+          r = wb::evaluate(lim, K, times.data(), Q, QD, total_thrust.data(), attitude.data(),
+                           torque.data(), rotor_thrusts.data(), joint_torques.data(),
+                           allocation_condition.data(), margin);
+        }
+        if (r.index < 0) return nb::make_tuple(r.reason, nb::none(), nb::none(), r.sampling_error);
+        return nb::make_tuple(r.reason, r.index, times.data()[r.index], r.sampling_error);
+      },
+      nb::arg("model"), nb::arg("times"), nb::arg("q"), nb::arg("q_dot"), nb::arg("total_thrust"),
+      nb::arg("attitude"), nb::arg("torque"), nb::arg("rotor_thrusts"), nb::arg("joint_torques"),
+      nb::arg("allocation_condition"), nb::arg("thrust_margin"),
+      "The limit check alone on computed inverse dynamics (e.g. the Pinocchio reference path's): "
+      "(reason code, index or None, time or None, sampling_error).");
+}
