@@ -221,8 +221,9 @@ AERIALSWING_INLINE void planar_dynamics(const PlanarMultilink& m, const double* 
       // joint origin: the parent's origin plus its e^{i theta} times the placement (and derivatives)
       const Cx X = e[p] * Cx{m.offset[3 * b], m.offset[3 * b + 1]};
       o[b] = o[p] + X;
-      od[b] = od[p] + Cx{0.0, thd[p]} * X;
-      odd[b] = odd[p] + Cx{-thd[p] * thd[p], thdd[p]} * X;
+      // (multiplications by i theta_dot etc. written out: no products with zero parts)
+      od[b] = od[p] + times_i(thd[p] * X);
+      odd[b] = odd[p] + (-thd[p] * thd[p]) * X + times_i(thdd[p] * X);
       oz[b] = oz[p] + m.offset[3 * b + 2];
     }
     if (b < cache.bodies_valid && cache.th[b] == th[b]) {
@@ -235,8 +236,8 @@ AERIALSWING_INLINE void planar_dynamics(const PlanarMultilink& m, const double* 
     }
     const Cx Y = e[b] * Cx{m.lever[3 * b], m.lever[3 * b + 1]};
     c[b] = o[b] + Y;
-    cd[b] = od[b] + Cx{0.0, thd[b]} * Y;
-    cdd[b] = odd[b] + Cx{-thd[b] * thd[b], thdd[b]} * Y;
+    cd[b] = od[b] + times_i(thd[b] * Y);
+    cdd[b] = odd[b] + (-thd[b] * thd[b]) * Y + times_i(thdd[b] * Y);
     cz[b] = oz[b] + m.lever[3 * b + 2];
     const double mb = m.body_mass[b];
     M += mb;
@@ -257,8 +258,8 @@ AERIALSWING_INLINE void planar_dynamics(const PlanarMultilink& m, const double* 
   for (int b = 0; b < nb; ++b) {
     // body CoG acceleration relative to the base origin's: wd x c + w (w.c) - c |w|^2 + 2 w x cd + cdd
     const double wdotc = dot_xy(wxy, c[b]) + wz * cz[b];
-    const Cx Axy = c[b] * Cx{-w2, az} + axy * Cx{0.0, -cz[b]} + wdotc * wxy +
-                   cd[b] * Cx{0.0, 2.0 * wz} + cdd[b];
+    const Cx Axy = (-w2) * c[b] + wdotc * wxy + cdd[b] +
+                   times_i(az * c[b] - cz[b] * axy + (2.0 * wz) * cd[b]);
     const double Az = cross_z(axy, c[b]) + wz * wdotc - cz[b] * w2 + 2.0 * cross_z(wxy, cd[b]);
     // I_b dOmega/dt + Omega x I_b Omega in base axes, Omega = w + thd e_z
     const double* I = m.inertia + 9 * b;
@@ -266,7 +267,7 @@ AERIALSWING_INLINE void planar_dynamics(const PlanarMultilink& m, const double* 
     const Cx kap = Cx{0.5 * (I[0] - I[4]), I[1]} * (e[b] * e[b]);
     const Cx gam = Cx{I[2], I[5]} * e[b];
     const double Wz = wz + thd[b];
-    const Cx Dxy = axy - Cx{0.0, thd[b]} * wxy;
+    const Cx Dxy = axy - times_i(thd[b] * wxy);
     const double Dz = az + thdd[b];
     const Cx LWxy = pin * wxy + kap * cw + Wz * gam;
     const double LWz = dot_xy(gam, wxy) + cin * Wz;
