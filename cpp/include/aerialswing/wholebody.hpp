@@ -177,14 +177,26 @@ AERIALSWING_INLINE void flatness(double mass, double gravity, const double* acc,
 /// (one per sequential loop; start with `SampleCache{}`): the last yaw and body angles with their
 /// cosines/sines (link joints held still: only the racket's angle changes), and the allocation
 /// constants of the last rotor layout in the base frame (hubs still in the base frame: only the
-/// CoG moves). A hit reuses numbers computed from bit-identical inputs, so results do not depend
-/// on the order or grouping of the samples.
+/// CoG moves); the composite inertias of the bodies that do not move in the base frame. A hit
+/// reuses numbers computed from bit-identical inputs, so results do not depend on the order or
+/// grouping of the samples.
 struct SampleCache {
   bool yaw_valid = false;
   double yaw = 0.0, cy = 1.0, sy = 0.0;
   int bodies_valid = 0;
   double th[kMaxBodies] = {};
   double cth[kMaxBodies] = {}, sth[kMaxBodies] = {};
+  // the still cluster (bodies whose chain from the base has zero joint rates and accelerations):
+  // which bodies, their angles, and its composites per subtree (see planar_dynamics)
+  bool cluster_valid = false;
+  bool still[kMaxBodies] = {};
+  double still_q[kMaxBodies] = {};   // joint angle of each still body (entry 0 unused)
+  double still_th[kMaxBodies] = {};  // and its kinematics: yaw, e^{i theta}, joint origin, CoM
+  Cx still_e[kMaxBodies] = {}, still_o[kMaxBodies] = {}, still_c[kMaxBodies] = {};
+  double still_oz[kMaxBodies] = {}, still_cz[kMaxBodies] = {};
+  double J[kMaxBodies][9] = {};  // sum over still bodies of sub(b): I_b + m (|c|^2 1 - c c^T), base axes
+  double S[kMaxBodies][3] = {};  // sum over still bodies of sub(b): m c
+  double Mc[kMaxBodies] = {};    // their mass
   bool layout_valid = false;
   double hub[2 * kMaxRotors] = {};
   bool layout_singular = false;  // det(A_r A_r^T) not positive
@@ -195,9 +207,26 @@ struct SampleCache {
 };
 
 // ---------------------------------------------------------------------------- 2. dynamics
+/// J w for a symmetric 3x3 J (row-major).
+AERIALSWING_INLINE void sym_apply(const double* J, const double* w, double* out) {
+  out[0] = J[0] * w[0] + J[1] * w[1] + J[2] * w[2];
+  out[1] = J[3] * w[0] + J[4] * w[1] + J[5] * w[2];
+  out[2] = J[6] * w[0] + J[7] * w[1] + J[8] * w[2];
+}
+
 /// Torque about the CoG (base axes), CoG offset G from the base origin (base axes), rotor hubs xy
 /// in the base frame (hub_xy (N, 2)) and the joints' moments before the rotors' drag
 /// (joint_moment (n)), for body rate w and angular acceleration wd (base axes).
+///
+/// With every body's acceleration A_b taken relative to the base origin's (the base origin's own
+/// acceleration drops out: sum m_b (c_b - G) = 0), the torque is
+///   tau_G = sum_b [m_b c_b x A_b + I_b dOmega_b/dt + Omega_b x I_b Omega_b] - G x sum_b m_b A_b.
+/// Bodies that do not move in the base frame (the "still cluster": the base and every body whose
+/// chain has zero joint rates and accelerations at this sample) form one rigid body: their terms
+/// sum to J wd + w x J w and sum m A = wd x S + w x (w x S), with J their inertia about the base
+/// origin and S their first moment of mass. Those composites, per subtree for the joint moments,
+/// are cached while the cluster and its angles do not change (the planner's swings move only the
+/// racket); the moving bodies are summed one by one.
 AERIALSWING_INLINE void planar_dynamics(const PlanarMultilink& m, const double* q, const double* qd,
                                         const double* qdd, const double* w, const double* wd,
                                         double* torque, double* G, double* hub_xy,
@@ -206,39 +235,58 @@ AERIALSWING_INLINE void planar_dynamics(const PlanarMultilink& m, const double* 
   double th[kMaxBodies], thd[kMaxBodies], thdd[kMaxBodies], cz[kMaxBodies], oz[kMaxBodies];
   Cx e[kMaxBodies], o[kMaxBodies], od[kMaxBodies], odd[kMaxBodies];
   Cx c[kMaxBodies], cd[kMaxBodies], cdd[kMaxBodies];
+  bool still[kMaxBodies];
+  bool same_cluster = cache.cluster_valid;
   double M = 0.0, Gz = 0.0;
   Cx Gxy{0.0, 0.0};
+  bool reuse[kMaxBodies];
   for (int b = 0; b < nb; ++b) {
     const int p = m.parent[b];
-    if (p < 0) {
-      th[b] = thd[b] = thdd[b] = oz[b] = 0.0;
-      o[b] = od[b] = odd[b] = Cx{0.0, 0.0};
+    still[b] = p < 0 || (still[p] && qd[b - 1] == 0.0 && qdd[b - 1] == 0.0);
+    // a still body whose chain kept its angles: its kinematics from the cache
+    reuse[b] = still[b] && cache.cluster_valid && cache.still[b] &&
+               (p < 0 || (reuse[p] && q[b - 1] == cache.still_q[b]));
+    same_cluster = same_cluster && still[b] == cache.still[b] && (!still[b] || reuse[b]);
+    if (reuse[b]) {
+      th[b] = cache.still_th[b];
+      thd[b] = thdd[b] = 0.0;
+      e[b] = cache.still_e[b];
+      o[b] = cache.still_o[b];
+      c[b] = cache.still_c[b];
+      oz[b] = cache.still_oz[b];
+      cz[b] = cache.still_cz[b];
+      od[b] = odd[b] = cd[b] = cdd[b] = Cx{0.0, 0.0};
     } else {
-      const double s = m.axis_sign[b];
-      th[b] = th[p] + m.alpha[b] + s * q[b - 1];
-      thd[b] = thd[p] + s * qd[b - 1];
-      thdd[b] = thdd[p] + s * qdd[b - 1];
-      // joint origin: the parent's origin plus its e^{i theta} times the placement (and derivatives)
-      const Cx X = e[p] * Cx{m.offset[3 * b], m.offset[3 * b + 1]};
-      o[b] = o[p] + X;
-      // (multiplications by i theta_dot etc. written out: no products with zero parts)
-      od[b] = od[p] + times_i(thd[p] * X);
-      odd[b] = odd[p] + (-thd[p] * thd[p]) * X + times_i(thdd[p] * X);
-      oz[b] = oz[p] + m.offset[3 * b + 2];
+      if (p < 0) {
+        th[b] = thd[b] = thdd[b] = oz[b] = 0.0;
+        o[b] = od[b] = odd[b] = Cx{0.0, 0.0};
+      } else {
+        const double s = m.axis_sign[b];
+        th[b] = th[p] + m.alpha[b] + s * q[b - 1];
+        thd[b] = thd[p] + s * qd[b - 1];
+        thdd[b] = thdd[p] + s * qdd[b - 1];
+        // joint origin: the parent's origin plus its e^{i theta} times the placement (and
+        // derivatives; multiplications by i theta_dot etc. written out: no products with zero parts)
+        const Cx X = e[p] * Cx{m.offset[3 * b], m.offset[3 * b + 1]};
+        o[b] = o[p] + X;
+        od[b] = od[p] + times_i(thd[p] * X);
+        odd[b] = odd[p] + (-thd[p] * thd[p]) * X + times_i(thdd[p] * X);
+        oz[b] = oz[p] + m.offset[3 * b + 2];
+      }
+      if (b < cache.bodies_valid && cache.th[b] == th[b]) {
+        e[b] = Cx{cache.cth[b], cache.sth[b]};
+      } else {
+        e[b] = Cx{std::cos(th[b]), std::sin(th[b])};
+        cache.th[b] = th[b];
+        cache.cth[b] = e[b].re;
+        cache.sth[b] = e[b].im;
+      }
+      const Cx Y = e[b] * Cx{m.lever[3 * b], m.lever[3 * b + 1]};
+      c[b] = o[b] + Y;
+      cd[b] = od[b] + times_i(thd[b] * Y);
+      cdd[b] = odd[b] + (-thd[b] * thd[b]) * Y + times_i(thdd[b] * Y);
+      cz[b] = oz[b] + m.lever[3 * b + 2];
     }
-    if (b < cache.bodies_valid && cache.th[b] == th[b]) {
-      e[b] = Cx{cache.cth[b], cache.sth[b]};
-    } else {
-      e[b] = Cx{std::cos(th[b]), std::sin(th[b])};
-      cache.th[b] = th[b];
-      cache.cth[b] = e[b].re;
-      cache.sth[b] = e[b].im;
-    }
-    const Cx Y = e[b] * Cx{m.lever[3 * b], m.lever[3 * b + 1]};
-    c[b] = o[b] + Y;
-    cd[b] = od[b] + times_i(thd[b] * Y);
-    cdd[b] = odd[b] + (-thd[b] * thd[b]) * Y + times_i(thdd[b] * Y);
-    cz[b] = oz[b] + m.lever[3 * b + 2];
     const double mb = m.body_mass[b];
     M += mb;
     Gxy = Gxy + mb * c[b];
@@ -247,15 +295,75 @@ AERIALSWING_INLINE void planar_dynamics(const PlanarMultilink& m, const double* 
   cache.bodies_valid = nb;
   Gxy = (1.0 / M) * Gxy;
   Gz /= M;
+  if (!same_cluster) {
+    // the still bodies' inertias about the base origin (base axes), summed over each subtree
+    for (int b = nb - 1; b >= 0; --b) {
+      double* J = cache.J[b];
+      double* S = cache.S[b];
+      for (int k = 0; k < 9; ++k) J[k] = 0.0;
+      S[0] = S[1] = S[2] = 0.0;
+      cache.Mc[b] = 0.0;
+      cache.still[b] = still[b];
+      cache.still_q[b] = b > 0 ? q[b - 1] : 0.0;
+      cache.still_th[b] = th[b];
+      cache.still_e[b] = e[b];
+      cache.still_o[b] = o[b];
+      cache.still_c[b] = c[b];
+      cache.still_oz[b] = oz[b];
+      cache.still_cz[b] = cz[b];
+    }
+    for (int b = nb - 1; b >= 0; --b) {
+      if (!still[b]) continue;
+      const double* I = m.inertia + 9 * b;
+      const double ct = e[b].re, st = e[b].im, mb = m.body_mass[b];
+      // R I R^T with R = Rz(theta)
+      const double RI[9] = {ct * I[0] - st * I[3], ct * I[1] - st * I[4], ct * I[2] - st * I[5],
+                            st * I[0] + ct * I[3], st * I[1] + ct * I[4], st * I[2] + ct * I[5],
+                            I[6], I[7], I[8]};
+      const double Ib[9] = {RI[0] * ct - RI[1] * st, RI[0] * st + RI[1] * ct, RI[2],
+                            RI[3] * ct - RI[4] * st, RI[3] * st + RI[4] * ct, RI[5],
+                            RI[6] * ct - RI[7] * st, RI[6] * st + RI[7] * ct, RI[8]};
+      const double cv[3] = {c[b].re, c[b].im, cz[b]};
+      const double c2 = cv[0] * cv[0] + cv[1] * cv[1] + cv[2] * cv[2];
+      double* J = cache.J[b];
+      double* S = cache.S[b];
+      for (int r = 0; r < 3; ++r) {
+        for (int k = 0; k < 3; ++k) J[3 * r + k] += Ib[3 * r + k] - mb * cv[r] * cv[k];
+        J[4 * r] += mb * c2;
+        S[r] += mb * cv[r];
+      }
+      cache.Mc[b] += mb;
+      const int p = m.parent[b];
+      if (p >= 0) {
+        for (int k = 0; k < 9; ++k) cache.J[p][k] += J[k];
+        for (int k = 0; k < 3; ++k) cache.S[p][k] += S[k];
+        cache.Mc[p] += cache.Mc[b];
+      }
+    }
+    cache.cluster_valid = true;
+  }
   const Cx wxy{w[0], w[1]}, axy{wd[0], wd[1]};
   const double wz = w[2], az = wd[2];
   const double w2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
   const Cx cw = conj(wxy);
-  Cx txy{0.0, 0.0}, sum_mA{0.0, 0.0};
-  double tz = 0.0;
-  Cx mA[kMaxBodies];
-  double nz[kMaxBodies];
+  // the still cluster: J wd + w x J w, and wd x S + w x (w x S) (as a body at S with no motion)
+  double Jw[3], Jwd[3];
+  sym_apply(cache.J[0], w, Jw);
+  sym_apply(cache.J[0], wd, Jwd);
+  Cx txy{Jwd[0] + (w[1] * Jw[2] - w[2] * Jw[1]), Jwd[1] + (w[2] * Jw[0] - w[0] * Jw[2])};
+  double tz = Jwd[2] + (w[0] * Jw[1] - w[1] * Jw[0]);
+  const Cx S0{cache.S[0][0], cache.S[0][1]};
+  const double S0z = cache.S[0][2];
+  const double wdotS = dot_xy(wxy, S0) + wz * S0z;
+  Cx sum_mA = (-w2) * S0 + wdotS * wxy + times_i(az * S0 - S0z * axy);
+  double sum_mAz = cross_z(axy, S0) + wz * wdotS - S0z * w2;
+  // moving bodies one by one; their subtree sums for the joint moments
+  Cx SF[kMaxBodies], SS[kMaxBodies];
+  double SL[kMaxBodies], SM[kMaxBodies];
   for (int b = 0; b < nb; ++b) {
+    SF[b] = SS[b] = Cx{0.0, 0.0};
+    SL[b] = SM[b] = 0.0;
+    if (still[b]) continue;
     // body CoG acceleration relative to the base origin's: wd x c + w (w.c) - c |w|^2 + 2 w x cd + cdd
     const double wdotc = dot_xy(wxy, c[b]) + wz * cz[b];
     const Cx Axy = (-w2) * c[b] + wdotc * wxy + cdd[b] +
@@ -272,39 +380,60 @@ AERIALSWING_INLINE void planar_dynamics(const PlanarMultilink& m, const double* 
     const Cx LWxy = pin * wxy + kap * cw + Wz * gam;
     const double LWz = dot_xy(gam, wxy) + cin * Wz;
     const Cx nxy = pin * Dxy + kap * conj(Dxy) + Dz * gam + times_i(Wz * LWxy - LWz * wxy);
-    nz[b] = dot_xy(gam, Dxy) + cin * Dz + cross_z(wxy, LWxy);
-    // rate of change of angular momentum about the CoG: sum m d x A + n
+    const double nz = dot_xy(gam, Dxy) + cin * Dz + cross_z(wxy, LWxy);
+    // m c x A + n about the base origin
     const double mb = m.body_mass[b];
-    const Cx d = c[b] - Gxy;
-    const double dz = cz[b] - Gz;
-    mA[b] = mb * Axy;
-    txy = txy + times_i(dz * mA[b] - (mb * Az) * d) + nxy;
-    tz += cross_z(d, mA[b]) + nz[b];
-    sum_mA = sum_mA + mA[b];
+    const Cx mA = mb * Axy;
+    const double mAz = mb * Az;
+    txy = txy + times_i(cz[b] * mA - mAz * c[b]) + nxy;
+    SL[b] = cross_z(c[b], mA) + nz;
+    tz += SL[b];
+    sum_mA = sum_mA + mA;
+    sum_mAz += mAz;
+    SF[b] = mA;
+    SS[b] = mb * c[b];
+    SM[b] = mb;
   }
+  // about the CoG: - G x sum m A
+  txy = txy - times_i(Gz * sum_mA - sum_mAz * Gxy);
+  tz -= cross_z(Gxy, sum_mA);
   torque[0] = txy.re;
   torque[1] = txy.im;
   torque[2] = tz;
   G[0] = Gxy.re;
   G[1] = Gxy.im;
   G[2] = Gz;
-  // joint moments: body forces with the base origin's true acceleration (the CoG moves as asked,
-  // so the xy forces sum to zero), z-moments about the base origin summed over each subtree
-  Cx SF[kMaxBodies];
-  double SL[kMaxBodies];
-  const Cx mean_mA = (1.0 / M) * sum_mA;
-  for (int b = 0; b < nb; ++b) {
-    SF[b] = mA[b] - m.body_mass[b] * mean_mA;
-    SL[b] = cross_z(c[b], SF[b]) + nz[b];
-  }
-  for (int b = nb - 1; b > 0; --b) {
+  // joint moments: the z-moment about the joint origin of the subtree's forces, each body's force
+  // taken with the base origin's true acceleration (the CoG moves as asked, so the xy forces sum
+  // to zero: F_b = m_b A_b - m_b mean, mean = sum m A / M)
+  for (int b = nb - 1; b > 1; --b) {
     const int p = m.parent[b];
     if (p > 0) {
       SF[p] = SF[p] + SF[b];
+      SS[p] = SS[p] + SS[b];
       SL[p] += SL[b];
+      SM[p] += SM[b];
     }
   }
-  for (int b = 1; b < nb; ++b) joint_moment[b - 1] = SL[b] - cross_z(o[b], SF[b]);
+  const Cx mean = (1.0 / M) * sum_mA;
+  for (int b = 1; b < nb; ++b) {
+    double L = SL[b];
+    Cx FA = SF[b], Sxy = SS[b];
+    double Msub = SM[b];
+    if (cache.Mc[b] > 0.0) {  // the still part of the subtree
+      double Jw_b[3], Jwd_b[3];
+      sym_apply(cache.J[b], w, Jw_b);
+      sym_apply(cache.J[b], wd, Jwd_b);
+      L += Jwd_b[2] + (w[0] * Jw_b[1] - w[1] * Jw_b[0]);
+      const Cx Sb{cache.S[b][0], cache.S[b][1]};
+      const double Sbz = cache.S[b][2];
+      const double wdotSb = dot_xy(wxy, Sb) + wz * Sbz;
+      FA = FA + (-w2) * Sb + wdotSb * wxy + times_i(az * Sb - Sbz * axy);
+      Sxy = Sxy + Sb;
+      Msub += cache.Mc[b];
+    }
+    joint_moment[b - 1] = L - cross_z(Sxy, mean) - cross_z(o[b], FA - Msub * mean);
+  }
   for (int i = 0; i < m.n_rotors; ++i) {
     const int rb = m.rotor_body[i];
     const Cx r = o[rb] + e[rb] * Cx{m.rotor_hub[3 * i], m.rotor_hub[3 * i + 1]};
@@ -685,11 +814,16 @@ AERIALSWING_INLINE CheckResult evaluate(const Limits& lim, std::size_t K, const 
 inline void inverse_dynamics_piece(const PlanarMultilink& m, double mass, double gravity,
                                    const PieceInputs& in, std::size_t K, const Outputs& out,
                                    std::size_t first, int threads) {
-  parallel_for(K, threads, [&](std::size_t b, std::size_t e) {
+  auto body = [&](std::size_t b, std::size_t e) {
     SampleCache cache;
     for (std::size_t k = b; k < e; ++k)
       inverse_dynamics_sample(m, mass, gravity, in, k, out, first + k, cache);
-  });
+  };
+  if (threads == 1 || K < 2048) {  // one worker anyway (parallel_for's min chunk): skip its set-up
+    body(0, K);
+    return;
+  }
+  parallel_for(K, threads, body);
 }
 
 }  // namespace wholebody
