@@ -7,7 +7,9 @@ hard a yaw racket joint can accelerate while the base yaw is held). Times ``inve
 (201 samples), the planner's three checks (approach 61 + recovery 41 samples + final hover on its
 20 ms grid) as three ``check_whole_body`` calls and as one ``check_whole_body_pieces`` call, the
 Pinocchio reference path once, and checks the grid: the largest rotor thrust on
-a 0.5 ms grid against the 10 ms samples plus the check's ``sampling_error``.
+a 0.5 ms grid against the 10 ms samples plus the check's ``sampling_error``. The fast path is the
+C++ kernel of ``cpp/include/aerialswing/wholebody.hpp`` (one call per Python call): also timed on
+one sample, its per-call cost.
 
     python bench/robot.py [--json] [--repeat N]
 """
@@ -80,6 +82,8 @@ def main() -> None:
     pieces = [(t2[:cut], *(c[:cut] for c in cog2), 0.0, q2[:cut], qd2[:cut], qdd2[:cut]),
               (t2[cut - 1:], *(c[cut - 1:] for c in cog2), 0.0, q2[cut - 1:], qd2[cut - 1:], qdd2[cut - 1:]),
               (np.array([t2[-1] + 0.5]), cog2[0][-1:], z1, z1, z1, z1, 0.0, q2[-1:], zq, zq)]
+    one = (cog[0][:1], *(np.zeros((1, 3)) for _ in range(4)), 0.0, q[:1], qd[:1], qdd[:1])
+    one_med, one_min = best_of(lambda: model.inverse_dynamics(*one), args.repeat)
     sep_med, sep_min = best_of(lambda: [model.check_whole_body(*p) for p in pieces], args.repeat)
     pcs_med, pcs_min = best_of(lambda: model.check_whole_body_pieces(pieces), args.repeat)
     assert [c.reason for c in model.check_whole_body_pieces(pieces)] == [model.check_whole_body(*p).reason
@@ -95,6 +99,7 @@ def main() -> None:
     out = {
         "machine": {**machine(), "arch": platform.machine(), "numpy": np.__version__},
         "load_average_1min": round(os.getloadavg()[0], 2),   # the machine is shared: timings vary with load
+        "fast_path": "C++ (aerialswing/wholebody.hpp)",
         "swing_duration_s": 2.0,
         "grid_s": 0.01,
         "samples": int(t.size),
@@ -102,6 +107,8 @@ def main() -> None:
         "inverse_dynamics_us_min": round(id_min * 1e6, 1),
         "check_whole_body_us_median": round(ck_med * 1e6, 1),
         "check_whole_body_us_min": round(ck_min * 1e6, 1),
+        "inverse_dynamics_one_sample_us_median": round(one_med * 1e6, 1),
+        "inverse_dynamics_one_sample_us_min": round(one_min * 1e6, 1),
         "planner_three_checks_samples": [len(p[0]) for p in pieces],
         "planner_three_checks_separate_us_median": round(sep_med * 1e6, 1),
         "planner_three_checks_separate_us_min": round(sep_min * 1e6, 1),
