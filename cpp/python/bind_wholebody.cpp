@@ -200,10 +200,18 @@ wb::Strided matrix(nb::handle h, std::size_t K, std::size_t width, const std::st
     fail(where + name + ": expected shape (" + std::to_string(K) + ", " + std::to_string(width) +
          "), got shape " + shape_of(a));
   wb::Strided s{a.data(), static_cast<std::ptrdiff_t>(a.stride(0)), static_cast<std::ptrdiff_t>(a.stride(1))};
-  for (std::size_t k = 0; k < K; ++k)
-    for (std::size_t c = 0; c < width; ++c)
-      if (!std::isfinite(s.at(k, static_cast<int>(c))))
-        fail(where + name + ": contains NaN or inf (first bad sample " + std::to_string(k) + ")");
+  bool ok = true;
+  if (s.col == 1 && s.row == static_cast<std::ptrdiff_t>(width)) {  // contiguous: one flat pass
+    const double* x = a.data();
+    for (std::size_t i = 0; i < K * width; ++i) ok &= std::isfinite(x[i]);
+  } else {
+    ok = false;
+  }
+  if (!ok)
+    for (std::size_t k = 0; k < K; ++k)
+      for (std::size_t c = 0; c < width; ++c)
+        if (!std::isfinite(s.at(k, static_cast<int>(c))))
+          fail(where + name + ": contains NaN or inf (first bad sample " + std::to_string(k) + ")");
   keep.push_back(a);
   return s;
 }

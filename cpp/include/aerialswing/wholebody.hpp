@@ -197,6 +197,8 @@ struct SampleCache {
   double J[kMaxBodies][9] = {};  // sum over still bodies of sub(b): I_b + m (|c|^2 1 - c c^T), base axes
   double S[kMaxBodies][3] = {};  // sum over still bodies of sub(b): m c
   double Mc[kMaxBodies] = {};    // their mass
+  bool drag_valid = false;
+  double drag[kMaxRotors * (kMaxBodies - 1)] = {};  // drag_to_joint
   bool layout_valid = false;
   double hub[2 * kMaxRotors] = {};
   bool layout_singular = false;  // det(A_r A_r^T) not positive
@@ -628,16 +630,26 @@ AERIALSWING_INLINE double allocate(const PlanarMultilink& m, const double* hub_x
 
 /// Joint torques (n) from the joint moments and the rotor thrusts: axis component of the moment
 /// minus the drag torque of the rotors on each joint's subtree (NaN thrusts give NaN torques).
-AERIALSWING_INLINE void joint_torques(const PlanarMultilink& m, const double* joint_moment,
-                                      const double* f, double* tau) {
+/// The (N, n) map from rotor thrusts to the joints' drag torques: drag_ratio spin_i s_i sign_j for
+/// rotor i on joint j's subtree, else 0 (computed once per sequence into the cache).
+AERIALSWING_INLINE void drag_to_joint(const PlanarMultilink& m, double* D) {
+  const int n = m.n_bodies - 1;
+  for (int i = 0; i < m.n_rotors; ++i) {
+    for (int j = 0; j < n; ++j) D[i * n + j] = 0.0;
+    const double drag = m.drag_ratio * m.rotor_spin[i] * m.rotor_axis[i];
+    for (int b = m.rotor_body[i]; b > 0; b = m.parent[b]) D[i * n + b - 1] = drag * m.axis_sign[b];
+  }
+}
+
+/// Joint torques (n) from the joint moments and the rotor thrusts: axis component of the moment
+/// minus the drag torque of the rotors on each joint's subtree (NaN thrusts give NaN torques), D
+/// from drag_to_joint.
+AERIALSWING_INLINE void joint_torques(const PlanarMultilink& m, const double* D,
+                                      const double* joint_moment, const double* f, double* tau) {
   const int n = m.n_bodies - 1;
   for (int j = 0; j < n; ++j) tau[j] = m.axis_sign[j + 1] * joint_moment[j];
-  for (int i = 0; i < m.n_rotors; ++i) {
-    const double drag = m.drag_ratio * m.rotor_spin[i] * m.rotor_axis[i] * f[i];
-    bool on[kMaxBodies] = {};
-    for (int b = m.rotor_body[i]; b > 0; b = m.parent[b]) on[b] = true;
-    for (int j = 0; j < n; ++j) tau[j] += (on[j + 1] ? drag * m.axis_sign[j + 1] : 0.0 * drag);
-  }
+  for (int i = 0; i < m.n_rotors; ++i)
+    for (int j = 0; j < n; ++j) tau[j] += f[i] * D[i * n + j];
 }
 
 // ---------------------------------------------------------------------------- one sample
@@ -708,7 +720,11 @@ AERIALSWING_INLINE void inverse_dynamics_sample(const PlanarMultilink& m, double
   double G[3], hub[2 * kMaxRotors], moment[kMaxBodies];
   planar_dynamics(m, q, qd, qdd, w, wd, torque, G, hub, moment, cache);
   out.allocation_condition[row] = allocate(m, hub, G, thrust, torque, f, cache);
-  joint_torques(m, moment, f, out.joint_torques + static_cast<std::size_t>(n) * row);
+  if (!cache.drag_valid) {
+    drag_to_joint(m, cache.drag);
+    cache.drag_valid = true;
+  }
+  joint_torques(m, cache.drag, moment, f, out.joint_torques + static_cast<std::size_t>(n) * row);
   double* pb = out.base_position + 3 * row;
   for (int r = 0; r < 3; ++r)
     pb[r] = in.position.at(k, r) - (R[3 * r] * G[0] + R[3 * r + 1] * G[1] + R[3 * r + 2] * G[2]);
