@@ -24,7 +24,6 @@ namespace wb = aerialswing::wholebody;
 
 namespace {
 
-using AnyArray = nb::ndarray<const double, nb::device::cpu>;
 using In1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 using In2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 using InI = nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
@@ -33,15 +32,6 @@ using Out2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 using Out3 = nb::ndarray<double, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
 
 [[noreturn]] void fail(const std::string& what) { throw std::invalid_argument(what); }
-
-std::string shape_of(const AnyArray& a) {
-  std::string s = "(";
-  for (std::size_t d = 0; d < a.ndim(); ++d) {
-    if (d) s += ", ";
-    s += std::to_string(a.shape(d));
-  }
-  return s + (a.ndim() == 1 ? ",)" : ")");
-}
 
 /// One robot: limits always, the planar description when the model has one (n_bodies > 0).
 struct WholeBodyModel {
@@ -190,16 +180,58 @@ struct Piece {
   std::vector<double> times;  // contiguous copy (only when checking)
 };
 
+/// A float64 array seen through the buffer protocol (held while the view lives). Cheaper per
+/// argument than nanobind's ndarray caster (which goes through numpy's __dlpack__), and the
+/// pieces pass a dozen arrays each.
+class Buffer {
+ public:
+  Buffer(PyObject* obj, bool writable) {
+    ok_ = PyObject_GetBuffer(obj, &view_, writable ? PyBUF_RECORDS : PyBUF_RECORDS_RO) == 0;
+    if (!ok_) PyErr_Clear();
+  }
+  ~Buffer() {
+    if (ok_) PyBuffer_Release(&view_);
+  }
+  Buffer(const Buffer&) = delete;
+  Buffer& operator=(const Buffer&) = delete;
+  /// A float64 array (native byte order) whose strides are whole elements.
+  bool is_double() const {
+    if (!ok_ || view_.itemsize != 8 || view_.format == nullptr) return false;
+    const char* f = view_.format;
+    if (f[0] == '@' || f[0] == '=' || f[0] == '<') ++f;  // native little-endian hosts
+    if (f[0] != 'd' || f[1] != '\0') return false;
+    for (int d = 0; d < view_.ndim; ++d)
+      if (view_.strides[d] % 8 != 0) return false;
+    return true;
+  }
+  int ndim() const { return view_.ndim; }
+  std::size_t shape(int d) const { return static_cast<std::size_t>(view_.shape[d]); }
+  std::ptrdiff_t stride(int d) const { return view_.strides[d] / 8; }  // in elements
+  double* data() const { return static_cast<double*>(view_.buf); }
+  std::string shape_str() const {
+    std::string s = "(";
+    for (int d = 0; d < view_.ndim; ++d) {
+      if (d) s += ", ";
+      s += std::to_string(view_.shape[d]);
+    }
+    return s + (view_.ndim == 1 ? ",)" : ")");
+  }
+
+ private:
+  Py_buffer view_{};
+  bool ok_ = false;
+};
+
 /// A (K, width) float64 array (any strides) as a Strided view; NaN/inf rejected.
-wb::Strided matrix(nb::handle h, std::size_t K, std::size_t width, const std::string& where,
-                   const char* name, std::vector<AnyArray>& keep) {
-  AnyArray a;
-  if (!nb::try_cast(h, a, false) || a.dtype() != nb::dtype<double>())
+wb::Strided matrix(PyObject* obj, std::size_t K, std::size_t width, const std::string& where,
+                   const char* name, std::deque<Buffer>& keep) {
+  const Buffer& a = keep.emplace_back(obj, false);
+  if (!a.is_double())
     fail(where + name + ": expected a float64 array of shape (K, " + std::to_string(width) + ")");
   if (a.ndim() != 2 || a.shape(0) != K || a.shape(1) != width)
     fail(where + name + ": expected shape (" + std::to_string(K) + ", " + std::to_string(width) +
-         "), got shape " + shape_of(a));
-  wb::Strided s{a.data(), static_cast<std::ptrdiff_t>(a.stride(0)), static_cast<std::ptrdiff_t>(a.stride(1))};
+         "), got shape " + a.shape_str());
+  const wb::Strided s{a.data(), a.stride(0), a.stride(1)};
   bool ok = true;
   if (s.col == 1 && s.row == static_cast<std::ptrdiff_t>(width)) {  // contiguous: one flat pass
     const double* x = a.data();
@@ -212,35 +244,64 @@ wb::Strided matrix(nb::handle h, std::size_t K, std::size_t width, const std::st
       for (std::size_t c = 0; c < width; ++c)
         if (!std::isfinite(s.at(k, static_cast<int>(c))))
           fail(where + name + ": contains NaN or inf (first bad sample " + std::to_string(k) + ")");
-  keep.push_back(a);
   return s;
 }
 
 /// A scalar (broadcast) or a (K,) float64 array.
-wb::Strided series(nb::handle h, std::size_t K, const std::string& where, const char* name,
-                   std::vector<AnyArray>& keep, std::deque<double>& scalars) {
-  AnyArray a;
-  if (nb::try_cast(h, a, false) && a.ndim() == 1) {
-    if (a.dtype() != nb::dtype<double>() || a.shape(0) != K)
-      fail(where + name + ": expected a scalar or a float64 array of shape (" + std::to_string(K) + ",), got shape " + shape_of(a));
-    wb::Strided s{a.data(), static_cast<std::ptrdiff_t>(a.stride(0)), 1};
+wb::Strided series(PyObject* obj, std::size_t K, const std::string& where, const char* name,
+                   std::deque<Buffer>& keep, std::deque<double>& scalars) {
+  if (PyFloat_Check(obj)) {  // the common case first: a Python float
+    const double x = PyFloat_AS_DOUBLE(obj);
+    if (!std::isfinite(x)) fail(where + name + ": contains NaN or inf");
+    scalars.push_back(x);  // a deque: earlier addresses stay valid
+    return wb::Strided{&scalars.back(), 0, 1};
+  }
+  const Buffer& a = keep.emplace_back(obj, false);
+  if (a.is_double() && a.ndim() == 1) {
+    if (a.shape(0) != K)
+      fail(where + name + ": expected a scalar or a float64 array of shape (" + std::to_string(K) +
+           ",), got shape " + a.shape_str());
+    const wb::Strided s{a.data(), a.stride(0), 1};
     for (std::size_t k = 0; k < K; ++k)
       if (!std::isfinite(s.at(k)))
         fail(where + name + ": contains NaN or inf (first bad sample " + std::to_string(k) + ")");
-    keep.push_back(a);
     return s;
   }
   double x;
-  if (!nb::try_cast(h, x, true)) fail(where + name + ": expected a scalar or a (K,) array");
+  if (!nb::try_cast(nb::handle(obj), x, true))
+    fail(where + name + ": expected a scalar or a float64 array of shape (K,)");
   if (!std::isfinite(x)) fail(where + name + ": contains NaN or inf");
-  scalars.push_back(x);  // a deque: earlier addresses stay valid
+  scalars.push_back(x);
   return wb::Strided{&scalars.back(), 0, 1};
 }
 
+/// A C-contiguous float64 output of the given shape.
+double* output(PyObject* obj, std::initializer_list<std::size_t> shape, const char* name,
+               std::deque<Buffer>& keep) {
+  const Buffer& a = keep.emplace_back(obj, true);
+  bool ok = a.is_double() && a.ndim() == static_cast<int>(shape.size());
+  std::ptrdiff_t expect = 1;
+  int d = static_cast<int>(shape.size()) - 1;
+  for (auto it = shape.end(); ok && it != shape.begin(); --d) {
+    --it;
+    ok = a.shape(d) == *it && (a.shape(d) <= 1 || a.stride(d) == expect);
+    expect *= static_cast<std::ptrdiff_t>(*it);
+  }
+  if (!ok) {
+    std::string want = "(";
+    for (auto it = shape.begin(); it != shape.end(); ++it)
+      want += (it == shape.begin() ? "" : ", ") + std::to_string(*it);
+    fail(std::string(name) + ": expected a writable C-contiguous float64 array of shape " + want +
+         (shape.size() == 1 ? ",)" : ")"));
+  }
+  return a.data();
+}
+
 nb::object run_pieces(const WholeBodyModel& model, nb::handle pieces, std::size_t items, bool check,
-                      double margin, Out3 attitude, Out2 body_rate, Out2 angular_acceleration,
-                      Out1 total_thrust, Out2 torque, Out2 rotor_thrusts, Out2 joint_torques,
-                      Out1 allocation_condition, Out2 base_position, int threads) {
+                      double margin, nb::handle attitude, nb::handle body_rate,
+                      nb::handle angular_acceleration, nb::handle total_thrust, nb::handle torque,
+                      nb::handle rotor_thrusts, nb::handle joint_torques,
+                      nb::handle allocation_condition, nb::handle base_position, int threads) {
   if (!model.planar()) fail("model: no planar-multilink description (use method='pinocchio')");
   if (items != 10 && items != 12) fail("items: expected 10 or 12");
   if (check && !(std::isfinite(margin) && margin >= 0))
@@ -252,8 +313,7 @@ nb::object run_pieces(const WholeBodyModel& model, nb::handle pieces, std::size_
   const std::size_t n = static_cast<std::size_t>(model.n_joints());
   const int N = model.n_rotors();
   std::vector<Piece> parsed(static_cast<std::size_t>(P));
-  std::vector<AnyArray> keep;
-  keep.reserve(static_cast<std::size_t>(P) * 12);
+  std::deque<Buffer> keep;     // the argument views, held to the end (stable addresses)
   std::deque<double> scalars;  // broadcast scalars: stable addresses
   std::size_t total = 0;
   for (Py_ssize_t p = 0; p < P; ++p) {
@@ -267,10 +327,13 @@ nb::object run_pieces(const WholeBodyModel& model, nb::handle pieces, std::size_
       fail("pieces[" + std::to_string(p) + "]: expected " + std::to_string(items) + " items, got " +
            std::to_string(PySequence_Fast_GET_SIZE(tup.ptr())));
     PyObject** it = PySequence_Fast_ITEMS(tup.ptr());
-    AnyArray pos;
-    if (!nb::try_cast(nb::handle(it[1]), pos, false) || pos.ndim() != 2 || pos.shape(0) < 1)
-      fail(where + "cog_position: expected a float64 array of shape (K, 3)");
-    const std::size_t K = pos.shape(0);
+    std::size_t K;
+    {
+      const Buffer pos(it[1], false);
+      if (!pos.is_double() || pos.ndim() != 2 || pos.shape(0) < 1)
+        fail(where + "cog_position: expected a float64 array of shape (K, 3)");
+      K = pos.shape(0);
+    }
     Piece& pc = parsed[static_cast<std::size_t>(p)];
     pc.K = K;
     pc.in.position = matrix(it[1], K, 3, where, kItemNames[1], keep);
@@ -290,10 +353,8 @@ nb::object run_pieces(const WholeBodyModel& model, nb::handle pieces, std::size_
       pc.in.yaw_rate = pc.in.yaw_acceleration = wb::Strided{&scalars.back(), 0, 1};
     }
     if (check) {
-      AnyArray t;
-      if (!nb::try_cast(nb::handle(it[0]), t, false) || t.dtype() != nb::dtype<double>() ||
-          t.ndim() != 1)
-        fail(where + "times: expected a finite 1-D float64 array");
+      const Buffer t(it[0], false);
+      if (!t.is_double() || t.ndim() != 1) fail(where + "times: expected a finite 1-D float64 array");
       if (t.shape(0) != K)
         fail(where + "times: " + std::to_string(t.shape(0)) + " samples but the trajectory arguments have " + std::to_string(K));
       pc.times.resize(K);
@@ -306,29 +367,17 @@ nb::object run_pieces(const WholeBodyModel& model, nb::handle pieces, std::size_
     total += K;
   }
   const std::size_t Kt = total;
-  if (attitude.shape(0) != Kt || attitude.shape(1) != 3 || attitude.shape(2) != 3)
-    fail("attitude: expected shape (" + std::to_string(Kt) + ", 3, 3)");
-  for (const auto& [o, w, name] : {std::tuple<const Out2*, std::size_t, const char*>{&body_rate, 3, "body_rate"},
-                                   {&angular_acceleration, 3, "angular_acceleration"},
-                                   {&torque, 3, "torque"},
-                                   {&rotor_thrusts, static_cast<std::size_t>(N), "rotor_thrusts"},
-                                   {&joint_torques, n, "joint_torques"},
-                                   {&base_position, 3, "base_position"}})
-    if (o->shape(0) != Kt || o->shape(1) != w)
-      fail(std::string(name) + ": expected shape (" + std::to_string(Kt) + ", " + std::to_string(w) + ")");
-  if (total_thrust.shape(0) != Kt) fail("total_thrust: expected shape (" + std::to_string(Kt) + ",)");
-  if (allocation_condition.shape(0) != Kt)
-    fail("allocation_condition: expected shape (" + std::to_string(Kt) + ",)");
+  const std::size_t Nr = static_cast<std::size_t>(N);
   wb::Outputs out;
-  out.attitude = attitude.data();
-  out.body_rate = body_rate.data();
-  out.angular_acceleration = angular_acceleration.data();
-  out.total_thrust = total_thrust.data();
-  out.torque = torque.data();
-  out.rotor_thrusts = rotor_thrusts.data();
-  out.joint_torques = joint_torques.data();
-  out.allocation_condition = allocation_condition.data();
-  out.base_position = base_position.data();
+  out.attitude = output(attitude.ptr(), {Kt, 3, 3}, "attitude", keep);
+  out.body_rate = output(body_rate.ptr(), {Kt, 3}, "body_rate", keep);
+  out.angular_acceleration = output(angular_acceleration.ptr(), {Kt, 3}, "angular_acceleration", keep);
+  out.total_thrust = output(total_thrust.ptr(), {Kt}, "total_thrust", keep);
+  out.torque = output(torque.ptr(), {Kt, 3}, "torque", keep);
+  out.rotor_thrusts = output(rotor_thrusts.ptr(), {Kt, Nr}, "rotor_thrusts", keep);
+  out.joint_torques = output(joint_torques.ptr(), {Kt, n}, "joint_torques", keep);
+  out.allocation_condition = output(allocation_condition.ptr(), {Kt}, "allocation_condition", keep);
+  out.base_position = output(base_position.ptr(), {Kt, 3}, "base_position", keep);
   const wb::PlanarMultilink m = model.view();
   const wb::Limits lim = model.limits();
   std::vector<wb::CheckResult> results(parsed.size());
@@ -402,14 +451,14 @@ void bind_wholebody(nb::module_& m) {
          nb::handle yaw, nb::handle yaw_rate, nb::handle yaw_acc, Out3 attitude, Out2 body_rate,
          Out2 angular_acceleration, Out1 total_thrust, int threads) {
         const std::size_t K = total_thrust.shape(0);
-        std::vector<AnyArray> keep;
+        std::deque<Buffer> keep;
         std::deque<double> scalars;
-        const wb::Strided a = matrix(acc, K, 3, "", "cog_acceleration", keep);
-        const wb::Strided j = matrix(jerk, K, 3, "", "cog_jerk", keep);
-        const wb::Strided s = matrix(snap, K, 3, "", "cog_snap", keep);
-        const wb::Strided y = series(yaw, K, "", "yaw", keep, scalars);
-        const wb::Strided yr = series(yaw_rate, K, "", "yaw_rate", keep, scalars);
-        const wb::Strided ya = series(yaw_acc, K, "", "yaw_acceleration", keep, scalars);
+        const wb::Strided a = matrix(acc.ptr(), K, 3, "", "cog_acceleration", keep);
+        const wb::Strided j = matrix(jerk.ptr(), K, 3, "", "cog_jerk", keep);
+        const wb::Strided s = matrix(snap.ptr(), K, 3, "", "cog_snap", keep);
+        const wb::Strided y = series(yaw.ptr(), K, "", "yaw", keep, scalars);
+        const wb::Strided yr = series(yaw_rate.ptr(), K, "", "yaw_rate", keep, scalars);
+        const wb::Strided ya = series(yaw_acc.ptr(), K, "", "yaw_acceleration", keep, scalars);
         if (attitude.shape(0) != K || attitude.shape(1) != 3 || attitude.shape(2) != 3)
           fail("attitude: expected shape (K, 3, 3)");
         if (body_rate.shape(0) != K || body_rate.shape(1) != 3) fail("body_rate: expected (K, 3)");
@@ -452,9 +501,9 @@ void bind_wholebody(nb::module_& m) {
           if (!std::isfinite(times.data()[k])) fail("times: contains NaN or inf");
           if (k > 0 && !(times.data()[k] > times.data()[k - 1])) fail("times: must be strictly increasing");
         }
-        std::vector<AnyArray> keep;
-        const wb::Strided Q = matrix(q, K, n, "", "q", keep);
-        const wb::Strided QD = matrix(q_dot, K, n, "", "q_dot", keep);
+        std::deque<Buffer> keep;
+        const wb::Strided Q = matrix(q.ptr(), K, n, "", "q", keep);
+        const wb::Strided QD = matrix(q_dot.ptr(), K, n, "", "q_dot", keep);
         if (total_thrust.shape(0) != K) fail("total_thrust: expected shape (K,)");
         if (attitude.shape(0) != K || attitude.shape(1) != 3 || attitude.shape(2) != 3)
           fail("attitude: expected shape (K, 3, 3)");
