@@ -743,12 +743,19 @@ AERIALSWING_INLINE double sampling_error(const double* t, std::size_t K, const d
     dmax = d > dmax ? d : dmax;
   }
   const bool uniform = dmax - dmin <= 1e-9 * dmax;
+  auto row_finite = [f, N](std::size_t k) {
+    bool ok = true;
+    for (int i = 0; i < N; ++i) ok &= std::isfinite(f[k * N + i]);
+    return ok;
+  };
   double err = 0.0;
+  bool good0 = row_finite(0), good1 = row_finite(1);  // rolling: each row tested once
   for (std::size_t k = 1; k + 1 < K; ++k) {
     const double *f0 = f + (k - 1) * N, *f1 = f + k * N, *f2 = f + (k + 1) * N;
-    bool good = true;
-    for (int i = 0; i < N && good; ++i)
-      good = std::isfinite(f0[i]) && std::isfinite(f1[i]) && std::isfinite(f2[i]);
+    const bool good2 = row_finite(k + 1);
+    const bool good = good0 && good1 && good2;
+    good0 = good1;
+    good1 = good2;
     if (!good) continue;
     const double h1 = t[k] - t[k - 1], h2 = t[k + 1] - t[k];
     const double hm = h1 > h2 ? h1 : h2;

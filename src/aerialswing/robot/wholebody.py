@@ -233,8 +233,8 @@ def _normalised(model, piece, items, check, where):
 
 
 def _kernel(wm, pieces, items, check, margin):
-    """One C++ call on the pieces: the 9 output arrays (all pieces' rows) and, with check, one
-    (reason code, index, time, sampling_error) per piece."""
+    """One C++ call on the pieces: the 9 output arrays (all pieces' rows, InverseDynamics' field
+    order) and, with check, one (reason code, index, time, sampling_error, K) per piece."""
     K = 0
     for piece in pieces:
         K += len(piece[1])
@@ -247,7 +247,7 @@ def _run(model, pieces, items, check, margin, where=None):
     """_kernel on the pieces as given (the common case: float64 arrays of the plain shapes), else
     on the pieces normalised by the Python validation (which raises the API's errors)."""
     try:
-        return pieces, *_kernel(model._fast, pieces, items, check, margin)
+        return _kernel(model._fast, pieces, items, check, margin)
     except (ValueError, TypeError, IndexError):
         pass
     for k, piece in enumerate(pieces):
@@ -256,7 +256,7 @@ def _run(model, pieces, items, check, margin, where=None):
                              f"cog_snap, yaw, q, q_dot, q_ddot), got {len(piece)} items")
     clean = [_normalised(model, piece, items, check, f"pieces[{k}] " if where is None else where)
              for k, piece in enumerate(pieces)]
-    return clean, *_kernel(model._fast, clean, items, check, margin)
+    return _kernel(model._fast, clean, items, check, margin)
 
 
 def _check_result(code, index, time, err, ids) -> WholeBodyCheck:
@@ -272,7 +272,7 @@ def inverse_dynamics(model, cog_position, cog_velocity, cog_acceleration, cog_je
     yaw_acceleration default to 0, the paper's fixed yaw); q, q_dot, q_ddot (K, n_joints).
     """
     if method == "fast" and model._fast is not None:
-        _, out, _ = _run(model, [(None, cog_position, cog_velocity, cog_acceleration, cog_jerk, cog_snap, yaw, q,
+        out, _ = _run(model, [(None, cog_position, cog_velocity, cog_acceleration, cog_jerk, cog_snap, yaw, q,
                                   q_dot, q_ddot, yaw_rate, yaw_acceleration)], 12, False, 0.0, "")
         return InverseDynamics(*out)
     p, v, a, j, s, yaw, q, qd, qdd, yr, ya = _inputs(model, cog_position, cog_velocity, cog_acceleration,
@@ -369,7 +369,7 @@ def check_whole_body(model, times, cog_position, cog_velocity, cog_acceleration,
     rotor_low, rotor_high, joint_torque.
     """
     if method == "fast" and model._fast is not None:
-        _, out, res = _run(model, [(times, cog_position, cog_velocity, cog_acceleration, cog_jerk, cog_snap, yaw,
+        out, res = _run(model, [(times, cog_position, cog_velocity, cog_acceleration, cog_jerk, cog_snap, yaw,
                                     q, q_dot, q_ddot, yaw_rate, yaw_acceleration)], 12, True,
                            _check_margin(thrust_margin), "")
         return _check_result(*res[0][:4], InverseDynamics(*out))
@@ -417,7 +417,7 @@ def check_whole_body_pieces(model, pieces, thrust_margin=0.0, *, method="fast") 
                                  f"cog_jerk, cog_snap, yaw, q, q_dot, q_ddot), got {len(piece)} items")
         clean = [_normalised(model, piece, 10, True, f"pieces[{k}] ") for k, piece in enumerate(pieces)]
         return [check_whole_body(model, *piece, thrust_margin=margin, method="pinocchio") for piece in clean]
-    used, out, res = _run(model, pieces, 10, True, margin)
+    out, res = _run(model, pieces, 10, True, margin)
     if len(res) == 1:
         return [_check_result(*res[0][:4], InverseDynamics(*out))]
     checks = []
