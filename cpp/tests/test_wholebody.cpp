@@ -324,6 +324,123 @@ static void momentum(const TestRobot& r, const double* R9, const double* w, cons
   apply(R, hb, h);
 }
 
+// Kinetic energy (world frame) from its definition, for CoG velocity vG (world), attitude R, body
+// rate w (base axes) and the joints; also the bodies' velocities, the hubs' and the bodies' angular
+// velocities (base axes, relative to the world) for the power of the rotors.
+struct Motion {
+  double T;
+  double v_hub[5][3];  // hub velocity, base axes
+  double W[5][3];      // body angular velocity, base axes
+};
+static Motion motion(const TestRobot& r, const double* R9, const double* w, const double* vG,
+                     const double* q, const double* qd) {
+  const double eps = 1e-6;
+  double qp[4], qm[4];
+  for (int k = 0; k < 4; ++k) {
+    qp[k] = q[k] + eps * qd[k];
+    qm[k] = q[k] - eps * qd[k];
+  }
+  const Pose P = forward(r, q), Pp = forward(r, qp), Pm = forward(r, qm);
+  const double M = r.total_mass();
+  double G[3] = {0, 0, 0}, Gd[3] = {0, 0, 0};
+  for (int b = 0; b < 5; ++b)
+    for (int k = 0; k < 3; ++k) {
+      G[k] += r.mass[b] * P.c[b][k] / M;
+      Gd[k] += r.mass[b] * (Pp.c[b][k] - Pm.c[b][k]) / (2 * eps) / M;
+    }
+  Mat3 R;
+  for (int k = 0; k < 9; ++k) R.a[k] = R9[k];
+  double vGb[3];
+  apply(transpose(R), vG, vGb);  // CoG velocity in base axes
+  // velocity (base axes) of a point x(q) of the base frame: vG + w x (x - G) + d/dt (x - G)
+  auto velocity = [&](const double* x, const double* xd, double* v) {
+    const double d[3] = {x[0] - G[0], x[1] - G[1], x[2] - G[2]};
+    v[0] = vGb[0] + w[1] * d[2] - w[2] * d[1] + xd[0] - Gd[0];
+    v[1] = vGb[1] + w[2] * d[0] - w[0] * d[2] + xd[1] - Gd[1];
+    v[2] = vGb[2] + w[0] * d[1] - w[1] * d[0] + xd[2] - Gd[2];
+  };
+  Motion out{};
+  for (int b = 0; b < 5; ++b) {
+    double cd[3], v[3];
+    for (int k = 0; k < 3; ++k) cd[k] = (Pp.c[b][k] - Pm.c[b][k]) / (2 * eps);
+    velocity(P.c[b], cd, v);
+    double thd = 0.0;
+    for (int k = b; k > 0; k = r.parent[k]) thd += r.axis_sign[k] * qd[k - 1];
+    const double W[3] = {w[0], w[1], w[2] + thd};
+    Mat3 I;
+    for (int k = 0; k < 9; ++k) I.a[k] = r.inertia[9 * b + k];
+    const Mat3 Ib = mul(mul(P.R[b], I), transpose(P.R[b]));
+    double L[3];
+    apply(Ib, W, L);
+    out.T += 0.5 * r.mass[b] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) +
+             0.5 * (W[0] * L[0] + W[1] * L[1] + W[2] * L[2]);
+    for (int k = 0; k < 3; ++k) out.W[b][k] = W[k];
+  }
+  for (int i = 0; i < r.m.n_rotors; ++i) {
+    double hd[3];
+    for (int k = 0; k < 3; ++k) hd[k] = (Pp.hub[i][k] - Pm.hub[i][k]) / (2 * eps);
+    velocity(P.hub[i], hd, out.v_hub[i]);
+  }
+  return out;
+}
+
+// Power balance: dT/dt = rotor thrusts' and drag torques' power + gravity's + the joint servos'
+// (sum tau_j q_dot_j). Checks the joint torques from first principles.
+static void test_power_balance() {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (int N : {4, 5}) {
+    TestRobot r(N);
+    for (int trial = 0; trial < 20; ++trial) {
+      Traj T;
+      for (auto& row : T.ca)
+        for (double& x : row) x = 1.5 * U(rng);
+      for (int k = 0; k < 4; ++k) {
+        T.cq[k][0] = (k < 3 ? 1.2 : 0.0) + 0.3 * U(rng);
+        T.cq[k][1] = 1.0 * U(rng);
+        T.cq[k][2] = 1.0 * U(rng);
+      }
+      if (trial % 2)
+        for (int k = 0; k < 3; ++k) T.cq[k][1] = T.cq[k][2] = 0.0;
+      for (double& x : T.cy) x = 0.5 * U(rng);
+      double v0[3];
+      for (double& x : v0) x = U(rng);
+      // CoG velocity consistent with the acceleration polynomial
+      auto vG = [&](double t, double* v) {
+        for (int k = 0; k < 3; ++k)
+          v[k] = v0[k] + T.ca[k][0] * t + T.ca[k][1] * t * t / 2 + T.ca[k][2] * t * t * t / 3;
+      };
+      const double t0 = 0.3, h = 1e-4;
+      double Ts[2];
+      for (int side = 0; side < 2; ++side) {
+        const double t = t0 + (side ? h : -h);
+        double a[3], j[3], s[3], q[4], qd[4], qdd[4], yaw, yr, ya, v[3];
+        T.eval(t, a, j, s, q, qd, qdd, &yaw, &yr, &ya);
+        vG(t, v);
+        const Sample S = run(r, a, j, s, yaw, yr, ya, q, qd, qdd);
+        Ts[side] = motion(r, S.R, S.w, v, q, qd).T;
+      }
+      double a[3], j[3], s[3], q[4], qd[4], qdd[4], yaw, yr, ya, v[3];
+      T.eval(t0, a, j, s, q, qd, qdd, &yaw, &yr, &ya);
+      vG(t0, v);
+      const Sample S = run(r, a, j, s, yaw, yr, ya, q, qd, qdd);
+      if (!(S.cond >= r.m.singular_tolerance)) continue;
+      const Motion Mo = motion(r, S.R, S.w, v, q, qd);
+      double P = -r.total_mass() * kG * v[2];  // gravity
+      for (int i = 0; i < N; ++i) {
+        const int b = r.rotor_body[i];
+        const double sgn = r.rotor_axis[i];
+        P += S.f[i] * sgn * Mo.v_hub[i][2];                                  // thrust along base z
+        P += -r.m.drag_ratio * r.spin[i] * sgn * S.f[i] * Mo.W[b][2];        // drag torque about it
+      }
+      for (int k = 0; k < 4; ++k) P += S.tau[k] * qd[k];
+      const double dT = (Ts[1] - Ts[0]) / (2 * h);
+      EXPECT(std::fabs(dT - P) < 1e-5 * std::fmax(1.0, std::fabs(P)), "N=%d trial %d power: dT/dt %.9g vs %.9g",
+             N, trial, dT, P);
+    }
+  }
+}
+
 static void test_momentum_rate() {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
@@ -339,6 +456,8 @@ static void test_momentum_rate() {
         T.cq[k][2] = 1.0 * U(rng);
       }
       for (double& x : T.cy) x = 0.5 * U(rng);
+      if (trial % 2)  // links held, only the racket moves: the still-cluster path
+        for (int k = 0; k < 3; ++k) T.cq[k][1] = T.cq[k][2] = 0.0;
       const double t0 = 0.3, h = 1e-4;
       double hm[3], hp[3], R0[9];
       Sample S0{};
@@ -506,6 +625,7 @@ static void test_cache_consistency() {
       qdd[4 * k + c] = c < 3 ? 0.0 : 0.5 * (k % 3);
     }
     if (k >= 20) q[4 * k] = 1.4;  // the links move once: the cached layout changes
+    if (k >= 10 && k < 13) qd[4 * k + 3] = qdd[4 * k + 3] = 0.0;  // the racket rests: it joins the still cluster
   }
   const double yaw = 0.2, zero = 0.0;
   PieceInputs in;
@@ -538,6 +658,7 @@ int main() {
   test_hover();
   test_singular_line();
   test_momentum_rate();
+  test_power_balance();
   test_sampling_error_and_evaluate();
   test_cache_consistency();
   if (failures) {
