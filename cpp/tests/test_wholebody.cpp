@@ -441,6 +441,130 @@ static void test_power_balance() {
   }
 }
 
+// World-frame kinematics at time t: body CoMs x_b, body rotations, joint origins, hubs; from the
+// CoG position p_G(t) (the acceleration polynomial integrated twice), the kernel's attitude and
+// the test's own 3-D forward kinematics.
+struct World {
+  double x[5][3], o[5][3], hub[5][3];
+  Mat3 Rb[5];
+  double R[9];
+  double Wb[5][3];  // body angular velocities, world
+};
+static World world(const TestRobot& r, const Traj& T, const double* v0, double t) {
+  double a[3], j[3], s[3], q[4], qd[4], qdd[4], yaw, yr, ya;
+  T.eval(t, a, j, s, q, qd, qdd, &yaw, &yr, &ya);
+  const Sample S = run(r, a, j, s, yaw, yr, ya, q, qd, qdd);
+  const Pose P = forward(r, q);
+  World W;
+  Mat3 R;
+  for (int k = 0; k < 9; ++k) W.R[k] = R.a[k] = S.R[k];
+  double G[3] = {0, 0, 0};
+  for (int b = 0; b < 5; ++b)
+    for (int k = 0; k < 3; ++k) G[k] += r.mass[b] * P.c[b][k] / r.total_mass();
+  double pG[3];
+  for (int k = 0; k < 3; ++k)
+    pG[k] = v0[k] * t + T.ca[k][0] * t * t / 2 + T.ca[k][1] * t * t * t / 6 + T.ca[k][2] * t * t * t * t / 12;
+  auto place = [&](const double* xb, double* xw) {
+    const double d[3] = {xb[0] - G[0], xb[1] - G[1], xb[2] - G[2]};
+    apply(R, d, xw);
+    for (int k = 0; k < 3; ++k) xw[k] += pG[k];
+  };
+  for (int b = 0; b < 5; ++b) {
+    place(P.c[b], W.x[b]);
+    place(P.o[b], W.o[b]);
+    W.Rb[b] = mul(R, P.R[b]);
+    double thd = 0.0;
+    for (int k = b; k > 0; k = r.parent[k]) thd += r.axis_sign[k] * qd[k - 1];
+    const double Wl[3] = {S.w[0], S.w[1], S.w[2] + thd};
+    apply(R, Wl, W.Wb[b]);
+  }
+  for (int i = 0; i < r.m.n_rotors; ++i) place(P.hub[i], W.hub[i]);
+  return W;
+}
+
+static void cross(const double* a, const double* b, double* c) {
+  c[0] = a[1] * b[2] - a[2] * b[1];
+  c[1] = a[2] * b[0] - a[0] * b[2];
+  c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+// Newton-Euler on each joint's subtree about the joint origin, in the world frame, with the
+// accelerations from second differences of the world positions: the joint torque is the axis
+// component of the moment the subtree needs minus the rotors' (thrust and drag) moments.
+static void test_subtree_newton_euler() {
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  for (int N : {4, 5}) {
+    TestRobot r(N);
+    for (int trial = 0; trial < 20; ++trial) {
+      Traj T;
+      for (auto& row : T.ca)
+        for (double& x : row) x = 1.5 * U(rng);
+      for (int k = 0; k < 4; ++k) {
+        T.cq[k][0] = (k < 3 ? 1.2 : 0.0) + 0.3 * U(rng);
+        T.cq[k][1] = 1.0 * U(rng);
+        T.cq[k][2] = 1.0 * U(rng);
+      }
+      if (trial % 2)
+        for (int k = 0; k < 3; ++k) T.cq[k][1] = T.cq[k][2] = 0.0;  // still links
+      for (double& x : T.cy) x = 0.5 * U(rng);
+      double v0[3];
+      for (double& x : v0) x = U(rng);
+      const double t0 = 0.3, h = 1e-3;
+      const World Wm = world(r, T, v0, t0 - h), W0 = world(r, T, v0, t0), Wp = world(r, T, v0, t0 + h);
+      double a[3], j[3], s[3], q[4], qd[4], qdd[4], yaw, yr, ya;
+      T.eval(t0, a, j, s, q, qd, qdd, &yaw, &yr, &ya);
+      const Sample S = run(r, a, j, s, yaw, yr, ya, q, qd, qdd);
+      if (!(S.cond >= r.m.singular_tolerance)) continue;
+      const double ez[3] = {W0.R[2], W0.R[5], W0.R[8]};  // base z axis in the world
+      for (int jt = 0; jt < 4; ++jt) {
+        const int root = jt + 1;
+        auto in_sub = [&](int b) {
+          for (int k = b; k > 0; k = r.parent[k])
+            if (k == root) return true;
+          return false;
+        };
+        double Mw[3] = {0, 0, 0};
+        for (int b = 0; b < 5; ++b) {
+          if (!in_sub(b)) continue;
+          double acc[3], d[3], m_a[3], tq[3];
+          for (int k = 0; k < 3; ++k) {
+            acc[k] = (Wp.x[b][k] - 2 * W0.x[b][k] + Wm.x[b][k]) / (h * h);
+            d[k] = W0.x[b][k] - W0.o[root][k];
+          }
+          acc[2] += kG;  // the subtree's weight, moved to the left side
+          for (int k = 0; k < 3; ++k) m_a[k] = r.mass[b] * acc[k];
+          cross(d, m_a, tq);
+          // I dW/dt + W x I W (world)
+          Mat3 I;
+          for (int k = 0; k < 9; ++k) I.a[k] = r.inertia[9 * b + k];
+          const Mat3 Iw = mul(mul(W0.Rb[b], I), transpose(W0.Rb[b]));
+          double Wd[3], IWd[3], IW[3], WxIW[3];
+          for (int k = 0; k < 3; ++k) Wd[k] = (Wp.Wb[b][k] - Wm.Wb[b][k]) / (2 * h);
+          apply(Iw, Wd, IWd);
+          apply(Iw, W0.Wb[b], IW);
+          cross(W0.Wb[b], IW, WxIW);
+          for (int k = 0; k < 3; ++k) Mw[k] += tq[k] + IWd[k] + WxIW[k];
+        }
+        for (int i = 0; i < N; ++i) {
+          if (!in_sub(r.rotor_body[i])) continue;
+          const double sgn = r.rotor_axis[i];
+          double d[3], F[3], tq[3];
+          for (int k = 0; k < 3; ++k) {
+            d[k] = W0.hub[i][k] - W0.o[root][k];
+            F[k] = S.f[i] * sgn * ez[k];
+          }
+          cross(d, F, tq);
+          for (int k = 0; k < 3; ++k) Mw[k] -= tq[k] - r.m.drag_ratio * r.spin[i] * sgn * S.f[i] * ez[k];
+        }
+        const double want = r.axis_sign[root] * (Mw[0] * ez[0] + Mw[1] * ez[1] + Mw[2] * ez[2]);
+        EXPECT(std::fabs(want - S.tau[jt]) < 2e-5 * std::fmax(1.0, std::fabs(want)),
+               "N=%d trial %d joint %d: Newton-Euler %.9g vs kernel %.9g", N, trial, jt, want, S.tau[jt]);
+      }
+    }
+  }
+}
+
 static void test_momentum_rate() {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> U(-1.0, 1.0);
@@ -659,6 +783,7 @@ int main() {
   test_singular_line();
   test_momentum_rate();
   test_power_balance();
+  test_subtree_newton_euler();
   test_sampling_error_and_evaluate();
   test_cache_consistency();
   if (failures) {
