@@ -420,11 +420,12 @@ def check_whole_body_pieces(model, pieces, thrust_margin=0.0, *, method="fast") 
     out, res = _run(model, pieces, 10, True, margin)
     if len(res) == 1:
         return [_check_result(*res[0][:4], InverseDynamics(*out))]
+    R, w, wd, th, tq, f, tau, cond, pb = out
     checks = []
     start = 0
     for code, index, time, err, K in res:
-        stop = start + K
-        ids = InverseDynamics(*(x[start:stop] for x in out))
+        sl = slice(start, start + K)       # views into the joint evaluation
+        ids = InverseDynamics(R[sl], w[sl], wd[sl], th[sl], tq[sl], f[sl], tau[sl], cond[sl], pb[sl])
         checks.append(WholeBodyCheck(code == 0, _CODES[code], time, index, err, ids))
-        start = stop
+        start += K
     return checks
