@@ -423,10 +423,11 @@ AERIALSWING_INLINE void planar_dynamics(const PlanarMultilink& m, const double* 
     Cx FA = SF[b], Sxy = SS[b];
     double Msub = SM[b];
     if (cache.Mc[b] > 0.0) {  // the still part of the subtree
-      double Jw_b[3], Jwd_b[3];
-      sym_apply(cache.J[b], w, Jw_b);
-      sym_apply(cache.J[b], wd, Jwd_b);
-      L += Jwd_b[2] + (w[0] * Jw_b[1] - w[1] * Jw_b[0]);
+      // z of J wd + w x J w: J's third row against wd, its first two against w
+      const double* J = cache.J[b];
+      const double Jw_x = J[0] * w[0] + J[1] * w[1] + J[2] * w[2];
+      const double Jw_y = J[3] * w[0] + J[4] * w[1] + J[5] * w[2];
+      L += (J[6] * wd[0] + J[7] * wd[1] + J[8] * wd[2]) + (w[0] * Jw_y - w[1] * Jw_x);
       const Cx Sb{cache.S[b][0], cache.S[b][1]};
       const double Sbz = cache.S[b][2];
       const double wdotSb = dot_xy(wxy, Sb) + wz * Sbz;
