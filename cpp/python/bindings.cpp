@@ -64,6 +64,8 @@ PrimitiveArrays prims(const In2& p0, const In2& v0, const In2& a0, const In2& al
 
 }  // namespace
 
+void bind_planning(nb::module_& m);  // bind_planning.cpp
+
 NB_MODULE(_core, m) {
   m.doc() = "aerialswing C++ core (motion primitives, certified feasibility)";
 
@@ -217,4 +219,6 @@ NB_MODULE(_core, m) {
       nb::arg("gamma"), nb::arg("duration"), nb::arg("times"), nb::arg("position"),
       nb::arg("velocity"), nb::arg("acceleration"), nb::arg("jerk"), nb::arg("snap"),
       nb::arg("threads") = 0);
+
+  bind_planning(m);
 }

@@ -6,9 +6,9 @@ A swing that barely moves the ball is not a tennis swing. The selection is there
 lexicographic: first the sweet-spot speed along the desired ball direction (reach
 ``hit_speed_target``), then the paper's cost among the candidates that are equally good on speed.
 
-Prediction, per candidate, exact up to the racket's speed table (vectorised, no per-candidate
-Python): at the hit the base attitude R follows from the end acceleration (fixed yaw), the body
-rate ω from the end acceleration and jerk (``flatness``), the racket's hit rate ω_r from the hit
+Prediction, per candidate, exact up to the racket's speed table (the C++ kernel
+``predict_hit_speed`` of ``aerialswing/candidates.hpp``, no per-candidate Python): at the hit the
+base attitude R follows from the end acceleration (fixed yaw), the body rate ω from the end acceleration and jerk (``flatness``), the racket's hit rate ω_r from the hit
 time (``swing_joint.HitSpeedTable``, a lower bound within 0.4 % of ``plan_swing_joint``). The
 sweet spot s and the CoG c move rigidly with the racket about the base z axis, so (base frame)
 
@@ -22,11 +22,10 @@ needed: d·R·x = (Rᵀd)·x.
 from __future__ import annotations
 
 import math
-import os
-from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
+from .. import _core
 
 
 def cog_rate(geometry, angle: float, step: float = 1e-6) -> np.ndarray:
@@ -34,24 +33,32 @@ def cog_rate(geometry, angle: float, step: float = 1e-6) -> np.ndarray:
     return (geometry.cog_at(angle + step) - geometry.cog_at(angle - step)) / (2.0 * step)
 
 
-#: candidates per prediction chunk (as in ``sampling``)
-CHUNK = 8192
+def _rows(a, n: int) -> np.ndarray:
+    """``a`` as a C-contiguous float64 (n, 3) or (n,) array (a broadcast row expanded)."""
+    a = np.asarray(a, dtype=np.float64)
+    if a.shape[0] != n:
+        a = np.broadcast_to(a, (n,) + a.shape[1:])
+    return np.ascontiguousarray(a)
 
 
 class HitSpeedPredictor:
     """``predictor(index)`` → predicted sweet-spot speed along ``direction`` (m/s) of the candidates
-    ``index`` of ``batch`` (whose end states are ``hit_velocity``, ``hit_acceleration``)."""
+    ``index`` of ``batch`` (whose end states are ``hit_velocity``, ``hit_acceleration``).
+
+    The arithmetic per candidate (attitude, body rate, racket speed from ``speed_table``, the
+    formula above) is the C++ kernel ``predict_hit_speed`` of ``aerialswing/candidates.hpp``."""
 
     def __init__(self, batch, hit_velocity, hit_acceleration, pose, geometry, speed_table,
                  direction, gravity, threads=None):
         self.threads = threads
         self.batch = batch
+        n = len(batch)
         # the coefficient arrays once (the batch's properties return fresh views)
-        self.duration = np.asarray(batch.duration)
-        self.alpha, self.beta, self.gamma = (np.asarray(x) for x in (batch.alpha, batch.beta,
-                                                                     batch.gamma))
-        self.hit_velocity = hit_velocity
-        self.hit_acceleration = hit_acceleration
+        self.duration = _rows(batch.duration, n)
+        self.alpha, self.beta, self.gamma = (_rows(x, n) for x in (batch.alpha, batch.beta,
+                                                                   batch.gamma))
+        self.hit_velocity = _rows(hit_velocity, n)
+        self.hit_acceleration = _rows(hit_acceleration, n)
         self.yaw = pose.yaw
         self.offset = np.asarray(pose.offset, dtype=float)
         # effective lever of the racket rate on the sweet spot relative to the CoG (base frame),
@@ -61,70 +68,19 @@ class HitSpeedPredictor:
         self.table = speed_table
         self.direction = np.asarray(direction, dtype=float)
         self.gravity = gravity
+        self._kernel = _core.HitSpeedModel(
+            direction=tuple(self.direction), gravity=tuple(np.asarray(gravity, dtype=float)),
+            yaw=float(self.yaw), offset=tuple(self.offset), lever=tuple(self.lever),
+            needed=speed_table.needed, speeds=speed_table.speeds)
 
     def __call__(self, index) -> np.ndarray:
-        """Predicted speeds (len(index),), in chunks of ``CHUNK`` (temporaries stay in cache) on
-        ``threads`` threads (None: all cores; numpy releases the GIL in the arithmetic)."""
-        index = np.asarray(index, dtype=np.int64)
-        if len(index) <= CHUNK:
-            return self._predict(index)
+        """Predicted speeds (len(index),), on ``threads`` threads (None: all cores)."""
+        index = np.ascontiguousarray(index, dtype=np.int64)
         out = np.empty(len(index))
-        starts = range(0, len(index), CHUNK)
-
-        def fill(k):
-            out[k:k + CHUNK] = self._predict(index[k:k + CHUNK])
-
-        workers = self.threads if self.threads is not None else (os.cpu_count() or 1)
-        if workers <= 1:
-            for k in starts:
-                fill(k)
-        else:
-            with ThreadPoolExecutor(max_workers=min(workers, len(starts))) as pool:
-                list(pool.map(fill, starts))
+        self._kernel.predict(index, self.duration, self.alpha, self.beta, self.gamma,
+                             self.hit_velocity, self.hit_acceleration, out,
+                             threads=0 if self.threads is None else int(self.threads))
         return out
-
-    def _predict(self, index) -> np.ndarray:
-        if len(index) == 0:
-            return np.empty(0)
-        # gathers with np.take (≈ 3× faster than fancy indexing for (N, 3) rows; the same values)
-        T = self.duration.take(index)
-        half_t2 = 0.5 * T * T
-        jerk = (np.take(self.gamma, index, axis=0) + np.take(self.beta, index, axis=0) * T[:, None]
-                + np.take(self.alpha, index, axis=0) * half_t2[:, None])
-        acc = np.take(self.hit_acceleration, index, axis=0)
-        d, g, o, k = self.direction, self.gravity, self.offset, self.lever
-        # attitude columns b₁, b₂, n (``flatness.attitude_columns``) and ‖a − g‖, inline: the
-        # components are needed again for the body rate
-        nx, ny, nz = acc[:, 0] - g[0], acc[:, 1] - g[1], acc[:, 2] - g[2]
-        f = np.sqrt(nx * nx + ny * ny + nz * nz)
-        inv = 1.0 / f
-        nx, ny, nz = nx * inv, ny * inv, nz * inv
-        c, s = math.cos(self.yaw), math.sin(self.yaw)
-        b1x, b1y, b1z = c * nz, s * nz, -s * ny - c * nx
-        inv1 = 1.0 / np.sqrt(b1x * b1x + b1y * b1y + b1z * b1z)
-        b1x, b1y, b1z = b1x * inv1, b1y * inv1, b1z * inv1
-        b2x, b2y, b2z = ny * b1z - nz * b1y, nz * b1x - nx * b1z, nx * b1y - ny * b1x
-        # e = Rᵀd: the desired direction in the base frame
-        ex = b1x * d[0] + b1y * d[1] + b1z * d[2]
-        ey = b2x * d[0] + b2y * d[1] + b2z * d[2]
-        ez = nx * d[0] + ny * d[1] + nz * d[2]
-        # body rate at fixed yaw (``flatness.body_rate_from_jerk``): ṅ = (j − (j·n) n)/‖a − g‖ in
-        # the yaw frame, roll φ = −asin(n'_y), so cos φ = √(1 − n'_y²), sin φ = −n'_y
-        jx, jy, jz = jerk[:, 0], jerk[:, 1], jerk[:, 2]
-        jn = jx * nx + jy * ny + jz * nz
-        dx, dy, dz = (jx - jn * nx) * inv, (jy - jn * ny) * inv, (jz - jn * nz) * inv
-        lx, ly = c * nx + s * ny, -s * nx + c * ny
-        ldx, ldy = c * dx + s * dy, -s * dx + c * dy
-        cos_roll = np.sqrt(np.maximum(0.0, 1.0 - ly * ly))
-        roll_rate = -ldy / cos_roll
-        pitch_rate = (nz * ldx - lx * dz) / (lx * lx + nz * nz)
-        wx, wy, wz = roll_rate, pitch_rate * cos_roll, pitch_rate * ly
-        # d·R(ω × o) = e·(ω × o) = ω·(o × e)
-        spin = (wx * (o[1] * ez - o[2] * ey) + wy * (o[2] * ex - o[0] * ez)
-                + wz * (o[0] * ey - o[1] * ex))
-        racket = self.table(T) * (ex * k[0] + ey * k[1] + ez * k[2])
-        v = np.take(self.hit_velocity, index, axis=0)
-        return v[:, 0] * d[0] + v[:, 1] * d[1] + v[:, 2] * d[2] + spin + racket
 
 
 def select_order(cost, speed, target: float, band: float, count: int):

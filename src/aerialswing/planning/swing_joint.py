@@ -43,6 +43,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import _core
+
 # peak |velocity| and |acceleration| of the unit rest-to-rest quintic 10s³ − 15s⁴ + 6s⁵, s ∈ [0, 1]
 QUINTIC_PEAK_VELOCITY = 15.0 / 8.0
 QUINTIC_PEAK_ACCELERATION = 10.0 / math.sqrt(3.0)
@@ -405,10 +407,14 @@ class HitSpeedTable:
         self.speeds = np.linspace(0.0, self.speed_max, grid + 1)
         *_, needed = _layout(self.speeds, float(q0), float(hit_angle), float(direction), limits)
         # a vanishing swing (ω = 0) still has to get from q0 to the hit angle: needed(0) is finite
-        self.needed = np.minimum.accumulate(needed[::-1])[::-1]
+        self.needed = np.ascontiguousarray(np.minimum.accumulate(needed[::-1])[::-1])
 
     def __call__(self, hit_time) -> np.ndarray:
         """Unsigned racket speed at the hit for hit times ``hit_time`` (array); 0 where even the
         slowest swing does not fit (``plan_swing_joint`` then reports ``racket_timing``)."""
-        k = np.searchsorted(self.needed, np.asarray(hit_time, dtype=float), side="right") - 1
-        return np.where(k >= 0, self.speeds[np.maximum(k, 0)], 0.0)
+        times = np.asarray(hit_time, dtype=float)
+        out = np.empty(times.size)
+        # the lookup is the C++ kernel the hit-speed prediction uses (candidates.hpp)
+        _core.racket_speed(self.needed, self.speeds, np.ascontiguousarray(times.reshape(-1)), out,
+                           threads=1)
+        return out.reshape(times.shape)

@@ -1,0 +1,344 @@
+// aerialswing core: the planner's per-candidate arithmetic (paper §2.2): hit states from uniform
+// random numbers, the hit pose they imply, and each candidate's predicted sweet-spot speed.
+//
+// Sampling (``hit_candidate``), from 7 uniforms u ∈ [0, 1) per candidate:
+//   - end velocity: speed lo + (hi − lo)·u₀, direction uniform on the spherical cap of half-angle
+//     `cone` about the desired direction d (uniform in cos θ: cos θ = 1 − (1 − cos cone)·u₁,
+//     azimuth 2π·u₂ in the basis (d, e₁, e₂) of ``orthonormal_basis``);
+//   - end acceleration uniform in the ball of radius R (direction uniform on the sphere:
+//     cos θ = 2u₃ − 1, azimuth 2π·u₅; radius R·∛u₄);
+//   - average speed lo + (hi − lo)·u₆;
+//   - the hit attitude R from the acceleration at fixed yaw ψ (flatness: R·e₃ = n = (a − g)/‖a − g‖,
+//     b₁ = (y_c × n)/‖y_c × n‖ with y_c = (−sin ψ, cos ψ, 0), b₂ = n × b₁ — the ZYX attitude with
+//     yaw exactly ψ, as planning/flatness.py's ``attitude_columns``), the CoG position that puts
+//     the sweet spot on the ball (ball − R·offset), the face-normal test (R·normal)·d ≥ cos tol,
+//     and the duration clip(stretch·‖p_hit − p_start‖ / average speed, lo, hi).
+// cos/sin of 2πu and ∛u are evaluated here (``sincos_turns``, ``cbrt_unit``) with +, ×, ÷, √ and
+// selects only: within about 1 ulp of the correctly rounded values, the same bits on every
+// instruction set (no fused multiply-add: the build uses -ffp-contract=off) and vectorisable,
+// where a libm call would be neither.
+//
+// Prediction (``predict_hit_speed``, see planning/hit_speed.py for the derivation): the
+// sweet-spot speed along d at the hit of a solved primitive,
+//   d·v_spot = d·v + ω·(o × Rᵀd) + ω_r(T)·(Rᵀd)·k,
+// with ω the body rate at fixed yaw from the end acceleration and jerk, o = sweet spot − CoG and
+// k the racket-rate lever (base frame), ω_r(T) the racket's hit speed for hit time T from a
+// non-decreasing table (``racket_speed``: the largest grid speed whose needed time is ≤ T).
+//
+// Kernels are AERIALSWING_HD: no allocation, no exceptions; the caller owns every buffer.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+
+#include "batch.hpp"
+#include "config.hpp"
+
+namespace aerialswing {
+
+/// max(0, x) that keeps NaN (std::fmax would turn it into 0 and hide a degenerate input).
+AERIALSWING_INLINE double nonnegative(double x) { return x < 0.0 ? 0.0 : x; }
+
+/// cos(2πu) and sin(2πu) for u ∈ [0, 1): quadrant q = round(4u), x = u − q/4 ∈ [−1/8, 1/8]
+/// (exact: Sterbenz), Taylor series of cos(2πx) and sin(2πx) (|2πx| ≤ π/4: truncation < 1e-18).
+AERIALSWING_INLINE void sincos_turns(double u, double& c, double& s) {
+  const int q = static_cast<int>(4.0 * u + 0.5);  // u ≥ 0: truncation is the floor
+  const double x = u - 0.25 * static_cast<double>(q);
+  const double x2 = x * x;
+  // coefficients (−1)^k (2π)^n / n!, rounded to double
+  const double C =
+      1.0 +
+      x2 * (-19.739208802178716 +
+            x2 * (64.9393940226683 +
+                  x2 * (-85.45681720669373 +
+                        x2 * (60.24464137187666 +
+                              x2 * (-26.4262567833744 +
+                                    x2 * (7.903536371318469 +
+                                          x2 * (-1.714390711088672 +
+                                                x2 * 0.28200596845579123)))))));
+  const double S =
+      x * (6.283185307179586 +
+           x2 * (-41.34170224039976 +
+                 x2 * (81.60524927607506 +
+                       x2 * (-76.70585975306139 +
+                             x2 * (42.058693944897655 +
+                                   x2 * (-15.09464257682299 +
+                                         x2 * (3.819952584848282 +
+                                               x2 * (-0.7181223017785006 +
+                                                     x2 * 0.10422916220813984))))))));
+  // angle = 2πx + q·π/2: q mod 4 = 0 (C, S), 1 (−S, C), 2 (−C, −S), 3 (S, −C)
+  const bool swap = (q & 1) != 0;
+  const double cc = swap ? S : C;
+  const double ss = swap ? C : S;
+  c = ((q + 1) & 2) != 0 ? -cc : cc;
+  s = (q & 2) != 0 ? -ss : ss;
+}
+
+/// ∛x for x ∈ [0, 1]: scale x into [1/8, 1] by powers 8^k (selects, no exponent bit tricks), a
+/// cubic first guess (relative error < 0.6 %), two Halley steps t ← t − t(t³ − x)/(2t³ + x)
+/// (cubic convergence: < 1e-20 before rounding).
+AERIALSWING_INLINE double cbrt_unit(double x) {
+  double scale = 1.0;
+  bool c;
+  c = x < 0x1p-48; x = c ? x * 0x1p48 : x; scale = c ? scale * 0x1p-16 : scale;
+  c = x < 0x1p-24; x = c ? x * 0x1p24 : x; scale = c ? scale * 0x1p-8 : scale;
+  c = x < 0x1p-12; x = c ? x * 0x1p12 : x; scale = c ? scale * 0x1p-4 : scale;
+  c = x < 0x1p-6; x = c ? x * 0x1p6 : x; scale = c ? scale * 0x1p-2 : scale;
+  c = x < 0x1p-3; x = c ? x * 0x1p3 : x; scale = c ? scale * 0x1p-1 : scale;
+  double t = 0.34084212176377277 +
+             x * (1.458107501261507 + x * (-1.3859067945634969 + x * 0.5921712650386184));
+  for (int k = 0; k < 2; ++k) {
+    const double t3 = t * t * t;
+    t = t - t * (t3 - x) / (2.0 * t3 + x);
+  }
+  return x == 0.0 ? 0.0 : t * scale;  // 0 stays 0 (the steps only halve a guess for 0)
+}
+
+/// Two unit vectors e₁, e₂ completing the unit vector `axis` to a right-handed orthonormal basis
+/// (axis, e₁, e₂): e₁ = (h × axis)/‖h × axis‖ with h = e_z, or e_x when axis is within ≈ 26° of
+/// ±e_z; e₂ = axis × e₁.
+AERIALSWING_INLINE void orthonormal_basis(const double (&axis)[3], double (&e1)[3],
+                                          double (&e2)[3]) {
+  const bool near_z = !(std::fabs(axis[2]) < 0.9);
+  // h × axis for h = e_z: (−a_y, a_x, 0); for h = e_x: (0, −a_z, a_y)
+  double u[3] = {near_z ? 0.0 : -axis[1], near_z ? -axis[2] : axis[0], near_z ? axis[1] : 0.0};
+  const double inv = 1.0 / std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+  for (double& x : u) x *= inv;
+  e1[0] = u[0];
+  e1[1] = u[1];
+  e1[2] = u[2];
+  e2[0] = axis[1] * u[2] - axis[2] * u[1];
+  e2[1] = axis[2] * u[0] - axis[0] * u[2];
+  e2[2] = axis[0] * u[1] - axis[1] * u[0];
+}
+
+/// Everything the sampling transform needs besides the uniforms (see the file comment).
+struct SamplingParams {
+  double axis[3], e1[3], e2[3];      // desired direction d and its orthonormal complement
+  double speed_lo, speed_span;       // hit speed lo + span·u₀
+  double cone_span;                  // 1 − cos(cone)
+  double acceleration_max;           // R
+  double average_lo, average_span;   // average speed lo + span·u₆
+  double cos_yaw, sin_yaw;
+  double gravity[3];
+  double offset[3], normal[3];       // sweet spot − CoG and face normal, base frame
+  double ball[3], start[3];          // ball centre, start CoG position
+  double path_stretch, duration_lo, duration_hi, cos_tolerance;
+};
+
+/// One candidate's hit state and pose.
+struct HitCandidate {
+  double position[3], velocity[3], acceleration[3];
+  double duration;
+  bool normal_ok;
+};
+
+/// The attitude columns b₁, b₂, n of the hit attitude for end acceleration `a` at yaw (cos, sin).
+AERIALSWING_INLINE void hit_attitude(const double (&a)[3], const double (&g)[3], double cy,
+                                     double sy, double (&b1)[3], double (&b2)[3], double (&n)[3],
+                                     double& thrust) {
+  double nx = a[0] - g[0], ny = a[1] - g[1], nz = a[2] - g[2];
+  thrust = std::sqrt(nx * nx + ny * ny + nz * nz);
+  const double inv = 1.0 / thrust;
+  nx = nx * inv;
+  ny = ny * inv;
+  nz = nz * inv;
+  double bx = cy * nz, by = sy * nz, bz = -sy * ny - cy * nx;
+  const double inv1 = 1.0 / std::sqrt(bx * bx + by * by + bz * bz);
+  bx = bx * inv1;
+  by = by * inv1;
+  bz = bz * inv1;
+  b1[0] = bx;
+  b1[1] = by;
+  b1[2] = bz;
+  b2[0] = ny * bz - nz * by;
+  b2[1] = nz * bx - nx * bz;
+  b2[2] = nx * by - ny * bx;
+  n[0] = nx;
+  n[1] = ny;
+  n[2] = nz;
+}
+
+/// The candidate of uniforms u₀…u₆ (each in [0, 1)).
+AERIALSWING_INLINE HitCandidate hit_candidate(const SamplingParams& p, double u0, double u1,
+                                              double u2, double u3, double u4, double u5,
+                                              double u6) {
+  HitCandidate h;
+  // velocity: cap of the cone about d, uniform in cos θ
+  const double speed = u0 * p.speed_span + p.speed_lo;
+  const double cos_cone = 1.0 - u1 * p.cone_span;
+  const double sin_cone = std::sqrt(nonnegative(1.0 - cos_cone * cos_cone));
+  double cos_phi, sin_phi;
+  sincos_turns(u2, cos_phi, sin_phi);
+  const double va = speed * cos_cone, vs = speed * sin_cone;
+  const double vb = vs * cos_phi, vc = vs * sin_phi;
+  for (int k = 0; k < 3; ++k) h.velocity[k] = va * p.axis[k] + vb * p.e1[k] + vc * p.e2[k];
+  // acceleration: uniform in the ball
+  const double cos_t = u3 * 2.0 - 1.0;
+  const double radius = cbrt_unit(u4) * p.acceleration_max;
+  const double rho = std::sqrt(nonnegative(1.0 - cos_t * cos_t)) * radius;
+  double cos_psi, sin_psi;
+  sincos_turns(u5, cos_psi, sin_psi);
+  h.acceleration[0] = rho * cos_psi;
+  h.acceleration[1] = rho * sin_psi;
+  h.acceleration[2] = radius * cos_t;
+  // hit pose: attitude from the acceleration, CoG = ball − R·offset, face normal R·normal
+  double b1[3], b2[3], n[3], thrust;
+  hit_attitude(h.acceleration, p.gravity, p.cos_yaw, p.sin_yaw, b1, b2, n, thrust);
+  double along = 0.0, dist2 = 0.0;
+  for (int k = 0; k < 3; ++k) {
+    const double o = b1[k] * p.offset[0] + b2[k] * p.offset[1] + n[k] * p.offset[2];
+    const double m = b1[k] * p.normal[0] + b2[k] * p.normal[1] + n[k] * p.normal[2];
+    h.position[k] = p.ball[k] - o;
+    along += m * p.axis[k];
+    const double d = h.position[k] - p.start[k];
+    dist2 += d * d;
+  }
+  h.normal_ok = along >= p.cos_tolerance;  // NaN (degenerate attitude): not ok
+  // duration: stretched distance / average speed, clipped (NaN stays NaN)
+  const double average = u6 * p.average_span + p.average_lo;
+  const double T = p.path_stretch * std::sqrt(dist2) / average;
+  h.duration = T < p.duration_lo ? p.duration_lo : (T > p.duration_hi ? p.duration_hi : T);
+  return h;
+}
+
+/// The racket's hit speed for hit time T from the table (needed[j], speeds[j]), j < m, needed
+/// non-decreasing: speeds[k] for the largest k with needed[k] ≤ T, 0 if there is none (even the
+/// slowest swing does not fit). Branch-free binary search: the same steps for every T.
+AERIALSWING_INLINE double racket_speed(const double* needed, const double* speeds, int m,
+                                       double T) {
+  const double* b = needed;
+  int len = m;
+  while (len > 1) {
+    const int half = len / 2;
+    b = b[half] <= T ? b + half : b;  // invariant: entries before b are all ≤ T
+    len -= half;
+  }
+  const int count = static_cast<int>(b - needed) + (*b <= T ? 1 : 0);  // entries ≤ T
+  return count > 0 ? speeds[count - 1] : 0.0;
+}
+
+/// Everything the hit-speed prediction needs besides the candidate (see the file comment).
+struct HitSpeedParams {
+  double direction[3], gravity[3];
+  double offset[3];   // sweet spot − CoG at the hit, base frame
+  double lever[3];    // ∂(sweet spot − CoG)/∂q_r, signed by the swing direction, base frame
+  double cos_yaw, sin_yaw;
+};
+
+/// Predicted sweet-spot speed along d at the hit of one primitive: hit time T, jerk
+/// coefficients (alpha, beta, gamma), end velocity v and end acceleration a, racket speed w_r.
+AERIALSWING_INLINE double predict_hit_speed(const HitSpeedParams& p, double T,
+                                            const double* alpha, const double* beta,
+                                            const double* gamma, const double* v,
+                                            const double* a, double w_r) {
+  const double half_t2 = 0.5 * T * T;
+  double j[3];
+  for (int k = 0; k < 3; ++k) j[k] = gamma[k] + beta[k] * T + alpha[k] * half_t2;  // j(T)
+  const double acc[3] = {a[0], a[1], a[2]};
+  double b1[3], b2[3], n[3], f;
+  hit_attitude(acc, p.gravity, p.cos_yaw, p.sin_yaw, b1, b2, n, f);
+  const double inv = 1.0 / f;
+  const double* d = p.direction;
+  // e = Rᵀd, the desired direction in the base frame
+  const double ex = b1[0] * d[0] + b1[1] * d[1] + b1[2] * d[2];
+  const double ey = b2[0] * d[0] + b2[1] * d[1] + b2[2] * d[2];
+  const double ez = n[0] * d[0] + n[1] * d[1] + n[2] * d[2];
+  // body rate at fixed yaw: ṅ = (j − (j·n) n)/‖a − g‖; in the yaw frame roll φ = −asin(n'_y)
+  // (cos φ = √(1 − n'_y²), sin φ = −n'_y), rates φ̇ = −ṅ'_y/cos φ,
+  // θ̇ = (n'_z ṅ'_x − n'_x ṅ'_z)/(n'_x² + n'_z²), body rate (φ̇, θ̇ cos φ, −θ̇ sin φ)
+  const double jn = j[0] * n[0] + j[1] * n[1] + j[2] * n[2];
+  const double dx = (j[0] - jn * n[0]) * inv, dy = (j[1] - jn * n[1]) * inv,
+               dz = (j[2] - jn * n[2]) * inv;
+  const double c = p.cos_yaw, s = p.sin_yaw;
+  const double lx = c * n[0] + s * n[1], ly = -s * n[0] + c * n[1];
+  const double ldx = c * dx + s * dy, ldy = -s * dx + c * dy;
+  const double cos_roll = std::sqrt(nonnegative(1.0 - ly * ly));
+  const double roll_rate = -ldy / cos_roll;
+  const double pitch_rate = (n[2] * ldx - lx * dz) / (lx * lx + n[2] * n[2]);
+  const double wx = roll_rate, wy = pitch_rate * cos_roll, wz = pitch_rate * ly;
+  // d·R(ω × o) = e·(ω × o) = ω·(o × e)
+  const double* o = p.offset;
+  const double spin = wx * (o[1] * ez - o[2] * ey) + wy * (o[2] * ex - o[0] * ez) +
+                      wz * (o[0] * ey - o[1] * ex);
+  const double* k = p.lever;
+  const double racket = w_r * (ex * k[0] + ey * k[1] + ez * k[2]);
+  return v[0] * d[0] + v[1] * d[1] + v[2] * d[2] + spin + racket;
+}
+
+// ---- host batch loops (not AERIALSWING_HD) --------------------------------------------------------
+
+/// Candidates [b, e) of uniforms u (7 rows of `row` values: uniform r of candidate i is
+/// u[r * row + i]) into (N, 3) position/velocity/acceleration, (N,) duration and normal_ok.
+inline void sample_candidates_range(const SamplingParams& params, const double* u,
+                                    std::size_t row, std::size_t b, std::size_t e,
+                                    double* __restrict position, double* __restrict velocity,
+                                    double* __restrict acceleration, double* __restrict duration,
+                                    bool* __restrict normal_ok) {
+  const SamplingParams p = params;  // a local copy: the outputs cannot alias it (vectorisable)
+  const double *__restrict u0 = u, *__restrict u1 = u + row, *__restrict u2 = u + 2 * row,
+                           *__restrict u3 = u + 3 * row, *__restrict u4 = u + 4 * row,
+                           *__restrict u5 = u + 5 * row, *__restrict u6 = u + 6 * row;
+  for (std::size_t i = b; i < e; ++i) {
+    const HitCandidate h = hit_candidate(p, u0[i], u1[i], u2[i], u3[i], u4[i], u5[i], u6[i]);
+    for (int k = 0; k < 3; ++k) {
+      position[3 * i + k] = h.position[k];
+      velocity[3 * i + k] = h.velocity[k];
+      acceleration[3 * i + k] = h.acceleration[k];
+    }
+    duration[i] = h.duration;
+    normal_ok[i] = h.normal_ok;
+  }
+}
+
+/// Index of the first value of x[0, n) outside [0, 1) (NaN included), or n if there is none.
+inline std::size_t first_outside_unit(const double* __restrict x, std::size_t n) {
+  std::size_t bad = 0;
+  for (std::size_t i = 0; i < n; ++i) bad += !((x[i] >= 0.0) & (x[i] < 1.0));  // vectorises
+  if (bad == 0) return n;
+  for (std::size_t i = 0; i < n; ++i)
+    if (!(x[i] >= 0.0 && x[i] < 1.0)) return i;
+  return n;
+}
+
+/// The racket table and the primitives' arrays the prediction reads: candidate i has duration
+/// T[i], jerk coefficients alpha/beta/gamma[3i..3i+2], end velocity v and acceleration a.
+struct HitSpeedInputs {
+  const double* needed;
+  const double* speeds;
+  int table_size;
+  const double *T, *alpha, *beta, *gamma, *v, *a;
+};
+
+/// Predicted speeds out[j] of candidates index[j], j in [b, e). In blocks: a gather pass (the
+/// candidates' values into contiguous block arrays, and the racket speed: a search each), then
+/// the arithmetic on those arrays (no control flow, no gathers: it vectorises).
+inline void predict_hit_speed_range(const HitSpeedParams& params, const HitSpeedInputs& in,
+                                    const std::int64_t* __restrict index, std::size_t b,
+                                    std::size_t e, double* __restrict out) {
+  const HitSpeedParams p = params;  // local copies: the output cannot alias them
+  const HitSpeedInputs q = in;
+  constexpr std::size_t kBlock = 128;
+  double T[kBlock], w[kBlock], x[15][kBlock];  // x: alpha, beta, gamma, v, a (3 rows each)
+  for (std::size_t start = b; start < e; start += kBlock) {
+    const std::size_t m = e - start < kBlock ? e - start : kBlock;
+    const std::int64_t* __restrict idx = index + start;
+    for (std::size_t j = 0; j < m; ++j) {
+      const std::size_t i = static_cast<std::size_t>(idx[j]);
+      T[j] = q.T[i];
+      w[j] = racket_speed(q.needed, q.speeds, q.table_size, T[j]);
+      const double* rows[5] = {q.alpha, q.beta, q.gamma, q.v, q.a};
+      for (int r = 0; r < 5; ++r)
+        for (int k = 0; k < 3; ++k) x[3 * r + k][j] = rows[r][3 * i + k];
+    }
+    for (std::size_t j = 0; j < m; ++j) {
+      const double al[3] = {x[0][j], x[1][j], x[2][j]}, be[3] = {x[3][j], x[4][j], x[5][j]},
+                   ga[3] = {x[6][j], x[7][j], x[8][j]}, v[3] = {x[9][j], x[10][j], x[11][j]},
+                   a[3] = {x[12][j], x[13][j], x[14][j]};
+      out[start + j] = predict_hit_speed(p, T[j], al, be, ga, v, a, w[j]);
+    }
+  }
+}
+
+}  // namespace aerialswing

@@ -1,0 +1,326 @@
+// nanobind bindings of the planner's per-candidate kernels (aerialswing/candidates.hpp):
+// ``CandidateSampler`` (hit states and poses from uniforms), ``HitSpeedModel`` (predicted
+// sweet-spot speed of solved candidates) and ``racket_speed`` (the racket's hit-speed table).
+//
+// As in bindings.cpp: shapes and values are checked here (ValueError naming the argument), raw
+// pointers are taken with the GIL held, the compute runs with the GIL released, `threads` <= 0
+// means all cores.
+//
+// The batch loops are compiled once per instruction set (GCC target_clones, chosen at load time):
+// the kernels are written to vectorise, and without FMA contraction (-ffp-contract=off) every
+// clone computes the same bits, so results do not depend on the machine's vector width.
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+#include <nanobind/stl/array.h>
+#include <nanobind/stl/pair.h>
+
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <aerialswing/candidates.hpp>
+
+namespace nb = nanobind;
+using namespace aerialswing;
+
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__)
+// flatten: the header's loop and kernels are inlined into each clone (compiled for its ISA)
+#define AERIALSWING_CLONES \
+  __attribute__((flatten, target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#elif defined(__GNUC__)
+#define AERIALSWING_CLONES __attribute__((flatten))
+#else
+#define AERIALSWING_CLONES
+#endif
+
+namespace {
+
+using In1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using In2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+using Out1 = nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Out2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+using OutBool = nb::ndarray<bool, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Index = nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Vec3 = std::array<double, 3>;
+using Interval = std::pair<double, double>;
+
+[[noreturn]] void fail(const std::string& what) { throw std::invalid_argument(what); }
+
+std::string num(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", x);
+  return buf;
+}
+
+std::string vec(const Vec3& v) { return "(" + num(v[0]) + ", " + num(v[1]) + ", " + num(v[2]) + ")"; }
+
+void finite(const char* name, double x) {
+  if (!std::isfinite(x)) fail(std::string(name) + ": must be finite, got " + num(x));
+}
+
+void finite(const char* name, const Vec3& v) {
+  for (double x : v)
+    if (!std::isfinite(x)) fail(std::string(name) + ": must be finite, got " + vec(v));
+}
+
+void copy3(double (&dst)[3], const Vec3& src) {
+  for (int k = 0; k < 3; ++k) dst[k] = src[k];
+}
+
+Vec3 unit(const char* name, const Vec3& v) {
+  finite(name, v);
+  const double norm = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  if (!(norm > 0.0)) fail(std::string(name) + ": must be a nonzero vector, got " + vec(v));
+  return {v[0] / norm, v[1] / norm, v[2] / norm};
+}
+
+void rows(const char* name, std::size_t got, std::size_t cols, std::size_t want_rows,
+          std::size_t want_cols) {
+  if (got != want_rows || cols != want_cols)
+    fail(std::string(name) + ": expected shape (" + std::to_string(want_rows) + ", " +
+         std::to_string(want_cols) + "), got (" + std::to_string(got) + ", " +
+         std::to_string(cols) + ")");
+}
+
+void length(const char* name, std::size_t got, std::size_t want) {
+  if (got != want)
+    fail(std::string(name) + ": expected shape (" + std::to_string(want) + ",), got (" +
+         std::to_string(got) + ",)");
+}
+
+// ---- the batch loops, one clone per instruction set ---------------------------------------------
+AERIALSWING_CLONES void sample_range(const SamplingParams& p, const double* u, std::size_t row,
+                                     std::size_t b, std::size_t e, double* position,
+                                     double* velocity, double* acceleration, double* duration,
+                                     bool* normal_ok) {
+  sample_candidates_range(p, u, row, b, e, position, velocity, acceleration, duration, normal_ok);
+}
+
+AERIALSWING_CLONES std::size_t check_unit(const double* x, std::size_t n) {
+  return first_outside_unit(x, n);
+}
+
+AERIALSWING_CLONES void predict_range(const HitSpeedParams& p, const HitSpeedInputs& in,
+                                      const std::int64_t* index, std::size_t b, std::size_t e,
+                                      double* out) {
+  predict_hit_speed_range(p, in, index, b, e, out);
+}
+
+AERIALSWING_CLONES void lookup_range(const double* needed, const double* speeds, int m,
+                                     const double* times, std::size_t b, std::size_t e,
+                                     double* out) {
+  for (std::size_t i = b; i < e; ++i) out[i] = racket_speed(needed, speeds, m, times[i]);
+}
+
+/// The racket table, checked: same length >= 1, `needed` non-decreasing without NaN, speeds
+/// finite.
+struct RacketTable {
+  std::vector<double> needed, speeds;
+
+  RacketTable(const In1& needed_in, const In1& speeds_in) {
+    const std::size_t m = needed_in.shape(0);
+    if (m < 1 || m > (1u << 30)) fail("needed: expected a table of 1 or more entries");
+    length("speeds", speeds_in.shape(0), m);
+    needed.assign(needed_in.data(), needed_in.data() + m);
+    speeds.assign(speeds_in.data(), speeds_in.data() + m);
+    for (std::size_t k = 0; k < m; ++k) {
+      if (std::isnan(needed[k])) fail("needed: must not contain NaN (entry " + std::to_string(k) + ")");
+      if (k > 0 && needed[k] < needed[k - 1])
+        fail("needed: must be non-decreasing, entry " + std::to_string(k) + " = " +
+             num(needed[k]) + " < " + num(needed[k - 1]));
+      finite("speeds", speeds[k]);
+    }
+  }
+  int size() const { return static_cast<int>(needed.size()); }
+};
+
+struct CandidateSampler {
+  SamplingParams p;
+};
+
+struct HitSpeedModel {
+  HitSpeedParams p;
+  RacketTable table;
+};
+
+}  // namespace
+
+void bind_planning(nb::module_& m) {
+  nb::class_<CandidateSampler>(
+      m, "CandidateSampler",
+      "Hit states and hit poses of candidates from uniform random numbers (candidates.hpp).")
+      .def(
+          "__init__",
+          [](CandidateSampler* self, Vec3 direction, double yaw, Vec3 gravity, Vec3 offset,
+             Vec3 normal, Vec3 ball, Vec3 start, Interval hit_speed, double velocity_cone,
+             double hit_acceleration_max, Interval average_speed, double path_stretch,
+             Interval duration, double cos_tolerance) {
+            SamplingParams p{};
+            const Vec3 axis = unit("direction", direction);
+            copy3(p.axis, axis);
+            orthonormal_basis(p.axis, p.e1, p.e2);
+            finite("yaw", yaw);
+            p.cos_yaw = std::cos(yaw);
+            p.sin_yaw = std::sin(yaw);
+            finite("gravity", gravity);
+            finite("offset", offset);
+            finite("normal", normal);
+            finite("ball", ball);
+            finite("start", start);
+            copy3(p.gravity, gravity);
+            copy3(p.offset, offset);
+            copy3(p.normal, normal);
+            copy3(p.ball, ball);
+            copy3(p.start, start);
+            finite("hit_speed", hit_speed.first);
+            finite("hit_speed", hit_speed.second);
+            if (!(0.0 <= hit_speed.first && hit_speed.first <= hit_speed.second))
+              fail("hit_speed: expected 0 <= lo <= hi, got (" + num(hit_speed.first) + ", " +
+                   num(hit_speed.second) + ")");
+            p.speed_lo = hit_speed.first;
+            p.speed_span = hit_speed.second - hit_speed.first;
+            if (!(velocity_cone >= 0.0 && velocity_cone <= M_PI))
+              fail("velocity_cone: must be in [0, pi], got " + num(velocity_cone));
+            p.cone_span = 1.0 - std::cos(velocity_cone);
+            if (!(hit_acceleration_max >= 0.0 && std::isfinite(hit_acceleration_max)))
+              fail("hit_acceleration_max: must be finite and >= 0, got " +
+                   num(hit_acceleration_max));
+            p.acceleration_max = hit_acceleration_max;
+            if (!(average_speed.first > 0.0 && average_speed.first <= average_speed.second &&
+                  std::isfinite(average_speed.second)))
+              fail("average_speed: expected 0 < lo <= hi finite, got (" +
+                   num(average_speed.first) + ", " + num(average_speed.second) + ")");
+            p.average_lo = average_speed.first;
+            p.average_span = average_speed.second - average_speed.first;
+            if (!(path_stretch > 0.0 && std::isfinite(path_stretch)))
+              fail("path_stretch: must be finite and > 0, got " + num(path_stretch));
+            p.path_stretch = path_stretch;
+            if (!(duration.first > 0.0 && duration.first <= duration.second &&
+                  std::isfinite(duration.second)))
+              fail("duration: expected 0 < lo <= hi finite, got (" + num(duration.first) + ", " +
+                   num(duration.second) + ")");
+            p.duration_lo = duration.first;
+            p.duration_hi = duration.second;
+            if (std::isnan(cos_tolerance)) fail("cos_tolerance: must not be NaN");
+            p.cos_tolerance = cos_tolerance;
+            new (self) CandidateSampler{p};
+          },
+          nb::arg("direction"), nb::arg("yaw"), nb::arg("gravity"), nb::arg("offset"),
+          nb::arg("normal"), nb::arg("ball"), nb::arg("start"), nb::arg("hit_speed"),
+          nb::arg("velocity_cone"), nb::arg("hit_acceleration_max"), nb::arg("average_speed"),
+          nb::arg("path_stretch"), nb::arg("duration"), nb::arg("cos_tolerance"))
+      .def_prop_ro("basis",
+                   [](const CandidateSampler& s) {
+                     const SamplingParams& p = s.p;
+                     return std::array<Vec3, 3>{Vec3{p.axis[0], p.axis[1], p.axis[2]},
+                                                Vec3{p.e1[0], p.e1[1], p.e1[2]},
+                                                Vec3{p.e2[0], p.e2[1], p.e2[2]}};
+                   },
+                   "(d, e1, e2): the desired direction and its orthonormal complement")
+      .def(
+          "sample",
+          [](const CandidateSampler& s, In2 uniforms, Out2 position, Out2 velocity,
+             Out2 acceleration, Out1 duration, OutBool normal_ok, int threads) {
+            const std::size_t n = uniforms.shape(1);
+            rows("uniforms", uniforms.shape(0), n, 7, n);
+            rows("position", position.shape(0), position.shape(1), n, 3);
+            rows("velocity", velocity.shape(0), velocity.shape(1), n, 3);
+            rows("acceleration", acceleration.shape(0), acceleration.shape(1), n, 3);
+            length("duration", duration.shape(0), n);
+            length("normal_ok", normal_ok.shape(0), n);
+            const double* u = uniforms.data();
+            double *P = position.data(), *V = velocity.data(), *A = acceleration.data(),
+                   *T = duration.data();
+            bool* ok = normal_ok.data();
+            std::size_t bad;
+            {
+              nb::gil_scoped_release release;
+              bad = check_unit(u, 7 * n);
+              if (bad == 7 * n)
+                parallel_for(n, threads, [&](std::size_t b, std::size_t e) {
+                  sample_range(s.p, u, n, b, e, P, V, A, T, ok);
+                });
+            }
+            if (bad != 7 * n)
+              fail("uniforms[" + std::to_string(bad / n) + ", " + std::to_string(bad % n) +
+                   "] = " + num(u[bad]) + ": must be in [0, 1)");
+          },
+          nb::arg("uniforms"), nb::arg("position"), nb::arg("velocity"),
+          nb::arg("acceleration"), nb::arg("duration"), nb::arg("normal_ok"),
+          nb::arg("threads") = 0,
+          "Candidates of the uniforms (7, N), each in [0, 1), into the (N, 3) and (N,) outputs.");
+
+  nb::class_<HitSpeedModel>(
+      m, "HitSpeedModel",
+      "Predicted sweet-spot speed along the desired direction at solved candidates' hits.")
+      .def(
+          "__init__",
+          [](HitSpeedModel* self, Vec3 direction, Vec3 gravity, double yaw, Vec3 offset,
+             Vec3 lever, In1 needed, In1 speeds) {
+            HitSpeedParams p{};
+            finite("direction", direction);
+            finite("gravity", gravity);
+            finite("yaw", yaw);
+            finite("offset", offset);
+            finite("lever", lever);
+            copy3(p.direction, direction);
+            copy3(p.gravity, gravity);
+            copy3(p.offset, offset);
+            copy3(p.lever, lever);
+            p.cos_yaw = std::cos(yaw);
+            p.sin_yaw = std::sin(yaw);
+            new (self) HitSpeedModel{p, RacketTable(needed, speeds)};
+          },
+          nb::arg("direction"), nb::arg("gravity"), nb::arg("yaw"), nb::arg("offset"),
+          nb::arg("lever"), nb::arg("needed"), nb::arg("speeds"))
+      .def(
+          "predict",
+          [](const HitSpeedModel& h, Index index, In1 duration, In2 alpha, In2 beta, In2 gamma,
+             In2 hit_velocity, In2 hit_acceleration, Out1 out, int threads) {
+            const std::size_t n = duration.shape(0), k = index.shape(0);
+            rows("alpha", alpha.shape(0), alpha.shape(1), n, 3);
+            rows("beta", beta.shape(0), beta.shape(1), n, 3);
+            rows("gamma", gamma.shape(0), gamma.shape(1), n, 3);
+            rows("hit_velocity", hit_velocity.shape(0), hit_velocity.shape(1), n, 3);
+            rows("hit_acceleration", hit_acceleration.shape(0), hit_acceleration.shape(1), n, 3);
+            length("out", out.shape(0), k);
+            const std::int64_t* idx = index.data();
+            for (std::size_t j = 0; j < k; ++j)
+              if (idx[j] < 0 || static_cast<std::size_t>(idx[j]) >= n)
+                fail("index[" + std::to_string(j) + "] = " + std::to_string(idx[j]) +
+                     ": out of range for " + std::to_string(n) + " candidates");
+            const HitSpeedInputs in{h.table.needed.data(), h.table.speeds.data(), h.table.size(),
+                                    duration.data(), alpha.data(), beta.data(), gamma.data(),
+                                    hit_velocity.data(), hit_acceleration.data()};
+            double* o = out.data();
+            nb::gil_scoped_release release;
+            parallel_for(k, threads, [&](std::size_t b, std::size_t e) {
+              predict_range(h.p, in, idx, b, e, o);
+            });
+          },
+          nb::arg("index"), nb::arg("duration"), nb::arg("alpha"), nb::arg("beta"),
+          nb::arg("gamma"), nb::arg("hit_velocity"), nb::arg("hit_acceleration"), nb::arg("out"),
+          nb::arg("threads") = 0,
+          "Predicted speeds out[j] of the candidates index[j] (int64) of the (N,) / (N, 3) arrays.");
+
+  m.def(
+      "racket_speed",
+      [](In1 needed, In1 speeds, In1 hit_time, Out1 out, int threads) {
+        const RacketTable table(needed, speeds);
+        const std::size_t n = hit_time.shape(0);
+        length("out", out.shape(0), n);
+        const double* t = hit_time.data();
+        double* o = out.data();
+        nb::gil_scoped_release release;
+        parallel_for(n, threads, [&](std::size_t b, std::size_t e) {
+          lookup_range(table.needed.data(), table.speeds.data(), table.size(), t, b, e, o);
+        });
+      },
+      nb::arg("needed"), nb::arg("speeds"), nb::arg("hit_time"), nb::arg("out"),
+      nb::arg("threads") = 0,
+      "speeds[k] for the largest k with needed[k] <= hit_time (0 if none), per hit time.");
+}
