@@ -311,9 +311,27 @@ struct HitSpeedInputs {
   const double *T, *alpha, *beta, *gamma, *v, *a;
 };
 
+/// racket_speed for T[0, m), m <= block: the same search steps for every T (they depend on the
+/// table size only), taken for all T at once, so that each step is a vector gather.
+inline void racket_speeds_block(const double* __restrict needed, const double* __restrict speeds,
+                                int table_size, const double* __restrict T, std::size_t m,
+                                int* __restrict pos, double* __restrict w) {
+  for (std::size_t j = 0; j < m; ++j) pos[j] = 0;
+  int len = table_size;
+  while (len > 1) {
+    const int half = len / 2;
+    for (std::size_t j = 0; j < m; ++j) pos[j] += needed[pos[j] + half] <= T[j] ? half : 0;
+    len -= half;
+  }
+  for (std::size_t j = 0; j < m; ++j) {
+    const int count = pos[j] + (needed[pos[j]] <= T[j] ? 1 : 0);  // entries <= T
+    w[j] = count > 0 ? speeds[count > 0 ? count - 1 : 0] : 0.0;
+  }
+}
+
 /// Predicted speeds out[j] of candidates index[j], j in [b, e). In blocks: a gather pass (the
-/// candidates' values into contiguous block arrays, and the racket speed: a search each), then
-/// the arithmetic on those arrays (no control flow, no gathers: it vectorises).
+/// candidates' values into contiguous block arrays), the racket speeds (racket_speeds_block),
+/// then the arithmetic on those arrays (no control flow, no gathers: it vectorises).
 inline void predict_hit_speed_range(const HitSpeedParams& params, const HitSpeedInputs& in,
                                     const std::int64_t* __restrict index, std::size_t b,
                                     std::size_t e, double* __restrict out) {
@@ -321,17 +339,18 @@ inline void predict_hit_speed_range(const HitSpeedParams& params, const HitSpeed
   const HitSpeedInputs q = in;
   constexpr std::size_t kBlock = 128;
   double T[kBlock], w[kBlock], x[15][kBlock];  // x: alpha, beta, gamma, v, a (3 rows each)
+  int pos[kBlock];
   for (std::size_t start = b; start < e; start += kBlock) {
     const std::size_t m = e - start < kBlock ? e - start : kBlock;
     const std::int64_t* __restrict idx = index + start;
     for (std::size_t j = 0; j < m; ++j) {
       const std::size_t i = static_cast<std::size_t>(idx[j]);
       T[j] = q.T[i];
-      w[j] = racket_speed(q.needed, q.speeds, q.table_size, T[j]);
       const double* rows[5] = {q.alpha, q.beta, q.gamma, q.v, q.a};
       for (int r = 0; r < 5; ++r)
         for (int k = 0; k < 3; ++k) x[3 * r + k][j] = rows[r][3 * i + k];
     }
+    racket_speeds_block(q.needed, q.speeds, q.table_size, T, m, pos, w);
     for (std::size_t j = 0; j < m; ++j) {
       const double al[3] = {x[0][j], x[1][j], x[2][j]}, be[3] = {x[3][j], x[4][j], x[5][j]},
                    ga[3] = {x[6][j], x[7][j], x[8][j]}, v[3] = {x[9][j], x[10][j], x[11][j]},
