@@ -44,8 +44,10 @@ if(AERIALSWING_BUILD_PYTHON OR SKBUILD)
   target_link_libraries(_core PRIVATE aerialswing::core)
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
     target_compile_options(_core PRIVATE -O3 -ffp-contract=off)
-    # sqrt without errno: lets the per-candidate loops vectorise (nothing reads errno)
-    set_source_files_properties(cpp/python/bind_planning.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
+    # no errno from sqrt, no FP-exception traps: lets the per-candidate loops vectorise (nothing
+    # reads errno or the exception flags; the values are unchanged)
+    set_source_files_properties(cpp/python/bind_planning.cpp PROPERTIES
+                                COMPILE_OPTIONS "-fno-math-errno;-fno-trapping-math")
   endif()
   install(TARGETS _core LIBRARY DESTINATION aerialswing)
 endif()

@@ -134,30 +134,31 @@ struct HitCandidate {
   bool normal_ok;
 };
 
-/// The attitude columns b₁, b₂, n of the hit attitude for end acceleration `a` at yaw (cos, sin).
+/// The attitude columns b₁, b₂, n of the hit attitude for end acceleration `a` at yaw (cos, sin),
+/// and 1/‖a − g‖.
 AERIALSWING_INLINE void hit_attitude(const double (&a)[3], const double (&g)[3], double cy,
                                      double sy, double (&b1)[3], double (&b2)[3], double (&n)[3],
-                                     double& thrust) {
-  double nx = a[0] - g[0], ny = a[1] - g[1], nz = a[2] - g[2];
-  thrust = std::sqrt(nx * nx + ny * ny + nz * nz);
-  const double inv = 1.0 / thrust;
-  nx = nx * inv;
-  ny = ny * inv;
-  nz = nz * inv;
-  double bx = cy * nz, by = sy * nz, bz = -sy * ny - cy * nx;
-  const double inv1 = 1.0 / std::sqrt(bx * bx + by * by + bz * bz);
-  bx = bx * inv1;
-  by = by * inv1;
-  bz = bz * inv1;
+                                     double& inv_thrust) {
+  const double nx = a[0] - g[0], ny = a[1] - g[1], nz = a[2] - g[2];
+  // y_c × (a − g) has the direction of b₁ without normalising a − g first; one division for
+  // both norms: 1/‖a − g‖ = ‖B‖/(‖a − g‖‖B‖), 1/‖B‖ = ‖a − g‖/(‖a − g‖‖B‖)
+  const double Bx = cy * nz, By = sy * nz, Bz = -sy * ny - cy * nx;
+  const double thrust = std::sqrt(nx * nx + ny * ny + nz * nz);
+  const double normB = std::sqrt(Bx * Bx + By * By + Bz * Bz);
+  const double both = 1.0 / (thrust * normB);
+  const double inv = normB * both, inv1 = thrust * both;
+  inv_thrust = inv;
+  const double ux = nx * inv, uy = ny * inv, uz = nz * inv;
+  const double bx = Bx * inv1, by = By * inv1, bz = Bz * inv1;
   b1[0] = bx;
   b1[1] = by;
   b1[2] = bz;
-  b2[0] = ny * bz - nz * by;
-  b2[1] = nz * bx - nx * bz;
-  b2[2] = nx * by - ny * bx;
-  n[0] = nx;
-  n[1] = ny;
-  n[2] = nz;
+  b2[0] = uy * bz - uz * by;
+  b2[1] = uz * bx - ux * bz;
+  b2[2] = ux * by - uy * bx;
+  n[0] = ux;
+  n[1] = uy;
+  n[2] = uz;
 }
 
 /// The candidate of uniforms u₀…u₆ (each in [0, 1)).
@@ -184,8 +185,8 @@ AERIALSWING_INLINE HitCandidate hit_candidate(const SamplingParams& p, double u0
   h.acceleration[1] = rho * sin_psi;
   h.acceleration[2] = radius * cos_t;
   // hit pose: attitude from the acceleration, CoG = ball − R·offset, face normal R·normal
-  double b1[3], b2[3], n[3], thrust;
-  hit_attitude(h.acceleration, p.gravity, p.cos_yaw, p.sin_yaw, b1, b2, n, thrust);
+  double b1[3], b2[3], n[3], inv_thrust;
+  hit_attitude(h.acceleration, p.gravity, p.cos_yaw, p.sin_yaw, b1, b2, n, inv_thrust);
   double along = 0.0, dist2 = 0.0;
   for (int k = 0; k < 3; ++k) {
     const double o = b1[k] * p.offset[0] + b2[k] * p.offset[1] + n[k] * p.offset[2];
@@ -237,9 +238,8 @@ AERIALSWING_INLINE double predict_hit_speed(const HitSpeedParams& p, double T,
   double j[3];
   for (int k = 0; k < 3; ++k) j[k] = gamma[k] + beta[k] * T + alpha[k] * half_t2;  // j(T)
   const double acc[3] = {a[0], a[1], a[2]};
-  double b1[3], b2[3], n[3], f;
-  hit_attitude(acc, p.gravity, p.cos_yaw, p.sin_yaw, b1, b2, n, f);
-  const double inv = 1.0 / f;
+  double b1[3], b2[3], n[3], inv;
+  hit_attitude(acc, p.gravity, p.cos_yaw, p.sin_yaw, b1, b2, n, inv);
   const double* d = p.direction;
   // e = Rᵀd, the desired direction in the base frame
   const double ex = b1[0] * d[0] + b1[1] * d[1] + b1[2] * d[2];
@@ -255,8 +255,10 @@ AERIALSWING_INLINE double predict_hit_speed(const HitSpeedParams& p, double T,
   const double lx = c * n[0] + s * n[1], ly = -s * n[0] + c * n[1];
   const double ldx = c * dx + s * dy, ldy = -s * dx + c * dy;
   const double cos_roll = std::sqrt(nonnegative(1.0 - ly * ly));
-  const double roll_rate = -ldy / cos_roll;
-  const double pitch_rate = (n[2] * ldx - lx * dz) / (lx * lx + n[2] * n[2]);
+  const double tilt2 = lx * lx + n[2] * n[2];
+  const double both = 1.0 / (cos_roll * tilt2);  // one division for the two rates
+  const double roll_rate = -ldy * tilt2 * both;
+  const double pitch_rate = (n[2] * ldx - lx * dz) * cos_roll * both;
   const double wx = roll_rate, wy = pitch_rate * cos_roll, wz = pitch_rate * ly;
   // d·R(ω × o) = e·(ω × o) = ω·(o × e)
   const double* o = p.offset;
