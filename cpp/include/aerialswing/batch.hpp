@@ -15,6 +15,18 @@
 #include "feasibility.hpp"
 #include "primitive.hpp"
 
+// Host loops that vectorise are compiled once per x86-64 level with GCC on Linux (target_clones,
+// chosen at load time); without FMA contraction (-ffp-contract=off) every clone computes the same
+// bits. `flatten` inlines the kernels into each clone. Such functions are `static` (one resolver
+// per translation unit) and [[maybe_unused]].
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__) && defined(__linux__) && \
+    !defined(__CUDACC__)
+#define AERIALSWING_HOST_CLONES \
+  __attribute__((flatten, target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#else
+#define AERIALSWING_HOST_CLONES
+#endif
+
 namespace aerialswing {
 
 /// (N, 3) or broadcast (1, 3) view: element (i, k) = data[i * stride + k], stride 3 or 0.
@@ -85,25 +97,86 @@ void parallel_for(std::size_t n, int threads, const Body& body) {
   for (auto& th : pool) th.join();
 }
 
-/// Solve N primitives. pf/vf/af entries NaN = free. Outputs (N, 3) contiguous; cost_out may be
-/// null (then no cost is computed).
-inline void solve_batch(std::size_t n, Vec3View p0, Vec3View v0, Vec3View a0, Vec3View pf,
-                        Vec3View vf, Vec3View af, ScalarView duration, double* alpha_out,
-                        double* beta_out, double* gamma_out, double* cost_out, int threads) {
-  parallel_for(n, threads, [&](std::size_t b, std::size_t e) {
+/// Primitives [b, e) from one start state (P, V, A) to fully fixed ends (pf, vf, af rows 3i..3i+2,
+/// durations T[i]): solve_axis_fixed per axis, no branches, so the loop vectorises. The same
+/// values as the general loop below (solve_axis's fixed case is solve_axis_fixed).
+/// cost_out may be null (no cost).
+[[maybe_unused]] AERIALSWING_HOST_CLONES static void solve_fixed_range(
+    const double (&P)[3], const double (&V)[3], const double (&A)[3], const double* __restrict pf,
+    const double* __restrict vf, const double* __restrict af, const double* __restrict T,
+    std::size_t b, std::size_t e, double* __restrict alpha_out, double* __restrict beta_out,
+    double* __restrict gamma_out, double* __restrict cost_out) {
+  const double p0[3] = {P[0], P[1], P[2]}, v0[3] = {V[0], V[1], V[2]}, a0[3] = {A[0], A[1], A[2]};
+  if (cost_out == nullptr) {
     for (std::size_t i = b; i < e; ++i) {
-      const double *P = p0.row(i), *V = v0.row(i), *A = a0.row(i);
-      const double *Pf = pf.row(i), *Vf = vf.row(i), *Af = af.row(i);
-      const double T = duration.at(i);
-      double c = 0.0;
+      const double t = T[i], iT = 1.0 / t;
       for (int k = 0; k < 3; ++k) {
-        const AxisCoefficients x = solve_axis(P[k], V[k], A[k], Pf[k], Vf[k], Af[k], T);
+        const AxisCoefficients x = solve_axis_fixed(p0[k], v0[k], a0[k], pf[3 * i + k],
+                                                    vf[3 * i + k], af[3 * i + k], t, iT);
         alpha_out[3 * i + k] = x.alpha;
         beta_out[3 * i + k] = x.beta;
         gamma_out[3 * i + k] = x.gamma;
-        if (cost_out) c += axis_cost(x.alpha, x.beta, x.gamma, T);
       }
-      if (cost_out) cost_out[i] = c;
+    }
+    return;
+  }
+  for (std::size_t i = b; i < e; ++i) {
+    const double t = T[i], iT = 1.0 / t;
+    double c = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const AxisCoefficients x =
+          solve_axis_fixed(p0[k], v0[k], a0[k], pf[3 * i + k], vf[3 * i + k], af[3 * i + k], t, iT);
+      alpha_out[3 * i + k] = x.alpha;
+      beta_out[3 * i + k] = x.beta;
+      gamma_out[3 * i + k] = x.gamma;
+      c += axis_cost(x.alpha, x.beta, x.gamma, t);
+    }
+    cost_out[i] = c;
+  }
+}
+
+/// True when none of x[0, n) is NaN (a vectorised pass).
+inline bool no_nan(const double* __restrict x, std::size_t n) {
+  std::size_t bad = 0;
+  for (std::size_t i = 0; i < n; ++i) bad += x[i] != x[i];
+  return bad == 0;
+}
+
+/// Solve N primitives. pf/vf/af entries NaN = free. Outputs (N, 3) contiguous; cost_out may be
+/// null (then no cost is computed). The common planner case — one start state, every end fully
+/// fixed — takes the branch-free loop block by block (same values).
+inline void solve_batch(std::size_t n, Vec3View p0, Vec3View v0, Vec3View a0, Vec3View pf,
+                        Vec3View vf, Vec3View af, ScalarView duration, double* alpha_out,
+                        double* beta_out, double* gamma_out, double* cost_out, int threads) {
+  const bool one_start = p0.stride == 0 && v0.stride == 0 && a0.stride == 0 && pf.stride == 3 &&
+                         vf.stride == 3 && af.stride == 3 && duration.stride == 1;
+  parallel_for(n, threads, [&](std::size_t b, std::size_t e) {
+    constexpr std::size_t kBlock = 512;
+    for (std::size_t s = b; s < e; s += kBlock) {
+      const std::size_t t = std::min(e, s + kBlock);
+      if (one_start && no_nan(pf.data + 3 * s, 3 * (t - s)) &&
+          no_nan(vf.data + 3 * s, 3 * (t - s)) && no_nan(af.data + 3 * s, 3 * (t - s))) {
+        const double P[3] = {p0.data[0], p0.data[1], p0.data[2]};
+        const double V[3] = {v0.data[0], v0.data[1], v0.data[2]};
+        const double A[3] = {a0.data[0], a0.data[1], a0.data[2]};
+        solve_fixed_range(P, V, A, pf.data, vf.data, af.data, duration.data, s, t, alpha_out,
+                          beta_out, gamma_out, cost_out);
+        continue;
+      }
+      for (std::size_t i = s; i < t; ++i) {
+        const double *P = p0.row(i), *V = v0.row(i), *A = a0.row(i);
+        const double *Pf = pf.row(i), *Vf = vf.row(i), *Af = af.row(i);
+        const double T = duration.at(i);
+        double c = 0.0;
+        for (int k = 0; k < 3; ++k) {
+          const AxisCoefficients x = solve_axis(P[k], V[k], A[k], Pf[k], Vf[k], Af[k], T);
+          alpha_out[3 * i + k] = x.alpha;
+          beta_out[3 * i + k] = x.beta;
+          gamma_out[3 * i + k] = x.gamma;
+          if (cost_out) c += axis_cost(x.alpha, x.beta, x.gamma, T);
+        }
+        if (cost_out) cost_out[i] = c;
+      }
     }
   });
 }

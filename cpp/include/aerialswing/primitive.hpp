@@ -41,6 +41,24 @@ struct AxisCoefficients {
   double alpha, beta, gamma;
 };
 
+/// Solve one axis with the whole end state fixed (pf, vf, af all given), iT = 1/T. The same
+/// arithmetic as solve_axis's fixed case (which calls it), without branches: batch loops of
+/// fully fixed primitives vectorise it.
+AERIALSWING_INLINE AxisCoefficients solve_axis_fixed(double p0, double v0, double a0, double pf,
+                                                     double vf, double af, double T, double iT) {
+  const double iT2 = iT * iT, iT3 = iT2 * iT;
+  const double iT4 = iT2 * iT2, iT5 = iT4 * iT;
+  const double dp = pf - p0 - v0 * T - 0.5 * a0 * T * T;
+  const double dv = vf - v0 - a0 * T;
+  const double da = af - a0;
+  const double t2da = T * T * da, tdv = T * dv;
+  AxisCoefficients c;
+  c.alpha = 60.0 * (t2da - 6.0 * tdv + 12.0 * dp) * iT5;
+  c.beta = -24.0 * (t2da - 7.0 * tdv + 15.0 * dp) * iT4;
+  c.gamma = 3.0 * (t2da - 8.0 * tdv + 20.0 * dp) * iT3;
+  return c;
+}
+
 /// Solve one axis. pf, vf, af: end values, NaN = free. T > 0.
 AERIALSWING_INLINE AxisCoefficients solve_axis(double p0, double v0, double a0, double pf,
                                                double vf, double af, double T) {
@@ -54,13 +72,8 @@ AERIALSWING_INLINE AxisCoefficients solve_axis(double p0, double v0, double a0, 
   AxisCoefficients c{0.0, 0.0, 0.0};
   const int mask = (fp ? 4 : 0) | (fv ? 2 : 0) | (fa ? 1 : 0);
   switch (mask) {
-    case 7: {  // p, v, a fixed
-      const double t2da = T * T * da, tdv = T * dv;
-      c.alpha = 60.0 * (t2da - 6.0 * tdv + 12.0 * dp) * iT5;
-      c.beta = -24.0 * (t2da - 7.0 * tdv + 15.0 * dp) * iT4;
-      c.gamma = 3.0 * (t2da - 8.0 * tdv + 20.0 * dp) * iT3;
-      break;
-    }
+    case 7:  // p, v, a fixed
+      return solve_axis_fixed(p0, v0, a0, pf, vf, af, T, iT);
     case 6: {  // p, v fixed; a free
       const double tdv = T * dv;
       c.alpha = -40.0 * (3.0 * tdv - 8.0 * dp) * iT5;
