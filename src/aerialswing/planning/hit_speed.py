@@ -38,7 +38,32 @@ def _rows(a, n: int) -> np.ndarray:
     a = np.asarray(a, dtype=np.float64)
     if a.shape[0] != n:
         a = np.broadcast_to(a, (n,) + a.shape[1:])
-    return np.ascontiguousarray(a)
+    return a if a.flags.c_contiguous else np.ascontiguousarray(a)
+
+
+#: kernels (and levers) per robot shape, racket table and hit pose: the planner predicts with
+#: the same ones on every call with the same settings. Values keep the geometry and table they
+#: were built from (identity-checked: ids can be reused).
+_KERNEL_CACHE: dict = {}
+
+
+def _kernel(pose, geometry, speed_table, direction, gravity):
+    key = (id(geometry), id(speed_table), pose.hit_angle, pose.swing_direction, pose.yaw,
+           tuple(pose.offset), tuple(pose.lever), tuple(direction), tuple(gravity))
+    hit = _KERNEL_CACHE.get(key)
+    if hit is not None and hit[0] is geometry and hit[1] is speed_table:
+        return hit[2], hit[3]
+    # effective lever of the racket rate on the sweet spot relative to the CoG (base frame),
+    # signed so that the swing direction moves the face along the desired direction
+    lever = pose.swing_direction * (np.asarray(pose.lever, dtype=float)
+                                    - cog_rate(geometry, pose.hit_angle))
+    kernel = _core.HitSpeedModel(direction=key[7], gravity=key[8], yaw=float(pose.yaw),
+                                 offset=key[5], lever=tuple(lever), needed=speed_table.needed,
+                                 speeds=speed_table.speeds)
+    if len(_KERNEL_CACHE) > 32:
+        _KERNEL_CACHE.clear()
+    _KERNEL_CACHE[key] = (geometry, speed_table, lever, kernel)
+    return lever, kernel
 
 
 class HitSpeedPredictor:
@@ -60,18 +85,11 @@ class HitSpeedPredictor:
         self.hit_velocity = _rows(hit_velocity, n)
         self.hit_acceleration = _rows(hit_acceleration, n)
         self.yaw = pose.yaw
-        self.offset = np.asarray(pose.offset, dtype=float)
-        # effective lever of the racket rate on the sweet spot relative to the CoG (base frame),
-        # signed so that the swing direction moves the face along the desired direction
-        self.lever = pose.swing_direction * (np.asarray(pose.lever, dtype=float)
-                                             - cog_rate(geometry, pose.hit_angle))
+        self.offset = pose.offset
         self.table = speed_table
-        self.direction = np.asarray(direction, dtype=float)
+        self.direction = direction
         self.gravity = gravity
-        self._kernel = _core.HitSpeedModel(
-            direction=tuple(self.direction), gravity=tuple(np.asarray(gravity, dtype=float)),
-            yaw=float(self.yaw), offset=tuple(self.offset), lever=tuple(self.lever),
-            needed=speed_table.needed, speeds=speed_table.speeds)
+        self.lever, self._kernel = _kernel(pose, geometry, speed_table, direction, gravity)
 
     def __call__(self, index) -> np.ndarray:
         """Predicted speeds (len(index),), on ``threads`` threads (None: all cores)."""
