@@ -17,6 +17,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -183,7 +184,7 @@ void bind_planning(nb::module_& m) {
                    num(hit_speed.second) + ")");
             p.speed_lo = hit_speed.first;
             p.speed_span = hit_speed.second - hit_speed.first;
-            if (!(velocity_cone >= 0.0 && velocity_cone <= M_PI))
+            if (!(velocity_cone >= 0.0 && velocity_cone <= 3.141592653589793))
               fail("velocity_cone: must be in [0, pi], got " + num(velocity_cone));
             p.cone_span = 1.0 - std::cos(velocity_cone);
             if (!(hit_acceleration_max >= 0.0 && std::isfinite(hit_acceleration_max)))

@@ -233,3 +233,34 @@ def test_near_floor_check_lets_a_low_ball_plan_and_keeps_the_robot_above_the_flo
             low_samples += 1
             assert np.all(s.cog_acceleration >= lo - 1e-9) and np.all(s.cog_acceleration <= hi + 1e-9)
     assert low_samples > 0      # the near-floor check was what made this plan possible
+
+
+def test_prediction_kernel_rejects_bad_input():
+    from aerialswing import _core
+    needed, speeds = np.linspace(0.5, 2.0, 9), np.linspace(0.0, 8.0, 9)
+    kernel = _core.HitSpeedModel(direction=(1.0, 0.0, 0.0), gravity=(0.0, 0.0, -9.81), yaw=0.0,
+                                 offset=(0.3, 0.0, 0.0), lever=(0.0, 0.5, 0.0), needed=needed,
+                                 speeds=speeds)
+    n = 4
+    arrays = [np.full(n, 1.0)] + [np.zeros((n, 3)) for _ in range(5)]
+    out = np.empty(2)
+    kernel.predict(np.array([0, 3]), *arrays, out)
+    assert np.all(np.isfinite(out))
+    with pytest.raises(ValueError, match=r"index\[1\] = 4"):
+        kernel.predict(np.array([0, 4]), *arrays, out)
+    with pytest.raises(ValueError, match=r"index\[0\] = -1"):
+        kernel.predict(np.array([-1, 0]), *arrays, out)
+    with pytest.raises(ValueError, match="alpha"):
+        kernel.predict(np.array([0, 1]), arrays[0], np.zeros((3, 3)), *arrays[2:], out)
+    with pytest.raises(ValueError, match="non-decreasing"):
+        _core.HitSpeedModel(direction=(1.0, 0.0, 0.0), gravity=(0.0, 0.0, -9.81), yaw=0.0,
+                            offset=(0.3, 0.0, 0.0), lever=(0.0, 0.5, 0.0), needed=needed[::-1].copy(),
+                            speeds=speeds)
+    with pytest.raises(ValueError, match="offset"):
+        _core.HitSpeedModel(direction=(1.0, 0.0, 0.0), gravity=(0.0, 0.0, -9.81), yaw=0.0,
+                            offset=(math.nan, 0.0, 0.0), lever=(0.0, 0.5, 0.0), needed=needed,
+                            speeds=speeds)
+    # the table lookup: the largest grid speed whose needed time fits, 0 if none does
+    table_out = np.empty(4)
+    _core.racket_speed(needed, speeds, np.array([0.1, 0.5, 1.3, 9.0]), table_out)
+    assert table_out.tolist() == [0.0, 0.0, speeds[np.flatnonzero(needed <= 1.3)[-1]], 8.0]
