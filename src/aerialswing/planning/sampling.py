@@ -65,7 +65,6 @@ def sample_candidates(seed: int, settings, direction, yaw: float, gravity, offse
         average_speed=settings.average_speed, path_stretch=settings.path_stretch,
         duration=(lo, max(settings.duration[1], lo)), cos_tolerance=float(cos_tolerance))
     starts = range(0, count, CHUNK)
-    children = np.random.SeedSequence(seed).spawn(len(starts))
 
     def fill(chunks) -> None:
         buffer = np.empty(7 * min(CHUNK, count))
@@ -73,7 +72,9 @@ def sample_candidates(seed: int, settings, direction, yaw: float, gravity, offse
             a = starts[k]
             b = min(a + CHUNK, count)
             uniforms = buffer[:7 * (b - a)].reshape(7, b - a)
-            np.random.default_rng(children[k]).random(out=uniforms)
+            # the k-th child of SeedSequence(seed), built directly (what spawn() builds)
+            child = np.random.SeedSequence(seed, spawn_key=(k,))
+            np.random.Generator(np.random.PCG64(child)).random(out=uniforms)
             sampler.sample(uniforms, out["hit_position"][a:b], out["hit_velocity"][a:b],
                            out["hit_acceleration"][a:b], out["duration"][a:b],
                            out["normal_ok"][a:b], threads=1)
