@@ -65,6 +65,7 @@ PrimitiveArrays prims(const In2& p0, const In2& v0, const In2& a0, const In2& al
 }  // namespace
 
 void bind_wholebody(nb::module_& m);  // bind_wholebody.cpp
+void bind_planning(nb::module_& m);  // bind_planning.cpp
 
 NB_MODULE(_core, m) {
   m.doc() = "aerialswing C++ core (motion primitives, certified feasibility)";
@@ -221,4 +222,5 @@ NB_MODULE(_core, m) {
       nb::arg("threads") = 0);
 
   bind_wholebody(m);
+  bind_planning(m);
 }
