@@ -129,7 +129,7 @@ NB_MODULE(_core, m) {
          bool use_thrust, double thrust_min, double thrust_max, bool use_body_rate,
          double body_rate_max, bool use_velocity, In2 velocity, bool use_acceleration,
          In2 acceleration, In2 halfspaces, In2 spheres, In2 boxes, OutStatus status,
-         Out1 witness, int threads) {
+         Out1 witness, int threads, bool fast_path) {
         const std::size_t n = status.shape(0);
         if (witness.shape(0) != n) fail("witness: expected (N,) output");
         const PrimitiveArrays P = prims(p0, v0, a0, alpha, beta, gamma, duration, n);
@@ -185,7 +185,7 @@ NB_MODULE(_core, m) {
         std::int8_t* st = status.data();
         double* wi = witness.data();
         nb::gil_scoped_release release;
-        check_batch(n, P, g, lim, st, wi, threads);
+        check_batch(n, P, g, lim, st, wi, threads, fast_path);
       },
       nb::arg("p0"), nb::arg("v0"), nb::arg("a0"), nb::arg("alpha"), nb::arg("beta"),
       nb::arg("gamma"), nb::arg("duration"), nb::arg("gravity"), nb::arg("use_thrust"),
@@ -193,7 +193,9 @@ NB_MODULE(_core, m) {
       nb::arg("body_rate_max"), nb::arg("use_velocity"), nb::arg("velocity"),
       nb::arg("use_acceleration"), nb::arg("acceleration"), nb::arg("halfspaces"),
       nb::arg("spheres"), nb::arg("boxes"), nb::arg("status"), nb::arg("witness"),
-      nb::arg("threads") = 0, "Certified feasibility of N primitives into status/witness.");
+      nb::arg("threads") = 0, nb::arg("fast_path") = true,
+      "Certified feasibility of N primitives into status/witness. fast_path=False skips the block\n"
+      "fast path (every primitive through the scalar check; same results, for tests).");
 
   m.def(
       "sample",

@@ -12,6 +12,7 @@
 #include <thread>
 #include <vector>
 
+#include "block.hpp"
 #include "feasibility.hpp"
 #include "primitive.hpp"
 
@@ -121,15 +122,65 @@ inline void cost_batch(std::size_t n, const PrimitiveArrays& prims, double* cost
   });
 }
 
+/// Block fast path (block.hpp): prove primitives [i0, i0 + count) FEASIBLE (count <= kBlock);
+/// bit l set when i0 + l is proven. One version per vector width W.
+template <int W>
+AERIALSWING_LANE unsigned prove_block_w(const PrimitiveArrays& prims, std::size_t i0, int count,
+                                        const block::Plan& plan) {
+  return block::prove_block<W>(prims, i0, count, plan);
+}
+using ProveBlockFn = unsigned (*)(const PrimitiveArrays&, std::size_t, int, const block::Plan&);
+inline unsigned prove_block_base(const PrimitiveArrays& p, std::size_t i, int c,
+                                 const block::Plan& plan) {
+  return prove_block_w<2>(p, i, c, plan);
+}
+#ifdef AERIALSWING_ISA_DISPATCH
+__attribute__((target("avx2"))) inline unsigned prove_block_avx2(const PrimitiveArrays& p,
+                                                                 std::size_t i, int c,
+                                                                 const block::Plan& plan) {
+  return prove_block_w<4>(p, i, c, plan);
+}
+__attribute__((target("avx512f,avx512dq,avx512vl"))) inline unsigned prove_block_avx512(
+    const PrimitiveArrays& p, std::size_t i, int c, const block::Plan& plan) {
+  return prove_block_w<8>(p, i, c, plan);
+}
+#endif
+/// The widest version this CPU runs.
+inline ProveBlockFn prove_block_for_cpu() {
+#ifdef AERIALSWING_ISA_DISPATCH
+  __builtin_cpu_init();
+  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
+      __builtin_cpu_supports("avx512vl"))
+    return prove_block_avx512;
+  if (__builtin_cpu_supports("avx2")) return prove_block_avx2;
+#endif
+  return prove_block_base;
+}
+
 /// Check N primitives; status_out (N,) int8 codes of Status, witness_out (N,) times.
+/// `fast_path`: prove as many as possible with the block path first (block.hpp); the others, and
+/// all of them when false, go to check() one by one. Both give the same statuses and witnesses.
 inline void check_batch(std::size_t n, const PrimitiveArrays& prims, const double (&gravity)[3],
                         const Limits& limits, std::int8_t* status_out, double* witness_out,
-                        int threads) {
+                        int threads, bool fast_path = true) {
+  const block::Plan plan = block::make_plan(gravity, limits);
+  const bool use_block = fast_path && plan.usable;
+  const ProveBlockFn prove_block = prove_block_for_cpu();
   parallel_for(n, threads, [&](std::size_t b, std::size_t e) {
-    for (std::size_t i = b; i < e; ++i) {
-      const CheckResult r = check(prims.get(i), gravity, limits);
-      status_out[i] = static_cast<std::int8_t>(r.status);
-      witness_out[i] = r.witness;
+    const double nan = std::nan("");
+    for (std::size_t i = b; i < e;) {
+      const int count = static_cast<int>(std::min<std::size_t>(block::kBlock, e - i));
+      const unsigned proven = use_block ? prove_block(prims, i, count, plan) : 0u;
+      for (int l = 0; l < count; ++l, ++i) {
+        if (proven >> l & 1u) {
+          status_out[i] = static_cast<std::int8_t>(Status::kFeasible);
+          witness_out[i] = nan;
+        } else {
+          const CheckResult r = check(prims.get(i), gravity, limits);
+          status_out[i] = static_cast<std::int8_t>(r.status);
+          witness_out[i] = r.witness;
+        }
+      }
     }
   });
 }

@@ -12,6 +12,18 @@
 
 #define AERIALSWING_INLINE AERIALSWING_HD inline
 
+// Set-up maths shared by the scalar kernel and the host block path (block.hpp) must be inlined
+// into its caller, which may be compiled for another instruction set (AVX2 / AVX-512 clones).
+#if defined(__CUDACC__)
+#define AERIALSWING_FORCEINLINE __host__ __device__ __forceinline__
+#elif defined(__GNUC__) || defined(__clang__)
+#define AERIALSWING_FORCEINLINE inline __attribute__((always_inline))
+#elif defined(_MSC_VER)
+#define AERIALSWING_FORCEINLINE __forceinline
+#else
+#define AERIALSWING_FORCEINLINE inline
+#endif
+
 // Full unrolling of the small fixed-trip loops of the polynomial kernels.
 #if defined(__CUDACC__) || defined(__clang__)
 #define AERIALSWING_UNROLL _Pragma("unroll")

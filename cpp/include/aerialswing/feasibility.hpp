@@ -123,6 +123,101 @@ AERIALSWING_INLINE double jerk_at(const Primitive& p, int k, double t) {
   return p.gamma[k] + t * (p.beta[k] + t * (p.alpha[k] * 0.5));
 }
 
+// ---- Root-level set-up, written once for a number type R: double here, simd::Lanes (several
+// primitives at once) in the block path of check_batch (block.hpp). The same operations in the same
+// order either way, so both compute bit-identical values lane by lane. ----
+
+AERIALSWING_INLINE double vabs(double x) { return std::fabs(x); }
+AERIALSWING_INLINE double select(bool c, double a, double b) { return c ? a : b; }
+
+/// u = a - g as cubics in s = t / T (power coefficients u[k][i]), their absolute sums uab[k],
+/// uabs2 = sum_k uab_k^2 (bounds every term of f^2), and f^2 = |u|^2 (power coefficients F),
+/// formed coefficient by coefficient (the products and sums stay in registers).
+template <class R>
+AERIALSWING_FORCEINLINE void thrust_setup(const R (&a0)[3], const R (&gamma)[3], const R (&beta)[3],
+                                          const R (&alpha)[3], const double (&g)[3], const R& T,
+                                          const R& T2, const R& T3, R (&u)[3][4], R (&uab)[3],
+                                          R& uabs2, R (&F)[7]) {
+  for (int k = 0; k < 3; ++k) {
+    u[k][0] = a0[k] - g[k];
+    u[k][1] = gamma[k] * T;
+    u[k][2] = beta[k] * T2 * 0.5;
+    u[k][3] = alpha[k] * T3 * (1.0 / 6.0);
+    uab[k] = ((vabs(u[k][0]) + vabs(u[k][1])) + vabs(u[k][2])) + vabs(u[k][3]);
+  }
+  uabs2 = (uab[0] * uab[0] + uab[1] * uab[1]) + uab[2] * uab[2];
+  const R* x = u[0];
+  const R* y = u[1];
+  const R* z = u[2];
+  F[0] = x[0] * x[0] + y[0] * y[0] + z[0] * z[0];
+  F[1] = 2.0 * (x[0] * x[1] + y[0] * y[1] + z[0] * z[1]);
+  F[2] = (x[1] * x[1] + 2.0 * (x[0] * x[2])) + (y[1] * y[1] + 2.0 * (y[0] * y[2])) +
+         (z[1] * z[1] + 2.0 * (z[0] * z[2]));
+  F[3] = 2.0 * ((x[0] * x[3] + x[1] * x[2]) + (y[0] * y[3] + y[1] * y[2]) +
+                (z[0] * z[3] + z[1] * z[2]));
+  F[4] = (x[2] * x[2] + 2.0 * (x[1] * x[3])) + (y[2] * y[2] + 2.0 * (y[1] * y[3])) +
+         (z[2] * z[2] + 2.0 * (z[1] * z[3]));
+  F[5] = 2.0 * (x[2] * x[3] + y[2] * y[3] + z[2] * z[3]);
+  F[6] = x[3] * x[3] + y[3] * y[3] + z[3] * z[3];
+}
+
+/// Jerk of one axis as a quadratic in s (jr), the sum of its |coefficients| (jab) and its exact
+/// maximal magnitude on [0, 1] (jmax): the ends, and the vertex s = -c1 / (2 c2) whenever
+/// |s| <= 1.25 (a superset of [0, 1], so rounding of the test cannot drop a vertex inside;
+/// |c1^2 / (4 c2)| <= 0.625 |c1| there). With c2 = 0 (then c1 = 0) the vertex value is NaN and
+/// dropped by the max.
+template <class R>
+AERIALSWING_FORCEINLINE void jerk_range(const R& gamma, const R& beta, const R& alpha, const R& T,
+                                        const R& T2, R (&jr)[3], R& jab, R& jmax) {
+  const R c0 = gamma, c1 = beta * T, c2 = alpha * T2 * 0.5;
+  jr[0] = c0;
+  jr[1] = c1;
+  jr[2] = c2;
+  const R a0 = vabs(c0), a1 = vabs(c1), a2 = vabs(c2);
+  jab = a0 + a1 + a2;
+  const R e1 = vabs(c0 + c1 + c2);
+  const R m = select(a0 > e1, a0, e1);
+  const R v = vabs(c0 - c1 * c1 / (4.0 * c2));
+  jmax = select(a1 <= 2.5 * a2, select(v > m, v, m), m);
+}
+
+/// Position of one axis as a quintic in s (power coefficients pos) and the sum of their |.|.
+template <class R>
+AERIALSWING_FORCEINLINE void position_setup(const R& p0, const R& v0, const R& a0, const R& gamma,
+                                            const R& beta, const R& alpha, const R& T, const R& T2,
+                                            const R& T3, R (&pos)[6], R& pabs) {
+  const R T4 = T2 * T2, T5 = T4 * T;
+  pos[0] = p0;
+  pos[1] = v0 * T;
+  pos[2] = a0 * T2 * 0.5;
+  pos[3] = gamma * T3 * (1.0 / 6.0);
+  pos[4] = beta * T4 * (1.0 / 24.0);
+  pos[5] = alpha * T5 * (1.0 / 120.0);
+  pabs = ((((vabs(pos[0]) + vabs(pos[1])) + vabs(pos[2])) + vabs(pos[3])) + vabs(pos[4])) +
+         vabs(pos[5]);
+}
+
+/// Acceleration (degree 3) and velocity (degree 4) of one axis in s, power coefficients.
+template <class R>
+AERIALSWING_FORCEINLINE void acceleration_coefs(const R& a0, const R& gamma, const R& beta,
+                                                const R& alpha, const R& T, const R& T2,
+                                                const R& T3, R (&c)[4]) {
+  c[0] = a0;
+  c[1] = gamma * T;
+  c[2] = beta * T2 * 0.5;
+  c[3] = alpha * T3 * (1.0 / 6.0);
+}
+template <class R>
+AERIALSWING_FORCEINLINE void velocity_coefs(const R& v0, const R& a0, const R& gamma,
+                                            const R& beta, const R& alpha, const R& T, const R& T2,
+                                            const R& T3, R (&c)[5]) {
+  c[0] = v0;
+  c[1] = a0 * T;
+  c[2] = gamma * T2 * 0.5;
+  c[3] = beta * T3 * (1.0 / 6.0);
+  c[4] = alpha * T2 * T2 * (1.0 / 24.0);
+}
+
 /// Per-coefficient rounding bounds: kMarginRelative times the Bernstein coefficients of the
 /// absolute-value polynomial `abs_c` (power coefficients, all >= 0) plus a constant.
 template <int N>
@@ -412,30 +507,8 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
   double FB[7] = {0, 0, 0, 0, 0, 0, 0};
   double fb_min = 0.0, fb_max = 0.0;
   if (need_f) {
-    for (int k = 0; k < 3; ++k) {
-      u[k][0] = prim.a0[k] - g[k];
-      u[k][1] = prim.gamma[k] * T;
-      u[k][2] = prim.beta[k] * T2 * 0.5;
-      u[k][3] = prim.alpha[k] * T3 * (1.0 / 6.0);
-      uab[k] = poly::abs_sum<3>(u[k]);
-      uabs2 += uab[k] * uab[k];
-    }
-    // f^2 = sum_k u_k^2 coefficient by coefficient (the same products and sums, in registers)
-    {
-      const double* x = u[0];
-      const double* y = u[1];
-      const double* z = u[2];
-      F[0] = x[0] * x[0] + y[0] * y[0] + z[0] * z[0];
-      F[1] = 2.0 * (x[0] * x[1] + y[0] * y[1] + z[0] * z[1]);
-      F[2] = (x[1] * x[1] + 2.0 * (x[0] * x[2])) + (y[1] * y[1] + 2.0 * (y[0] * y[2])) +
-             (z[1] * z[1] + 2.0 * (z[0] * z[2]));
-      F[3] = 2.0 * ((x[0] * x[3] + x[1] * x[2]) + (y[0] * y[3] + y[1] * y[2]) +
-                    (z[0] * z[3] + z[1] * z[2]));
-      F[4] = (x[2] * x[2] + 2.0 * (x[1] * x[3])) + (y[2] * y[2] + 2.0 * (y[1] * y[3])) +
-             (z[2] * z[2] + 2.0 * (z[1] * z[3]));
-      F[5] = 2.0 * (x[2] * x[3] + y[2] * y[3] + z[2] * z[3]);
-      F[6] = x[3] * x[3] + y[3] * y[3] + z[3] * z[3];
-    }
+    detail::thrust_setup(prim.a0, prim.gamma, prim.beta, prim.alpha, g, T, T2, T3, u, uab, uabs2,
+                         F);
     poly::power_to_bernstein<6>(F, FB);
     detail::minmax<6>(FB, fb_min, fb_max);
   }
@@ -545,19 +618,11 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
   double pos[3][6];
   double PB[3][6];
   double pabs[3] = {0, 0, 0};
-  {
-    const double T4 = T2 * T2, T5 = T4 * T;
-    for (int k = 0; k < 3; ++k) {
-      if (!need_axis[k]) continue;  // pos[k], PB[k] unused (only axes with a nonzero normal)
-      pos[k][0] = prim.p0[k];
-      pos[k][1] = prim.v0[k] * T;
-      pos[k][2] = prim.a0[k] * T2 * 0.5;
-      pos[k][3] = prim.gamma[k] * T3 * (1.0 / 6.0);
-      pos[k][4] = prim.beta[k] * T4 * (1.0 / 24.0);
-      pos[k][5] = prim.alpha[k] * T5 * (1.0 / 120.0);
-      poly::power_to_bernstein<5>(pos[k], PB[k]);
-      pabs[k] = poly::abs_sum<5>(pos[k]);
-    }
+  for (int k = 0; k < 3; ++k) {
+    if (!need_axis[k]) continue;  // pos[k], PB[k] unused (only axes with a nonzero normal)
+    detail::position_setup(prim.p0[k], prim.v0[k], prim.a0[k], prim.gamma[k], prim.beta[k],
+                           prim.alpha[k], T, T2, T3, pos[k], pabs[k]);
+    poly::power_to_bernstein<5>(pos[k], PB[k]);
   }
 
   // ---- half-spaces n . p > d (strict), degree 5 ----
@@ -612,8 +677,9 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     for (int k = 0; k < 3; ++k) {
       const double lo = lim.acceleration_min[k], hi = lim.acceleration_max[k];
       if (std::isnan(lo) || std::isnan(hi)) return {Status::kNotFinite, nan};
-      const double c[4] = {prim.a0[k], prim.gamma[k] * T, prim.beta[k] * T2 * 0.5,
-                           prim.alpha[k] * T3 * (1.0 / 6.0)};
+      double c[4];
+      detail::acceleration_coefs(prim.a0[k], prim.gamma[k], prim.beta[k], prim.alpha[k], T, T2, T3,
+                                 c);
       double b[4];
       poly::power_to_bernstein<3>(c, b);
       auto value = [&](double t) { return detail::acc_at(prim, k, t); };
@@ -628,9 +694,9 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     for (int k = 0; k < 3; ++k) {
       const double lo = lim.velocity_min[k], hi = lim.velocity_max[k];
       if (std::isnan(lo) || std::isnan(hi)) return {Status::kNotFinite, nan};
-      const double c[5] = {prim.v0[k], prim.a0[k] * T, prim.gamma[k] * T2 * 0.5,
-                           prim.beta[k] * T3 * (1.0 / 6.0),
-                           prim.alpha[k] * T2 * T2 * (1.0 / 24.0)};
+      double c[5];
+      detail::velocity_coefs(prim.v0[k], prim.a0[k], prim.gamma[k], prim.beta[k], prim.alpha[k], T,
+                             T2, T3, c);
       double b[5];
       poly::power_to_bernstein<4>(c, b);
       auto value = [&](double t) { return detail::vel_at(prim, k, t); };
@@ -652,22 +718,9 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     double jab[3];
     double jabs2 = 0.0, jmax2 = 0.0;
     for (int k = 0; k < 3; ++k) {
-      const double c0 = prim.gamma[k], c1 = prim.beta[k] * T, c2 = prim.alpha[k] * T2 * 0.5;
-      jr[k][0] = c0;
-      jr[k][1] = c1;
-      jr[k][2] = c2;
-      const double a0 = std::fabs(c0), a1 = std::fabs(c1), a2 = std::fabs(c2);
-      jab[k] = a0 + a1 + a2;
+      double m;
+      detail::jerk_range(prim.gamma[k], prim.beta[k], prim.alpha[k], T, T2, jr[k], jab[k], m);
       jabs2 += jab[k] * jab[k];
-      // max |j_k(s)| on [0, 1] of the quadratic c0 + c1 s + c2 s^2: the ends, and the vertex
-      // s = -c1 / (2 c2) whenever |s| <= 1.25 (a superset of [0, 1], so rounding of the test
-      // cannot drop a vertex inside; |c1^2 / (4 c2)| <= 0.625 |c1| there).
-      const double e1 = std::fabs(c0 + c1 + c2);
-      double m = a0 > e1 ? a0 : e1;
-      if (a1 <= 2.5 * a2) {  // a2 = 0 (then c1 = 0): 0/0 = NaN, ignored by the max below
-        const double v = std::fabs(c0 - c1 * c1 / (4.0 * c2));
-        m = v > m ? v : m;
-      }
       jmax2 += m * m;
     }
     // Cheap sufficient test: w = |u x j| / f^2 <= |j| / f, so w_max^2 f_low^2 > max_s |j|^2

@@ -55,13 +55,14 @@ struct BernsteinWeights {
 /// Power -> Bernstein on [0, 1]:  b[k] = sum_{i<=k} C(k,i)/C(N,i) c[i]  (compile-time weights).
 /// Each b[k] is a combination of the c[i] with weights in (0, 1], so its rounding error is below
 /// (N + 1) * eps * sum_i |c[i]| (plus the weights' own rounding, below eps relative).
-template <int N>
-AERIALSWING_INLINE void power_to_bernstein(const double (&c)[N + 1], double (&b)[N + 1]) {
+/// R: double, or the block path's simd::Lanes (the same operations on every lane).
+template <int N, class R>
+AERIALSWING_FORCEINLINE void power_to_bernstein(const R (&c)[N + 1], R (&b)[N + 1]) {
   constexpr BernsteinWeights<N> W{};
   b[0] = c[0];
   AERIALSWING_UNROLL
   for (int k = 1; k <= N; ++k) {
-    double acc = c[0];
+    R acc = c[0];
     AERIALSWING_UNROLL
     for (int i = 1; i <= k; ++i) acc += W.w[k][i] * c[i];
     b[k] = acc;

@@ -193,11 +193,14 @@ class Batch:
         """Snap s(t) = beta + alpha t, same shapes as :meth:`sample`."""
         return self._evaluate(t, threads)[4]
 
-    def check(self, limits: Limits, threads=None) -> tuple[np.ndarray, np.ndarray]:
+    def check(self, limits: Limits, threads=None, *, _fast_path: bool = True
+              ) -> tuple[np.ndarray, np.ndarray]:
         """Certified feasibility on [0, T]: ``(status, witness_time)``, both (N,).
 
         ``status`` holds :class:`Status` codes (int8); ``witness_time`` is a time at which the
-        reported violation holds (NaN for FEASIBLE).
+        reported violation holds (NaN for FEASIBLE). ``_fast_path=False`` (internal, for tests)
+        checks every primitive with the scalar kernel instead of the block fast path first; the
+        results are the same.
         """
         if not isinstance(limits, Limits):
             raise ValueError(f"limits must be an aerialswing.primitives.Limits, got {limits!r}")
@@ -205,7 +208,7 @@ class Batch:
         witness = np.empty(self._n)
         _core.check(self._p0, self._v0, self._a0, self._alpha, self._beta, self._gamma, self._T,
                     self._gravity, **limits._pack(), status=status, witness=witness,
-                    threads=threads_arg(threads))
+                    threads=threads_arg(threads), fast_path=bool(_fast_path))
         return status, witness
 
     # ---- indexing ---------------------------------------------------------------------------

@@ -1,0 +1,484 @@
+// aerialswing core: block fast path of check_batch (host only, not AERIALSWING_HD).
+//
+// check() spends most of its instructions on root-level set-up (u = a - g, f^2 and its Bernstein
+// form, position polynomials, jerk ranges) done one primitive at a time in scalar code. Here the
+// same set-up runs for kLanes primitives at once in structure-of-arrays form (simd::Lanes), and
+// the block tries to PROVE each lane feasible with certified, branch-free tests:
+//
+//   thrust        Bernstein bounds of f^2, the gravity-axis bound f >= e . u (a cubic), and a
+//                 uniform de Casteljau subdivision of f^2 (up to kThrustLevels levels, all lanes
+//                 at once, only while some lane still needs it);
+//   body rate     the cheap test w_max^2 f_low^2 > max |j|^2 (docs/primitives.md section 2);
+//   half-spaces   Bernstein bound of n . p - d, subdivided up to kHalfspaceLevels levels;
+//   vel./accel.   Bernstein bounds per axis and side;
+//   spheres       bounding box of the position Bernstein coefficients;
+//   boxes         the root test of check_box.
+//
+// A lane is reported FEASIBLE only if every enabled test proves it; every other lane (violated,
+// undecided, non-finite, or simply not proven here) is checked by the unchanged scalar check(),
+// so violations, witnesses and INDETERMINATE are exactly the scalar path's. Soundness: the same
+// rounding rules as the certificate (docs/primitives.md section 3): every coefficient is within
+// k eps A of the exact one (A the absolute-value size, k < 100), subdivision halvings are convex
+// combinations, and a bound must clear margin = 1e-12 A. To agree with check() on status, the
+// block also requires each exact slack to exceed the scalar certificate's indeterminate band
+// (so check() could not have stopped undecided there): bound > margin + band.
+//
+// Non-finite input: every lane's 19 numbers are summed (NaN or inf makes the sum non-finite) and
+// the absolute-value sizes of the polynomials used must stay below 1e300 (no overflow anywhere),
+// else the lane goes to check(), which reports NOT_FINITE/INDETERMINATE. Limits or gravity that
+// are not finite disable the block path for the whole batch.
+//
+// Instruction set: the block driver is compiled for AVX-512, AVX2 and baseline x86-64 and the
+// best the CPU has is chosen at run time (GCC/Clang on x86-64; elsewhere baseline only). No
+// intrinsics: Lanes<W> is a vector-extension type of the native width of each version, and every
+// lane does the same operations in the same order whatever W is (and -ffp-contract=off: no fused
+// multiply-add), so the proven set does not depend on the CPU.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+
+#include "feasibility.hpp"
+#include "lanes.hpp"
+#include "primitive.hpp"
+
+// Runtime instruction-set dispatch (GCC / Clang on x86-64): the block driver is compiled three
+// times, for AVX-512 (8 lanes a vector), AVX2 (4) and baseline x86-64 / SSE2 (2), and the best the
+// CPU supports is chosen once per batch. Elsewhere: the baseline version only.
+#if defined(__x86_64__) && !defined(__CUDACC__) && !defined(AERIALSWING_NO_ISA_DISPATCH) && \
+    (defined(__GNUC__) || defined(__clang__))
+#define AERIALSWING_ISA_DISPATCH 1
+#endif
+
+namespace aerialswing {
+namespace block {
+
+/// Primitives per block (the gather and the result bits); the lanes of one vector are W <= kBlock
+/// of them (8 for AVX-512, 4 for AVX2, 2 for SSE2), several vectors per block.
+constexpr int kBlock = 8;
+
+/// Levels of uniform subdivision of f^2 (thrust) and of a half-space slack.
+constexpr int kThrustLevels = 3;
+constexpr int kHalfspaceLevels = 2;
+
+/// Per-batch constants of the block path.
+struct Plan {
+  bool usable = false;  // false: every primitive goes to check()
+  const Limits* lim = nullptr;
+  double g[3] = {0, 0, 0};
+  bool need_f = false;
+  bool gz_only = false;
+  double gn = 0.0, e[3] = {0, 0, 0};  // |g| and -g / |g| (gravity-axis bound)
+  bool need_axis[3] = {false, false, false};
+};
+
+inline bool finite(double x) { return x - x == 0.0; }
+
+/// Constants of the block path; usable only when every limit the scalar check reads is finite
+/// (otherwise check() reports NOT_FINITE, which the block must not pre-empt).
+inline Plan make_plan(const double (&g)[3], const Limits& lim) {
+  Plan p;
+  p.lim = &lim;
+  for (int k = 0; k < 3; ++k) p.g[k] = g[k];
+  bool ok = finite(g[0]) && finite(g[1]) && finite(g[2]);
+  if (lim.check_thrust) ok = ok && finite(lim.thrust_min) && finite(lim.thrust_max);
+  if (lim.check_body_rate) ok = ok && finite(lim.body_rate_max);
+  for (int k = 0; k < 3; ++k) {
+    if (lim.check_velocity)
+      ok = ok && !std::isnan(lim.velocity_min[k]) && !std::isnan(lim.velocity_max[k]);
+    if (lim.check_acceleration)
+      ok = ok && !std::isnan(lim.acceleration_min[k]) && !std::isnan(lim.acceleration_max[k]);
+  }
+  for (int h = 0; h < lim.n_halfspaces; ++h) {
+    const HalfSpace& hs = lim.halfspaces[h];
+    ok = ok && finite(hs.normal[0]) && finite(hs.normal[1]) && finite(hs.normal[2]) &&
+         finite(hs.offset);
+    for (int k = 0; k < 3; ++k) p.need_axis[k] = p.need_axis[k] || hs.normal[k] != 0.0;
+  }
+  for (int h = 0; h < lim.n_spheres; ++h) {
+    const Sphere& s = lim.spheres[h];
+    ok = ok && finite(s.center[0]) && finite(s.center[1]) && finite(s.center[2]) &&
+         finite(s.radius);
+  }
+  for (int h = 0; h < lim.n_boxes; ++h)
+    for (int k = 0; k < 3; ++k) ok = ok && finite(lim.boxes[h].lo[k]) && finite(lim.boxes[h].hi[k]);
+  if (lim.n_spheres > 0 || lim.n_boxes > 0) p.need_axis[0] = p.need_axis[1] = p.need_axis[2] = true;
+  p.need_f = lim.check_thrust || lim.check_body_rate;
+  p.gz_only = g[0] == 0.0 && g[1] == 0.0;
+  p.gn = p.gz_only ? std::fabs(g[2]) : std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+  if (p.gn > 0.0)
+    for (int k = 0; k < 3; ++k) p.e[k] = -g[k] / p.gn;
+  p.usable = ok;
+  return p;
+}
+
+template <int N, int W>
+AERIALSWING_LANE void lanes_minmax(const simd::Lanes<W> (&b)[N + 1], simd::Lanes<W>& lo,
+                                   simd::Lanes<W>& hi) {
+  lo = hi = b[0];
+  for (int i = 1; i <= N; ++i) {
+    lo = vmin(b[i], lo);
+    hi = vmax(b[i], hi);
+  }
+}
+
+/// de Casteljau halving of every lane at once: 0.5 (a + b) is a convex combination (one rounding;
+/// finite input below 1e300 cannot overflow).
+template <int N, int W>
+AERIALSWING_LANE void lanes_split(const simd::Lanes<W> (&b)[N + 1], simd::Lanes<W> (&left)[N + 1],
+                                  simd::Lanes<W> (&right)[N + 1]) {
+  simd::Lanes<W> w[N + 1];
+  for (int i = 0; i <= N; ++i) w[i] = b[i];
+  left[0] = w[0];
+  right[N] = w[N];
+  for (int r = 1; r <= N; ++r) {
+    for (int k = 0; k <= N - r; ++k) w[k] = 0.5 * (w[k] + w[k + 1]);
+    left[r] = w[0];
+    right[N - r] = w[N - r];
+  }
+}
+
+/// Uniform subdivision of every lane at once, level by level (at most Levels): after each
+/// next(), lo/hi are the minimum and maximum coefficient over all pieces of that level (tighter
+/// bounds of the polynomial) and elo/ehi those over the pieces' interior end coefficients (values
+/// of the polynomial up to rounding, for recognising certain violations).
+template <int N, int Levels, int W>
+struct Subdivision {
+  simd::Lanes<W> piece[1 << Levels][N + 1];
+  int count = 1, level = 0;
+  explicit AERIALSWING_LANE Subdivision(const simd::Lanes<W> (&root)[N + 1]) {
+    for (int i = 0; i <= N; ++i) piece[0][i] = root[i];
+  }
+  AERIALSWING_LANE bool next(simd::Lanes<W>& lo, simd::Lanes<W>& hi, simd::Lanes<W>& elo,
+                             simd::Lanes<W>& ehi) {
+    if (level == Levels) return false;
+    ++level;
+    // split in place from the back so that piece j goes to 2j, 2j + 1
+    for (int j = count - 1; j >= 0; --j) {
+      simd::Lanes<W> src[N + 1];
+      for (int i = 0; i <= N; ++i) src[i] = piece[j][i];
+      lanes_split<N, W>(src, piece[2 * j], piece[2 * j + 1]);
+    }
+    count *= 2;
+    lanes_minmax<N, W>(piece[0], lo, hi);
+    elo = ehi = piece[0][N];
+    for (int j = 1; j < count; ++j) {
+      simd::Lanes<W> l, h;
+      lanes_minmax<N, W>(piece[j], l, h);
+      lo = vmin(l, lo);
+      hi = vmax(h, hi);
+      if (j < count - 1) {
+        elo = vmin(piece[j][N], elo);
+        ehi = vmax(piece[j][N], ehi);
+      }
+    }
+    return true;
+  }
+};
+
+/// One side of a box limit (lo <= x or x <= hi; an infinite side is no limit): Bernstein bounds
+/// bmin/bmax of x with abs-size A, proven with room above the band.
+template <int W>
+AERIALSWING_LANE simd::Mask<W> interval_proven(simd::Lanes<W> bmin, simd::Lanes<W> bmax,
+                                               simd::Lanes<W> A, double lo, double hi);
+
+/// Band of the scalar certificate: max(kBandRelative * scale, 2 margin); the block's threshold
+/// for a proven slack is margin + band.
+template <int W>
+AERIALSWING_LANE simd::Lanes<W> proof_threshold(simd::Lanes<W> band_scale, simd::Lanes<W> margin) {
+  const simd::Lanes<W> band = vmax(kBandRelative * band_scale, 2.0 * margin);
+  return margin + band;
+}
+
+template <int W>
+AERIALSWING_LANE simd::Mask<W> interval_proven(simd::Lanes<W> bmin, simd::Lanes<W> bmax,
+                                               simd::Lanes<W> A, double lo, double hi) {
+  simd::Mask<W> r = simd::mask_all<W>(true);
+  if (!(std::isinf(lo) && lo < 0)) {
+    const simd::Lanes<W> scale = A + std::fabs(lo);
+    r &= (bmin - lo) > proof_threshold(scale, kMarginRelative * scale);
+  }
+  if (!(std::isinf(hi) && hi > 0)) {
+    const simd::Lanes<W> scale = A + std::fabs(hi);
+    r &= (hi - bmax) > proof_threshold(scale, kMarginRelative * scale);
+  }
+  return r;
+}
+
+/// Proof for W primitives given field by field (f[3 q + k] for p0, v0, a0, alpha, beta, gamma,
+/// q = 0..5, and f[18] = duration). Returns bit l set when lane l is proven FEASIBLE.
+template <int W>
+AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan& plan) {
+  using Lanes = simd::Lanes<W>;
+  using Mask = simd::Mask<W>;
+  const Limits& lim = *plan.lim;
+  Lanes p0[3], v0[3], a0[3], al[3], be[3], ga[3];
+  for (int k = 0; k < 3; ++k) {
+    p0[k] = f[k];
+    v0[k] = f[3 + k];
+    a0[k] = f[6 + k];
+    al[k] = f[9 + k];
+    be[k] = f[12 + k];
+    ga[k] = f[15 + k];
+  }
+  const Lanes T = f[18];
+  // finiteness of the 19 inputs: their sum is finite only if all are (or it overflows: rejected)
+  Lanes sum = T;
+  for (int k = 0; k < 3; ++k) sum = sum + ((p0[k] + v0[k]) + (a0[k] + al[k])) + (be[k] + ga[k]);
+  Mask ok = ((sum - sum) == 0.0) & (T > 0.0);
+  const Lanes T2 = T * T, T3 = T2 * T;
+
+  Lanes u[3][4], uab[3], uabs2 = Lanes::splat(0.0), F[7], FB[7];
+  Lanes fb_min = Lanes::splat(0.0), fb_max = Lanes::splat(0.0), f2_low = Lanes::splat(0.0);
+  if (plan.need_f) {
+    detail::thrust_setup(a0, ga, be, al, plan.g, T, T2, T3, u, uab, uabs2, F);
+    poly::power_to_bernstein<6>(F, FB);
+    lanes_minmax<6, W>(FB, fb_min, fb_max);
+    ok &= uabs2 < 1e300;
+    f2_low = fb_min - kMarginRelative * uabs2;  // proven lower bound of f^2 (may be < 0)
+  } else {  // unused; zeros keep the compiler's data-flow analysis simple
+    for (int k = 0; k < 3; ++k) {
+      uab[k] = Lanes::splat(0.0);
+      for (int i = 0; i < 4; ++i) u[k][i] = Lanes::splat(0.0);
+    }
+    for (int i = 0; i < 7; ++i) F[i] = FB[i] = Lanes::splat(0.0);
+  }
+
+  // ---- thrust ----
+  if (lim.check_thrust) {
+    const double fmin = lim.thrust_min, fmax = lim.thrust_max;
+    const double fmin2 = fmin * fmin, fmax2 = fmax * fmax;
+    const Lanes margin = kMarginRelative * (uabs2 + fmax2);
+    const Lanes thr_hi = proof_threshold(Lanes::splat(2.0 * fmax2), margin);
+    const Lanes thr_lo = proof_threshold(Lanes::splat(2.0 * fmin2), margin);
+    Mask hi_ok = (fmax2 - fb_max) > thr_hi;
+    Mask lo_ok = simd::mask_all<W>(!(fmin > 0.0));
+    if (fmin > 0.0) {
+      lo_ok = (fb_min - fmin2) > thr_lo;
+      if (any(ok & ~lo_ok) && plan.gn > 0.0) {
+        // f >= e . u (e against gravity): a cubic, often the tighter bound (thrust points up)
+        Lanes c[4], b[4];
+        Lanes cabs;
+        if (plan.gz_only) {
+          const double sg = plan.g[2] < 0.0 ? 1.0 : -1.0;
+          for (int i = 0; i < 4; ++i) c[i] = sg * u[2][i];
+          cabs = uab[2];
+        } else {
+          for (int i = 0; i < 4; ++i)
+            c[i] = plan.e[0] * u[0][i] + plan.e[1] * u[1][i] + plan.e[2] * u[2][i];
+          cabs = ((vabs(c[0]) + vabs(c[1])) + vabs(c[2])) + vabs(c[3]);
+        }
+        poly::power_to_bernstein<3>(c, b);
+        Lanes cmin, cmax;
+        lanes_minmax<3, W>(b, cmin, cmax);
+        // one halving of the cubic (cheap) tightens its minimum
+        Lanes bl[4], br[4];
+        lanes_split<3, W>(b, bl, br);
+        Lanes l1, h1, l2, h2;
+        lanes_minmax<3, W>(bl, l1, h1);
+        lanes_minmax<3, W>(br, l2, h2);
+        cmin = vmax(cmin, vmin(l1, l2));
+        const Lanes flow = cmin - kMarginRelative * (cabs + 1.0);  // f >= flow on [0, 1]
+        const Lanes flow2 = flow * flow * (1.0 - 1e-15);
+        const Mask pos = flow > 0.0;
+        lo_ok |= pos & ((flow2 - fmin2) > thr_lo);
+        f2_low = select(pos & (flow2 > f2_low), flow2, f2_low);
+      }
+    }
+    Mask dead = simd::mask_all<W>(false);
+    if (any(ok & ~(hi_ok & lo_ok))) {
+      Subdivision<6, kThrustLevels, W> sub(FB);
+      Lanes lo, hi, elo, ehi;
+      while (sub.next(lo, hi, elo, ehi)) {
+        hi_ok |= (fmax2 - hi) > thr_hi;
+        if (fmin > 0.0) lo_ok |= (lo - fmin2) > thr_lo;
+        f2_low = vmax(lo - kMarginRelative * uabs2, f2_low);
+        // a piece end above f_max^2 (or below f_min^2) by more than the margin: violated for sure
+        dead |= (ehi - fmax2 > margin) | ((fmin2 - elo > margin) & simd::mask_all<W>(fmin > 0.0));
+        if (!any(ok & ~(hi_ok & lo_ok) & ~dead)) break;
+      }
+    }
+    ok &= hi_ok & lo_ok;
+    // f >= f_min proven (with room above the band): f_min^2 is a lower bound of f^2
+    if (fmin > 0.0) f2_low = select(lo_ok & (f2_low < fmin2), Lanes::splat(fmin2), f2_low);
+  }
+
+  // ---- position polynomials (axes used by half-spaces, spheres, boxes) ----
+  Lanes pos[3][6], PB[3][6], pabs[3] = {Lanes::splat(0.0), Lanes::splat(0.0), Lanes::splat(0.0)};
+  for (int k = 0; k < 3; ++k) {
+    if (!plan.need_axis[k]) {  // unused; zeros keep the compiler's data-flow analysis simple
+      for (int i = 0; i < 6; ++i) pos[k][i] = PB[k][i] = Lanes::splat(0.0);
+      continue;
+    }
+    detail::position_setup(p0[k], v0[k], a0[k], ga[k], be[k], al[k], T, T2, T3, pos[k], pabs[k]);
+    poly::power_to_bernstein<5>(pos[k], PB[k]);
+    ok &= pabs[k] < 1e300;
+  }
+
+  // ---- half-spaces n . p > d ----
+  for (int h = 0; h < lim.n_halfspaces && any(ok); ++h) {
+    const HalfSpace& hs = lim.halfspaces[h];
+    const double n[3] = {hs.normal[0], hs.normal[1], hs.normal[2]}, d = hs.offset;
+    Lanes b[6];
+    Lanes A = Lanes::splat(std::fabs(d));
+    for (int i = 0; i < 6; ++i) b[i] = Lanes::splat(0.0);
+    for (int k = 0; k < 3; ++k) {
+      if (n[k] == 0.0) continue;  // only the axes with a nonzero normal (the others not computed)
+      for (int i = 0; i < 6; ++i) b[i] = b[i] + n[k] * PB[k][i];
+      A = A + std::fabs(n[k]) * pabs[k];
+    }
+    for (int i = 0; i < 6; ++i) b[i] = b[i] - d;
+    const Lanes margin = kMarginRelative * A;
+    const Lanes thr = proof_threshold(A, margin);
+    Lanes bmin, bmax;
+    lanes_minmax<5, W>(b, bmin, bmax);
+    Mask hs_ok = bmin > thr;
+    // an end value at or below -margin: violated for sure (strict half-space)
+    Mask dead = (b[0] < -margin) | (b[5] < -margin);
+    if (any(ok & ~hs_ok & ~dead)) {
+      Subdivision<5, kHalfspaceLevels, W> sub(b);
+      Lanes lo, hi, elo, ehi;
+      while (sub.next(lo, hi, elo, ehi)) {
+        hs_ok |= lo > thr;
+        dead |= elo < -margin;
+        if (!any(ok & ~hs_ok & ~dead)) break;
+      }
+    }
+    ok &= hs_ok;
+  }
+
+  // ---- acceleration and velocity boxes: Bernstein bounds per axis and side ----
+  if (lim.check_acceleration) {
+    for (int k = 0; k < 3; ++k) {
+      Lanes c[4], b[4], bmin, bmax;
+      detail::acceleration_coefs(a0[k], ga[k], be[k], al[k], T, T2, T3, c);
+      poly::power_to_bernstein<3>(c, b);
+      lanes_minmax<3, W>(b, bmin, bmax);
+      const Lanes A = ((vabs(c[0]) + vabs(c[1])) + vabs(c[2])) + vabs(c[3]);
+      ok &= (A < 1e300) & interval_proven<W>(bmin, bmax, A, lim.acceleration_min[k], lim.acceleration_max[k]);
+    }
+  }
+  if (lim.check_velocity) {
+    for (int k = 0; k < 3; ++k) {
+      Lanes c[5], b[5], bmin, bmax;
+      detail::velocity_coefs(v0[k], a0[k], ga[k], be[k], al[k], T, T2, T3, c);
+      poly::power_to_bernstein<4>(c, b);
+      lanes_minmax<4, W>(b, bmin, bmax);
+      const Lanes A = (((vabs(c[0]) + vabs(c[1])) + vabs(c[2])) +
+                       vabs(c[3])) + vabs(c[4]);
+      ok &= (A < 1e300) & interval_proven<W>(bmin, bmax, A, lim.velocity_min[k], lim.velocity_max[k]);
+    }
+  }
+
+  // ---- body rate: the cheap test w_max^2 f_low^2 > max_s |j|^2 ----
+  if (lim.check_body_rate && any(ok)) {
+    const double w = lim.body_rate_max, w2 = w * w;
+    Lanes jabs2 = Lanes::splat(0.0), jmax2 = Lanes::splat(0.0), dabs = Lanes::splat(0.0);
+    for (int k = 0; k < 3; ++k) {
+      Lanes jr[3], jab, m;
+      detail::jerk_range(ga[k], be[k], al[k], T, T2, jr, jab, m);
+      jabs2 = jabs2 + jab * jab;
+      jmax2 = jmax2 + m * m;
+      dabs = dabs + uab[k] * jab;
+    }
+    const Lanes margin = kMarginRelative * (w2 * uabs2 + jabs2);
+    const Lanes gap = w2 * f2_low - jmax2;
+    // check()'s degree-12 slack q >= f^2 (w^2 f^2 - |j|^2) >= f_low^2 gap: require it beyond the
+    // band of that certificate (2e-9 w^2 fl^2, at least 2e-12 A12), with a factor 2 to spare
+    const Lanes fl = vmax(fb_min, Lanes::splat(0.0));
+    const Lanes A12 = uabs2 * (w2 * uabs2 + jabs2) + dabs * dabs;
+    const Lanes band12 = 2.0 * kBandRelative * w2 * fl * fl + 3.0 * kMarginRelative * A12;
+    ok &= (f2_low > 0.0) & (gap > margin) & (f2_low * (gap - margin) > 4.0 * band12) &
+          (jabs2 < 1e300);
+  }
+
+  // ---- spheres: bounding box of the position Bernstein coefficients ----
+  for (int h = 0; h < lim.n_spheres && any(ok); ++h) {
+    const Sphere& sp = lim.spheres[h];
+    const double r = sp.radius;
+    Lanes A = Lanes::splat(r * r), dist2 = Lanes::splat(0.0);
+    for (int k = 0; k < 3; ++k) {
+      const Lanes m = pabs[k] + std::fabs(sp.center[k]);
+      A = A + m * m;
+      Lanes lo, hi;
+      lanes_minmax<5, W>(PB[k], lo, hi);
+      const Lanes below = lo - sp.center[k], above = sp.center[k] - hi;
+      const Lanes e = select(below > 0.0, below, select(above > 0.0, above, Lanes::splat(0.0)));
+      dist2 = dist2 + e * e;
+    }
+    const Lanes margin = kMarginRelative * A;
+    ok &= (dist2 - r * r) > proof_threshold(A, margin);
+  }
+
+  // ---- boxes: the root test of check_box (upper bound of the depth below -(margin + band)) ----
+  for (int h = 0; h < lim.n_boxes && any(ok); ++h) {
+    const Box& bx = lim.boxes[h];
+    Lanes scale = Lanes::splat(0.0), ub = Lanes::splat(1e308);
+    for (int k = 0; k < 3; ++k) {
+      const Lanes m = pabs[k] + (std::fabs(bx.lo[k]) + std::fabs(bx.hi[k]));
+      scale = vmax(m, scale);
+      Lanes lo, hi;
+      lanes_minmax<5, W>(PB[k], lo, hi);
+      const Lanes e = vmin(hi - bx.lo[k], bx.hi[k] - lo);
+      ub = vmin(e, ub);
+    }
+    const Lanes margin = kMarginRelative * scale;
+    ok &= ub < -proof_threshold(scale, margin);
+  }
+  return simd::bits(ok);
+}
+
+/// Fields of primitives [i0, i0 + W) (all present) as lanes: (N, 3) arrays with row stride 3 and
+/// a duration stride 1 are read with vector loads and shuffles.
+template <int W, class Arrays>
+AERIALSWING_LANE void load_contiguous(const Arrays& P, std::size_t i0, simd::Lanes<W> (&f)[19]) {
+  const double* src[6] = {P.p0.data, P.v0.data, P.a0.data, P.alpha.data, P.beta.data, P.gamma.data};
+  for (int q = 0; q < 6; ++q) simd::deinterleave3<W>(src[q] + 3 * i0, f[3 * q], f[3 * q + 1], f[3 * q + 2]);
+  f[18] = simd::Lanes<W>::load(P.duration.data + i0);
+}
+
+/// Any views (broadcast rows, a short last block): primitives [i0, i0 + count) copied one by one
+/// into structure-of-arrays form (count <= kBlock; missing lanes repeat the last one).
+template <class Arrays>
+AERIALSWING_LANE void gather(const Arrays& P, std::size_t i0, int count,
+                             double (&in)[19][kBlock]) {
+  for (int l = 0; l < kBlock; ++l) {
+    const std::size_t i = i0 + static_cast<std::size_t>(l < count ? l : count - 1);
+    const double* rows[6] = {P.p0.row(i),    P.v0.row(i),   P.a0.row(i),
+                             P.alpha.row(i), P.beta.row(i), P.gamma.row(i)};
+    for (int q = 0; q < 6; ++q)
+      for (int k = 0; k < 3; ++k) in[3 * q + k][l] = rows[q][k];
+    in[18][l] = P.duration.at(i);
+  }
+}
+
+/// Prove primitives [i0, i0 + count) FEASIBLE (count <= kBlock), W lanes at a time; bit l set
+/// when i0 + l is proven.
+template <int W, class Arrays>
+AERIALSWING_LANE unsigned prove_block(const Arrays& P, std::size_t i0, int count,
+                                      const Plan& plan) {
+  const bool contiguous = count == kBlock && P.p0.stride == 3 && P.v0.stride == 3 &&
+                          P.a0.stride == 3 && P.alpha.stride == 3 && P.beta.stride == 3 &&
+                          P.gamma.stride == 3 && P.duration.stride == 1;
+  unsigned proven = 0;
+  if (contiguous) {
+    for (int off = 0; off < kBlock; off += W) {
+      simd::Lanes<W> f[19];
+      load_contiguous<W>(P, i0 + static_cast<std::size_t>(off), f);
+      proven |= prove_lanes<W>(f, plan) << off;
+    }
+  } else {
+    alignas(64) double in[19][kBlock];
+    gather(P, i0, count, in);
+    for (int off = 0; off < kBlock; off += W) {
+      simd::Lanes<W> f[19];
+      for (int q = 0; q < 19; ++q) f[q] = simd::Lanes<W>::load(in[q] + off);
+      proven |= prove_lanes<W>(f, plan) << off;
+    }
+  }
+  return proven;
+}
+
+}  // namespace block
+}  // namespace aerialswing
