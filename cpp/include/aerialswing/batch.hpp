@@ -140,18 +140,12 @@ __attribute__((target("avx2"))) inline unsigned prove_block_avx2(const Primitive
                                                                  const block::Plan& plan) {
   return prove_block_w<4>(p, i, c, plan);
 }
-__attribute__((target("avx512f,avx512dq,avx512vl"))) inline unsigned prove_block_avx512(
-    const PrimitiveArrays& p, std::size_t i, int c, const block::Plan& plan) {
-  return prove_block_w<8>(p, i, c, plan);
-}
 #endif
-/// The widest version this CPU runs.
+/// The version for this CPU: AVX2 where available (faster than the AVX-512 version measured on the
+/// development machine, docs/primitives.md section 6), else baseline x86-64.
 inline ProveBlockFn prove_block_for_cpu() {
 #ifdef AERIALSWING_ISA_DISPATCH
   __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx512f") && __builtin_cpu_supports("avx512dq") &&
-      __builtin_cpu_supports("avx512vl"))
-    return prove_block_avx512;
   if (__builtin_cpu_supports("avx2")) return prove_block_avx2;
 #endif
   return prove_block_base;
@@ -168,9 +162,22 @@ inline void check_batch(std::size_t n, const PrimitiveArrays& prims, const doubl
   const ProveBlockFn prove_block = prove_block_for_cpu();
   parallel_for(n, threads, [&](std::size_t b, std::size_t e) {
     const double nan = std::nan("");
+    // Performance only (the results are the same either way): when the block path proves almost
+    // nothing (limits it cannot decide at its depth, e.g. a keep-out sphere the trajectories end
+    // next to), it is switched off for the rest of the chunk after a window of kProbeBlocks.
+    constexpr int kProbeBlocks = 32;
+    bool block_on = use_block;
+    int window_blocks = 0, window_proven = 0;
     for (std::size_t i = b; i < e;) {
       const int count = static_cast<int>(std::min<std::size_t>(block::kBlock, e - i));
-      const unsigned proven = use_block ? prove_block(prims, i, count, plan) : 0u;
+      const unsigned proven = block_on ? prove_block(prims, i, count, plan) : 0u;
+      if (block_on) {
+        for (unsigned x = proven; x != 0; x &= x - 1) ++window_proven;
+        if (++window_blocks == kProbeBlocks) {
+          block_on = window_proven * 16 >= kProbeBlocks * block::kBlock;  // >= 1/16 proven
+          window_blocks = window_proven = 0;
+        }
+      }
       for (int l = 0; l < count; ++l, ++i) {
         if (proven >> l & 1u) {
           status_out[i] = static_cast<std::int8_t>(Status::kFeasible);

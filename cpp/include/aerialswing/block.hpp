@@ -2,15 +2,15 @@
 //
 // check() spends most of its instructions on root-level set-up (u = a - g, f^2 and its Bernstein
 // form, position polynomials, jerk ranges) done one primitive at a time in scalar code. Here the
-// same set-up runs for kLanes primitives at once in structure-of-arrays form (simd::Lanes), and
-// the block tries to PROVE each lane feasible with certified, branch-free tests:
+// same set-up (the shared templates of feasibility.hpp) runs for W primitives at once in
+// structure-of-arrays form (simd::Lanes<W>), and each lane is PROVEN feasible, or left alone, by
+// certified branch-free tests:
 //
-//   thrust        Bernstein bounds of f^2, the gravity-axis bound f >= e . u (a cubic), and a
-//                 uniform de Casteljau subdivision of f^2 (up to kThrustLevels levels, all lanes
-//                 at once, only while some lane still needs it);
+//   thrust        Bernstein bounds of f^2, and one uniform de Casteljau halving of f^2 (all
+//                 lanes at once, only when some lane still needs it);
 //   body rate     the cheap test w_max^2 f_low^2 > max |j|^2 (docs/primitives.md section 2);
-//   half-spaces   Bernstein bound of n . p - d, subdivided up to kHalfspaceLevels levels;
-//   vel./accel.   Bernstein bounds per axis and side;
+//   half-spaces   Bernstein bound of n . p - d, halved once when needed;
+//   vel./accel.   Bernstein bounds per axis and side, subdivided up to kBoxLevels;
 //   spheres       bounding box of the position Bernstein coefficients;
 //   boxes         the root test of check_box.
 //
@@ -28,11 +28,13 @@
 // else the lane goes to check(), which reports NOT_FINITE/INDETERMINATE. Limits or gravity that
 // are not finite disable the block path for the whole batch.
 //
-// Instruction set: the block driver is compiled for AVX-512, AVX2 and baseline x86-64 and the
-// best the CPU has is chosen at run time (GCC/Clang on x86-64; elsewhere baseline only). No
-// intrinsics: Lanes<W> is a vector-extension type of the native width of each version, and every
-// lane does the same operations in the same order whatever W is (and -ffp-contract=off: no fused
-// multiply-add), so the proven set does not depend on the CPU.
+// Instruction set: no intrinsics. Lanes<W> is a vector-extension type; the block driver is
+// compiled for AVX2 (W = 4) and for baseline x86-64 / SSE2 (W = 2), and the AVX2 one is chosen
+// at run time where the CPU has it (GCC/Clang on x86-64; elsewhere the baseline one). An AVX-512
+// version (W = 8) was measured slower on the development machine and is not built (see
+// docs/primitives.md section 6). Which lanes the block proves may depend on W (some bounds are
+// tightened only when another lane of the same vector needs it), never the results: a lane not
+// proven gets check()'s answer, which is FEASIBLE too. -ffp-contract=off: no fused multiply-add.
 #pragma once
 
 #include <cmath>
@@ -43,9 +45,9 @@
 #include "lanes.hpp"
 #include "primitive.hpp"
 
-// Runtime instruction-set dispatch (GCC / Clang on x86-64): the block driver is compiled three
-// times, for AVX-512 (8 lanes a vector), AVX2 (4) and baseline x86-64 / SSE2 (2), and the best the
-// CPU supports is chosen once per batch. Elsewhere: the baseline version only.
+// Runtime instruction-set dispatch (GCC / Clang on x86-64): the block driver is compiled twice, for
+// AVX2 (4 lanes a vector) and baseline x86-64 / SSE2 (2), chosen once per batch. Elsewhere: the
+// baseline version only.
 #if defined(__x86_64__) && !defined(__CUDACC__) && !defined(AERIALSWING_NO_ISA_DISPATCH) && \
     (defined(__GNUC__) || defined(__clang__))
 #define AERIALSWING_ISA_DISPATCH 1
@@ -55,12 +57,15 @@ namespace aerialswing {
 namespace block {
 
 /// Primitives per block (the gather and the result bits); the lanes of one vector are W <= kBlock
-/// of them (8 for AVX-512, 4 for AVX2, 2 for SSE2), several vectors per block.
+/// of them (4 for AVX2, 2 for SSE2), several vectors per block.
 constexpr int kBlock = 8;
 
-/// Levels of uniform subdivision of f^2 (thrust) and of a half-space slack.
-constexpr int kThrustLevels = 3;
-constexpr int kHalfspaceLevels = 2;
+/// Levels of uniform subdivision of f^2 (thrust), of a half-space slack and of the velocity and
+/// acceleration boxes (measured: deeper levels for f^2 and half-spaces prove more lanes but cost
+/// more than they save, docs/primitives.md section 6).
+constexpr int kThrustLevels = 1;
+constexpr int kHalfspaceLevels = 1;
+constexpr int kBoxLevels = 2;
 
 /// Per-batch constants of the block path.
 struct Plan {
@@ -68,8 +73,6 @@ struct Plan {
   const Limits* lim = nullptr;
   double g[3] = {0, 0, 0};
   bool need_f = false;
-  bool gz_only = false;
-  double gn = 0.0, e[3] = {0, 0, 0};  // |g| and -g / |g| (gravity-axis bound)
   bool need_axis[3] = {false, false, false};
 };
 
@@ -105,10 +108,6 @@ inline Plan make_plan(const double (&g)[3], const Limits& lim) {
     for (int k = 0; k < 3; ++k) ok = ok && finite(lim.boxes[h].lo[k]) && finite(lim.boxes[h].hi[k]);
   if (lim.n_spheres > 0 || lim.n_boxes > 0) p.need_axis[0] = p.need_axis[1] = p.need_axis[2] = true;
   p.need_f = lim.check_thrust || lim.check_body_rate;
-  p.gz_only = g[0] == 0.0 && g[1] == 0.0;
-  p.gn = p.gz_only ? std::fabs(g[2]) : std::sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-  if (p.gn > 0.0)
-    for (int k = 0; k < 3; ++k) p.e[k] = -g[k] / p.gn;
   p.usable = ok;
   return p;
 }
@@ -139,38 +138,62 @@ AERIALSWING_LANE void lanes_split(const simd::Lanes<W> (&b)[N + 1], simd::Lanes<
   }
 }
 
-/// Uniform subdivision of every lane at once, level by level (at most Levels): after each
+/// Uniform subdivision of every lane at once, level by level (at most Levels <= 3): after each
 /// next(), lo/hi are the minimum and maximum coefficient over all pieces of that level (tighter
 /// bounds of the polynomial) and elo/ehi those over the pieces' interior end coefficients (values
-/// of the polynomial up to rounding, for recognising certain violations).
+/// of the polynomial up to rounding, for recognising certain violations). Each level's pieces have
+/// their own fixed arrays (no copies); the last level is not stored.
 template <int N, int Levels, int W>
 struct Subdivision {
-  simd::Lanes<W> piece[1 << Levels][N + 1];
-  int count = 1, level = 0;
-  explicit AERIALSWING_LANE Subdivision(const simd::Lanes<W> (&root)[N + 1]) {
-    for (int i = 0; i <= N; ++i) piece[0][i] = root[i];
+  static_assert(Levels >= 0 && Levels <= 3, "at most 3 levels");
+  using Lanes = simd::Lanes<W>;
+  const Lanes (&root)[N + 1];
+  Lanes p1[2][N + 1], p2[4][N + 1];
+  int level = 0;
+  explicit AERIALSWING_LANE Subdivision(const Lanes (&r)[N + 1]) : root(r) {}
+
+  static AERIALSWING_LANE void add(const Lanes (&b)[N + 1], Lanes& lo, Lanes& hi) {
+    for (int i = 0; i <= N; ++i) {
+      lo = vmin(b[i], lo);
+      hi = vmax(b[i], hi);
+    }
   }
-  AERIALSWING_LANE bool next(simd::Lanes<W>& lo, simd::Lanes<W>& hi, simd::Lanes<W>& elo,
-                             simd::Lanes<W>& ehi) {
+  AERIALSWING_LANE bool next(Lanes& lo, Lanes& hi, Lanes& elo, Lanes& ehi) {
     if (level == Levels) return false;
     ++level;
-    // split in place from the back so that piece j goes to 2j, 2j + 1
-    for (int j = count - 1; j >= 0; --j) {
-      simd::Lanes<W> src[N + 1];
-      for (int i = 0; i <= N; ++i) src[i] = piece[j][i];
-      lanes_split<N, W>(src, piece[2 * j], piece[2 * j + 1]);
-    }
-    count *= 2;
-    lanes_minmax<N, W>(piece[0], lo, hi);
-    elo = ehi = piece[0][N];
-    for (int j = 1; j < count; ++j) {
-      simd::Lanes<W> l, h;
-      lanes_minmax<N, W>(piece[j], l, h);
-      lo = vmin(l, lo);
-      hi = vmax(h, hi);
-      if (j < count - 1) {
-        elo = vmin(piece[j][N], elo);
-        ehi = vmax(piece[j][N], ehi);
+    if (level == 1) {
+      lanes_split<N, W>(root, p1[0], p1[1]);
+      lanes_minmax<N, W>(p1[0], lo, hi);
+      add(p1[1], lo, hi);
+      elo = ehi = p1[0][N];
+    } else if (level == 2) {
+      lanes_split<N, W>(p1[0], p2[0], p2[1]);
+      lanes_split<N, W>(p1[1], p2[2], p2[3]);
+      lanes_minmax<N, W>(p2[0], lo, hi);
+      add(p2[1], lo, hi);
+      add(p2[2], lo, hi);
+      add(p2[3], lo, hi);
+      elo = vmin(p2[1][N], vmin(p2[0][N], p2[2][N]));
+      ehi = vmax(p2[1][N], vmax(p2[0][N], p2[2][N]));
+    } else {
+      Lanes a[N + 1], b[N + 1];
+      lanes_split<N, W>(p2[0], a, b);
+      lanes_minmax<N, W>(a, lo, hi);
+      add(b, lo, hi);
+      elo = ehi = a[N];
+      for (int j = 1; j < 4; ++j) {
+        elo = vmin(p2[j][0], elo);  // = the end of the piece before (its b[N])
+        ehi = vmax(p2[j][0], ehi);
+        lanes_split<N, W>(p2[j], a, b);
+        add(a, lo, hi);
+        add(b, lo, hi);
+        if (j < 3) {
+          elo = vmin(a[N], elo);
+          ehi = vmax(a[N], ehi);
+        } else {
+          elo = vmin(a[N], elo);
+          ehi = vmax(a[N], ehi);
+        }
       }
     }
     return true;
@@ -206,6 +229,25 @@ AERIALSWING_LANE simd::Mask<W> interval_proven(simd::Lanes<W> bmin, simd::Lanes<
   return r;
 }
 
+/// interval_proven for the Bernstein coefficients b of x, subdivided (up to Levels) while some lane
+/// of `active` is not proven.
+template <int N, int Levels, int W>
+AERIALSWING_LANE simd::Mask<W> interval_subdivided(const simd::Lanes<W> (&b)[N + 1], simd::Lanes<W> A,
+                                                   double lo, double hi, simd::Mask<W> active) {
+  simd::Lanes<W> bmin, bmax;
+  lanes_minmax<N, W>(b, bmin, bmax);
+  simd::Mask<W> r = interval_proven<W>(bmin, bmax, A, lo, hi);
+  if (any(active & ~r)) {
+    Subdivision<N, Levels, W> sub(b);
+    simd::Lanes<W> l, h, el, eh;
+    while (sub.next(l, h, el, eh)) {
+      r |= interval_proven<W>(l, h, A, lo, hi);
+      if (!any(active & ~r)) break;
+    }
+  }
+  return r;
+}
+
 /// Proof for W primitives given field by field (f[3 q + k] for p0, v0, a0, alpha, beta, gamma,
 /// q = 0..5, and f[18] = duration). Returns bit l set when lane l is proven FEASIBLE.
 template <int W>
@@ -229,83 +271,8 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
   Mask ok = ((sum - sum) == 0.0) & (T > 0.0);
   const Lanes T2 = T * T, T3 = T2 * T;
 
-  Lanes u[3][4], uab[3], uabs2 = Lanes::splat(0.0), F[7], FB[7];
-  Lanes fb_min = Lanes::splat(0.0), fb_max = Lanes::splat(0.0), f2_low = Lanes::splat(0.0);
-  if (plan.need_f) {
-    detail::thrust_setup(a0, ga, be, al, plan.g, T, T2, T3, u, uab, uabs2, F);
-    poly::power_to_bernstein<6>(F, FB);
-    lanes_minmax<6, W>(FB, fb_min, fb_max);
-    ok &= uabs2 < 1e300;
-    f2_low = fb_min - kMarginRelative * uabs2;  // proven lower bound of f^2 (may be < 0)
-  } else {  // unused; zeros keep the compiler's data-flow analysis simple
-    for (int k = 0; k < 3; ++k) {
-      uab[k] = Lanes::splat(0.0);
-      for (int i = 0; i < 4; ++i) u[k][i] = Lanes::splat(0.0);
-    }
-    for (int i = 0; i < 7; ++i) F[i] = FB[i] = Lanes::splat(0.0);
-  }
-
-  // ---- thrust ----
-  if (lim.check_thrust) {
-    const double fmin = lim.thrust_min, fmax = lim.thrust_max;
-    const double fmin2 = fmin * fmin, fmax2 = fmax * fmax;
-    const Lanes margin = kMarginRelative * (uabs2 + fmax2);
-    const Lanes thr_hi = proof_threshold(Lanes::splat(2.0 * fmax2), margin);
-    const Lanes thr_lo = proof_threshold(Lanes::splat(2.0 * fmin2), margin);
-    Mask hi_ok = (fmax2 - fb_max) > thr_hi;
-    Mask lo_ok = simd::mask_all<W>(!(fmin > 0.0));
-    if (fmin > 0.0) {
-      lo_ok = (fb_min - fmin2) > thr_lo;
-      if (any(ok & ~lo_ok) && plan.gn > 0.0) {
-        // f >= e . u (e against gravity): a cubic, often the tighter bound (thrust points up)
-        Lanes c[4], b[4];
-        Lanes cabs;
-        if (plan.gz_only) {
-          const double sg = plan.g[2] < 0.0 ? 1.0 : -1.0;
-          for (int i = 0; i < 4; ++i) c[i] = sg * u[2][i];
-          cabs = uab[2];
-        } else {
-          for (int i = 0; i < 4; ++i)
-            c[i] = plan.e[0] * u[0][i] + plan.e[1] * u[1][i] + plan.e[2] * u[2][i];
-          cabs = ((vabs(c[0]) + vabs(c[1])) + vabs(c[2])) + vabs(c[3]);
-        }
-        poly::power_to_bernstein<3>(c, b);
-        Lanes cmin, cmax;
-        lanes_minmax<3, W>(b, cmin, cmax);
-        // one halving of the cubic (cheap) tightens its minimum
-        Lanes bl[4], br[4];
-        lanes_split<3, W>(b, bl, br);
-        Lanes l1, h1, l2, h2;
-        lanes_minmax<3, W>(bl, l1, h1);
-        lanes_minmax<3, W>(br, l2, h2);
-        cmin = vmax(cmin, vmin(l1, l2));
-        const Lanes flow = cmin - kMarginRelative * (cabs + 1.0);  // f >= flow on [0, 1]
-        const Lanes flow2 = flow * flow * (1.0 - 1e-15);
-        const Mask pos = flow > 0.0;
-        lo_ok |= pos & ((flow2 - fmin2) > thr_lo);
-        f2_low = select(pos & (flow2 > f2_low), flow2, f2_low);
-      }
-    }
-    Mask dead = simd::mask_all<W>(false);
-    if (any(ok & ~(hi_ok & lo_ok))) {
-      Subdivision<6, kThrustLevels, W> sub(FB);
-      Lanes lo, hi, elo, ehi;
-      while (sub.next(lo, hi, elo, ehi)) {
-        hi_ok |= (fmax2 - hi) > thr_hi;
-        if (fmin > 0.0) lo_ok |= (lo - fmin2) > thr_lo;
-        f2_low = vmax(lo - kMarginRelative * uabs2, f2_low);
-        // a piece end above f_max^2 (or below f_min^2) by more than the margin: violated for sure
-        dead |= (ehi - fmax2 > margin) | ((fmin2 - elo > margin) & simd::mask_all<W>(fmin > 0.0));
-        if (!any(ok & ~(hi_ok & lo_ok) & ~dead)) break;
-      }
-    }
-    ok &= hi_ok & lo_ok;
-    // f >= f_min proven (with room above the band): f_min^2 is a lower bound of f^2
-    if (fmin > 0.0) f2_low = select(lo_ok & (f2_low < fmin2), Lanes::splat(fmin2), f2_low);
-  }
-
   // ---- position polynomials (axes used by half-spaces, spheres, boxes) ----
-  Lanes pos[3][6], PB[3][6], pabs[3] = {Lanes::splat(0.0), Lanes::splat(0.0), Lanes::splat(0.0)};
+  Lanes pos[3][6], PB[3][6], pabs[3];
   for (int k = 0; k < 3; ++k) {
     if (!plan.need_axis[k]) {  // unused; zeros keep the compiler's data-flow analysis simple
       for (int i = 0; i < 6; ++i) pos[k][i] = PB[k][i] = Lanes::splat(0.0);
@@ -314,83 +281,6 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     detail::position_setup(p0[k], v0[k], a0[k], ga[k], be[k], al[k], T, T2, T3, pos[k], pabs[k]);
     poly::power_to_bernstein<5>(pos[k], PB[k]);
     ok &= pabs[k] < 1e300;
-  }
-
-  // ---- half-spaces n . p > d ----
-  for (int h = 0; h < lim.n_halfspaces && any(ok); ++h) {
-    const HalfSpace& hs = lim.halfspaces[h];
-    const double n[3] = {hs.normal[0], hs.normal[1], hs.normal[2]}, d = hs.offset;
-    Lanes b[6];
-    Lanes A = Lanes::splat(std::fabs(d));
-    for (int i = 0; i < 6; ++i) b[i] = Lanes::splat(0.0);
-    for (int k = 0; k < 3; ++k) {
-      if (n[k] == 0.0) continue;  // only the axes with a nonzero normal (the others not computed)
-      for (int i = 0; i < 6; ++i) b[i] = b[i] + n[k] * PB[k][i];
-      A = A + std::fabs(n[k]) * pabs[k];
-    }
-    for (int i = 0; i < 6; ++i) b[i] = b[i] - d;
-    const Lanes margin = kMarginRelative * A;
-    const Lanes thr = proof_threshold(A, margin);
-    Lanes bmin, bmax;
-    lanes_minmax<5, W>(b, bmin, bmax);
-    Mask hs_ok = bmin > thr;
-    // an end value at or below -margin: violated for sure (strict half-space)
-    Mask dead = (b[0] < -margin) | (b[5] < -margin);
-    if (any(ok & ~hs_ok & ~dead)) {
-      Subdivision<5, kHalfspaceLevels, W> sub(b);
-      Lanes lo, hi, elo, ehi;
-      while (sub.next(lo, hi, elo, ehi)) {
-        hs_ok |= lo > thr;
-        dead |= elo < -margin;
-        if (!any(ok & ~hs_ok & ~dead)) break;
-      }
-    }
-    ok &= hs_ok;
-  }
-
-  // ---- acceleration and velocity boxes: Bernstein bounds per axis and side ----
-  if (lim.check_acceleration) {
-    for (int k = 0; k < 3; ++k) {
-      Lanes c[4], b[4], bmin, bmax;
-      detail::acceleration_coefs(a0[k], ga[k], be[k], al[k], T, T2, T3, c);
-      poly::power_to_bernstein<3>(c, b);
-      lanes_minmax<3, W>(b, bmin, bmax);
-      const Lanes A = ((vabs(c[0]) + vabs(c[1])) + vabs(c[2])) + vabs(c[3]);
-      ok &= (A < 1e300) & interval_proven<W>(bmin, bmax, A, lim.acceleration_min[k], lim.acceleration_max[k]);
-    }
-  }
-  if (lim.check_velocity) {
-    for (int k = 0; k < 3; ++k) {
-      Lanes c[5], b[5], bmin, bmax;
-      detail::velocity_coefs(v0[k], a0[k], ga[k], be[k], al[k], T, T2, T3, c);
-      poly::power_to_bernstein<4>(c, b);
-      lanes_minmax<4, W>(b, bmin, bmax);
-      const Lanes A = (((vabs(c[0]) + vabs(c[1])) + vabs(c[2])) +
-                       vabs(c[3])) + vabs(c[4]);
-      ok &= (A < 1e300) & interval_proven<W>(bmin, bmax, A, lim.velocity_min[k], lim.velocity_max[k]);
-    }
-  }
-
-  // ---- body rate: the cheap test w_max^2 f_low^2 > max_s |j|^2 ----
-  if (lim.check_body_rate && any(ok)) {
-    const double w = lim.body_rate_max, w2 = w * w;
-    Lanes jabs2 = Lanes::splat(0.0), jmax2 = Lanes::splat(0.0), dabs = Lanes::splat(0.0);
-    for (int k = 0; k < 3; ++k) {
-      Lanes jr[3], jab, m;
-      detail::jerk_range(ga[k], be[k], al[k], T, T2, jr, jab, m);
-      jabs2 = jabs2 + jab * jab;
-      jmax2 = jmax2 + m * m;
-      dabs = dabs + uab[k] * jab;
-    }
-    const Lanes margin = kMarginRelative * (w2 * uabs2 + jabs2);
-    const Lanes gap = w2 * f2_low - jmax2;
-    // check()'s degree-12 slack q >= f^2 (w^2 f^2 - |j|^2) >= f_low^2 gap: require it beyond the
-    // band of that certificate (2e-9 w^2 fl^2, at least 2e-12 A12), with a factor 2 to spare
-    const Lanes fl = vmax(fb_min, Lanes::splat(0.0));
-    const Lanes A12 = uabs2 * (w2 * uabs2 + jabs2) + dabs * dabs;
-    const Lanes band12 = 2.0 * kBandRelative * w2 * fl * fl + 3.0 * kMarginRelative * A12;
-    ok &= (f2_low > 0.0) & (gap > margin) & (f2_low * (gap - margin) > 4.0 * band12) &
-          (jabs2 < 1e300);
   }
 
   // ---- spheres: bounding box of the position Bernstein coefficients ----
@@ -426,6 +316,130 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     const Lanes margin = kMarginRelative * scale;
     ok &= ub < -proof_threshold(scale, margin);
   }
+  // ---- acceleration and velocity boxes: Bernstein bounds per axis and side, subdivided ----
+  if (lim.check_acceleration) {
+    for (int k = 0; k < 3; ++k) {
+      Lanes c[4], b[4];
+      detail::acceleration_coefs(a0[k], ga[k], be[k], al[k], T, T2, T3, c);
+      poly::power_to_bernstein<3>(c, b);
+      const Lanes A = ((vabs(c[0]) + vabs(c[1])) + vabs(c[2])) + vabs(c[3]);
+      ok &= (A < 1e300) & interval_subdivided<3, kBoxLevels, W>(
+                              b, A, lim.acceleration_min[k], lim.acceleration_max[k], ok);
+    }
+  }
+  if (lim.check_velocity) {
+    for (int k = 0; k < 3; ++k) {
+      Lanes c[5], b[5];
+      detail::velocity_coefs(v0[k], a0[k], ga[k], be[k], al[k], T, T2, T3, c);
+      poly::power_to_bernstein<4>(c, b);
+      const Lanes A = (((vabs(c[0]) + vabs(c[1])) + vabs(c[2])) + vabs(c[3])) + vabs(c[4]);
+      ok &= (A < 1e300) &
+            interval_subdivided<4, kBoxLevels, W>(b, A, lim.velocity_min[k], lim.velocity_max[k], ok);
+    }
+  }
+
+  // the cheap tests above decide most failures of planner-like limits: stop if nothing is left
+  if (!any(ok)) return 0u;
+
+  Lanes u[3][4], uab[3], uabs2 = Lanes::splat(0.0), F[7], FB[7];
+  Lanes fb_min = Lanes::splat(0.0), fb_max = Lanes::splat(0.0), f2_low = Lanes::splat(0.0);
+  if (plan.need_f) {
+    detail::thrust_setup(a0, ga, be, al, plan.g, T, T2, T3, u, uab, uabs2, F);
+    poly::power_to_bernstein<6>(F, FB);
+    lanes_minmax<6, W>(FB, fb_min, fb_max);
+    ok &= uabs2 < 1e300;
+    f2_low = fb_min - kMarginRelative * uabs2;  // proven lower bound of f^2 (may be < 0)
+  } else {  // unused; zeros keep the compiler's data-flow analysis simple
+    for (int k = 0; k < 3; ++k) {
+      uab[k] = Lanes::splat(0.0);
+      for (int i = 0; i < 4; ++i) u[k][i] = Lanes::splat(0.0);
+    }
+    for (int i = 0; i < 7; ++i) F[i] = FB[i] = Lanes::splat(0.0);
+  }
+
+  // ---- thrust ----
+  if (lim.check_thrust) {
+    const double fmin = lim.thrust_min, fmax = lim.thrust_max;
+    const double fmin2 = fmin * fmin, fmax2 = fmax * fmax;
+    const Lanes margin = kMarginRelative * (uabs2 + fmax2);
+    const Lanes thr_hi = proof_threshold(Lanes::splat(2.0 * fmax2), margin);
+    const Lanes thr_lo = proof_threshold(Lanes::splat(2.0 * fmin2), margin);
+    Mask hi_ok = (fmax2 - fb_max) > thr_hi;
+    Mask lo_ok = fmin > 0.0 ? (fb_min - fmin2) > thr_lo : simd::mask_all<W>(true);
+    Mask dead = simd::mask_all<W>(false);
+    if (any(ok & ~(hi_ok & lo_ok))) {
+      Subdivision<6, kThrustLevels, W> sub(FB);
+      Lanes lo, hi, elo, ehi;
+      while (sub.next(lo, hi, elo, ehi)) {
+        hi_ok |= (fmax2 - hi) > thr_hi;
+        if (fmin > 0.0) lo_ok |= (lo - fmin2) > thr_lo;
+        f2_low = vmax(lo - kMarginRelative * uabs2, f2_low);
+        // a piece end above f_max^2 (or below f_min^2) by more than the margin: violated for sure
+        dead |= (ehi - fmax2 > margin) | ((fmin2 - elo > margin) & simd::mask_all<W>(fmin > 0.0));
+        if (!any(ok & ~(hi_ok & lo_ok) & ~dead)) break;
+      }
+    }
+    ok &= hi_ok & lo_ok;
+    // f >= f_min proven (with room above the band): f_min^2 is a lower bound of f^2
+    if (fmin > 0.0) f2_low = select(lo_ok & (f2_low < fmin2), Lanes::splat(fmin2), f2_low);
+  }
+
+  // ---- half-spaces n . p > d ----
+  for (int h = 0; h < lim.n_halfspaces && any(ok); ++h) {
+    const HalfSpace& hs = lim.halfspaces[h];
+    const double n[3] = {hs.normal[0], hs.normal[1], hs.normal[2]}, d = hs.offset;
+    Lanes b[6];
+    Lanes A = Lanes::splat(std::fabs(d));
+    for (int i = 0; i < 6; ++i) b[i] = Lanes::splat(0.0);
+    for (int k = 0; k < 3; ++k) {
+      if (n[k] == 0.0) continue;  // only the axes with a nonzero normal (the others not computed)
+      for (int i = 0; i < 6; ++i) b[i] = b[i] + n[k] * PB[k][i];
+      A = A + std::fabs(n[k]) * pabs[k];
+    }
+    for (int i = 0; i < 6; ++i) b[i] = b[i] - d;
+    const Lanes margin = kMarginRelative * A;
+    const Lanes thr = proof_threshold(A, margin);
+    Lanes bmin, bmax;
+    lanes_minmax<5, W>(b, bmin, bmax);
+    Mask hs_ok = bmin > thr;
+    // an end value at or below -margin: violated for sure (strict half-space)
+    Mask dead = (b[0] < -margin) | (b[5] < -margin);
+    if (any(ok & ~hs_ok & ~dead)) {
+      Subdivision<5, kHalfspaceLevels, W> sub(b);
+      Lanes lo, hi, elo, ehi;
+      while (sub.next(lo, hi, elo, ehi)) {
+        hs_ok |= lo > thr;
+        dead |= elo < -margin;
+        if (!any(ok & ~hs_ok & ~dead)) break;
+      }
+    }
+    ok &= hs_ok;
+  }
+
+  // ---- body rate: the cheap test w_max^2 f_low^2 > max_s |j|^2, then E = w^2 f^2 - |j|^2 > 0 ----
+  if (lim.check_body_rate && any(ok)) {
+    const double w = lim.body_rate_max, w2 = w * w;
+    Lanes jabs2 = Lanes::splat(0.0), jmax2 = Lanes::splat(0.0), dabs = Lanes::splat(0.0);
+    Lanes jr[3][3];
+    for (int k = 0; k < 3; ++k) {
+      Lanes jab, m;
+      detail::jerk_range(ga[k], be[k], al[k], T, T2, jr[k], jab, m);
+      jabs2 = jabs2 + jab * jab;
+      jmax2 = jmax2 + m * m;
+      dabs = dabs + uab[k] * jab;
+    }
+    ok &= jabs2 < 1e300;
+    const Lanes margin = kMarginRelative * (w2 * uabs2 + jabs2);
+    const Lanes gap = w2 * f2_low - jmax2;
+    // check()'s degree-12 slack q >= f^2 (w^2 f^2 - |j|^2) >= f_low^2 gap: require it beyond the
+    // band of that certificate (2e-9 w^2 fl^2, at least 2e-12 A12), with a factor 2 to spare
+    const Lanes fl = vmax(fb_min, Lanes::splat(0.0));
+    const Lanes A12 = uabs2 * (w2 * uabs2 + jabs2) + dabs * dabs;
+    const Lanes band12 = 2.0 * kBandRelative * w2 * fl * fl + 3.0 * kMarginRelative * A12;
+    Mask rate_ok = (f2_low > 0.0) & (gap > margin) & (f2_low * (gap - margin) > 4.0 * band12);
+    ok &= rate_ok;
+  }
+
   return simd::bits(ok);
 }
 

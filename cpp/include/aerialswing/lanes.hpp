@@ -20,7 +20,7 @@ namespace aerialswing {
 namespace simd {
 
 
-#if defined(__GNUC__) || defined(__clang__)
+#if (defined(__GNUC__) || defined(__clang__)) && !defined(AERIALSWING_NO_VECTOR_EXT)
 #define AERIALSWING_LANES_EXT 1
 #define AERIALSWING_LANE inline __attribute__((always_inline))
 #else
@@ -141,9 +141,12 @@ template <int W>
 AERIALSWING_LANE Lanes<W> select(Mask<W> m, Lanes<W> a, Lanes<W> b) {
   return mk<W>(m.m > 0.5 ? a.v : b.v);
 }
-/// |a| (as std::fabs, but -0.0 stays -0.0: only sums and comparisons use it).
+/// |a| as max(a, -a) (a NaN stays NaN; -0.0 may stay -0.0: only sums and comparisons use it).
 template <int W>
-AERIALSWING_LANE Lanes<W> vabs(Lanes<W> a) { return mk<W>(a.v < 0.0 ? -a.v : a.v); }
+AERIALSWING_LANE Lanes<W> vabs(Lanes<W> a) {
+  const typename Lanes<W>::Vec n = -a.v;
+  return mk<W>(a.v > n ? a.v : n);
+}
 /// The scalar kernels' min/max: `a < b ? a : b` (x86 minpd/maxpd have exactly this semantics).
 template <int W>
 AERIALSWING_LANE Lanes<W> vmin(Lanes<W> a, Lanes<W> b) { return mk<W>(a.v < b.v ? a.v : b.v); }
