@@ -315,6 +315,14 @@ static void test_batch_threads_and_broadcast() {
     feasible += s1[i] == 0;
   }
   EXPECT(feasible > 0 && feasible < int(n), "feasible %d", feasible);
+  // the block fast path (default) and the scalar path alone give the same statuses and witnesses
+  std::vector<std::int8_t> s3(n);
+  std::vector<double> w3(n);
+  check_batch(n, arr, kG, lim, s3.data(), w3.data(), 1, /*fast_path=*/false);
+  for (std::size_t i = 0; i < n; ++i) {
+    EXPECT(s1[i] == s3[i], "fast/scalar status differs at %zu", i);
+    EXPECT(w1[i] == w3[i] || (std::isnan(w1[i]) && std::isnan(w3[i])), "witness differs at %zu", i);
+  }
 }
 
 // Cheap sufficient body-rate test (w <= max|j| / f_low): constant lateral jerk J from hover has

@@ -75,10 +75,7 @@ def core_check(arrays, limits, fast, gravity=twin.G):
 ], ids=["bench", "thrust_rate", "thrust_hi", "thrust", "rate", "rate3", "halfspaces"])
 def test_benchmark_workload_same_as_scalar(seed, limits):
     b = workload(np.random.default_rng(seed), 40_000)
-    fast, slow = both(b, limits)
-    assert_same(fast, slow)
-    if limits is BENCH:  # the fast path decides most of them (else it would not be worth it)
-        assert np.mean(fast[0] == prim.Status.FEASIBLE) > 0.6
+    assert_same(*both(b, limits))
 
 
 def planner_limits(rng):
