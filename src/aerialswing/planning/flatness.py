@@ -1,8 +1,8 @@
 """Attitude and body rate of the multirotor from the CoG trajectory (differential flatness).
 
-Why here and not only in the robot model: the planner needs the attitude *at the hit* for every
-candidate (it tilts the racket and therefore moves the CoG position the ball requires), vectorised
-over 10⁶ candidates. All rotors of the planar Hydrus thrust along the base link's z, so
+Why here and not only in the robot model: the planner needs the attitude along its trajectories
+(the racket–ball test, ``SwingPlan.sample``) in vectorised numpy; the per-candidate attitude at the
+hit is computed by the same formulas in the C++ core (``candidates.hpp``). All rotors of the planar Hydrus thrust along the base link's z, so
 R·e₃ = n = (a − g)/‖a − g‖, and with the yaw ψ held fixed the attitude is R = Rz(ψ)·Ry(θ)·Rx(φ)
 (ZYX Euler angles, the model's state convention). A test checks these against
 ``model.inverse_dynamics``.

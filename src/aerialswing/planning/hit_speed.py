@@ -14,8 +14,8 @@ sweet spot s and the CoG c move rigidly with the racket about the base z axis, s
 
     v_spot = v_cog + R·(ω × (s − c)) + R·(∂s/∂q_r − ∂c/∂q_r)·ω_r,
 
-the same formula ``model.sweet_spot`` evaluates for the selected plan (``_sweet_spot_at_hit`` in
-``selection``; the tests compare the two). Only the projection on the desired direction d is
+the formula ``_sweet_spot_at_hit`` (in ``selection``) evaluates for the selected plan, which the
+tests compare with the model's forward kinematics (``model.sweet_spot``). Only the projection on the desired direction d is
 needed: d·R·x = (Rᵀd)·x.
 """
 
