@@ -197,21 +197,28 @@ inline void cost_batch(std::size_t n, const PrimitiveArrays& prims, double* cost
 
 /// Block fast path (block.hpp): prove primitives [i0, i0 + count) FEASIBLE (count <= kBlock);
 /// bit l set when i0 + l is proven. One version per vector width W.
+/// `setup`/`stored`: check()'s root-level set-up of the primitives with a bit set in `stored`
+/// (for check_given).
 template <int W>
 AERIALSWING_LANE unsigned prove_block_w(const PrimitiveArrays& prims, std::size_t i0, int count,
-                                        const block::Plan& plan) {
-  return block::prove_block<W>(prims, i0, count, plan);
+                                        const block::Plan& plan, detail::SetupLanes& setup,
+                                        unsigned& stored) {
+  return block::prove_block<W>(prims, i0, count, plan, setup, stored);
 }
-using ProveBlockFn = unsigned (*)(const PrimitiveArrays&, std::size_t, int, const block::Plan&);
+using ProveBlockFn = unsigned (*)(const PrimitiveArrays&, std::size_t, int, const block::Plan&,
+                                  detail::SetupLanes&, unsigned&);
 inline unsigned prove_block_base(const PrimitiveArrays& p, std::size_t i, int c,
-                                 const block::Plan& plan) {
-  return prove_block_w<2>(p, i, c, plan);
+                                 const block::Plan& plan, detail::SetupLanes& setup,
+                                 unsigned& stored) {
+  return prove_block_w<2>(p, i, c, plan, setup, stored);
 }
 #ifdef AERIALSWING_ISA_DISPATCH
 __attribute__((target("avx2"))) inline unsigned prove_block_avx2(const PrimitiveArrays& p,
                                                                  std::size_t i, int c,
-                                                                 const block::Plan& plan) {
-  return prove_block_w<4>(p, i, c, plan);
+                                                                 const block::Plan& plan,
+                                                                 detail::SetupLanes& setup,
+                                                                 unsigned& stored) {
+  return prove_block_w<4>(p, i, c, plan, setup, stored);
 }
 #endif
 /// The version for this CPU: AVX2 where available (faster than the AVX-512 version measured on the
@@ -241,9 +248,11 @@ inline void check_batch(std::size_t n, const PrimitiveArrays& prims, const doubl
     constexpr int kProbeBlocks = 32;
     bool block_on = use_block;
     int window_blocks = 0, window_proven = 0;
+    detail::SetupLanes setup;  // the block's set-up of the primitives it did not prove
     for (std::size_t i = b; i < e;) {
       const int count = static_cast<int>(std::min<std::size_t>(block::kBlock, e - i));
-      const unsigned proven = block_on ? prove_block(prims, i, count, plan) : 0u;
+      unsigned stored = 0u;
+      const unsigned proven = block_on ? prove_block(prims, i, count, plan, setup, stored) : 0u;
       if (block_on) {
         for (unsigned x = proven; x != 0; x &= x - 1) ++window_proven;
         if (++window_blocks == kProbeBlocks) {
@@ -256,7 +265,10 @@ inline void check_batch(std::size_t n, const PrimitiveArrays& prims, const doubl
           status_out[i] = static_cast<std::int8_t>(Status::kFeasible);
           witness_out[i] = nan;
         } else {
-          const CheckResult r = check(prims.get(i), gravity, limits);
+          // the block's set-up is check()'s, value for value: reuse it rather than recompute it
+          const CheckResult r = stored >> l & 1u
+                                    ? check_given(prims.get(i), gravity, limits, setup, l)
+                                    : check(prims.get(i), gravity, limits);
           status_out[i] = static_cast<std::int8_t>(r.status);
           witness_out[i] = r.witness;
         }

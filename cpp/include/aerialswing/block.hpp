@@ -249,9 +249,12 @@ AERIALSWING_LANE simd::Mask<W> interval_subdivided(const simd::Lanes<W> (&b)[N +
 }
 
 /// Proof for W primitives given field by field (f[3 q + k] for p0, v0, a0, alpha, beta, gamma,
-/// q = 0..5, and f[18] = duration). Returns bit l set when lane l is proven FEASIBLE.
+/// q = 0..5, and f[18] = duration). Returns bit l set when lane l is proven FEASIBLE. The root-level
+/// set-up of check() (u, f^2, positions) is stored into lanes [off, off + W) of `setup`; `stored`
+/// says whether all of it was computed (not when the cheap box tests already decided every lane).
 template <int W>
-AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan& plan) {
+AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan& plan,
+                                      detail::SetupLanes& __restrict setup, int off, bool& stored) {
   using Lanes = simd::Lanes<W>;
   using Mask = simd::Mask<W>;
   const Limits& lim = *plan.lim;
@@ -281,6 +284,11 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     detail::position_setup(p0[k], v0[k], a0[k], ga[k], be[k], al[k], T, T2, T3, pos[k], pabs[k]);
     poly::power_to_bernstein<5>(pos[k], PB[k]);
     ok &= pabs[k] < 1e300;
+    for (int i = 0; i < 6; ++i) {
+      pos[k][i].store(setup.pos[k][i] + off);
+      PB[k][i].store(setup.PB[k][i] + off);
+    }
+    pabs[k].store(setup.pabs[k] + off);
   }
 
   // ---- spheres: bounding box of the position Bernstein coefficients ----
@@ -339,6 +347,7 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
   }
 
   // the cheap tests above decide most failures of planner-like limits: stop if nothing is left
+  stored = !plan.need_f;
   if (!any(ok)) return 0u;
 
   Lanes u[3][4], uab[3], uabs2 = Lanes::splat(0.0), F[7], FB[7];
@@ -349,6 +358,16 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     lanes_minmax<6, W>(FB, fb_min, fb_max);
     ok &= uabs2 < 1e300;
     f2_low = fb_min - kMarginRelative * uabs2;  // proven lower bound of f^2 (may be < 0)
+    for (int k = 0; k < 3; ++k) {
+      for (int i = 0; i < 4; ++i) u[k][i].store(setup.u[k][i] + off);
+      uab[k].store(setup.uab[k] + off);
+    }
+    uabs2.store(setup.uabs2 + off);
+    for (int i = 0; i < 7; ++i) {
+      F[i].store(setup.F[i] + off);
+      FB[i].store(setup.FB[i] + off);
+    }
+    stored = true;
   } else {  // unused; zeros keep the compiler's data-flow analysis simple
     for (int k = 0; k < 3; ++k) {
       uab[k] = Lanes::splat(0.0);
@@ -469,9 +488,15 @@ AERIALSWING_LANE void gather(const Arrays& P, std::size_t i0, int count,
 
 /// Prove primitives [i0, i0 + count) FEASIBLE (count <= kBlock), W lanes at a time; bit l set
 /// when i0 + l is proven.
+/// `setup` receives check()'s root-level set-up of the W-lane groups whose bits are set in
+/// `stored` (bit l for primitive i0 + l).
 template <int W, class Arrays>
 AERIALSWING_LANE unsigned prove_block(const Arrays& P, std::size_t i0, int count,
-                                      const Plan& plan) {
+                                      const Plan& plan, detail::SetupLanes& setup,
+                                      unsigned& stored) {
+  static_assert(kBlock <= detail::kSetupLanes, "set-up lanes for a whole block");
+  constexpr unsigned kGroup = (1u << W) - 1u;
+  stored = 0u;
   const bool contiguous = count == kBlock && P.p0.stride == 3 && P.v0.stride == 3 &&
                           P.a0.stride == 3 && P.alpha.stride == 3 && P.beta.stride == 3 &&
                           P.gamma.stride == 3 && P.duration.stride == 1;
@@ -480,7 +505,9 @@ AERIALSWING_LANE unsigned prove_block(const Arrays& P, std::size_t i0, int count
     for (int off = 0; off < kBlock; off += W) {
       simd::Lanes<W> f[19];
       load_contiguous<W>(P, i0 + static_cast<std::size_t>(off), f);
-      proven |= prove_lanes<W>(f, plan) << off;
+      bool st = false;
+      proven |= prove_lanes<W>(f, plan, setup, off, st) << off;
+      stored |= st ? kGroup << off : 0u;
     }
   } else {
     alignas(64) double in[19][kBlock];
@@ -488,7 +515,9 @@ AERIALSWING_LANE unsigned prove_block(const Arrays& P, std::size_t i0, int count
     for (int off = 0; off < kBlock; off += W) {
       simd::Lanes<W> f[19];
       for (int q = 0; q < 19; ++q) f[q] = simd::Lanes<W>::load(in[q] + off);
-      proven |= prove_lanes<W>(f, plan) << off;
+      bool st = false;
+      proven |= prove_lanes<W>(f, plan, setup, off, st) << off;
+      stored |= st ? kGroup << off : 0u;
     }
   }
   return proven;

@@ -103,13 +103,37 @@ namespace detail {
 
 AERIALSWING_INLINE bool finite(double x) { return x - x == 0.0; }
 
-// Direct evaluations at time t (double, from the primitive's own coefficients).
+// Direct evaluations at time t (double, from the primitive's own coefficients). The templates
+// (number type R: double, or simd::Lanes in the block path of check_batch) are the formulas; the
+// block path evaluates witness candidates with them, operation for operation as check() does.
+template <class R>
+AERIALSWING_FORCEINLINE R pos_direct(const R& p0, const R& v0, const R& a0, const R& gamma,
+                                     const R& beta, const R& alpha, const R& t) {
+  return p0 + t * (v0 + t * (a0 * 0.5 + t * (gamma * (1.0 / 6.0) +
+                                             t * (beta * (1.0 / 24.0) + t * (alpha * (1.0 / 120.0))))));
+}
+template <class R>
+AERIALSWING_FORCEINLINE R acc_direct(const R& a0, const R& gamma, const R& beta, const R& alpha,
+                                     const R& t) {
+  return a0 + t * (gamma + t * (beta * 0.5 + t * (alpha * (1.0 / 6.0))));
+}
+/// f^2 = |a(t) - g|^2 at time t.
+template <class R>
+AERIALSWING_FORCEINLINE R f2_direct(const R (&a0)[3], const R (&gamma)[3], const R (&beta)[3],
+                                    const R (&alpha)[3], const double (&g)[3], const R& t) {
+  const R x = acc_direct(a0[0], gamma[0], beta[0], alpha[0], t) - g[0];
+  const R y = acc_direct(a0[1], gamma[1], beta[1], alpha[1], t) - g[1];
+  const R z = acc_direct(a0[2], gamma[2], beta[2], alpha[2], t) - g[2];
+  return (x * x + y * y) + z * z;
+}
+/// Half-space slack n . p - d from the three position components (all three, also for n_k = 0).
+template <class R>
+AERIALSWING_FORCEINLINE R plane_slack(double n0, double n1, double n2, double d, const R& x,
+                                      const R& y, const R& z) {
+  return ((n0 * x + n1 * y) + n2 * z) - d;
+}
 AERIALSWING_INLINE double pos_at(const Primitive& p, int k, double t) {
-  return p.p0[k] +
-         t * (p.v0[k] +
-              t * (p.a0[k] * 0.5 +
-                   t * (p.gamma[k] * (1.0 / 6.0) +
-                        t * (p.beta[k] * (1.0 / 24.0) + t * (p.alpha[k] * (1.0 / 120.0))))));
+  return pos_direct(p.p0[k], p.v0[k], p.a0[k], p.gamma[k], p.beta[k], p.alpha[k], t);
 }
 AERIALSWING_INLINE double vel_at(const Primitive& p, int k, double t) {
   return p.v0[k] +
@@ -117,7 +141,7 @@ AERIALSWING_INLINE double vel_at(const Primitive& p, int k, double t) {
                              t * (p.beta[k] * (1.0 / 6.0) + t * (p.alpha[k] * (1.0 / 24.0)))));
 }
 AERIALSWING_INLINE double acc_at(const Primitive& p, int k, double t) {
-  return p.a0[k] + t * (p.gamma[k] + t * (p.beta[k] * 0.5 + t * (p.alpha[k] * (1.0 / 6.0))));
+  return acc_direct(p.a0[k], p.gamma[k], p.beta[k], p.alpha[k], t);
 }
 AERIALSWING_INLINE double jerk_at(const Primitive& p, int k, double t) {
   return p.gamma[k] + t * (p.beta[k] + t * (p.alpha[k] * 0.5));
@@ -474,14 +498,37 @@ AERIALSWING_INLINE Outcome check_box(const Primitive& prim, const double (&pb)[3
   return und;
 }
 
+/// Root-level set-up of check() for up to kSetupLanes primitives, structure of arrays (lane index
+/// last): u = a - g (power coefficients in s), the sums of their |.|, f^2 (power and Bernstein
+/// coefficients) and the position quintics of the axes the checks use. The block path of
+/// check_batch (block.hpp) computes exactly these values (the same templates, operation for
+/// operation) for 8 primitives at once and hands them to check_given for the primitives it did not
+/// prove, so that the scalar check does not compute them a second time.
+constexpr int kSetupLanes = 8;
+struct SetupLanes {
+  double u[3][4][kSetupLanes];
+  double uab[3][kSetupLanes];
+  double uabs2[kSetupLanes];
+  double F[7][kSetupLanes];
+  double FB[7][kSetupLanes];
+  double pos[3][6][kSetupLanes];  // axes with need_axis (see check) only
+  double PB[3][6][kSetupLanes];
+  double pabs[3][kSetupLanes];
+};
+
 }  // namespace detail
 
 /// Certified check of one primitive against the enabled limits; gravity g (m/s^2).
 /// Order (cheap and likely to fail first): finiteness, thrust, half-spaces, acceleration box,
 /// velocity box, body rate, spheres, boxes. The first proven violation is returned; an undecided
 /// check is remembered and reported as INDETERMINATE only if no later check is violated.
-AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)[3],
-                                        const Limits& lim) {
+/// kGiven: the root-level set-up is read from lane `lane` of `given` instead of being computed
+/// (check_given below); otherwise `given` is unused.
+/// Out of line: inlined into the batch loop it costs ~10 % more instructions (register pressure).
+template <bool kGiven>
+AERIALSWING_HD AERIALSWING_NOINLINE inline CheckResult check_from(const Primitive& prim, const double (&g)[3],
+                                             const Limits& lim, const detail::SetupLanes* given,
+                                             int lane) {
   using detail::Outcome;
   const double nan = std::nan("");
   if (!is_finite(prim) || !detail::finite(g[0]) || !detail::finite(g[1]) || !detail::finite(g[2]))
@@ -507,18 +554,25 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
   double FB[7] = {0, 0, 0, 0, 0, 0, 0};
   double fb_min = 0.0, fb_max = 0.0;
   if (need_f) {
-    detail::thrust_setup(prim.a0, prim.gamma, prim.beta, prim.alpha, g, T, T2, T3, u, uab, uabs2,
-                         F);
-    poly::power_to_bernstein<6>(F, FB);
+    if constexpr (kGiven) {
+      for (int k = 0; k < 3; ++k) {
+        for (int i = 0; i < 4; ++i) u[k][i] = given->u[k][i][lane];
+        uab[k] = given->uab[k][lane];
+      }
+      uabs2 = given->uabs2[lane];
+      for (int i = 0; i < 7; ++i) {
+        F[i] = given->F[i][lane];
+        FB[i] = given->FB[i][lane];
+      }
+    } else {
+      detail::thrust_setup(prim.a0, prim.gamma, prim.beta, prim.alpha, g, T, T2, T3, u, uab,
+                           uabs2, F);
+      poly::power_to_bernstein<6>(F, FB);
+    }
     detail::minmax<6>(FB, fb_min, fb_max);
   }
   auto f2_at = [&](double t) {
-    double r = 0.0;
-    for (int k = 0; k < 3; ++k) {
-      const double x = detail::acc_at(prim, k, t) - g[k];
-      r += x * x;
-    }
-    return r;
+    return detail::f2_direct(prim.a0, prim.gamma, prim.beta, prim.alpha, g, t);
   };
 
   // Per-coefficient rounding bounds of f^2 (retry of an undecided certificate).
@@ -620,9 +674,17 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
   double pabs[3] = {0, 0, 0};
   for (int k = 0; k < 3; ++k) {
     if (!need_axis[k]) continue;  // pos[k], PB[k] unused (only axes with a nonzero normal)
-    detail::position_setup(prim.p0[k], prim.v0[k], prim.a0[k], prim.gamma[k], prim.beta[k],
-                           prim.alpha[k], T, T2, T3, pos[k], pabs[k]);
-    poly::power_to_bernstein<5>(pos[k], PB[k]);
+    if constexpr (kGiven) {
+      for (int i = 0; i < 6; ++i) {
+        pos[k][i] = given->pos[k][i][lane];
+        PB[k][i] = given->PB[k][i][lane];
+      }
+      pabs[k] = given->pabs[k][lane];
+    } else {
+      detail::position_setup(prim.p0[k], prim.v0[k], prim.a0[k], prim.gamma[k], prim.beta[k],
+                             prim.alpha[k], T, T2, T3, pos[k], pabs[k]);
+      poly::power_to_bernstein<5>(pos[k], PB[k]);
+    }
   }
 
   // ---- half-spaces n . p > d (strict), degree 5 ----
@@ -652,8 +714,8 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     if (bmin > margin) continue;
     auto direct = [&](double x) {
       const double t = x * T;
-      return n0 * detail::pos_at(prim, 0, t) + n1 * detail::pos_at(prim, 1, t) +
-             n2 * detail::pos_at(prim, 2, t) - d;
+      return detail::plane_slack(n0, n1, n2, d, detail::pos_at(prim, 0, t),
+                                 detail::pos_at(prim, 1, t), detail::pos_at(prim, 2, t));
     };
     Outcome o =
         detail::from_sign(poly::certify<5>(b, margin, kBandRelative * A, true, direct), T);
@@ -879,6 +941,21 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
 
   if (und_status != Status::kFeasible) return {Status::kIndeterminate, und_t};
   return {Status::kFeasible, nan};
+}
+
+/// Certified check of one primitive (see check_from).
+AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)[3],
+                                        const Limits& lim) {
+  return check_from<false>(prim, g, lim, nullptr, 0);
+}
+
+/// check() with the root-level set-up of lane `lane` of `given` (computed by the block path for
+/// this very primitive, gravity and limits: bit-identical to what check() computes, so the result
+/// is check()'s).
+AERIALSWING_HD inline CheckResult check_given(const Primitive& prim, const double (&g)[3],
+                                              const Limits& lim, const detail::SetupLanes& given,
+                                              int lane) {
+  return check_from<true>(prim, g, lim, &given, lane);
 }
 
 }  // namespace aerialswing

@@ -57,6 +57,7 @@ struct Lanes {
     std::memcpy(&r.v, p, sizeof(r.v));
     return r;
   }
+  AERIALSWING_LANE void store(double* p) const { std::memcpy(p, &v, sizeof(v)); }
 };
 
 template <int W>
@@ -221,6 +222,7 @@ struct Lanes {
     std::memcpy(r.v, p, sizeof(r.v));
     return r;
   }
+  void store(double* p) const { std::memcpy(p, v, sizeof(v)); }
 };
 #define AERIALSWING_LANES_BINOP(OP)                                                        \
   template <int W>                                                                         \
