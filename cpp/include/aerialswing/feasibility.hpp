@@ -103,37 +103,13 @@ namespace detail {
 
 AERIALSWING_INLINE bool finite(double x) { return x - x == 0.0; }
 
-// Direct evaluations at time t (double, from the primitive's own coefficients). The templates
-// (number type R: double, or simd::Lanes in the block path of check_batch) are the formulas; the
-// block path evaluates witness candidates with them, operation for operation as check() does.
-template <class R>
-AERIALSWING_FORCEINLINE R pos_direct(const R& p0, const R& v0, const R& a0, const R& gamma,
-                                     const R& beta, const R& alpha, const R& t) {
-  return p0 + t * (v0 + t * (a0 * 0.5 + t * (gamma * (1.0 / 6.0) +
-                                             t * (beta * (1.0 / 24.0) + t * (alpha * (1.0 / 120.0))))));
-}
-template <class R>
-AERIALSWING_FORCEINLINE R acc_direct(const R& a0, const R& gamma, const R& beta, const R& alpha,
-                                     const R& t) {
-  return a0 + t * (gamma + t * (beta * 0.5 + t * (alpha * (1.0 / 6.0))));
-}
-/// f^2 = |a(t) - g|^2 at time t.
-template <class R>
-AERIALSWING_FORCEINLINE R f2_direct(const R (&a0)[3], const R (&gamma)[3], const R (&beta)[3],
-                                    const R (&alpha)[3], const double (&g)[3], const R& t) {
-  const R x = acc_direct(a0[0], gamma[0], beta[0], alpha[0], t) - g[0];
-  const R y = acc_direct(a0[1], gamma[1], beta[1], alpha[1], t) - g[1];
-  const R z = acc_direct(a0[2], gamma[2], beta[2], alpha[2], t) - g[2];
-  return (x * x + y * y) + z * z;
-}
-/// Half-space slack n . p - d from the three position components (all three, also for n_k = 0).
-template <class R>
-AERIALSWING_FORCEINLINE R plane_slack(double n0, double n1, double n2, double d, const R& x,
-                                      const R& y, const R& z) {
-  return ((n0 * x + n1 * y) + n2 * z) - d;
-}
+// Direct evaluations at time t (double, from the primitive's own coefficients).
 AERIALSWING_INLINE double pos_at(const Primitive& p, int k, double t) {
-  return pos_direct(p.p0[k], p.v0[k], p.a0[k], p.gamma[k], p.beta[k], p.alpha[k], t);
+  return p.p0[k] +
+         t * (p.v0[k] +
+              t * (p.a0[k] * 0.5 +
+                   t * (p.gamma[k] * (1.0 / 6.0) +
+                        t * (p.beta[k] * (1.0 / 24.0) + t * (p.alpha[k] * (1.0 / 120.0))))));
 }
 AERIALSWING_INLINE double vel_at(const Primitive& p, int k, double t) {
   return p.v0[k] +
@@ -141,7 +117,7 @@ AERIALSWING_INLINE double vel_at(const Primitive& p, int k, double t) {
                              t * (p.beta[k] * (1.0 / 6.0) + t * (p.alpha[k] * (1.0 / 24.0)))));
 }
 AERIALSWING_INLINE double acc_at(const Primitive& p, int k, double t) {
-  return acc_direct(p.a0[k], p.gamma[k], p.beta[k], p.alpha[k], t);
+  return p.a0[k] + t * (p.gamma[k] + t * (p.beta[k] * 0.5 + t * (p.alpha[k] * (1.0 / 6.0))));
 }
 AERIALSWING_INLINE double jerk_at(const Primitive& p, int k, double t) {
   return p.gamma[k] + t * (p.beta[k] + t * (p.alpha[k] * 0.5));
@@ -572,7 +548,12 @@ AERIALSWING_HD AERIALSWING_NOINLINE inline CheckResult check_from(const Primitiv
     detail::minmax<6>(FB, fb_min, fb_max);
   }
   auto f2_at = [&](double t) {
-    return detail::f2_direct(prim.a0, prim.gamma, prim.beta, prim.alpha, g, t);
+    double r = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      const double x = detail::acc_at(prim, k, t) - g[k];
+      r += x * x;
+    }
+    return r;
   };
 
   // Per-coefficient rounding bounds of f^2 (retry of an undecided certificate).
@@ -714,8 +695,8 @@ AERIALSWING_HD AERIALSWING_NOINLINE inline CheckResult check_from(const Primitiv
     if (bmin > margin) continue;
     auto direct = [&](double x) {
       const double t = x * T;
-      return detail::plane_slack(n0, n1, n2, d, detail::pos_at(prim, 0, t),
-                                 detail::pos_at(prim, 1, t), detail::pos_at(prim, 2, t));
+      return n0 * detail::pos_at(prim, 0, t) + n1 * detail::pos_at(prim, 1, t) +
+             n2 * detail::pos_at(prim, 2, t) - d;
     };
     Outcome o =
         detail::from_sign(poly::certify<5>(b, margin, kBandRelative * A, true, direct), T);

@@ -112,20 +112,6 @@ AERIALSWING_INLINE void split_half(const double (&b)[N + 1], double (&left)[N + 
   }
 }
 
-/// The value at s = 1/2 that split_half computes (its last de Casteljau point: the right half's
-/// b[0]), with the same operations; R: double or the block path's simd::Lanes.
-template <int N, class R>
-AERIALSWING_FORCEINLINE R casteljau_mid(const R (&b)[N + 1]) {
-  R w[N + 1];
-  for (int i = 0; i <= N; ++i) w[i] = b[i];
-  AERIALSWING_UNROLL
-  for (int r = 1; r <= N; ++r) {
-    AERIALSWING_UNROLL
-    for (int k = 0; k <= N - r; ++k) w[k] = 0.5 * w[k] + 0.5 * w[k + 1];
-  }
-  return w[0];
-}
-
 /// Minimum of the coefficients (inputs known finite).
 template <int N>
 AERIALSWING_INLINE double min_of(const double (&b)[N + 1]) {
