@@ -399,6 +399,8 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
       }
     }
     ok &= hi_ok & lo_ok;
+    // proven with room above check()'s band: its certificates would find both sides satisfied
+    select(hi_ok & lo_ok, Lanes::splat(1.0), Lanes::splat(0.0)).store(setup.thrust_proven + off);
     // f >= f_min proven (with room above the band): f_min^2 is a lower bound of f^2
     if (fmin > 0.0) f2_low = select(lo_ok & (f2_low < fmin2), Lanes::splat(fmin2), f2_low);
   }

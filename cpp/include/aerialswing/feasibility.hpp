@@ -479,7 +479,8 @@ AERIALSWING_INLINE Outcome check_box(const Primitive& prim, const double (&pb)[3
 /// coefficients) and the position quintics of the axes the checks use. The block path of
 /// check_batch (block.hpp) computes exactly these values (the same templates, operation for
 /// operation) for 8 primitives at once and hands them to check_given for the primitives it did not
-/// prove, so that the scalar check does not compute them a second time.
+/// prove, so that the scalar check does not compute them a second time; and whether it proved the
+/// thrust check (then check_given skips it: its certificates would find it satisfied).
 constexpr int kSetupLanes = 8;
 struct SetupLanes {
   double u[3][4][kSetupLanes];
@@ -490,6 +491,7 @@ struct SetupLanes {
   double pos[3][6][kSetupLanes];  // axes with need_axis (see check) only
   double PB[3][6][kSetupLanes];
   double pabs[3][kSetupLanes];
+  double thrust_proven[kSetupLanes];  // 1: both thrust sides proven by the block (else 0)
 };
 
 }  // namespace detail
@@ -582,8 +584,11 @@ AERIALSWING_HD AERIALSWING_NOINLINE inline CheckResult check_from(const Primitiv
     if (!detail::finite(fmin) || !detail::finite(fmax)) return {Status::kNotFinite, nan};
     const double fmin2 = fmin * fmin, fmax2 = fmax * fmax;
     const double margin = kMarginRelative * (uabs2 + fmax2);
-    bool high_ok = fmax2 - fb_max > margin;
-    bool low_ok = !(fmin > 0.0) || fb_min - fmin2 > margin;
+    // Given set-up: the block path may have proven both sides already, with room above the band
+    // (so the certificates below would return "satisfied", and f >= f_min holds): skip them.
+    const bool proven = kGiven && given->thrust_proven[lane] != 0.0;
+    bool high_ok = proven || fmax2 - fb_max > margin;
+    bool low_ok = proven || !(fmin > 0.0) || fb_min - fmin2 > margin;
     if (!low_ok) {
       // f >= e . u for the unit vector e against gravity: a cubic, whose Bernstein bound is often
       // tighter than that of f^2 (thrust mostly points up).
