@@ -1,8 +1,9 @@
 """The block fast path of check (cpp/include/aerialswing/block.hpp) against the scalar kernel.
 
 The block path only ever reports FEASIBLE (proven with margins, beyond the indeterminate band) and
-hands every other primitive to the scalar check, so both paths must agree exactly, status and
-witness, on every input: random workloads, planner-like limits, near-limit cases, non-finite
+hands every other primitive to the scalar check (with the block's own root-level set-up, whose
+values are the scalar check's bit for bit, and whether it proved the thrust check), so both paths
+must agree exactly, status and witness, on every input: random workloads, planner-like limits, near-limit cases, non-finite
 numbers, batch sizes that are not a multiple of the block, broadcast rows. The soundness of the
 FEASIBLE answers themselves is checked against dense sampling by the property tests in
 test_prim_check.py, which run through the block path (the default).
@@ -76,6 +77,31 @@ def core_check(arrays, limits, fast, gravity=twin.G):
 def test_benchmark_workload_same_as_scalar(seed, limits):
     b = workload(np.random.default_rng(seed), 40_000)
     assert_same(*both(b, limits))
+
+
+def test_million_primitives_same_as_scalar():
+    """The benchmark's own 10^6 primitives (seed 2): every status and witness bit for bit."""
+    b = workload(np.random.default_rng(2), 1_000_000)
+    for limits in (BENCH, prim.Limits(thrust=(5.0, 30.0), body_rate=20.0)):
+        assert_same(*both(b, limits))
+
+
+@pytest.mark.parametrize("limits", [
+    # thrust proven by the block for most primitives (check_given then skips the thrust
+    # certificates), the body rate or the floor failing for many of them
+    prim.Limits(thrust=(2.0, 45.0), body_rate=4.0, halfspaces=[((0.0, 0.0, 1.0), 1.0)]),
+    prim.Limits(thrust=(2.0, 45.0), body_rate=30.0, halfspaces=[((0.0, 0.0, 1.0), 2.0)]),
+    # a tight velocity box: the block's cheap box test decides whole vectors before the thrust
+    # set-up is computed (those primitives get the plain check, the others the block's set-up)
+    prim.Limits(thrust=(5.0, 30.0), body_rate=20.0, velocity=((-2.5,) * 3, (2.5,) * 3),
+                halfspaces=[FLOOR]),
+], ids=["rate_floor", "floor2", "velocity"])
+def test_block_setup_handed_to_scalar_same_as_scalar(limits):
+    b = workload(np.random.default_rng(13), 40_000)
+    fast, slow = both(b, limits)
+    assert_same(fast, slow)
+    # the cases meant: violations of the later checks among the primitives
+    assert np.unique(fast[0]).size >= 3
 
 
 def planner_limits(rng):

@@ -266,9 +266,9 @@ inline void check_batch(std::size_t n, const PrimitiveArrays& prims, const doubl
           witness_out[i] = nan;
         } else {
           // the block's set-up is check()'s, value for value: reuse it rather than recompute it
-          const CheckResult r = stored >> l & 1u
-                                    ? check_given(prims.get(i), gravity, limits, setup, l)
-                                    : check(prims.get(i), gravity, limits);
+          const Primitive p = prims.get(i);
+          const CheckResult r = stored >> l & 1u ? check_given(p, gravity, limits, setup, l)
+                                                 : check(p, gravity, limits);
           status_out[i] = static_cast<std::int8_t>(r.status);
           witness_out[i] = r.witness;
         }
