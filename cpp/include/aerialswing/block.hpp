@@ -15,8 +15,12 @@
 //   boxes         the root test of check_box.
 //
 // A lane is reported FEASIBLE only if every enabled test proves it; every other lane (violated,
-// undecided, non-finite, or simply not proven here) is checked by the unchanged scalar check(),
-// so violations, witnesses and INDETERMINATE are exactly the scalar path's. Soundness: the same
+// undecided, non-finite, or simply not proven here) is checked by the scalar check(), so
+// violations, witnesses and INDETERMINATE are exactly the scalar path's. It gets the block's
+// root-level set-up (u = a - g, f^2 and its Bernstein form, the position quintics: the same
+// templates, so the same values bit for bit) through detail::SetupLanes and check_given instead of
+// computing it again, and whether the block proved the thrust check (then its certificates,
+// which would find it satisfied, are skipped). Soundness: the same
 // rounding rules as the certificate (docs/primitives.md section 3): every coefficient is within
 // k eps A of the exact one (A the absolute-value size, k < 100), subdivision halvings are convex
 // combinations, and a bound must clear margin = 1e-12 A. To agree with check() on status, the
