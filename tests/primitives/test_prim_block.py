@@ -95,7 +95,10 @@ def test_million_primitives_same_as_scalar():
     # set-up is computed (those primitives get the plain check, the others the block's set-up)
     prim.Limits(thrust=(5.0, 30.0), body_rate=20.0, velocity=((-2.5,) * 3, (2.5,) * 3),
                 halfspaces=[FLOOR]),
-], ids=["rate_floor", "floor2", "velocity"])
+    # no thrust or body rate (no f^2 set-up): whole vectors decided by the velocity box, the
+    # half-spaces proven by the block for others
+    prim.Limits(velocity=((-2.5,) * 3, (2.5,) * 3), halfspaces=[((0.0, 0.0, 1.0), 0.5), FLOOR]),
+], ids=["rate_floor", "floor2", "velocity", "velocity_halfspaces"])
 def test_block_setup_handed_to_scalar_same_as_scalar(limits):
     b = workload(np.random.default_rng(13), 40_000)
     fast, slow = both(b, limits)

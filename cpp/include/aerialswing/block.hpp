@@ -44,6 +44,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <initializer_list>
 
 #include "feasibility.hpp"
 #include "lanes.hpp"
@@ -272,6 +273,9 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     ga[k] = f[15 + k];
   }
   const Lanes T = f[18];
+  // nothing proven yet for check_given (set below where proven; an early return keeps these)
+  for (double* flag : {setup.thrust_high_proven, setup.thrust_low_proven, setup.halfspaces_proven})
+    Lanes::splat(0.0).store(flag + off);
   // finiteness of the 19 inputs: their sum is finite only if all are (or it overflows: rejected)
   Lanes sum = T;
   for (int k = 0; k < 3; ++k) sum = sum + ((p0[k] + v0[k]) + (a0[k] + al[k])) + (be[k] + ga[k]);
@@ -404,13 +408,16 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     }
     ok &= hi_ok & lo_ok;
     // proven with room above check()'s band: its certificates would find both sides satisfied
-    select(hi_ok & lo_ok, Lanes::splat(1.0), Lanes::splat(0.0)).store(setup.thrust_proven + off);
+    select(hi_ok, Lanes::splat(1.0), Lanes::splat(0.0)).store(setup.thrust_high_proven + off);
+    select(lo_ok, Lanes::splat(1.0), Lanes::splat(0.0)).store(setup.thrust_low_proven + off);
     // f >= f_min proven (with room above the band): f_min^2 is a lower bound of f^2
     if (fmin > 0.0) f2_low = select(lo_ok & (f2_low < fmin2), Lanes::splat(fmin2), f2_low);
   }
 
   // ---- half-spaces n . p > d ----
-  for (int h = 0; h < lim.n_halfspaces && any(ok); ++h) {
+  Mask hs_all = simd::mask_all<W>(true);  // every half-space proven (for check_given)
+  int h_done = 0;
+  for (int h = 0; h < lim.n_halfspaces && any(ok); ++h, ++h_done) {
     const HalfSpace& hs = lim.halfspaces[h];
     const double n[3] = {hs.normal[0], hs.normal[1], hs.normal[2]}, d = hs.offset;
     Lanes b[6];
@@ -439,7 +446,10 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
       }
     }
     ok &= hs_ok;
+    hs_all &= hs_ok;
   }
+  if (h_done < lim.n_halfspaces) hs_all = simd::mask_all<W>(false);
+  select(hs_all, Lanes::splat(1.0), Lanes::splat(0.0)).store(setup.halfspaces_proven + off);
 
   // ---- body rate: the cheap test w_max^2 f_low^2 > max_s |j|^2, then E = w^2 f^2 - |j|^2 > 0 ----
   if (lim.check_body_rate && any(ok)) {

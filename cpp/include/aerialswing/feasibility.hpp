@@ -491,7 +491,9 @@ struct SetupLanes {
   double pos[3][6][kSetupLanes];  // axes with need_axis (see check) only
   double PB[3][6][kSetupLanes];
   double pabs[3][kSetupLanes];
-  double thrust_proven[kSetupLanes];  // 1: both thrust sides proven by the block (else 0)
+  double thrust_high_proven[kSetupLanes];  // 1: f <= f_max proven by the block (else 0)
+  double thrust_low_proven[kSetupLanes];   // 1: f >= f_min proven by the block (else 0)
+  double halfspaces_proven[kSetupLanes];   // 1: every half-space proven by the block (else 0)
 };
 
 }  // namespace detail
@@ -586,9 +588,10 @@ AERIALSWING_HD AERIALSWING_NOINLINE inline CheckResult check_from(const Primitiv
     const double margin = kMarginRelative * (uabs2 + fmax2);
     // Given set-up: the block path may have proven both sides already, with room above the band
     // (so the certificates below would return "satisfied", and f >= f_min holds): skip them.
-    const bool proven = kGiven && given->thrust_proven[lane] != 0.0;
-    bool high_ok = proven || fmax2 - fb_max > margin;
-    bool low_ok = proven || !(fmin > 0.0) || fb_min - fmin2 > margin;
+    const bool high_proven = kGiven && given->thrust_high_proven[lane] != 0.0;
+    const bool low_proven = kGiven && given->thrust_low_proven[lane] != 0.0;
+    bool high_ok = high_proven || fmax2 - fb_max > margin;
+    bool low_ok = low_proven || !(fmin > 0.0) || fb_min - fmin2 > margin;
     if (!low_ok) {
       // f >= e . u for the unit vector e against gravity: a cubic, whose Bernstein bound is often
       // tighter than that of f^2 (thrust mostly points up).
@@ -674,7 +677,9 @@ AERIALSWING_HD AERIALSWING_NOINLINE inline CheckResult check_from(const Primitiv
   }
 
   // ---- half-spaces n . p > d (strict), degree 5 ----
-  for (int h = 0; h < lim.n_halfspaces; ++h) {
+  // (given set-up: skipped where the block path proved all of them, with room above the band)
+  const int n_halfspaces = kGiven && given->halfspaces_proven[lane] != 0.0 ? 0 : lim.n_halfspaces;
+  for (int h = 0; h < n_halfspaces; ++h) {
     const HalfSpace& hs = lim.halfspaces[h];
     const double n0 = hs.normal[0], n1 = hs.normal[1], n2 = hs.normal[2], d = hs.offset;
     if (!detail::finite(n0) || !detail::finite(n1) || !detail::finite(n2) || !detail::finite(d))
