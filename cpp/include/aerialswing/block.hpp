@@ -15,8 +15,12 @@
 //   boxes         the root test of check_box.
 //
 // A lane is reported FEASIBLE only if every enabled test proves it; every other lane (violated,
-// undecided, non-finite, or simply not proven here) is checked by the unchanged scalar check(),
-// so violations, witnesses and INDETERMINATE are exactly the scalar path's. Soundness: the same
+// undecided, non-finite, or simply not proven here) is checked by the scalar check(), so
+// violations, witnesses and INDETERMINATE are exactly the scalar path's. It gets the block's
+// root-level set-up (u = a - g, f^2 and its Bernstein form, the position quintics: the same
+// templates, so the same values bit for bit) through detail::SetupLanes and check_given instead of
+// computing it again, and whether the block proved the thrust check (then its certificates,
+// which would find it satisfied, are skipped). Soundness: the same
 // rounding rules as the certificate (docs/primitives.md section 3): every coefficient is within
 // k eps A of the exact one (A the absolute-value size, k < 100), subdivision halvings are convex
 // combinations, and a bound must clear margin = 1e-12 A. To agree with check() on status, the
@@ -40,6 +44,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <initializer_list>
 
 #include "feasibility.hpp"
 #include "lanes.hpp"
@@ -249,9 +254,12 @@ AERIALSWING_LANE simd::Mask<W> interval_subdivided(const simd::Lanes<W> (&b)[N +
 }
 
 /// Proof for W primitives given field by field (f[3 q + k] for p0, v0, a0, alpha, beta, gamma,
-/// q = 0..5, and f[18] = duration). Returns bit l set when lane l is proven FEASIBLE.
+/// q = 0..5, and f[18] = duration). Returns bit l set when lane l is proven FEASIBLE. The root-level
+/// set-up of check() (u, f^2, positions) is stored into lanes [off, off + W) of `setup`; `stored`
+/// says whether all of it was computed (not when the cheap box tests already decided every lane).
 template <int W>
-AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan& plan) {
+AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan& plan,
+                                      detail::SetupLanes& __restrict setup, int off, bool& stored) {
   using Lanes = simd::Lanes<W>;
   using Mask = simd::Mask<W>;
   const Limits& lim = *plan.lim;
@@ -265,6 +273,9 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     ga[k] = f[15 + k];
   }
   const Lanes T = f[18];
+  // nothing proven yet for check_given (set below where proven; an early return keeps these)
+  for (double* flag : {setup.thrust_high_proven, setup.thrust_low_proven, setup.halfspaces_proven})
+    Lanes::splat(0.0).store(flag + off);
   // finiteness of the 19 inputs: their sum is finite only if all are (or it overflows: rejected)
   Lanes sum = T;
   for (int k = 0; k < 3; ++k) sum = sum + ((p0[k] + v0[k]) + (a0[k] + al[k])) + (be[k] + ga[k]);
@@ -281,6 +292,11 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     detail::position_setup(p0[k], v0[k], a0[k], ga[k], be[k], al[k], T, T2, T3, pos[k], pabs[k]);
     poly::power_to_bernstein<5>(pos[k], PB[k]);
     ok &= pabs[k] < 1e300;
+    for (int i = 0; i < 6; ++i) {
+      pos[k][i].store(setup.pos[k][i] + off);
+      PB[k][i].store(setup.PB[k][i] + off);
+    }
+    pabs[k].store(setup.pabs[k] + off);
   }
 
   // ---- spheres: bounding box of the position Bernstein coefficients ----
@@ -339,6 +355,7 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
   }
 
   // the cheap tests above decide most failures of planner-like limits: stop if nothing is left
+  stored = !plan.need_f;
   if (!any(ok)) return 0u;
 
   Lanes u[3][4], uab[3], uabs2 = Lanes::splat(0.0), F[7], FB[7];
@@ -349,6 +366,16 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     lanes_minmax<6, W>(FB, fb_min, fb_max);
     ok &= uabs2 < 1e300;
     f2_low = fb_min - kMarginRelative * uabs2;  // proven lower bound of f^2 (may be < 0)
+    for (int k = 0; k < 3; ++k) {
+      for (int i = 0; i < 4; ++i) u[k][i].store(setup.u[k][i] + off);
+      uab[k].store(setup.uab[k] + off);
+    }
+    uabs2.store(setup.uabs2 + off);
+    for (int i = 0; i < 7; ++i) {
+      F[i].store(setup.F[i] + off);
+      FB[i].store(setup.FB[i] + off);
+    }
+    stored = true;
   } else {  // unused; zeros keep the compiler's data-flow analysis simple
     for (int k = 0; k < 3; ++k) {
       uab[k] = Lanes::splat(0.0);
@@ -380,12 +407,17 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
       }
     }
     ok &= hi_ok & lo_ok;
+    // proven with room above check()'s band: its certificates would find both sides satisfied
+    select(hi_ok, Lanes::splat(1.0), Lanes::splat(0.0)).store(setup.thrust_high_proven + off);
+    select(lo_ok, Lanes::splat(1.0), Lanes::splat(0.0)).store(setup.thrust_low_proven + off);
     // f >= f_min proven (with room above the band): f_min^2 is a lower bound of f^2
     if (fmin > 0.0) f2_low = select(lo_ok & (f2_low < fmin2), Lanes::splat(fmin2), f2_low);
   }
 
   // ---- half-spaces n . p > d ----
-  for (int h = 0; h < lim.n_halfspaces && any(ok); ++h) {
+  Mask hs_all = simd::mask_all<W>(true);  // every half-space proven (for check_given)
+  int h_done = 0;
+  for (int h = 0; h < lim.n_halfspaces && any(ok); ++h, ++h_done) {
     const HalfSpace& hs = lim.halfspaces[h];
     const double n[3] = {hs.normal[0], hs.normal[1], hs.normal[2]}, d = hs.offset;
     Lanes b[6];
@@ -414,7 +446,10 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
       }
     }
     ok &= hs_ok;
+    hs_all &= hs_ok;
   }
+  if (h_done < lim.n_halfspaces) hs_all = simd::mask_all<W>(false);
+  select(hs_all, Lanes::splat(1.0), Lanes::splat(0.0)).store(setup.halfspaces_proven + off);
 
   // ---- body rate: the cheap test w_max^2 f_low^2 > max_s |j|^2, then E = w^2 f^2 - |j|^2 > 0 ----
   if (lim.check_body_rate && any(ok)) {
@@ -469,9 +504,15 @@ AERIALSWING_LANE void gather(const Arrays& P, std::size_t i0, int count,
 
 /// Prove primitives [i0, i0 + count) FEASIBLE (count <= kBlock), W lanes at a time; bit l set
 /// when i0 + l is proven.
+/// `setup` receives check()'s root-level set-up of the W-lane groups whose bits are set in
+/// `stored` (bit l for primitive i0 + l).
 template <int W, class Arrays>
 AERIALSWING_LANE unsigned prove_block(const Arrays& P, std::size_t i0, int count,
-                                      const Plan& plan) {
+                                      const Plan& plan, detail::SetupLanes& setup,
+                                      unsigned& stored) {
+  static_assert(kBlock <= detail::kSetupLanes, "set-up lanes for a whole block");
+  constexpr unsigned kGroup = (1u << W) - 1u;
+  stored = 0u;
   const bool contiguous = count == kBlock && P.p0.stride == 3 && P.v0.stride == 3 &&
                           P.a0.stride == 3 && P.alpha.stride == 3 && P.beta.stride == 3 &&
                           P.gamma.stride == 3 && P.duration.stride == 1;
@@ -480,7 +521,9 @@ AERIALSWING_LANE unsigned prove_block(const Arrays& P, std::size_t i0, int count
     for (int off = 0; off < kBlock; off += W) {
       simd::Lanes<W> f[19];
       load_contiguous<W>(P, i0 + static_cast<std::size_t>(off), f);
-      proven |= prove_lanes<W>(f, plan) << off;
+      bool st = false;
+      proven |= prove_lanes<W>(f, plan, setup, off, st) << off;
+      stored |= st ? kGroup << off : 0u;
     }
   } else {
     alignas(64) double in[19][kBlock];
@@ -488,7 +531,9 @@ AERIALSWING_LANE unsigned prove_block(const Arrays& P, std::size_t i0, int count
     for (int off = 0; off < kBlock; off += W) {
       simd::Lanes<W> f[19];
       for (int q = 0; q < 19; ++q) f[q] = simd::Lanes<W>::load(in[q] + off);
-      proven |= prove_lanes<W>(f, plan) << off;
+      bool st = false;
+      proven |= prove_lanes<W>(f, plan, setup, off, st) << off;
+      stored |= st ? kGroup << off : 0u;
     }
   }
   return proven;

@@ -474,14 +474,41 @@ AERIALSWING_INLINE Outcome check_box(const Primitive& prim, const double (&pb)[3
   return und;
 }
 
+/// Root-level set-up of check() for up to kSetupLanes primitives, structure of arrays (lane index
+/// last): u = a - g (power coefficients in s), the sums of their |.|, f^2 (power and Bernstein
+/// coefficients) and the position quintics of the axes the checks use. The block path of
+/// check_batch (block.hpp) computes exactly these values (the same templates, operation for
+/// operation) for 8 primitives at once and hands them to check_given for the primitives it did not
+/// prove, so that the scalar check does not compute them a second time; and whether it proved the
+/// thrust check (then check_given skips it: its certificates would find it satisfied).
+constexpr int kSetupLanes = 8;
+struct SetupLanes {
+  double u[3][4][kSetupLanes];
+  double uab[3][kSetupLanes];
+  double uabs2[kSetupLanes];
+  double F[7][kSetupLanes];
+  double FB[7][kSetupLanes];
+  double pos[3][6][kSetupLanes];  // axes with need_axis (see check) only
+  double PB[3][6][kSetupLanes];
+  double pabs[3][kSetupLanes];
+  double thrust_high_proven[kSetupLanes];  // 1: f <= f_max proven by the block (else 0)
+  double thrust_low_proven[kSetupLanes];   // 1: f >= f_min proven by the block (else 0)
+  double halfspaces_proven[kSetupLanes];   // 1: every half-space proven by the block (else 0)
+};
+
 }  // namespace detail
 
 /// Certified check of one primitive against the enabled limits; gravity g (m/s^2).
 /// Order (cheap and likely to fail first): finiteness, thrust, half-spaces, acceleration box,
 /// velocity box, body rate, spheres, boxes. The first proven violation is returned; an undecided
 /// check is remembered and reported as INDETERMINATE only if no later check is violated.
-AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)[3],
-                                        const Limits& lim) {
+/// kGiven: the root-level set-up is read from lane `lane` of `given` instead of being computed
+/// (check_given below); otherwise `given` is unused.
+/// Out of line: inlined into the batch loop it costs ~10 % more instructions (register pressure).
+template <bool kGiven>
+AERIALSWING_HD AERIALSWING_NOINLINE inline CheckResult check_from(const Primitive& prim, const double (&g)[3],
+                                             const Limits& lim, const detail::SetupLanes* given,
+                                             int lane) {
   using detail::Outcome;
   const double nan = std::nan("");
   if (!is_finite(prim) || !detail::finite(g[0]) || !detail::finite(g[1]) || !detail::finite(g[2]))
@@ -507,9 +534,21 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
   double FB[7] = {0, 0, 0, 0, 0, 0, 0};
   double fb_min = 0.0, fb_max = 0.0;
   if (need_f) {
-    detail::thrust_setup(prim.a0, prim.gamma, prim.beta, prim.alpha, g, T, T2, T3, u, uab, uabs2,
-                         F);
-    poly::power_to_bernstein<6>(F, FB);
+    if constexpr (kGiven) {
+      for (int k = 0; k < 3; ++k) {
+        for (int i = 0; i < 4; ++i) u[k][i] = given->u[k][i][lane];
+        uab[k] = given->uab[k][lane];
+      }
+      uabs2 = given->uabs2[lane];
+      for (int i = 0; i < 7; ++i) {
+        F[i] = given->F[i][lane];
+        FB[i] = given->FB[i][lane];
+      }
+    } else {
+      detail::thrust_setup(prim.a0, prim.gamma, prim.beta, prim.alpha, g, T, T2, T3, u, uab,
+                           uabs2, F);
+      poly::power_to_bernstein<6>(F, FB);
+    }
     detail::minmax<6>(FB, fb_min, fb_max);
   }
   auto f2_at = [&](double t) {
@@ -547,8 +586,12 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
     if (!detail::finite(fmin) || !detail::finite(fmax)) return {Status::kNotFinite, nan};
     const double fmin2 = fmin * fmin, fmax2 = fmax * fmax;
     const double margin = kMarginRelative * (uabs2 + fmax2);
-    bool high_ok = fmax2 - fb_max > margin;
-    bool low_ok = !(fmin > 0.0) || fb_min - fmin2 > margin;
+    // Given set-up: the block path may have proven both sides already, with room above the band
+    // (so the certificates below would return "satisfied", and f >= f_min holds): skip them.
+    const bool high_proven = kGiven && given->thrust_high_proven[lane] != 0.0;
+    const bool low_proven = kGiven && given->thrust_low_proven[lane] != 0.0;
+    bool high_ok = high_proven || fmax2 - fb_max > margin;
+    bool low_ok = low_proven || !(fmin > 0.0) || fb_min - fmin2 > margin;
     if (!low_ok) {
       // f >= e . u for the unit vector e against gravity: a cubic, whose Bernstein bound is often
       // tighter than that of f^2 (thrust mostly points up).
@@ -620,13 +663,23 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
   double pabs[3] = {0, 0, 0};
   for (int k = 0; k < 3; ++k) {
     if (!need_axis[k]) continue;  // pos[k], PB[k] unused (only axes with a nonzero normal)
-    detail::position_setup(prim.p0[k], prim.v0[k], prim.a0[k], prim.gamma[k], prim.beta[k],
-                           prim.alpha[k], T, T2, T3, pos[k], pabs[k]);
-    poly::power_to_bernstein<5>(pos[k], PB[k]);
+    if constexpr (kGiven) {
+      for (int i = 0; i < 6; ++i) {
+        pos[k][i] = given->pos[k][i][lane];
+        PB[k][i] = given->PB[k][i][lane];
+      }
+      pabs[k] = given->pabs[k][lane];
+    } else {
+      detail::position_setup(prim.p0[k], prim.v0[k], prim.a0[k], prim.gamma[k], prim.beta[k],
+                             prim.alpha[k], T, T2, T3, pos[k], pabs[k]);
+      poly::power_to_bernstein<5>(pos[k], PB[k]);
+    }
   }
 
   // ---- half-spaces n . p > d (strict), degree 5 ----
-  for (int h = 0; h < lim.n_halfspaces; ++h) {
+  // (given set-up: skipped where the block path proved all of them, with room above the band)
+  const int n_halfspaces = kGiven && given->halfspaces_proven[lane] != 0.0 ? 0 : lim.n_halfspaces;
+  for (int h = 0; h < n_halfspaces; ++h) {
     const HalfSpace& hs = lim.halfspaces[h];
     const double n0 = hs.normal[0], n1 = hs.normal[1], n2 = hs.normal[2], d = hs.offset;
     if (!detail::finite(n0) || !detail::finite(n1) || !detail::finite(n2) || !detail::finite(d))
@@ -879,6 +932,21 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
 
   if (und_status != Status::kFeasible) return {Status::kIndeterminate, und_t};
   return {Status::kFeasible, nan};
+}
+
+/// Certified check of one primitive (see check_from).
+AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)[3],
+                                        const Limits& lim) {
+  return check_from<false>(prim, g, lim, nullptr, 0);
+}
+
+/// check() with the root-level set-up of lane `lane` of `given` (computed by the block path for
+/// this very primitive, gravity and limits: bit-identical to what check() computes, so the result
+/// is check()'s).
+AERIALSWING_HD inline CheckResult check_given(const Primitive& prim, const double (&g)[3],
+                                              const Limits& lim, const detail::SetupLanes& given,
+                                              int lane) {
+  return check_from<true>(prim, g, lim, &given, lane);
 }
 
 }  // namespace aerialswing
