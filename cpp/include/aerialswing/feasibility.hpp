@@ -253,52 +253,161 @@ AERIALSWING_INLINE void minmax(const double (&b)[N + 1], double& lo, double& hi)
   }
 }
 
-/// Lower/upper box-side slacks of one scalar polynomial (Bernstein coefficients b, abs-size A).
-/// kind: the limits; direct(t) evaluates the quantity itself in double.
+/// Weights of the product of two degree-5 Bernstein polynomials in the degree-10 basis:
+/// B5_i B5_j = C(5,i) C(5,j) / C(10,i+j) B10_{i+j}; for i < j doubled (the pair (j, i) is the same
+/// term), 0 for i > j. For every m the weights of the terms with i + j = m sum to 1 (Vandermonde).
+struct SquareWeights5 {
+  double w[6][6];
+  constexpr SquareWeights5() : w() {
+    for (int i = 0; i <= 5; ++i)
+      for (int j = 0; j <= 5; ++j)
+        w[i][j] = i > j ? 0.0
+                        : (i == j ? 1.0 : 2.0) * poly::binomial(5, i) * poly::binomial(5, j) /
+                              poly::binomial(10, i + j);
+  }
+};
+
+/// Bernstein coefficients (degree 10) of the sphere slack |p - c|^2 - r^2, formed straight from
+/// the position's Bernstein coefficients PB (degree 5 per axis) with D_k,i = PB_k,i - c_k:
+///   QB_m = sum_{i <= j, i + j = m} w_ij sum_k D_k,i D_k,j - r^2   (SquareWeights5).
+/// The same polynomial as squaring the power forms and converting (fewer operations: 21 products
+/// of 3-vectors and 21 weights instead of 3 squares and a degree-10 conversion). Rounding: every
+/// |D_k,i| <= sum_i |p_k,i| + |c_k|, and the weights of each QB_m sum to 1, so every intermediate
+/// value is bounded by A = sum_k (sum_i |p_k,i| + |c_k|)^2 + r^2 (the margin's size, as before)
+/// and each coefficient is within ~20 eps A of the exact one.
+AERIALSWING_INLINE void sphere_slack_bernstein(const double (&PB)[3][6], const double (&center)[3],
+                                               double r2, double (&QB)[11]) {
+  constexpr SquareWeights5 W{};
+  double D[3][6];
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i <= 5; ++i) D[k][i] = PB[k][i] - center[k];
+  for (int m = 0; m <= 10; ++m) QB[m] = -r2;
+  AERIALSWING_UNROLL
+  for (int i = 0; i <= 5; ++i) {
+    AERIALSWING_UNROLL
+    for (int j = i; j <= 5; ++j)
+      QB[i + j] += W.w[i][j] * ((D[0][i] * D[0][j] + D[1][i] * D[1][j]) + D[2][i] * D[2][j]);
+  }
+}
+
+/// Certificate of one box side (lower when `upper` is false) of one scalar polynomial
+/// (Bernstein coefficients b, power coefficients c, abs-size A): certify with the uniform margin,
+/// then, if undecided, with per-coefficient margins. Out of line: the common case never gets here
+/// (check_interval proves both sides before).
 template <int N, class Direct>
-AERIALSWING_INLINE Outcome check_interval(const double (&c)[N + 1], const double (&b)[N + 1],
+AERIALSWING_NOINLINE Outcome certify_side(const double (&c)[N + 1], const double (&b)[N + 1],
+                                          double A, double lim, bool upper, double T,
+                                          const Direct& value_at) {
+  const double scale = A + std::fabs(lim);
+  const double margin = kMarginRelative * scale;
+  double s[N + 1];
+  for (int i = 0; i <= N; ++i) s[i] = upper ? lim - b[i] : b[i] - lim;
+  auto direct = [&](double u) {
+    const double v = value_at(u * T);
+    return upper ? lim - v : v - lim;
+  };
+  Outcome o = from_sign(poly::certify<N>(s, margin, kBandRelative * scale, false, direct), T);
+  if (o.code == 2) {
+    double ac[N + 1], m[N + 1];
+    abs_coefs<N>(c, ac);
+    local_margins<N>(ac, std::fabs(lim), m);
+    o = from_sign(poly::certify_local<N>(s, m, kBandRelative * scale, false, direct), T);
+  }
+  return o;
+}
+
+/// Sufficient test for a cubic's box sides: [0, 1] is split at the critical points of the cubic
+/// (the roots of its quadratic derivative in (0, 1); without real roots, the vertex of the
+/// derivative). On each piece the derivative then has one sign and is monotone or has its only
+/// root at an end, so its Bernstein coefficients share that sign: the cubic's coefficients are
+/// monotone and their hull is the cubic's exact range on the piece, up to rounding (the split
+/// points are computed in double; any split point gives a valid cover of [0, 1], a slightly wrong
+/// one only a slightly wider hull). lo_ok / hi_ok are set when every piece's smallest (largest)
+/// coefficient clears lo_need (hi_need). The conversion and the <= 2 splits add < 30 eps A of
+/// rounding to the coefficients, far inside the margin that lo_need / hi_need contain.
+AERIALSWING_INLINE void cubic_sides_by_critical_points(const double (&c)[4], const double (&b)[4],
+                                                       double lo_need, double hi_need,
+                                                       bool& lo_ok, bool& hi_ok) {
+  // derivative qa s^2 + qb s + qc
+  const double qa = 3.0 * c[3], qb = 2.0 * c[2], qc = c[1];
+  double x1 = -1.0, x2 = -1.0;  // split points in (0, 1), x1 < x2; -1: none
+  const double disc = qb * qb - 4.0 * qa * qc;
+  if (qa != 0.0 && disc > 0.0) {
+    const double q = -0.5 * (qb + (qb < 0.0 ? -std::sqrt(disc) : std::sqrt(disc)));
+    const double r1 = q / qa, r2 = q != 0.0 ? qc / q : -1.0;
+    const double lo_r = r1 < r2 ? r1 : r2, hi_r = r1 < r2 ? r2 : r1;
+    if (lo_r > 0.0 && lo_r < 1.0) x1 = lo_r;
+    if (hi_r > 0.0 && hi_r < 1.0) (x1 < 0.0 ? x1 : x2) = hi_r;
+  } else if (qa != 0.0) {
+    const double v = -qb / (2.0 * qa);
+    if (v > 0.0 && v < 1.0) x1 = v;
+  } else if (qb != 0.0) {
+    const double v = -qc / qb;
+    if (v > 0.0 && v < 1.0) x1 = v;
+  }
+  if (!(x1 > 0.0)) return;  // no split point: the root hull (already tried) is all there is
+  double p0[4], rest[4];
+  poly::split_at<3>(b, x1, p0, rest);
+  double lo = poly::min_of<3>(p0), hi = p0[0];
+  for (int i = 1; i <= 3; ++i) hi = p0[i] > hi ? p0[i] : hi;
+  if (x2 > 0.0) {
+    double p1[4], p2[4];
+    const double t = (x2 - x1) / (1.0 - x1);  // in [0, 1] (rounding is monotone)
+    poly::split_at<3>(rest, t, p1, p2);
+    for (int i = 0; i <= 3; ++i) {
+      lo = p1[i] < lo ? p1[i] : lo;
+      hi = p1[i] > hi ? p1[i] : hi;
+      lo = p2[i] < lo ? p2[i] : lo;
+      hi = p2[i] > hi ? p2[i] : hi;
+    }
+  } else {
+    for (int i = 0; i <= 3; ++i) {
+      lo = rest[i] < lo ? rest[i] : lo;
+      hi = rest[i] > hi ? rest[i] : hi;
+    }
+  }
+  lo_ok = lo_ok || lo > lo_need;
+  hi_ok = hi_ok || hi < hi_need;
+}
+
+/// Lower/upper box-side slacks of one scalar polynomial (Bernstein coefficients b, abs-size A);
+/// value_at(t) evaluates the quantity itself in double. Infinite limits (-inf lower, +inf upper)
+/// are unbounded sides.
+///  1. A side whose root Bernstein bound clears its limit by the margin is proven (inline: the
+///     common case costs no call).
+///  2. Cubics (acceleration box): the remaining sides are tried on the pieces between the cubic's
+///     critical points (cubic_sides_by_critical_points), which bound the exact range; a side
+///     proven there by margin + band is one that step 3 would prove too (its exact slack exceeds
+///     the band everywhere, so certify can neither stop undecided nor find a violation), so the
+///     outcome is the same, cheaper.
+///  3. The sides left: certify_side, lower side first; the first violation is the witness.
+template <int N, class Direct>
+AERIALSWING_FORCEINLINE Outcome check_interval(const double (&c)[N + 1], const double (&b)[N + 1],
                                           double A, double lo_lim, double hi_lim, double T,
                                           const Direct& value_at) {
   double bmin, bmax;
   minmax<N>(b, bmin, bmax);
-  const bool use_lo = !(std::isinf(lo_lim) && lo_lim < 0);
-  const bool use_hi = !(std::isinf(hi_lim) && hi_lim > 0);
-  Outcome und{0, 0.0};
-  if (use_lo) {
-    const double scale = A + std::fabs(lo_lim);
-    const double margin = kMarginRelative * scale;
-    if (!(bmin - lo_lim > margin)) {
-      double s[N + 1];
-      for (int i = 0; i <= N; ++i) s[i] = b[i] - lo_lim;
-      auto direct = [&](double u) { return value_at(u * T) - lo_lim; };
-      Outcome o = from_sign(poly::certify<N>(s, margin, kBandRelative * scale, false, direct), T);
-      if (o.code == 2) {
-        double ac[N + 1], m[N + 1];
-        abs_coefs<N>(c, ac);
-        local_margins<N>(ac, std::fabs(lo_lim), m);
-        o = from_sign(poly::certify_local<N>(s, m, kBandRelative * scale, false, direct), T);
-      }
-      if (o.code == 1) return o;
-      if (o.code == 2) und = o;
-    }
+  const double lo_scale = A + std::fabs(lo_lim), hi_scale = A + std::fabs(hi_lim);
+  const double inf = HUGE_VAL;
+  bool lo_ok = lo_lim == -inf || bmin - lo_lim > kMarginRelative * lo_scale;
+  bool hi_ok = hi_lim == inf || hi_lim - bmax > kMarginRelative * hi_scale;
+  if (lo_ok && hi_ok) return {0, 0.0};
+  if constexpr (N == 3) {
+    constexpr double need = kMarginRelative + kBandRelative;
+    cubic_sides_by_critical_points(c, b, lo_lim + need * lo_scale, hi_lim - need * hi_scale,
+                                   lo_ok, hi_ok);
+    if (lo_ok && hi_ok) return {0, 0.0};
   }
-  if (use_hi) {
-    const double scale = A + std::fabs(hi_lim);
-    const double margin = kMarginRelative * scale;
-    if (!(hi_lim - bmax > margin)) {
-      double s[N + 1];
-      for (int i = 0; i <= N; ++i) s[i] = hi_lim - b[i];
-      auto direct = [&](double u) { return hi_lim - value_at(u * T); };
-      Outcome o = from_sign(poly::certify<N>(s, margin, kBandRelative * scale, false, direct), T);
-      if (o.code == 2) {
-        double ac[N + 1], m[N + 1];
-        abs_coefs<N>(c, ac);
-        local_margins<N>(ac, std::fabs(hi_lim), m);
-        o = from_sign(poly::certify_local<N>(s, m, kBandRelative * scale, false, direct), T);
-      }
-      if (o.code == 1) return o;
-      if (o.code == 2 && und.code == 0) und = o;
-    }
+  Outcome und{0, 0.0};
+  if (!lo_ok) {
+    const Outcome o = certify_side<N>(c, b, A, lo_lim, false, T, value_at);
+    if (o.code == 1) return o;
+    if (o.code == 2) und = o;
+  }
+  if (!hi_ok) {
+    const Outcome o = certify_side<N>(c, b, A, hi_lim, true, T, value_at);
+    if (o.code == 1) return o;
+    if (o.code == 2 && und.code == 0) und = o;
   }
   return und;
 }
@@ -830,16 +939,11 @@ AERIALSWING_HD inline CheckResult check(const Primitive& prim, const double (&g)
       dist2 += e * e;
     }
     if (dist2 - r * r > margin) continue;
-    double q[11] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
-    for (int k = 0; k < 3; ++k) {
-      double d[6];
-      for (int i = 0; i < 6; ++i) d[i] = pos[k][i];
-      d[0] -= sp.center[k];
-      poly::square_add<5>(d, q);
-    }
-    q[0] -= r * r;
     double QB[11];
-    poly::power_to_bernstein<10>(q, QB);
+    detail::sphere_slack_bernstein(PB, sp.center, r * r, QB);
+    // Proven by the root coefficients, as certify's first test would find (inline: no call).
+    // A finite bounds every coefficient, so they are finite too.
+    if (detail::finite(A) && poly::min_of<10>(QB) > margin) continue;
     auto direct = [&](double x) {
       const double t = x * T;
       double s = -r * r;

@@ -112,6 +112,27 @@ AERIALSWING_INLINE void split_half(const double (&b)[N + 1], double (&left)[N + 
   }
 }
 
+/// de Casteljau split of Bernstein coefficients at s = t (t in [0, 1]) into the pieces [0, t] and
+/// [t, 1], each again expressed on [0, 1]. The pieces cover [0, 1] exactly whatever t is (t is the
+/// boundary of both); each level is the combination (1 - t) w_k + t w_{k+1} with 1 - t rounded
+/// once, so it adds at most ~4 eps max|w| to the coefficients' errors (as a halving does, twice).
+template <int N>
+AERIALSWING_INLINE void split_at(const double (&b)[N + 1], double t, double (&left)[N + 1],
+                                 double (&right)[N + 1]) {
+  const double u = 1.0 - t;
+  double w[N + 1];
+  for (int i = 0; i <= N; ++i) w[i] = b[i];
+  left[0] = w[0];
+  right[N] = w[N];
+  AERIALSWING_UNROLL
+  for (int r = 1; r <= N; ++r) {
+    AERIALSWING_UNROLL
+    for (int k = 0; k <= N - r; ++k) w[k] = u * w[k] + t * w[k + 1];
+    left[r] = w[0];
+    right[N - r] = w[N - r];
+  }
+}
+
 /// Minimum of the coefficients (inputs known finite).
 template <int N>
 AERIALSWING_INLINE double min_of(const double (&b)[N + 1]) {
