@@ -271,6 +271,157 @@ static void test_random_against_sampling() {
   EXPECT(counts[int(Status::kIndeterminate)] == 0, "indeterminate %d", counts[9]);
 }
 
+// ---- box sides of a cubic between its critical points; the sphere slack from Bernstein forms ----
+static void test_split_at_and_cubic_critical_points() {
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> U(-3.0, 3.0), U01(0.0, 1.0);
+  for (int trial = 0; trial < 300; ++trial) {
+    double c[4], b[4];
+    for (double& x : c) x = U(rng);
+    poly::power_to_bernstein<3>(c, b);
+    // split_at reproduces the polynomial on [0, t] and [t, 1]
+    const double t = U01(rng);
+    double l[4], r[4];
+    poly::split_at<3>(b, t, l, r);
+    for (int i = 0; i <= 20; ++i) {
+      const double s = i / 20.0;
+      double vl = 0.0, vr = 0.0;
+      for (int k = 0; k <= 3; ++k) {
+        const double w = poly::binomial(3, k) * std::pow(s, k) * std::pow(1 - s, 3 - k);
+        vl += l[k] * w;
+        vr += r[k] * w;
+      }
+      EXPECT(close(vl, poly::horner<3>(c, t * s), 1e-12, 10.0), "split_at left");
+      EXPECT(close(vr, poly::horner<3>(c, t + (1 - t) * s), 1e-12, 10.0), "split_at right");
+    }
+    // the hull after the critical-point split is the exact range: dense sampling of the cubic
+    double vmin = 1e300, vmax = -1e300;
+    for (int i = 0; i <= 20000; ++i) {
+      const double v = poly::horner<3>(c, i / 20000.0);
+      vmin = std::fmin(vmin, v);
+      vmax = std::fmax(vmax, v);
+    }
+    const double A = poly::abs_sum<3>(c);
+    // limits just outside / inside the true range (relative 1e-7 of the size); as in
+    // check_interval, the root hull first (exact already when no critical point is inside)
+    double bmin, bmax;
+    detail::minmax<3>(b, bmin, bmax);
+    for (double rel : {1e-7, -1e-7}) {
+      bool lo_ok = bmin > vmin - rel * A, hi_ok = bmax < vmax + rel * A;
+      detail::cubic_sides_by_critical_points(c, b, vmin - rel * A, vmax + rel * A, lo_ok, hi_ok);
+      EXPECT(lo_ok == (rel > 0), "lower side %d at rel %g (min %g)", int(lo_ok), rel, vmin);
+      EXPECT(hi_ok == (rel > 0), "upper side %d at rel %g (max %g)", int(hi_ok), rel, vmax);
+    }
+  }
+}
+
+static void test_sphere_slack_bernstein() {
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> U(-3.0, 3.0);
+  for (int trial = 0; trial < 200; ++trial) {
+    double pos[3][6], PB[3][6], center[3];
+    double A = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      for (double& x : pos[k]) x = U(rng);
+      center[k] = U(rng);
+      poly::power_to_bernstein<5>(pos[k], PB[k]);
+      const double m = poly::abs_sum<5>(pos[k]) + std::fabs(center[k]);
+      A += m * m;
+    }
+    const double r = 1.3;
+    double QB[11];
+    detail::sphere_slack_bernstein(PB, center, r * r, QB);
+    // the independent route: square the power forms, convert to Bernstein
+    double q[11] = {0};
+    for (int k = 0; k < 3; ++k) {
+      double d[6];
+      for (int i = 0; i < 6; ++i) d[i] = pos[k][i];
+      d[0] -= center[k];
+      for (int i = 0; i < 6; ++i)
+        for (int j = 0; j < 6; ++j) q[i + j] += d[i] * d[j];
+    }
+    q[0] -= r * r;
+    double QB2[11];
+    poly::power_to_bernstein<10>(q, QB2);
+    for (int m = 0; m <= 10; ++m)
+      EXPECT(std::fabs(QB[m] - QB2[m]) <= 1e-13 * (A + r * r), "QB[%d] %g vs %g", m, QB[m], QB2[m]);
+    // and the Bernstein sum is |p(s) - c|^2 - r^2
+    for (int i = 0; i <= 10; ++i) {
+      const double s = i / 10.0;
+      double bern = 0.0, direct = -r * r;
+      for (int m = 0; m <= 10; ++m)
+        bern += QB[m] * poly::binomial(10, m) * std::pow(s, m) * std::pow(1 - s, 10 - m);
+      for (int k = 0; k < 3; ++k) {
+        const double e = poly::horner<5>(pos[k], s) - center[k];
+        direct += e * e;
+      }
+      EXPECT(close(bern, direct, 1e-11, A), "sphere slack at %g: %g vs %g", s, bern, direct);
+    }
+  }
+}
+
+// Planner-like limits: a tight acceleration box and a keep-out sphere that every trajectory ends
+// next to (the case the critical-point split and the Bernstein sphere slack are for). FEASIBLE is
+// checked by dense sampling, violations at their witnesses; and check_interval's fast steps must
+// give the same outcome as certifying both sides (certify_side) directly.
+static void test_tight_acceleration_box_and_end_sphere() {
+  std::mt19937_64 rng(13);
+  std::uniform_real_distribution<double> U(-1.0, 1.0), UT(1.4, 4.0);
+  const double pf[3] = {1.0, 0.2, 1.3};
+  Sphere sp{{1.5, 0.5, 1.4}, 0.5};  // the end point is ~0.59 m from the centre
+  Limits lim;
+  lim.check_acceleration = true;
+  const double alo[3] = {-4, -4, -3}, ahi[3] = {4, 4, 5};
+  for (int k = 0; k < 3; ++k) {
+    lim.acceleration_min[k] = alo[k];
+    lim.acceleration_max[k] = ahi[k];
+  }
+  lim.spheres = &sp;
+  lim.n_spheres = 1;
+  int counts[11] = {0};
+  for (int trial = 0; trial < 600; ++trial) {
+    const double p0[3] = {0, 0, 1.5}, z[3] = {0, 0, 0};
+    double vf[3], af[3];
+    for (int k = 0; k < 3; ++k) {
+      vf[k] = 4.0 * U(rng);
+      af[k] = 2.0 * U(rng);
+    }
+    const Primitive p = solve(p0, z, z, pf, vf, af, UT(rng));
+    const CheckResult r = check(p, kG, lim);
+    counts[int(r.status)]++;
+    if (r.status == Status::kFeasible) {
+      for (int i = 0; i <= 2000; ++i) {
+        const Status v = violated_at(p, lim, p.duration * i / 2000.0, Status::kFeasible);
+        EXPECT(v == Status::kFeasible, "FEASIBLE but %d violated at sample %d", int(v), i);
+      }
+    } else {
+      EXPECT(r.status != Status::kIndeterminate, "indeterminate");
+      EXPECT(violated_at(p, lim, r.witness, r.status) == r.status, "status %d at witness %g",
+             int(r.status), r.witness);
+    }
+    const double T = p.duration, T2 = T * T, T3 = T2 * T;
+    for (int k = 0; k < 3; ++k) {
+      double c[4], b[4];
+      detail::acceleration_coefs(p.a0[k], p.gamma[k], p.beta[k], p.alpha[k], T, T2, T3, c);
+      poly::power_to_bernstein<3>(c, b);
+      auto value = [&](double t) { return detail::acc_at(p, k, t); };
+      const double A = poly::abs_sum<3>(c);
+      const detail::Outcome fast = detail::check_interval<3>(c, b, A, alo[k], ahi[k], T, value);
+      detail::Outcome ref = detail::certify_side<3>(c, b, A, alo[k], false, T, value);
+      if (ref.code != 1) {
+        const detail::Outcome hi = detail::certify_side<3>(c, b, A, ahi[k], true, T, value);
+        if (hi.code == 1 || (hi.code == 2 && ref.code == 0)) ref = hi;
+      }
+      EXPECT(fast.code == ref.code && (fast.code == 0 || fast.t == ref.t),
+             "check_interval %d %g vs certify %d %g", fast.code, fast.t, ref.code, ref.t);
+    }
+  }
+  EXPECT(counts[0] > 30 && counts[int(Status::kAcceleration)] > 30 &&
+             counts[int(Status::kSphere)] > 5,
+         "feasible %d acceleration %d sphere %d (generator degenerate?)", counts[0],
+         counts[int(Status::kAcceleration)], counts[int(Status::kSphere)]);
+}
+
 // ---- batch --------------------------------------------------------------------------------------
 static void test_batch_threads_and_broadcast() {
   const std::size_t n = 5000;
@@ -409,6 +560,9 @@ int main() {
   test_batch_threads_and_broadcast();
   test_body_rate_cheap_test();
   test_body_rate_local_reexpansion();
+  test_split_at_and_cubic_critical_points();
+  test_sphere_slack_bernstein();
+  test_tight_acceleration_box_and_end_sphere();
   if (failures) {
     std::printf("%d failure(s)\n", failures);
     return 1;
