@@ -285,10 +285,7 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
   // ---- position polynomials (axes used by half-spaces, spheres, boxes) ----
   Lanes pos[3][6], PB[3][6], pabs[3];
   for (int k = 0; k < 3; ++k) {
-    if (!plan.need_axis[k]) {  // unused; zeros keep the compiler's data-flow analysis simple
-      for (int i = 0; i < 6; ++i) pos[k][i] = PB[k][i] = Lanes::splat(0.0);
-      continue;
-    }
+    if (!plan.need_axis[k]) continue;  // pos[k], PB[k], pabs[k] unused (never read)
     detail::position_setup(p0[k], v0[k], a0[k], ga[k], be[k], al[k], T, T2, T3, pos[k], pabs[k]);
     poly::power_to_bernstein<5>(pos[k], PB[k]);
     ok &= pabs[k] < 1e300;

@@ -121,17 +121,30 @@ AERIALSWING_INLINE double min_of(const double (&b)[N + 1]) {
   return lo;
 }
 
+/// Minimum of the coefficients b[I..J] as a pairwise tree (the same value as min_of up to the sign
+/// of a zero; inputs finite).
+template <int I, int J>
+AERIALSWING_INLINE double tree_min_range(const double* b) {
+  if constexpr (I == J) {
+    return b[I];
+  } else {
+    constexpr int M = (I + J) / 2;
+    const double l = tree_min_range<I, M>(b), r = tree_min_range<M + 1, J>(b);
+    return r < l ? r : l;
+  }
+}
+template <int N>
+AERIALSWING_INLINE double tree_min(const double (&b)[N + 1]) {
+  return tree_min_range<0, N>(b);
+}
+
 /// Minimum of the coefficients, and whether all of them are finite.
 template <int N>
 AERIALSWING_INLINE double min_coef(const double (&b)[N + 1], bool& finite) {
-  double lo = b[0];
   double check = b[0] - b[0];  // NaN if any coefficient is inf or NaN
-  for (int i = 1; i <= N; ++i) {
-    lo = b[i] < lo ? b[i] : lo;
-    check += b[i] - b[i];
-  }
+  for (int i = 1; i <= N; ++i) check += b[i] - b[i];
   finite = (check == 0.0);
-  return lo;
+  return tree_min<N>(b);  // (with a NaN: some value; unused, as `finite` is false)
 }
 
 /// Outcome of a certified sign test of one polynomial on [0, 1].
@@ -185,34 +198,36 @@ AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, doubl
   if (b[0] <= margin && violates(direct(0.0))) return {Sign::kViolated, 0.0};
   if (b[N] <= margin && violates(direct(1.0))) return {Sign::kViolated, 1.0};
 
+  // Depth first: the current piece stays in `cur`; the half examined second is pushed.
   struct Piece {
     double b[N + 1];
     double s0, s1;
     int depth;
   };
   Piece stack[kMaxDepth + 2];
-  for (int i = 0; i <= N; ++i) stack[0].b[i] = b[i];
-  stack[0].s0 = 0.0;
-  stack[0].s1 = 1.0;
-  stack[0].depth = 0;
-  int top = 1;
+  Piece cur;
+  for (int i = 0; i <= N; ++i) cur.b[i] = b[i];
+  cur.s0 = 0.0;
+  cur.s1 = 1.0;
+  cur.depth = 0;
+  int top = 0;
   int pieces = 0;
 
-  while (top > 0) {
-    Piece& p = stack[--top];
-    // smallest coefficient and its (first) index in one pass; finite: halves of finite values
-    double lo = p.b[0];
-    int kmin = 0;
-    AERIALSWING_UNROLL
-    for (int k = 1; k <= N; ++k) {
-      const bool lt = p.b[k] < lo;
-      lo = lt ? p.b[k] : lo;
-      kmin = lt ? k : kmin;
+  for (;;) {
+    // smallest coefficient, as pairwise trees over the two halves of the index range (short
+    // dependency chains, no index to track; finite: halves of finite values): its first index
+    // is <= N / 2 exactly when the left half's minimum is <= the right half's
+    const double lo_left = tree_min_range<0, N / 2>(cur.b);
+    const double lo_right = tree_min_range<N / 2 + 1, N>(cur.b);
+    const double lo = lo_right < lo_left ? lo_right : lo_left;
+    if (lo > margin) {
+      if (top == 0) break;
+      cur = stack[--top];
+      continue;
     }
-    if (lo > margin) continue;
-    const double s0 = p.s0, s1 = p.s1, mid = 0.5 * (s0 + s1);
-    const int depth = p.depth;
-    const double hi = p.b[0] < p.b[N] ? p.b[0] : p.b[N];  // >= the piece's minimum (rounded)
+    const double s0 = cur.s0, s1 = cur.s1, mid = 0.5 * (s0 + s1);
+    const int depth = cur.depth;
+    const double hi = cur.b[0] < cur.b[N] ? cur.b[0] : cur.b[N];  // >= the piece's minimum (rounded)
     if ((lo - margin >= -band && hi + margin <= band) || depth >= kMaxDepth ||
         ++pieces > kMaxPieces) {
       // Either the exact minimum lies in [lo - margin, hi + margin], inside the band, or the
@@ -221,21 +236,20 @@ AERIALSWING_HD SignResult certify(const double (&b)[N + 1], double margin, doubl
       return {Sign::kUndecided, mid};
     }
     // The half nearer the smallest coefficient is examined first (the most likely place of a
-    // violation); the halves are written straight into the stack (split_half copies its input,
-    // which may alias the output).
-    const bool left_first = 2 * kmin <= N;
-    Piece& first = stack[top + 1];
+    // violation): it becomes `cur`, the other one is pushed (split_half copies its input, which
+    // may alias the output).
+    const bool left_first = !(lo_right < lo_left);
     Piece& second = stack[top];
-    if (left_first) split_half<N>(p.b, first.b, second.b);
-    else split_half<N>(p.b, second.b, first.b);
-    const double vmid = left_first ? second.b[0] : first.b[0];
+    if (left_first) split_half<N>(cur.b, cur.b, second.b);
+    else split_half<N>(cur.b, second.b, cur.b);
+    const double vmid = left_first ? second.b[0] : cur.b[0];
     if (vmid <= margin && violates(direct(mid))) return {Sign::kViolated, mid};
-    first.s0 = left_first ? s0 : mid;
-    first.s1 = left_first ? mid : s1;
+    cur.s0 = left_first ? s0 : mid;
+    cur.s1 = left_first ? mid : s1;
     second.s0 = left_first ? mid : s0;
     second.s1 = left_first ? s1 : mid;
-    first.depth = second.depth = depth + 1;
-    top += 2;
+    cur.depth = second.depth = depth + 1;
+    ++top;
   }
   return {Sign::kPositive, nan};
 }
@@ -366,7 +380,7 @@ AERIALSWING_HD bool positive_by_subdivision(const double (&b)[N + 1], double mar
   int top = 1;
   while (top > 0) {
     Piece& p = stack[--top];
-    const double lo = min_of<N>(p.b);  // finite: split_half of finite values
+    const double lo = tree_min<N>(p.b);  // finite: split_half of finite values
     if (lo > margin) continue;
     const double s0 = p.s0, s1 = p.s1;
     const int depth = p.depth;
