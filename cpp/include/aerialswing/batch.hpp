@@ -249,6 +249,7 @@ inline void check_batch(std::size_t n, const PrimitiveArrays& prims, const doubl
     bool block_on = use_block;
     int window_blocks = 0, window_proven = 0;
     detail::SetupLanes setup;  // the block's set-up of the primitives it did not prove
+    for (int k = 0; k < 3; ++k) setup.need_axis[k] = plan.need_axis[k];
     for (std::size_t i = b; i < e;) {
       const int count = static_cast<int>(std::min<std::size_t>(block::kBlock, e - i));
       unsigned stored = 0u;

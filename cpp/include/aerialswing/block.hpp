@@ -280,6 +280,8 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
   Lanes sum = T;
   for (int k = 0; k < 3; ++k) sum = sum + ((p0[k] + v0[k]) + (a0[k] + al[k])) + (be[k] + ga[k]);
   Mask ok = ((sum - sum) == 0.0) & (T > 0.0);
+  // is_finite() of the primitive, for check_given (gravity is finite: else the block is not used)
+  select(ok, Lanes::splat(1.0), Lanes::splat(0.0)).store(setup.inputs_finite + off);
   const Lanes T2 = T * T, T3 = T2 * T;
 
   // ---- position polynomials (axes used by half-spaces, spheres, boxes) ----
@@ -372,6 +374,8 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
       F[i].store(setup.F[i] + off);
       FB[i].store(setup.FB[i] + off);
     }
+    fb_min.store(setup.fb_min + off);
+    fb_max.store(setup.fb_max + off);
     stored = true;
   } else {  // unused; zeros keep the compiler's data-flow analysis simple
     for (int k = 0; k < 3; ++k) {

@@ -488,6 +488,9 @@ struct SetupLanes {
   double uabs2[kSetupLanes];
   double F[7][kSetupLanes];
   double FB[7][kSetupLanes];
+  double fb_min[kSetupLanes], fb_max[kSetupLanes];  // the smallest and largest of FB
+  double inputs_finite[kSetupLanes];  // 1: is_finite(primitive) holds (the 19 numbers, T > 0)
+  bool need_axis[3];  // the axes whose position quintics are given (as check() decides them)
   double pos[3][6][kSetupLanes];  // axes with need_axis (see check) only
   double PB[3][6][kSetupLanes];
   double pabs[3][kSetupLanes];
@@ -511,7 +514,10 @@ AERIALSWING_HD AERIALSWING_NOINLINE inline CheckResult check_from(const Primitiv
                                              int lane) {
   using detail::Outcome;
   const double nan = std::nan("");
-  if (!is_finite(prim) || !detail::finite(g[0]) || !detail::finite(g[1]) || !detail::finite(g[2]))
+  // (given set-up: the block path has checked the same, and gravity, for most primitives)
+  const bool inputs_checked = kGiven && given->inputs_finite[lane] != 0.0;
+  if (!inputs_checked && (!is_finite(prim) || !detail::finite(g[0]) || !detail::finite(g[1]) ||
+                          !detail::finite(g[2])))
     return {Status::kNotFinite, nan};
   const double T = prim.duration;
   const double T2 = T * T, T3 = T2 * T;
@@ -544,12 +550,14 @@ AERIALSWING_HD AERIALSWING_NOINLINE inline CheckResult check_from(const Primitiv
         F[i] = given->F[i][lane];
         FB[i] = given->FB[i][lane];
       }
+      fb_min = given->fb_min[lane];  // detail::minmax's values, computed the same way
+      fb_max = given->fb_max[lane];
     } else {
       detail::thrust_setup(prim.a0, prim.gamma, prim.beta, prim.alpha, g, T, T2, T3, u, uab,
                            uabs2, F);
       poly::power_to_bernstein<6>(F, FB);
+      detail::minmax<6>(FB, fb_min, fb_max);
     }
-    detail::minmax<6>(FB, fb_min, fb_max);
   }
   auto f2_at = [&](double t) {
     double r = 0.0;
@@ -654,10 +662,15 @@ AERIALSWING_HD AERIALSWING_NOINLINE inline CheckResult check_from(const Primitiv
   }
 
   // Only the axes that some check uses (the floor needs z alone).
+  // (given set-up: the same decision, taken once per batch)
   bool need_axis[3] = {lim.n_spheres > 0 || lim.n_boxes > 0, lim.n_spheres > 0 || lim.n_boxes > 0,
                        lim.n_spheres > 0 || lim.n_boxes > 0};
-  for (int h = 0; h < lim.n_halfspaces; ++h)
-    for (int k = 0; k < 3; ++k) need_axis[k] = need_axis[k] || lim.halfspaces[h].normal[k] != 0.0;
+  if constexpr (kGiven) {
+    for (int k = 0; k < 3; ++k) need_axis[k] = given->need_axis[k];
+  } else {
+    for (int h = 0; h < lim.n_halfspaces; ++h)
+      for (int k = 0; k < 3; ++k) need_axis[k] = need_axis[k] || lim.halfspaces[h].normal[k] != 0.0;
+  }
   double pos[3][6];
   double PB[3][6];
   double pabs[3] = {0, 0, 0};
