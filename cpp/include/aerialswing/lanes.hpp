@@ -198,9 +198,23 @@ AERIALSWING_LANE unsigned bits(Mask<W> a) {
 }
 template <int W>
 AERIALSWING_LANE bool any(Mask<W> a) {
-  double r = 0.0;
-  for (int l = 0; l < W; ++l) r = a.m[l] > r ? a.m[l] : r;
-  return r > 0.5;
+  if constexpr (W == 4) {
+    // horizontal maximum (masks hold 1.0 / 0.0) by one shuffle of the halves: a shorter chain
+    // than lane by lane before the branch that usually depends on it (measured ~2 ns per
+    // primitive of check_batch, docs/primitives.md section 6)
+    typedef typename Mask<W>::Vec V;
+#if defined(__clang__)
+    V h = __builtin_shufflevector(a.m, a.m, 2, 3, 0, 1);
+#else
+    V h = __builtin_shuffle(a.m, typename Mask<W>::Idx{2, 3, 0, 1});
+#endif
+    h = h > a.m ? h : a.m;
+    return (h[0] > h[1] ? h[0] : h[1]) > 0.5;
+  } else {
+    double r = 0.0;
+    for (int l = 0; l < W; ++l) r = a.m[l] > r ? a.m[l] : r;
+    return r > 0.5;
+  }
 }
 
 #else  // portable fallback: the same operations as loops over an array
