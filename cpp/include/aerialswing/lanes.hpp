@@ -192,9 +192,21 @@ AERIALSWING_LANE void deinterleave3(const double* p, Lanes<W>& x, Lanes<W>& y, L
 /// Bit l set when lane l is true.
 template <int W>
 AERIALSWING_LANE unsigned bits(Mask<W> a) {
-  unsigned r = 0;
-  for (int l = 0; l < W; ++l) r |= (a.m[l] > 0.5 ? 1u : 0u) << l;
-  return r;
+  if constexpr (W == 4) {  // masks hold 1.0 / 0.0: sum of lane l times 2^l, exact
+    typedef typename Mask<W>::Vec V;
+    V v = a.m * V{1.0, 2.0, 4.0, 8.0};
+#if defined(__clang__)
+    V h = __builtin_shufflevector(v, v, 2, 3, 0, 1);
+#else
+    V h = __builtin_shuffle(v, typename Mask<W>::Idx{2, 3, 0, 1});
+#endif
+    v = v + h;
+    return static_cast<unsigned>(v[0] + v[1]);
+  } else {
+    unsigned r = 0;
+    for (int l = 0; l < W; ++l) r |= (a.m[l] > 0.5 ? 1u : 0u) << l;
+    return r;
+  }
 }
 template <int W>
 AERIALSWING_LANE bool any(Mask<W> a) {
