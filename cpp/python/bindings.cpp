@@ -132,8 +132,12 @@ NB_MODULE(_core, m) {
          bool use_thrust, double thrust_min, double thrust_max, bool use_body_rate,
          double body_rate_max, bool use_velocity, In2 velocity, bool use_acceleration,
          In2 acceleration, In2 halfspaces, In2 spheres, In2 boxes, OutStatus status,
-         Out1 witness, int threads, bool fast_path) {
+         Out1 witness, int threads, bool fast_path, int block_isa) {
         const std::size_t n = status.shape(0);
+        if (block_isa < 0 || block_isa > 3 || !block_isa_supported(static_cast<BlockIsa>(block_isa)))
+          fail("block_isa: " + std::to_string(block_isa) +
+               " is not a block-path version this build and CPU run (0 auto, 1 baseline, 2 AVX2, "
+               "3 AVX-512VL; see block_isa_supported)");
         if (witness.shape(0) != n) fail("witness: expected (N,) output");
         const PrimitiveArrays P = prims(p0, v0, a0, alpha, beta, gamma, duration, n);
         if (gravity.shape(0) != 3) fail("gravity: expected shape (3,)");
@@ -188,7 +192,7 @@ NB_MODULE(_core, m) {
         std::int8_t* st = status.data();
         double* wi = witness.data();
         nb::gil_scoped_release release;
-        check_batch(n, P, g, lim, st, wi, threads, fast_path);
+        check_batch(n, P, g, lim, st, wi, threads, fast_path, static_cast<BlockIsa>(block_isa));
       },
       nb::arg("p0"), nb::arg("v0"), nb::arg("a0"), nb::arg("alpha"), nb::arg("beta"),
       nb::arg("gamma"), nb::arg("duration"), nb::arg("gravity"), nb::arg("use_thrust"),
@@ -196,9 +200,14 @@ NB_MODULE(_core, m) {
       nb::arg("body_rate_max"), nb::arg("use_velocity"), nb::arg("velocity"),
       nb::arg("use_acceleration"), nb::arg("acceleration"), nb::arg("halfspaces"),
       nb::arg("spheres"), nb::arg("boxes"), nb::arg("status"), nb::arg("witness"),
-      nb::arg("threads") = 0, nb::arg("fast_path") = true,
+      nb::arg("threads") = 0, nb::arg("fast_path") = true, nb::arg("block_isa") = 0,
       "Certified feasibility of N primitives into status/witness. fast_path=False skips the block\n"
-      "fast path (every primitive through the scalar check; same results, for tests).");
+      "fast path (every primitive through the scalar check; same results, for tests); block_isa\n"
+      "picks its compiled version (0 auto, 1 baseline, 2 AVX2, 3 AVX-512VL; for tests).");
+  m.def(
+      "block_isa_supported",
+      [](int isa) { return isa >= 0 && isa <= 3 && block_isa_supported(static_cast<BlockIsa>(isa)); },
+      nb::arg("isa"), "Whether this build and CPU run block-path version `isa` (see check).");
 
   m.def(
       "sample",

@@ -249,3 +249,27 @@ def test_non_finite_gravity_and_limits_use_the_scalar_path():
         slow = core_check(arrays, BENCH, False, gravity=g)
         assert_same(fast, slow)
         assert np.all(fast[0] == prim.Status.NOT_FINITE)
+
+
+ISAS = {1: "baseline", 2: "avx2", 3: "avx512vl"}
+
+
+@pytest.mark.parametrize("isa", sorted(ISAS), ids=list(ISAS.values()))
+def test_every_compiled_block_version_same_as_scalar(isa):
+    """Each compiled version of the block path (baseline x86-64 with 2 lanes, AVX2 and AVX-512VL
+    with 4) agrees with the scalar path exactly; the default run above only exercises the one this
+    CPU picks. A version the CPU cannot run is not testable on it."""
+    if not _core.block_isa_supported(isa):
+        pytest.skip(f"this CPU does not run the {ISAS[isa]} version of the block path")
+    rng = np.random.default_rng(11)
+    b = workload(rng, 20_000)
+    for limits in (BENCH, prim.Limits(thrust=(5.0, 30.0), body_rate=20.0), planner_limits(rng)):
+        fast = b.check(limits, threads=1, _block_isa=isa)
+        assert_same(fast, b.check(limits, threads=1, _fast_path=False))
+
+
+def test_block_isa_rejects_unknown_versions():
+    b = workload(np.random.default_rng(0), 10)
+    for bad in (-1, 4):
+        with pytest.raises(ValueError, match="block_isa"):
+            b.check(BENCH, threads=1, _block_isa=bad)

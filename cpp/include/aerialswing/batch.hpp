@@ -220,13 +220,43 @@ __attribute__((target("avx2"))) inline unsigned prove_block_avx2(const Primitive
                                                                  unsigned& stored) {
   return prove_block_w<4>(p, i, c, plan, setup, stored);
 }
+// The same 4 lanes (256-bit vectors) with AVX-512VL enabled: twice the vector registers (32), so
+// the block's ~30 live lane values no longer spill to the stack as they do with AVX2's 16
+// (measured: full check 100 -> 83 ns per primitive; 8 lanes of 512 bits were slower than AVX2).
+__attribute__((target("avx2,avx512f,avx512vl"))) inline unsigned prove_block_avx512vl(
+    const PrimitiveArrays& p, std::size_t i, int c, const block::Plan& plan,
+    detail::SetupLanes& setup, unsigned& stored) {
+  return prove_block_w<4>(p, i, c, plan, setup, stored);
+}
 #endif
-/// The version for this CPU: AVX2 where available (faster than the AVX-512 version measured on the
-/// development machine, docs/primitives.md section 6), else baseline x86-64.
-inline ProveBlockFn prove_block_for_cpu() {
+
+/// Which compiled version of the block path check_batch uses. kAuto: the best this CPU runs.
+/// The others exist so that tests can run every version the CPU supports against the scalar path.
+enum class BlockIsa : int { kAuto = 0, kBaseline = 1, kAvx2 = 2, kAvx512vl = 3 };
+
+/// Whether this build and CPU can run `isa`.
+inline bool block_isa_supported(BlockIsa isa) {
+  if (isa == BlockIsa::kAuto || isa == BlockIsa::kBaseline) return true;
 #ifdef AERIALSWING_ISA_DISPATCH
   __builtin_cpu_init();
-  if (__builtin_cpu_supports("avx2")) return prove_block_avx2;
+  if (isa == BlockIsa::kAvx2) return __builtin_cpu_supports("avx2");
+  if (isa == BlockIsa::kAvx512vl)
+    return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("avx512f") &&
+           __builtin_cpu_supports("avx512vl");
+#endif
+  return false;
+}
+
+/// The version for `isa` (kAuto: AVX-512VL, else AVX2, else baseline x86-64; an unsupported
+/// request falls back to kAuto's choice — callers check block_isa_supported first).
+inline ProveBlockFn prove_block_for_cpu(BlockIsa isa = BlockIsa::kAuto) {
+  if (isa == BlockIsa::kBaseline) return prove_block_base;
+#ifdef AERIALSWING_ISA_DISPATCH
+  if (isa == BlockIsa::kAvx2 && block_isa_supported(isa)) return prove_block_avx2;
+  if (block_isa_supported(BlockIsa::kAvx512vl) &&
+      (isa == BlockIsa::kAuto || isa == BlockIsa::kAvx512vl))
+    return prove_block_avx512vl;
+  if (block_isa_supported(BlockIsa::kAvx2)) return prove_block_avx2;
 #endif
   return prove_block_base;
 }
@@ -236,10 +266,10 @@ inline ProveBlockFn prove_block_for_cpu() {
 /// all of them when false, go to check() one by one. Both give the same statuses and witnesses.
 inline void check_batch(std::size_t n, const PrimitiveArrays& prims, const double (&gravity)[3],
                         const Limits& limits, std::int8_t* status_out, double* witness_out,
-                        int threads, bool fast_path = true) {
+                        int threads, bool fast_path = true, BlockIsa isa = BlockIsa::kAuto) {
   const block::Plan plan = block::make_plan(gravity, limits);
   const bool use_block = fast_path && plan.usable;
-  const ProveBlockFn prove_block = prove_block_for_cpu();
+  const ProveBlockFn prove_block = prove_block_for_cpu(isa);
   parallel_for(n, threads, [&](std::size_t b, std::size_t e) {
     const double nan = std::nan("");
     // Performance only (the results are the same either way): when the block path proves almost

@@ -193,14 +193,16 @@ class Batch:
         """Snap s(t) = beta + alpha t, same shapes as :meth:`sample`."""
         return self._evaluate(t, threads)[4]
 
-    def check(self, limits: Limits, threads=None, *, _fast_path: bool = True
+    def check(self, limits: Limits, threads=None, *, _fast_path: bool = True, _block_isa: int = 0
               ) -> tuple[np.ndarray, np.ndarray]:
         """Certified feasibility on [0, T]: ``(status, witness_time)``, both (N,).
 
         ``status`` holds :class:`Status` codes (int8); ``witness_time`` is a time at which the
         reported violation holds (NaN for FEASIBLE). ``_fast_path=False`` (internal, for tests)
         checks every primitive with the scalar kernel instead of the block fast path first; the
-        results are the same.
+        results are the same. ``_block_isa`` (internal, for tests) picks the block path's compiled
+        version: 0 the best this CPU runs, 1 baseline x86-64, 2 AVX2, 3 AVX-512VL
+        (``_core.block_isa_supported``).
         """
         if not isinstance(limits, Limits):
             raise ValueError(f"limits must be an aerialswing.primitives.Limits, got {limits!r}")
@@ -208,7 +210,8 @@ class Batch:
         witness = np.empty(self._n)
         _core.check(self._p0, self._v0, self._a0, self._alpha, self._beta, self._gamma, self._T,
                     self._gravity, **limits._pack(), status=status, witness=witness,
-                    threads=threads_arg(threads), fast_path=bool(_fast_path))
+                    threads=threads_arg(threads), fast_path=bool(_fast_path),
+                    block_isa=int(_block_isa))
         return status, witness
 
     # ---- indexing ---------------------------------------------------------------------------
