@@ -11,16 +11,7 @@
 
 using namespace aerialswing;
 
-static int failures = 0;
-#define EXPECT(cond, ...)                                          \
-  do {                                                             \
-    if (!(cond)) {                                                 \
-      ++failures;                                                  \
-      std::printf("FAIL %s:%d: %s | ", __FILE__, __LINE__, #cond); \
-      std::printf(__VA_ARGS__);                                    \
-      std::printf("\n");                                           \
-    }                                                              \
-  } while (0)
+#include "expect.hpp"
 
 static const long double kTwoPiL = 6.283185307179586476925286766559005768L;
 static const double kG[3] = {0.0, 0.0, -9.81};

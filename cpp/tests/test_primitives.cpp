@@ -10,16 +10,7 @@
 
 using namespace aerialswing;
 
-static int failures = 0;
-#define EXPECT(cond, ...)                                        \
-  do {                                                           \
-    if (!(cond)) {                                               \
-      ++failures;                                                \
-      std::printf("FAIL %s:%d: %s | ", __FILE__, __LINE__, #cond); \
-      std::printf(__VA_ARGS__);                                  \
-      std::printf("\n");                                         \
-    }                                                            \
-  } while (0)
+#include "expect.hpp"
 
 static bool close(double a, double b, double rel, double scale = 1.0) {
   return std::fabs(a - b) <= rel * std::fmax(std::fabs(b), scale);

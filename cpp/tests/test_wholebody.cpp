@@ -12,16 +12,7 @@
 using namespace aerialswing::wholebody;
 using aerialswing::wholebody::Strided;
 
-static int failures = 0;
-#define EXPECT(cond, ...)                                          \
-  do {                                                             \
-    if (!(cond)) {                                                 \
-      ++failures;                                                  \
-      std::printf("FAIL %s:%d: %s | ", __FILE__, __LINE__, #cond); \
-      std::printf(__VA_ARGS__);                                    \
-      std::printf("\n");                                           \
-    }                                                              \
-  } while (0)
+#include "expect.hpp"
 
 static const double kG = 9.81;
 
