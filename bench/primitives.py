@@ -116,6 +116,7 @@ def main(argv=None) -> int:
         "indeterminate_fraction": counts["INDETERMINATE"] / n,
         "nproc": os.cpu_count(),
         "threads_all": _core.hardware_threads(),
+        "block_path": {1: "baseline x86-64", 2: "AVX2", 3: "AVX-512VL"}[_core.block_isa_auto()],
         "cpu_model": cpu_model(),
         "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
         "python": sys.version.split()[0],

@@ -208,6 +208,9 @@ NB_MODULE(_core, m) {
       "block_isa_supported",
       [](int isa) { return isa >= 0 && isa <= 3 && block_isa_supported(static_cast<BlockIsa>(isa)); },
       nb::arg("isa"), "Whether this build and CPU run block-path version `isa` (see check).");
+  m.def(
+      "block_isa_auto", [] { return static_cast<int>(block_isa_auto()); },
+      "The block-path version check uses by default on this CPU (1 baseline, 2 AVX2, 3 AVX-512VL).");
 
   m.def(
       "sample",

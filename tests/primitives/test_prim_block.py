@@ -273,3 +273,12 @@ def test_block_isa_rejects_unknown_versions():
     for bad in (-1, 4):
         with pytest.raises(ValueError, match="block_isa"):
             b.check(BENCH, threads=1, _block_isa=bad)
+
+
+def test_default_block_version_is_the_best_the_cpu_runs():
+    """check's default (block_isa 0) is the highest version this CPU supports, and gives exactly
+    what forcing that version gives."""
+    best = max(isa for isa in ISAS if _core.block_isa_supported(isa))
+    assert _core.block_isa_auto() == best
+    b = workload(np.random.default_rng(5), 5_000)
+    assert_same(b.check(BENCH, threads=1), b.check(BENCH, threads=1, _block_isa=best))

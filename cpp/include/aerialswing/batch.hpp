@@ -247,16 +247,21 @@ inline bool block_isa_supported(BlockIsa isa) {
   return false;
 }
 
+/// The version kAuto picks on this CPU (the best one it runs).
+inline BlockIsa block_isa_auto() {
+  if (block_isa_supported(BlockIsa::kAvx512vl)) return BlockIsa::kAvx512vl;
+  if (block_isa_supported(BlockIsa::kAvx2)) return BlockIsa::kAvx2;
+  return BlockIsa::kBaseline;
+}
+
 /// The version for `isa` (kAuto: AVX-512VL, else AVX2, else baseline x86-64; an unsupported
 /// request falls back to kAuto's choice — callers check block_isa_supported first).
 inline ProveBlockFn prove_block_for_cpu(BlockIsa isa = BlockIsa::kAuto) {
   if (isa == BlockIsa::kBaseline) return prove_block_base;
+  if (isa == BlockIsa::kAuto || !block_isa_supported(isa)) isa = block_isa_auto();
 #ifdef AERIALSWING_ISA_DISPATCH
-  if (isa == BlockIsa::kAvx2 && block_isa_supported(isa)) return prove_block_avx2;
-  if (block_isa_supported(BlockIsa::kAvx512vl) &&
-      (isa == BlockIsa::kAuto || isa == BlockIsa::kAvx512vl))
-    return prove_block_avx512vl;
-  if (block_isa_supported(BlockIsa::kAvx2)) return prove_block_avx2;
+  if (isa == BlockIsa::kAvx512vl) return prove_block_avx512vl;
+  if (isa == BlockIsa::kAvx2) return prove_block_avx2;
 #endif
   return prove_block_base;
 }
