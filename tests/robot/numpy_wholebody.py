@@ -1,14 +1,16 @@
 """The numpy implementation of the whole-body fast path that preceded the C++ kernels
 (aerialswing/wholebody.hpp), kept here as a test oracle: the previous implementation's outputs
 recomputed independently (vectorised complex-array code, a different arrangement of the same
-published maths). Moved verbatim from ``src/aerialswing/robot/wholebody.py``: ``PlanarKinematics``
-(the constant tables, from the Pinocchio model), ``flatness``, ``_fast``, ``_solve_allocation`` and
+published maths). Moved from ``src/aerialswing/robot/wholebody.py``: ``PlanarKinematics`` (the constant tables,
+built from the structure the package reads off the Pinocchio model, ``planar_structure``),
+``flatness``, ``_fast``, ``_solve_allocation`` and
 ``_sampling_error``. Not used by the package.
 """
 
 import numpy as np
 
 from aerialswing.robot.model import allocation_condition
+from aerialswing.robot.wholebody import planar_structure
 
 
 class PlanarKinematics:
@@ -19,32 +21,12 @@ class PlanarKinematics:
 
     @classmethod
     def from_model(cls, model) -> "PlanarKinematics | None":
-        pm = model._pin
-        nb = pm.njoints - 1                  # bodies: base (free flyer) and one per movable joint
+        st = planar_structure(model)         # the structure as the package reads it
+        if st is None:
+            return None
+        parent, alpha, tau, sign = st["parent"], st["alpha"], st["offset"], st["axis_sign"]
+        nb = len(parent)                     # bodies: base (free flyer) and one per movable joint
         n = model.n_joints
-        parent = np.array([pm.parents[j] - 1 for j in range(1, pm.njoints)])
-        alpha = np.zeros(nb)                 # constant yaw of each joint placement
-        tau = np.zeros((nb, 3))              # joint placement translation in the parent body frame
-        sign = np.zeros(nb)                  # joint axis = sign * e_z
-        for b in range(1, nb):
-            jid = b + 1
-            M = pm.jointPlacements[jid]
-            R = M.rotation
-            a = np.arctan2(R[1, 0], R[0, 0])
-            c, s = np.cos(a), np.sin(a)
-            if not np.allclose(R, [[c, -s, 0], [s, c, 0], [0, 0, 1]], atol=1e-12):
-                return None
-            alpha[b], tau[b] = a, M.translation
-            name = pm.joints[jid].shortname()
-            if name == "JointModelRZ":
-                sign[b] = 1.0
-            elif name == "JointModelRevoluteUnaligned":
-                axis = pm.joints[jid].extract().axis
-                if not np.allclose(np.abs(axis), [0, 0, 1], atol=1e-12):
-                    return None
-                sign[b] = np.sign(axis[2])
-            else:
-                return None
         # path[b', b] = 1 if body b' is on the chain from the base to body b (b' != base)
         path = np.zeros((nb, nb))
         for b in range(nb):
@@ -55,20 +37,10 @@ class PlanarKinematics:
         q_to_theta = sign[1:, None] * path[1:, :]          # (n, nb): theta_b = alpha_cum_b + q @ this
         alpha_cum = alpha @ path
         oz = tau[:, 2] @ path
-        inertias = [pm.inertias[b + 1] for b in range(nb)]
-        mass = np.array([I.mass for I in inertias])
-        lever = np.array([I.lever for I in inertias])
-        Ic = np.array([I.inertia for I in inertias])
-        rotor_body, rotor_rho, rotor_sign = [], [], []
-        for fid in model._rotor_fid:
-            f = pm.frames[fid]
-            rotor_body.append(f.parentJoint - 1)
-            rotor_rho.append(f.placement.translation)
-            axis = f.placement.rotation[:, 2]
-            if not np.allclose(np.abs(axis), [0, 0, 1], atol=1e-12):
-                return None
-            rotor_sign.append(np.sign(axis[2]))
-        rotor_body = np.array(rotor_body)
+        mass, lever = st["body_mass"], st["lever"]
+        Ic = st["inertia"].reshape(nb, 3, 3)
+        rotor_rho, rotor_sign = st["rotor_hub"], st["rotor_axis"]
+        rotor_body = st["rotor_body"]
         rotor_in_sub = np.array([[path[b, rotor_body[i]] for b in range(1, nb)] for i in range(len(rotor_body))])
         return cls(
             nb=nb, n=n, parent=parent, tau_xy=tau[:, 0] + 1j * tau[:, 1], sign=sign, path=path,

@@ -101,14 +101,16 @@ _ID_FIELDS = tuple(InverseDynamics.__dataclass_fields__)
 
 
 # ---------------------------------------------------------------------------------- model description
-def planar_model(model):
-    """The C++ kernels' description of ``model`` (``_core.WholeBodyModel``), or None if the model
-    is not a planar multilink (a joint or rotor axis not along the base z axis, a joint placement
-    that is not a pure yaw, a joint type other than a revolute about z).
+def planar_structure(model) -> dict | None:
+    """The planar-multilink structure of ``model`` from its Pinocchio model, as plain arrays, or
+    None if it is not a planar multilink (a joint or rotor axis not along the base z axis, a joint
+    placement that is not a pure yaw, a joint type other than a revolute about z).
 
     Bodies: the base (free flyer) and one per movable joint, in Pinocchio's order (parents first):
-    joint placement yaw and translation in the parent body frame, joint axis sign, mass, CoM and
-    central inertia in the body frame. Rotors: carrying body, hub in its frame, thrust axis sign.
+    ``parent``, joint placement yaw ``alpha`` and translation ``offset`` in the parent body frame,
+    joint ``axis_sign``, ``body_mass``, CoM ``lever`` and central ``inertia`` (row-major 3×3) in
+    the body frame. Rotors: carrying ``rotor_body``, ``rotor_hub`` in its frame, ``rotor_axis``
+    (thrust axis sign).
     """
     pm = model._pin
     nb = pm.njoints - 1
@@ -143,12 +145,19 @@ def planar_model(model):
         rotor_body.append(f.parentJoint - 1)
         rotor_hub.append(f.placement.translation)
         rotor_axis.append(np.sign(axis[2]))
-    return _description(model, parent=parent, alpha=alpha, offset=offset, axis_sign=sign,
-                        body_mass=np.array([I.mass for I in inertias]),
-                        lever=np.array([I.lever for I in inertias]),
-                        inertia=np.array([np.asarray(I.inertia).reshape(9) for I in inertias]),
-                        rotor_body=np.array(rotor_body, dtype=np.int64), rotor_hub=np.array(rotor_hub, float),
-                        rotor_axis=np.array(rotor_axis, float))
+    return dict(parent=parent, alpha=alpha, offset=offset, axis_sign=sign,
+                body_mass=np.array([I.mass for I in inertias]),
+                lever=np.array([I.lever for I in inertias]),
+                inertia=np.array([np.asarray(I.inertia).reshape(9) for I in inertias]),
+                rotor_body=np.array(rotor_body, dtype=np.int64), rotor_hub=np.array(rotor_hub, float),
+                rotor_axis=np.array(rotor_axis, float))
+
+
+def planar_model(model):
+    """The C++ kernels' description of ``model`` (``_core.WholeBodyModel``) built from
+    ``planar_structure``, or None if the model is not a planar multilink."""
+    structure = planar_structure(model)
+    return None if structure is None else _description(model, **structure)
 
 
 def _description(model, **planar):
