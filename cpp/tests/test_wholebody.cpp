@@ -375,6 +375,24 @@ static Motion motion(const TestRobot& r, const double* R9, const double* w, cons
   return out;
 }
 
+// A random smooth trajectory for the dynamics tests: CoG acceleration, joint angles (moving on
+// even trials, still links on odd ones) and yaw polynomials.
+static Traj random_traj(std::mt19937_64& rng, int trial) {
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  Traj T;
+  for (auto& row : T.ca)
+    for (double& x : row) x = 1.5 * U(rng);
+  for (int k = 0; k < 4; ++k) {
+    T.cq[k][0] = (k < 3 ? 1.2 : 0.0) + 0.3 * U(rng);
+    T.cq[k][1] = 1.0 * U(rng);
+    T.cq[k][2] = 1.0 * U(rng);
+  }
+  if (trial % 2)
+    for (int k = 0; k < 3; ++k) T.cq[k][1] = T.cq[k][2] = 0.0;  // still links
+  for (double& x : T.cy) x = 0.5 * U(rng);
+  return T;
+}
+
 // Power balance: dT/dt = rotor thrusts' and drag torques' power + gravity's + the joint servos'
 // (sum tau_j q_dot_j). Checks the joint torques from first principles.
 static void test_power_balance() {
@@ -383,17 +401,7 @@ static void test_power_balance() {
   for (int N : {4, 5}) {
     TestRobot r(N);
     for (int trial = 0; trial < 20; ++trial) {
-      Traj T;
-      for (auto& row : T.ca)
-        for (double& x : row) x = 1.5 * U(rng);
-      for (int k = 0; k < 4; ++k) {
-        T.cq[k][0] = (k < 3 ? 1.2 : 0.0) + 0.3 * U(rng);
-        T.cq[k][1] = 1.0 * U(rng);
-        T.cq[k][2] = 1.0 * U(rng);
-      }
-      if (trial % 2)
-        for (int k = 0; k < 3; ++k) T.cq[k][1] = T.cq[k][2] = 0.0;
-      for (double& x : T.cy) x = 0.5 * U(rng);
+      const Traj T = random_traj(rng, trial);
       double v0[3];
       for (double& x : v0) x = U(rng);
       // CoG velocity consistent with the acceleration polynomial
@@ -488,17 +496,7 @@ static void test_subtree_newton_euler() {
   for (int N : {4, 5}) {
     TestRobot r(N);
     for (int trial = 0; trial < 20; ++trial) {
-      Traj T;
-      for (auto& row : T.ca)
-        for (double& x : row) x = 1.5 * U(rng);
-      for (int k = 0; k < 4; ++k) {
-        T.cq[k][0] = (k < 3 ? 1.2 : 0.0) + 0.3 * U(rng);
-        T.cq[k][1] = 1.0 * U(rng);
-        T.cq[k][2] = 1.0 * U(rng);
-      }
-      if (trial % 2)
-        for (int k = 0; k < 3; ++k) T.cq[k][1] = T.cq[k][2] = 0.0;  // still links
-      for (double& x : T.cy) x = 0.5 * U(rng);
+      const Traj T = random_traj(rng, trial);
       double v0[3];
       for (double& x : v0) x = U(rng);
       const double t0 = 0.3, h = 1e-3;
@@ -558,21 +556,10 @@ static void test_subtree_newton_euler() {
 
 static void test_momentum_rate() {
   std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> U(-1.0, 1.0);
   for (int N : {4, 5}) {
     TestRobot r(N);
     for (int trial = 0; trial < 20; ++trial) {
-      Traj T;
-      for (auto& row : T.ca)
-        for (double& x : row) x = 1.5 * U(rng);
-      for (int k = 0; k < 4; ++k) {
-        T.cq[k][0] = (k < 3 ? 1.2 : 0.0) + 0.3 * U(rng);
-        T.cq[k][1] = 1.0 * U(rng);
-        T.cq[k][2] = 1.0 * U(rng);
-      }
-      for (double& x : T.cy) x = 0.5 * U(rng);
-      if (trial % 2)  // links held, only the racket moves: the still-cluster path
-        for (int k = 0; k < 3; ++k) T.cq[k][1] = T.cq[k][2] = 0.0;
+      const Traj T = random_traj(rng, trial);  // odd trials: only the racket moves (still cluster)
       const double t0 = 0.3, h = 1e-4;
       double hm[3], hp[3], R0[9];
       Sample S0{};
