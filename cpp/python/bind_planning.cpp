@@ -1,6 +1,10 @@
 // nanobind bindings of the planner's per-candidate kernels (aerialswing/candidates.hpp):
 // ``CandidateSampler`` (hit states and poses from uniforms), ``HitSpeedModel`` (predicted
-// sweet-spot speed of solved candidates) and ``racket_speed`` (the racket's hit-speed table).
+// sweet-spot speed of solved candidates) and ``racket_speed`` (the racket's hit-speed table);
+// and the verification's per-sample kernels (aerialswing/verify.hpp): ``RacketBallTest`` (the
+// sampled racket–ball test of one approach) and ``sample_pieces`` (the CoG and joint samples of
+// the whole-body check's pieces). Those two work on one candidate's few hundred samples: no
+// ``threads`` (a thread start costs more than the work), the GIL released all the same.
 //
 // As in bindings.cpp: shapes and values are checked here (ValueError naming the argument), raw
 // pointers are taken with the GIL held, the compute runs with the GIL released, `threads` <= 0
@@ -24,6 +28,7 @@
 #include <vector>
 
 #include <aerialswing/candidates.hpp>
+#include <aerialswing/verify.hpp>
 
 namespace nb = nanobind;
 using namespace aerialswing;
@@ -147,6 +152,37 @@ struct HitSpeedModel {
   HitSpeedParams p;
   RacketTable table;
 };
+
+struct RacketBallTest {
+  RacketBallParams p;
+};
+
+/// A joint's piecewise polynomial from (S,) starts and ends and (S, W) coefficients, checked:
+/// S >= 1, W >= 1, matching lengths.
+JointPiecewise joint_table(const In1& starts, const In1& ends, const In2& coefficients) {
+  const std::size_t S = starts.shape(0);
+  if (S < 1 || S > (1u << 20)) fail("starts: expected 1 or more segments");
+  length("ends", ends.shape(0), S);
+  if (coefficients.shape(0) != S || coefficients.shape(1) < 1 || coefficients.shape(1) > 64)
+    fail("coefficients: expected shape (" + std::to_string(S) + ", W) with 1 <= W <= 64, got (" +
+         std::to_string(coefficients.shape(0)) + ", " + std::to_string(coefficients.shape(1)) + ")");
+  return JointPiecewise{starts.data(), ends.data(), coefficients.data(), static_cast<int>(S),
+                        static_cast<int>(coefficients.shape(1))};
+}
+
+Primitive primitive_of(const double* row, double duration) {
+  Primitive p{};
+  for (int k = 0; k < 3; ++k) {
+    p.p0[k] = row[k];
+    p.v0[k] = row[3 + k];
+    p.a0[k] = row[6 + k];
+    p.alpha[k] = row[9 + k];
+    p.beta[k] = row[12 + k];
+    p.gamma[k] = row[15 + k];
+  }
+  p.duration = duration;
+  return p;
+}
 
 }  // namespace
 
@@ -324,4 +360,116 @@ void bind_planning(nb::module_& m) {
       nb::arg("needed"), nb::arg("speeds"), nb::arg("hit_time"), nb::arg("out"),
       nb::arg("threads") = 0,
       "speeds[k] for the largest k with needed[k] <= hit_time (0 if none), per hit time.");
+
+  nb::class_<RacketBallTest>(
+      m, "RacketBallTest",
+      "The sampled racket-ball test of an approach, in the racket's own frame (verify.hpp).")
+      .def(
+          "__init__",
+          [](RacketBallTest* self, double yaw, double close, double near, Vec3 cog, Vec3 k,
+             double q_ref, Vec3 axis, double length, Vec3 normal, double front, double dt) {
+            RacketBallParams p{};
+            finite("yaw", yaw);
+            finite("cog", cog);
+            finite("k", k);
+            finite("q_ref", q_ref);
+            finite("axis", axis);
+            finite("normal", normal);
+            finite("front", front);
+            if (!(close >= 0.0)) fail("close: must be >= 0, got " + num(close));
+            if (!(near >= 0.0)) fail("near: must be >= 0, got " + num(near));
+            if (!(length >= 0.0 && std::isfinite(length)))
+              fail("length: must be finite and >= 0, got " + num(length));
+            if (!(dt > 0.0 && std::isfinite(dt))) fail("dt: must be finite and > 0, got " + num(dt));
+            p.cos_yaw = std::cos(yaw);
+            p.sin_yaw = std::sin(yaw);
+            p.close = close;
+            p.near = near;
+            copy3(p.cog, cog);
+            copy3(p.k, k);
+            p.q_ref = q_ref;
+            copy3(p.axis, axis);
+            p.length = length;
+            copy3(p.normal, normal);
+            p.front = front;
+            p.dt = dt;
+            new (self) RacketBallTest{p};
+          },
+          nb::arg("yaw"), nb::arg("close"), nb::arg("near"),
+          nb::arg("cog"), nb::arg("k"), nb::arg("q_ref"), nb::arg("axis"), nb::arg("length"),
+          nb::arg("normal"), nb::arg("front"), nb::arg("dt"))
+      .def(
+          "clear",
+          [](const RacketBallTest& test, In1 primitive, double duration, In1 starts, In1 ends,
+             In2 coefficients, Vec3 ball, Vec3 gravity) {
+            finite("ball", ball);
+            finite("gravity", gravity);
+            RacketBallParams p = test.p;
+            copy3(p.ball, ball);
+            copy3(p.gravity, gravity);
+            length("primitive", primitive.shape(0), 18);
+            if (!(duration >= 0.0 && std::isfinite(duration)))
+              fail("duration: must be finite and >= 0, got " + num(duration));
+            if (duration / test.p.dt > 1e7)
+              fail("duration: " + num(duration) + " s is more than 1e7 samples of " + num(test.p.dt));
+            const JointPiecewise racket = joint_table(starts, ends, coefficients);
+            const Primitive approach = primitive_of(primitive.data(), duration);
+            nb::gil_scoped_release release;
+            return racket_clear_of_ball(p, approach, racket);
+          },
+          nb::arg("primitive"), nb::arg("duration"), nb::arg("starts"), nb::arg("ends"),
+          nb::arg("coefficients"), nb::arg("ball"), nb::arg("gravity"),
+          "Whether the racket (joint table starts, ends, (S, W) coefficients) stays clear of the "
+          "ball (centre `ball`) before the hit of the primitive (p0, v0, a0, alpha, beta, gamma: "
+          "(18,)) of this duration, under `gravity`.");
+
+  m.def(
+      "sample_pieces",
+      [](In2 primitives, In1 durations, In1 offsets, Index lengths, In1 times, In1 starts,
+         In1 ends, In2 coefficients, In1 rest, int joint, Out2 states, Out2 q, Out2 q_dot,
+         Out2 q_ddot) {
+        const std::size_t P = primitives.shape(0), K = times.shape(0), n = rest.shape(0);
+        rows("primitives", P, primitives.shape(1), P, 18);
+        length("durations", durations.shape(0), P);
+        length("offsets", offsets.shape(0), P);
+        length("lengths", lengths.shape(0), P);
+        std::size_t total = 0;
+        for (std::size_t j = 0; j < P; ++j) {
+          if (lengths.data()[j] < 0)
+            fail("lengths[" + std::to_string(j) + "] = " + std::to_string(lengths.data()[j]) +
+                 ": must be >= 0");
+          total += static_cast<std::size_t>(lengths.data()[j]);
+        }
+        if (total != K)
+          fail("lengths: sum to " + std::to_string(total) + " but times has " + std::to_string(K));
+        if (n < 1) fail("rest: expected 1 or more joint angles");
+        if (joint < 0 || static_cast<std::size_t>(joint) >= n)
+          fail("joint: " + std::to_string(joint) + " out of range for " + std::to_string(n) +
+               " joints");
+        rows("states", states.shape(0), states.shape(1), K, 15);
+        rows("q", q.shape(0), q.shape(1), K, n);
+        rows("q_dot", q_dot.shape(0), q_dot.shape(1), K, n);
+        rows("q_ddot", q_ddot.shape(0), q_ddot.shape(1), K, n);
+        const JointPiecewise racket = joint_table(starts, ends, coefficients);
+        const double *prim = primitives.data(), *T = durations.data(), *off = offsets.data(),
+                     *t = times.data(), *r = rest.data();
+        const std::int64_t* len = lengths.data();
+        double *S = states.data(), *Q = q.data(), *Qd = q_dot.data(), *Qdd = q_ddot.data();
+        nb::gil_scoped_release release;
+        std::size_t start = 0;
+        for (std::size_t j = 0; j < P; ++j) {
+          const std::size_t count = static_cast<std::size_t>(len[j]);
+          sample_piece(primitive_of(prim + 18 * j, T[j]), off[j], racket, r,
+                       static_cast<int>(n), joint, t + start, count, S + 15 * start,
+                       Q + n * start, Qd + n * start, Qdd + n * start);
+          start += count;
+        }
+      },
+      nb::arg("primitives"), nb::arg("durations"), nb::arg("offsets"), nb::arg("lengths"),
+      nb::arg("times"), nb::arg("starts"), nb::arg("ends"), nb::arg("coefficients"),
+      nb::arg("rest"), nb::arg("joint"), nb::arg("states"), nb::arg("q"), nb::arg("q_dot"),
+      nb::arg("q_ddot"),
+      "CoG states (K, 15) of the P primitives (P, 18) at the local times clamp(t - offset, 0, T) "
+      "of their consecutive runs of `lengths` times, and the joints (K, n): at `rest` except "
+      "`joint`, which follows the piecewise polynomial (starts, ends, coefficients).");
 }

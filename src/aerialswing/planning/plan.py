@@ -225,6 +225,19 @@ class Polynomial:
             self.__dict__["_power_table"] = cache
         return cache[1]
 
+    def core_row(self) -> np.ndarray:
+        """(18,) float64: p0, v0, a0, α, β, γ in a row, the layout the C++ verification kernels
+        take (``_core.RacketBallTest``, ``_core.sample_pieces``); cached like ``power_table``."""
+        key = self._table_key()
+        cache = self.__dict__.get("_core_row")
+        if cache is None or cache[0] != key:
+            cache = (key, np.array([*self.p0, *self.v0, *self.a0, *self.alpha, *self.beta,
+                                    *self.gamma], dtype=float))
+            if cache[1].shape != (18,):
+                raise ValueError(f"coefficients: expected 3 per vector, got {self!r}")
+            self.__dict__["_core_row"] = cache
+        return cache[1]
+
     def _table_key(self):
         """The identity of the coefficient lists (the data; the cached arrays derive from them)."""
         return (id(self.p0), id(self.v0), id(self.a0), id(self.alpha), id(self.beta), id(self.gamma))

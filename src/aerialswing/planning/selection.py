@@ -41,9 +41,10 @@ from collections import Counter
 
 import numpy as np
 
+from .. import _core
 from .hit_geometry import RobotGeometry
 from .hit_speed import HitSpeedPredictor, cog_rate, select_order
-from .plan import Polynomial, SwingPlan, _flat_scalar, powers
+from .plan import Polynomial, SwingPlan, _flat_scalar
 from .problem import (TENNIS_BALL_RADIUS, Obstacles, PlannerLimits, SamplingSettings,
                       positive, vector3)
 from .sampling import sample_candidates
@@ -272,7 +273,8 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     context = dict(model=model, q=q, racket_joint=racket_joint, p0=p0, v0=v0, a0=a0, ball=ball,
                    ball_radius=ball_radius, hit_speed_target=hit_speed_target,
                    direction=direction, gravity=gravity, sampling=sampling, clock=clock,
-                   gravity_tuple=tuple(gravity.tolist()), feasible_code=int(prim.Status.FEASIBLE))
+                   gravity_tuple=tuple(gravity.tolist()), ball_tuple=tuple(ball.tolist()),
+                   feasible_code=int(prim.Status.FEASIBLE))
 
     key = _setup_key(model, q, racket_joint, direction, start_yaw, swing_torque_fraction, limits,
                      ball, ball_radius, ball_clearance, obstacles, gravity)
@@ -861,36 +863,39 @@ def _recovery_tries(durations, ok):
     return tries
 
 
-def _pieces(context, pose, parts, swing) -> list:
-    """``_piece`` for several ``(poly, times, offset)``, with one racket evaluation, one joint
-    array and one power-basis matrix for all of them (each piece's arrays are row slices): the
-    CoG states are ``powers(τ) @ poly.power_table()``, one matrix product per piece."""
-    q, r = context["q"], context["racket_joint"]
+def _sample_parts(context, parts, swing):
+    """The CoG states (K, 15) and joint arrays (K, n) of ``parts`` (``(poly, times, offset)``),
+    their times one after another: one C++ call (``_core.sample_pieces``, ``verify.hpp``) — the
+    CoG state of ``poly`` at the local times ``times - offset`` clipped to [0, duration] (as
+    ``Polynomial.evaluate`` clips), the racket from the swing, the other joints at rest in the
+    start shape. Returns (states, q, q_dot, q_ddot, lengths)."""
+    q = context["q"]
     lengths = [len(t) for _, t, _ in parts]
-    times = np.concatenate([t for _, t, _ in parts]) if len(parts) > 1 else parts[0][1]
-    count = len(times)
-    # local times, clipped to each polynomial's [0, duration] (as ``Polynomial.evaluate`` does)
     if len(parts) > 1:
-        local = times - np.array([offset for _, _, offset in parts]).repeat(lengths)
-        np.maximum(local, 0.0, out=local)
-        np.minimum(local, np.array([poly.duration for poly, _, _ in parts]).repeat(lengths),
-                   out=local)
+        times = np.concatenate([t for _, t, _ in parts])
     else:
-        local = times - parts[0][2]
-        np.maximum(local, 0.0, out=local)
-        np.minimum(local, parts[0][0].duration, out=local)
-    basis = powers(local)
+        times = np.ascontiguousarray(parts[0][1], dtype=float)
+    count, n = len(times), len(q)
     states = np.empty((count, 15))
-    qs = np.empty((count, len(q)))
-    qs[:] = q
-    qd = np.zeros((count, len(q)))
-    qdd = np.zeros((count, len(q)))
-    qs[:, r], qd[:, r], qdd[:, r] = swing.trajectory.evaluate(times)
+    qs, qd, qdd = np.empty((count, n)), np.empty((count, n)), np.empty((count, n))
+    polys = [poly for poly, _, _ in parts]
+    starts, ends, coefficients = swing.trajectory.segment_table()
+    _core.sample_pieces(np.array([poly.core_row() for poly in polys]),
+                        np.array([poly.duration for poly in polys], dtype=float),
+                        np.array([offset for _, _, offset in parts], dtype=float),
+                        np.array(lengths, dtype=np.int64), times, starts, ends, coefficients, q,
+                        context["racket_joint"], states, qs, qd, qdd)
+    return states, qs, qd, qdd, lengths
+
+
+def _pieces(context, pose, parts, swing) -> list:
+    """``_piece`` for several ``(poly, times, offset)``, with one kernel call for all of them
+    (``_sample_parts``; each piece's arrays are row slices)."""
+    states, qs, qd, qdd, lengths = _sample_parts(context, parts, swing)
     out, start = [], 0
-    for (poly, t, _), length in zip(parts, lengths):
+    for (_, t, _), length in zip(parts, lengths):
         end = start + length
         x = states[start:end]
-        np.matmul(basis[start:end], poly.power_table(), out=x)
         out.append((t, x[:, 0:3], x[:, 3:6], x[:, 6:9], x[:, 9:12], x[:, 12:15], pose.yaw,
                     qs[start:end], qd[start:end], qdd[start:end]))
         start = end
@@ -907,21 +912,19 @@ def _piece(context, pose, poly, times, offset, swing):
 RACKET_BALL_DT = 0.005  # s, sampling step of the racket–ball test (racket ≤ 8 rad/s: ≤ 4 cm/step)
 
 
-def _racket_ball_constants(geometry, pose, reach_horizontal: float, ball_radius: float) -> dict:
-    """The constants of ``_racket_clear_of_ball`` (geometry, pose, ball size): part of the setup."""
-    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+def _racket_ball_constants(geometry, pose, reach_horizontal: float, ball_radius: float):
+    """The racket–ball test of ``_racket_clear_of_ball`` for one geometry, pose and ball size
+    (the C++ kernel's constants, ``_core.RacketBallTest``): part of the setup."""
     reach = reach_horizontal + geometry.head_radius
     spot = geometry.spot_ref - geometry.joint_position
     face_normal = pose.face * geometry.normal_ref
-    return dict(
-        # row vector x ↦ x·Rz(ψ) = (Rz(−ψ)·xᵀ)ᵀ: world → yaw frame
-        to_yaw=np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]),
-        close=(reach + ball_radius + geometry.head_radius) ** 2,
+    return _core.RacketBallTest(
+        yaw=float(pose.yaw), close=(reach + ball_radius + geometry.head_radius) ** 2,
         near=(ball_radius + geometry.head_radius) ** 2,
-        cog=(geometry.cog_ref - geometry.cog_k - geometry.joint_position).tolist(),
-        k=geometry.cog_k.tolist(), q_ref=geometry.q_ref,
-        axis=geometry.racket_direction_ref.tolist(), length=geometry.racket_length,
-        normal=face_normal.tolist(), front=float(spot @ face_normal))
+        cog=tuple((geometry.cog_ref - geometry.cog_k - geometry.joint_position).tolist()),
+        k=tuple(geometry.cog_k.tolist()), q_ref=float(geometry.q_ref),
+        axis=tuple(geometry.racket_direction_ref.tolist()), length=float(geometry.racket_length),
+        normal=tuple(face_normal.tolist()), front=float(spot @ face_normal), dt=RACKET_BALL_DT)
 
 
 def _racket_clear_of_ball(context, approach, swing, pose) -> bool:
@@ -933,49 +936,13 @@ def _racket_clear_of_ball(context, approach, swing, pose) -> bool:
 
     Computed in the racket's own frame (the base frame turned back by the racket angle about the
     racket joint), where the racket's segment, sweet spot and face normal are constants: only
-    the ball moves there, w = Rz(−δ)·(Rᵀ(ball − p) + cog_b(δ) − joint) with R the attitude of
-    the CoG acceleration at the fixed yaw (``flatness``: in the yaw frame, with m = a − g,
-    b₁ = (m_z, 0, −m_x)/h, b₂ = (−m_x m_y, h², −m_z m_y)/(f h), n = m/f, h = ‖(m_x, m_z)‖,
-    f = ‖m‖). One matrix product gives ball − p and a − g, already in the yaw frame."""
-    k = context["racket_ball"]
-    times = np.arange(0.0, approach.duration, RACKET_BALL_DT)
-    table = approach.power_table()
-    columns = np.empty((6, 6))
-    columns[:, 0:3] = -table[:, 0:3]
-    columns[0, 0:3] += context["ball"]
-    columns[:, 3:6] = table[:, 6:9]
-    columns[0, 3:6] -= context["gravity"]
-    columns = (columns.reshape(12, 3) @ k["to_yaw"]).reshape(6, 6)
-    rows = columns.T @ powers(times).T          # (6, K): ball − p, a − g (yaw frame)
-    ex, ey, ez = rows[0], rows[1], rows[2]
-    # only where the CoG is within the racket's reach of the ball can the racket be near it
-    close = ex * ex + ey * ey + ez * ez < k["close"]
-    if not close.any():
-        return True
-    if not close.all():
-        rows = rows[:, close]
-        times = times[close]
-    ex, ey, ez, mx, my, mz = rows
-    h2 = mx * mx + mz * mz
-    f2 = h2 + my * my
-    u = mx * ex + mz * ez
-    c = k["cog"]
-    px = (mz * ex - mx * ez) / np.sqrt(h2) + c[0]
-    py = (h2 * ey - my * u) / np.sqrt(f2 * h2) + c[1]
-    pz = (u + my * ey) / np.sqrt(f2) + c[2]
-    delta = swing.trajectory.evaluate(times, 1)[0] - k["q_ref"]
-    cd, sd = np.cos(delta), np.sin(delta)
-    kk = k["k"]
-    wx = cd * px + sd * py + kk[0]
-    wy = cd * py - sd * px + kk[1]
-    wz = pz + kk[2]
-    d, length = k["axis"], k["length"]
-    along = np.clip(wx * d[0] + wy * d[1] + wz * d[2], 0.0, length)
-    gx, gy, gz = wx - along * d[0], wy - along * d[1], wz - along * d[2]
-    near = gx * gx + gy * gy + gz * gz < k["near"]
-    n = k["normal"]
-    behind = wx * n[0] + wy * n[1] + wz * n[2] <= k["front"]
-    return not (near & behind).any()
+    the ball moves there (the formulas: ``aerialswing/verify.hpp``, ``racket_clear_of_ball``; the
+    C++ kernel evaluates the approach and the racket angle at every sample, no per-sample
+    Python)."""
+    starts, ends, coefficients = swing.trajectory.segment_table()
+    return context["racket_ball"].clear(approach.core_row(), approach.duration, starts, ends,
+                                        coefficients, context["ball_tuple"],
+                                        context["gravity_tuple"])
 
 
 def _sweet_spot_at_hit(context, pose, approach, swing):

@@ -178,6 +178,21 @@ class JointTrajectory:
             self.__dict__["_table_cache"] = cache
         return cache[1], cache[2], cache[3]
 
+    def segment_table(self):
+        """Segment starts (S,), ends (S,) and angle coefficients (S, W) (zero-padded, row i:
+        c_k of segment i), float64 and C-contiguous: the layout of the C++ joint kernels
+        (``aerialswing/verify.hpp``). Cached by identity, like ``_tables``."""
+        key = (id(self.segments), len(self.segments), *map(id, self.segments))
+        cache = self.__dict__.get("_segment_cache")
+        if cache is None or cache[0] != key:
+            segments = self.segments
+            width = max(len(s.coefficients) for s in segments)
+            rows = [list(s.coefficients) + [0.0] * (width - len(s.coefficients)) for s in segments]
+            cache = (key, np.array([s.start for s in segments], dtype=float),
+                     np.array([s.end for s in segments], dtype=float), np.array(rows, dtype=float))
+            self.__dict__["_segment_cache"] = cache
+        return cache[1], cache[2], cache[3]
+
     def evaluate_scalar(self, t: float) -> tuple[float, float, float]:
         """``evaluate`` at one time, in Python floats."""
         t = float(t)

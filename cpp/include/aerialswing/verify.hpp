@@ -1,0 +1,171 @@
+// aerialswing core: the per-sample arithmetic of the planner's verification of one candidate
+// (planning/selection.py, ``_verify``): the racket joint's piecewise polynomial, the sampled
+// racket–ball test of the approach, and the CoG and joint samples of the whole-body check's
+// pieces. Per plan these are a few hundred samples; in numpy each was a few dozen small array
+// operations whose per-call overhead, not the arithmetic, was the cost.
+//
+// Racket joint (``JointPiecewise``, planning/swing_joint.py's ``JointTrajectory``): segments i
+// with q(t) = Σ_k c_ik (t − start_i)^k on [start_i, end_i]; a time takes the last segment that
+// starts at or before it (the first one before the first start), its local time is clipped to the
+// segment, and outside the segment the rates are 0 (hold).
+//
+// Racket–ball test (``racket_clear_of_ball``): before the hit the racket may come near the ball
+// only with its face, from behind the ball. Every `dt` on [0, T) (numpy's arange: t_i = i·dt,
+// ⌈T/dt⌉ samples) the ball is taken into the racket's own frame — the base frame turned back by
+// the racket angle δ about the racket joint —, where the racket's axis segment, sweet spot and
+// face normal are constants:  w = Rz(−δ)·(Rᵀ(ball − p) + cog_b(δ) − joint), with R the attitude
+// of the CoG acceleration at the fixed yaw ψ (flatness: in the yaw frame, with m = a − g,
+// b₁ = (m_z, 0, −m_x)/h, b₂ = (−m_x m_y, h², −m_z m_y)/(f h), n = m/f, h = ‖(m_x, m_z)‖, f = ‖m‖)
+// and cog_b(δ) − joint = Rz(δ)·(cog_ref − k − joint) + k (the CoG turns with the racket about the
+// joint: ``RacketBallParams::cog``, ``k``). Where the ball is within (ball radius + head radius)
+// of the segment {along·d, along ∈ [0, length]} it must lie in front of the face, w·n > front.
+// Only where the CoG is within reach of the ball is the racket evaluated (‖ball − p‖² < close).
+//
+// Pieces (``sample_piece``): the CoG state (position … snap) of a minimum-jerk primitive at the
+// local times clamp(t − offset, 0, T) (primitive.hpp's ``sample``), and the racket joint's angle,
+// rate and acceleration at t.
+//
+// Kernels are AERIALSWING_HD: no allocation, no exceptions; the caller owns every buffer.
+#pragma once
+
+#include <cmath>
+#include <cstddef>
+
+#include "config.hpp"
+#include "primitive.hpp"
+
+namespace aerialswing {
+
+/// One joint's piecewise polynomial: `count` segments, `width` coefficients each (row-major
+/// (count, width), zero-padded), ascending starts.
+struct JointPiecewise {
+  const double* starts;
+  const double* ends;
+  const double* coefficients;
+  int count;
+  int width;
+};
+
+/// Angle, rate and acceleration of the joint at time t (see the file comment).
+AERIALSWING_INLINE void joint_state(const JointPiecewise& j, double t, double& q, double& qd,
+                                    double& qdd) {
+  int i = j.count - 1;
+  while (i > 0 && !(j.starts[i] <= t)) --i;  // the last segment that starts at or before t
+  const double lo = j.starts[i], hi = j.ends[i];
+  const double tau = (t < lo ? lo : (t > hi ? hi : t)) - lo;
+  const double* c = j.coefficients + static_cast<std::size_t>(i) * j.width;
+  double a = 0.0, b = 0.0, d = 0.0;  // Horner for q, q̇, q̈ together
+  for (int k = j.width - 1; k >= 0; --k) {
+    d = d * tau + 2.0 * b;
+    b = b * tau + a;
+    a = a * tau + c[k];
+  }
+  const bool moving = !(t > hi || t < lo);
+  q = a;
+  qd = moving ? b : 0.0;
+  qdd = moving ? d : 0.0;
+}
+
+/// The joint's angle alone at time t.
+AERIALSWING_INLINE double joint_angle(const JointPiecewise& j, double t) {
+  int i = j.count - 1;
+  while (i > 0 && !(j.starts[i] <= t)) --i;
+  const double lo = j.starts[i], hi = j.ends[i];
+  const double tau = (t < lo ? lo : (t > hi ? hi : t)) - lo;
+  const double* c = j.coefficients + static_cast<std::size_t>(i) * j.width;
+  double a = 0.0;
+  for (int k = j.width - 1; k >= 0; --k) a = a * tau + c[k];
+  return a;
+}
+
+/// The constants of the racket–ball test (racket frame; see the file comment).
+struct RacketBallParams {
+  double ball[3], gravity[3];
+  double cos_yaw, sin_yaw;  // the fixed yaw ψ
+  double close;             // (reach + ball radius + head radius)²: CoG near enough to test
+  double near;              // (ball radius + head radius)²
+  double cog[3];            // cog_ref − k − joint (racket frame at the reference angle)
+  double k[3];              // the CoG's pivot offset (``RobotGeometry.cog_k``)
+  double q_ref;             // the reference racket angle
+  double axis[3];           // unit racket axis d from the joint
+  double length;            // racket axis length
+  double normal[3];         // face normal (signed by the pose's face)
+  double front;             // (sweet spot − joint)·normal
+  double dt;                // sampling step
+};
+
+/// Whether the racket stays clear of the ball before the hit of `approach` (the test of the file
+/// comment, sampled every `dt` on [0, T)); NaN samples count as clear.
+AERIALSWING_HD inline bool racket_clear_of_ball(const RacketBallParams& k, const Primitive& approach,
+                                                const JointPiecewise& racket) {
+  const double T = approach.duration;
+  const double steps = std::ceil(T / k.dt);
+  const long n = steps > 0.0 ? static_cast<long>(steps) : 0;
+  const double c = k.cos_yaw, s = k.sin_yaw;
+  for (long i = 0; i < n; ++i) {
+    const double t = static_cast<double>(i) * k.dt;
+    const State x = sample(approach, t);
+    // ball − p and a − g in the yaw frame (row vector times Rz(ψ))
+    const double bx = k.ball[0] - x.position[0], by = k.ball[1] - x.position[1],
+                 bz = k.ball[2] - x.position[2];
+    const double gx = x.acceleration[0] - k.gravity[0], gy = x.acceleration[1] - k.gravity[1],
+                 gz = x.acceleration[2] - k.gravity[2];
+    const double ex = bx * c + by * s, ey = by * c - bx * s, ez = bz;
+    if (!(ex * ex + ey * ey + ez * ez < k.close)) continue;
+    const double mx = gx * c + gy * s, my = gy * c - gx * s, mz = gz;
+    const double h2 = mx * mx + mz * mz;
+    const double f2 = h2 + my * my;
+    const double u = mx * ex + mz * ez;
+    // Rᵀ(ball − p) + cog_b − joint at the reference angle's CoG offset
+    const double px = (mz * ex - mx * ez) / std::sqrt(h2) + k.cog[0];
+    const double py = (h2 * ey - my * u) / std::sqrt(f2 * h2) + k.cog[1];
+    const double pz = (u + my * ey) / std::sqrt(f2) + k.cog[2];
+    const double delta = joint_angle(racket, t) - k.q_ref;
+    const double cd = std::cos(delta), sd = std::sin(delta);
+    const double wx = cd * px + sd * py + k.k[0];
+    const double wy = cd * py - sd * px + k.k[1];
+    const double wz = pz + k.k[2];
+    double along = wx * k.axis[0] + wy * k.axis[1] + wz * k.axis[2];
+    along = along < 0.0 ? 0.0 : (along > k.length ? k.length : along);
+    const double qx = wx - along * k.axis[0], qy = wy - along * k.axis[1],
+                 qz = wz - along * k.axis[2];
+    const bool near = qx * qx + qy * qy + qz * qz < k.near;
+    const bool behind = wx * k.normal[0] + wy * k.normal[1] + wz * k.normal[2] <= k.front;
+    if (near && behind) return false;
+  }
+  return true;
+}
+
+/// CoG states of `p` at the local times clamp(times[i] − offset, 0, T) into `states` (count, 15:
+/// position, velocity, acceleration, jerk, snap), and the joints into `q`, `q_dot`, `q_ddot`
+/// (count, n_joints): every joint at rest at `rest` except joint `joint`, the racket, at its
+/// angle, rate and acceleration at times[i].
+AERIALSWING_HD inline void sample_piece(const Primitive& p, double offset, const JointPiecewise& racket,
+                                        const double* rest, int n_joints, int joint,
+                                        const double* times, std::size_t count, double* states,
+                                        double* q, double* q_dot, double* q_ddot) {
+  const double T = p.duration;
+  for (std::size_t i = 0; i < count; ++i) {
+    double local = times[i] - offset;
+    local = local < 0.0 ? 0.0 : local;  // max then min, as ``Polynomial.evaluate`` clips
+    local = local > T ? T : local;
+    const State x = sample(p, local);
+    double* row = states + 15 * i;
+    for (int k = 0; k < 3; ++k) {
+      row[k] = x.position[k];
+      row[3 + k] = x.velocity[k];
+      row[6 + k] = x.acceleration[k];
+      row[9 + k] = x.jerk[k];
+      row[12 + k] = x.snap[k];
+    }
+    const std::size_t base = i * static_cast<std::size_t>(n_joints);
+    for (int k = 0; k < n_joints; ++k) {
+      q[base + k] = rest[k];
+      q_dot[base + k] = 0.0;
+      q_ddot[base + k] = 0.0;
+    }
+    joint_state(racket, times[i], q[base + joint], q_dot[base + joint], q_ddot[base + joint]);
+  }
+}
+
+}  // namespace aerialswing
