@@ -1,0 +1,84 @@
+"""The verification kernels' bindings (``_core.sample_pieces``, ``_core.RacketBallTest``;
+``aerialswing/verify.hpp``): the pieces' samples against ``Polynomial.evaluate`` and
+``JointTrajectory.evaluate`` (the numpy evaluations, a different arithmetic: Horner forms and
+power sums), and bad input as ValueError naming the argument. The racket–ball test itself is
+checked against a world-frame reference in ``test_racket_ball.py`` and cpp/tests/test_verify.cpp."""
+
+import numpy as np
+import pytest
+
+from aerialswing import _core
+from aerialswing.planning import plan_swing_joint
+from aerialswing.planning.plan import Polynomial
+from aerialswing.planning.swing_joint import JointLimits
+
+
+def _polys(rng, count):
+    return [Polynomial(*(rng.uniform(-1, 1, 3).tolist() for _ in range(6)),
+                       duration=float(rng.uniform(0.5, 2.0))) for _ in range(count)]
+
+
+def _swing():
+    return plan_swing_joint(0.2, 1.0, 1.5, 1.0, JointLimits((-1.5, 2.5), 8.0, 40.0)).trajectory
+
+
+def test_sample_pieces_matches_the_numpy_evaluations():
+    rng = np.random.default_rng(5)
+    polys = _polys(rng, 3)
+    offsets = [0.0, 0.7, 1.1]
+    times = [np.sort(rng.uniform(-0.3, 3.5, n)) for n in (17, 1, 40)]
+    trajectory = _swing()
+    q = np.array([0.3, -0.4, 0.5])
+    K = sum(len(t) for t in times)
+    states, qs, qd, qdd = np.empty((K, 15)), np.empty((K, 3)), np.empty((K, 3)), np.empty((K, 3))
+    starts, ends, table = trajectory.segment_table()
+    _core.sample_pieces(np.array([p.core_row() for p in polys]),
+                        np.array([p.duration for p in polys]), np.array(offsets),
+                        np.array([len(t) for t in times], dtype=np.int64), np.concatenate(times),
+                        starts, ends, table, q, 2, states, qs, qd, qdd)
+    start = 0
+    for poly, t, offset in zip(polys, times, offsets):
+        rows = slice(start, start + len(t))
+        want = np.hstack(poly.evaluate(t - offset))          # clipped to [0, duration]
+        np.testing.assert_allclose(states[rows], want, rtol=1e-13, atol=1e-13)
+        angle, rate, acceleration = trajectory.evaluate(t)
+        np.testing.assert_allclose(qs[rows, 2], angle, rtol=1e-13, atol=1e-13)
+        np.testing.assert_allclose(qd[rows, 2], rate, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(qdd[rows, 2], acceleration, rtol=1e-11, atol=1e-11)
+        assert (qs[rows, :2] == q[:2]).all() and (qd[rows, :2] == 0).all() and (qdd[rows, :2] == 0).all()
+        start += len(t)
+
+
+def test_sample_pieces_rejects_bad_shapes():
+    polys = _polys(np.random.default_rng(6), 2)
+    starts, ends, table = _swing().segment_table()
+    good = dict(primitives=np.array([p.core_row() for p in polys]), durations=np.ones(2),
+                offsets=np.zeros(2), lengths=np.array([2, 3], dtype=np.int64), times=np.linspace(0, 1, 5),
+                starts=starts, ends=ends, coefficients=table, rest=np.zeros(3), joint=2,
+                states=np.empty((5, 15)), q=np.empty((5, 3)), q_dot=np.empty((5, 3)), q_ddot=np.empty((5, 3)))
+    _core.sample_pieces(**good)
+    for name, value in (("lengths", np.array([2, 2], dtype=np.int64)), ("states", np.empty((5, 14))),
+                        ("joint", 3), ("q", np.empty((4, 3))), ("durations", np.ones(3)),
+                        ("coefficients", table[:-1]), ("primitives", np.zeros((2, 17)))):
+        with pytest.raises(ValueError, match=name):
+            _core.sample_pieces(**dict(good, **{name: value}))
+
+
+def test_racket_ball_test_rejects_bad_input():
+    args = dict(yaw=0.0, close=1.0, near=0.1, cog=(0, 0, 0), k=(0, 0, 0), q_ref=0.0,
+                axis=(1, 0, 0), length=0.6, normal=(0, 1, 0), front=0.0, dt=0.005)
+    test = _core.RacketBallTest(**args)
+    for name, value in (("dt", 0.0), ("yaw", float("nan")), ("length", -1.0), ("near", -1.0)):
+        with pytest.raises(ValueError, match=name):
+            _core.RacketBallTest(**dict(args, **{name: value}))
+    poly = _polys(np.random.default_rng(7), 1)[0]
+    starts, ends, table = _swing().segment_table()
+    # a ball far out of reach: clear
+    assert test.clear(poly.core_row(), poly.duration, starts, ends, table, (50.0, 50.0, 50.0),
+                      (0.0, 0.0, -9.81)) is True
+    with pytest.raises(ValueError, match="primitive"):
+        test.clear(poly.core_row()[:17], 1.0, starts, ends, table, (0, 0, 0), (0, 0, -9.81))
+    with pytest.raises(ValueError, match="duration"):
+        test.clear(poly.core_row(), float("inf"), starts, ends, table, (0, 0, 0), (0, 0, -9.81))
+    with pytest.raises(ValueError, match="ball"):
+        test.clear(poly.core_row(), 1.0, starts, ends, table, (0, float("nan"), 0), (0, 0, -9.81))
