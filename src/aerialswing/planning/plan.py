@@ -64,17 +64,6 @@ def powers(tau, degree: int = 5) -> np.ndarray:
     return out.T
 
 
-def power_tables(p0, v0, a0, alpha, beta, gamma) -> np.ndarray:
-    """``Polynomial.power_table`` of T polynomials from (T, 3) coefficient arrays (or (3,) ones,
-    shared): (T, 6, 15)."""
-    count = np.shape(alpha)[0]
-    rows = np.empty((count, 7, 3))
-    rows[:, 0], rows[:, 1], rows[:, 2] = p0, v0, a0
-    rows[:, 3], rows[:, 4], rows[:, 5] = gamma, beta, alpha
-    rows[:, 6] = 0.0
-    return (rows[:, _POWER_SOURCE] / _POWER_DIVISOR).reshape(count, 6, 15)
-
-
 # the power-basis coefficient of τ^k in derivative d (``Polynomial.power_table``) is
 # c[_POWER_SOURCE[k, d]] / _POWER_DIVISOR[k, d] with c = (p0, v0, a0, γ, β, α, 0)
 _POWER_SOURCE = np.array([[0, 1, 2, 3, 4],      # τ⁰: p0, v0, a0, γ, β
@@ -164,20 +153,13 @@ class Polynomial:
     @classmethod
     def many(cls, p0, v0, a0, alpha, beta, gamma, duration, cost) -> list:
         """Polynomials from one start state (p0, v0, a0: 3 floats each, shared) and (T, 3) jerk
-        coefficients, durations and costs (T,), with their power tables built in one pass
-        (``power_tables``; the same values as ``power_table``)."""
-        alpha, beta, gamma = (np.asarray(x, dtype=float) for x in (alpha, beta, gamma))
-        tables = power_tables(p0, v0, a0, alpha, beta, gamma)
+        coefficients, durations and costs (T,), each array converted once."""
         p0, v0, a0 = [float(x) for x in p0], [float(x) for x in v0], [float(x) for x in a0]
-        alpha, beta, gamma = alpha.tolist(), beta.tolist(), gamma.tolist()
+        alpha, beta, gamma = (np.asarray(x, dtype=float).tolist() for x in (alpha, beta, gamma))
         duration = np.asarray(duration, dtype=float).tolist()
         cost = np.asarray(cost, dtype=float).tolist()
-        out = []
-        for k in range(len(duration)):
-            poly = cls(p0, v0, a0, alpha[k], beta[k], gamma[k], duration[k], cost[k])
-            poly.__dict__["_power_table"] = (poly._table_key(), tables[k])
-            out.append(poly)
-        return out
+        return [cls(p0, v0, a0, alpha[k], beta[k], gamma[k], duration[k], cost[k])
+                for k in range(len(duration))]
 
     @classmethod
     def hold(cls, position, duration: float = 0.0) -> "Polynomial":
@@ -213,9 +195,9 @@ class Polynomial:
     def power_table(self) -> np.ndarray:
         """(6, 15) M with [1, τ, τ², …, τ⁵]·M = [position, velocity, acceleration, jerk, snap]
         (each 3 columns): the five polynomials in the power basis (cached, like ``evaluate``'s
-        arrays). ``powers(τ) @ M`` evaluates all of them at K times in one matrix product — the
-        planner's hot path, where numpy's per-operation overhead, not the arithmetic, is the
-        cost; it agrees with the Horner forms of ``evaluate`` to rounding (≈ 1e-15 relative)."""
+        arrays). ``powers(τ) @ M`` evaluates all of them at K times in one matrix product; it
+        agrees with the Horner forms of ``evaluate`` to rounding (≈ 1e-15 relative). (The
+        planner's verification samples its pieces in the C++ core instead: ``core_row``.)"""
         key = self._table_key()
         cache = self.__dict__.get("_power_table")
         if cache is None or cache[0] != key:

@@ -53,8 +53,8 @@ from .swing_joint import (HitSpeedTable, JointLimits, JointTrajectory, backswing
 
 RECOVERY_DURATIONS = np.linspace(0.8, 4.0, 17)  # s, tried shortest first (after the follow-through)
 _RECOVERY_LIST = RECOVERY_DURATIONS.tolist()
-_ZERO3 = np.zeros(3)
-_ZERO3.flags.writeable = False
+_ZERO_ROW = np.zeros((1, 3))
+_ZERO_ROW.flags.writeable = False
 RECOVERY_TRIES = 4                                # whole-body checks per candidate's recovery
 #: successive recovery tries are at least this factor longer: after a fast hit the shortest
 #: recoveries fail together (their initial snap — angular acceleration — is what the rotors
@@ -68,6 +68,12 @@ HIT_SPEED_TARGET = 5.5
 #: when no feasible candidate reaches the target: the candidates within this much (m/s) of the
 #: fastest feasible one count as equally fast, and the cheapest of them is taken
 HIT_SPEED_BAND = 0.2
+
+
+def _readonly_copy(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.flags.writeable = False
+    return a
 
 
 # ---- geometry and racket budget, cached per model and shape ------------------------------------
@@ -274,6 +280,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                    ball_radius=ball_radius, hit_speed_target=hit_speed_target,
                    direction=direction, gravity=gravity, sampling=sampling, clock=clock,
                    gravity_tuple=tuple(gravity.tolist()), ball_tuple=tuple(ball.tolist()),
+                   gravity_rows=_readonly_copy(gravity),
                    feasible_code=int(prim.Status.FEASIBLE))
 
     key = _setup_key(model, q, racket_joint, direction, start_yaw, swing_torque_fraction, limits,
@@ -752,8 +759,11 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
         target = (math.nan, math.nan, float(context["p0"][2]))
     else:
         target = recovery_point
-    rec = prim.solve(pf, vf, af, choices, target, _ZERO3, _ZERO3, gravity=context["gravity_tuple"],
-                     threads=1)
+    # ``prim.solve`` of (pf, vf, af) over ``choices`` to hover at ``target``, without its argument
+    # validation (these arrays are the planner's own: the same coefficients)
+    rec = prim.core._solve_rows(np.array([pf]), np.array([vf]), np.array([af]), choices,
+                                np.array([target], dtype=float), _ZERO_ROW, _ZERO_ROW,
+                                context["gravity_rows"], 1)
     rec_status = recovery_limits.check(rec, 1)
     ok = np.flatnonzero(rec_status == context["feasible_code"])
     if len(ok) == 0:
