@@ -17,6 +17,7 @@
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/array.h>
 #include <nanobind/stl/pair.h>
+#include <nanobind/stl/vector.h>
 
 #include <array>
 #include <cmath>
@@ -472,4 +473,26 @@ void bind_planning(nb::module_& m) {
       "CoG states (K, 15) of the P primitives (P, 18) at the local times clamp(t - offset, 0, T) "
       "of their consecutive runs of `lengths` times, and the joints (K, n): at `rest` except "
       "`joint`, which follows the piecewise polynomial (starts, ends, coefficients).");
+
+  m.def(
+      "time_grid",
+      [](double end, std::size_t steps, double step, std::vector<double> extra, double offset,
+         Out1 out) {
+        if (!(end > 0.0 && std::isfinite(end))) fail("end: must be finite and > 0, got " + num(end));
+        if (steps < 2 || steps > (1u << 26)) fail("steps: expected 2 or more, got " + std::to_string(steps));
+        if (!(step > 0.0 && std::isfinite(step))) fail("step: must be finite and > 0, got " + num(step));
+        finite("offset", offset);
+        for (std::size_t i = 0; i < extra.size(); ++i)
+          if (std::isnan(extra[i])) fail("extra[" + std::to_string(i) + "]: must not be NaN");
+        if (out.shape(0) < steps + extra.size())
+          fail("out: expected room for " + std::to_string(steps + extra.size()) + " points, got " +
+               std::to_string(out.shape(0)));
+        double* o = out.data();
+        nb::gil_scoped_release release;
+        return time_grid(end, steps, step, extra.data(), extra.size(), offset, o);
+      },
+      nb::arg("end"), nb::arg("steps"), nb::arg("step"), nb::arg("extra"), nb::arg("offset"),
+      nb::arg("out"),
+      "offset + the grid k*step (k < steps, the last point `end`) merged with the `extra` points "
+      "inside (0, end), near-repeats (<= 1e-9 s) dropped, into out; returns the point count.");
 }

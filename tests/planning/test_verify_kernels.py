@@ -82,3 +82,39 @@ def test_racket_ball_test_rejects_bad_input():
         test.clear(poly.core_row(), float("inf"), starts, ends, table, (0, 0, 0), (0, 0, -9.81))
     with pytest.raises(ValueError, match="ball"):
         test.clear(poly.core_row(), 1.0, starts, ends, table, (0, float("nan"), 0), (0, 0, -9.81))
+
+
+def _reference_grid(end, dt, extra):
+    """The time grid as the planner built it in numpy before the C++ kernel (the oracle)."""
+    steps = max(2, int(np.ceil(end / dt)) + 1)
+    grid = np.linspace(0.0, end, steps)
+    inside = [x for x in extra if 0.0 < x < end]
+    times = np.sort(np.concatenate([grid, inside])) if inside else grid
+    keep = np.ones(len(times), dtype=bool)
+    keep[1:] = np.diff(times) > 1e-9
+    keep[-1] = True
+    if len(times) > 2 and times[-1] - times[-2] <= 1e-9:
+        keep[times == times[-2]] = False
+        keep[-1] = True
+    return times[keep]
+
+
+def test_time_grid_matches_the_numpy_construction():
+    from aerialswing.planning import selection
+    rng = np.random.default_rng(8)
+    for trial in range(400):
+        end = float(rng.choice([rng.uniform(0.01, 5.0), 0.02 * rng.integers(1, 100)]))
+        dt = float(rng.choice([0.02, 0.005, rng.uniform(0.001, 0.1)]))
+        extra = list(rng.uniform(-0.5, end + 0.5, rng.integers(0, 12)))
+        grid = np.linspace(0.0, end, max(2, int(np.ceil(end / dt)) + 1))
+        # near-repeats of grid points, of each other and of the end
+        extra += [float(grid[rng.integers(len(grid))] + rng.choice([0.0, 1e-10, -1e-10, 3e-9]))
+                  for _ in range(rng.integers(0, 4))]
+        extra += [end - float(rng.choice([1e-10, 5e-10, 2e-9]))] if rng.random() < 0.3 else []
+        offset = float(rng.uniform(0, 3))
+        want = _reference_grid(end, dt, extra)
+        got = selection._time_grid(end, dt, extra)
+        assert got.tolist() == want.tolist(), (end, dt, extra)
+        assert selection._time_grid(end, dt, extra, offset).tolist() == (offset + want).tolist()
+        assert (np.diff(got) > 0).all() and got[0] == 0.0 and got[-1] == end
+    assert selection._time_grid(0.0, 0.02, [0.1]).tolist() == [0.0, 0.0]

@@ -21,6 +21,10 @@
 // of the segment {along·d, along ∈ [0, length]} it must lie in front of the face, w·n > front.
 // Only where the CoG is within reach of the ball is the racket evaluated (‖ball − p‖² < close).
 //
+// Time grids (``time_grid``): the uniform grid k·step, k = 0 … steps − 1 (the last point exactly
+// `end`), merged with extra points strictly inside (0, end); a point within 1e-9 of the one before
+// it is dropped, never an end (the point before the end goes instead, with its exact repeats).
+//
 // Pieces (``sample_piece``): the CoG state (position … snap) of a minimum-jerk primitive at the
 // local times clamp(t − offset, 0, T) (primitive.hpp's ``sample``), and the racket joint's angle,
 // rate and acceleration at t.
@@ -134,6 +138,45 @@ AERIALSWING_HD inline bool racket_clear_of_ball(const RacketBallParams& k, const
     if (near && behind) return false;
   }
   return true;
+}
+
+/// offset + the time grid of the file comment, into `out` (room for steps + n_extra points);
+/// returns the number of points. `extra` is reordered in place (sorted).
+AERIALSWING_HD inline std::size_t time_grid(double end, std::size_t steps, double step, double* extra,
+                                            std::size_t n_extra, double offset, double* out) {
+  // the extra points inside (0, end), sorted (insertion sort: a dozen points)
+  std::size_t m = 0;
+  for (std::size_t i = 0; i < n_extra; ++i)
+    if (0.0 < extra[i] && extra[i] < end) extra[m++] = extra[i];
+  for (std::size_t i = 1; i < m; ++i) {
+    const double x = extra[i];
+    std::size_t j = i;
+    for (; j > 0 && extra[j - 1] > x; --j) extra[j] = extra[j - 1];
+    extra[j] = x;
+  }
+  // merge with the grid (ties: the grid point first; equal values either way)
+  std::size_t n = 0, e = 0;
+  for (std::size_t k = 0; k < steps; ++k) {
+    const double g = k + 1 == steps ? end : static_cast<double>(k) * step;
+    while (e < m && extra[e] < g) out[n++] = extra[e++];
+    out[n++] = g;
+  }
+  while (e < m) out[n++] = extra[e++];
+  // drop near-repeats: keep[0], keep[i] = t_i − t_{i−1} > 1e-9, keep[last]; if the last two are
+  // within 1e-9, every copy of the one before the end goes
+  const bool tail = n > 2 && out[n - 1] - out[n - 2] <= 1e-9;
+  const double before_end = n >= 2 ? out[n - 2] : 0.0;
+  std::size_t kept = 0;
+  double previous = 0.0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double t = out[i];
+    const bool last = i + 1 == n;
+    bool keep = i == 0 || last || t - previous > 1e-9;
+    if (tail && !last && t == before_end) keep = false;
+    previous = t;
+    if (keep) out[kept++] = offset + t;
+  }
+  return kept;
 }
 
 /// CoG states of `p` at the local times clamp(times[i] − offset, 0, T) into `states` (count, 15:

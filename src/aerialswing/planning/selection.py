@@ -682,36 +682,20 @@ def _count(status, normal_ok, Status) -> dict:
 _STATUS_NAMES: dict = {}
 
 
-def _time_grid(end: float, dt: float, extra) -> np.ndarray:
-    """The uniform grid over [0, end] (step ≤ dt) with the points of ``extra`` inside (0, end)
-    added, sorted; a point that repeats the previous one up to 1e-9 s is dropped, never an end:
-    strictly increasing, also after the caller shifts the grid by the hit time."""
+def _time_grid(end: float, dt: float, extra, offset: float = 0.0) -> np.ndarray:
+    """``offset`` + the uniform grid over [0, end] (step ≤ dt) with the points of ``extra`` inside
+    (0, end) added, sorted; a point that repeats the previous one up to 1e-9 s is dropped, never an
+    end: strictly increasing, also after the shift by ``offset``. The merge is the C++ kernel
+    ``time_grid`` (``aerialswing/verify.hpp``); the grid is ``np.linspace(0, end, steps)``'s values
+    (k·step, the last point exactly ``end``)."""
     steps = max(2, int(math.ceil(end / dt)) + 1)
     step = end / (steps - 1)
-    if step > 0.0:
-        # ``np.linspace(0, end, steps)`` with its own operations (the same values), without its
-        # Python-level argument handling
-        grid = np.arange(steps, dtype=float)
-        grid *= step
-        grid[-1] = end
-    else:
-        grid = np.linspace(0.0, end, steps)
-    inside = [x for x in extra if 0.0 < x < end]      # a few floats: cheaper in Python
-    if inside:
-        times = np.concatenate([grid, inside])
-        times.sort()
-    else:
-        times = grid
-    keep = np.empty(len(times), dtype=bool)
-    keep[0] = True
-    np.greater(times[1:] - times[:-1], 1e-9, out=keep[1:])
-    keep[-1] = True
-    if len(times) > 2 and times[-1] - times[-2] <= 1e-9:
-        # the point before the end goes, with its exact repeats (compared with its predecessor,
-        # a repeat is dropped anyway, but the last copy is the one before the end)
-        keep[times == times[-2]] = False
-        keep[-1] = True
-    return times[keep]
+    if step > 0.0 and math.isfinite(step):
+        extra = extra if type(extra) is list else list(extra)
+        out = np.empty(steps + len(extra))
+        return out[:_core.time_grid(end, steps, step, extra, offset, out)]
+    # a zero-length interval: every point is 0
+    return offset + np.linspace(0.0, end, steps)[[0, -1]]
 
 
 def _recoveries(rec, tries, pf, vf, af) -> list:
@@ -785,7 +769,7 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     tries = _recovery_tries(choices, ok)
     recoveries = _recoveries(rec, tries, pf, vf, af)
     after = [b - hit_time for b in boundaries] + fine
-    grids = [hit_time + _time_grid(rc.duration, dt, after) for rc in recoveries]
+    grids = [_time_grid(rc.duration, dt, after, hit_time) for rc in recoveries]
     final = np.array([recoveries[0].evaluate_scalar(recoveries[0].duration)[0]])
     full = min(len(tries), FIRST_CALL_TRIES)
     # the CoG pieces: approach, the fully checked tries, the pre-screen heads of the others (one
