@@ -190,6 +190,27 @@ def test_select_order_is_lexicographic_by_brute_force():
         assert list(order) == expected, trial
 
 
+def test_select_order_with_ties_and_many_candidates_by_brute_force():
+    """Equal costs and equal speeds, and thousands of candidates of which only a few reach the
+    first class: the selection takes a head of the lexicographic order (class, cost) of all of
+    them — and, when the first class alone does not fill it (the sort over several classes), with
+    ties in index order, as a stable sort of all of them gives."""
+    rng = np.random.default_rng(6)
+    for trial in range(60):
+        n = int(rng.choice([5, 50, 3000]))
+        cost = rng.integers(0, 20, n).astype(float)
+        speed = np.round(rng.uniform(0, 6, n), 1)
+        target = float(rng.choice([0.0, 5.8, 5.95, 9.0]))
+        band = float(rng.choice([0.1, 0.2, 0.5]))
+        count = int(rng.choice([1, 5, 40]))
+        order, threshold = select_order(cost, speed, target, band, count)
+        klass = [0 if s >= threshold else 1 + math.floor((threshold - s) / band) for s in speed]
+        expected = sorted(range(n), key=lambda i: (klass[i], cost[i]))[:count]
+        assert [(klass[i], cost[i]) for i in order] == [(klass[i], cost[i]) for i in expected]
+        if klass.count(0) < count:
+            assert list(order) == expected, trial
+
+
 def test_hit_speed_table_is_a_tight_lower_bound_of_the_swing_planner():
     limits = JointLimits((-2.25, 0.68), 8.0, 2.41, 2.41 / 0.05)
     for q0, hit, direction in [(0.0, -0.785, 1.0), (0.0, -0.785, -1.0), (0.5, 0.0, 1.0),

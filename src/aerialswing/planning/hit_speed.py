@@ -121,5 +121,15 @@ def select_order(cost, speed, target: float, band: float, count: int):
         return first[np.argsort(cost[first], kind="stable")], threshold
     classes = np.where(speed >= threshold, 0.0,
                        np.floor((threshold - speed) / max(band, 1e-12)) + 1.0)
+    if count < n:
+        # only the first ``count`` are needed: they all lie in the classes up to the count-th
+        # smallest class, so the lexicographic sort of that subset (kept in index order: the same
+        # tie order) gives the same head as sorting everything (a full lexsort of thousands of
+        # candidates was ≈ 0.25 ms; NaN classes, sorted last, take the full sort)
+        last = np.partition(classes, count - 1)[count - 1]
+        if last == last:
+            subset = np.flatnonzero(classes <= last)
+            order = subset[np.lexsort((cost[subset], classes[subset]))]
+            return order[:count], threshold
     order = np.lexsort((cost, classes))
     return order[:count], threshold
