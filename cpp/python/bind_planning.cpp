@@ -23,6 +23,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -52,6 +53,9 @@ using Out1 = nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 using Out2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 using OutBool = nb::ndarray<bool, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 using Index = nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using OutIndex = nb::ndarray<std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Codes = nb::ndarray<const std::int8_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Flags = nb::ndarray<const bool, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 using Vec3 = std::array<double, 3>;
 using Interval = std::pair<double, double>;
 
@@ -495,4 +499,61 @@ void bind_planning(nb::module_& m) {
       nb::arg("out"),
       "offset + the grid k*step (k < steps, the last point `end`) merged with the `extra` points "
       "inside (0, end), near-repeats (<= 1e-9 s) dropped, into out; returns the point count.");
+
+  m.def(
+      "status_census",
+      [](Codes status, Flags ok, int feasible, OutIndex counts, OutIndex index) {
+        const std::size_t n = status.shape(0);
+        length("ok", ok.shape(0), n);
+        length("counts", counts.shape(0), 256);
+        length("index", index.shape(0), n);
+        if (feasible < -128 || feasible > 127) fail("feasible: must be an int8 code, got " + std::to_string(feasible));
+        const std::int8_t* s = status.data();
+        const bool* o = ok.data();
+        std::int64_t *c = counts.data(), *i = index.data();
+        nb::gil_scoped_release release;
+        return status_census(s, o, n, static_cast<std::int8_t>(feasible), c, i);
+      },
+      nb::arg("status"), nb::arg("ok"), nb::arg("feasible"), nb::arg("counts"), nb::arg("index"),
+      "Counts (256,) of the int8 status codes (as bytes) where ok, and the indices of the "
+      "`feasible` ones among them into index; returns how many.");
+
+  m.def(
+      "runs_violating",
+      [](In2 f, In2 tau, In1 thrust_min, In1 thrust_max, In1 torque_max, double margin,
+         double tolerance, Index lengths) {
+        const std::size_t K = f.shape(0), R = f.shape(1), J = tau.shape(1), runs = lengths.shape(0);
+        rows("tau", tau.shape(0), J, K, J);
+        length("thrust_min", thrust_min.shape(0), R);
+        length("thrust_max", thrust_max.shape(0), R);
+        length("torque_max", torque_max.shape(0), J);
+        finite("margin", margin);
+        finite("tolerance", tolerance);
+        std::size_t total = 0;
+        for (std::size_t r = 0; r < runs; ++r) {
+          if (lengths.data()[r] < 0) fail("lengths: must be >= 0");
+          total += static_cast<std::size_t>(lengths.data()[r]);
+        }
+        if (total > K)
+          fail("lengths: sum to " + std::to_string(total) + " but f has " + std::to_string(K) + " rows");
+        std::vector<bool> out(runs);
+        {
+          const double *F = f.data(), *T = tau.data(), *lo = thrust_min.data(),
+                       *hi = thrust_max.data(), *tm = torque_max.data();
+          const std::int64_t* len = lengths.data();
+          std::unique_ptr<bool[]> flags(new bool[runs > 0 ? runs : 1]);
+          {
+            nb::gil_scoped_release release;
+            runs_violating(F, static_cast<int>(R), T, static_cast<int>(J), lo, hi, tm, margin,
+                           tolerance, len, runs, flags.get());
+          }
+          for (std::size_t r = 0; r < runs; ++r) out[r] = flags[r];
+        }
+        return out;
+      },
+      nb::arg("f"), nb::arg("tau"), nb::arg("thrust_min"), nb::arg("thrust_max"),
+      nb::arg("torque_max"), nb::arg("margin"), nb::arg("tolerance"), nb::arg("lengths"),
+      "Per run of lengths[r] consecutive rows of f (K, R) and tau (K, J): whether a row has a "
+      "thrust below thrust_min + (margin - tolerance) or above thrust_max - (margin - tolerance), "
+      "or a |torque| above torque_max + tolerance.");
 }

@@ -29,11 +29,20 @@
 // local times clamp(t − offset, 0, T) (primitive.hpp's ``sample``), and the racket joint's angle,
 // rate and acceleration at t.
 //
+// Census (``status_census``): the certified check's status codes counted (as bytes: −1, the
+// planner's "unchecked", is 255) over the candidates whose face normal passed, and the indices of
+// the feasible ones among them, in one pass over the candidates.
+//
+// Pre-screen (``runs_violating``): for consecutive runs of inverse-dynamics rows, whether some row
+// has a rotor thrust below thrust_min + (margin − tolerance) or above thrust_max − (margin −
+// tolerance), or a joint torque beyond ±(torque_max + tolerance) (NaN compares false).
+//
 // Kernels are AERIALSWING_HD: no allocation, no exceptions; the caller owns every buffer.
 #pragma once
 
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 
 #include "config.hpp"
 #include "primitive.hpp"
@@ -177,6 +186,42 @@ AERIALSWING_HD inline std::size_t time_grid(double end, std::size_t steps, doubl
     if (keep) out[kept++] = offset + t;
   }
   return kept;
+}
+
+/// Counts of the status codes (`counts`: 256 entries, by code as a byte) over the candidates
+/// with ok[i], and the indices of those with status `feasible` into `index`; returns how many.
+AERIALSWING_HD inline std::size_t status_census(const std::int8_t* status, const bool* ok, std::size_t n,
+                                                std::int8_t feasible, std::int64_t* counts,
+                                                std::int64_t* index) {
+  for (int c = 0; c < 256; ++c) counts[c] = 0;
+  std::size_t m = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    if (!ok[i]) continue;
+    ++counts[static_cast<std::uint8_t>(status[i])];
+    if (status[i] == feasible) index[m++] = static_cast<std::int64_t>(i);
+  }
+  return m;
+}
+
+/// For each of the `runs` consecutive runs of `lengths[r]` rows of f (rows of n_rotors) and tau
+/// (rows of n_joints): whether a row violates the limits of the file comment.
+AERIALSWING_HD inline void runs_violating(const double* f, int n_rotors, const double* tau, int n_joints,
+                                          const double* thrust_min, const double* thrust_max,
+                                          const double* torque_max, double margin, double tolerance,
+                                          const std::int64_t* lengths, std::size_t runs, bool* out) {
+  std::size_t row = 0;
+  for (std::size_t r = 0; r < runs; ++r) {
+    bool bad = false;
+    for (std::int64_t k = 0; k < lengths[r]; ++k, ++row) {
+      const double* fr = f + row * static_cast<std::size_t>(n_rotors);
+      const double* tr = tau + row * static_cast<std::size_t>(n_joints);
+      for (int i = 0; i < n_rotors; ++i)
+        bad |= fr[i] < thrust_min[i] + (margin - tolerance) ||
+               fr[i] > thrust_max[i] - (margin - tolerance);
+      for (int j = 0; j < n_joints; ++j) bad |= std::fabs(tr[j]) > torque_max[j] + tolerance;
+    }
+    out[r] = bad;
+  }
 }
 
 /// CoG states of `p` at the local times clamp(times[i] − offset, 0, T) into `states` (count, 15:

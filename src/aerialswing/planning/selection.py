@@ -349,16 +349,16 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
             _check_rest(batch, normal_ok, approach_limits, sampling, status)
     timing["check"] = time.perf_counter() - mark
     mark = time.perf_counter()
-    feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
-    rejections = _count(status, normal_ok, prim.Status)
+    index, rejections = _census(status, normal_ok, prim.Status)   # the feasible ones, the counts
+    feasible_count = len(index)
     if diagnostics is not None:
-        diagnostics.update(batch=batch, status=status, normal_ok=normal_ok, feasible=feasible)
+        diagnostics.update(batch=batch, status=status, normal_ok=normal_ok,
+                           feasible=(status == int(prim.Status.FEASIBLE)) & normal_ok)
     details["limits"] = _repr(approach_limits.main)
     if approach_limits.near_floor is not None:
         details["limits_near_floor"] = _repr(approach_limits.near_floor)
 
     # 4. selection (lexicographic: the hit-speed target, then the cost), whole-body verified -------
-    index = np.flatnonzero(feasible)
     speed = predict(index) if speed_of is None else speed_of[index]
     best, threshold = select_order(cost[index], speed, hit_speed_target, hit_speed_band,
                                    sampling.verify_best)
@@ -393,19 +393,19 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                     details["whole_body_rejections"] = counts
                     if not sampling.check_all and group_name != "hit_speed":
                         # the fallback certified the rest (``_cheapest_fallback``): count again
-                        feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
-                        rejections = _count(status, normal_ok, prim.Status)
+                        rest, rejections = _census(status, normal_ok, prim.Status)
+                        feasible_count = len(rest)
                     details["hit_speed_predicted"] = _predicted(int(i), index, speed, speed_of,
                                                                 predict)
                     return _assemble(context, batch, int(i), pose, outcome, rejections,
-                                     int(feasible.sum()))
+                                     feasible_count)
                 failed.setdefault(int(i), outcome["reason"])   # the full-budget reason
                 retry |= outcome["reason"] in ("rotor_low", "rotor_high", "joint_torque")
             if not retry:
                 break
     if not sampling.check_all:
-        feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
-        rejections = _count(status, normal_ok, prim.Status)
+        rest, rejections = _census(status, normal_ok, prim.Status)
+        feasible_count = len(rest)
     whole_body = Counter(failed.values())
     for reason, count in whole_body.items():
         rejections[f"whole_body_{reason}"] = rejections.get(f"whole_body_{reason}", 0) + count
@@ -420,7 +420,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                f"{ {k_: v for k_, v in rejections.items() if not k_.startswith('whole_body')} }, "
                f"whole-body rejections of the best {len(failed)}: {dict(whole_body)}")
     return _infeasible(context, pose.yaw, blocking, rejections, message,
-                       feasible_count=int(feasible.sum()))
+                       feasible_count=feasible_count)
 
 
 def _setup(prim, model, q, racket_joint, direction, start_yaw, swing_torque_fraction, limits,
@@ -656,27 +656,32 @@ def _cheapest_fallback(batch, cost, normal_ok, status, limits, sampling, tried, 
     return index[np.argsort(cost[index], kind="stable")]
 
 
-def _count(status, normal_ok, Status) -> dict:
-    """Rejections by reason among the candidates whose face normal passed, in code order
-    (``unchecked`` first), then ``normal_tolerance``: one ``bincount`` of the int8 codes seen as
+def _census(status, normal_ok, Status):
+    """The feasible candidates (indices, ascending) among those whose face normal passed, and the
+    rejections by reason among those, in code order (``unchecked`` first), then
+    ``normal_tolerance``: one pass of the C++ kernel ``status_census`` over the int8 codes seen as
     bytes (−1, ``UNCHECKED``, is 255)."""
-    numbers = np.bincount(status.astype(np.int8, copy=False).view(np.uint8)[normal_ok],
-                          minlength=256)
+    counts = np.empty(256, dtype=np.int64)
+    index = np.empty(len(status), dtype=np.int64)
+    found = _core.status_census(np.ascontiguousarray(status, dtype=np.int8),
+                                np.ascontiguousarray(normal_ok, dtype=bool),
+                                int(Status.FEASIBLE), counts, index)
     names = _STATUS_NAMES.get(Status)
     if names is None:
         names = _STATUS_NAMES[Status] = [(code, "unchecked" if code == UNCHECKED
                                           else Status(code).name.lower()) for code in
                                          [UNCHECKED] + [int(c) for c in Status
                                                         if int(c) != int(Status.FEASIBLE)]]
-    counts = {}
+    numbers = counts.tolist()
+    rejections = {}
     for code, name in names:
-        number = int(numbers[code & 0xFF])
+        number = numbers[code & 0xFF]
         if number:
-            counts[name] = number
-    bad = len(normal_ok) - int(np.count_nonzero(normal_ok))
+            rejections[name] = number
+    bad = len(normal_ok) - sum(numbers)
     if bad:
-        counts["normal_tolerance"] = bad
-    return counts
+        rejections["normal_tolerance"] = bad
+    return index[:found], rejections
 
 
 _STATUS_NAMES: dict = {}
@@ -830,18 +835,22 @@ PRESCREEN_TOLERANCE = 1e-9
 def _prescreen_rejects(model, check, lengths, margin) -> list:
     """For each pre-screened try (``lengths``: its points in the pre-screen piece, in order):
     whether one of its grid points violates the rotor-thrust or joint-torque limits
-    (untightened, beyond ``PRESCREEN_TOLERANCE``)."""
+    (untightened, beyond ``PRESCREEN_TOLERANCE``; the C++ kernel ``runs_violating``)."""
     ids = check.inverse_dynamics
-    f, tau = ids.rotor_thrusts, ids.joint_torques
-    with np.errstate(invalid="ignore"):
-        bad = ((f < model.thrust_min + (margin - PRESCREEN_TOLERANCE)).any(1)
-               | (f > model.thrust_max - (margin - PRESCREEN_TOLERANCE)).any(1)
-               | (np.abs(tau) > model.joint_torque_max + PRESCREEN_TOLERANCE).any(1))
-    out, start = [], 0
-    for length in lengths:
-        out.append(bool(bad[start:start + length].any()))
-        start += length
-    return out
+    limits = _PRESCREEN_LIMITS.get(id(model))
+    if limits is None or limits[0] is not model:
+        if len(_PRESCREEN_LIMITS) > 16:
+            _PRESCREEN_LIMITS.clear()
+        limits = _PRESCREEN_LIMITS[id(model)] = (model, *(
+            np.ascontiguousarray(x, dtype=float) for x in (
+                np.broadcast_to(model.thrust_min, ids.rotor_thrusts.shape[1:]),
+                np.broadcast_to(model.thrust_max, ids.rotor_thrusts.shape[1:]),
+                np.broadcast_to(model.joint_torque_max, ids.joint_torques.shape[1:]))))
+    return _core.runs_violating(ids.rotor_thrusts, ids.joint_torques, *limits[1:], float(margin),
+                                PRESCREEN_TOLERANCE, np.array(lengths, dtype=np.int64))
+
+
+_PRESCREEN_LIMITS: dict = {}
 
 
 def _recovery_tries(durations, ok):
