@@ -556,4 +556,42 @@ void bind_planning(nb::module_& m) {
       "Per run of lengths[r] consecutive rows of f (K, R) and tau (K, J): whether a row has a "
       "thrust below thrust_min + (margin - tolerance) or above thrust_max - (margin - tolerance), "
       "or a |torque| above torque_max + tolerance.");
+
+  auto swing_limits = [](double velocity, double acceleration, double jerk,
+                         std::array<double, 3> peaks) {
+    if (!(velocity > 0.0 && acceleration > 0.0 && jerk > 0.0))
+      fail("limits: velocity, acceleration and jerk must be > 0, got " + num(velocity) + ", " +
+           num(acceleration) + ", " + num(jerk));
+    return SwingLimits{velocity, acceleration, jerk, peaks[0], peaks[1], peaks[2]};
+  };
+
+  m.def(
+      "swing_layout",
+      [swing_limits](double speed, double q0, double hit_angle, double direction, double velocity,
+                     double acceleration, double jerk, std::array<double, 3> peaks) {
+        const SwingLimits l = swing_limits(velocity, acceleration, jerk, peaks);
+        double swept, needed;
+        swing_layout(speed, q0, hit_angle, direction, l, swept, needed);
+        return std::make_pair(swept, needed);
+      },
+      nb::arg("speed"), nb::arg("q0"), nb::arg("hit_angle"), nb::arg("direction"),
+      nb::arg("velocity"), nb::arg("acceleration"), nb::arg("jerk"), nb::arg("peaks"),
+      "(swept angle, time needed) of the racket swing at unsigned hit speed `speed`; `peaks`: the "
+      "unit quintic's peak velocity, acceleration and jerk constants.");
+
+  m.def(
+      "swing_speed_fitting",
+      [swing_limits](double low, double high, int iterations, double q0, double hit_angle,
+                     double direction, double velocity, double acceleration, double jerk,
+                     std::array<double, 3> peaks, double hit_time) {
+        const SwingLimits l = swing_limits(velocity, acceleration, jerk, peaks);
+        if (iterations < 0 || iterations > 1100)
+          fail("iterations: expected 0..1100, got " + std::to_string(iterations));
+        return swing_speed_fitting(low, high, iterations, q0, hit_angle, direction, l, hit_time);
+      },
+      nb::arg("low"), nb::arg("high"), nb::arg("iterations"), nb::arg("q0"), nb::arg("hit_angle"),
+      nb::arg("direction"), nb::arg("velocity"), nb::arg("acceleration"), nb::arg("jerk"),
+      nb::arg("peaks"), nb::arg("hit_time"),
+      "The largest speed in [low, high] whose swing fits in hit_time, by `iterations` bisection "
+      "steps (the last speed known to fit).");
 }

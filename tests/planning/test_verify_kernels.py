@@ -4,6 +4,8 @@
 power sums), and bad input as ValueError naming the argument. The racket–ball test itself is
 checked against a world-frame reference in ``test_racket_ball.py`` and cpp/tests/test_verify.cpp."""
 
+import math
+
 import numpy as np
 import pytest
 
@@ -153,3 +155,40 @@ def test_runs_violating_by_numpy():
         assert got == [bool(bad[a:b].any()) for a, b in zip(starts[:-1], starts[1:])]
     with pytest.raises(ValueError, match="lengths"):
         _core.runs_violating(f[:1], tau[:1], lo, hi, tmax, 0.0, 1e-9, np.array([2], dtype=np.int64))
+
+
+def _reference_layout(speed, q0, hit_angle, direction, limits):
+    """The swing layout in Python floats, as swing_joint computed it before the C++ kernel."""
+    from aerialswing.planning.swing_joint import (QUINTIC_PEAK_ACCELERATION, QUINTIC_PEAK_JERK,
+                                                  QUINTIC_PEAK_VELOCITY)
+    peak = min(limits.acceleration, math.sqrt(speed * limits.jerk))
+    ramp = peak / limits.jerk
+    swing_time = 2.0 * ramp + (max(speed / peak - ramp, 0.0) if peak > 0 else 0.0)
+    swept = 0.5 * speed * swing_time
+    delta = abs(hit_angle - direction * swept - q0)
+    back = max(QUINTIC_PEAK_VELOCITY * delta / limits.velocity,
+               math.sqrt(QUINTIC_PEAK_ACCELERATION * delta / limits.acceleration),
+               (QUINTIC_PEAK_JERK * delta / limits.jerk) ** (1.0 / 3.0))
+    return swept, back + swing_time
+
+
+def test_swing_layout_and_bisection_match_the_python_arithmetic():
+    from aerialswing.planning import swing_joint
+    rng = np.random.default_rng(11)
+    for trial in range(300):
+        limits = JointLimits((-2.5, 1.0), float(rng.uniform(2, 10)), float(rng.uniform(1, 50)),
+                             float(rng.uniform(20, 1000)))
+        q0, hit, direction = float(rng.uniform(-2, 0.5)), float(rng.uniform(-2, 0.5)), float(rng.choice([-1.0, 1.0]))
+        speed = float(rng.choice([0.0, rng.uniform(0, 10)]))
+        assert swing_joint._scalar_layout(speed, q0, hit, direction, limits) == \
+            _reference_layout(speed, q0, hit, direction, limits)
+        hit_time = float(rng.uniform(0.1, 3.0))
+        top = float(rng.uniform(0.5, 10))
+        low, high = 0.0, top
+        for _ in range(40):      # the bisection as the planner wrote it in Python
+            mid = 0.5 * (low + high)
+            if _reference_layout(mid, q0, hit, direction, limits)[1] <= hit_time:
+                low = mid
+            else:
+                high = mid
+        assert swing_joint._fitting_speed(0.0, top, 40, q0, hit, direction, limits, hit_time) == low

@@ -29,6 +29,14 @@
 // local times clamp(t − offset, 0, T) (primitive.hpp's ``sample``), and the racket joint's angle,
 // rate and acceleration at t.
 //
+// Racket swing timing (``swing_layout``, ``swing_speed_fitting``; planning/swing_joint.py): for an
+// unsigned hit speed ω, the jerk-limited ramp rest → ω (peak acceleration a_p = min(a_max, √(ωJ)),
+// ramp τ_j = a_p/J, plateau max(ω/a_p − τ_j, 0), swing time τ_s = 2τ_j + plateau), the swept angle
+// ωτ_s/2, and the time the swing needs: τ_s plus the shortest rest-to-rest quintic backswing from
+// q0 to hit angle − direction·swept, max(c_v|Δ|/v_max, √(c_a|Δ|/a_max), (c_j|Δ|/J)^(1/3)) with the
+// quintic's peak constants c. The largest speed that fits a hit time is found by bisection
+// (needed(ω) ≤ T holds below it and fails above it within the bracket).
+//
 // Census (``status_census``): the certified check's status codes counted (as bytes: −1, the
 // planner's "unchecked", is 255) over the candidates whose face normal passed, and the indices of
 // the feasible ones among them, in one pass over the candidates.
@@ -186,6 +194,52 @@ AERIALSWING_HD inline std::size_t time_grid(double end, std::size_t steps, doubl
     if (keep) out[kept++] = offset + t;
   }
   return kept;
+}
+
+/// The racket joint's limits and the unit quintic's peak constants (velocity, acceleration, jerk).
+struct SwingLimits {
+  double velocity, acceleration, jerk;
+  double peak_velocity, peak_acceleration, peak_jerk;
+};
+
+/// Swept angle and time needed of the swing at unsigned hit speed `speed` (file comment), in
+/// the order of operations of swing_joint.py's scalar code.
+AERIALSWING_INLINE void swing_layout(double speed, double q0, double hit_angle, double direction,
+                                     const SwingLimits& l, double& swept, double& needed) {
+  const double root = std::sqrt(speed * l.jerk);
+  const double peak = root < l.acceleration ? root : l.acceleration;  // Python's min(a, b)
+  const double ramp = peak / l.jerk;
+  double plateau = 0.0;
+  if (peak > 0.0) {
+    const double x = speed / peak - ramp;
+    plateau = 0.0 > x ? 0.0 : x;                                       // Python's max(x, 0.0)
+  }
+  const double swing_time = 2.0 * ramp + plateau;
+  swept = 0.5 * speed * swing_time;
+  const double delta = std::fabs(hit_angle - direction * swept - q0);
+  double back = l.peak_velocity * delta / l.velocity;                 // Python's max(a, b, c)
+  const double by_acceleration = std::sqrt(l.peak_acceleration * delta / l.acceleration);
+  if (by_acceleration > back) back = by_acceleration;
+  const double by_jerk = std::pow(l.peak_jerk * delta / l.jerk, 1.0 / 3.0);
+  if (by_jerk > back) back = by_jerk;
+  needed = back + swing_time;
+}
+
+/// The largest speed in [low, high] whose swing fits in `hit_time` (needed ≤ hit_time), by
+/// `iterations` halvings of the bracket; the last speed known to fit.
+AERIALSWING_INLINE double swing_speed_fitting(double low, double high, int iterations, double q0,
+                                              double hit_angle, double direction,
+                                              const SwingLimits& l, double hit_time) {
+  for (int k = 0; k < iterations; ++k) {
+    const double mid = 0.5 * (low + high);
+    double swept, needed;
+    swing_layout(mid, q0, hit_angle, direction, l, swept, needed);
+    if (needed <= hit_time)
+      low = mid;
+    else
+      high = mid;
+  }
+  return low;
 }
 
 /// Counts of the status codes (`counts`: 256 entries, by code as a byte) over the candidates

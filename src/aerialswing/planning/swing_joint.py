@@ -296,17 +296,23 @@ def _layout(speed, q0, hit_angle, direction, limits: JointLimits):
     return back, swept, swing_time, needed
 
 
+_PEAKS = (QUINTIC_PEAK_VELOCITY, QUINTIC_PEAK_ACCELERATION, QUINTIC_PEAK_JERK)
+
+
 def _scalar_layout(speed, q0, hit_angle, direction, limits: JointLimits):
-    """Scalar twin of ``_layout`` (for the bisection): (swept angle, time needed)."""
-    peak = min(limits.acceleration, math.sqrt(speed * limits.jerk))
-    ramp = peak / limits.jerk
-    swing_time = 2.0 * ramp + (max(speed / peak - ramp, 0.0) if peak > 0 else 0.0)
-    swept = 0.5 * speed * swing_time
-    delta = abs(hit_angle - direction * swept - q0)
-    back = max(QUINTIC_PEAK_VELOCITY * delta / limits.velocity,
-               math.sqrt(QUINTIC_PEAK_ACCELERATION * delta / limits.acceleration),
-               (QUINTIC_PEAK_JERK * delta / limits.jerk) ** (1.0 / 3.0))
-    return swept, back + swing_time
+    """Scalar twin of ``_layout`` (the C++ kernel ``swing_layout`` of ``aerialswing/verify.hpp``,
+    whose bisection ``_fitting_speed`` runs): (swept angle, time needed)."""
+    return _core.swing_layout(speed, q0, hit_angle, direction, limits.velocity,
+                              limits.acceleration, limits.jerk, _PEAKS)
+
+
+def _fitting_speed(low: float, high: float, iterations: int, q0, hit_angle, direction,
+                   limits: JointLimits, hit_time: float) -> float:
+    """``_bisect_speed`` of "the swing at this speed fits in ``hit_time``", in the C++ core
+    (``swing_speed_fitting``: the bisection and ``_scalar_layout`` at each step)."""
+    return _core.swing_speed_fitting(low, high, iterations, q0, hit_angle, direction,
+                                     limits.velocity, limits.acceleration, limits.jerk, _PEAKS,
+                                     hit_time)
 
 
 def plan_swing_joint(q0: float, hit_angle: float, hit_time: float, direction: float,
@@ -350,16 +356,16 @@ def plan_swing_joint(q0: float, hit_angle: float, hit_time: float, direction: fl
         # vanishing swing fits (needed(0) < hit_time) a small one does: bisect below it
         if not needed[0] < hit_time:
             return _infeasible(q0, hit_angle, hit_time, "racket_timing")
-        low = _bisect_speed(0.0, float(speeds[1]), 60, lambda w: _scalar_layout(
-            w, q0, hit_angle, direction, limits)[1] <= hit_time)
+        low = _fitting_speed(0.0, float(speeds[1]), 60, q0, hit_angle, direction, limits,
+                             hit_time)
         if low <= 0.0:
             return _infeasible(q0, hit_angle, hit_time, "racket_timing")
         return build_swing(q0, hit_angle, hit_time, direction * low, limits)
     best = int(np.nonzero(ok)[0][-1])
     speed = float(speeds[best])
     if best < grid:  # the next grid point fails: bisect between them
-        speed = _bisect_speed(speed, float(speeds[best + 1]), 40, lambda w: _scalar_layout(
-            w, q0, hit_angle, direction, limits)[1] <= hit_time)
+        speed = _fitting_speed(speed, float(speeds[best + 1]), 40, q0, hit_angle, direction,
+                               limits, hit_time)
     return build_swing(q0, hit_angle, hit_time, direction * speed, limits)
 
 
