@@ -430,13 +430,10 @@ void bind_planning(nb::module_& m) {
 
   m.def(
       "sample_pieces",
-      [](In2 primitives, In1 durations, In1 offsets, Index lengths, In1 times, In1 starts,
-         In1 ends, In2 coefficients, In1 rest, int joint, Out2 states, Out2 q, Out2 q_dot,
-         Out2 q_ddot) {
-        const std::size_t P = primitives.shape(0), K = times.shape(0), n = rest.shape(0);
-        rows("primitives", P, primitives.shape(1), P, 18);
-        length("durations", durations.shape(0), P);
-        length("offsets", offsets.shape(0), P);
+      [](In2 parts, Index lengths, In1 times, In1 starts, In1 ends, In2 coefficients, In1 rest,
+         int joint, Out2 out) {
+        const std::size_t P = parts.shape(0), K = times.shape(0), n = rest.shape(0);
+        rows("parts", P, parts.shape(1), P, 20);
         length("lengths", lengths.shape(0), P);
         std::size_t total = 0;
         for (std::size_t j = 0; j < P; ++j) {
@@ -447,36 +444,32 @@ void bind_planning(nb::module_& m) {
         }
         if (total != K)
           fail("lengths: sum to " + std::to_string(total) + " but times has " + std::to_string(K));
-        if (n < 1) fail("rest: expected 1 or more joint angles");
+        if (n < 1 || n > 4096) fail("rest: expected 1 or more joint angles");
         if (joint < 0 || static_cast<std::size_t>(joint) >= n)
           fail("joint: " + std::to_string(joint) + " out of range for " + std::to_string(n) +
                " joints");
-        rows("states", states.shape(0), states.shape(1), K, 15);
-        rows("q", q.shape(0), q.shape(1), K, n);
-        rows("q_dot", q_dot.shape(0), q_dot.shape(1), K, n);
-        rows("q_ddot", q_ddot.shape(0), q_ddot.shape(1), K, n);
+        rows("out", out.shape(0), out.shape(1), K, 15 + 3 * n);
         const JointPiecewise racket = joint_table(starts, ends, coefficients);
-        const double *prim = primitives.data(), *T = durations.data(), *off = offsets.data(),
-                     *t = times.data(), *r = rest.data();
+        const double *table = parts.data(), *t = times.data(), *r = rest.data();
         const std::int64_t* len = lengths.data();
-        double *S = states.data(), *Q = q.data(), *Qd = q_dot.data(), *Qdd = q_ddot.data();
+        double* o = out.data();
         nb::gil_scoped_release release;
         std::size_t start = 0;
         for (std::size_t j = 0; j < P; ++j) {
+          const double* row = table + 20 * j;
           const std::size_t count = static_cast<std::size_t>(len[j]);
-          sample_piece(primitive_of(prim + 18 * j, T[j]), off[j], racket, r,
-                       static_cast<int>(n), joint, t + start, count, S + 15 * start,
-                       Q + n * start, Qd + n * start, Qdd + n * start);
+          sample_piece(primitive_of(row, row[18]), row[19], racket, r, static_cast<int>(n), joint,
+                       t + start, count, o + (15 + 3 * n) * start);
           start += count;
         }
       },
-      nb::arg("primitives"), nb::arg("durations"), nb::arg("offsets"), nb::arg("lengths"),
-      nb::arg("times"), nb::arg("starts"), nb::arg("ends"), nb::arg("coefficients"),
-      nb::arg("rest"), nb::arg("joint"), nb::arg("states"), nb::arg("q"), nb::arg("q_dot"),
-      nb::arg("q_ddot"),
-      "CoG states (K, 15) of the P primitives (P, 18) at the local times clamp(t - offset, 0, T) "
-      "of their consecutive runs of `lengths` times, and the joints (K, n): at `rest` except "
-      "`joint`, which follows the piecewise polynomial (starts, ends, coefficients).");
+      nb::arg("parts"), nb::arg("lengths"), nb::arg("times"), nb::arg("starts"), nb::arg("ends"),
+      nb::arg("coefficients"), nb::arg("rest"), nb::arg("joint"), nb::arg("out"),
+      "The samples of P pieces (parts (P, 20): p0, v0, a0, alpha, beta, gamma, duration, offset) "
+      "at their consecutive runs of `lengths` times, into out (K, 15 + 3n): the CoG state "
+      "(position ... snap) at clamp(t - offset, 0, duration), then q, q_dot, q_ddot (n each): "
+      "at `rest` except `joint`, which follows the piecewise polynomial (starts, ends, "
+      "coefficients).");
 
   m.def(
       "time_grid",

@@ -274,9 +274,9 @@ void test_sample_piece() {
   std::vector<double> times;
   for (int i = 0; i < 80; ++i) times.push_back(0.3 + 0.02 * i);  // before, inside, after
   const std::size_t K = times.size();
-  std::vector<double> states(15 * K), q(n * K, -7.0), qd(n * K, -7.0), qdd(n * K, -7.0);
-  sample_piece(p, offset, j.view(), rest, n, racket, times.data(), K, states.data(), q.data(),
-               qd.data(), qdd.data());
+  const std::size_t width = 15 + 3 * n;
+  std::vector<double> out(width * K, -7.0);
+  sample_piece(p, offset, j.view(), rest, n, racket, times.data(), K, out.data());
   for (std::size_t i = 0; i < K; ++i) {
     const double local = std::fmin(std::fmax(times[i] - offset, 0.0), p.duration);
     // position … snap of the primitive summed term by term (long double)
@@ -288,19 +288,20 @@ void test_sample_piece() {
       for (int m = 0; m < 6; ++m) cd[m] = static_cast<double>(c[m]);
       for (int d = 0; d < 5; ++d) {
         const double want = static_cast<double>(power_sum(cd, 6, t, d));
-        const double got = states[15 * i + 3 * d + a];
+        const double got = out[width * i + 3 * d + a];
         EXPECT(std::fabs(got - want) <= 1e-13 * (1.0 + std::fabs(want)), "t %g d %d axis %d: %g vs %g",
                times[i], d, a, got, want);
       }
     }
     double jq, jqd, jqdd;
     joint_state(j.view(), times[i], jq, jqd, jqdd);
+    const double* q = out.data() + width * i + 15;
     for (int m = 0; m < n; ++m) {
       const double wq = m == racket ? jq : rest[m];
       const double wqd = m == racket ? jqd : 0.0;
       const double wqdd = m == racket ? jqdd : 0.0;
-      EXPECT(q[n * i + m] == wq && qd[n * i + m] == wqd && qdd[n * i + m] == wqdd,
-             "joint %d at %g: (%g, %g, %g)", m, times[i], q[n * i + m], qd[n * i + m], qdd[n * i + m]);
+      EXPECT(q[m] == wq && q[n + m] == wqd && q[2 * n + m] == wqdd, "joint %d at %g: (%g, %g, %g)",
+             m, times[i], q[m], q[n + m], q[2 * n + m]);
     }
   }
 }

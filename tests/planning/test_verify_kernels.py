@@ -20,6 +20,11 @@ def _polys(rng, count):
                        duration=float(rng.uniform(0.5, 2.0))) for _ in range(count)]
 
 
+def _parts(polys, offsets):
+    return np.array([[*p.p0, *p.v0, *p.a0, *p.alpha, *p.beta, *p.gamma, p.duration, offset]
+                     for p, offset in zip(polys, offsets)])
+
+
 def _swing():
     return plan_swing_joint(0.2, 1.0, 1.5, 1.0, JointLimits((-1.5, 2.5), 8.0, 40.0)).trajectory
 
@@ -32,12 +37,11 @@ def test_sample_pieces_matches_the_numpy_evaluations():
     trajectory = _swing()
     q = np.array([0.3, -0.4, 0.5])
     K = sum(len(t) for t in times)
-    states, qs, qd, qdd = np.empty((K, 15)), np.empty((K, 3)), np.empty((K, 3)), np.empty((K, 3))
+    out = np.empty((K, 15 + 9))
     starts, ends, table = trajectory.segment_table()
-    _core.sample_pieces(np.array([p.core_row() for p in polys]),
-                        np.array([p.duration for p in polys]), np.array(offsets),
-                        np.array([len(t) for t in times], dtype=np.int64), np.concatenate(times),
-                        starts, ends, table, q, 2, states, qs, qd, qdd)
+    _core.sample_pieces(_parts(polys, offsets), np.array([len(t) for t in times], dtype=np.int64),
+                        np.concatenate(times), starts, ends, table, q, 2, out)
+    states, qs, qd, qdd = out[:, :15], out[:, 15:18], out[:, 18:21], out[:, 21:]
     start = 0
     for poly, t, offset in zip(polys, times, offsets):
         rows = slice(start, start + len(t))
@@ -54,14 +58,13 @@ def test_sample_pieces_matches_the_numpy_evaluations():
 def test_sample_pieces_rejects_bad_shapes():
     polys = _polys(np.random.default_rng(6), 2)
     starts, ends, table = _swing().segment_table()
-    good = dict(primitives=np.array([p.core_row() for p in polys]), durations=np.ones(2),
-                offsets=np.zeros(2), lengths=np.array([2, 3], dtype=np.int64), times=np.linspace(0, 1, 5),
-                starts=starts, ends=ends, coefficients=table, rest=np.zeros(3), joint=2,
-                states=np.empty((5, 15)), q=np.empty((5, 3)), q_dot=np.empty((5, 3)), q_ddot=np.empty((5, 3)))
+    good = dict(parts=_parts(polys, [0.0, 0.0]), lengths=np.array([2, 3], dtype=np.int64),
+                times=np.linspace(0, 1, 5), starts=starts, ends=ends, coefficients=table,
+                rest=np.zeros(3), joint=2, out=np.empty((5, 24)))
     _core.sample_pieces(**good)
-    for name, value in (("lengths", np.array([2, 2], dtype=np.int64)), ("states", np.empty((5, 14))),
-                        ("joint", 3), ("q", np.empty((4, 3))), ("durations", np.ones(3)),
-                        ("coefficients", table[:-1]), ("primitives", np.zeros((2, 17)))):
+    for name, value in (("lengths", np.array([2, 2], dtype=np.int64)), ("out", np.empty((5, 23))),
+                        ("joint", 3), ("out", np.empty((4, 24))), ("lengths", np.array([5], dtype=np.int64)),
+                        ("coefficients", table[:-1]), ("parts", np.zeros((2, 19)))):
         with pytest.raises(ValueError, match=name):
             _core.sample_pieces(**dict(good, **{name: value}))
 

@@ -278,21 +278,21 @@ AERIALSWING_HD inline void runs_violating(const double* f, int n_rotors, const d
   }
 }
 
-/// CoG states of `p` at the local times clamp(times[i] − offset, 0, T) into `states` (count, 15:
-/// position, velocity, acceleration, jerk, snap), and the joints into `q`, `q_dot`, `q_ddot`
-/// (count, n_joints): every joint at rest at `rest` except joint `joint`, the racket, at its
-/// angle, rate and acceleration at times[i].
+/// The samples of one piece into `out`, one row of 15 + 3·n_joints per time: the CoG state of `p`
+/// at the local time clamp(times[i] − offset, 0, T) (position, velocity, acceleration, jerk,
+/// snap), then the joint angles, rates and accelerations (n_joints each): every joint at rest at
+/// `rest` except joint `joint`, the racket, at its angle, rate and acceleration at times[i].
 AERIALSWING_HD inline void sample_piece(const Primitive& p, double offset, const JointPiecewise& racket,
                                         const double* rest, int n_joints, int joint,
-                                        const double* times, std::size_t count, double* states,
-                                        double* q, double* q_dot, double* q_ddot) {
+                                        const double* times, std::size_t count, double* out) {
   const double T = p.duration;
+  const std::size_t width = 15 + 3 * static_cast<std::size_t>(n_joints);
   for (std::size_t i = 0; i < count; ++i) {
     double local = times[i] - offset;
     local = local < 0.0 ? 0.0 : local;  // max then min, as ``Polynomial.evaluate`` clips
     local = local > T ? T : local;
     const State x = sample(p, local);
-    double* row = states + 15 * i;
+    double* row = out + width * i;
     for (int k = 0; k < 3; ++k) {
       row[k] = x.position[k];
       row[3 + k] = x.velocity[k];
@@ -300,13 +300,13 @@ AERIALSWING_HD inline void sample_piece(const Primitive& p, double offset, const
       row[9 + k] = x.jerk[k];
       row[12 + k] = x.snap[k];
     }
-    const std::size_t base = i * static_cast<std::size_t>(n_joints);
+    double *q = row + 15, *q_dot = q + n_joints, *q_ddot = q_dot + n_joints;
     for (int k = 0; k < n_joints; ++k) {
-      q[base + k] = rest[k];
-      q_dot[base + k] = 0.0;
-      q_ddot[base + k] = 0.0;
+      q[k] = rest[k];
+      q_dot[k] = 0.0;
+      q_ddot[k] = 0.0;
     }
-    joint_state(racket, times[i], q[base + joint], q_dot[base + joint], q_ddot[base + joint]);
+    joint_state(racket, times[i], q[joint], q_dot[joint], q_ddot[joint]);
   }
 }
 

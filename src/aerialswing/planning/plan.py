@@ -151,17 +151,6 @@ class Polynomial:
                 for k in range(len(index))]
 
     @classmethod
-    def many(cls, p0, v0, a0, alpha, beta, gamma, duration, cost) -> list:
-        """Polynomials from one start state (p0, v0, a0: 3 floats each, shared) and (T, 3) jerk
-        coefficients, durations and costs (T,), each array converted once."""
-        p0, v0, a0 = [float(x) for x in p0], [float(x) for x in v0], [float(x) for x in a0]
-        alpha, beta, gamma = (np.asarray(x, dtype=float).tolist() for x in (alpha, beta, gamma))
-        duration = np.asarray(duration, dtype=float).tolist()
-        cost = np.asarray(cost, dtype=float).tolist()
-        return [cls(p0, v0, a0, alpha[k], beta[k], gamma[k], duration[k], cost[k])
-                for k in range(len(duration))]
-
-    @classmethod
     def hold(cls, position, duration: float = 0.0) -> "Polynomial":
         zero = [0.0, 0.0, 0.0]
         return cls(list(map(float, position)), zero, zero, zero, zero, zero, float(duration), 0.0)

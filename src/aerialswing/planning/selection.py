@@ -705,11 +705,13 @@ def _time_grid(end: float, dt: float, extra, offset: float = 0.0) -> np.ndarray:
 
 def _recoveries(rec, tries, pf, vf, af) -> list:
     """``Polynomial.from_primitives(rec, tries)`` for the recovery batch, whose start state is
-    the hit state (pf, vf, af) for every duration (the batch holds exactly these values)."""
-    index = np.asarray(tries, dtype=np.int64)
-    alpha, beta, gamma, duration, cost = (np.asarray(x)[index] for x in (
+    the hit state (pf, vf, af) for every duration (the batch holds exactly these values): each
+    array read once as lists (a dozen rows), the tries picked in Python."""
+    alpha, beta, gamma, duration, cost = (x.tolist() for x in (
         rec.alpha, rec.beta, rec.gamma, rec.duration, rec.cost))
-    return Polynomial.many(pf, vf, af, alpha, beta, gamma, duration, cost)
+    p0, v0, a0 = list(pf), list(vf), list(af)
+    return [Polynomial(p0, v0, a0, alpha[k], beta[k], gamma[k], duration[k], cost[k])
+            for k in tries]
 
 
 def _approach(context, batch, i) -> Polynomial:
@@ -750,9 +752,9 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
         target = recovery_point
     # ``prim.solve`` of (pf, vf, af) over ``choices`` to hover at ``target``, without its argument
     # validation (these arrays are the planner's own: the same coefficients)
-    rec = prim.core._solve_rows(np.array([pf]), np.array([vf]), np.array([af]), choices,
-                                np.array([target], dtype=float), _ZERO_ROW, _ZERO_ROW,
-                                context["gravity_rows"], 1)
+    ends = np.array([pf, vf, af, target], dtype=float)   # rows: start state, hover target
+    rec = prim.core._solve_rows(ends[0:1], ends[1:2], ends[2:3], choices, ends[3:4], _ZERO_ROW,
+                                _ZERO_ROW, context["gravity_rows"], 1)
     rec_status = recovery_limits.check(rec, 1)
     ok = np.flatnonzero(rec_status == context["feasible_code"])
     if len(ok) == 0:
@@ -857,7 +859,8 @@ def _recovery_tries(durations, ok):
     """Indices (into ``durations``) of the certified recoveries to verify: the shortest, then each
     next one at least ``RECOVERY_SPREAD`` times longer, ``RECOVERY_TRIES`` at most."""
     tries, last = [], 0.0
-    for j in ok:
+    durations = durations.tolist() if isinstance(durations, np.ndarray) else durations
+    for j in (ok.tolist() if isinstance(ok, np.ndarray) else ok):
         if durations[j] >= last * RECOVERY_SPREAD:
             tries.append(int(j))
             last = float(durations[j])
@@ -867,28 +870,25 @@ def _recovery_tries(durations, ok):
 
 
 def _sample_parts(context, parts, swing):
-    """The CoG states (K, 15) and joint arrays (K, n) of ``parts`` (``(poly, times, offset)``),
-    their times one after another: one C++ call (``_core.sample_pieces``, ``verify.hpp``) — the
-    CoG state of ``poly`` at the local times ``times - offset`` clipped to [0, duration] (as
+    """The samples of ``parts`` (``(poly, times, offset)``), their times one after another, in one
+    C++ call (``_core.sample_pieces``, ``verify.hpp``) into one (K, 15 + 3n) array: the CoG state
+    of ``poly`` at the local times ``times - offset`` clipped to [0, duration] (as
     ``Polynomial.evaluate`` clips), the racket from the swing, the other joints at rest in the
-    start shape. Returns (states, q, q_dot, q_ddot, lengths)."""
+    start shape. Returns (states (K, 15), q, q_dot, q_ddot (K, n) views, lengths)."""
     q = context["q"]
     lengths = [len(t) for _, t, _ in parts]
     if len(parts) > 1:
         times = np.concatenate([t for _, t, _ in parts])
     else:
         times = np.ascontiguousarray(parts[0][1], dtype=float)
-    count, n = len(times), len(q)
-    states = np.empty((count, 15))
-    qs, qd, qdd = np.empty((count, n)), np.empty((count, n)), np.empty((count, n))
-    polys = [poly for poly, _, _ in parts]
+    n = len(q)
+    out = np.empty((len(times), 15 + 3 * n))
+    table = np.array([[*poly.p0, *poly.v0, *poly.a0, *poly.alpha, *poly.beta, *poly.gamma,
+                       poly.duration, offset] for poly, _, offset in parts], dtype=float)
     starts, ends, coefficients = swing.trajectory.segment_table()
-    _core.sample_pieces(np.array([poly.core_row() for poly in polys]),
-                        np.array([poly.duration for poly in polys], dtype=float),
-                        np.array([offset for _, _, offset in parts], dtype=float),
-                        np.array(lengths, dtype=np.int64), times, starts, ends, coefficients, q,
-                        context["racket_joint"], states, qs, qd, qdd)
-    return states, qs, qd, qdd, lengths
+    _core.sample_pieces(table, np.array(lengths, dtype=np.int64), times, starts, ends,
+                        coefficients, q, context["racket_joint"], out)
+    return out[:, :15], out[:, 15:15 + n], out[:, 15 + n:15 + 2 * n], out[:, 15 + 2 * n:], lengths
 
 
 def _pieces(context, pose, parts, swing) -> list:

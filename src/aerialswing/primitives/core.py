@@ -373,7 +373,8 @@ def _solve_rows(p0, v0, a0, T, pf, vf, af, gravity, threads: int = 1) -> Batch:
     one small recovery batch per verified candidate). Not for user input: a non-finite value is
     not rejected here, it gives non-finite coefficients, which ``check`` reports as NOT_FINITE."""
     n = T.shape[0]
-    alpha, beta, gamma, cost = np.empty((n, 3)), np.empty((n, 3)), np.empty((n, 3)), np.empty(n)
+    alpha, beta, gamma = np.empty((3, n, 3))    # one allocation, three C-contiguous blocks
+    cost = np.empty(n)
     _core.solve(p0, v0, a0, pf, vf, af, T, alpha, beta, gamma, cost, threads)
     for a in (p0, v0, a0, T, alpha, beta, gamma, cost):
         a.flags.writeable = False
