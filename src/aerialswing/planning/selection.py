@@ -957,12 +957,10 @@ def _sweet_spot_at_hit(context, pose, approach, swing):
     hit state (``_flat_scalar``), s = p + R·o, v_s = v + R·(ω × o + (∂s/∂q − ∂c/∂q)·q̇),
     n = R·n_b, o = s_b − c_b (``pose.offset``). ``model.sweet_spot`` (forward kinematics) gives
     the same to rounding; the tests compare the two."""
-    geometry = context["geometry"]
     pos, vel, acc, jerk = approach.evaluate_scalar(approach.duration)[:4]
     R, w = _flat_scalar(acc, jerk, pose.yaw, context["gravity"])
     R, w = R.tolist(), w.tolist()
-    o = pose.offset.tolist()
-    lever = (pose.lever - cog_rate(geometry, pose.hit_angle)).tolist()
+    o, lever = _spot_constants(context["geometry"], pose)
     q_dot = swing.hit_velocity
     rel = (w[1] * o[2] - w[2] * o[1] + lever[0] * q_dot,
            w[2] * o[0] - w[0] * o[2] + lever[1] * q_dot,
@@ -975,6 +973,23 @@ def _sweet_spot_at_hit(context, pose, approach, swing):
         velocity.append(vel[i] + (row[0] * rel[0] + row[1] * rel[1] + row[2] * rel[2]))
         normal.append(row[0] * n[0] + row[1] * n[1] + row[2] * n[2])
     return spot, velocity, normal
+
+
+def _spot_constants(geometry, pose):
+    """o = s_b − c_b and the racket-rate lever ∂s/∂q − ∂c/∂q of ``_sweet_spot_at_hit`` as lists
+    (a pure function of the geometry and the pose's values: cached by them, the geometry checked
+    by identity)."""
+    offset = pose.offset.tolist()
+    key = (id(geometry), pose.hit_angle, *offset, *pose.lever.tolist())
+    cached = _SPOT_CACHE.get(key)
+    if cached is None or cached[0] is not geometry:
+        if len(_SPOT_CACHE) > 64:
+            _SPOT_CACHE.clear()
+        cached = _SPOT_CACHE[key] = (geometry, (pose.lever - cog_rate(geometry, pose.hit_angle)).tolist())
+    return offset, cached[1]
+
+
+_SPOT_CACHE: dict = {}
 
 
 def _assemble(context, batch, i, pose, outcome, rejections, feasible_count) -> SwingPlan:
