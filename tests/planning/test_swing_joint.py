@@ -142,3 +142,27 @@ def test_property_profiles_respect_everything(q0, hit, T, d, v, a, ramp):
         # infeasible only when even a vanishing swing cannot get from q0 to the hit angle in time
         assert p.reason == "racket_timing"
         assert float(backswing_duration(hit - q0, limits)) > T * (1 - 1e-3)
+
+
+def test_grid_speed_is_the_last_one_that_fits_by_brute_force():
+    """``plan_swing_joint`` starts its bisection from the largest grid speed whose swing fits in the
+    hit time (the needed time is not monotone in the speed): against a scan of the grid."""
+    from aerialswing.planning import swing_joint
+    limits = JointLimits((-2.25, 0.68), 8.0, 2.41, 2.41 / 0.05)
+    rng = np.random.default_rng(3)
+    for q0, hit, direction in [(0.0, -0.785, 1.0), (0.0, -0.785, -1.0), (0.5, 0.0, 1.0),
+                               (-2.0, -1.0, -1.0), (-0.7, -0.785, 1.0)]:
+        speed_max = swing_joint.room_limited_speed(q0, hit, direction, limits)
+        speeds = np.linspace(0.0, speed_max, 257)
+        needed = swing_joint._layout(speeds, q0, hit, direction, limits)[3]
+        for T in np.concatenate([rng.uniform(0.05, 4.0, 200), needed[::16]]):
+            fits = np.flatnonzero(needed <= T)
+            plan = plan_swing_joint(q0, hit, float(T), direction, limits)
+            if len(fits) and fits[-1] >= 1:
+                best = fits[-1]
+                # the planned speed is at least that grid speed, below the next one if any
+                assert abs(plan.hit_velocity) >= speeds[best]
+                if best < 256:
+                    assert abs(plan.hit_velocity) < speeds[best + 1]
+            elif not needed[0] < T:
+                assert not plan.feasible and plan.reason == "racket_timing"

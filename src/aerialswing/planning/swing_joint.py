@@ -38,6 +38,7 @@ best grid point: the answer is the largest admissible speed to within ``1e-6`` r
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 
@@ -346,26 +347,29 @@ def plan_swing_joint(q0: float, hit_angle: float, hit_time: float, direction: fl
         speed_max = room_limited_speed(q0, hit_angle, direction, limits)
         speeds = np.linspace(0.0, speed_max, grid + 1)
         *_, needed = _layout(speeds, q0, hit_angle, direction, limits)
+        # the last grid speed that fits in T, max{k: needed[k] <= T}, for any T by one bisection:
+        # the needed times sorted, with the running maximum of their indices
+        order = np.argsort(needed, kind="stable")
         if len(_GRID_CACHE) > 64:
             _GRID_CACHE.clear()
-        cached = _GRID_CACHE[key] = (speeds, needed)
-    speeds, needed = cached
-    ok = needed <= hit_time
-    if not ok[1:].any():
+        cached = _GRID_CACHE[key] = (speeds.tolist(), needed[order].tolist(),
+                                     np.maximum.accumulate(order).tolist(), float(needed[0]))
+    speeds, sorted_needed, last_index, needed_zero = cached
+    fitting = bisect.bisect_right(sorted_needed, hit_time)   # how many grid speeds fit
+    best = last_index[fitting - 1] if fitting else -1
+    if best < 1:
         # even the first grid speed is too slow to set up; needed(ω) is continuous, so if a
         # vanishing swing fits (needed(0) < hit_time) a small one does: bisect below it
-        if not needed[0] < hit_time:
+        if not needed_zero < hit_time:
             return _infeasible(q0, hit_angle, hit_time, "racket_timing")
-        low = _fitting_speed(0.0, float(speeds[1]), 60, q0, hit_angle, direction, limits,
-                             hit_time)
+        low = _fitting_speed(0.0, speeds[1], 60, q0, hit_angle, direction, limits, hit_time)
         if low <= 0.0:
             return _infeasible(q0, hit_angle, hit_time, "racket_timing")
         return build_swing(q0, hit_angle, hit_time, direction * low, limits)
-    best = int(np.nonzero(ok)[0][-1])
-    speed = float(speeds[best])
+    speed = speeds[best]
     if best < grid:  # the next grid point fails: bisect between them
-        speed = _fitting_speed(speed, float(speeds[best + 1]), 40, q0, hit_angle, direction,
-                               limits, hit_time)
+        speed = _fitting_speed(speed, speeds[best + 1], 40, q0, hit_angle, direction, limits,
+                               hit_time)
     return build_swing(q0, hit_angle, hit_time, direction * speed, limits)
 
 
