@@ -1,6 +1,10 @@
 // nanobind bindings of the planner's per-candidate kernels (aerialswing/candidates.hpp):
 // ``CandidateSampler`` (hit states and poses from uniforms), ``HitSpeedModel`` (predicted
-// sweet-spot speed of solved candidates) and ``racket_speed`` (the racket's hit-speed table).
+// sweet-spot speed of solved candidates) and ``racket_speed`` (the racket's hit-speed table);
+// and the verification's per-sample kernels (aerialswing/verify.hpp): ``RacketBallTest`` (the
+// sampled racket–ball test of one approach) and ``sample_pieces`` (the CoG and joint samples of
+// the whole-body check's pieces). Those two work on one candidate's few hundred samples: no
+// ``threads`` (a thread start costs more than the work), the GIL released all the same.
 //
 // As in bindings.cpp: shapes and values are checked here (ValueError naming the argument), raw
 // pointers are taken with the GIL held, the compute runs with the GIL released, `threads` <= 0
@@ -13,17 +17,20 @@
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/array.h>
 #include <nanobind/stl/pair.h>
+#include <nanobind/stl/vector.h>
 
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include <aerialswing/candidates.hpp>
+#include <aerialswing/verify.hpp>
 
 namespace nb = nanobind;
 using namespace aerialswing;
@@ -46,6 +53,9 @@ using Out1 = nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 using Out2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
 using OutBool = nb::ndarray<bool, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 using Index = nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using OutIndex = nb::ndarray<std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Codes = nb::ndarray<const std::int8_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using Flags = nb::ndarray<const bool, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
 using Vec3 = std::array<double, 3>;
 using Interval = std::pair<double, double>;
 
@@ -147,6 +157,37 @@ struct HitSpeedModel {
   HitSpeedParams p;
   RacketTable table;
 };
+
+struct RacketBallTest {
+  RacketBallParams p;
+};
+
+/// A joint's piecewise polynomial from (S,) starts and ends and (S, W) coefficients, checked:
+/// S >= 1, W >= 1, matching lengths.
+JointPiecewise joint_table(const In1& starts, const In1& ends, const In2& coefficients) {
+  const std::size_t S = starts.shape(0);
+  if (S < 1 || S > (1u << 20)) fail("starts: expected 1 or more segments");
+  length("ends", ends.shape(0), S);
+  if (coefficients.shape(0) != S || coefficients.shape(1) < 1 || coefficients.shape(1) > 64)
+    fail("coefficients: expected shape (" + std::to_string(S) + ", W) with 1 <= W <= 64, got (" +
+         std::to_string(coefficients.shape(0)) + ", " + std::to_string(coefficients.shape(1)) + ")");
+  return JointPiecewise{starts.data(), ends.data(), coefficients.data(), static_cast<int>(S),
+                        static_cast<int>(coefficients.shape(1))};
+}
+
+Primitive primitive_of(const double* row, double duration) {
+  Primitive p{};
+  for (int k = 0; k < 3; ++k) {
+    p.p0[k] = row[k];
+    p.v0[k] = row[3 + k];
+    p.a0[k] = row[6 + k];
+    p.alpha[k] = row[9 + k];
+    p.beta[k] = row[12 + k];
+    p.gamma[k] = row[15 + k];
+  }
+  p.duration = duration;
+  return p;
+}
 
 }  // namespace
 
@@ -324,4 +365,226 @@ void bind_planning(nb::module_& m) {
       nb::arg("needed"), nb::arg("speeds"), nb::arg("hit_time"), nb::arg("out"),
       nb::arg("threads") = 0,
       "speeds[k] for the largest k with needed[k] <= hit_time (0 if none), per hit time.");
+
+  nb::class_<RacketBallTest>(
+      m, "RacketBallTest",
+      "The sampled racket-ball test of an approach, in the racket's own frame (verify.hpp).")
+      .def(
+          "__init__",
+          [](RacketBallTest* self, double yaw, double close, double near, Vec3 cog, Vec3 k,
+             double q_ref, Vec3 axis, double length, Vec3 normal, double front, double dt) {
+            RacketBallParams p{};
+            finite("yaw", yaw);
+            finite("cog", cog);
+            finite("k", k);
+            finite("q_ref", q_ref);
+            finite("axis", axis);
+            finite("normal", normal);
+            finite("front", front);
+            if (!(close >= 0.0)) fail("close: must be >= 0, got " + num(close));
+            if (!(near >= 0.0)) fail("near: must be >= 0, got " + num(near));
+            if (!(length >= 0.0 && std::isfinite(length)))
+              fail("length: must be finite and >= 0, got " + num(length));
+            if (!(dt > 0.0 && std::isfinite(dt))) fail("dt: must be finite and > 0, got " + num(dt));
+            p.cos_yaw = std::cos(yaw);
+            p.sin_yaw = std::sin(yaw);
+            p.close = close;
+            p.near = near;
+            copy3(p.cog, cog);
+            copy3(p.k, k);
+            p.q_ref = q_ref;
+            copy3(p.axis, axis);
+            p.length = length;
+            copy3(p.normal, normal);
+            p.front = front;
+            p.dt = dt;
+            new (self) RacketBallTest{p};
+          },
+          nb::arg("yaw"), nb::arg("close"), nb::arg("near"),
+          nb::arg("cog"), nb::arg("k"), nb::arg("q_ref"), nb::arg("axis"), nb::arg("length"),
+          nb::arg("normal"), nb::arg("front"), nb::arg("dt"))
+      .def(
+          "clear",
+          [](const RacketBallTest& test, In1 primitive, double duration, In1 starts, In1 ends,
+             In2 coefficients, Vec3 ball, Vec3 gravity) {
+            finite("ball", ball);
+            finite("gravity", gravity);
+            RacketBallParams p = test.p;
+            copy3(p.ball, ball);
+            copy3(p.gravity, gravity);
+            length("primitive", primitive.shape(0), 18);
+            if (!(duration >= 0.0 && std::isfinite(duration)))
+              fail("duration: must be finite and >= 0, got " + num(duration));
+            if (duration / test.p.dt > 1e7)
+              fail("duration: " + num(duration) + " s is more than 1e7 samples of " + num(test.p.dt));
+            const JointPiecewise racket = joint_table(starts, ends, coefficients);
+            const Primitive approach = primitive_of(primitive.data(), duration);
+            nb::gil_scoped_release release;
+            return racket_clear_of_ball(p, approach, racket);
+          },
+          nb::arg("primitive"), nb::arg("duration"), nb::arg("starts"), nb::arg("ends"),
+          nb::arg("coefficients"), nb::arg("ball"), nb::arg("gravity"),
+          "Whether the racket (joint table starts, ends, (S, W) coefficients) stays clear of the "
+          "ball (centre `ball`) before the hit of the primitive (p0, v0, a0, alpha, beta, gamma: "
+          "(18,)) of this duration, under `gravity`.");
+
+  m.def(
+      "sample_pieces",
+      [](In2 parts, Index lengths, In1 times, In1 starts, In1 ends, In2 coefficients, In1 rest,
+         int joint, Out2 out) {
+        const std::size_t P = parts.shape(0), K = times.shape(0), n = rest.shape(0);
+        rows("parts", P, parts.shape(1), P, 20);
+        length("lengths", lengths.shape(0), P);
+        std::size_t total = 0;
+        for (std::size_t j = 0; j < P; ++j) {
+          if (lengths.data()[j] < 0)
+            fail("lengths[" + std::to_string(j) + "] = " + std::to_string(lengths.data()[j]) +
+                 ": must be >= 0");
+          total += static_cast<std::size_t>(lengths.data()[j]);
+        }
+        if (total != K)
+          fail("lengths: sum to " + std::to_string(total) + " but times has " + std::to_string(K));
+        if (n < 1 || n > 4096) fail("rest: expected 1 or more joint angles");
+        if (joint < 0 || static_cast<std::size_t>(joint) >= n)
+          fail("joint: " + std::to_string(joint) + " out of range for " + std::to_string(n) +
+               " joints");
+        rows("out", out.shape(0), out.shape(1), K, 15 + 3 * n);
+        const JointPiecewise racket = joint_table(starts, ends, coefficients);
+        const double *table = parts.data(), *t = times.data(), *r = rest.data();
+        const std::int64_t* len = lengths.data();
+        double* o = out.data();
+        nb::gil_scoped_release release;
+        std::size_t start = 0;
+        for (std::size_t j = 0; j < P; ++j) {
+          const double* row = table + 20 * j;
+          const std::size_t count = static_cast<std::size_t>(len[j]);
+          sample_piece(primitive_of(row, row[18]), row[19], racket, r, static_cast<int>(n), joint,
+                       t + start, count, o + (15 + 3 * n) * start);
+          start += count;
+        }
+      },
+      nb::arg("parts"), nb::arg("lengths"), nb::arg("times"), nb::arg("starts"), nb::arg("ends"),
+      nb::arg("coefficients"), nb::arg("rest"), nb::arg("joint"), nb::arg("out"),
+      "The samples of P pieces (parts (P, 20): p0, v0, a0, alpha, beta, gamma, duration, offset) "
+      "at their consecutive runs of `lengths` times, into out (K, 15 + 3n): the CoG state "
+      "(position ... snap) at clamp(t - offset, 0, duration), then q, q_dot, q_ddot (n each): "
+      "at `rest` except `joint`, which follows the piecewise polynomial (starts, ends, "
+      "coefficients).");
+
+  m.def(
+      "time_grid",
+      [](double end, std::size_t steps, double step, std::vector<double> extra, double offset,
+         Out1 out) {
+        if (!(end > 0.0 && std::isfinite(end))) fail("end: must be finite and > 0, got " + num(end));
+        if (steps < 2 || steps > (1u << 26)) fail("steps: expected 2 or more, got " + std::to_string(steps));
+        if (!(step > 0.0 && std::isfinite(step))) fail("step: must be finite and > 0, got " + num(step));
+        finite("offset", offset);
+        for (std::size_t i = 0; i < extra.size(); ++i)
+          if (std::isnan(extra[i])) fail("extra[" + std::to_string(i) + "]: must not be NaN");
+        if (out.shape(0) < steps + extra.size())
+          fail("out: expected room for " + std::to_string(steps + extra.size()) + " points, got " +
+               std::to_string(out.shape(0)));
+        double* o = out.data();
+        nb::gil_scoped_release release;
+        return time_grid(end, steps, step, extra.data(), extra.size(), offset, o);
+      },
+      nb::arg("end"), nb::arg("steps"), nb::arg("step"), nb::arg("extra"), nb::arg("offset"),
+      nb::arg("out"),
+      "offset + the grid k*step (k < steps, the last point `end`) merged with the `extra` points "
+      "inside (0, end), near-repeats (<= 1e-9 s) dropped, into out; returns the point count.");
+
+  m.def(
+      "status_census",
+      [](Codes status, Flags ok, int feasible, OutIndex counts, OutIndex index) {
+        const std::size_t n = status.shape(0);
+        length("ok", ok.shape(0), n);
+        length("counts", counts.shape(0), 256);
+        length("index", index.shape(0), n);
+        if (feasible < -128 || feasible > 127) fail("feasible: must be an int8 code, got " + std::to_string(feasible));
+        const std::int8_t* s = status.data();
+        const bool* o = ok.data();
+        std::int64_t *c = counts.data(), *i = index.data();
+        nb::gil_scoped_release release;
+        return status_census(s, o, n, static_cast<std::int8_t>(feasible), c, i);
+      },
+      nb::arg("status"), nb::arg("ok"), nb::arg("feasible"), nb::arg("counts"), nb::arg("index"),
+      "Counts (256,) of the int8 status codes (as bytes) where ok, and the indices of the "
+      "`feasible` ones among them into index; returns how many.");
+
+  m.def(
+      "runs_violating",
+      [](In2 f, In2 tau, In1 thrust_min, In1 thrust_max, In1 torque_max, double margin,
+         double tolerance, Index lengths) {
+        const std::size_t K = f.shape(0), R = f.shape(1), J = tau.shape(1), runs = lengths.shape(0);
+        rows("tau", tau.shape(0), J, K, J);
+        length("thrust_min", thrust_min.shape(0), R);
+        length("thrust_max", thrust_max.shape(0), R);
+        length("torque_max", torque_max.shape(0), J);
+        finite("margin", margin);
+        finite("tolerance", tolerance);
+        std::size_t total = 0;
+        for (std::size_t r = 0; r < runs; ++r) {
+          if (lengths.data()[r] < 0) fail("lengths: must be >= 0");
+          total += static_cast<std::size_t>(lengths.data()[r]);
+        }
+        if (total > K)
+          fail("lengths: sum to " + std::to_string(total) + " but f has " + std::to_string(K) + " rows");
+        std::vector<bool> out(runs);
+        {
+          const double *F = f.data(), *T = tau.data(), *lo = thrust_min.data(),
+                       *hi = thrust_max.data(), *tm = torque_max.data();
+          const std::int64_t* len = lengths.data();
+          std::unique_ptr<bool[]> flags(new bool[runs > 0 ? runs : 1]);
+          {
+            nb::gil_scoped_release release;
+            runs_violating(F, static_cast<int>(R), T, static_cast<int>(J), lo, hi, tm, margin,
+                           tolerance, len, runs, flags.get());
+          }
+          for (std::size_t r = 0; r < runs; ++r) out[r] = flags[r];
+        }
+        return out;
+      },
+      nb::arg("f"), nb::arg("tau"), nb::arg("thrust_min"), nb::arg("thrust_max"),
+      nb::arg("torque_max"), nb::arg("margin"), nb::arg("tolerance"), nb::arg("lengths"),
+      "Per run of lengths[r] consecutive rows of f (K, R) and tau (K, J): whether a row has a "
+      "thrust below thrust_min + (margin - tolerance) or above thrust_max - (margin - tolerance), "
+      "or a |torque| above torque_max + tolerance.");
+
+  auto swing_limits = [](double velocity, double acceleration, double jerk,
+                         std::array<double, 3> peaks) {
+    if (!(velocity > 0.0 && acceleration > 0.0 && jerk > 0.0))
+      fail("limits: velocity, acceleration and jerk must be > 0, got " + num(velocity) + ", " +
+           num(acceleration) + ", " + num(jerk));
+    return SwingLimits{velocity, acceleration, jerk, peaks[0], peaks[1], peaks[2]};
+  };
+
+  m.def(
+      "swing_layout",
+      [swing_limits](double speed, double q0, double hit_angle, double direction, double velocity,
+                     double acceleration, double jerk, std::array<double, 3> peaks) {
+        const SwingLimits l = swing_limits(velocity, acceleration, jerk, peaks);
+        double swept, needed;
+        swing_layout(speed, q0, hit_angle, direction, l, swept, needed);
+        return std::make_pair(swept, needed);
+      },
+      nb::arg("speed"), nb::arg("q0"), nb::arg("hit_angle"), nb::arg("direction"),
+      nb::arg("velocity"), nb::arg("acceleration"), nb::arg("jerk"), nb::arg("peaks"),
+      "(swept angle, time needed) of the racket swing at unsigned hit speed `speed`; `peaks`: the "
+      "unit quintic's peak velocity, acceleration and jerk constants.");
+
+  m.def(
+      "swing_speed_fitting",
+      [swing_limits](double low, double high, int iterations, double q0, double hit_angle,
+                     double direction, double velocity, double acceleration, double jerk,
+                     std::array<double, 3> peaks, double hit_time) {
+        const SwingLimits l = swing_limits(velocity, acceleration, jerk, peaks);
+        if (iterations < 0 || iterations > 1100)
+          fail("iterations: expected 0..1100, got " + std::to_string(iterations));
+        return swing_speed_fitting(low, high, iterations, q0, hit_angle, direction, l, hit_time);
+      },
+      nb::arg("low"), nb::arg("high"), nb::arg("iterations"), nb::arg("q0"), nb::arg("hit_angle"),
+      nb::arg("direction"), nb::arg("velocity"), nb::arg("acceleration"), nb::arg("jerk"),
+      nb::arg("peaks"), nb::arg("hit_time"),
+      "The largest speed in [low, high] whose swing fits in hit_time, by `iterations` bisection "
+      "steps (the last speed known to fit).");
 }

@@ -64,17 +64,6 @@ def powers(tau, degree: int = 5) -> np.ndarray:
     return out.T
 
 
-def power_tables(p0, v0, a0, alpha, beta, gamma) -> np.ndarray:
-    """``Polynomial.power_table`` of T polynomials from (T, 3) coefficient arrays (or (3,) ones,
-    shared): (T, 6, 15)."""
-    count = np.shape(alpha)[0]
-    rows = np.empty((count, 7, 3))
-    rows[:, 0], rows[:, 1], rows[:, 2] = p0, v0, a0
-    rows[:, 3], rows[:, 4], rows[:, 5] = gamma, beta, alpha
-    rows[:, 6] = 0.0
-    return (rows[:, _POWER_SOURCE] / _POWER_DIVISOR).reshape(count, 6, 15)
-
-
 # the power-basis coefficient of τ^k in derivative d (``Polynomial.power_table``) is
 # c[_POWER_SOURCE[k, d]] / _POWER_DIVISOR[k, d] with c = (p0, v0, a0, γ, β, α, 0)
 _POWER_SOURCE = np.array([[0, 1, 2, 3, 4],      # τ⁰: p0, v0, a0, γ, β
@@ -162,24 +151,6 @@ class Polynomial:
                 for k in range(len(index))]
 
     @classmethod
-    def many(cls, p0, v0, a0, alpha, beta, gamma, duration, cost) -> list:
-        """Polynomials from one start state (p0, v0, a0: 3 floats each, shared) and (T, 3) jerk
-        coefficients, durations and costs (T,), with their power tables built in one pass
-        (``power_tables``; the same values as ``power_table``)."""
-        alpha, beta, gamma = (np.asarray(x, dtype=float) for x in (alpha, beta, gamma))
-        tables = power_tables(p0, v0, a0, alpha, beta, gamma)
-        p0, v0, a0 = [float(x) for x in p0], [float(x) for x in v0], [float(x) for x in a0]
-        alpha, beta, gamma = alpha.tolist(), beta.tolist(), gamma.tolist()
-        duration = np.asarray(duration, dtype=float).tolist()
-        cost = np.asarray(cost, dtype=float).tolist()
-        out = []
-        for k in range(len(duration)):
-            poly = cls(p0, v0, a0, alpha[k], beta[k], gamma[k], duration[k], cost[k])
-            poly.__dict__["_power_table"] = (poly._table_key(), tables[k])
-            out.append(poly)
-        return out
-
-    @classmethod
     def hold(cls, position, duration: float = 0.0) -> "Polynomial":
         zero = [0.0, 0.0, 0.0]
         return cls(list(map(float, position)), zero, zero, zero, zero, zero, float(duration), 0.0)
@@ -213,9 +184,9 @@ class Polynomial:
     def power_table(self) -> np.ndarray:
         """(6, 15) M with [1, τ, τ², …, τ⁵]·M = [position, velocity, acceleration, jerk, snap]
         (each 3 columns): the five polynomials in the power basis (cached, like ``evaluate``'s
-        arrays). ``powers(τ) @ M`` evaluates all of them at K times in one matrix product — the
-        planner's hot path, where numpy's per-operation overhead, not the arithmetic, is the
-        cost; it agrees with the Horner forms of ``evaluate`` to rounding (≈ 1e-15 relative)."""
+        arrays). ``powers(τ) @ M`` evaluates all of them at K times in one matrix product; it
+        agrees with the Horner forms of ``evaluate`` to rounding (≈ 1e-15 relative). (The
+        planner's verification samples its pieces in the C++ core instead: ``core_row``.)"""
         key = self._table_key()
         cache = self.__dict__.get("_power_table")
         if cache is None or cache[0] != key:
@@ -223,6 +194,19 @@ class Polynomial:
                               (0.0, 0.0, 0.0)]], dtype=float)
             cache = (key, (rows[:, _POWER_SOURCE] / _POWER_DIVISOR).reshape(6, 15))
             self.__dict__["_power_table"] = cache
+        return cache[1]
+
+    def core_row(self) -> np.ndarray:
+        """(18,) float64: p0, v0, a0, α, β, γ in a row, the layout the C++ verification kernels
+        take (``_core.RacketBallTest``, ``_core.sample_pieces``); cached like ``power_table``."""
+        key = self._table_key()
+        cache = self.__dict__.get("_core_row")
+        if cache is None or cache[0] != key:
+            cache = (key, np.array([*self.p0, *self.v0, *self.a0, *self.alpha, *self.beta,
+                                    *self.gamma], dtype=float))
+            if cache[1].shape != (18,):
+                raise ValueError(f"coefficients: expected 3 per vector, got {self!r}")
+            self.__dict__["_core_row"] = cache
         return cache[1]
 
     def _table_key(self):

@@ -41,9 +41,10 @@ from collections import Counter
 
 import numpy as np
 
+from .. import _core
 from .hit_geometry import RobotGeometry
 from .hit_speed import HitSpeedPredictor, cog_rate, select_order
-from .plan import Polynomial, SwingPlan, _flat_scalar, powers
+from .plan import Polynomial, SwingPlan, _flat_scalar
 from .problem import (TENNIS_BALL_RADIUS, Obstacles, PlannerLimits, SamplingSettings,
                       positive, vector3)
 from .sampling import sample_candidates
@@ -52,8 +53,8 @@ from .swing_joint import (HitSpeedTable, JointLimits, JointTrajectory, backswing
 
 RECOVERY_DURATIONS = np.linspace(0.8, 4.0, 17)  # s, tried shortest first (after the follow-through)
 _RECOVERY_LIST = RECOVERY_DURATIONS.tolist()
-_ZERO3 = np.zeros(3)
-_ZERO3.flags.writeable = False
+_ZERO_ROW = np.zeros((1, 3))
+_ZERO_ROW.flags.writeable = False
 RECOVERY_TRIES = 4                                # whole-body checks per candidate's recovery
 #: successive recovery tries are at least this factor longer: after a fast hit the shortest
 #: recoveries fail together (their initial snap — angular acceleration — is what the rotors
@@ -67,6 +68,12 @@ HIT_SPEED_TARGET = 5.5
 #: when no feasible candidate reaches the target: the candidates within this much (m/s) of the
 #: fastest feasible one count as equally fast, and the cheapest of them is taken
 HIT_SPEED_BAND = 0.2
+
+
+def _readonly_copy(a: np.ndarray) -> np.ndarray:
+    a = np.array(a, dtype=float)
+    a.flags.writeable = False
+    return a
 
 
 # ---- geometry and racket budget, cached per model and shape ------------------------------------
@@ -272,7 +279,9 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     context = dict(model=model, q=q, racket_joint=racket_joint, p0=p0, v0=v0, a0=a0, ball=ball,
                    ball_radius=ball_radius, hit_speed_target=hit_speed_target,
                    direction=direction, gravity=gravity, sampling=sampling, clock=clock,
-                   gravity_tuple=tuple(gravity.tolist()), feasible_code=int(prim.Status.FEASIBLE))
+                   gravity_tuple=tuple(gravity.tolist()), ball_tuple=tuple(ball.tolist()),
+                   gravity_rows=_readonly_copy(gravity),
+                   feasible_code=int(prim.Status.FEASIBLE))
 
     key = _setup_key(model, q, racket_joint, direction, start_yaw, swing_torque_fraction, limits,
                      ball, ball_radius, ball_clearance, obstacles, gravity)
@@ -340,16 +349,16 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
             _check_rest(batch, normal_ok, approach_limits, sampling, status)
     timing["check"] = time.perf_counter() - mark
     mark = time.perf_counter()
-    feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
-    rejections = _count(status, normal_ok, prim.Status)
+    index, rejections = _census(status, normal_ok, prim.Status)   # the feasible ones, the counts
+    feasible_count = len(index)
     if diagnostics is not None:
-        diagnostics.update(batch=batch, status=status, normal_ok=normal_ok, feasible=feasible)
+        diagnostics.update(batch=batch, status=status, normal_ok=normal_ok,
+                           feasible=(status == int(prim.Status.FEASIBLE)) & normal_ok)
     details["limits"] = _repr(approach_limits.main)
     if approach_limits.near_floor is not None:
         details["limits_near_floor"] = _repr(approach_limits.near_floor)
 
     # 4. selection (lexicographic: the hit-speed target, then the cost), whole-body verified -------
-    index = np.flatnonzero(feasible)
     speed = predict(index) if speed_of is None else speed_of[index]
     best, threshold = select_order(cost[index], speed, hit_speed_target, hit_speed_band,
                                    sampling.verify_best)
@@ -384,19 +393,19 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                     details["whole_body_rejections"] = counts
                     if not sampling.check_all and group_name != "hit_speed":
                         # the fallback certified the rest (``_cheapest_fallback``): count again
-                        feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
-                        rejections = _count(status, normal_ok, prim.Status)
+                        rest, rejections = _census(status, normal_ok, prim.Status)
+                        feasible_count = len(rest)
                     details["hit_speed_predicted"] = _predicted(int(i), index, speed, speed_of,
                                                                 predict)
                     return _assemble(context, batch, int(i), pose, outcome, rejections,
-                                     int(feasible.sum()))
+                                     feasible_count)
                 failed.setdefault(int(i), outcome["reason"])   # the full-budget reason
                 retry |= outcome["reason"] in ("rotor_low", "rotor_high", "joint_torque")
             if not retry:
                 break
     if not sampling.check_all:
-        feasible = (status == int(prim.Status.FEASIBLE)) & normal_ok
-        rejections = _count(status, normal_ok, prim.Status)
+        rest, rejections = _census(status, normal_ok, prim.Status)
+        feasible_count = len(rest)
     whole_body = Counter(failed.values())
     for reason, count in whole_body.items():
         rejections[f"whole_body_{reason}"] = rejections.get(f"whole_body_{reason}", 0) + count
@@ -411,7 +420,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
                f"{ {k_: v for k_, v in rejections.items() if not k_.startswith('whole_body')} }, "
                f"whole-body rejections of the best {len(failed)}: {dict(whole_body)}")
     return _infeasible(context, pose.yaw, blocking, rejections, message,
-                       feasible_count=int(feasible.sum()))
+                       feasible_count=feasible_count)
 
 
 def _setup(prim, model, q, racket_joint, direction, start_yaw, swing_torque_fraction, limits,
@@ -647,71 +656,62 @@ def _cheapest_fallback(batch, cost, normal_ok, status, limits, sampling, tried, 
     return index[np.argsort(cost[index], kind="stable")]
 
 
-def _count(status, normal_ok, Status) -> dict:
-    """Rejections by reason among the candidates whose face normal passed, in code order
-    (``unchecked`` first), then ``normal_tolerance``: one ``bincount`` of the int8 codes seen as
+def _census(status, normal_ok, Status):
+    """The feasible candidates (indices, ascending) among those whose face normal passed, and the
+    rejections by reason among those, in code order (``unchecked`` first), then
+    ``normal_tolerance``: one pass of the C++ kernel ``status_census`` over the int8 codes seen as
     bytes (−1, ``UNCHECKED``, is 255)."""
-    numbers = np.bincount(status.astype(np.int8, copy=False).view(np.uint8)[normal_ok],
-                          minlength=256)
+    counts = np.empty(256, dtype=np.int64)
+    index = np.empty(len(status), dtype=np.int64)
+    found = _core.status_census(np.ascontiguousarray(status, dtype=np.int8),
+                                np.ascontiguousarray(normal_ok, dtype=bool),
+                                int(Status.FEASIBLE), counts, index)
     names = _STATUS_NAMES.get(Status)
     if names is None:
         names = _STATUS_NAMES[Status] = [(code, "unchecked" if code == UNCHECKED
                                           else Status(code).name.lower()) for code in
                                          [UNCHECKED] + [int(c) for c in Status
                                                         if int(c) != int(Status.FEASIBLE)]]
-    counts = {}
+    numbers = counts.tolist()
+    rejections = {}
     for code, name in names:
-        number = int(numbers[code & 0xFF])
+        number = numbers[code & 0xFF]
         if number:
-            counts[name] = number
-    bad = len(normal_ok) - int(np.count_nonzero(normal_ok))
+            rejections[name] = number
+    bad = len(normal_ok) - sum(numbers)
     if bad:
-        counts["normal_tolerance"] = bad
-    return counts
+        rejections["normal_tolerance"] = bad
+    return index[:found], rejections
 
 
 _STATUS_NAMES: dict = {}
 
 
-def _time_grid(end: float, dt: float, extra) -> np.ndarray:
-    """The uniform grid over [0, end] (step ≤ dt) with the points of ``extra`` inside (0, end)
-    added, sorted; a point that repeats the previous one up to 1e-9 s is dropped, never an end:
-    strictly increasing, also after the caller shifts the grid by the hit time."""
+def _time_grid(end: float, dt: float, extra, offset: float = 0.0) -> np.ndarray:
+    """``offset`` + the uniform grid over [0, end] (step ≤ dt) with the points of ``extra`` inside
+    (0, end) added, sorted; a point that repeats the previous one up to 1e-9 s is dropped, never an
+    end: strictly increasing, also after the shift by ``offset``. The merge is the C++ kernel
+    ``time_grid`` (``aerialswing/verify.hpp``); the grid is ``np.linspace(0, end, steps)``'s values
+    (k·step, the last point exactly ``end``)."""
     steps = max(2, int(math.ceil(end / dt)) + 1)
     step = end / (steps - 1)
-    if step > 0.0:
-        # ``np.linspace(0, end, steps)`` with its own operations (the same values), without its
-        # Python-level argument handling
-        grid = np.arange(steps, dtype=float)
-        grid *= step
-        grid[-1] = end
-    else:
-        grid = np.linspace(0.0, end, steps)
-    inside = [x for x in extra if 0.0 < x < end]      # a few floats: cheaper in Python
-    if inside:
-        times = np.concatenate([grid, inside])
-        times.sort()
-    else:
-        times = grid
-    keep = np.empty(len(times), dtype=bool)
-    keep[0] = True
-    np.greater(times[1:] - times[:-1], 1e-9, out=keep[1:])
-    keep[-1] = True
-    if len(times) > 2 and times[-1] - times[-2] <= 1e-9:
-        # the point before the end goes, with its exact repeats (compared with its predecessor,
-        # a repeat is dropped anyway, but the last copy is the one before the end)
-        keep[times == times[-2]] = False
-        keep[-1] = True
-    return times[keep]
+    if step > 0.0 and math.isfinite(step):
+        extra = extra if type(extra) is list else list(extra)
+        out = np.empty(steps + len(extra))
+        return out[:_core.time_grid(end, steps, step, extra, offset, out)]
+    # a zero-length interval: every point is 0
+    return offset + np.linspace(0.0, end, steps)[[0, -1]]
 
 
 def _recoveries(rec, tries, pf, vf, af) -> list:
     """``Polynomial.from_primitives(rec, tries)`` for the recovery batch, whose start state is
-    the hit state (pf, vf, af) for every duration (the batch holds exactly these values)."""
-    index = np.asarray(tries, dtype=np.int64)
-    alpha, beta, gamma, duration, cost = (np.asarray(x)[index] for x in (
+    the hit state (pf, vf, af) for every duration (the batch holds exactly these values): each
+    array read once as lists (a dozen rows), the tries picked in Python."""
+    alpha, beta, gamma, duration, cost = (x.tolist() for x in (
         rec.alpha, rec.beta, rec.gamma, rec.duration, rec.cost))
-    return Polynomial.many(pf, vf, af, alpha, beta, gamma, duration, cost)
+    p0, v0, a0 = list(pf), list(vf), list(af)
+    return [Polynomial(p0, v0, a0, alpha[k], beta[k], gamma[k], duration[k], cost[k])
+            for k in tries]
 
 
 def _approach(context, batch, i) -> Polynomial:
@@ -750,8 +750,11 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
         target = (math.nan, math.nan, float(context["p0"][2]))
     else:
         target = recovery_point
-    rec = prim.solve(pf, vf, af, choices, target, _ZERO3, _ZERO3, gravity=context["gravity_tuple"],
-                     threads=1)
+    # ``prim.solve`` of (pf, vf, af) over ``choices`` to hover at ``target``, without its argument
+    # validation (these arrays are the planner's own: the same coefficients)
+    ends = np.array([pf, vf, af, target], dtype=float)   # rows: start state, hover target
+    rec = prim.core._solve_rows(ends[0:1], ends[1:2], ends[2:3], choices, ends[3:4], _ZERO_ROW,
+                                _ZERO_ROW, context["gravity_rows"], 1)
     rec_status = recovery_limits.check(rec, 1)
     ok = np.flatnonzero(rec_status == context["feasible_code"])
     if len(ok) == 0:
@@ -773,7 +776,7 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     tries = _recovery_tries(choices, ok)
     recoveries = _recoveries(rec, tries, pf, vf, af)
     after = [b - hit_time for b in boundaries] + fine
-    grids = [hit_time + _time_grid(rc.duration, dt, after) for rc in recoveries]
+    grids = [_time_grid(rc.duration, dt, after, hit_time) for rc in recoveries]
     final = np.array([recoveries[0].evaluate_scalar(recoveries[0].duration)[0]])
     full = min(len(tries), FIRST_CALL_TRIES)
     # the CoG pieces: approach, the fully checked tries, the pre-screen heads of the others (one
@@ -834,25 +837,30 @@ PRESCREEN_TOLERANCE = 1e-9
 def _prescreen_rejects(model, check, lengths, margin) -> list:
     """For each pre-screened try (``lengths``: its points in the pre-screen piece, in order):
     whether one of its grid points violates the rotor-thrust or joint-torque limits
-    (untightened, beyond ``PRESCREEN_TOLERANCE``)."""
+    (untightened, beyond ``PRESCREEN_TOLERANCE``; the C++ kernel ``runs_violating``)."""
     ids = check.inverse_dynamics
-    f, tau = ids.rotor_thrusts, ids.joint_torques
-    with np.errstate(invalid="ignore"):
-        bad = ((f < model.thrust_min + (margin - PRESCREEN_TOLERANCE)).any(1)
-               | (f > model.thrust_max - (margin - PRESCREEN_TOLERANCE)).any(1)
-               | (np.abs(tau) > model.joint_torque_max + PRESCREEN_TOLERANCE).any(1))
-    out, start = [], 0
-    for length in lengths:
-        out.append(bool(bad[start:start + length].any()))
-        start += length
-    return out
+    limits = _PRESCREEN_LIMITS.get(id(model))
+    if limits is None or limits[0] is not model:
+        if len(_PRESCREEN_LIMITS) > 16:
+            _PRESCREEN_LIMITS.clear()
+        limits = _PRESCREEN_LIMITS[id(model)] = (model, *(
+            np.ascontiguousarray(x, dtype=float) for x in (
+                np.broadcast_to(model.thrust_min, ids.rotor_thrusts.shape[1:]),
+                np.broadcast_to(model.thrust_max, ids.rotor_thrusts.shape[1:]),
+                np.broadcast_to(model.joint_torque_max, ids.joint_torques.shape[1:]))))
+    return _core.runs_violating(ids.rotor_thrusts, ids.joint_torques, *limits[1:], float(margin),
+                                PRESCREEN_TOLERANCE, np.array(lengths, dtype=np.int64))
+
+
+_PRESCREEN_LIMITS: dict = {}
 
 
 def _recovery_tries(durations, ok):
     """Indices (into ``durations``) of the certified recoveries to verify: the shortest, then each
     next one at least ``RECOVERY_SPREAD`` times longer, ``RECOVERY_TRIES`` at most."""
     tries, last = [], 0.0
-    for j in ok:
+    durations = durations.tolist() if isinstance(durations, np.ndarray) else durations
+    for j in (ok.tolist() if isinstance(ok, np.ndarray) else ok):
         if durations[j] >= last * RECOVERY_SPREAD:
             tries.append(int(j))
             last = float(durations[j])
@@ -861,36 +869,36 @@ def _recovery_tries(durations, ok):
     return tries
 
 
-def _pieces(context, pose, parts, swing) -> list:
-    """``_piece`` for several ``(poly, times, offset)``, with one racket evaluation, one joint
-    array and one power-basis matrix for all of them (each piece's arrays are row slices): the
-    CoG states are ``powers(τ) @ poly.power_table()``, one matrix product per piece."""
-    q, r = context["q"], context["racket_joint"]
+def _sample_parts(context, parts, swing):
+    """The samples of ``parts`` (``(poly, times, offset)``), their times one after another, in one
+    C++ call (``_core.sample_pieces``, ``verify.hpp``) into one (K, 15 + 3n) array: the CoG state
+    of ``poly`` at the local times ``times - offset`` clipped to [0, duration] (as
+    ``Polynomial.evaluate`` clips), the racket from the swing, the other joints at rest in the
+    start shape. Returns (states (K, 15), q, q_dot, q_ddot (K, n) views, lengths)."""
+    q = context["q"]
     lengths = [len(t) for _, t, _ in parts]
-    times = np.concatenate([t for _, t, _ in parts]) if len(parts) > 1 else parts[0][1]
-    count = len(times)
-    # local times, clipped to each polynomial's [0, duration] (as ``Polynomial.evaluate`` does)
     if len(parts) > 1:
-        local = times - np.array([offset for _, _, offset in parts]).repeat(lengths)
-        np.maximum(local, 0.0, out=local)
-        np.minimum(local, np.array([poly.duration for poly, _, _ in parts]).repeat(lengths),
-                   out=local)
+        times = np.concatenate([t for _, t, _ in parts])
     else:
-        local = times - parts[0][2]
-        np.maximum(local, 0.0, out=local)
-        np.minimum(local, parts[0][0].duration, out=local)
-    basis = powers(local)
-    states = np.empty((count, 15))
-    qs = np.empty((count, len(q)))
-    qs[:] = q
-    qd = np.zeros((count, len(q)))
-    qdd = np.zeros((count, len(q)))
-    qs[:, r], qd[:, r], qdd[:, r] = swing.trajectory.evaluate(times)
+        times = np.ascontiguousarray(parts[0][1], dtype=float)
+    n = len(q)
+    out = np.empty((len(times), 15 + 3 * n))
+    table = np.array([[*poly.p0, *poly.v0, *poly.a0, *poly.alpha, *poly.beta, *poly.gamma,
+                       poly.duration, offset] for poly, _, offset in parts], dtype=float)
+    starts, ends, coefficients = swing.trajectory.segment_table()
+    _core.sample_pieces(table, np.array(lengths, dtype=np.int64), times, starts, ends,
+                        coefficients, q, context["racket_joint"], out)
+    return out[:, :15], out[:, 15:15 + n], out[:, 15 + n:15 + 2 * n], out[:, 15 + 2 * n:], lengths
+
+
+def _pieces(context, pose, parts, swing) -> list:
+    """``_piece`` for several ``(poly, times, offset)``, with one kernel call for all of them
+    (``_sample_parts``; each piece's arrays are row slices)."""
+    states, qs, qd, qdd, lengths = _sample_parts(context, parts, swing)
     out, start = [], 0
-    for (poly, t, _), length in zip(parts, lengths):
+    for (_, t, _), length in zip(parts, lengths):
         end = start + length
         x = states[start:end]
-        np.matmul(basis[start:end], poly.power_table(), out=x)
         out.append((t, x[:, 0:3], x[:, 3:6], x[:, 6:9], x[:, 9:12], x[:, 12:15], pose.yaw,
                     qs[start:end], qd[start:end], qdd[start:end]))
         start = end
@@ -907,21 +915,19 @@ def _piece(context, pose, poly, times, offset, swing):
 RACKET_BALL_DT = 0.005  # s, sampling step of the racket–ball test (racket ≤ 8 rad/s: ≤ 4 cm/step)
 
 
-def _racket_ball_constants(geometry, pose, reach_horizontal: float, ball_radius: float) -> dict:
-    """The constants of ``_racket_clear_of_ball`` (geometry, pose, ball size): part of the setup."""
-    c, s = math.cos(pose.yaw), math.sin(pose.yaw)
+def _racket_ball_constants(geometry, pose, reach_horizontal: float, ball_radius: float):
+    """The racket–ball test of ``_racket_clear_of_ball`` for one geometry, pose and ball size
+    (the C++ kernel's constants, ``_core.RacketBallTest``): part of the setup."""
     reach = reach_horizontal + geometry.head_radius
     spot = geometry.spot_ref - geometry.joint_position
     face_normal = pose.face * geometry.normal_ref
-    return dict(
-        # row vector x ↦ x·Rz(ψ) = (Rz(−ψ)·xᵀ)ᵀ: world → yaw frame
-        to_yaw=np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]]),
-        close=(reach + ball_radius + geometry.head_radius) ** 2,
+    return _core.RacketBallTest(
+        yaw=float(pose.yaw), close=(reach + ball_radius + geometry.head_radius) ** 2,
         near=(ball_radius + geometry.head_radius) ** 2,
-        cog=(geometry.cog_ref - geometry.cog_k - geometry.joint_position).tolist(),
-        k=geometry.cog_k.tolist(), q_ref=geometry.q_ref,
-        axis=geometry.racket_direction_ref.tolist(), length=geometry.racket_length,
-        normal=face_normal.tolist(), front=float(spot @ face_normal))
+        cog=tuple((geometry.cog_ref - geometry.cog_k - geometry.joint_position).tolist()),
+        k=tuple(geometry.cog_k.tolist()), q_ref=float(geometry.q_ref),
+        axis=tuple(geometry.racket_direction_ref.tolist()), length=float(geometry.racket_length),
+        normal=tuple(face_normal.tolist()), front=float(spot @ face_normal), dt=RACKET_BALL_DT)
 
 
 def _racket_clear_of_ball(context, approach, swing, pose) -> bool:
@@ -933,49 +939,13 @@ def _racket_clear_of_ball(context, approach, swing, pose) -> bool:
 
     Computed in the racket's own frame (the base frame turned back by the racket angle about the
     racket joint), where the racket's segment, sweet spot and face normal are constants: only
-    the ball moves there, w = Rz(−δ)·(Rᵀ(ball − p) + cog_b(δ) − joint) with R the attitude of
-    the CoG acceleration at the fixed yaw (``flatness``: in the yaw frame, with m = a − g,
-    b₁ = (m_z, 0, −m_x)/h, b₂ = (−m_x m_y, h², −m_z m_y)/(f h), n = m/f, h = ‖(m_x, m_z)‖,
-    f = ‖m‖). One matrix product gives ball − p and a − g, already in the yaw frame."""
-    k = context["racket_ball"]
-    times = np.arange(0.0, approach.duration, RACKET_BALL_DT)
-    table = approach.power_table()
-    columns = np.empty((6, 6))
-    columns[:, 0:3] = -table[:, 0:3]
-    columns[0, 0:3] += context["ball"]
-    columns[:, 3:6] = table[:, 6:9]
-    columns[0, 3:6] -= context["gravity"]
-    columns = (columns.reshape(12, 3) @ k["to_yaw"]).reshape(6, 6)
-    rows = columns.T @ powers(times).T          # (6, K): ball − p, a − g (yaw frame)
-    ex, ey, ez = rows[0], rows[1], rows[2]
-    # only where the CoG is within the racket's reach of the ball can the racket be near it
-    close = ex * ex + ey * ey + ez * ez < k["close"]
-    if not close.any():
-        return True
-    if not close.all():
-        rows = rows[:, close]
-        times = times[close]
-    ex, ey, ez, mx, my, mz = rows
-    h2 = mx * mx + mz * mz
-    f2 = h2 + my * my
-    u = mx * ex + mz * ez
-    c = k["cog"]
-    px = (mz * ex - mx * ez) / np.sqrt(h2) + c[0]
-    py = (h2 * ey - my * u) / np.sqrt(f2 * h2) + c[1]
-    pz = (u + my * ey) / np.sqrt(f2) + c[2]
-    delta = swing.trajectory.evaluate(times, 1)[0] - k["q_ref"]
-    cd, sd = np.cos(delta), np.sin(delta)
-    kk = k["k"]
-    wx = cd * px + sd * py + kk[0]
-    wy = cd * py - sd * px + kk[1]
-    wz = pz + kk[2]
-    d, length = k["axis"], k["length"]
-    along = np.clip(wx * d[0] + wy * d[1] + wz * d[2], 0.0, length)
-    gx, gy, gz = wx - along * d[0], wy - along * d[1], wz - along * d[2]
-    near = gx * gx + gy * gy + gz * gz < k["near"]
-    n = k["normal"]
-    behind = wx * n[0] + wy * n[1] + wz * n[2] <= k["front"]
-    return not (near & behind).any()
+    the ball moves there (the formulas: ``aerialswing/verify.hpp``, ``racket_clear_of_ball``; the
+    C++ kernel evaluates the approach and the racket angle at every sample, no per-sample
+    Python)."""
+    starts, ends, coefficients = swing.trajectory.segment_table()
+    return context["racket_ball"].clear(approach.core_row(), approach.duration, starts, ends,
+                                        coefficients, context["ball_tuple"],
+                                        context["gravity_tuple"])
 
 
 def _sweet_spot_at_hit(context, pose, approach, swing):
@@ -987,12 +957,10 @@ def _sweet_spot_at_hit(context, pose, approach, swing):
     hit state (``_flat_scalar``), s = p + R·o, v_s = v + R·(ω × o + (∂s/∂q − ∂c/∂q)·q̇),
     n = R·n_b, o = s_b − c_b (``pose.offset``). ``model.sweet_spot`` (forward kinematics) gives
     the same to rounding; the tests compare the two."""
-    geometry = context["geometry"]
     pos, vel, acc, jerk = approach.evaluate_scalar(approach.duration)[:4]
     R, w = _flat_scalar(acc, jerk, pose.yaw, context["gravity"])
     R, w = R.tolist(), w.tolist()
-    o = pose.offset.tolist()
-    lever = (pose.lever - cog_rate(geometry, pose.hit_angle)).tolist()
+    o, lever = _spot_constants(context["geometry"], pose)
     q_dot = swing.hit_velocity
     rel = (w[1] * o[2] - w[2] * o[1] + lever[0] * q_dot,
            w[2] * o[0] - w[0] * o[2] + lever[1] * q_dot,
@@ -1005,6 +973,23 @@ def _sweet_spot_at_hit(context, pose, approach, swing):
         velocity.append(vel[i] + (row[0] * rel[0] + row[1] * rel[1] + row[2] * rel[2]))
         normal.append(row[0] * n[0] + row[1] * n[1] + row[2] * n[2])
     return spot, velocity, normal
+
+
+def _spot_constants(geometry, pose):
+    """o = s_b − c_b and the racket-rate lever ∂s/∂q − ∂c/∂q of ``_sweet_spot_at_hit`` as lists
+    (a pure function of the geometry and the pose's values: cached by them, the geometry checked
+    by identity)."""
+    offset = pose.offset.tolist()
+    key = (id(geometry), pose.hit_angle, *offset, *pose.lever.tolist())
+    cached = _SPOT_CACHE.get(key)
+    if cached is None or cached[0] is not geometry:
+        if len(_SPOT_CACHE) > 64:
+            _SPOT_CACHE.clear()
+        cached = _SPOT_CACHE[key] = (geometry, (pose.lever - cog_rate(geometry, pose.hit_angle)).tolist())
+    return offset, cached[1]
+
+
+_SPOT_CACHE: dict = {}
 
 
 def _assemble(context, batch, i, pose, outcome, rejections, feasible_count) -> SwingPlan:

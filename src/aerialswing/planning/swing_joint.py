@@ -38,6 +38,7 @@ best grid point: the answer is the largest admissible speed to within ``1e-6`` r
 
 from __future__ import annotations
 
+import bisect
 import math
 from dataclasses import dataclass, field
 
@@ -178,6 +179,21 @@ class JointTrajectory:
             self.__dict__["_table_cache"] = cache
         return cache[1], cache[2], cache[3]
 
+    def segment_table(self):
+        """Segment starts (S,), ends (S,) and angle coefficients (S, W) (zero-padded, row i:
+        c_k of segment i), float64 and C-contiguous: the layout of the C++ joint kernels
+        (``aerialswing/verify.hpp``). Cached by identity, like ``_tables``."""
+        key = (id(self.segments), len(self.segments), *map(id, self.segments))
+        cache = self.__dict__.get("_segment_cache")
+        if cache is None or cache[0] != key:
+            segments = self.segments
+            width = max(len(s.coefficients) for s in segments)
+            rows = [list(s.coefficients) + [0.0] * (width - len(s.coefficients)) for s in segments]
+            cache = (key, np.array([s.start for s in segments], dtype=float),
+                     np.array([s.end for s in segments], dtype=float), np.array(rows, dtype=float))
+            self.__dict__["_segment_cache"] = cache
+        return cache[1], cache[2], cache[3]
+
     def evaluate_scalar(self, t: float) -> tuple[float, float, float]:
         """``evaluate`` at one time, in Python floats."""
         t = float(t)
@@ -281,17 +297,23 @@ def _layout(speed, q0, hit_angle, direction, limits: JointLimits):
     return back, swept, swing_time, needed
 
 
+_PEAKS = (QUINTIC_PEAK_VELOCITY, QUINTIC_PEAK_ACCELERATION, QUINTIC_PEAK_JERK)
+
+
 def _scalar_layout(speed, q0, hit_angle, direction, limits: JointLimits):
-    """Scalar twin of ``_layout`` (for the bisection): (swept angle, time needed)."""
-    peak = min(limits.acceleration, math.sqrt(speed * limits.jerk))
-    ramp = peak / limits.jerk
-    swing_time = 2.0 * ramp + (max(speed / peak - ramp, 0.0) if peak > 0 else 0.0)
-    swept = 0.5 * speed * swing_time
-    delta = abs(hit_angle - direction * swept - q0)
-    back = max(QUINTIC_PEAK_VELOCITY * delta / limits.velocity,
-               math.sqrt(QUINTIC_PEAK_ACCELERATION * delta / limits.acceleration),
-               (QUINTIC_PEAK_JERK * delta / limits.jerk) ** (1.0 / 3.0))
-    return swept, back + swing_time
+    """Scalar twin of ``_layout`` (the C++ kernel ``swing_layout`` of ``aerialswing/verify.hpp``,
+    whose bisection ``_fitting_speed`` runs): (swept angle, time needed)."""
+    return _core.swing_layout(speed, q0, hit_angle, direction, limits.velocity,
+                              limits.acceleration, limits.jerk, _PEAKS)
+
+
+def _fitting_speed(low: float, high: float, iterations: int, q0, hit_angle, direction,
+                   limits: JointLimits, hit_time: float) -> float:
+    """``_bisect_speed`` of "the swing at this speed fits in ``hit_time``", in the C++ core
+    (``swing_speed_fitting``: the bisection and ``_scalar_layout`` at each step)."""
+    return _core.swing_speed_fitting(low, high, iterations, q0, hit_angle, direction,
+                                     limits.velocity, limits.acceleration, limits.jerk, _PEAKS,
+                                     hit_time)
 
 
 def plan_swing_joint(q0: float, hit_angle: float, hit_time: float, direction: float,
@@ -325,26 +347,29 @@ def plan_swing_joint(q0: float, hit_angle: float, hit_time: float, direction: fl
         speed_max = room_limited_speed(q0, hit_angle, direction, limits)
         speeds = np.linspace(0.0, speed_max, grid + 1)
         *_, needed = _layout(speeds, q0, hit_angle, direction, limits)
+        # the last grid speed that fits in T, max{k: needed[k] <= T}, for any T by one bisection:
+        # the needed times sorted, with the running maximum of their indices
+        order = np.argsort(needed, kind="stable")
         if len(_GRID_CACHE) > 64:
             _GRID_CACHE.clear()
-        cached = _GRID_CACHE[key] = (speeds, needed)
-    speeds, needed = cached
-    ok = needed <= hit_time
-    if not ok[1:].any():
+        cached = _GRID_CACHE[key] = (speeds.tolist(), needed[order].tolist(),
+                                     np.maximum.accumulate(order).tolist(), float(needed[0]))
+    speeds, sorted_needed, last_index, needed_zero = cached
+    fitting = bisect.bisect_right(sorted_needed, hit_time)   # how many grid speeds fit
+    best = last_index[fitting - 1] if fitting else -1
+    if best < 1:
         # even the first grid speed is too slow to set up; needed(ω) is continuous, so if a
         # vanishing swing fits (needed(0) < hit_time) a small one does: bisect below it
-        if not needed[0] < hit_time:
+        if not needed_zero < hit_time:
             return _infeasible(q0, hit_angle, hit_time, "racket_timing")
-        low = _bisect_speed(0.0, float(speeds[1]), 60, lambda w: _scalar_layout(
-            w, q0, hit_angle, direction, limits)[1] <= hit_time)
+        low = _fitting_speed(0.0, speeds[1], 60, q0, hit_angle, direction, limits, hit_time)
         if low <= 0.0:
             return _infeasible(q0, hit_angle, hit_time, "racket_timing")
         return build_swing(q0, hit_angle, hit_time, direction * low, limits)
-    best = int(np.nonzero(ok)[0][-1])
-    speed = float(speeds[best])
+    speed = speeds[best]
     if best < grid:  # the next grid point fails: bisect between them
-        speed = _bisect_speed(speed, float(speeds[best + 1]), 40, lambda w: _scalar_layout(
-            w, q0, hit_angle, direction, limits)[1] <= hit_time)
+        speed = _fitting_speed(speed, speeds[best + 1], 40, q0, hit_angle, direction, limits,
+                               hit_time)
     return build_swing(q0, hit_angle, hit_time, direction * speed, limits)
 
 
