@@ -8,10 +8,12 @@
 //
 //   thrust        Bernstein bounds of f^2, and one uniform de Casteljau halving of f^2 (all
 //                 lanes at once, only when some lane still needs it);
-//   body rate     the cheap test w_max^2 f_low^2 > max |j|^2 (docs/primitives.md section 2);
+//   body rate     the cheap test w_max^2 f_low^2 > max |j|^2 (docs/primitives.md section 2), then
+//                 the Bernstein bound of E = w_max^2 f^2 - |j|^2 (halved once when needed);
 //   half-spaces   Bernstein bound of n . p - d, halved once when needed;
 //   vel./accel.   Bernstein bounds per axis and side, subdivided up to kBoxLevels;
-//   spheres       bounding box of the position Bernstein coefficients;
+//   spheres       bounding box of the position Bernstein coefficients, then separating planes of
+//                 the trajectory's pieces (halved depth first where needed, up to 1/16 of [0, T]);
 //   boxes         the root test of check_box.
 //
 // A lane is reported FEASIBLE only if every enabled test proves it; every other lane (violated,
@@ -71,6 +73,8 @@ constexpr int kBlock = 8;
 constexpr int kThrustLevels = 1;
 constexpr int kHalfspaceLevels = 1;
 constexpr int kBoxLevels = 2;
+/// Levels of uniform subdivision of the body rate's sufficient slack E = w^2 f^2 - |j|^2.
+constexpr int kRateLevels = 1;
 
 /// Per-batch constants of the block path.
 struct Plan {
@@ -253,6 +257,83 @@ AERIALSWING_LANE simd::Mask<W> interval_subdivided(const simd::Lanes<W> (&b)[N +
   return r;
 }
 
+/// Deepest halving level of the position quintics for the sphere planes (pieces 1/16 of [0, T];
+/// measured on the planner's batch: depth 3 proves 65 %, 4 all but 0.1 % of what 6 proves).
+constexpr int kSphereLevels = 4;
+
+/// Separating plane of one piece (D_k,i = Bernstein coefficients of p_k - c_k on the piece, M_k a
+/// bound of every |D_k,i| and of the piece's rounding scale): with n = the piece's control point
+/// nearest the centre (any n is sound; not normalised) and g_i = n . D_.,i, the
+/// polynomial n . (p - c) is >= L = min_i g_i - 1e-12 sum_k |n_k| M_k on the piece (its exact
+/// Bernstein coefficients are within k eps sum_k |n_k| M_k of g_i), so |p - c| >= L / |n| and
+/// |p - c|^2 - r^2 >= L^2 / |n|^2 - r^2. Proven when L > 0 and L^2 > need |n|^2 (1 + 1e-12), need =
+/// r^2 + threshold (the factor covers the rounding of L^2 and |n|^2, each a few eps relative).
+template <int W>
+AERIALSWING_LANE simd::Mask<W> sphere_plane(const simd::Lanes<W> (&D)[3][6], simd::Lanes<W> need,
+                                            const simd::Lanes<W> (&M)[3]) {
+  using Lanes = simd::Lanes<W>;
+  // n = the control point nearest the centre (the end point on planner-like trajectories)
+  Lanes n0 = D[0][5], n1 = D[1][5], n2 = D[2][5];
+  Lanes nn = (n0 * n0 + n1 * n1) + n2 * n2;
+  for (int i = 0; i < 5; ++i) {
+    const Lanes d2 = (D[0][i] * D[0][i] + D[1][i] * D[1][i]) + D[2][i] * D[2][i];
+    const simd::Mask<W> closer = d2 < nn;
+    nn = vmin(d2, nn);
+    n0 = select(closer, D[0][i], n0);
+    n1 = select(closer, D[1][i], n1);
+    n2 = select(closer, D[2][i], n2);
+  }
+  Lanes g = (n0 * D[0][0] + n1 * D[1][0]) + n2 * D[2][0];
+  for (int i = 1; i < 5; ++i) g = vmin((n0 * D[0][i] + n1 * D[1][i]) + n2 * D[2][i], g);
+  g = vmin((n0 * D[0][5] + n1 * D[1][5]) + n2 * D[2][5], g);
+  const Lanes E = (vabs(n0) * M[0] + vabs(n1) * M[1]) + vabs(n2) * M[2];
+  const Lanes L = g - kMarginRelative * E;
+  return (L > 0.0) & (L * L > (need * nn) * (1.0 + 1e-12));
+}
+
+/// Separating planes of the trajectory against one sphere: the whole trajectory first, then
+/// halvings of D = PB - c (convex combinations: each level adds one rounding of size eps M),
+/// depth first, of the pieces that some lane of `active` still needs (not proven by the piece's
+/// own plane or an enclosing one), down to kSphereLevels; a lane is proven when every piece it
+/// needed was proven.
+template <int W>
+AERIALSWING_LANE simd::Mask<W> sphere_planes(const simd::Lanes<W> (&PB)[3][6],
+                                             const double (&center)[3], simd::Lanes<W> need,
+                                             const simd::Lanes<W> (&M)[3], simd::Mask<W> active) {
+  using Lanes = simd::Lanes<W>;
+  using Mask = simd::Mask<W>;
+  struct Piece {
+    Lanes D[3][6];
+    Mask need;  // lanes for which this piece is not proven by an enclosing piece
+    int depth;
+  };
+  Piece stack[kSphereLevels + 2];
+  int top = 1;
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i < 6; ++i) stack[0].D[k][i] = PB[k][i] - center[k];
+  stack[0].need = active;
+  stack[0].depth = 0;
+  Mask failed = simd::mask_all<W>(false);
+  while (top > 0) {
+    Piece& p = stack[--top];
+    const Mask left_over = p.need & ~failed & ~sphere_plane<W>(p.D, need, M);
+    if (!any(left_over)) continue;
+    if (p.depth == kSphereLevels) {
+      failed |= left_over;
+      if (!any(active & ~failed)) break;
+      continue;
+    }
+    // halve p: its right half stays in its slot, the left half (examined first) goes above it
+    // (lanes_split copies its input first: output and input may alias)
+    Piece& left = stack[top + 1];
+    for (int k = 0; k < 3; ++k) lanes_split<5, W>(p.D[k], left.D[k], p.D[k]);
+    p.need = left.need = left_over;
+    p.depth = left.depth = p.depth + 1;
+    top += 2;
+  }
+  return active & ~failed;
+}
+
 /// Proof for W primitives given field by field (f[3 q + k] for p0, v0, a0, alpha, beta, gamma,
 /// q = 0..5, and f[18] = duration). Returns bit l set when lane l is proven FEASIBLE. The root-level
 /// set-up of check() (u, f^2, positions) is stored into lanes [off, off + W) of `setup`; `stored`
@@ -296,24 +377,6 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
       PB[k][i].store(setup.PB[k][i] + off);
     }
     pabs[k].store(setup.pabs[k] + off);
-  }
-
-  // ---- spheres: bounding box of the position Bernstein coefficients ----
-  for (int h = 0; h < lim.n_spheres && any(ok); ++h) {
-    const Sphere& sp = lim.spheres[h];
-    const double r = sp.radius;
-    Lanes A = Lanes::splat(r * r), dist2 = Lanes::splat(0.0);
-    for (int k = 0; k < 3; ++k) {
-      const Lanes m = pabs[k] + std::fabs(sp.center[k]);
-      A = A + m * m;
-      Lanes lo, hi;
-      lanes_minmax<5, W>(PB[k], lo, hi);
-      const Lanes below = lo - sp.center[k], above = sp.center[k] - hi;
-      const Lanes e = select(below > 0.0, below, select(above > 0.0, above, Lanes::splat(0.0)));
-      dist2 = dist2 + e * e;
-    }
-    const Lanes margin = kMarginRelative * A;
-    ok &= (dist2 - r * r) > proof_threshold(A, margin);
   }
 
   // ---- boxes: the root test of check_box (upper bound of the depth below -(margin + band)) ----
@@ -473,7 +536,63 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     const Lanes A12 = uabs2 * (w2 * uabs2 + jabs2) + dabs * dabs;
     const Lanes band12 = 2.0 * kBandRelative * w2 * fl * fl + 3.0 * kMarginRelative * A12;
     Mask rate_ok = (f2_low > 0.0) & (gap > margin) & (f2_low * (gap - margin) > 4.0 * band12);
+    if (any(ok & ~rate_ok & (f2_low > 0.0))) {
+      // E = w^2 f^2 - |j|^2 >= E_low pointwise (Bernstein bound of its degree-6 form, the
+      // scalar check's sufficient test, subdivided up to kRateLevels): then likewise
+      // q >= f^2 E >= f_low^2 E_low, required beyond the same band
+      Lanes J2[5];
+      for (int i = 0; i < 5; ++i) J2[i] = Lanes::splat(0.0);
+      for (int k = 0; k < 3; ++k) {
+        const Lanes c0 = jr[k][0], c1 = jr[k][1], c2 = jr[k][2];
+        J2[0] += c0 * c0;
+        J2[1] += 2.0 * (c0 * c1);
+        J2[2] += c1 * c1 + 2.0 * (c0 * c2);
+        J2[3] += 2.0 * (c1 * c2);
+        J2[4] += c2 * c2;
+      }
+      Lanes E[7], EB[7];
+      for (int i = 0; i < 7; ++i) E[i] = i < 5 ? w2 * F[i] - J2[i] : w2 * F[i];
+      poly::power_to_bernstein<6>(E, EB);
+      Lanes elo, ehi;
+      lanes_minmax<6, W>(EB, elo, ehi);
+      const Lanes b4 = 4.0 * band12;
+      auto proven_by = [&](Lanes lo) {
+        const Lanes e_low = lo - margin;
+        return (f2_low > 0.0) & (e_low > 0.0) & (f2_low * e_low > b4);
+      };
+      rate_ok |= proven_by(elo);
+      if (kRateLevels > 0 && any(ok & ~rate_ok & (f2_low > 0.0))) {
+        Subdivision<6, kRateLevels, W> sub(EB);
+        Lanes lo, hi, plo, phi;
+        while (sub.next(lo, hi, plo, phi)) {
+          rate_ok |= proven_by(lo);
+          if (!any(ok & ~rate_ok & (f2_low > 0.0))) break;
+        }
+      }
+    }
     ok &= rate_ok;
+  }
+
+  // ---- spheres: bounding box of the position Bernstein coefficients, then separating planes ----
+  for (int h = 0; h < lim.n_spheres && any(ok); ++h) {  // last: the costliest proof
+    const Sphere& sp = lim.spheres[h];
+    const double r = sp.radius;
+    Lanes A = Lanes::splat(r * r), dist2 = Lanes::splat(0.0), M[3];
+    for (int k = 0; k < 3; ++k) {
+      M[k] = pabs[k] + std::fabs(sp.center[k]);
+      A = A + M[k] * M[k];
+      Lanes lo, hi;
+      lanes_minmax<5, W>(PB[k], lo, hi);
+      const Lanes below = lo - sp.center[k], above = sp.center[k] - hi;
+      const Lanes e = select(below > 0.0, below, select(above > 0.0, above, Lanes::splat(0.0)));
+      dist2 = dist2 + e * e;
+    }
+    const Lanes margin = kMarginRelative * A;
+    const Lanes thr = proof_threshold(A, margin);
+    Mask sp_ok = (dist2 - r * r) > thr;
+    if (any(ok & ~sp_ok))
+      sp_ok |= (A < 1e300) & sphere_planes<W>(PB, sp.center, r * r + thr, M, ok & ~sp_ok);
+    ok &= sp_ok;
   }
 
   return simd::bits(ok);
