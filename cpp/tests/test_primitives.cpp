@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <cstring>
 #include <random>
 #include <vector>
 
@@ -543,6 +544,94 @@ static void test_body_rate_local_reexpansion() {
          r.witness);
 }
 
+// The block fast path on a planner-like batch (rest start, ends 0.15 m outside a keep-out sphere
+// on the side facing the start, the planner's limit set): it must prove most of the feasible
+// primitives (the sphere by separating planes, the body rate by E = w^2 f^2 - |j|^2), every
+// primitive it proves must be FEASIBLE for the scalar check and by dense sampling, and
+// check_batch must give the scalar path's statuses and witnesses for every compiled version.
+static void test_block_proves_planner_like_batch() {
+  const double start[3] = {0.0, 0.0, 1.5}, ball[3] = {1.5, 0.5, 1.4}, R = 0.73;
+  const std::size_t n = 2000;
+  std::mt19937_64 rng(42);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  std::uniform_real_distribution<double> uni(0.0, 1.0);
+  std::vector<double> al(3 * n), be(3 * n), ga(3 * n), T(n);
+  double toward[3], tn = 0.0;
+  for (int k = 0; k < 3; ++k) tn += (start[k] - ball[k]) * (start[k] - ball[k]);
+  for (int k = 0; k < 3; ++k) toward[k] = (start[k] - ball[k]) / std::sqrt(tn);
+  for (std::size_t i = 0; i < n; ++i) {
+    double d[3], dn = 0.0;
+    for (int k = 0; k < 3; ++k) {
+      d[k] = toward[k] + 0.5 * normal(rng);
+      dn += d[k] * d[k];
+    }
+    T[i] = 1.5 + 2.5 * uni(rng);
+    for (int k = 0; k < 3; ++k) {
+      const double pf = ball[k] + d[k] / std::sqrt(dn) * (R + 0.15);
+      const AxisCoefficients x = solve_axis(start[k], 0.0, 0.0, pf, 0.7 * normal(rng),
+                                            0.7 * normal(rng), T[i]);
+      al[3 * i + k] = x.alpha;
+      be[3 * i + k] = x.beta;
+      ga[3 * i + k] = x.gamma;
+    }
+  }
+  const double zero[3] = {0.0, 0.0, 0.0};
+  PrimitiveArrays arr;
+  arr.p0 = Vec3View{start, 0}; arr.v0 = Vec3View{zero, 0}; arr.a0 = Vec3View{zero, 0};
+  arr.alpha = Vec3View{al.data(), 3}; arr.beta = Vec3View{be.data(), 3};
+  arr.gamma = Vec3View{ga.data(), 3}; arr.duration = ScalarView{T.data(), 1};
+  HalfSpace floor{{0, 0, 1}, 0.9};
+  Sphere sphere{{ball[0], ball[1], ball[2]}, R};
+  Limits lim;
+  lim.check_thrust = true; lim.thrust_min = 3.83; lim.thrust_max = 17.05;
+  lim.check_body_rate = true; lim.body_rate_max = 3.0;
+  lim.check_velocity = true; lim.check_acceleration = true;
+  for (int k = 0; k < 3; ++k) {
+    lim.velocity_min[k] = k == 2 ? -2.0 : -4.5; lim.velocity_max[k] = k == 2 ? 2.0 : 4.5;
+    lim.acceleration_min[k] = k == 2 ? -3.0 : -4.0; lim.acceleration_max[k] = k == 2 ? 5.0 : 4.0;
+  }
+  lim.halfspaces = &floor; lim.n_halfspaces = 1;
+  lim.spheres = &sphere; lim.n_spheres = 1;
+  std::vector<std::int8_t> st(n), st2(n);
+  std::vector<double> wi(n), wi2(n);
+  check_batch(n, arr, kG, lim, st.data(), wi.data(), 1, /*fast_path=*/false);
+  for (int isa = 1; isa <= 3; ++isa) {
+    if (!block_isa_supported(static_cast<BlockIsa>(isa))) continue;
+    check_batch(n, arr, kG, lim, st2.data(), wi2.data(), 1, true, static_cast<BlockIsa>(isa));
+    for (std::size_t i = 0; i < n; ++i) {
+      EXPECT(st[i] == st2[i], "isa %d: status %d vs %d at %zu", isa, st2[i], st[i], i);
+      EXPECT(std::memcmp(&wi[i], &wi2[i], sizeof(double)) == 0, "isa %d: witness at %zu", isa, i);
+    }
+    const block::Plan plan = block::make_plan(kG, lim);
+    EXPECT(plan.usable, "plan usable");
+    detail::SetupLanes setup;
+    for (int k = 0; k < 3; ++k) setup.need_axis[k] = plan.need_axis[k];
+    const ProveBlockFn prove = prove_block_for_cpu(static_cast<BlockIsa>(isa));
+    int feasible = 0, proven = 0;
+    for (std::size_t i = 0; i < n; i += block::kBlock) {
+      const int count = static_cast<int>(std::min<std::size_t>(block::kBlock, n - i));
+      unsigned stored = 0;
+      const unsigned bits = prove(arr, i, count, plan, setup, stored);
+      for (int l = 0; l < count; ++l) {
+        feasible += st[i + l] == 0;
+        if (!(bits >> l & 1u)) continue;
+        ++proven;
+        EXPECT(st[i + l] == 0, "isa %d: proven but scalar status %d at %zu", isa, st[i + l], i + l);
+        const Primitive p = arr.get(i + l);
+        for (int j = 0; j <= 400; ++j)
+          EXPECT(violated_at(p, lim, p.duration * j / 400.0, Status::kFeasible) == Status::kFeasible,
+                 "isa %d: proven but violated at %zu, s %g", isa, i + l, j / 400.0);
+      }
+    }
+    // measured: 95 % of the feasible ones are proven (every version; 38 % before the sphere
+    // planes and the E bound)
+    EXPECT(feasible > 200 && proven > feasible / 2, "isa %d: proven %d of %d feasible", isa, proven,
+           feasible);
+    std::printf("block, planner-like batch (isa %d): proven %d of %d feasible\n", isa, proven,
+                feasible);
+  }
+}
+
 int main() {
   test_bernstein();
   test_solve_cases();
@@ -554,6 +643,7 @@ int main() {
   test_split_at_and_cubic_critical_points();
   test_sphere_slack_bernstein();
   test_tight_acceleration_box_and_end_sphere();
+  test_block_proves_planner_like_batch();
   if (failures) {
     std::printf("%d failure(s)\n", failures);
     return 1;

@@ -334,6 +334,16 @@ AERIALSWING_LANE simd::Mask<W> sphere_planes(const simd::Lanes<W> (&PB)[3][6],
   return active & ~failed;
 }
 
+/// Body rate proven from a lower bound `lo` of the computed E = w^2 f^2 - |j|^2 (rounding margin
+/// `margin`) and a proven lower bound f2_low of f^2: q = f^2 E + (u . j)^2 >= f2_low (lo - margin),
+/// required beyond b4 = 4 x the degree-12 certificate's band (as the cheap test).
+template <int W>
+AERIALSWING_LANE simd::Mask<W> rate_proven_by(simd::Lanes<W> lo, simd::Lanes<W> margin,
+                                              simd::Lanes<W> f2_low, simd::Lanes<W> b4) {
+  const simd::Lanes<W> e_low = lo - margin;
+  return (f2_low > 0.0) & (e_low > 0.0) & (f2_low * e_low > b4);
+}
+
 /// Proof for W primitives given field by field (f[3 q + k] for p0, v0, a0, alpha, beta, gamma,
 /// q = 0..5, and f[18] = duration). Returns bit l set when lane l is proven FEASIBLE. The root-level
 /// set-up of check() (u, f^2, positions) is stored into lanes [off, off + W) of `setup`; `stored`
@@ -555,17 +565,14 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
       poly::power_to_bernstein<6>(E, EB);
       Lanes elo, ehi;
       lanes_minmax<6, W>(EB, elo, ehi);
+      // (no lambda: it would not inherit the ISA target of the enclosing function)
       const Lanes b4 = 4.0 * band12;
-      auto proven_by = [&](Lanes lo) {
-        const Lanes e_low = lo - margin;
-        return (f2_low > 0.0) & (e_low > 0.0) & (f2_low * e_low > b4);
-      };
-      rate_ok |= proven_by(elo);
+      rate_ok |= rate_proven_by<W>(elo, margin, f2_low, b4);
       if (kRateLevels > 0 && any(ok & ~rate_ok & (f2_low > 0.0))) {
         Subdivision<6, kRateLevels, W> sub(EB);
         Lanes lo, hi, plo, phi;
         while (sub.next(lo, hi, plo, phi)) {
-          rate_ok |= proven_by(lo);
+          rate_ok |= rate_proven_by<W>(lo, margin, f2_low, b4);
           if (!any(ok & ~rate_ok & (f2_low > 0.0))) break;
         }
       }
