@@ -12,8 +12,8 @@
 //                 the Bernstein bound of E = w_max^2 f^2 - |j|^2 (halved once when needed);
 //   half-spaces   Bernstein bound of n . p - d, halved once when needed;
 //   vel./accel.   Bernstein bounds per axis and side, subdivided up to kBoxLevels;
-//   spheres       bounding box of the position Bernstein coefficients, then separating planes of
-//                 the trajectory's pieces (halved depth first where needed, up to 1/16 of [0, T]);
+//   spheres       bounding box of the position Bernstein coefficients, then the degree-10 slack
+//                 |p - c|^2 - r^2 piece by piece (halved depth first where needed, to 1/16 of T);
 //   boxes         the root test of check_box.
 //
 // A lane is reported FEASIBLE only if every enabled test proves it; every other lane (violated,
@@ -257,49 +257,41 @@ AERIALSWING_LANE simd::Mask<W> interval_subdivided(const simd::Lanes<W> (&b)[N +
   return r;
 }
 
-/// Deepest halving level of the position quintics for the sphere planes (pieces 1/16 of [0, T];
-/// measured on the planner's batch: depth 3 proves 65 %, 4 all but 0.1 % of what 6 proves).
+/// Deepest halving level of the position quintics for the sphere test (pieces 1/16 of [0, T];
+/// on the planner's batch deeper levels prove nothing more).
 constexpr int kSphereLevels = 4;
 
-/// Separating plane of one piece (D_k,i = Bernstein coefficients of p_k - c_k on the piece, M_k a
-/// bound of every |D_k,i| and of the piece's rounding scale): with n = the piece's control point
-/// nearest the centre (any n is sound; not normalised) and g_i = n . D_.,i, the
-/// polynomial n . (p - c) is >= L = min_i g_i - 1e-12 sum_k |n_k| M_k on the piece (its exact
-/// Bernstein coefficients are within k eps sum_k |n_k| M_k of g_i), so |p - c| >= L / |n| and
-/// |p - c|^2 - r^2 >= L^2 / |n|^2 - r^2. Proven when L > 0 and L^2 > need |n|^2 (1 + 1e-12), need =
-/// r^2 + threshold (the factor covers the rounding of L^2 and |n|^2, each a few eps relative).
+/// (at namespace scope: a constexpr local of an inlined function is built at run time on each call)
+constexpr detail::SquareWeights5 kSquareWeights5{};
+
+/// The sphere slack |p - c|^2 - r^2 on one piece, from the piece's D (Bernstein coefficients of
+/// p - c on it, degree 5 per axis) by detail::sphere_slack_bernstein's formula (degree 10 in the
+/// piece's own s): proven when min QB > `need` = margin + threshold. Rounding: every |D_k,i| <= M_k
+/// = sum_i |p_k,i| + |c_k| and each is within (k + levels) eps M_k of the exact piece of p - c, so
+/// each QB_m is within ~250 eps A of the exact piece's (A = sum_k M_k^2 + r^2), far inside
+/// margin = 1e-12 A: the exact slack exceeds the threshold on the piece.
 template <int W>
-AERIALSWING_LANE simd::Mask<W> sphere_plane(const simd::Lanes<W> (&D)[3][6], simd::Lanes<W> need,
-                                            const simd::Lanes<W> (&M)[3]) {
+AERIALSWING_LANE simd::Mask<W> sphere_slack_piece(const simd::Lanes<W> (&D)[3][6], double r2,
+                                                  simd::Lanes<W> need) {
   using Lanes = simd::Lanes<W>;
-  // n = the control point nearest the centre (the end point on planner-like trajectories)
-  Lanes n0 = D[0][5], n1 = D[1][5], n2 = D[2][5];
-  Lanes nn = (n0 * n0 + n1 * n1) + n2 * n2;
-  for (int i = 0; i < 5; ++i) {
-    const Lanes d2 = (D[0][i] * D[0][i] + D[1][i] * D[1][i]) + D[2][i] * D[2][i];
-    const simd::Mask<W> closer = d2 < nn;
-    nn = vmin(d2, nn);
-    n0 = select(closer, D[0][i], n0);
-    n1 = select(closer, D[1][i], n1);
-    n2 = select(closer, D[2][i], n2);
-  }
-  Lanes g = (n0 * D[0][0] + n1 * D[1][0]) + n2 * D[2][0];
-  for (int i = 1; i < 5; ++i) g = vmin((n0 * D[0][i] + n1 * D[1][i]) + n2 * D[2][i], g);
-  g = vmin((n0 * D[0][5] + n1 * D[1][5]) + n2 * D[2][5], g);
-  const Lanes E = (vabs(n0) * M[0] + vabs(n1) * M[1]) + vabs(n2) * M[2];
-  const Lanes L = g - kMarginRelative * E;
-  return (L > 0.0) & (L * L > (need * nn) * (1.0 + 1e-12));
+  Lanes QB[11];
+  for (int m = 0; m <= 10; ++m) QB[m] = Lanes::splat(-r2);
+  for (int i = 0; i <= 5; ++i)
+    for (int j = i; j <= 5; ++j)
+      QB[i + j] += kSquareWeights5.w[i][j] * ((D[0][i] * D[0][j] + D[1][i] * D[1][j]) + D[2][i] * D[2][j]);
+  Lanes lo = QB[0];
+  for (int m = 1; m <= 10; ++m) lo = vmin(QB[m], lo);
+  return lo > need;
 }
 
-/// Separating planes of the trajectory against one sphere: the whole trajectory first, then
-/// halvings of D = PB - c (convex combinations: each level adds one rounding of size eps M),
-/// depth first, of the pieces that some lane of `active` still needs (not proven by the piece's
-/// own plane or an enclosing one), down to kSphereLevels; a lane is proven when every piece it
-/// needed was proven.
+/// The sphere slack piece by piece (sphere_slack_piece): the whole trajectory first, then halvings
+/// of D = PB - c (convex combinations: each level adds one rounding of size eps M), depth first,
+/// of the pieces that some lane of `active` still needs (not proven on the piece or an enclosing
+/// one), down to kSphereLevels; a lane is proven when every piece it needed was proven.
 template <int W>
-AERIALSWING_LANE simd::Mask<W> sphere_planes(const simd::Lanes<W> (&PB)[3][6],
-                                             const double (&center)[3], simd::Lanes<W> need,
-                                             const simd::Lanes<W> (&M)[3], simd::Mask<W> active) {
+AERIALSWING_LANE simd::Mask<W> sphere_pieces(const simd::Lanes<W> (&PB)[3][6],
+                                             const double (&center)[3], double r2,
+                                             simd::Lanes<W> need, simd::Mask<W> active) {
   using Lanes = simd::Lanes<W>;
   using Mask = simd::Mask<W>;
   struct Piece {
@@ -316,7 +308,7 @@ AERIALSWING_LANE simd::Mask<W> sphere_planes(const simd::Lanes<W> (&PB)[3][6],
   Mask failed = simd::mask_all<W>(false);
   while (top > 0) {
     Piece& p = stack[--top];
-    const Mask left_over = p.need & ~failed & ~sphere_plane<W>(p.D, need, M);
+    const Mask left_over = p.need & ~failed & ~sphere_slack_piece<W>(p.D, r2, need);
     if (!any(left_over)) continue;
     if (p.depth == kSphereLevels) {
       failed |= left_over;
@@ -580,14 +572,14 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     ok &= rate_ok;
   }
 
-  // ---- spheres: bounding box of the position Bernstein coefficients, then separating planes ----
+  // ---- spheres: bounding box of the position Bernstein coefficients, then the slack piecewise ----
   for (int h = 0; h < lim.n_spheres && any(ok); ++h) {  // last: the costliest proof
     const Sphere& sp = lim.spheres[h];
     const double r = sp.radius;
-    Lanes A = Lanes::splat(r * r), dist2 = Lanes::splat(0.0), M[3];
+    Lanes A = Lanes::splat(r * r), dist2 = Lanes::splat(0.0);
     for (int k = 0; k < 3; ++k) {
-      M[k] = pabs[k] + std::fabs(sp.center[k]);
-      A = A + M[k] * M[k];
+      const Lanes m = pabs[k] + std::fabs(sp.center[k]);
+      A = A + m * m;
       Lanes lo, hi;
       lanes_minmax<5, W>(PB[k], lo, hi);
       const Lanes below = lo - sp.center[k], above = sp.center[k] - hi;
@@ -598,7 +590,7 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     const Lanes thr = proof_threshold(A, margin);
     Mask sp_ok = (dist2 - r * r) > thr;
     if (any(ok & ~sp_ok))
-      sp_ok |= (A < 1e300) & sphere_planes<W>(PB, sp.center, r * r + thr, M, ok & ~sp_ok);
+      sp_ok |= (A < 1e300) & sphere_pieces<W>(PB, sp.center, r * r, margin + thr, ok & ~sp_ok);
     ok &= sp_ok;
   }
 
@@ -611,6 +603,20 @@ template <int W, class Arrays>
 AERIALSWING_LANE void load_contiguous(const Arrays& P, std::size_t i0, simd::Lanes<W> (&f)[19]) {
   const double* src[6] = {P.p0.data, P.v0.data, P.a0.data, P.alpha.data, P.beta.data, P.gamma.data};
   for (int q = 0; q < 6; ++q) simd::deinterleave3<W>(src[q] + 3 * i0, f[3 * q], f[3 * q + 1], f[3 * q + 2]);
+  f[18] = simd::Lanes<W>::load(P.duration.data + i0);
+}
+
+/// One start state for all (p0, v0, a0 broadcast: the planner's batches), coefficients (N, 3) with
+/// row stride 3 and a duration stride 1: the start fields splatted, the others as in
+/// load_contiguous.
+template <int W, class Arrays>
+AERIALSWING_LANE void load_one_start(const Arrays& P, std::size_t i0, simd::Lanes<W> (&f)[19]) {
+  const double* start[3] = {P.p0.data, P.v0.data, P.a0.data};
+  for (int q = 0; q < 3; ++q)
+    for (int k = 0; k < 3; ++k) f[3 * q + k] = simd::Lanes<W>::splat(start[q][k]);
+  const double* src[3] = {P.alpha.data, P.beta.data, P.gamma.data};
+  for (int q = 0; q < 3; ++q)
+    simd::deinterleave3<W>(src[q] + 3 * i0, f[9 + 3 * q], f[9 + 3 * q + 1], f[9 + 3 * q + 2]);
   f[18] = simd::Lanes<W>::load(P.duration.data + i0);
 }
 
@@ -643,11 +649,15 @@ AERIALSWING_LANE unsigned prove_block(const Arrays& P, std::size_t i0, int count
   const bool contiguous = count == kBlock && P.p0.stride == 3 && P.v0.stride == 3 &&
                           P.a0.stride == 3 && P.alpha.stride == 3 && P.beta.stride == 3 &&
                           P.gamma.stride == 3 && P.duration.stride == 1;
+  const bool one_start = count == kBlock && P.p0.stride == 0 && P.v0.stride == 0 &&
+                         P.a0.stride == 0 && P.alpha.stride == 3 && P.beta.stride == 3 &&
+                         P.gamma.stride == 3 && P.duration.stride == 1;
   unsigned proven = 0;
-  if (contiguous) {
+  if (contiguous || one_start) {
     for (int off = 0; off < kBlock; off += W) {
       simd::Lanes<W> f[19];
-      load_contiguous<W>(P, i0 + static_cast<std::size_t>(off), f);
+      if (contiguous) load_contiguous<W>(P, i0 + static_cast<std::size_t>(off), f);
+      else load_one_start<W>(P, i0 + static_cast<std::size_t>(off), f);
       bool st = false;
       proven |= prove_lanes<W>(f, plan, setup, off, st) << off;
       stored |= st ? kGroup << off : 0u;
