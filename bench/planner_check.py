@@ -13,15 +13,17 @@ main limits is timed on that batch (threads=1; minimum and median of --repeats, 
 alternated in the same loop) through the block path of each compiled ISA and through the scalar
 path only, with:
   ns_per_candidate      {version: min ns}, median in ns_median
-  proven_by_block       fraction of all candidates the block path proved FEASIBLE (by re-running
-                        the batch through core internals: a FEASIBLE that the block proved costs no
-                        scalar check; counted by _core.block_proven where available)
   feasible_fraction     fraction of candidates FEASIBLE (any path)
   status_counts         counts per Status name
   near_floor_ns         the TieredLimits second check (the HALFSPACE-rejected ones again), min ns
                         per candidate of the whole batch
-``--once`` runs one check through the block path only (callgrind: ``--toggle-collect`` the
-check function, see docs/primitives.md section 6).
+``--once`` runs one check only (``--scalar``: the scalar path; ``--isa``: the block version), for
+callgrind instruction counts, e.g.
+    valgrind --tool=callgrind --toggle-collect='*check_batch*' .venv/bin/python \
+        bench/planner_check.py --load planner_batch.pkl --once --isa avx2
+(valgrind runs no AVX-512: count the AVX2 and baseline versions). How many candidates the block
+path itself proves is not visible from Python; cpp/tests/test_primitives.cpp counts it on a
+planner-like batch, and docs/primitives.md section 6 gives the figures for this batch.
 """
 
 from __future__ import annotations
@@ -66,9 +68,21 @@ def limits_args(limits):
     return limits._pack()
 
 
-def save(path, batch, main, near):
-    a = arrays_of(batch)
-    np.savez(path, **a, main=np.array(repr(main)), near=np.array(repr(near)))
+def dump(path, arrays, pack):
+    """Raw float64 file for bench/planner_check_driver.cpp: n, p0, v0, a0 (one start state),
+    gravity, alpha, beta, gamma (n x 3), T (n), then the limits: thrust (min, max), body rate,
+    velocity (2 x 3), acceleration (2 x 3), one half-space (4), one sphere (4)."""
+    a = arrays
+    if a["p0"].shape[0] != 1 or pack["halfspaces"].shape[0] != 1 or pack["spheres"].shape[0] != 1 \
+            or pack["boxes"].shape[0] != 0:
+        raise SystemExit("--dump: expects the planner's shape of batch and limits")
+    parts = [np.array([a["T"].shape[0]], dtype=float), a["p0"].ravel(), a["v0"].ravel(),
+             a["a0"].ravel(), a["gravity"].ravel(), a["alpha"].ravel(), a["beta"].ravel(),
+             a["gamma"].ravel(), a["T"].ravel(),
+             np.array([pack["thrust_min"], pack["thrust_max"], pack["body_rate_max"]]),
+             pack["velocity"].ravel(), pack["acceleration"].ravel(), pack["halfspaces"].ravel(),
+             pack["spheres"].ravel()]
+    np.concatenate([np.asarray(x, dtype=np.float64) for x in parts]).tofile(path)
 
 
 class RawBatch:
@@ -95,8 +109,10 @@ def main(argv=None) -> int:
     parser.add_argument("--repeats", type=int, default=200)
     parser.add_argument("--candidates", type=int, default=5000)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--save", help="save the batch and limits (npz + pickle of the pack)")
+    parser.add_argument("--save", help="save the batch and limits (a pickle of the arrays)")
     parser.add_argument("--load", help="load a batch saved with --save")
+    parser.add_argument("--dump", help="write the batch and main limits as raw doubles for the C++ "
+                                       "driver bench/planner_check_driver.cpp (callgrind)")
     parser.add_argument("--once", action="store_true", help="one block-path check (callgrind)")
     parser.add_argument("--scalar", action="store_true", help="with --once: the scalar path")
     parser.add_argument("--isa", default="auto", choices=sorted(ISAS))
@@ -116,6 +132,8 @@ def main(argv=None) -> int:
             import pickle
             with open(args.save, "wb") as fh:
                 pickle.dump((arrays, raw.pack, near_pack), fh)
+    if args.dump:
+        dump(args.dump, arrays, raw.pack)
     if args.once:
         raw.check(fast=not args.scalar, isa=ISAS[args.isa])
         return 0
@@ -147,15 +165,6 @@ def main(argv=None) -> int:
         "feasible_fraction": round(float(np.mean(status == int(prim.Status.FEASIBLE))), 4),
         "status_counts": counts,
     }
-    if hasattr(_core, "block_proven"):
-        proven = {}
-        for name, (fast, code) in versions.items():
-            if fast:
-                a = arrays
-                proven[name] = round(float(np.mean(_core.block_proven(
-                    a["p0"], a["v0"], a["a0"], a["alpha"], a["beta"], a["gamma"], a["T"],
-                    a["gravity"], **raw.pack, block_isa=code))), 4)
-        result["proven_by_block"] = proven
     if near_pack is not None:
         again = np.flatnonzero(status == int(prim.Status.HALFSPACE))
         if len(again):

@@ -546,7 +546,7 @@ static void test_body_rate_local_reexpansion() {
 
 // The block fast path on a planner-like batch (rest start, ends 0.15 m outside a keep-out sphere
 // on the side facing the start, the planner's limit set): it must prove most of the feasible
-// primitives (the sphere by separating planes, the body rate by E = w^2 f^2 - |j|^2), every
+// primitives (the sphere by its slack piece by piece, the body rate by E = w^2 f^2 - |j|^2), every
 // primitive it proves must be FEASIBLE for the scalar check and by dense sampling, and
 // check_batch must give the scalar path's statuses and witnesses for every compiled version.
 static void test_block_proves_planner_like_batch() {
@@ -623,10 +623,11 @@ static void test_block_proves_planner_like_batch() {
                  "isa %d: proven but violated at %zu, s %g", isa, i + l, j / 400.0);
       }
     }
-    // measured: 95 % of the feasible ones are proven (every version; 38 % before the sphere
-    // planes and the E bound)
-    EXPECT(feasible > 200 && proven > feasible / 2, "isa %d: proven %d of %d feasible", isa, proven,
-           feasible);
+    // measured: 95 % of the feasible ones are proven by the 4-lane versions (38 % before the
+    // piecewise sphere slack and the E bound); the 2-lane baseline has no piecewise sphere test
+    // (it costs more than it saves there): 39 %
+    EXPECT(feasible > 200 && proven > (isa == 1 ? feasible / 4 : feasible / 2),
+           "isa %d: proven %d of %d feasible", isa, proven, feasible);
     std::printf("block, planner-like batch (isa %d): proven %d of %d feasible\n", isa, proven,
                 feasible);
   }

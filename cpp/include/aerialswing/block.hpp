@@ -589,8 +589,12 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     const Lanes margin = kMarginRelative * A;
     const Lanes thr = proof_threshold(A, margin);
     Mask sp_ok = (dist2 - r * r) > thr;
-    if (any(ok & ~sp_ok))
-      sp_ok |= (A < 1e300) & sphere_pieces<W>(PB, sp.center, r * r, margin + thr, ok & ~sp_ok);
+    // the slack piece by piece: 4-lane versions only (with 2 lanes, measured on the planner's
+    // batch, the block then costs more than the scalar checks it saves: 3253 instead of 2940
+    // instructions per candidate; without it the block proves nothing there and switches off)
+    if constexpr (W >= 4)
+      if (any(ok & ~sp_ok))
+        sp_ok |= (A < 1e300) & sphere_pieces<W>(PB, sp.center, r * r, margin + thr, ok & ~sp_ok);
     ok &= sp_ok;
   }
 
