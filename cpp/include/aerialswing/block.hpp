@@ -12,8 +12,9 @@
 //                 the Bernstein bound of E = w_max^2 f^2 - |j|^2 (halved once when needed);
 //   half-spaces   Bernstein bound of n . p - d, halved once when needed;
 //   vel./accel.   Bernstein bounds per axis and side, subdivided up to kBoxLevels;
-//   spheres       bounding box of the position Bernstein coefficients, then the degree-10 slack
-//                 |p - c|^2 - r^2 piece by piece (halved depth first where needed, to 1/16 of T);
+//   spheres       bounding box of the position Bernstein coefficients, then (4-lane versions)
+//                 the degree-10 slack |p - c|^2 - r^2 piece by piece (halved depth first where
+//                 needed, to 1/16 of T), last, for the lanes every other test proved;
 //   boxes         the root test of check_box.
 //
 // A lane is reported FEASIBLE only if every enabled test proves it; every other lane (violated,
