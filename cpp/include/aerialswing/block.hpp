@@ -8,10 +8,13 @@
 //
 //   thrust        Bernstein bounds of f^2, and one uniform de Casteljau halving of f^2 (all
 //                 lanes at once, only when some lane still needs it);
-//   body rate     the cheap test w_max^2 f_low^2 > max |j|^2 (docs/primitives.md section 2);
+//   body rate     the cheap test w_max^2 f_low^2 > max |j|^2 (docs/primitives.md section 2), then
+//                 the Bernstein bound of E = w_max^2 f^2 - |j|^2 (halved once when needed);
 //   half-spaces   Bernstein bound of n . p - d, halved once when needed;
 //   vel./accel.   Bernstein bounds per axis and side, subdivided up to kBoxLevels;
-//   spheres       bounding box of the position Bernstein coefficients;
+//   spheres       bounding box of the position Bernstein coefficients, then (4-lane versions)
+//                 the degree-10 slack |p - c|^2 - r^2 piece by piece (halved depth first where
+//                 needed, to 1/16 of T), last, for the lanes every other test proved;
 //   boxes         the root test of check_box.
 //
 // A lane is reported FEASIBLE only if every enabled test proves it; every other lane (violated,
@@ -71,6 +74,8 @@ constexpr int kBlock = 8;
 constexpr int kThrustLevels = 1;
 constexpr int kHalfspaceLevels = 1;
 constexpr int kBoxLevels = 2;
+/// Levels of uniform subdivision of the body rate's sufficient slack E = w^2 f^2 - |j|^2.
+constexpr int kRateLevels = 1;
 
 /// Per-batch constants of the block path.
 struct Plan {
@@ -253,6 +258,85 @@ AERIALSWING_LANE simd::Mask<W> interval_subdivided(const simd::Lanes<W> (&b)[N +
   return r;
 }
 
+/// Deepest halving level of the position quintics for the sphere test (pieces 1/16 of [0, T];
+/// on the planner's batch deeper levels prove nothing more).
+constexpr int kSphereLevels = 4;
+
+/// (at namespace scope: a constexpr local of an inlined function is built at run time on each call)
+constexpr detail::SquareWeights5 kSquareWeights5{};
+
+/// The sphere slack |p - c|^2 - r^2 on one piece, from the piece's D (Bernstein coefficients of
+/// p - c on it, degree 5 per axis) by detail::sphere_slack_bernstein's formula (degree 10 in the
+/// piece's own s): proven when min QB > `need` = margin + threshold. Rounding: every |D_k,i| <= M_k
+/// = sum_i |p_k,i| + |c_k| and each is within (k + levels) eps M_k of the exact piece of p - c, so
+/// each QB_m is within ~250 eps A of the exact piece's (A = sum_k M_k^2 + r^2), far inside
+/// margin = 1e-12 A: the exact slack exceeds the threshold on the piece.
+template <int W>
+AERIALSWING_LANE simd::Mask<W> sphere_slack_piece(const simd::Lanes<W> (&D)[3][6], double r2,
+                                                  simd::Lanes<W> need) {
+  using Lanes = simd::Lanes<W>;
+  Lanes QB[11];
+  for (int m = 0; m <= 10; ++m) QB[m] = Lanes::splat(-r2);
+  for (int i = 0; i <= 5; ++i)
+    for (int j = i; j <= 5; ++j)
+      QB[i + j] += kSquareWeights5.w[i][j] * ((D[0][i] * D[0][j] + D[1][i] * D[1][j]) + D[2][i] * D[2][j]);
+  Lanes lo = QB[0];
+  for (int m = 1; m <= 10; ++m) lo = vmin(QB[m], lo);
+  return lo > need;
+}
+
+/// The sphere slack piece by piece (sphere_slack_piece): the whole trajectory first, then halvings
+/// of D = PB - c (convex combinations: each level adds one rounding of size eps M), depth first,
+/// of the pieces that some lane of `active` still needs (not proven on the piece or an enclosing
+/// one), down to kSphereLevels; a lane is proven when every piece it needed was proven.
+template <int W>
+AERIALSWING_LANE simd::Mask<W> sphere_pieces(const simd::Lanes<W> (&PB)[3][6],
+                                             const double (&center)[3], double r2,
+                                             simd::Lanes<W> need, simd::Mask<W> active) {
+  using Lanes = simd::Lanes<W>;
+  using Mask = simd::Mask<W>;
+  struct Piece {
+    Lanes D[3][6];
+    Mask need;  // lanes for which this piece is not proven by an enclosing piece
+    int depth;
+  };
+  Piece stack[kSphereLevels + 2];
+  int top = 1;
+  for (int k = 0; k < 3; ++k)
+    for (int i = 0; i < 6; ++i) stack[0].D[k][i] = PB[k][i] - center[k];
+  stack[0].need = active;
+  stack[0].depth = 0;
+  Mask failed = simd::mask_all<W>(false);
+  while (top > 0) {
+    Piece& p = stack[--top];
+    const Mask left_over = p.need & ~failed & ~sphere_slack_piece<W>(p.D, r2, need);
+    if (!any(left_over)) continue;
+    if (p.depth == kSphereLevels) {
+      failed |= left_over;
+      if (!any(active & ~failed)) break;
+      continue;
+    }
+    // halve p: its right half stays in its slot, the left half (examined first) goes above it
+    // (lanes_split copies its input first: output and input may alias)
+    Piece& left = stack[top + 1];
+    for (int k = 0; k < 3; ++k) lanes_split<5, W>(p.D[k], left.D[k], p.D[k]);
+    p.need = left.need = left_over;
+    p.depth = left.depth = p.depth + 1;
+    top += 2;
+  }
+  return active & ~failed;
+}
+
+/// Body rate proven from a lower bound `lo` of the computed E = w^2 f^2 - |j|^2 (rounding margin
+/// `margin`) and a proven lower bound f2_low of f^2: q = f^2 E + (u . j)^2 >= f2_low (lo - margin),
+/// required beyond b4 = 4 x the degree-12 certificate's band (as the cheap test).
+template <int W>
+AERIALSWING_LANE simd::Mask<W> rate_proven_by(simd::Lanes<W> lo, simd::Lanes<W> margin,
+                                              simd::Lanes<W> f2_low, simd::Lanes<W> b4) {
+  const simd::Lanes<W> e_low = lo - margin;
+  return (f2_low > 0.0) & (e_low > 0.0) & (f2_low * e_low > b4);
+}
+
 /// Proof for W primitives given field by field (f[3 q + k] for p0, v0, a0, alpha, beta, gamma,
 /// q = 0..5, and f[18] = duration). Returns bit l set when lane l is proven FEASIBLE. The root-level
 /// set-up of check() (u, f^2, positions) is stored into lanes [off, off + W) of `setup`; `stored`
@@ -296,24 +380,6 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
       PB[k][i].store(setup.PB[k][i] + off);
     }
     pabs[k].store(setup.pabs[k] + off);
-  }
-
-  // ---- spheres: bounding box of the position Bernstein coefficients ----
-  for (int h = 0; h < lim.n_spheres && any(ok); ++h) {
-    const Sphere& sp = lim.spheres[h];
-    const double r = sp.radius;
-    Lanes A = Lanes::splat(r * r), dist2 = Lanes::splat(0.0);
-    for (int k = 0; k < 3; ++k) {
-      const Lanes m = pabs[k] + std::fabs(sp.center[k]);
-      A = A + m * m;
-      Lanes lo, hi;
-      lanes_minmax<5, W>(PB[k], lo, hi);
-      const Lanes below = lo - sp.center[k], above = sp.center[k] - hi;
-      const Lanes e = select(below > 0.0, below, select(above > 0.0, above, Lanes::splat(0.0)));
-      dist2 = dist2 + e * e;
-    }
-    const Lanes margin = kMarginRelative * A;
-    ok &= (dist2 - r * r) > proof_threshold(A, margin);
   }
 
   // ---- boxes: the root test of check_box (upper bound of the depth below -(margin + band)) ----
@@ -473,7 +539,64 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     const Lanes A12 = uabs2 * (w2 * uabs2 + jabs2) + dabs * dabs;
     const Lanes band12 = 2.0 * kBandRelative * w2 * fl * fl + 3.0 * kMarginRelative * A12;
     Mask rate_ok = (f2_low > 0.0) & (gap > margin) & (f2_low * (gap - margin) > 4.0 * band12);
+    if (any(ok & ~rate_ok & (f2_low > 0.0))) {
+      // E = w^2 f^2 - |j|^2 >= E_low pointwise (Bernstein bound of its degree-6 form, the
+      // scalar check's sufficient test, subdivided up to kRateLevels): then likewise
+      // q >= f^2 E >= f_low^2 E_low, required beyond the same band
+      Lanes J2[5];
+      for (int i = 0; i < 5; ++i) J2[i] = Lanes::splat(0.0);
+      for (int k = 0; k < 3; ++k) {
+        const Lanes c0 = jr[k][0], c1 = jr[k][1], c2 = jr[k][2];
+        J2[0] += c0 * c0;
+        J2[1] += 2.0 * (c0 * c1);
+        J2[2] += c1 * c1 + 2.0 * (c0 * c2);
+        J2[3] += 2.0 * (c1 * c2);
+        J2[4] += c2 * c2;
+      }
+      Lanes E[7], EB[7];
+      for (int i = 0; i < 7; ++i) E[i] = i < 5 ? w2 * F[i] - J2[i] : w2 * F[i];
+      poly::power_to_bernstein<6>(E, EB);
+      Lanes elo, ehi;
+      lanes_minmax<6, W>(EB, elo, ehi);
+      // (no lambda: it would not inherit the ISA target of the enclosing function)
+      const Lanes b4 = 4.0 * band12;
+      rate_ok |= rate_proven_by<W>(elo, margin, f2_low, b4);
+      if (kRateLevels > 0 && any(ok & ~rate_ok & (f2_low > 0.0))) {
+        Subdivision<6, kRateLevels, W> sub(EB);
+        Lanes lo, hi, plo, phi;
+        while (sub.next(lo, hi, plo, phi)) {
+          rate_ok |= rate_proven_by<W>(lo, margin, f2_low, b4);
+          if (!any(ok & ~rate_ok & (f2_low > 0.0))) break;
+        }
+      }
+    }
     ok &= rate_ok;
+  }
+
+  // ---- spheres: bounding box of the position Bernstein coefficients, then the slack piecewise ----
+  for (int h = 0; h < lim.n_spheres && any(ok); ++h) {  // last: the costliest proof
+    const Sphere& sp = lim.spheres[h];
+    const double r = sp.radius;
+    Lanes A = Lanes::splat(r * r), dist2 = Lanes::splat(0.0);
+    for (int k = 0; k < 3; ++k) {
+      const Lanes m = pabs[k] + std::fabs(sp.center[k]);
+      A = A + m * m;
+      Lanes lo, hi;
+      lanes_minmax<5, W>(PB[k], lo, hi);
+      const Lanes below = lo - sp.center[k], above = sp.center[k] - hi;
+      const Lanes e = select(below > 0.0, below, select(above > 0.0, above, Lanes::splat(0.0)));
+      dist2 = dist2 + e * e;
+    }
+    const Lanes margin = kMarginRelative * A;
+    const Lanes thr = proof_threshold(A, margin);
+    Mask sp_ok = (dist2 - r * r) > thr;
+    // the slack piece by piece: 4-lane versions only (with 2 lanes, measured on the planner's
+    // batch, the block then costs more than the scalar checks it saves: 3253 instead of 2940
+    // instructions per candidate; without it the block proves nothing there and switches off)
+    if constexpr (W >= 4)
+      if (any(ok & ~sp_ok))
+        sp_ok |= (A < 1e300) & sphere_pieces<W>(PB, sp.center, r * r, margin + thr, ok & ~sp_ok);
+    ok &= sp_ok;
   }
 
   return simd::bits(ok);
@@ -485,6 +608,20 @@ template <int W, class Arrays>
 AERIALSWING_LANE void load_contiguous(const Arrays& P, std::size_t i0, simd::Lanes<W> (&f)[19]) {
   const double* src[6] = {P.p0.data, P.v0.data, P.a0.data, P.alpha.data, P.beta.data, P.gamma.data};
   for (int q = 0; q < 6; ++q) simd::deinterleave3<W>(src[q] + 3 * i0, f[3 * q], f[3 * q + 1], f[3 * q + 2]);
+  f[18] = simd::Lanes<W>::load(P.duration.data + i0);
+}
+
+/// One start state for all (p0, v0, a0 broadcast: the planner's batches), coefficients (N, 3) with
+/// row stride 3 and a duration stride 1: the start fields splatted, the others as in
+/// load_contiguous.
+template <int W, class Arrays>
+AERIALSWING_LANE void load_one_start(const Arrays& P, std::size_t i0, simd::Lanes<W> (&f)[19]) {
+  const double* start[3] = {P.p0.data, P.v0.data, P.a0.data};
+  for (int q = 0; q < 3; ++q)
+    for (int k = 0; k < 3; ++k) f[3 * q + k] = simd::Lanes<W>::splat(start[q][k]);
+  const double* src[3] = {P.alpha.data, P.beta.data, P.gamma.data};
+  for (int q = 0; q < 3; ++q)
+    simd::deinterleave3<W>(src[q] + 3 * i0, f[9 + 3 * q], f[9 + 3 * q + 1], f[9 + 3 * q + 2]);
   f[18] = simd::Lanes<W>::load(P.duration.data + i0);
 }
 
@@ -517,11 +654,15 @@ AERIALSWING_LANE unsigned prove_block(const Arrays& P, std::size_t i0, int count
   const bool contiguous = count == kBlock && P.p0.stride == 3 && P.v0.stride == 3 &&
                           P.a0.stride == 3 && P.alpha.stride == 3 && P.beta.stride == 3 &&
                           P.gamma.stride == 3 && P.duration.stride == 1;
+  const bool one_start = count == kBlock && P.p0.stride == 0 && P.v0.stride == 0 &&
+                         P.a0.stride == 0 && P.alpha.stride == 3 && P.beta.stride == 3 &&
+                         P.gamma.stride == 3 && P.duration.stride == 1;
   unsigned proven = 0;
-  if (contiguous) {
+  if (contiguous || one_start) {
     for (int off = 0; off < kBlock; off += W) {
       simd::Lanes<W> f[19];
-      load_contiguous<W>(P, i0 + static_cast<std::size_t>(off), f);
+      if (contiguous) load_contiguous<W>(P, i0 + static_cast<std::size_t>(off), f);
+      else load_one_start<W>(P, i0 + static_cast<std::size_t>(off), f);
       bool st = false;
       proven |= prove_lanes<W>(f, plan, setup, off, st) << off;
       stored |= st ? kGroup << off : 0u;
