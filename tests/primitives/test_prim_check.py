@@ -430,3 +430,23 @@ def test_thrust_low_vertical_dip(dip, rel):
     else:
         assert status == prim.Status.THRUST_LOW
         assert twin.thrust(p.sample(np.atleast_1d(witness)).acceleration)[0] < lim_lo
+
+
+@settings(derandomize=True, max_examples=6, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), w=st.sampled_from([1.0, 3.0, 8.0]))
+def test_body_rate_end_violations_are_reported_at_the_end(seed, w):
+    """Tight body-rate limits: many primitives violate at t = 0 or t = T (the check tries the ends
+    before building its degree-12 slack, after a probe where its degree-6 sufficient test failed).
+    Every BODY_RATE witness is a real violation (the rate from the sampled acceleration and jerk
+    exceeds the limit), and end witnesses (exactly 0 or T) occur."""
+    rng = np.random.default_rng(seed)
+    b = workload(rng, 300)
+    status, witness = b.check(prim.Limits(body_rate=w))
+    T = np.asarray(b.duration)
+    rated = np.flatnonzero(status == prim.Status.BODY_RATE)
+    assert rated.size > 0
+    ends = 0
+    for i in rated:
+        assert _rate(b[i], witness[i])[0] > w, (i, witness[i])
+        ends += witness[i] == 0.0 or witness[i] == T[i]
+    assert ends > 0

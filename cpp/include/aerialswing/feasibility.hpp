@@ -933,6 +933,18 @@ AERIALSWING_HD AERIALSWING_NOINLINE inline CheckResult check_from(const Primitiv
       return w2 * f2 * f2 - (cx * cx + cy * cy + cz * cz);
     };
     if (!sufficient && direct(s_fail) < 0.0) return {Status::kBodyRate, s_fail * T};
+    // The degree-12 certificate below tries the ends first (poly::certify: s = 0, then s = 1,
+    // each where its end coefficient is <= margin and the direct slack there is < 0). A computed
+    // direct slack < 0 at an end puts that end coefficient below the margin (both lie within a
+    // few eps A of the exact q there, margin = 1e-12 A; A finite keeps every coefficient of q
+    // finite), so an end violation found here, in the same order, is certify()'s own answer,
+    // without building the slack. Measured on the planner's batch: every body-rate rejection is
+    // an end violation (docs/primitives.md section 6).
+    const double A_rate = uabs2 * (w2 * uabs2 + jabs2) + dabs * dabs;
+    if (!sufficient && A_rate < 1e300) {
+      if (direct(0.0) < 0.0) return {Status::kBodyRate, 0.0 * T};
+      if (direct(1.0) < 0.0) return {Status::kBodyRate, 1.0 * T};
+    }
     if (!sufficient) {
       double q[13] = {0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
       poly::mul_add<6, 6>(F, E, q);
@@ -943,7 +955,7 @@ AERIALSWING_HD AERIALSWING_NOINLINE inline CheckResult check_from(const Primitiv
       for (int i = 0; i < 11; ++i) q[i] += D2[i];
       double QB[13];
       poly::power_to_bernstein<12>(q, QB);
-      const double A = uabs2 * (w2 * uabs2 + jabs2) + dabs * dabs;
+      const double A = A_rate;
       const double margin = kMarginRelative * A;
       const double fl = fb_min > 0.0 ? fb_min : 0.0;
       const double band = 2.0 * kBandRelative * w2 * fl * fl;
