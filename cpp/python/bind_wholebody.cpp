@@ -5,17 +5,23 @@
 // trajectory pieces, laid out as the Python API's tuples, in one call: it validates every piece
 // (ValueError naming the piece and the argument), takes the pointers with the GIL held, releases
 // it for the computation and returns one (reason, index, time, sampling_error) per piece.
+// wholebody_verify is the planner's own path (aerialswing/verify.hpp, ``verify_whole_body``): the
+// pieces given as primitives and time grids, sampled and checked in C++, only the pieces that
+// decide computed, only the rotor thrusts returned.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 
 #include <cmath>
+#include <algorithm>
 #include <cstdint>
+#include <cstdio>
 #include <deque>
 #include <stdexcept>
 #include <string>
 #include <tuple>
 #include <vector>
 
+#include <aerialswing/verify.hpp>
 #include <aerialswing/wholebody.hpp>
 
 namespace nb = nanobind;
@@ -409,6 +415,136 @@ nb::object run_pieces(const WholeBodyModel& model, nb::handle pieces, std::size_
   return res;
 }
 
+std::string number(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", x);
+  return buf;
+}
+
+/// The primitive of a (20,) row: p0, v0, a0, alpha, beta, gamma, duration, offset.
+Primitive primitive_row(const double* row) {
+  Primitive p{};
+  for (int k = 0; k < 3; ++k) {
+    p.p0[k] = row[k];
+    p.v0[k] = row[3 + k];
+    p.a0[k] = row[6 + k];
+    p.alpha[k] = row[9 + k];
+    p.beta[k] = row[12 + k];
+    p.gamma[k] = row[15 + k];
+  }
+  p.duration = row[18];
+  return p;
+}
+
+/// times[0, K) finite and strictly increasing, else ValueError naming `name`.
+void increasing(const double* t, std::size_t K, const std::string& name) {
+  for (std::size_t k = 0; k < K; ++k) {
+    if (!std::isfinite(t[k])) fail(name + ": contains NaN or inf (sample " + std::to_string(k) + ")");
+    if (k > 0 && !(t[k] > t[k - 1])) fail(name + ": must be strictly increasing (sample " + std::to_string(k) + ")");
+  }
+}
+
+nb::tuple run_verify(const WholeBodyModel& model, In2 parts, InI lengths, In1 times, In1 starts,
+                     In1 ends, In2 coefficients, In1 rest, int joint, double yaw, double margin,
+                     In1 hover_sample, double hover_time, Out2 thrusts, Out1 hover_thrusts) {
+  if (!model.planar()) fail("model: no planar-multilink description (use method='pinocchio')");
+  const std::size_t n = static_cast<std::size_t>(model.n_joints());
+  const std::size_t N = static_cast<std::size_t>(model.n_rotors());
+  const std::size_t P = parts.shape(0);
+  if (P < 2 || parts.shape(1) != 20)
+    fail("parts: expected shape (P, 20) with P >= 2 (the approach, then the recovery tries), got (" +
+         std::to_string(P) + ", " + std::to_string(parts.shape(1)) + ")");
+  for (std::size_t i = 0; i < 20 * P; ++i)
+    if (!std::isfinite(parts.data()[i])) fail("parts: contains NaN or inf");
+  for (std::size_t j = 0; j < P; ++j)
+    if (!(parts.data()[20 * j + 18] >= 0.0)) fail("parts: row " + std::to_string(j) + " has a negative duration");
+  if (lengths.shape(0) != P)
+    fail("lengths: expected shape (" + std::to_string(P) + ",), got (" + std::to_string(lengths.shape(0)) + ",)");
+  std::size_t total = 0, capacity = 1;
+  for (std::size_t j = 0; j < P; ++j) {
+    const std::int64_t K = lengths.data()[j];
+    if (K < 1) fail("lengths[" + std::to_string(j) + "] = " + std::to_string(K) + ": must be >= 1");
+    total += static_cast<std::size_t>(K);
+    capacity = static_cast<std::size_t>(K) > capacity ? static_cast<std::size_t>(K) : capacity;
+  }
+  if (total != times.shape(0))
+    fail("lengths: sum to " + std::to_string(total) + " but times has " + std::to_string(times.shape(0)));
+  {
+    std::size_t start = 0;
+    for (std::size_t j = 0; j < P; ++j) {
+      const std::size_t K = static_cast<std::size_t>(lengths.data()[j]);
+      increasing(times.data() + start, K, "times (piece " + std::to_string(j) + ")");
+      start += K;
+    }
+  }
+  const std::size_t S = starts.shape(0);
+  if (S < 1 || ends.shape(0) != S || coefficients.shape(0) != S || coefficients.shape(1) < 1 ||
+      coefficients.shape(1) > 64)
+    fail("coefficients: expected starts (S,), ends (S,) and coefficients (S, W), S >= 1, 1 <= W <= 64");
+  if (rest.shape(0) != n) fail("rest: expected " + std::to_string(n) + " joint angles, got " + std::to_string(rest.shape(0)));
+  if (joint < 0 || static_cast<std::size_t>(joint) >= n)
+    fail("joint: " + std::to_string(joint) + " out of range for " + std::to_string(n) + " joints");
+  if (!std::isfinite(yaw)) fail("yaw: must be finite, got " + number(yaw));
+  if (!(std::isfinite(margin) && margin >= 0))
+    fail("thrust_margin: expected a finite number >= 0, got " + number(margin));
+  const std::size_t width = 15 + 3 * n;
+  if (hover_sample.shape(0) != width)
+    fail("hover_sample: expected shape (" + std::to_string(width) + ",), got (" + std::to_string(hover_sample.shape(0)) + ",)");
+  for (std::size_t i = 0; i < width; ++i)
+    if (!std::isfinite(hover_sample.data()[i])) fail("hover_sample: contains NaN or inf");
+  if (!std::isfinite(hover_time)) fail("hover_time: must be finite, got " + number(hover_time));
+  const std::size_t Ka = static_cast<std::size_t>(lengths.data()[0]);
+  std::size_t longest_try = 0;
+  for (std::size_t j = 1; j < P; ++j)
+    longest_try = std::max(longest_try, static_cast<std::size_t>(lengths.data()[j]));
+  if (thrusts.shape(0) < Ka + longest_try || thrusts.shape(1) != N)
+    fail("thrusts: expected shape (>= " + std::to_string(Ka + longest_try) + ", " + std::to_string(N) + ")");
+  if (hover_thrusts.shape(0) != N) fail("hover_thrusts: expected shape (" + std::to_string(N) + ",)");
+  for (std::size_t i = 0; i < S; ++i)
+    if (!std::isfinite(starts.data()[i]) || !std::isfinite(ends.data()[i]))
+      fail("starts, ends: must be finite");
+  for (std::size_t i = 0; i < S * coefficients.shape(1); ++i)
+    if (!std::isfinite(coefficients.data()[i])) fail("coefficients: contains NaN or inf");
+
+  std::vector<Primitive> tries(P - 1);
+  std::vector<double> offsets(P - 1);
+  for (std::size_t j = 1; j < P; ++j) {
+    tries[j - 1] = primitive_row(parts.data() + 20 * j);
+    offsets[j - 1] = parts.data()[20 * j + 19];
+  }
+  const Primitive approach = primitive_row(parts.data());
+  const wb::PlanarMultilink m = model.view();
+  const wb::Limits lim = model.limits();
+  WholeBodyVerify v{&m, &lim, model.mass, model.gravity, yaw, margin,
+                    JointPiecewise{starts.data(), ends.data(), coefficients.data(),
+                                   static_cast<int>(S), static_cast<int>(coefficients.shape(1))},
+                    rest.data(), joint};
+  // scratch for the longest piece, one allocation
+  std::vector<double> buffer(capacity * (width + 9 + 3 + 3 + 1 + 3 + n + 1 + 3));
+  double* b = buffer.data();
+  WholeBodyScratch s;
+  s.samples = b;
+  s.attitude = (b += capacity * width);
+  s.body_rate = (b += capacity * 9);
+  s.angular_acceleration = (b += capacity * 3);
+  s.total_thrust = (b += capacity * 3);
+  s.torque = (b += capacity);
+  s.joint_torques = (b += capacity * 3);
+  s.allocation_condition = (b += capacity * n);
+  s.base_position = (b += capacity);
+  const double* t = times.data();
+  const std::int64_t* len = lengths.data();
+  const double* hs = hover_sample.data();
+  double *f = thrusts.data(), *fh = hover_thrusts.data();
+  WholeBodyVerdict verdict;
+  {
+    nb::gil_scoped_release release;
+    verdict = verify_whole_body(v, s, approach, t, Ka, tries.data(), offsets.data(), t + Ka,
+                                len + 1, static_cast<int>(P - 1), hs, hover_time, f, fh);
+  }
+  return nb::make_tuple(verdict.chosen, verdict.reason, verdict.hover);
+}
+
 }  // namespace
 
 void bind_wholebody(nb::module_& m) {
@@ -444,6 +580,19 @@ void bind_wholebody(nb::module_& m) {
         "yaw_acceleration) into the concatenated (K_total, ...) outputs; with check, the limit "
         "check of each piece: a list of (reason code, index or None, time or None, "
         "sampling_error, K).");
+
+  m.def("wholebody_verify", &run_verify, nb::arg("model"), nb::arg("parts"), nb::arg("lengths"),
+        nb::arg("times"), nb::arg("starts"), nb::arg("ends"), nb::arg("coefficients"),
+        nb::arg("rest"), nb::arg("joint"), nb::arg("yaw"), nb::arg("thrust_margin"),
+        nb::arg("hover_sample"), nb::arg("hover_time"), nb::arg("thrusts"),
+        nb::arg("hover_thrusts"),
+        "The planner's whole-body decision (aerialswing/verify.hpp, verify_whole_body): parts "
+        "(P, 20) rows p0, v0, a0, alpha, beta, gamma, duration, offset of the approach and then "
+        "the recovery tries, sampled at their consecutive runs of `lengths` in `times` with the "
+        "racket's piecewise polynomial (starts, ends, coefficients), the other joints at `rest`; "
+        "the final hover one sample row (15 + 3n,) at hover_time. Writes the approach's and the "
+        "taken try's rotor thrusts into thrusts' first rows, the hover's into hover_thrusts; "
+        "returns (taken try or -1, reason code, whether the reason is the hover's).");
 
   m.def(
       "wholebody_flatness",

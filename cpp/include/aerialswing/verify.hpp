@@ -45,6 +45,17 @@
 // has a rotor thrust below thrust_min + (margin − tolerance) or above thrust_max − (margin −
 // tolerance), or a joint torque beyond ±(torque_max + tolerance) (NaN compares false).
 //
+// Whole-body verification (``verify_whole_body``): the planner's decision over the final hover,
+// the approach and the recovery tries (selection.py's ``_verify``), computing only what decides
+// it. Its rule: with the hover feasible, the first recovery try that passes is taken and the
+// approach decides (its reason if it fails); no try passes: the last try's reason; with the hover
+// infeasible nothing is taken and the last try decides ("hover_" + the hover's reason if it
+// passes, else its own). So a try before the last matters only through pass/fail: its samples are
+// computed one by one and it is dropped at the first that fails for any sampling error
+// (``wholebody::sample_reason`` with err = 0); the last try, the approach and the hover are checked
+// in full (``wholebody::evaluate``). Every piece's samples come from ``sample_piece`` and its
+// inverse dynamics from a fresh ``SampleCache``, the values of the separate pieces' checks.
+//
 // Kernels are AERIALSWING_HD: no allocation, no exceptions; the caller owns every buffer.
 #pragma once
 
@@ -54,6 +65,7 @@
 
 #include "config.hpp"
 #include "primitive.hpp"
+#include "wholebody.hpp"
 
 namespace aerialswing {
 
@@ -308,6 +320,130 @@ AERIALSWING_HD inline void sample_piece(const Primitive& p, double offset, const
     }
     joint_state(racket, times[i], q[joint], q_dot[joint], q_ddot[joint]);
   }
+}
+
+/// What verify_whole_body needs besides the pieces: the robot (planar description, limits, mass,
+/// gravity), the racket's piecewise polynomial, the joints' rest angles and the racket joint.
+struct WholeBodyVerify {
+  const wholebody::PlanarMultilink* model;
+  const wholebody::Limits* limits;
+  double mass, gravity, yaw, margin;
+  JointPiecewise racket;
+  const double* rest;  // (n) joint angles of the still joints
+  int joint;           // the racket joint
+};
+
+/// Caller-owned buffers for one piece of at most `capacity` samples (n joints, N rotors): its
+/// samples (capacity, 15 + 3n) and the inverse-dynamics outputs except the rotor thrusts (the
+/// caller's destination rows).
+struct WholeBodyScratch {
+  double* samples;               // (capacity, 15 + 3n)
+  double* attitude;              // (capacity, 9)
+  double* body_rate;             // (capacity, 3)
+  double* angular_acceleration;  // (capacity, 3)
+  double* total_thrust;          // (capacity)
+  double* torque;                // (capacity, 3)
+  double* joint_torques;         // (capacity, n)
+  double* allocation_condition;  // (capacity)
+  double* base_position;         // (capacity, 3)
+};
+
+/// One piece: the samples of `p` (local time clamp(t − offset, 0, T)) at `times` (K), their
+/// inverse dynamics (rotor thrusts into f (K, N)) and limit check. With `fail_fast`, stops at the
+/// first sample that fails for any sampling error and returns its reason (the piece fails);
+/// otherwise the full check's reason (wholebody::evaluate). `samples` (K, 15 + 3n) given: the
+/// rows are taken from there instead (the hover: a state that is no primitive's sample).
+AERIALSWING_INLINE int verify_piece(const WholeBodyVerify& v, const WholeBodyScratch& s,
+                                    const Primitive& p, double offset, const double* times,
+                                    std::size_t K, double* f, bool fail_fast,
+                                    const double* samples = nullptr) {
+  const int n = v.limits->n_joints;
+  const std::ptrdiff_t width = 15 + 3 * n;
+  const double* rows = samples != nullptr ? samples : s.samples;
+  wholebody::PieceInputs in;
+  in.position = wholebody::Strided{rows, width, 1};
+  in.acceleration = wholebody::Strided{rows + 6, width, 1};
+  in.jerk = wholebody::Strided{rows + 9, width, 1};
+  in.snap = wholebody::Strided{rows + 12, width, 1};
+  const double zero = 0.0;
+  in.yaw = wholebody::Strided{&v.yaw, 0, 1};
+  in.yaw_rate = in.yaw_acceleration = wholebody::Strided{&zero, 0, 1};
+  in.q = wholebody::Strided{rows + 15, width, 1};
+  in.q_dot = wholebody::Strided{rows + 15 + n, width, 1};
+  in.q_ddot = wholebody::Strided{rows + 15 + 2 * n, width, 1};
+  wholebody::Outputs out;
+  out.attitude = s.attitude;
+  out.body_rate = s.body_rate;
+  out.angular_acceleration = s.angular_acceleration;
+  out.total_thrust = s.total_thrust;
+  out.torque = s.torque;
+  out.rotor_thrusts = f;
+  out.joint_torques = s.joint_torques;
+  out.allocation_condition = s.allocation_condition;
+  out.base_position = s.base_position;
+  wholebody::SampleCache cache;
+  for (std::size_t k = 0; k < K; ++k) {
+    if (samples == nullptr)
+      sample_piece(p, offset, v.racket, v.rest, n, v.joint, times + k, 1, s.samples + width * k);
+    wholebody::inverse_dynamics_sample(*v.model, v.mass, v.gravity, in, k, out, k, cache);
+    if (fail_fast) {
+      const int reason = wholebody::sample_reason(*v.limits, k, in.q, in.q_dot, s.total_thrust,
+                                                  s.attitude, s.torque, f, s.joint_torques,
+                                                  s.allocation_condition, v.margin, 0.0);
+      if (reason != wholebody::kOk) return reason;
+    }
+  }
+  return wholebody::evaluate(*v.limits, K, times, in.q, in.q_dot, s.total_thrust, s.attitude,
+                             s.torque, f, s.joint_torques, s.allocation_condition, v.margin)
+      .reason;
+}
+
+/// Outcome of verify_whole_body.
+struct WholeBodyVerdict {
+  int chosen = -1;     // the recovery try taken (feasible plan), -1 if none
+  int reason = 0;      // wholebody::Reason of the piece that decided (kOk when chosen >= 0)
+  bool hover = false;  // the reason is the hover's ("hover_" + reason)
+};
+
+/// The decision of the file comment. Pieces: the approach (`approach`, at `approach_times`,
+/// Ka samples), the recovery tries r (`tries[r]` at local times t − `try_offsets[r]`, at their
+/// runs of `try_lengths` in `try_times`), the hover (one sample `hover_sample` (15 + 3n) at
+/// `hover_time`). Rotor thrusts: the approach's into rows [0, Ka) of `thrusts`, the taken try's
+/// after them, the hover's into `hover_thrusts` (N); scratch for the longest piece.
+AERIALSWING_INLINE WholeBodyVerdict verify_whole_body(
+    const WholeBodyVerify& v, const WholeBodyScratch& s, const Primitive& approach,
+    const double* approach_times, std::size_t Ka, const Primitive* tries,
+    const double* try_offsets, const double* try_times, const std::int64_t* try_lengths, int n_tries,
+    const double* hover_sample, double hover_time, double* thrusts, double* hover_thrusts) {
+  const int N = v.limits->n_rotors;
+  WholeBodyVerdict verdict;
+  const int hover = verify_piece(v, s, approach, 0.0, &hover_time, 1, hover_thrusts, false,
+                                 hover_sample);
+  double* recovery_thrusts = thrusts + Ka * static_cast<std::size_t>(N);
+  const double* t = try_times;
+  for (int r = 0; r < n_tries; ++r) {
+    const std::size_t K = static_cast<std::size_t>(try_lengths[r]);
+    const bool last = r + 1 == n_tries;
+    if (hover != wholebody::kOk && !last) {  // only the last try can decide
+      t += K;
+      continue;
+    }
+    const int reason = verify_piece(v, s, tries[r], try_offsets[r], t, K, recovery_thrusts, !last);
+    t += K;
+    if (reason != wholebody::kOk) {
+      verdict.reason = reason;
+      continue;
+    }
+    if (hover != wholebody::kOk) {
+      verdict.reason = hover;
+      verdict.hover = true;
+      return verdict;
+    }
+    verdict.reason = verify_piece(v, s, approach, 0.0, approach_times, Ka, thrusts, false);
+    if (verdict.reason == wholebody::kOk) verdict.chosen = r;
+    return verdict;
+  }
+  return verdict;
 }
 
 }  // namespace aerialswing

@@ -776,54 +776,62 @@ struct CheckResult {
   double sampling_error = 0.0;
 };
 
+/// The limit check of sample k of computed inverse dynamics (rows of the Outputs-layout arrays,
+/// q/q_dot views) with sampling error `err`: the first of Reason's order that binds there, kOk if
+/// none. With err = 0 a non-kOk answer holds for every err >= 0 (only the rotor limits depend on
+/// err, and they only tighten): the sample fails whatever the piece's sampling error.
+AERIALSWING_INLINE int sample_reason(const Limits& lim, std::size_t k, const Strided& q,
+                                     const Strided& qd, const double* total_thrust,
+                                     const double* attitude, const double* torque, const double* f,
+                                     const double* tau, const double* cond, double margin,
+                                     double err) {
+  const int N = lim.n_rotors, n = lim.n_joints;
+  const double tol = 1e-9;
+  bool finite_state = std::isfinite(total_thrust[k]);
+  for (int c = 0; c < 9; ++c) finite_state = finite_state && std::isfinite(attitude[9 * k + c]);
+  for (int c = 0; c < 3; ++c) finite_state = finite_state && std::isfinite(torque[3 * k + c]);
+  const double* fk = f + k * N;
+  const double* tk = tau + k * n;
+  bool good = true, good_tau = true;
+  for (int i = 0; i < N; ++i) good = good && std::isfinite(fk[i]);
+  for (int i = 0; i < n; ++i) good_tau = good_tau && std::isfinite(tk[i]);
+  const bool singular = finite_state && cond[k] < lim.singular_tolerance;
+  if (!finite_state || (!singular && !(good && good_tau))) return kNonFinite;
+  if (singular) return kSingularAllocation;
+  bool angle = false, velocity = false, low = false, high = false, torque_hit = false;
+  for (int i = 0; i < n; ++i) {
+    const double qi = q.at(k, i), qdi = qd.at(k, i);
+    angle = angle || qi < lim.position_min[i] - tol || qi > lim.position_max[i] + tol;
+    velocity = velocity || std::fabs(qdi) > lim.velocity_max[i] + tol;
+    torque_hit = torque_hit || std::fabs(tk[i]) > lim.torque_max[i];
+  }
+  for (int i = 0; i < N; ++i) {
+    low = low || fk[i] < lim.thrust_min[i] + margin + err;
+    high = high || fk[i] > lim.thrust_max[i] - margin - err;
+  }
+  return angle ? kJointAngle
+         : velocity ? kJointVelocity
+         : low ? kRotorLow
+         : high ? kRotorHigh
+         : torque_hit ? kJointTorque
+                      : kOk;
+}
+
 /// The limit check of K computed samples (rows of the Outputs-layout arrays, q/q_dot views).
 /// Rotor limits thrust_min + margin + e <= f <= thrust_max - margin - e with e the sampling error;
 /// joint angles and velocities with a 1e-9 tolerance; the earliest binding sample, and at one
-/// sample the order of Reason.
+/// sample the order of Reason (sample_reason).
 AERIALSWING_INLINE CheckResult evaluate(const Limits& lim, std::size_t K, const double* t,
                                         const Strided& q, const Strided& qd,
                                         const double* total_thrust, const double* attitude,
                                         const double* torque, const double* f, const double* tau,
                                         const double* cond, double margin) {
-  const int N = lim.n_rotors, n = lim.n_joints;
-  const double tol = 1e-9;
   CheckResult res;
-  res.sampling_error = sampling_error(t, K, f, N);
+  res.sampling_error = sampling_error(t, K, f, lim.n_rotors);
   const double err = res.sampling_error;
   for (std::size_t k = 0; k < K; ++k) {
-    bool finite_state = std::isfinite(total_thrust[k]);
-    for (int c = 0; c < 9; ++c) finite_state = finite_state && std::isfinite(attitude[9 * k + c]);
-    for (int c = 0; c < 3; ++c) finite_state = finite_state && std::isfinite(torque[3 * k + c]);
-    const double* fk = f + k * N;
-    const double* tk = tau + k * n;
-    bool good = true, good_tau = true;
-    for (int i = 0; i < N; ++i) good = good && std::isfinite(fk[i]);
-    for (int i = 0; i < n; ++i) good_tau = good_tau && std::isfinite(tk[i]);
-    const bool singular = finite_state && cond[k] < lim.singular_tolerance;
-    int reason = kOk;
-    if (!finite_state || (!singular && !(good && good_tau))) {
-      reason = kNonFinite;
-    } else if (singular) {
-      reason = kSingularAllocation;
-    } else {
-      bool angle = false, velocity = false, low = false, high = false, torque_hit = false;
-      for (int i = 0; i < n; ++i) {
-        const double qi = q.at(k, i), qdi = qd.at(k, i);
-        angle = angle || qi < lim.position_min[i] - tol || qi > lim.position_max[i] + tol;
-        velocity = velocity || std::fabs(qdi) > lim.velocity_max[i] + tol;
-        torque_hit = torque_hit || std::fabs(tk[i]) > lim.torque_max[i];
-      }
-      for (int i = 0; i < N; ++i) {
-        low = low || fk[i] < lim.thrust_min[i] + margin + err;
-        high = high || fk[i] > lim.thrust_max[i] - margin - err;
-      }
-      reason = angle ? kJointAngle
-               : velocity ? kJointVelocity
-               : low ? kRotorLow
-               : high ? kRotorHigh
-               : torque_hit ? kJointTorque
-                            : kOk;
-    }
+    const int reason = sample_reason(lim, k, q, qd, total_thrust, attitude, torque, f, tau, cond,
+                                     margin, err);
     if (reason != kOk) {
       res.reason = reason;
       res.index = static_cast<std::int64_t>(k);

@@ -759,7 +759,6 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     ok = np.flatnonzero(rec_status == context["feasible_code"])
     if len(ok) == 0:
         return {"feasible": False, "reason": "recovery_" + prim.Status(int(rec_status[0])).name.lower()}
-    reason = "recovery"
     dt = context["sampling"].check_dt
     boundaries = [seg.start for seg in swing.trajectory.segments]
     # the hit is where the plan is most violent (the recovery's snap starts there, the racket's
@@ -770,89 +769,94 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     n = len(q)
     q_end = q.copy()
     q_end[r] = swing.end_angle
-    zeros = np.zeros((1, 3))
-    joint_zeros = np.zeros((1, n))
-    margin = limits.whole_body_thrust_margin
     tries = _recovery_tries(choices, ok)
     recoveries = _recoveries(rec, tries, pf, vf, af)
     after = [b - hit_time for b in boundaries] + fine
     grids = [_time_grid(rc.duration, dt, after, hit_time) for rc in recoveries]
-    final = np.array([recoveries[0].evaluate_scalar(recoveries[0].duration)[0]])
-    full = min(len(tries), FIRST_CALL_TRIES)
-    # the CoG pieces: approach, the fully checked tries, the pre-screen heads of the others (one
-    # racket evaluation for all of them)
-    heads = [g[:PRESCREEN_SAMPLES] for g in grids[full:]]
-    parts = ([(approach, times_a, 0.0)] + [(recoveries[k], grids[k], hit_time) for k in range(full)]
-             + [(rc, h, hit_time) for rc, h in zip(recoveries[full:], heads)])
-    cog = _pieces(context, pose, parts, swing)
-    pieces = [(np.array([grids[0][-1]]), final, zeros, zeros, zeros, zeros, pose.yaw, q_end[None],
-               joint_zeros, joint_zeros)] + cog[:1 + full]
-    if heads:
-        # one piece for all heads: only its inverse dynamics are used, its times are placeholders
-        rows = cog[1 + full:]
-        stacked = [np.concatenate([piece[i] for piece in rows]) for i in range(1, 10) if i != 6]
-        pieces.append((np.arange(len(stacked[0]), dtype=float), *stacked[:5], pose.yaw,
-                       *stacked[5:]))
-    results = model.check_whole_body_pieces(pieces, thrust_margin=margin)
-    hover, check_a = results[0], results[1]
-    skip = [False] * full
-    if len(tries) > full:
-        skip += _prescreen_rejects(model, results[-1],
-                                   [min(len(g), PRESCREEN_SAMPLES) for g in grids[full:]], margin)
+    final = recoveries[0].evaluate_scalar(recoveries[0].duration)[0]
+    hover_sample = [*final, *([0.0] * 12), *q_end.tolist(), *([0.0] * (2 * n))]
+    margin = limits.whole_body_thrust_margin
+    if model._fast is not None:
+        chosen, reason, thrusts, hover_thrusts = _whole_body_decision(
+            context, pose, approach, times_a, recoveries, grids, hit_time, swing, hover_sample,
+            margin)
+    else:   # a non-planar model: the same decision on the public checks (Pinocchio path)
+        chosen, reason, thrusts, hover_thrusts = _whole_body_decision_reference(
+            context, pose, approach, times_a, recoveries, grids, hit_time, swing, hover_sample,
+            margin)
+    if chosen < 0:
+        return {"feasible": False, "reason": reason}
+    return {"hover_thrusts": hover_thrusts, "feasible": True, "reason": "ok", "swing": swing,
+            "approach": approach, "recovery": recoveries[chosen],
+            "times": np.concatenate([times_a, grids[chosen]]), "rotor_thrusts": thrusts,
+            "hit_state": (pf, vf, af)}
+
+
+#: the decision over the pieces of ``_verify`` (``aerialswing/verify.hpp``, ``verify_whole_body``):
+#: with the final hover feasible, the first recovery try that passes is taken and then the
+#: approach decides (its reason if it fails); no try passes: the last try's reason; the hover
+#: infeasible: the last try decides ("hover_" + the hover's reason if it passes, else its own).
+#: A try before the last matters only through pass/fail, so the kernel drops it at its first
+#: sample that fails whatever the sampling error, and computes the approach only once a try passed.
+
+
+def _whole_body_decision(context, pose, approach, times_a, recoveries, grids, hit_time, swing,
+                         hover_sample, margin):
+    """The decision (above) in one C++ call (``_core.wholebody_verify``): the pieces are sampled,
+    inverse-dynamics'd and checked there. Returns (taken try or -1, reason, the approach's and the
+    taken try's rotor thrusts (rows), the hover's)."""
+    model = context["model"]
+    table = [[*approach.p0, *approach.v0, *approach.a0, *approach.alpha, *approach.beta,
+              *approach.gamma, approach.duration, 0.0]]
+    table += [[*rc.p0, *rc.v0, *rc.a0, *rc.alpha, *rc.beta, *rc.gamma, rc.duration, hit_time]
+              for rc in recoveries]
+    lengths = [len(times_a)] + [len(g) for g in grids]
+    wm = model._fast
+    thrusts = np.empty((lengths[0] + max(lengths[1:]), wm.n_rotors))
+    hover_thrusts = np.empty(wm.n_rotors)
+    starts, ends, coefficients = swing.trajectory.segment_table()
+    chosen, code, by_hover = _core.wholebody_verify(
+        wm, np.array(table), np.array(lengths, dtype=np.int64), np.concatenate([times_a, *grids]),
+        starts, ends, coefficients, context["q"], context["racket_joint"], float(pose.yaw),
+        float(margin), np.array(hover_sample), float(grids[0][-1]), thrusts, hover_thrusts)
+    if chosen < 0:
+        return chosen, ("hover_" if by_hover else "") + _WHOLEBODY_REASONS[code], None, None
+    return chosen, "ok", thrusts[:lengths[0] + lengths[1 + chosen]], hover_thrusts
+
+
+_WHOLEBODY_REASONS = _core.WHOLEBODY_REASONS
+
+
+def _whole_body_decision_reference(context, pose, approach, times_a, recoveries, grids, hit_time,
+                                   swing, hover_sample, margin):
+    """``_whole_body_decision`` on the public ``model.check_whole_body_pieces``, every piece it
+    needs checked in full: the path of models without the planar fast path, and the tests'
+    reference for the kernel."""
+    model, n = context["model"], len(context["q"])
+    row = np.asarray(hover_sample, dtype=float)[None, :]
+    hover_piece = (np.array([grids[0][-1]]), row[:, 0:3], row[:, 3:6], row[:, 6:9], row[:, 9:12],
+                   row[:, 12:15], pose.yaw, row[:, 15:15 + n], row[:, 15 + n:15 + 2 * n],
+                   row[:, 15 + 2 * n:])
+    hover = model.check_whole_body_pieces([hover_piece], thrust_margin=margin)[0]
+    reason = "recovery"
     for k, recovery in enumerate(recoveries):
-        if k < full:
-            check = results[2 + k]
-        elif skip[k] and k < len(tries) - 1:
-            continue     # fails its full check for sure; a later try's reason is the one reported
-        else:
-            check = model.check_whole_body_pieces(
-                [_piece(context, pose, recovery, grids[k], hit_time, swing)], thrust_margin=margin)[0]
-        if check.feasible:
-            if not hover.feasible:
-                reason = "hover_" + hover.reason
-                continue
-            if not check_a.feasible:
-                return {"feasible": False, "reason": check_a.reason}
-            thrusts = np.vstack([check_a.inverse_dynamics.rotor_thrusts,
-                                 check.inverse_dynamics.rotor_thrusts])
-            return {"hover_thrusts": np.asarray(hover.inverse_dynamics.rotor_thrusts)[0],
-                    "feasible": True, "reason": "ok", "swing": swing, "approach": approach,
-                    "recovery": recovery, "times": np.concatenate([times_a, grids[k]]),
-                    "rotor_thrusts": thrusts, "hit_state": (pf, vf, af)}
-        reason = check.reason
-    return {"feasible": False, "reason": reason}
-
-
-#: recovery tries fully checked in the first whole-body call (the shortest one mostly fails after
-#: a fast hit and the next one passes: checking both in one call saves a call)
-FIRST_CALL_TRIES = 2
-#: grid points per recovery try in the pre-screen (the fine 35 ms after the hit and ~0.3 s more:
-#: where fast hits fail)
-PRESCREEN_SAMPLES = 24
-#: a pre-screen violation must exceed the limit by this much (N, N·m) to count as real: far above
-#: the rounding differences between evaluations, far below any sampling error
-PRESCREEN_TOLERANCE = 1e-9
-
-
-def _prescreen_rejects(model, check, lengths, margin) -> list:
-    """For each pre-screened try (``lengths``: its points in the pre-screen piece, in order):
-    whether one of its grid points violates the rotor-thrust or joint-torque limits
-    (untightened, beyond ``PRESCREEN_TOLERANCE``; the C++ kernel ``runs_violating``)."""
-    ids = check.inverse_dynamics
-    limits = _PRESCREEN_LIMITS.get(id(model))
-    if limits is None or limits[0] is not model:
-        if len(_PRESCREEN_LIMITS) > 16:
-            _PRESCREEN_LIMITS.clear()
-        limits = _PRESCREEN_LIMITS[id(model)] = (model, *(
-            np.ascontiguousarray(x, dtype=float) for x in (
-                np.broadcast_to(model.thrust_min, ids.rotor_thrusts.shape[1:]),
-                np.broadcast_to(model.thrust_max, ids.rotor_thrusts.shape[1:]),
-                np.broadcast_to(model.joint_torque_max, ids.joint_torques.shape[1:]))))
-    return _core.runs_violating(ids.rotor_thrusts, ids.joint_torques, *limits[1:], float(margin),
-                                PRESCREEN_TOLERANCE, np.array(lengths, dtype=np.int64))
-
-
-_PRESCREEN_LIMITS: dict = {}
+        if not hover.feasible and k < len(recoveries) - 1:
+            continue
+        check = model.check_whole_body_pieces(
+            [_piece(context, pose, recovery, grids[k], hit_time, swing)], thrust_margin=margin)[0]
+        if not check.feasible:
+            reason = check.reason
+            continue
+        if not hover.feasible:
+            return -1, "hover_" + hover.reason, None, None
+        check_a = model.check_whole_body_pieces(
+            [_piece(context, pose, approach, times_a, 0.0, swing)], thrust_margin=margin)[0]
+        if not check_a.feasible:
+            return -1, check_a.reason, None, None
+        thrusts = np.vstack([check_a.inverse_dynamics.rotor_thrusts,
+                             check.inverse_dynamics.rotor_thrusts])
+        return k, "ok", thrusts, np.asarray(hover.inverse_dynamics.rotor_thrusts)[0]
+    return -1, reason, None, None
 
 
 def _recovery_tries(durations, ok):

@@ -1,0 +1,116 @@
+"""The planner's whole-body decision in C++ (``selection._whole_body_decision``, the kernel
+``verify_whole_body`` of ``aerialswing/verify.hpp``) against the same rule applied to the public
+check of every piece in full (``selection._whole_body_decision_reference``: the pieces sampled by
+``_core.sample_pieces`` and checked one by one with ``model.check_whole_body_pieces``): the same
+try taken, the same reason, bit-identical rotor thrusts — on the decisions of real plans (rotor
+limits binding through the thrust margins and fast swings, several tries) and on the hover
+failing (a final shape outside the joint limits), which real plans do not reach."""
+
+import math
+
+import numpy as np
+import pytest
+
+from aerialswing import _core
+from aerialswing.planning import PlannerLimits, SamplingSettings, plan_swing
+from aerialswing.planning import selection
+from aerialswing.robot import load_hydrus
+
+
+@pytest.fixture(scope="module")
+def model():
+    return load_hydrus()
+
+
+@pytest.fixture(scope="module")
+def decisions(model):
+    """The arguments of every ``_whole_body_decision`` call of a few dozen plans."""
+    calls = []
+    original = selection._whole_body_decision
+
+    def spy(*args):
+        calls.append(args)
+        return original(*args)
+
+    selection._whole_body_decision = spy
+    try:
+        for seed in range(6):
+            for margin, fraction, target in ((0.0, 0.5, 0.0), (0.0, 0.5, 5.5), (0.0, 2.0, 5.5),
+                                             (4.0, 1.0, 5.5), (6.0, 0.5, 5.5)):
+                plan_swing(model, (0, 0, 1.5), (1.5, 0.5, 1.4), start_yaw=None,
+                           swing_torque_fraction=fraction, hit_speed_target=target,
+                           limits=PlannerLimits(whole_body_thrust_margin=margin),
+                           sampling=SamplingSettings(candidates=1000, seed=seed, threads=1))
+    finally:
+        selection._whole_body_decision = original
+    return calls
+
+
+def _same(got, want):
+    assert got[0] == want[0]
+    assert got[1] == want[1]
+    if want[0] >= 0:
+        assert np.array_equal(got[2], want[2])
+        assert np.array_equal(got[3], want[3])
+    else:
+        assert got[2] is None and got[3] is None
+
+
+def test_decisions_of_plans_match_the_full_checks(decisions):
+    outcomes = set()
+    for args in decisions:
+        want = selection._whole_body_decision_reference(*args)
+        _same(selection._whole_body_decision(*args), want)
+        outcomes.add(want[0] if want[0] >= 0 else want[1])
+    # the scenarios reach a taken first try, a later try and rotor failures
+    assert 0 in outcomes and any(isinstance(o, int) and o > 0 for o in outcomes), outcomes
+    assert {"rotor_low", "rotor_high"} & outcomes, outcomes
+    assert len(decisions) >= 40
+
+
+def test_a_failing_hover_decides_as_the_full_checks(decisions, model):
+    checked, by_hover = 0, 0
+    for args in decisions[::4]:
+        context, pose, approach, times_a, recoveries, grids, hit_time, swing, hover, margin = args
+        n = len(context["q"])
+        for bad in (-math.pi, 4.0):
+            shape = list(hover)
+            shape[15] = bad            # the first link joint far outside its range
+            shifted = (*args[:8], shape, margin)
+            want = selection._whole_body_decision_reference(*shifted)
+            assert want[0] < 0      # never taken with the hover outside the limits
+            _same(selection._whole_body_decision(*shifted), want)
+            checked += 1
+            by_hover += want[1] == "hover_joint_angle"
+        assert len(hover) == 15 + 3 * n
+    assert checked >= 10 and by_hover >= 3, (checked, by_hover)
+
+
+def test_verify_binding_rejects_bad_arguments(decisions, model):
+    context, pose, approach, times_a, recoveries, grids, hit_time, swing, hover, margin = decisions[0]
+    table = [[*p.p0, *p.v0, *p.a0, *p.alpha, *p.beta, *p.gamma, p.duration, o]
+             for p, o in [(approach, 0.0)] + [(r, hit_time) for r in recoveries]]
+    lengths = [len(times_a)] + [len(g) for g in grids]
+    starts, ends, coefficients = swing.trajectory.segment_table()
+    N = model._fast.n_rotors
+    good = dict(model=model._fast, parts=np.array(table), lengths=np.array(lengths, dtype=np.int64),
+                times=np.concatenate([times_a, *grids]), starts=starts, ends=ends,
+                coefficients=coefficients, rest=context["q"], joint=context["racket_joint"],
+                yaw=float(pose.yaw), thrust_margin=0.0, hover_sample=np.array(hover),
+                hover_time=float(grids[0][-1]),
+                thrusts=np.empty((lengths[0] + max(lengths[1:]), N)), hover_thrusts=np.empty(N))
+    _core.wholebody_verify(**good)
+    times = good["times"].copy()
+    times[3] = times[2]
+    nan_parts = good["parts"].copy()
+    nan_parts[1, 4] = math.nan
+    nan_hover = good["hover_sample"].copy()
+    nan_hover[2] = math.inf
+    for name, value in (("parts", good["parts"][:1]), ("parts", nan_parts),
+                        ("lengths", good["lengths"][:-1]), ("lengths", good["lengths"] + 1),
+                        ("times", times), ("rest", good["rest"][:-1]), ("joint", 99),
+                        ("yaw", math.nan), ("thrust_margin", -1.0), ("hover_sample", nan_hover),
+                        ("hover_sample", good["hover_sample"][:-1]),
+                        ("thrusts", np.empty((lengths[0], N))), ("hover_thrusts", np.empty(N + 1))):
+        with pytest.raises(ValueError, match=name.split("_")[0]):
+            _core.wholebody_verify(**dict(good, **{name: value}))
