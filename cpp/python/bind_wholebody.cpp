@@ -16,6 +16,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <deque>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <tuple>
@@ -519,9 +520,10 @@ nb::tuple run_verify(const WholeBodyModel& model, In2 parts, InI lengths, In1 ti
                     JointPiecewise{starts.data(), ends.data(), coefficients.data(),
                                    static_cast<int>(S), static_cast<int>(coefficients.shape(1))},
                     rest.data(), joint};
-  // scratch for the longest piece, one allocation
-  std::vector<double> buffer(capacity * (width + 9 + 3 + 3 + 1 + 3 + n + 1 + 3));
-  double* b = buffer.data();
+  // scratch for the longest piece, one allocation (not zeroed: every row is written before it
+  // is read)
+  std::unique_ptr<double[]> buffer(new double[capacity * (width + 9 + 3 + 3 + 1 + 3 + n + 1 + 3)]);
+  double* b = buffer.get();
   WholeBodyScratch s;
   s.samples = b;
   s.attitude = (b += capacity * width);

@@ -174,38 +174,40 @@ AERIALSWING_INLINE void flatness(double mass, double gravity, const double* acc,
 
 // ---------------------------------------------------------------------------- per-sequence cache
 /// What consecutive samples of a trajectory usually share, kept by the caller between samples
-/// (one per sequential loop; start with `SampleCache{}`): the last yaw and body angles with their
+/// (one per sequential loop; start with `SampleCache cache;`): the last yaw and body angles with their
 /// cosines/sines (link joints held still: only the racket's angle changes), and the allocation
 /// constants of the last rotor layout in the base frame (hubs still in the base frame: only the
 /// CoG moves); the composite inertias of the bodies that do not move in the base frame. A hit
 /// reuses numbers computed from bit-identical inputs, so results do not depend on the order or
-/// grouping of the samples.
+/// grouping of the samples. Only the flags and scalars are initialised: every array is read only
+/// behind the flag that is set when it is filled (zeroing the 13 kB of arrays for every piece was
+/// ~9% of the planner's whole-body work).
 struct SampleCache {
   bool yaw_valid = false;
   double yaw = 0.0, cy = 1.0, sy = 0.0;
   int bodies_valid = 0;
-  double th[kMaxBodies] = {};
-  double cth[kMaxBodies] = {}, sth[kMaxBodies] = {};
+  double th[kMaxBodies];
+  double cth[kMaxBodies], sth[kMaxBodies];
   // the still cluster (bodies whose chain from the base has zero joint rates and accelerations):
   // which bodies, their angles, and its composites per subtree (see planar_dynamics)
   bool cluster_valid = false;
-  bool still[kMaxBodies] = {};
-  double still_q[kMaxBodies] = {};   // joint angle of each still body (entry 0 unused)
-  double still_th[kMaxBodies] = {};  // and its kinematics: yaw, e^{i theta}, joint origin, CoM
-  Cx still_e[kMaxBodies] = {}, still_o[kMaxBodies] = {}, still_c[kMaxBodies] = {};
-  double still_oz[kMaxBodies] = {}, still_cz[kMaxBodies] = {};
-  double J[kMaxBodies][9] = {};  // sum over still bodies of sub(b): I_b + m (|c|^2 1 - c c^T), base axes
-  double S[kMaxBodies][3] = {};  // sum over still bodies of sub(b): m c
-  double Mc[kMaxBodies] = {};    // their mass
+  bool still[kMaxBodies];
+  double still_q[kMaxBodies];   // joint angle of each still body (entry 0 unused)
+  double still_th[kMaxBodies];  // and its kinematics: yaw, e^{i theta}, joint origin, CoM
+  Cx still_e[kMaxBodies], still_o[kMaxBodies], still_c[kMaxBodies];
+  double still_oz[kMaxBodies], still_cz[kMaxBodies];
+  double J[kMaxBodies][9];  // sum over still bodies of sub(b): I_b + m (|c|^2 1 - c c^T), base axes
+  double S[kMaxBodies][3];  // sum over still bodies of sub(b): m c
+  double Mc[kMaxBodies];    // their mass
   bool drag_valid = false;
-  double drag[kMaxRotors * (kMaxBodies - 1)] = {};  // drag_to_joint
+  double drag[kMaxRotors * (kMaxBodies - 1)];  // drag_to_joint
   bool layout_valid = false;
-  double hub[2 * kMaxRotors] = {};
+  double hub[2 * kMaxRotors];
   bool layout_singular = false;  // det(A_r A_r^T) not positive
   double det_s = 0.0;            // det(A_r A_r^T) (unscaled)
   double sum_x = 0.0, sum_y = 0.0, sum_r2 = 0.0, sum_d2 = 0.0;
-  double H[16] = {};             // (A_r A_r^T)^-1
-  double P[4 * kMaxRotors] = {}; // (N, 4) map w_r -> f: A_r^-1 (N = 4) or A_r^T H
+  double H[16];             // (A_r A_r^T)^-1
+  double P[4 * kMaxRotors]; // (N, 4) map w_r -> f: A_r^-1 (N = 4) or A_r^T H
 };
 
 // ---------------------------------------------------------------------------- 2. dynamics
