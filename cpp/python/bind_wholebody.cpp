@@ -7,7 +7,11 @@
 // it for the computation and returns one (reason, index, time, sampling_error) per piece.
 // wholebody_verify is the planner's own path (aerialswing/verify.hpp, ``verify_whole_body``): the
 // pieces given as primitives and time grids, sampled and checked in C++, only the pieces that
-// decide computed, only the rotor thrusts returned.
+// decide computed, only the rotor thrusts returned. CertifiedLimits and recovery_batch are the
+// planner's recovery batch (the primitives from the hit state to hover, certified under the
+// recovery limits with the near-floor second chance) in one call: batch.hpp's solve_batch and
+// check_batch on the views the Python Batch would pass them (here, not in bind_planning.cpp, so
+// that they are compiled with the same flags as bindings.cpp's solve and check).
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 
@@ -22,6 +26,7 @@
 #include <tuple>
 #include <vector>
 
+#include <aerialswing/batch.hpp>
 #include <aerialswing/verify.hpp>
 #include <aerialswing/wholebody.hpp>
 
@@ -547,6 +552,133 @@ nb::tuple run_verify(const WholeBodyModel& model, In2 parts, InI lengths, In1 ti
   return nb::make_tuple(verdict.chosen, verdict.reason, verdict.hover);
 }
 
+/// One certified limit set (``primitives.Limits._pack()``'s fields) as the C++ Limits, with the
+/// obstacle arrays it points to.
+struct CertifiedLimits {
+  Limits lim;
+  std::vector<HalfSpace> halfspaces;
+  std::vector<Sphere> spheres;
+  std::vector<Box> boxes;
+};
+
+void make_limits(CertifiedLimits* self, bool use_thrust, double thrust_min, double thrust_max,
+                 bool use_body_rate, double body_rate_max, bool use_velocity, In2 velocity,
+                 bool use_acceleration, In2 acceleration, In2 halfspaces, In2 spheres, In2 boxes) {
+  CertifiedLimits c;
+  Limits& lim = c.lim;
+  lim.check_thrust = use_thrust;
+  lim.thrust_min = thrust_min;
+  lim.thrust_max = thrust_max;
+  lim.check_body_rate = use_body_rate;
+  lim.body_rate_max = body_rate_max;
+  if (use_velocity) {
+    if (velocity.shape(0) != 2 || velocity.shape(1) != 3) fail("velocity: expected (2, 3)");
+    for (int k = 0; k < 3; ++k) {
+      lim.velocity_min[k] = velocity.data()[k];
+      lim.velocity_max[k] = velocity.data()[3 + k];
+    }
+  }
+  lim.check_velocity = use_velocity;
+  if (use_acceleration) {
+    if (acceleration.shape(0) != 2 || acceleration.shape(1) != 3) fail("acceleration: expected (2, 3)");
+    for (int k = 0; k < 3; ++k) {
+      lim.acceleration_min[k] = acceleration.data()[k];
+      lim.acceleration_max[k] = acceleration.data()[3 + k];
+    }
+  }
+  lim.check_acceleration = use_acceleration;
+  if (halfspaces.shape(0) > 0 && halfspaces.shape(1) != 4) fail("halfspaces: expected (H, 4)");
+  if (spheres.shape(0) > 0 && spheres.shape(1) != 4) fail("spheres: expected (S, 4)");
+  if (boxes.shape(0) > 0 && boxes.shape(1) != 6) fail("boxes: expected (B, 6)");
+  for (std::size_t i = 0; i < halfspaces.shape(0); ++i) {
+    const double* r = halfspaces.data() + 4 * i;
+    c.halfspaces.push_back(HalfSpace{{r[0], r[1], r[2]}, r[3]});
+  }
+  for (std::size_t i = 0; i < spheres.shape(0); ++i) {
+    const double* r = spheres.data() + 4 * i;
+    c.spheres.push_back(Sphere{{r[0], r[1], r[2]}, r[3]});
+  }
+  for (std::size_t i = 0; i < boxes.shape(0); ++i) {
+    const double* r = boxes.data() + 6 * i;
+    c.boxes.push_back(Box{{r[0], r[1], r[2]}, {r[3], r[4], r[5]}});
+  }
+  new (self) CertifiedLimits(std::move(c));
+  self->lim.halfspaces = self->halfspaces.data();
+  self->lim.n_halfspaces = static_cast<int>(self->halfspaces.size());
+  self->lim.spheres = self->spheres.data();
+  self->lim.n_spheres = static_cast<int>(self->spheres.size());
+  self->lim.boxes = self->boxes.data();
+  self->lim.n_boxes = static_cast<int>(self->boxes.size());
+}
+
+/// The recovery batch of one verified candidate: primitives from (position, velocity,
+/// acceleration) = `start` rows to hover at `target` (NaN entries free; zero velocity and
+/// acceleration) for each duration, solved as ``primitives.core._solve_rows`` does (the start and
+/// end rows broadcast), certified under `main` and, for those it rejects with `halfspace_code`,
+/// again under `near_floor` (``TieredLimits.check``: the rejected rows gathered into a sub-batch).
+void run_recovery(In2 start, In1 target, In1 durations, In1 gravity, const CertifiedLimits& main,
+                  const CertifiedLimits* near_floor, int halfspace_code, Out2 alpha, Out2 beta,
+                  Out2 gamma, Out1 cost, nb::ndarray<std::int8_t, nb::ndim<1>, nb::c_contig,
+                  nb::device::cpu> status) {
+  const std::size_t n = durations.shape(0);
+  if (n < 1) fail("durations: expected at least one duration");
+  if (start.shape(0) != 3 || start.shape(1) != 3)
+    fail("start: expected shape (3, 3) (position, velocity, acceleration rows)");
+  if (target.shape(0) != 3) fail("target: expected shape (3,)");
+  if (gravity.shape(0) != 3) fail("gravity: expected shape (3,)");
+  for (const Out2* o : {&alpha, &beta, &gamma})
+    if (o->shape(0) != n || o->shape(1) != 3) fail("alpha, beta, gamma: expected (N, 3) outputs");
+  if (cost.shape(0) != n) fail("cost: expected shape (" + std::to_string(n) + ",)");
+  if (status.shape(0) != n) fail("status: expected shape (" + std::to_string(n) + ",)");
+  const double zero[3] = {0.0, 0.0, 0.0};
+  const std::size_t one = n == 1 ? 3 : 0;  // a (1, 3) row: stride 0 unless N = 1 (as bindings.cpp)
+  const double* st = start.data();
+  const Vec3View P0{st, one}, V0{st + 3, one}, A0{st + 6, one};
+  const Vec3View Pf{target.data(), one}, Vf{zero, one}, Af{zero, one};
+  const ScalarView T{durations.data(), 1};
+  const double g[3] = {gravity.data()[0], gravity.data()[1], gravity.data()[2]};
+  double *al = alpha.data(), *be = beta.data(), *ga = gamma.data(), *co = cost.data();
+  std::int8_t* out = status.data();
+  nb::gil_scoped_release release;
+  solve_batch(n, P0, V0, A0, Pf, Vf, Af, T, al, be, ga, co, 1);
+  PrimitiveArrays P;
+  P.p0 = P0;
+  P.v0 = V0;
+  P.a0 = A0;
+  P.alpha = Vec3View{al, 3};
+  P.beta = Vec3View{be, 3};
+  P.gamma = Vec3View{ga, 3};
+  P.duration = T;
+  std::vector<double> witness(n);
+  check_batch(n, P, g, main.lim, out, witness.data(), 1);
+  if (near_floor == nullptr) return;
+  std::vector<std::size_t> again;
+  for (std::size_t i = 0; i < n; ++i)
+    if (out[i] == halfspace_code) again.push_back(i);
+  if (again.empty()) return;
+  const std::size_t m = again.size();
+  std::vector<double> rows(10 * m);  // the sub-batch: alpha, beta, gamma (m, 3) and T (m)
+  for (std::size_t j = 0; j < m; ++j)
+    for (int k = 0; k < 3; ++k) {
+      rows[3 * j + k] = al[3 * again[j] + k];
+      rows[3 * (m + j) + k] = be[3 * again[j] + k];
+      rows[3 * (2 * m + j) + k] = ga[3 * again[j] + k];
+    }
+  for (std::size_t j = 0; j < m; ++j) rows[9 * m + j] = durations.data()[again[j]];
+  const std::size_t sub = m == 1 ? 3 : 0;
+  PrimitiveArrays Q;
+  Q.p0 = Vec3View{st, sub};
+  Q.v0 = Vec3View{st + 3, sub};
+  Q.a0 = Vec3View{st + 6, sub};
+  Q.alpha = Vec3View{rows.data(), 3};
+  Q.beta = Vec3View{rows.data() + 3 * m, 3};
+  Q.gamma = Vec3View{rows.data() + 6 * m, 3};
+  Q.duration = ScalarView{rows.data() + 9 * m, 1};
+  std::vector<std::int8_t> second(m);
+  check_batch(m, Q, g, near_floor->lim, second.data(), witness.data(), 1);
+  for (std::size_t j = 0; j < m; ++j) out[again[j]] = second[j];
+}
+
 }  // namespace
 
 void bind_wholebody(nb::module_& m) {
@@ -582,6 +714,23 @@ void bind_wholebody(nb::module_& m) {
         "yaw_acceleration) into the concatenated (K_total, ...) outputs; with check, the limit "
         "check of each piece: a list of (reason code, index or None, time or None, "
         "sampling_error, K).");
+
+  nb::class_<CertifiedLimits>(m, "CertifiedLimits",
+                              "One certified limit set (primitives.Limits._pack()'s fields) held "
+                              "as the C++ Limits, for recovery_batch")
+      .def("__init__", &make_limits, nb::arg("use_thrust"), nb::arg("thrust_min"),
+           nb::arg("thrust_max"), nb::arg("use_body_rate"), nb::arg("body_rate_max"),
+           nb::arg("use_velocity"), nb::arg("velocity"), nb::arg("use_acceleration"),
+           nb::arg("acceleration"), nb::arg("halfspaces"), nb::arg("spheres"), nb::arg("boxes"));
+
+  m.def("recovery_batch", &run_recovery, nb::arg("start"), nb::arg("target"),
+        nb::arg("durations"), nb::arg("gravity"), nb::arg("main"), nb::arg("near_floor").none(),
+        nb::arg("halfspace_code"), nb::arg("alpha"), nb::arg("beta"), nb::arg("gamma"),
+        nb::arg("cost"), nb::arg("status"),
+        "The planner's recovery batch: primitives from the start rows (3, 3) (position, "
+        "velocity, acceleration) to hover at target (NaN entries free) for each duration into "
+        "alpha, beta, gamma (N, 3) and cost (N,); their certified status under main, and under "
+        "near_floor for those main rejects with halfspace_code, into status (N,) int8.");
 
   m.def("wholebody_verify", &run_verify, nb::arg("model"), nb::arg("parts"), nb::arg("lengths"),
         nb::arg("times"), nb::arg("starts"), nb::arg("ends"), nb::arg("coefficients"),

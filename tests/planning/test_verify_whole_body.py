@@ -114,3 +114,39 @@ def test_verify_binding_rejects_bad_arguments(decisions, model):
                         ("thrusts", np.empty((lengths[0], N))), ("hover_thrusts", np.empty(N + 1))):
         with pytest.raises(ValueError, match=name.split("_")[0]):
             _core.wholebody_verify(**dict(good, **{name: value}))
+
+
+def test_recovery_batch_matches_the_python_batch_and_tiered_check(model):
+    """``_core.recovery_batch`` against ``primitives.solve`` + ``TieredLimits.check`` (the
+    Python batch path): the same coefficients, costs and statuses, bit for bit, on hit states
+    from low (the floor binding, the near-floor second chance deciding) to high."""
+    from aerialswing import primitives as prim
+    plan_swing(model, (0, 0, 1.5), (1.5, 0.5, 1.4), start_yaw=None,
+               limits=PlannerLimits(floor_height=0.3), candidates=500, threads=1)
+    setups = [s for s in selection._SETUP_CACHE.values() if s.get("failure") is None]
+    tiered = next(s["recovery_limits"] for s in setups if s["recovery_limits"].near_floor is not None)
+    rng = np.random.default_rng(11)
+    gravity = np.array([0.0, 0.0, -9.81])
+    second_chances = 0
+    for k in range(200):
+        start = np.array([rng.uniform(-1, 1, 3) + [0, 0, rng.uniform(0.8, 2.0)],
+                          rng.uniform(-2, 2, 3), rng.uniform(-3, 3, 3)])
+        target = np.array([math.nan, math.nan, rng.uniform(0.9, 1.8)]) if k % 2 else \
+            np.array([rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(0.9, 1.8)])
+        durations = selection.RECOVERY_DURATIONS[rng.integers(0, 16):]
+        if k % 7 == 0:
+            durations = durations[:1]
+        batch = prim.solve(start[0], start[1], start[2], durations, target, np.zeros(3),
+                           np.zeros(3), gravity=tuple(gravity), threads=1)
+        want = tiered.check(batch, 1)
+        first = np.asarray(batch.check(tiered.main, threads=1)[0])
+        second_chances += int(np.count_nonzero((first == tiered.halfspace) & (want != first)))
+        n = len(durations)
+        rec, cost, status = np.empty((3, n, 3)), np.empty(n), np.empty(n, dtype=np.int8)
+        _core.recovery_batch(start, target, durations, gravity, *tiered.core_limits(),
+                             tiered.halfspace, rec[0], rec[1], rec[2], cost, status)
+        assert np.array_equal(status, want)
+        for got, name in zip(rec, ("alpha", "beta", "gamma")):
+            assert np.array_equal(got, getattr(batch, name))
+        assert np.array_equal(cost, batch.cost)
+    assert second_chances >= 5, second_chances

@@ -53,8 +53,6 @@ from .swing_joint import (HitSpeedTable, JointLimits, JointTrajectory, backswing
 
 RECOVERY_DURATIONS = np.linspace(0.8, 4.0, 17)  # s, tried shortest first (after the follow-through)
 _RECOVERY_LIST = RECOVERY_DURATIONS.tolist()
-_ZERO_ROW = np.zeros((1, 3))
-_ZERO_ROW.flags.writeable = False
 RECOVERY_TRIES = 4                                # whole-body checks per candidate's recovery
 #: successive recovery tries are at least this factor longer: after a fast hit the shortest
 #: recoveries fail together (their initial snap — angular acceleration — is what the rotors
@@ -567,6 +565,16 @@ class TieredLimits:
     def __init__(self, main, near_floor, halfspace_code: int):
         self.main, self.near_floor, self.halfspace = main, near_floor, halfspace_code
 
+    def core_limits(self) -> tuple:
+        """(main, near_floor) as ``_core.CertifiedLimits`` (near_floor None if absent), built
+        once: the arguments of ``_core.recovery_batch``."""
+        packed = self.__dict__.get("_core_limits")
+        if packed is None:
+            packed = self._core_limits = tuple(
+                None if limits is None else _core.CertifiedLimits(**limits._pack())
+                for limits in (self.main, self.near_floor))
+        return packed
+
     def check(self, batch, threads) -> np.ndarray:
         status = np.array(batch.check(self.main, threads=threads)[0], dtype=np.int8)
         if self.near_floor is not None:
@@ -703,12 +711,12 @@ def _time_grid(end: float, dt: float, extra, offset: float = 0.0) -> np.ndarray:
     return offset + np.linspace(0.0, end, steps)[[0, -1]]
 
 
-def _recoveries(rec, tries, pf, vf, af) -> list:
-    """``Polynomial.from_primitives(rec, tries)`` for the recovery batch, whose start state is
-    the hit state (pf, vf, af) for every duration (the batch holds exactly these values): each
-    array read once as lists (a dozen rows), the tries picked in Python."""
-    alpha, beta, gamma, duration, cost = (x.tolist() for x in (
-        rec.alpha, rec.beta, rec.gamma, rec.duration, rec.cost))
+def _recoveries(rec, durations, cost, tries, pf, vf, af) -> list:
+    """The recovery polynomials of ``tries`` (indices into the recovery batch: coefficients
+    ``rec`` (3, M, 3) alpha, beta, gamma, ``durations``, ``cost``), whose start state is the hit
+    state (pf, vf, af) for every duration: each array read once as lists (a dozen rows)."""
+    alpha, beta, gamma = rec.tolist()
+    duration, cost = durations.tolist(), cost.tolist()
     p0, v0, a0 = list(pf), list(vf), list(af)
     return [Polynomial(p0, v0, a0, alpha[k], beta[k], gamma[k], duration[k], cost[k])
             for k in tries]
@@ -750,12 +758,16 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
         target = (math.nan, math.nan, float(context["p0"][2]))
     else:
         target = recovery_point
-    # ``prim.solve`` of (pf, vf, af) over ``choices`` to hover at ``target``, without its argument
-    # validation (these arrays are the planner's own: the same coefficients)
-    ends = np.array([pf, vf, af, target], dtype=float)   # rows: start state, hover target
-    rec = prim.core._solve_rows(ends[0:1], ends[1:2], ends[2:3], choices, ends[3:4], _ZERO_ROW,
-                                _ZERO_ROW, context["gravity_rows"], 1)
-    rec_status = recovery_limits.check(rec, 1)
+    # ``prim.solve`` of (pf, vf, af) over ``choices`` to hover at ``target`` and
+    # ``recovery_limits.check`` of that batch, in one C++ call (``_core.recovery_batch``: the same
+    # kernels on the same rows, without the Python batch's argument handling)
+    count = len(choices)
+    rec = np.empty((3, count, 3))                        # alpha, beta, gamma
+    rec_cost = np.empty(count)
+    rec_status = np.empty(count, dtype=np.int8)
+    _core.recovery_batch(np.array([pf, vf, af]), np.array(target, dtype=float), choices,
+                         context["gravity_rows"], *recovery_limits.core_limits(),
+                         recovery_limits.halfspace, rec[0], rec[1], rec[2], rec_cost, rec_status)
     ok = np.flatnonzero(rec_status == context["feasible_code"])
     if len(ok) == 0:
         return {"feasible": False, "reason": "recovery_" + prim.Status(int(rec_status[0])).name.lower()}
@@ -770,7 +782,7 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     q_end = q.copy()
     q_end[r] = swing.end_angle
     tries = _recovery_tries(choices, ok)
-    recoveries = _recoveries(rec, tries, pf, vf, af)
+    recoveries = _recoveries(rec, choices, rec_cost, tries, pf, vf, af)
     after = [b - hit_time for b in boundaries] + fine
     grids = [_time_grid(rc.duration, dt, after, hit_time) for rc in recoveries]
     final = recoveries[0].evaluate_scalar(recoveries[0].duration)[0]
