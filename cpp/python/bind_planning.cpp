@@ -19,6 +19,7 @@
 #include <nanobind/stl/pair.h>
 #include <nanobind/stl/vector.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -427,6 +428,31 @@ void bind_planning(nb::module_& m) {
           "Whether the racket (joint table starts, ends, (S, W) coefficients) stays clear of the "
           "ball (centre `ball`) before the hit of the primitive (p0, v0, a0, alpha, beta, gamma: "
           "(18,)) of this duration, under `gravity`.");
+
+  m.def(
+      "select_order",
+      [](In1 cost, In1 speed, double target, double band, std::size_t count, OutIndex order) {
+        const std::size_t n = cost.shape(0);
+        length("speed", speed.shape(0), n);
+        if (!(band > 0.0 && std::isfinite(band))) fail("band: must be finite and > 0, got " + num(band));
+        if (std::isnan(target)) fail("target: must not be NaN");
+        if (order.shape(0) < std::min(count, n))
+          fail("order: expected room for " + std::to_string(std::min(count, n)) + " indices");
+        std::vector<double> classes(count);
+        const double *c = cost.data(), *s = speed.data();
+        std::int64_t* o = order.data();
+        double threshold = 0.0;
+        std::size_t kept;
+        {
+          nb::gil_scoped_release release;
+          kept = select_order(c, s, n, target, band, count, o, classes.data(), threshold);
+        }
+        return std::make_pair(kept, threshold);
+      },
+      nb::arg("cost"), nb::arg("speed"), nb::arg("target"), nb::arg("band"), nb::arg("count"),
+      nb::arg("order"),
+      "The selection order (aerialswing/candidates.hpp, select_order): the first `count` "
+      "candidates by (class, cost, index) into order; returns (how many, the threshold).");
 
   m.def(
       "sample_pieces",

@@ -20,7 +20,6 @@
 #include <cstdint>
 #include <cstdio>
 #include <deque>
-#include <memory>
 #include <stdexcept>
 #include <string>
 #include <tuple>
@@ -525,10 +524,13 @@ nb::tuple run_verify(const WholeBodyModel& model, In2 parts, InI lengths, In1 ti
                     JointPiecewise{starts.data(), ends.data(), coefficients.data(),
                                    static_cast<int>(S), static_cast<int>(coefficients.shape(1))},
                     rest.data(), joint};
-  // scratch for the longest piece, one allocation (not zeroed: every row is written before it
-  // is read)
-  std::unique_ptr<double[]> buffer(new double[capacity * (width + 9 + 3 + 3 + 1 + 3 + n + 1 + 3)]);
-  double* b = buffer.get();
+  // scratch for the longest piece: one buffer per thread, kept between calls (a fresh 100 kB
+  // per verified candidate is a malloc/free of fresh pages; the contents are never read before
+  // they are written)
+  static thread_local std::vector<double> buffer;
+  const std::size_t need = capacity * (width + 9 + 3 + 3 + 1 + 3 + n + 1 + 3);
+  if (buffer.size() < need) buffer.resize(need);
+  double* b = buffer.data();
   WholeBodyScratch s;
   s.samples = b;
   s.attitude = (b += capacity * width);

@@ -285,3 +285,20 @@ def test_prediction_kernel_rejects_bad_input():
     table_out = np.empty(4)
     _core.racket_speed(needed, speeds, np.array([0.1, 0.5, 1.3, 9.0]), table_out)
     assert table_out.tolist() == [0.0, 0.0, speeds[np.flatnonzero(needed <= 1.3)[-1]], 8.0]
+
+
+def test_select_order_with_nan_speeds_as_numpy_orders_them():
+    """A NaN predicted speed makes the threshold NaN (numpy's max) and every class NaN: the order
+    is then by cost (numpy's lexsort with NaN keys equal and last); NaN costs come last too."""
+    rng = np.random.default_rng(9)
+    for trial in range(100):
+        n = int(rng.integers(1, 40))
+        cost = rng.choice([0.5, 1.0, 2.0, math.nan], n) if trial % 3 == 0 else rng.uniform(0, 5, n)
+        speed = rng.uniform(0, 6, n)
+        speed[rng.integers(0, n)] = math.nan
+        count = int(rng.integers(1, 8))
+        order, threshold = select_order(cost, speed, 5.5, 0.2, count)
+        assert math.isnan(threshold)
+        classes = np.full(n, math.nan)
+        expected = np.lexsort((cost, classes))[:count]
+        assert order.tolist() == expected.tolist()

@@ -362,4 +362,56 @@ inline void predict_hit_speed_range(const HitSpeedParams& params, const HitSpeed
   }
 }
 
+/// Whether (class, cost, index) a comes before b in the selection order (NaN classes and costs
+/// after every number and equal to each other, as numpy's lexsort and argsort order them).
+AERIALSWING_INLINE bool selection_before(double class_a, double cost_a, std::int64_t a,
+                                         double class_b, double cost_b, std::int64_t b) {
+  const bool na = class_a != class_a, nb = class_b != class_b;
+  if (na != nb) return nb;
+  if (!na && class_a != class_b) return class_a < class_b;
+  const bool ca = cost_a != cost_a, cb = cost_b != cost_b;
+  if (ca != cb) return cb;
+  if (!ca && cost_a != cost_b) return cost_a < cost_b;
+  return a < b;
+}
+
+/// The selection order of planning/hit_speed.py's ``select_order``: the threshold (target if
+/// the fastest predicted speed reaches it, else the fastest minus `band`; NaN if a speed is NaN),
+/// each candidate's class (0 at or above the threshold, else floor((threshold − speed) / band)
+/// + 1), and the first `count` candidates by (class, cost, index) into `order`; returns how many
+/// (min(count, n)). One pass keeping the `count` best in insertion order.
+AERIALSWING_HD inline std::size_t select_order(const double* cost, const double* speed,
+                                               std::size_t n, double target, double band,
+                                               std::size_t count, std::int64_t* order,
+                                               double* classes_of_order, double& threshold) {
+  if (count == 0) return 0;
+  double best = -INFINITY;
+  bool nan = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    nan = nan || speed[i] != speed[i];
+    best = speed[i] > best ? speed[i] : best;
+  }
+  if (nan) best = NAN;  // numpy's max propagates NaN
+  threshold = best >= target ? target : best - band;
+  const double step = band > 1e-12 ? band : 1e-12;  // Python's max(band, 1e-12)
+  std::size_t kept = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double c = speed[i] >= threshold ? 0.0 : std::floor((threshold - speed[i]) / step) + 1.0;
+    const std::int64_t id = static_cast<std::int64_t>(i);
+    if (kept == count && !selection_before(c, cost[i], id, classes_of_order[kept - 1],
+                                           cost[order[kept - 1]], order[kept - 1]))
+      continue;
+    std::size_t j = kept < count ? kept++ : count - 1;
+    for (; j > 0 && selection_before(c, cost[i], id, classes_of_order[j - 1], cost[order[j - 1]],
+                                     order[j - 1]);
+         --j) {
+      order[j] = order[j - 1];
+      classes_of_order[j] = classes_of_order[j - 1];
+    }
+    order[j] = id;
+    classes_of_order[j] = c;
+  }
+  return kept;
+}
+
 }  // namespace aerialswing

@@ -107,29 +107,16 @@ def select_order(cost, speed, target: float, band: float, count: int):
 
     First class: the candidates whose predicted speed reaches ``target`` — or, if none does, those
     within ``band`` of the fastest (equally fast, for all the prediction can tell). Then one class
-    per ``band`` below that threshold. Within a class: cheapest (∫‖jerk‖²) first. ``target`` = 0
-    gives the paper's selection (every candidate is in the first class)."""
+    per ``band`` below that threshold. Within a class: cheapest (∫‖jerk‖²) first, then the lower
+    index. ``target`` = 0 gives the paper's selection (every candidate is in the first class).
+    One pass of the C++ kernel ``select_order`` (``aerialswing/candidates.hpp``) keeping the best
+    ``count`` (numpy's partition and lexsort of the thousands of feasible candidates were a dozen
+    calls, ≈ 0.05 ms per plan)."""
     n = len(cost)
     if n == 0:
         return np.empty(0, dtype=np.int64), math.nan
-    best = float(speed.max())
-    threshold = float(target) if best >= target else best - band
-    first = np.flatnonzero(speed >= threshold)
-    if len(first) >= count:
-        if len(first) > count:
-            first = first[np.argpartition(cost[first], count - 1)[:count]]
-        return first[np.argsort(cost[first], kind="stable")], threshold
-    classes = np.where(speed >= threshold, 0.0,
-                       np.floor((threshold - speed) / max(band, 1e-12)) + 1.0)
-    if count < n:
-        # only the first ``count`` are needed: they all lie in the classes up to the count-th
-        # smallest class, so the lexicographic sort of that subset (kept in index order: the same
-        # tie order) gives the same head as sorting everything (a full lexsort of thousands of
-        # candidates was ≈ 0.25 ms; NaN classes, sorted last, take the full sort)
-        last = np.partition(classes, count - 1)[count - 1]
-        if last == last:
-            subset = np.flatnonzero(classes <= last)
-            order = subset[np.lexsort((cost[subset], classes[subset]))]
-            return order[:count], threshold
-    order = np.lexsort((cost, classes))
-    return order[:count], threshold
+    order = np.empty(min(count, n), dtype=np.int64)
+    kept, threshold = _core.select_order(np.ascontiguousarray(cost, dtype=np.float64),
+                                         np.ascontiguousarray(speed, dtype=np.float64),
+                                         float(target), float(band), int(count), order)
+    return order[:kept], threshold
