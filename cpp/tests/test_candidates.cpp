@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
+#include <algorithm>
 #include <random>
 #include <vector>
 
@@ -309,6 +310,57 @@ static void test_batch_loops() {
   EXPECT(first_outside_unit(u.data(), 7 * n) == 50, "NaN is outside");
 }
 
+// ---- the selection order: a full sort of every candidate by (class, cost, index) ---------------
+static void test_select_order() {
+  std::mt19937_64 rng(17);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  for (int trial = 0; trial < 400; ++trial) {
+    const std::size_t n = 1 + rng() % 300;
+    const std::size_t count = 1 + rng() % 9;
+    std::vector<double> cost(n), speed(n);
+    for (std::size_t i = 0; i < n; ++i) {
+      cost[i] = trial % 4 == 0 ? std::floor(4.0 * U(rng)) : 5.0 * U(rng);  // ties on every 4th
+      speed[i] = trial % 5 == 0 ? 0.5 * std::floor(12.0 * U(rng)) : 6.0 * U(rng);
+    }
+    if (trial % 7 == 0) cost[rng() % n] = std::nan("");
+    if (trial % 11 == 0) speed[rng() % n] = std::nan("");
+    const double target = trial % 3 == 0 ? 0.0 : 5.5, band = 0.2;
+    std::vector<std::int64_t> order(count);
+    std::vector<double> classes(count);
+    double threshold = 0.0;
+    const std::size_t kept = select_order(cost.data(), speed.data(), n, target, band, count,
+                                          order.data(), classes.data(), threshold);
+    // the oracle: the threshold and classes from their definitions, every index sorted
+    bool any_nan = false;
+    double best = -INFINITY;
+    for (double s : speed) {
+      any_nan |= std::isnan(s);
+      best = std::max(best, s);
+    }
+    const double want_threshold = any_nan ? std::nan("") : (best >= target ? target : best - band);
+    std::vector<double> klass(n);
+    for (std::size_t i = 0; i < n; ++i)
+      klass[i] = speed[i] >= want_threshold ? 0.0 : std::floor((want_threshold - speed[i]) / band) + 1.0;
+    std::vector<std::int64_t> all(n);
+    for (std::size_t i = 0; i < n; ++i) all[i] = static_cast<std::int64_t>(i);
+    auto key = [](double x) { return std::isnan(x) ? INFINITY : x; };  // NaN last, NaNs equal
+    std::stable_sort(all.begin(), all.end(), [&](std::int64_t a, std::int64_t b) {
+      const bool na = std::isnan(klass[a]), nb = std::isnan(klass[b]);
+      if (na != nb) return nb;
+      if (!na && klass[a] != klass[b]) return klass[a] < klass[b];
+      const bool ca = std::isnan(cost[a]), cb = std::isnan(cost[b]);
+      if (ca != cb) return cb;
+      return !ca && key(cost[a]) < key(cost[b]);
+    });
+    EXPECT(kept == std::min(count, n), "trial %d: kept %zu", trial, kept);
+    EXPECT(std::isnan(want_threshold) ? std::isnan(threshold) : threshold == want_threshold,
+           "trial %d: threshold %g, want %g", trial, threshold, want_threshold);
+    for (std::size_t j = 0; j < kept; ++j)
+      EXPECT(order[j] == all[j], "trial %d: order[%zu] = %lld, want %lld", trial, j,
+             static_cast<long long>(order[j]), static_cast<long long>(all[j]));
+  }
+}
+
 int main() {
   test_sincos_turns();
   test_cbrt_unit();
@@ -317,6 +369,7 @@ int main() {
   test_racket_speed();
   test_predict_hit_speed();
   test_batch_loops();
+  test_select_order();
   if (failures) {
     std::printf("%d failure(s)\n", failures);
     return 1;
