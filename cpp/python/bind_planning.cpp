@@ -537,45 +537,6 @@ void bind_planning(nb::module_& m) {
       "Counts (256,) of the int8 status codes (as bytes) where ok, and the indices of the "
       "`feasible` ones among them into index; returns how many.");
 
-  m.def(
-      "runs_violating",
-      [](In2 f, In2 tau, In1 thrust_min, In1 thrust_max, In1 torque_max, double margin,
-         double tolerance, Index lengths) {
-        const std::size_t K = f.shape(0), R = f.shape(1), J = tau.shape(1), runs = lengths.shape(0);
-        rows("tau", tau.shape(0), J, K, J);
-        length("thrust_min", thrust_min.shape(0), R);
-        length("thrust_max", thrust_max.shape(0), R);
-        length("torque_max", torque_max.shape(0), J);
-        finite("margin", margin);
-        finite("tolerance", tolerance);
-        std::size_t total = 0;
-        for (std::size_t r = 0; r < runs; ++r) {
-          if (lengths.data()[r] < 0) fail("lengths: must be >= 0");
-          total += static_cast<std::size_t>(lengths.data()[r]);
-        }
-        if (total > K)
-          fail("lengths: sum to " + std::to_string(total) + " but f has " + std::to_string(K) + " rows");
-        std::vector<bool> out(runs);
-        {
-          const double *F = f.data(), *T = tau.data(), *lo = thrust_min.data(),
-                       *hi = thrust_max.data(), *tm = torque_max.data();
-          const std::int64_t* len = lengths.data();
-          std::unique_ptr<bool[]> flags(new bool[runs > 0 ? runs : 1]);
-          {
-            nb::gil_scoped_release release;
-            runs_violating(F, static_cast<int>(R), T, static_cast<int>(J), lo, hi, tm, margin,
-                           tolerance, len, runs, flags.get());
-          }
-          for (std::size_t r = 0; r < runs; ++r) out[r] = flags[r];
-        }
-        return out;
-      },
-      nb::arg("f"), nb::arg("tau"), nb::arg("thrust_min"), nb::arg("thrust_max"),
-      nb::arg("torque_max"), nb::arg("margin"), nb::arg("tolerance"), nb::arg("lengths"),
-      "Per run of lengths[r] consecutive rows of f (K, R) and tau (K, J): whether a row has a "
-      "thrust below thrust_min + (margin - tolerance) or above thrust_max - (margin - tolerance), "
-      "or a |torque| above torque_max + tolerance.");
-
   auto swing_limits = [](double velocity, double acceleration, double jerk,
                          std::array<double, 3> peaks) {
     if (!(velocity > 0.0 && acceleration > 0.0 && jerk > 0.0))

@@ -139,27 +139,6 @@ def test_status_census_counts_and_indices_by_numpy():
         _core.status_census(status, ok[:-1], 0, counts, index)
 
 
-def test_runs_violating_by_numpy():
-    rng = np.random.default_rng(10)
-    lo, hi, tmax = np.array([1.0, 1.0, 2.0, 1.0]), np.array([20.0, 19.0, 20.0, 20.0]), np.array([3.0, 2.0])
-    for trial in range(200):
-        lengths = rng.integers(0, 6, rng.integers(0, 5))
-        K = int(lengths.sum()) + int(rng.integers(0, 3))
-        f = rng.uniform(0.0, 21.0, (K, 4))
-        tau = rng.uniform(-3.5, 3.5, (K, 2))
-        if K and rng.random() < 0.3:
-            f[rng.integers(K), rng.integers(4)] = np.nan
-        margin = float(rng.choice([0.0, 0.5]))
-        got = _core.runs_violating(f, tau, lo, hi, tmax, margin, 1e-9, lengths.astype(np.int64))
-        with np.errstate(invalid="ignore"):
-            bad = ((f < lo + (margin - 1e-9)).any(1) | (f > hi - (margin - 1e-9)).any(1)
-                   | (np.abs(tau) > tmax + 1e-9).any(1))
-        starts = np.concatenate([[0], np.cumsum(lengths)])
-        assert got == [bool(bad[a:b].any()) for a, b in zip(starts[:-1], starts[1:])]
-    with pytest.raises(ValueError, match="lengths"):
-        _core.runs_violating(f[:1], tau[:1], lo, hi, tmax, 0.0, 1e-9, np.array([2], dtype=np.int64))
-
-
 def _reference_layout(speed, q0, hit_angle, direction, limits):
     """The swing layout in Python floats, as swing_joint computed it before the C++ kernel."""
     from aerialswing.planning.swing_joint import (QUINTIC_PEAK_ACCELERATION, QUINTIC_PEAK_JERK,

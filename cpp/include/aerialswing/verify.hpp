@@ -41,10 +41,6 @@
 // planner's "unchecked", is 255) over the candidates whose face normal passed, and the indices of
 // the feasible ones among them, in one pass over the candidates.
 //
-// Pre-screen (``runs_violating``): for consecutive runs of inverse-dynamics rows, whether some row
-// has a rotor thrust below thrust_min + (margin − tolerance) or above thrust_max − (margin −
-// tolerance), or a joint torque beyond ±(torque_max + tolerance) (NaN compares false).
-//
 // Whole-body verification (``verify_whole_body``): the planner's decision over the final hover,
 // the approach and the recovery tries (selection.py's ``_verify``), computing only what decides
 // it. Its rule: with the hover feasible, the first recovery try that passes is taken and the
@@ -267,27 +263,6 @@ AERIALSWING_HD inline std::size_t status_census(const std::int8_t* status, const
     if (status[i] == feasible) index[m++] = static_cast<std::int64_t>(i);
   }
   return m;
-}
-
-/// For each of the `runs` consecutive runs of `lengths[r]` rows of f (rows of n_rotors) and tau
-/// (rows of n_joints): whether a row violates the limits of the file comment.
-AERIALSWING_HD inline void runs_violating(const double* f, int n_rotors, const double* tau, int n_joints,
-                                          const double* thrust_min, const double* thrust_max,
-                                          const double* torque_max, double margin, double tolerance,
-                                          const std::int64_t* lengths, std::size_t runs, bool* out) {
-  std::size_t row = 0;
-  for (std::size_t r = 0; r < runs; ++r) {
-    bool bad = false;
-    for (std::int64_t k = 0; k < lengths[r]; ++k, ++row) {
-      const double* fr = f + row * static_cast<std::size_t>(n_rotors);
-      const double* tr = tau + row * static_cast<std::size_t>(n_joints);
-      for (int i = 0; i < n_rotors; ++i)
-        bad |= fr[i] < thrust_min[i] + (margin - tolerance) ||
-               fr[i] > thrust_max[i] - (margin - tolerance);
-      for (int j = 0; j < n_joints; ++j) bad |= std::fabs(tr[j]) > torque_max[j] + tolerance;
-    }
-    out[r] = bad;
-  }
 }
 
 /// The samples of one piece into `out`, one row of 15 + 3·n_joints per time: the CoG state of `p`
