@@ -5,7 +5,9 @@ yaw fixed, link joints held in the square, the racket joint backswings to -0.5 r
 through +0.3 rad (1.7 rad/s at the end: the rotors' yaw authority, drag ratio 0.0172 m, limits how
 hard a yaw racket joint can accelerate while the base yaw is held). Times ``inverse_dynamics`` and ``check_whole_body`` on a 10 ms grid
 (201 samples), the planner's three checks (approach 61 + recovery 41 samples + final hover on its
-20 ms grid) as three ``check_whole_body`` calls and as one ``check_whole_body_pieces`` call, the
+20 ms grid) as three ``check_whole_body`` calls and as one ``check_whole_body_pieces`` call, and
+the same pieces at the planner's real sizes (a 4.2 s approach: 211 + 101 + 1 samples; the cost per
+sample is the same, the planner's calls hold more samples), the
 Pinocchio reference path once, and checks the grid: the largest rotor thrust on
 a 0.5 ms grid against the 10 ms samples plus the check's ``sampling_error``. The fast path is the
 C++ kernel of ``cpp/include/aerialswing/wholebody.hpp`` (one call per Python call): also timed on
@@ -88,6 +90,16 @@ def main() -> None:
     pcs_med, pcs_min = best_of(lambda: model.check_whole_body_pieces(pieces), args.repeat)
     assert [c.reason for c in model.check_whole_body_pieces(pieces)] == [model.check_whole_body(*p).reason
                                                                          for p in pieces]
+    # the same three pieces at the planner's real sizes: its approaches last ~4 s (211 samples on
+    # the 20 ms grid with the hit's fine points), a recovery try ~100 samples; the cost per sample
+    # is the same, the planner's calls cost more because they hold ~3x the samples
+    t4, cog4, q4, qd4, qdd4 = swing(model, 0.02, duration=6.2)
+    cut4 = 211
+    planner_pieces = [(t4[:cut4], *(c[:cut4] for c in cog4), 0.0, q4[:cut4], qd4[:cut4], qdd4[:cut4]),
+                      (t4[cut4 - 1:], *(c[cut4 - 1:] for c in cog4), 0.0, q4[cut4 - 1:], qd4[cut4 - 1:],
+                       qdd4[cut4 - 1:]),
+                      (np.array([t4[-1] + 0.5]), cog4[0][-1:], z1, z1, z1, z1, 0.0, q4[-1:], zq, zq)]
+    big_med, big_min = best_of(lambda: model.check_whole_body_pieces(planner_pieces), args.repeat)
     t0 = time.perf_counter()
     ref = model.inverse_dynamics(*argv, method="pinocchio")
     pin_s = time.perf_counter() - t0
@@ -114,6 +126,11 @@ def main() -> None:
         "planner_three_checks_separate_us_min": round(sep_min * 1e6, 1),
         "planner_three_checks_pieces_us_median": round(pcs_med * 1e6, 1),
         "planner_three_checks_pieces_us_min": round(pcs_min * 1e6, 1),
+        "planner_sized_pieces_samples": [len(p[0]) for p in planner_pieces],
+        "planner_sized_pieces_us_median": round(big_med * 1e6, 1),
+        "planner_sized_pieces_us_min": round(big_min * 1e6, 1),
+        "pieces_us_per_sample_min": [round(pcs_min * 1e6 / sum(len(p[0]) for p in pieces), 3),
+                                     round(big_min * 1e6 / sum(len(p[0]) for p in planner_pieces), 3)],
         "pinocchio_reference_path_ms": round(pin_s * 1e3, 2),
         "fast_vs_pinocchio_max_thrust_diff_N": float(np.max(np.abs(fast.rotor_thrusts - ref.rotor_thrusts))),
         "check": {"feasible": check.feasible, "reason": check.reason, "time": check.time},
