@@ -16,6 +16,7 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/array.h>
+#include <nanobind/stl/optional.h>
 #include <nanobind/stl/pair.h>
 #include <nanobind/stl/vector.h>
 
@@ -25,6 +26,7 @@
 #include <cstdint>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -431,9 +433,21 @@ void bind_planning(nb::module_& m) {
 
   m.def(
       "select_order",
-      [](In1 cost, In1 speed, double target, double band, std::size_t count, OutIndex order) {
-        const std::size_t n = cost.shape(0);
-        length("speed", speed.shape(0), n);
+      [](In1 cost, In1 speed, double target, double band, std::size_t count, OutIndex order,
+         std::optional<Index> cost_index) {
+        const std::size_t n = speed.shape(0);
+        const std::int64_t* ci = nullptr;
+        if (cost_index) {
+          length("cost_index", cost_index->shape(0), n);
+          ci = cost_index->data();
+          const std::int64_t m = static_cast<std::int64_t>(cost.shape(0));
+          for (std::size_t j = 0; j < n; ++j)
+            if (ci[j] < 0 || ci[j] >= m)
+              fail("cost_index[" + std::to_string(j) + "] = " + std::to_string(ci[j]) +
+                   ": out of range for " + std::to_string(m) + " costs");
+        } else {
+          length("cost", cost.shape(0), n);
+        }
         if (!(band > 0.0 && std::isfinite(band))) fail("band: must be finite and > 0, got " + num(band));
         if (std::isnan(target)) fail("target: must not be NaN");
         if (order.shape(0) < std::min(count, n))
@@ -445,14 +459,15 @@ void bind_planning(nb::module_& m) {
         std::size_t kept;
         {
           nb::gil_scoped_release release;
-          kept = select_order(c, s, n, target, band, count, o, classes.data(), threshold);
+          kept = select_order(c, s, n, target, band, count, o, classes.data(), threshold, ci);
         }
         return std::make_pair(kept, threshold);
       },
       nb::arg("cost"), nb::arg("speed"), nb::arg("target"), nb::arg("band"), nb::arg("count"),
-      nb::arg("order"),
+      nb::arg("order"), nb::arg("cost_index").none() = nb::none(),
       "The selection order (aerialswing/candidates.hpp, select_order): the first `count` "
-      "candidates by (class, cost, index) into order; returns (how many, the threshold).");
+      "candidates by (class, cost, index) into order (candidate j's cost cost[cost_index[j]] "
+      "when cost_index is given, else cost[j]); returns (how many, the threshold).");
 
   m.def(
       "sample_pieces",

@@ -302,3 +302,16 @@ def test_select_order_with_nan_speeds_as_numpy_orders_them():
         classes = np.full(n, math.nan)
         expected = np.lexsort((cost, classes))[:count]
         assert order.tolist() == expected.tolist()
+
+
+def test_select_order_reads_costs_through_an_index():
+    rng = np.random.default_rng(21)
+    for trial in range(50):
+        cost = rng.uniform(0, 5, 300)
+        index = np.sort(rng.choice(300, int(rng.integers(1, 200)), replace=False)).astype(np.int64)
+        speed = rng.uniform(0, 6, len(index))
+        want = select_order(cost[index], speed, 5.5, 0.2, 5)
+        got = select_order(cost, speed, 5.5, 0.2, 5, index)
+        assert got[0].tolist() == want[0].tolist() and got[1] == want[1]
+    with pytest.raises(ValueError, match="cost_index"):
+        select_order(cost, speed, 5.5, 0.2, 5, np.full(len(speed), 300, dtype=np.int64))

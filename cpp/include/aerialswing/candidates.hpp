@@ -379,11 +379,14 @@ AERIALSWING_INLINE bool selection_before(double class_a, double cost_a, std::int
 /// the fastest predicted speed reaches it, else the fastest minus `band`; NaN if a speed is NaN),
 /// each candidate's class (0 at or above the threshold, else floor((threshold − speed) / band)
 /// + 1), and the first `count` candidates by (class, cost, index) into `order`; returns how many
-/// (min(count, n)). One pass keeping the `count` best in insertion order.
+/// (min(count, n)). One pass keeping the `count` best in insertion order. Candidate j's cost is
+/// cost[cost_index[j]] when cost_index is given (the feasible candidates' costs read in place from
+/// all candidates' costs), else cost[j].
 AERIALSWING_HD inline std::size_t select_order(const double* cost, const double* speed,
                                                std::size_t n, double target, double band,
                                                std::size_t count, std::int64_t* order,
-                                               double* classes_of_order, double& threshold) {
+                                               double* classes_of_order, double& threshold,
+                                               const std::int64_t* cost_index = nullptr) {
   if (count == 0) return 0;
   double best = -INFINITY;
   bool nan = false;
@@ -394,16 +397,21 @@ AERIALSWING_HD inline std::size_t select_order(const double* cost, const double*
   if (nan) best = NAN;  // numpy's max propagates NaN
   threshold = best >= target ? target : best - band;
   const double step = band > 1e-12 ? band : 1e-12;  // Python's max(band, 1e-12)
+  auto cost_of = [cost, cost_index](std::size_t i) {
+    return cost_index != nullptr ? cost[cost_index[i]] : cost[i];
+  };
   std::size_t kept = 0;
   for (std::size_t i = 0; i < n; ++i) {
     const double c = speed[i] >= threshold ? 0.0 : std::floor((threshold - speed[i]) / step) + 1.0;
+    const double ci = cost_of(i);
     const std::int64_t id = static_cast<std::int64_t>(i);
-    if (kept == count && !selection_before(c, cost[i], id, classes_of_order[kept - 1],
-                                           cost[order[kept - 1]], order[kept - 1]))
+    if (kept == count &&
+        !selection_before(c, ci, id, classes_of_order[kept - 1],
+                          cost_of(static_cast<std::size_t>(order[kept - 1])), order[kept - 1]))
       continue;
     std::size_t j = kept < count ? kept++ : count - 1;
-    for (; j > 0 && selection_before(c, cost[i], id, classes_of_order[j - 1], cost[order[j - 1]],
-                                     order[j - 1]);
+    for (; j > 0 && selection_before(c, ci, id, classes_of_order[j - 1],
+                                     cost_of(static_cast<std::size_t>(order[j - 1])), order[j - 1]);
          --j) {
       order[j] = order[j - 1];
       classes_of_order[j] = classes_of_order[j - 1];

@@ -101,9 +101,10 @@ class HitSpeedPredictor:
         return out
 
 
-def select_order(cost, speed, target: float, band: float, count: int):
+def select_order(cost, speed, target: float, band: float, count: int, index=None):
     """The first ``count`` candidates (indices into ``cost``/``speed``, the feasible ones) in the
-    selection's lexicographic order, and the speed threshold of the first class.
+    selection's lexicographic order, and the speed threshold of the first class. With ``index``
+    (int64, one per speed), candidate j's cost is ``cost[index[j]]`` (read in place).
 
     First class: the candidates whose predicted speed reaches ``target`` — or, if none does, those
     within ``band`` of the fastest (equally fast, for all the prediction can tell). Then one class
@@ -112,11 +113,12 @@ def select_order(cost, speed, target: float, band: float, count: int):
     One pass of the C++ kernel ``select_order`` (``aerialswing/candidates.hpp``) keeping the best
     ``count`` (numpy's partition and lexsort of the thousands of feasible candidates were a dozen
     calls, ≈ 0.05 ms per plan)."""
-    n = len(cost)
+    n = len(speed)
     if n == 0:
         return np.empty(0, dtype=np.int64), math.nan
     order = np.empty(min(count, n), dtype=np.int64)
-    kept, threshold = _core.select_order(np.ascontiguousarray(cost, dtype=np.float64),
-                                         np.ascontiguousarray(speed, dtype=np.float64),
-                                         float(target), float(band), int(count), order)
+    kept, threshold = _core.select_order(
+        np.ascontiguousarray(cost, dtype=np.float64), np.ascontiguousarray(speed, dtype=np.float64),
+        float(target), float(band), int(count), order,
+        None if index is None else np.ascontiguousarray(index, dtype=np.int64))
     return order[:kept], threshold

@@ -358,8 +358,8 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
 
     # 4. selection (lexicographic: the hit-speed target, then the cost), whole-body verified -------
     speed = predict(index) if speed_of is None else speed_of[index]
-    best, threshold = select_order(cost[index], speed, hit_speed_target, hit_speed_band,
-                                   sampling.verify_best)
+    best, threshold = select_order(cost, speed, hit_speed_target, hit_speed_band,
+                                   sampling.verify_best, index)
     best = index[best]
     details.update(hit_speed_target=hit_speed_target, hit_speed_band=hit_speed_band,
                    hit_speed_threshold=threshold,
