@@ -88,8 +88,9 @@ def test_a_failing_hover_decides_as_the_full_checks(decisions, model):
 
 def test_verify_binding_rejects_bad_arguments(decisions, model):
     context, pose, approach, times_a, recoveries, grids, hit_time, swing, hover, margin = decisions[0]
-    table = [[*p.p0, *p.v0, *p.a0, *p.alpha, *p.beta, *p.gamma, p.duration, o]
-             for p, o in [(approach, 0.0)] + [(r, hit_time) for r in recoveries]]
+    table = [[*approach.p0, *approach.v0, *approach.a0, *approach.alpha, *approach.beta,
+              *approach.gamma, approach.duration, 0.0]]
+    table += [[*r[0], *r[1], *r[2], *r[3], *r[4], *r[5], r[6], hit_time] for r in recoveries]
     lengths = [len(times_a)] + [len(g) for g in grids]
     starts, ends, coefficients = swing.trajectory.segment_table()
     N = model._fast.n_rotors

@@ -711,15 +711,16 @@ def _time_grid(end: float, dt: float, extra, offset: float = 0.0) -> np.ndarray:
     return offset + np.linspace(0.0, end, steps)[[0, -1]]
 
 
-def _recoveries(rec, durations, cost, tries, pf, vf, af) -> list:
+def _recovery_rows(rec, durations, cost, tries, pf, vf, af) -> list:
     """The recovery polynomials of ``tries`` (indices into the recovery batch: coefficients
-    ``rec`` (3, M, 3) alpha, beta, gamma, ``durations``, ``cost``), whose start state is the hit
-    state (pf, vf, af) for every duration: each array read once as lists (a dozen rows)."""
+    ``rec`` (3, M, 3) alpha, beta, gamma, ``durations`` (list), ``cost``) as ``Polynomial``'s
+    fields (p0, v0, a0, alpha, beta, gamma, duration, cost), whose start state is the hit state
+    (pf, vf, af) for every duration: each array read once as lists (a dozen rows); only the taken
+    one becomes a ``Polynomial``."""
     alpha, beta, gamma = rec.tolist()
-    duration, cost = durations.tolist(), cost.tolist()
+    cost = cost.tolist()
     p0, v0, a0 = list(pf), list(vf), list(af)
-    return [Polynomial(p0, v0, a0, alpha[k], beta[k], gamma[k], duration[k], cost[k])
-            for k in tries]
+    return [(p0, v0, a0, alpha[k], beta[k], gamma[k], durations[k], cost[k]) for k in tries]
 
 
 def _approach(context, batch, i) -> Polynomial:
@@ -781,11 +782,12 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     n = len(q)
     q_end = q.copy()
     q_end[r] = swing.end_angle
-    tries = _recovery_tries(choices, ok)
-    recoveries = _recoveries(rec, choices, rec_cost, tries, pf, vf, af)
+    durations = choices.tolist()
+    tries = _recovery_tries(durations, ok)
+    recoveries = _recovery_rows(rec, durations, rec_cost, tries, pf, vf, af)
     after = [b - hit_time for b in boundaries] + fine
-    grids = [_time_grid(rc.duration, dt, after, hit_time) for rc in recoveries]
-    final = recoveries[0].evaluate_scalar(recoveries[0].duration)[0]
+    grids = [_time_grid(rc[6], dt, after, hit_time) for rc in recoveries]
+    final = Polynomial(*recoveries[0]).evaluate_scalar(recoveries[0][6])[0]
     hover_sample = [*final, *([0.0] * 12), *q_end.tolist(), *([0.0] * (2 * n))]
     margin = limits.whole_body_thrust_margin
     if model._fast is not None:
@@ -799,7 +801,7 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     if chosen < 0:
         return {"feasible": False, "reason": reason}
     return {"hover_thrusts": hover_thrusts, "feasible": True, "reason": "ok", "swing": swing,
-            "approach": approach, "recovery": recoveries[chosen],
+            "approach": approach, "recovery": Polynomial(*recoveries[chosen]),
             "times": np.concatenate([times_a, grids[chosen]]), "rotor_thrusts": thrusts,
             "hit_state": (pf, vf, af)}
 
@@ -815,13 +817,14 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
 def _whole_body_decision(context, pose, approach, times_a, recoveries, grids, hit_time, swing,
                          hover_sample, margin):
     """The decision (above) in one C++ call (``_core.wholebody_verify``): the pieces are sampled,
-    inverse-dynamics'd and checked there. Returns (taken try or -1, reason, the approach's and the
-    taken try's rotor thrusts (rows), the hover's)."""
+    inverse-dynamics'd and checked there. ``recoveries``: the tries' ``_recovery_rows``. Returns
+    (taken try or -1, reason, the approach's and the taken try's rotor thrusts (rows), the
+    hover's)."""
     model = context["model"]
     table = [[*approach.p0, *approach.v0, *approach.a0, *approach.alpha, *approach.beta,
               *approach.gamma, approach.duration, 0.0]]
-    table += [[*rc.p0, *rc.v0, *rc.a0, *rc.alpha, *rc.beta, *rc.gamma, rc.duration, hit_time]
-              for rc in recoveries]
+    table += [[*p0, *v0, *a0, *alpha, *beta, *gamma, duration, hit_time]
+              for p0, v0, a0, alpha, beta, gamma, duration, _ in recoveries]
     lengths = [len(times_a)] + [len(g) for g in grids]
     wm = model._fast
     thrusts = np.empty((lengths[0] + max(lengths[1:]), wm.n_rotors))
@@ -851,7 +854,8 @@ def _whole_body_decision_reference(context, pose, approach, times_a, recoveries,
                    row[:, 15 + 2 * n:])
     hover = model.check_whole_body_pieces([hover_piece], thrust_margin=margin)[0]
     reason = "recovery"
-    for k, recovery in enumerate(recoveries):
+    for k, row in enumerate(recoveries):
+        recovery = Polynomial(*row)
         if not hover.feasible and k < len(recoveries) - 1:
             continue
         check = model.check_whole_body_pieces(
