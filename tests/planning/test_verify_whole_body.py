@@ -151,3 +151,24 @@ def test_recovery_batch_matches_the_python_batch_and_tiered_check(model):
             assert np.array_equal(got, getattr(batch, name))
         assert np.array_equal(cost, batch.cost)
     assert second_chances >= 5, second_chances
+
+
+def test_recovery_batch_rejects_bad_arguments(model):
+    plan_swing(model, (0, 0, 1.5), (1.5, 0.5, 1.4), start_yaw=None, candidates=500, threads=1)
+    tiered = next(s["recovery_limits"] for s in selection._SETUP_CACHE.values()
+                  if s.get("failure") is None)
+    main, near = tiered.core_limits()
+    n = 5
+    good = dict(start=np.array([[0.0, 0.0, 1.4], [1.0, 0.0, 0.0], [0.0, 0.0, 0.0]]),
+                target=np.array([math.nan, math.nan, 1.5]), durations=np.linspace(1.0, 3.0, n),
+                gravity=np.array([0.0, 0.0, -9.81]), main=main, near_floor=near,
+                halfspace_code=tiered.halfspace, alpha=np.empty((n, 3)), beta=np.empty((n, 3)),
+                gamma=np.empty((n, 3)), cost=np.empty(n), status=np.empty(n, dtype=np.int8))
+    _core.recovery_batch(**good)
+    assert good["status"].dtype == np.int8
+    for name, value in (("start", np.zeros((2, 3))), ("target", np.zeros(2)),
+                        ("durations", np.zeros(0)), ("gravity", np.zeros(4)),
+                        ("alpha", np.empty((n - 1, 3))), ("cost", np.empty(n + 1)),
+                        ("status", np.empty(n - 1, dtype=np.int8))):
+        with pytest.raises(ValueError, match=name):
+            _core.recovery_batch(**dict(good, **{name: value}))
