@@ -449,43 +449,54 @@ void increasing(const double* t, std::size_t K, const std::string& name) {
   }
 }
 
-nb::tuple run_verify(const WholeBodyModel& model, In2 parts, InI lengths, In1 times, In1 starts,
-                     In1 ends, In2 coefficients, In1 rest, int joint, double yaw, double margin,
-                     In1 hover_sample, double hover_time, Out2 thrusts, Out1 hover_thrusts) {
+nb::tuple run_verify(const WholeBodyModel& model, In1 approach_row, In1 approach_times,
+                     nb::ndarray<const double, nb::ndim<3>, nb::c_contig, nb::device::cpu> rec,
+                     In1 durations, InI tries, In2 start, double hit_time, double dt, In1 extra,
+                     In1 starts, In1 ends, In2 coefficients, In1 rest, int joint, double yaw,
+                     double margin, In1 hover_sample, Out2 thrusts, Out1 hover_thrusts,
+                     Out1 grid) {
   if (!model.planar()) fail("model: no planar-multilink description (use method='pinocchio')");
   const std::size_t n = static_cast<std::size_t>(model.n_joints());
   const std::size_t N = static_cast<std::size_t>(model.n_rotors());
-  const std::size_t P = parts.shape(0);
-  if (P < 2 || parts.shape(1) != 20)
-    fail("parts: expected shape (P, 20) with P >= 2 (the approach, then the recovery tries), got (" +
-         std::to_string(P) + ", " + std::to_string(parts.shape(1)) + ")");
-  for (std::size_t i = 0; i < 20 * P; ++i)
-    if (!std::isfinite(parts.data()[i])) fail("parts: contains NaN or inf");
-  for (std::size_t j = 0; j < P; ++j)
-    if (!(parts.data()[20 * j + 18] >= 0.0)) fail("parts: row " + std::to_string(j) + " has a negative duration");
-  if (lengths.shape(0) != P)
-    fail("lengths: expected shape (" + std::to_string(P) + ",), got (" + std::to_string(lengths.shape(0)) + ",)");
-  std::size_t total = 0, capacity = 1;
-  for (std::size_t j = 0; j < P; ++j) {
-    const std::int64_t K = lengths.data()[j];
-    if (K < 1) fail("lengths[" + std::to_string(j) + "] = " + std::to_string(K) + ": must be >= 1");
-    total += static_cast<std::size_t>(K);
-    capacity = static_cast<std::size_t>(K) > capacity ? static_cast<std::size_t>(K) : capacity;
+  if (approach_row.shape(0) != 20) fail("approach: expected shape (20,) (p0, v0, a0, alpha, beta, gamma, duration, offset)");
+  for (std::size_t i = 0; i < 20; ++i)
+    if (!std::isfinite(approach_row.data()[i])) fail("approach: contains NaN or inf");
+  if (!(approach_row.data()[18] >= 0.0)) fail("approach: negative duration");
+  const std::size_t Ka = approach_times.shape(0);
+  if (Ka < 1) fail("approach_times: expected at least one time");
+  increasing(approach_times.data(), Ka, "approach_times");
+  const std::size_t M = durations.shape(0);
+  if (rec.shape(0) != 3 || rec.shape(1) != M || rec.shape(2) != 3)
+    fail("rec: expected shape (3, " + std::to_string(M) + ", 3) (alpha, beta, gamma rows)");
+  if (start.shape(0) != 3 || start.shape(1) != 3) fail("start: expected shape (3, 3) (position, velocity, acceleration)");
+  for (std::size_t i = 0; i < 9; ++i)
+    if (!std::isfinite(start.data()[i])) fail("start: contains NaN or inf");
+  const std::size_t T = tries.shape(0);
+  if (T < 1) fail("tries: expected at least one recovery try");
+  for (std::size_t r = 0; r < T; ++r) {
+    const std::int64_t k = tries.data()[r];
+    if (k < 0 || static_cast<std::size_t>(k) >= M)
+      fail("tries[" + std::to_string(r) + "] = " + std::to_string(k) + ": out of range for " + std::to_string(M) + " recoveries");
+    if (!(durations.data()[k] > 0.0 && std::isfinite(durations.data()[k])))
+      fail("durations: try " + std::to_string(r) + " has duration " + number(durations.data()[k]) + " (expected finite and > 0)");
+    for (int c = 0; c < 3; ++c)
+      for (int j = 0; j < 3; ++j)
+        if (!std::isfinite(rec.data()[(c * M + static_cast<std::size_t>(k)) * 3 + j])) fail("rec: contains NaN or inf");
   }
-  if (total != times.shape(0))
-    fail("lengths: sum to " + std::to_string(total) + " but times has " + std::to_string(times.shape(0)));
-  {
-    std::size_t start = 0;
-    for (std::size_t j = 0; j < P; ++j) {
-      const std::size_t K = static_cast<std::size_t>(lengths.data()[j]);
-      increasing(times.data() + start, K, "times (piece " + std::to_string(j) + ")");
-      start += K;
-    }
-  }
+  if (!std::isfinite(hit_time)) fail("hit_time: must be finite, got " + number(hit_time));
+  if (!(dt > 0.0 && std::isfinite(dt))) fail("dt: must be finite and > 0, got " + number(dt));
+  const std::size_t E = extra.shape(0);
+  for (std::size_t i = 0; i < E; ++i)
+    if (std::isnan(extra.data()[i])) fail("extra[" + std::to_string(i) + "]: must not be NaN");
   const std::size_t S = starts.shape(0);
   if (S < 1 || ends.shape(0) != S || coefficients.shape(0) != S || coefficients.shape(1) < 1 ||
       coefficients.shape(1) > 64)
     fail("coefficients: expected starts (S,), ends (S,) and coefficients (S, W), S >= 1, 1 <= W <= 64");
+  for (std::size_t i = 0; i < S; ++i)
+    if (!std::isfinite(starts.data()[i]) || !std::isfinite(ends.data()[i]))
+      fail("starts, ends: must be finite");
+  for (std::size_t i = 0; i < S * coefficients.shape(1); ++i)
+    if (!std::isfinite(coefficients.data()[i])) fail("coefficients: contains NaN or inf");
   if (rest.shape(0) != n) fail("rest: expected " + std::to_string(n) + " joint angles, got " + std::to_string(rest.shape(0)));
   if (joint < 0 || static_cast<std::size_t>(joint) >= n)
     fail("joint: " + std::to_string(joint) + " out of range for " + std::to_string(n) + " joints");
@@ -497,27 +508,51 @@ nb::tuple run_verify(const WholeBodyModel& model, In2 parts, InI lengths, In1 ti
     fail("hover_sample: expected shape (" + std::to_string(width) + ",), got (" + std::to_string(hover_sample.shape(0)) + ",)");
   for (std::size_t i = 0; i < width; ++i)
     if (!std::isfinite(hover_sample.data()[i])) fail("hover_sample: contains NaN or inf");
-  if (!std::isfinite(hover_time)) fail("hover_time: must be finite, got " + number(hover_time));
-  const std::size_t Ka = static_cast<std::size_t>(lengths.data()[0]);
-  std::size_t longest_try = 0;
-  for (std::size_t j = 1; j < P; ++j)
-    longest_try = std::max(longest_try, static_cast<std::size_t>(lengths.data()[j]));
-  if (thrusts.shape(0) < Ka + longest_try || thrusts.shape(1) != N)
-    fail("thrusts: expected shape (>= " + std::to_string(Ka + longest_try) + ", " + std::to_string(N) + ")");
-  if (hover_thrusts.shape(0) != N) fail("hover_thrusts: expected shape (" + std::to_string(N) + ",)");
-  for (std::size_t i = 0; i < S; ++i)
-    if (!std::isfinite(starts.data()[i]) || !std::isfinite(ends.data()[i]))
-      fail("starts, ends: must be finite");
-  for (std::size_t i = 0; i < S * coefficients.shape(1); ++i)
-    if (!std::isfinite(coefficients.data()[i])) fail("coefficients: contains NaN or inf");
-
-  std::vector<Primitive> tries(P - 1);
-  std::vector<double> offsets(P - 1);
-  for (std::size_t j = 1; j < P; ++j) {
-    tries[j - 1] = primitive_row(parts.data() + 20 * j);
-    offsets[j - 1] = parts.data()[20 * j + 19];
+  // the tries' grids (selection.py's _time_grid: offset hit_time + k·step merged with `extra`),
+  // one after another
+  std::vector<std::size_t> steps(T);
+  std::size_t room = 0;
+  for (std::size_t r = 0; r < T; ++r) {
+    const double end = durations.data()[tries.data()[r]];
+    const double c = std::ceil(end / dt);
+    if (!(c < 1e8)) fail("dt: too small for a duration of " + number(end));
+    steps[r] = std::max<std::size_t>(2, static_cast<std::size_t>(c) + 1);
+    room += steps[r] + E;
   }
-  const Primitive approach = primitive_row(parts.data());
+  std::vector<double> times(room), sorted(E);
+  std::vector<std::int64_t> lengths(T);
+  std::size_t used = 0, longest = 0;
+  for (std::size_t r = 0; r < T; ++r) {
+    const double end = durations.data()[tries.data()[r]];
+    const double step = end / static_cast<double>(steps[r] - 1);
+    std::copy(extra.data(), extra.data() + E, sorted.begin());
+    const std::size_t K = time_grid(end, steps[r], step, sorted.data(), E, hit_time, times.data() + used);
+    lengths[r] = static_cast<std::int64_t>(K);
+    longest = std::max(longest, K);
+    used += K;
+  }
+  if (thrusts.shape(0) < Ka + longest || thrusts.shape(1) != N)
+    fail("thrusts: expected shape (>= " + std::to_string(Ka + longest) + ", " + std::to_string(N) + ")");
+  if (hover_thrusts.shape(0) != N) fail("hover_thrusts: expected shape (" + std::to_string(N) + ",)");
+  if (grid.shape(0) < longest) fail("grid: expected room for " + std::to_string(longest) + " times");
+  std::vector<Primitive> prims(T);
+  std::vector<double> offsets(T, hit_time);
+  const double* st = start.data();
+  for (std::size_t r = 0; r < T; ++r) {
+    const std::size_t k = static_cast<std::size_t>(tries.data()[r]);
+    Primitive& p = prims[r];
+    for (int c = 0; c < 3; ++c) {
+      p.p0[c] = st[c];
+      p.v0[c] = st[3 + c];
+      p.a0[c] = st[6 + c];
+      p.alpha[c] = rec.data()[(0 * M + k) * 3 + c];
+      p.beta[c] = rec.data()[(1 * M + k) * 3 + c];
+      p.gamma[c] = rec.data()[(2 * M + k) * 3 + c];
+    }
+    p.duration = durations.data()[k];
+  }
+  const Primitive approach = primitive_row(approach_row.data());
+  const double hover_time = times[static_cast<std::size_t>(lengths[0]) - 1];
   const wb::PlanarMultilink m = model.view();
   const wb::Limits lim = model.limits();
   WholeBodyVerify v{&m, &lim, model.mass, model.gravity, yaw, margin,
@@ -527,6 +562,7 @@ nb::tuple run_verify(const WholeBodyModel& model, In2 parts, InI lengths, In1 ti
   // scratch for the longest piece: one buffer per thread, kept between calls (a fresh 100 kB
   // per verified candidate is a malloc/free of fresh pages; the contents are never read before
   // they are written)
+  const std::size_t capacity = std::max<std::size_t>(Ka, longest);
   static thread_local std::vector<double> buffer;
   const std::size_t need = capacity * (width + 9 + 3 + 3 + 1 + 3 + n + 1 + 3);
   if (buffer.size() < need) buffer.resize(need);
@@ -541,17 +577,24 @@ nb::tuple run_verify(const WholeBodyModel& model, In2 parts, InI lengths, In1 ti
   s.joint_torques = (b += capacity * 3);
   s.allocation_condition = (b += capacity * n);
   s.base_position = (b += capacity);
-  const double* t = times.data();
-  const std::int64_t* len = lengths.data();
+  const double* ta = approach_times.data();
   const double* hs = hover_sample.data();
   double *f = thrusts.data(), *fh = hover_thrusts.data();
   WholeBodyVerdict verdict;
   {
     nb::gil_scoped_release release;
-    verdict = verify_whole_body(v, s, approach, t, Ka, tries.data(), offsets.data(), t + Ka,
-                                len + 1, static_cast<int>(P - 1), hs, hover_time, f, fh);
+    verdict = verify_whole_body(v, s, approach, ta, Ka, prims.data(), offsets.data(),
+                                times.data(), lengths.data(), static_cast<int>(T), hs, hover_time,
+                                f, fh);
   }
-  return nb::make_tuple(verdict.chosen, verdict.reason, verdict.hover);
+  std::size_t K = 0;
+  if (verdict.chosen >= 0) {
+    std::size_t first = 0;
+    for (int r = 0; r < verdict.chosen; ++r) first += static_cast<std::size_t>(lengths[r]);
+    K = static_cast<std::size_t>(lengths[verdict.chosen]);
+    std::copy(times.data() + first, times.data() + first + K, grid.data());
+  }
+  return nb::make_tuple(verdict.chosen, verdict.reason, verdict.hover, K);
 }
 
 /// One certified limit set (``primitives.Limits._pack()``'s fields) as the C++ Limits, with the
@@ -734,18 +777,22 @@ void bind_wholebody(nb::module_& m) {
         "alpha, beta, gamma (N, 3) and cost (N,); their certified status under main, and under "
         "near_floor for those main rejects with halfspace_code, into status (N,) int8.");
 
-  m.def("wholebody_verify", &run_verify, nb::arg("model"), nb::arg("parts"), nb::arg("lengths"),
-        nb::arg("times"), nb::arg("starts"), nb::arg("ends"), nb::arg("coefficients"),
-        nb::arg("rest"), nb::arg("joint"), nb::arg("yaw"), nb::arg("thrust_margin"),
-        nb::arg("hover_sample"), nb::arg("hover_time"), nb::arg("thrusts"),
-        nb::arg("hover_thrusts"),
-        "The planner's whole-body decision (aerialswing/verify.hpp, verify_whole_body): parts "
-        "(P, 20) rows p0, v0, a0, alpha, beta, gamma, duration, offset of the approach and then "
-        "the recovery tries, sampled at their consecutive runs of `lengths` in `times` with the "
-        "racket's piecewise polynomial (starts, ends, coefficients), the other joints at `rest`; "
-        "the final hover one sample row (15 + 3n,) at hover_time. Writes the approach's and the "
-        "taken try's rotor thrusts into thrusts' first rows, the hover's into hover_thrusts; "
-        "returns (taken try or -1, reason code, whether the reason is the hover's).");
+  m.def("wholebody_verify", &run_verify, nb::arg("model"), nb::arg("approach"),
+        nb::arg("approach_times"), nb::arg("rec"), nb::arg("durations"), nb::arg("tries"),
+        nb::arg("start"), nb::arg("hit_time"), nb::arg("dt"), nb::arg("extra"),
+        nb::arg("starts"), nb::arg("ends"), nb::arg("coefficients"), nb::arg("rest"),
+        nb::arg("joint"), nb::arg("yaw"), nb::arg("thrust_margin"), nb::arg("hover_sample"),
+        nb::arg("thrusts"), nb::arg("hover_thrusts"), nb::arg("grid"),
+        "The planner's whole-body decision (aerialswing/verify.hpp, verify_whole_body): the "
+        "approach (20,) row (p0, v0, a0, alpha, beta, gamma, duration, offset) at approach_times; "
+        "the recovery tries `tries` (indices into the recovery batch: rec (3, M, 3) alpha, beta, "
+        "gamma, durations (M,), all from the `start` rows (3, 3)) on their grids hit_time + "
+        "k*step (step <= dt) merged with `extra` (selection.py's _time_grid); the racket's "
+        "piecewise polynomial (starts, ends, coefficients), the other joints at `rest`; the "
+        "final hover one sample row (15 + 3n,) at the end of the first try's grid. Writes the "
+        "approach's and the taken try's rotor thrusts into thrusts' first rows, the hover's into "
+        "hover_thrusts, the taken try's grid into grid; returns (taken try or -1, reason code, "
+        "whether the reason is the hover's, the taken grid's length).");
 
   m.def(
       "wholebody_flatness",

@@ -50,10 +50,10 @@ def _same(got, want):
     assert got[0] == want[0]
     assert got[1] == want[1]
     if want[0] >= 0:
-        assert np.array_equal(got[2], want[2])
-        assert np.array_equal(got[3], want[3])
+        for a, b in zip(got[2:], want[2:]):   # thrusts, hover thrusts, the taken try's grid
+            assert np.array_equal(a, b)
     else:
-        assert got[2] is None and got[3] is None
+        assert got[2:] == (None, None, None) and want[2:] == (None, None, None)
 
 
 def test_decisions_of_plans_match_the_full_checks(decisions):
@@ -71,12 +71,12 @@ def test_decisions_of_plans_match_the_full_checks(decisions):
 def test_a_failing_hover_decides_as_the_full_checks(decisions, model):
     checked, by_hover = 0, 0
     for args in decisions[::4]:
-        context, pose, approach, times_a, recoveries, grids, hit_time, swing, hover, margin = args
+        context, pose, approach, times_a, recovery, hit_time, swing, hover, margin = args
         n = len(context["q"])
         for bad in (-math.pi, 4.0):
             shape = list(hover)
             shape[15] = bad            # the first link joint far outside its range
-            shifted = (*args[:8], shape, margin)
+            shifted = (*args[:7], shape, margin)
             want = selection._whole_body_decision_reference(*shifted)
             assert want[0] < 0      # never taken with the hover outside the limits
             _same(selection._whole_body_decision(*shifted), want)
@@ -87,32 +87,36 @@ def test_a_failing_hover_decides_as_the_full_checks(decisions, model):
 
 
 def test_verify_binding_rejects_bad_arguments(decisions, model):
-    context, pose, approach, times_a, recoveries, grids, hit_time, swing, hover, margin = decisions[0]
-    table = [[*approach.p0, *approach.v0, *approach.a0, *approach.alpha, *approach.beta,
-              *approach.gamma, approach.duration, 0.0]]
-    table += [[*r[0], *r[1], *r[2], *r[3], *r[4], *r[5], r[6], hit_time] for r in recoveries]
-    lengths = [len(times_a)] + [len(g) for g in grids]
+    context, pose, approach, times_a, recovery, hit_time, swing, hover, margin = decisions[0]
+    rec, durations, _, tries, start, extra, dt = recovery
     starts, ends, coefficients = swing.trajectory.segment_table()
     N = model._fast.n_rotors
-    good = dict(model=model._fast, parts=np.array(table), lengths=np.array(lengths, dtype=np.int64),
-                times=np.concatenate([times_a, *grids]), starts=starts, ends=ends,
-                coefficients=coefficients, rest=context["q"], joint=context["racket_joint"],
-                yaw=float(pose.yaw), thrust_margin=0.0, hover_sample=np.array(hover),
-                hover_time=float(grids[0][-1]),
-                thrusts=np.empty((lengths[0] + max(lengths[1:]), N)), hover_thrusts=np.empty(N))
+    row = np.array([*approach.p0, *approach.v0, *approach.a0, *approach.alpha, *approach.beta,
+                    *approach.gamma, approach.duration, 0.0])
+    room = 400
+    good = dict(model=model._fast, approach=row, approach_times=times_a, rec=rec,
+                durations=durations, tries=np.array(tries, dtype=np.int64), start=start,
+                hit_time=float(hit_time), dt=float(dt), extra=np.array(extra, dtype=float),
+                starts=starts, ends=ends, coefficients=coefficients, rest=context["q"],
+                joint=context["racket_joint"], yaw=float(pose.yaw), thrust_margin=0.0,
+                hover_sample=np.array(hover), thrusts=np.empty((len(times_a) + room, N)),
+                hover_thrusts=np.empty(N), grid=np.empty(room))
     _core.wholebody_verify(**good)
-    times = good["times"].copy()
+    times = times_a.copy()
     times[3] = times[2]
-    nan_parts = good["parts"].copy()
-    nan_parts[1, 4] = math.nan
+    nan_row = row.copy()
+    nan_row[4] = math.nan
     nan_hover = good["hover_sample"].copy()
     nan_hover[2] = math.inf
-    for name, value in (("parts", good["parts"][:1]), ("parts", nan_parts),
-                        ("lengths", good["lengths"][:-1]), ("lengths", good["lengths"] + 1),
-                        ("times", times), ("rest", good["rest"][:-1]), ("joint", 99),
-                        ("yaw", math.nan), ("thrust_margin", -1.0), ("hover_sample", nan_hover),
+    for name, value in (("approach", row[:-1]), ("approach", nan_row), ("approach_times", times),
+                        ("rec", rec[:, :-1]), ("tries", np.array([len(durations)], dtype=np.int64)),
+                        ("tries", np.zeros(0, dtype=np.int64)), ("start", start[:2]),
+                        ("dt", 0.0), ("extra", np.array([math.nan])),
+                        ("rest", good["rest"][:-1]), ("joint", 99), ("yaw", math.nan),
+                        ("thrust_margin", -1.0), ("hover_sample", nan_hover),
                         ("hover_sample", good["hover_sample"][:-1]),
-                        ("thrusts", np.empty((lengths[0], N))), ("hover_thrusts", np.empty(N + 1))):
+                        ("thrusts", np.empty((len(times_a), N))), ("hover_thrusts", np.empty(N + 1)),
+                        ("grid", np.empty(3))):
         with pytest.raises(ValueError, match=name.split("_")[0]):
             _core.wholebody_verify(**dict(good, **{name: value}))
 

@@ -711,16 +711,13 @@ def _time_grid(end: float, dt: float, extra, offset: float = 0.0) -> np.ndarray:
     return offset + np.linspace(0.0, end, steps)[[0, -1]]
 
 
-def _recovery_rows(rec, durations, cost, tries, pf, vf, af) -> list:
-    """The recovery polynomials of ``tries`` (indices into the recovery batch: coefficients
-    ``rec`` (3, M, 3) alpha, beta, gamma, ``durations`` (list), ``cost``) as ``Polynomial``'s
-    fields (p0, v0, a0, alpha, beta, gamma, duration, cost), whose start state is the hit state
-    (pf, vf, af) for every duration: each array read once as lists (a dozen rows); only the taken
-    one becomes a ``Polynomial``."""
-    alpha, beta, gamma = rec.tolist()
-    cost = cost.tolist()
-    p0, v0, a0 = list(pf), list(vf), list(af)
-    return [(p0, v0, a0, alpha[k], beta[k], gamma[k], durations[k], cost[k]) for k in tries]
+def _recovery_row(rec, durations, cost, k, pf, vf, af) -> tuple:
+    """Recovery ``k`` of the recovery batch (coefficients ``rec`` (3, M, 3) alpha, beta, gamma,
+    ``durations`` (list), ``cost``) as ``Polynomial``'s fields (p0, v0, a0, alpha, beta, gamma,
+    duration, cost), its start state the hit state (pf, vf, af): only the tries that are used
+    become lists (the taken one a ``Polynomial``)."""
+    return (list(pf), list(vf), list(af), rec[0, k].tolist(), rec[1, k].tolist(),
+            rec[2, k].tolist(), durations[k], float(cost[k]))
 
 
 def _approach(context, batch, i) -> Polynomial:
@@ -766,9 +763,10 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     rec = np.empty((3, count, 3))                        # alpha, beta, gamma
     rec_cost = np.empty(count)
     rec_status = np.empty(count, dtype=np.int8)
-    _core.recovery_batch(np.array([pf, vf, af]), np.array(target, dtype=float), choices,
-                         context["gravity_rows"], *recovery_limits.core_limits(),
-                         recovery_limits.halfspace, rec[0], rec[1], rec[2], rec_cost, rec_status)
+    start = np.array([pf, vf, af])
+    _core.recovery_batch(start, np.array(target, dtype=float), choices, context["gravity_rows"],
+                         *recovery_limits.core_limits(), recovery_limits.halfspace, rec[0],
+                         rec[1], rec[2], rec_cost, rec_status)
     ok = np.flatnonzero(rec_status == context["feasible_code"])
     if len(ok) == 0:
         return {"feasible": False, "reason": "recovery_" + prim.Status(int(rec_status[0])).name.lower()}
@@ -784,25 +782,24 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     q_end[r] = swing.end_angle
     durations = choices.tolist()
     tries = _recovery_tries(durations, ok)
-    recoveries = _recovery_rows(rec, durations, rec_cost, tries, pf, vf, af)
-    after = [b - hit_time for b in boundaries] + fine
-    grids = [_time_grid(rc[6], dt, after, hit_time) for rc in recoveries]
-    final = Polynomial(*recoveries[0]).evaluate_scalar(recoveries[0][6])[0]
+    first = _recovery_row(rec, durations, rec_cost, tries[0], pf, vf, af)
+    final = Polynomial(*first).evaluate_scalar(first[6])[0]
     hover_sample = [*final, *([0.0] * 12), *q_end.tolist(), *([0.0] * (2 * n))]
+    # the recovery tries: their batch rows, on grids hit_time + the uniform grid (step ≤ dt) of
+    # their duration with the swing's segment starts and the fine points after the hit
+    recovery = (rec, choices, rec_cost, tries, start, [b - hit_time for b in boundaries] + fine, dt)
     margin = limits.whole_body_thrust_margin
-    if model._fast is not None:
-        chosen, reason, thrusts, hover_thrusts = _whole_body_decision(
-            context, pose, approach, times_a, recoveries, grids, hit_time, swing, hover_sample,
-            margin)
-    else:   # a non-planar model: the same decision on the public checks (Pinocchio path)
-        chosen, reason, thrusts, hover_thrusts = _whole_body_decision_reference(
-            context, pose, approach, times_a, recoveries, grids, hit_time, swing, hover_sample,
-            margin)
+    decide = _whole_body_decision if model._fast is not None else _whole_body_decision_reference
+    chosen, reason, thrusts, hover_thrusts, grid = decide(context, pose, approach, times_a,
+                                                          recovery, hit_time, swing, hover_sample,
+                                                          margin)
     if chosen < 0:
         return {"feasible": False, "reason": reason}
     return {"hover_thrusts": hover_thrusts, "feasible": True, "reason": "ok", "swing": swing,
-            "approach": approach, "recovery": Polynomial(*recoveries[chosen]),
-            "times": np.concatenate([times_a, grids[chosen]]), "rotor_thrusts": thrusts,
+            "approach": approach,
+            "recovery": Polynomial(*_recovery_row(rec, durations, rec_cost, tries[chosen], pf, vf,
+                                                  af)),
+            "times": np.concatenate([times_a, grid]), "rotor_thrusts": thrusts,
             "hit_state": (pf, vf, af)}
 
 
@@ -814,65 +811,72 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
 #: sample that fails whatever the sampling error, and computes the approach only once a try passed.
 
 
-def _whole_body_decision(context, pose, approach, times_a, recoveries, grids, hit_time, swing,
+def _whole_body_decision(context, pose, approach, times_a, recovery, hit_time, swing,
                          hover_sample, margin):
-    """The decision (above) in one C++ call (``_core.wholebody_verify``): the pieces are sampled,
-    inverse-dynamics'd and checked there. ``recoveries``: the tries' ``_recovery_rows``. Returns
-    (taken try or -1, reason, the approach's and the taken try's rotor thrusts (rows), the
-    hover's)."""
-    model = context["model"]
-    table = [[*approach.p0, *approach.v0, *approach.a0, *approach.alpha, *approach.beta,
-              *approach.gamma, approach.duration, 0.0]]
-    table += [[*p0, *v0, *a0, *alpha, *beta, *gamma, duration, hit_time]
-              for p0, v0, a0, alpha, beta, gamma, duration, _ in recoveries]
-    lengths = [len(times_a)] + [len(g) for g in grids]
-    wm = model._fast
-    thrusts = np.empty((lengths[0] + max(lengths[1:]), wm.n_rotors))
+    """The decision (above) in one C++ call (``_core.wholebody_verify``): the tries' grids, the
+    pieces' samples, inverse dynamics and checks there. ``recovery``: (batch coefficients
+    (3, M, 3), durations (M,), costs, tries, the hit state rows (3, 3), the grids' extra points,
+    dt). Returns (taken try or -1, reason, the approach's and the taken try's rotor thrusts
+    (rows), the hover's, the taken try's grid)."""
+    rec, durations, _, tries, start, extra, dt = recovery
+    wm = context["model"]._fast
+    longest = max(2, int(math.ceil(float(durations[tries].max()) / dt)) + 1) + len(extra)
+    thrusts = np.empty((len(times_a) + longest, wm.n_rotors))
     hover_thrusts = np.empty(wm.n_rotors)
+    grid = np.empty(longest)
     starts, ends, coefficients = swing.trajectory.segment_table()
-    chosen, code, by_hover = _core.wholebody_verify(
-        wm, np.array(table), np.array(lengths, dtype=np.int64), np.concatenate([times_a, *grids]),
-        starts, ends, coefficients, context["q"], context["racket_joint"], float(pose.yaw),
-        float(margin), np.array(hover_sample), float(grids[0][-1]), thrusts, hover_thrusts)
+    row = np.array([*approach.p0, *approach.v0, *approach.a0, *approach.alpha, *approach.beta,
+                    *approach.gamma, approach.duration, 0.0])
+    chosen, code, by_hover, length = _core.wholebody_verify(
+        wm, row, times_a, rec, durations, np.array(tries, dtype=np.int64), start,
+        float(hit_time), float(dt), np.array(extra, dtype=float), starts, ends, coefficients,
+        context["q"], context["racket_joint"], float(pose.yaw), float(margin),
+        np.array(hover_sample), thrusts, hover_thrusts, grid)
     if chosen < 0:
-        return chosen, ("hover_" if by_hover else "") + _WHOLEBODY_REASONS[code], None, None
-    return chosen, "ok", thrusts[:lengths[0] + lengths[1 + chosen]], hover_thrusts
+        return chosen, ("hover_" if by_hover else "") + _WHOLEBODY_REASONS[code], None, None, None
+    return chosen, "ok", thrusts[:len(times_a) + length], hover_thrusts, grid[:length]
 
 
 _WHOLEBODY_REASONS = _core.WHOLEBODY_REASONS
 
 
-def _whole_body_decision_reference(context, pose, approach, times_a, recoveries, grids, hit_time,
-                                   swing, hover_sample, margin):
+def _whole_body_decision_reference(context, pose, approach, times_a, recovery, hit_time, swing,
+                                   hover_sample, margin):
     """``_whole_body_decision`` on the public ``model.check_whole_body_pieces``, every piece it
-    needs checked in full: the path of models without the planar fast path, and the tests'
+    needs checked in full, the grids by ``_time_grid`` and the pieces' samples by
+    ``_core.sample_pieces``: the path of models without the planar fast path, and the tests'
     reference for the kernel."""
     model, n = context["model"], len(context["q"])
-    row = np.asarray(hover_sample, dtype=float)[None, :]
-    hover_piece = (np.array([grids[0][-1]]), row[:, 0:3], row[:, 3:6], row[:, 6:9], row[:, 9:12],
-                   row[:, 12:15], pose.yaw, row[:, 15:15 + n], row[:, 15 + n:15 + 2 * n],
-                   row[:, 15 + 2 * n:])
+    rec, durations, cost, tries, start, extra, dt = recovery
+    pf, vf, af = start.tolist()
+    durations_list = durations.tolist()
+    rows = [_recovery_row(rec, durations_list, cost, k, pf, vf, af) for k in tries]
+    grids = [_time_grid(row[6], dt, extra, hit_time) for row in rows]
+    sample = np.asarray(hover_sample, dtype=float)[None, :]
+    hover_piece = (np.array([grids[0][-1]]), sample[:, 0:3], sample[:, 3:6], sample[:, 6:9],
+                   sample[:, 9:12], sample[:, 12:15], pose.yaw, sample[:, 15:15 + n],
+                   sample[:, 15 + n:15 + 2 * n], sample[:, 15 + 2 * n:])
     hover = model.check_whole_body_pieces([hover_piece], thrust_margin=margin)[0]
     reason = "recovery"
-    for k, row in enumerate(recoveries):
-        recovery = Polynomial(*row)
-        if not hover.feasible and k < len(recoveries) - 1:
+    for k, row in enumerate(rows):
+        if not hover.feasible and k < len(rows) - 1:
             continue
         check = model.check_whole_body_pieces(
-            [_piece(context, pose, recovery, grids[k], hit_time, swing)], thrust_margin=margin)[0]
+            [_piece(context, pose, Polynomial(*row), grids[k], hit_time, swing)],
+            thrust_margin=margin)[0]
         if not check.feasible:
             reason = check.reason
             continue
         if not hover.feasible:
-            return -1, "hover_" + hover.reason, None, None
+            return -1, "hover_" + hover.reason, None, None, None
         check_a = model.check_whole_body_pieces(
             [_piece(context, pose, approach, times_a, 0.0, swing)], thrust_margin=margin)[0]
         if not check_a.feasible:
-            return -1, check_a.reason, None, None
+            return -1, check_a.reason, None, None, None
         thrusts = np.vstack([check_a.inverse_dynamics.rotor_thrusts,
                              check.inverse_dynamics.rotor_thrusts])
-        return k, "ok", thrusts, np.asarray(hover.inverse_dynamics.rotor_thrusts)[0]
-    return -1, reason, None, None
+        return (k, "ok", thrusts, np.asarray(hover.inverse_dynamics.rotor_thrusts)[0], grids[k])
+    return -1, reason, None, None, None
 
 
 def _recovery_tries(durations, ok):
