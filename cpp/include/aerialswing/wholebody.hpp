@@ -202,6 +202,9 @@ struct SampleCache {
   bool drag_valid = false;
   double drag[kMaxRotors * (kMaxBodies - 1)];  // drag_to_joint
   bool layout_valid = false;
+  // the layout's hubs are those of the current still cluster (every rotor on a still body): while
+  // the cluster is reused they are recomputed bit for bit, so neither computed nor compared
+  bool hubs_still = false;
   double hub[2 * kMaxRotors];
   bool layout_singular = false;  // det(A_r A_r^T) not positive
   double det_s = 0.0;            // det(A_r A_r^T) (unscaled)
@@ -234,7 +237,8 @@ AERIALSWING_INLINE void sym_apply(const double* J, const double* w, double* out)
 AERIALSWING_INLINE void planar_dynamics(const PlanarMultilink& m, const double* q, const double* qd,
                                         const double* qdd, const double* w, const double* wd,
                                         double* torque, double* G, double* hub_xy,
-                                        double* joint_moment, SampleCache& cache) {
+                                        double* joint_moment, SampleCache& cache,
+                                        bool* hubs_unchanged = nullptr) {
   const int nb = m.n_bodies;
   double th[kMaxBodies], thd[kMaxBodies], thdd[kMaxBodies], cz[kMaxBodies], oz[kMaxBodies];
   Cx e[kMaxBodies], o[kMaxBodies], od[kMaxBodies], odd[kMaxBodies];
@@ -300,6 +304,7 @@ AERIALSWING_INLINE void planar_dynamics(const PlanarMultilink& m, const double* 
   Gxy = (1.0 / M) * Gxy;
   Gz /= M;
   if (!same_cluster) {
+    cache.hubs_still = false;
     // the still bodies' inertias about the base origin (base axes), summed over each subtree
     for (int b = nb - 1; b >= 0; --b) {
       double* J = cache.J[b];
@@ -438,6 +443,15 @@ AERIALSWING_INLINE void planar_dynamics(const PlanarMultilink& m, const double* 
       Msub += cache.Mc[b];
     }
     joint_moment[b - 1] = L - cross_z(Sxy, mean) - cross_z(o[b], FA - Msub * mean);
+  }
+  if (hubs_unchanged != nullptr) {
+    bool reused = cache.hubs_still;
+    for (int i = 0; i < m.n_rotors && reused; ++i) reused = reuse[m.rotor_body[i]];
+    *hubs_unchanged = reused;
+    if (reused) return;  // hub_xy not written: allocate keeps the cached layout
+    bool on_still = true;
+    for (int i = 0; i < m.n_rotors; ++i) on_still = on_still && still[m.rotor_body[i]];
+    cache.hubs_still = on_still;  // true once allocate has taken these hubs as its layout
   }
   for (int i = 0; i < m.n_rotors; ++i) {
     const int rb = m.rotor_body[i];
@@ -595,11 +609,13 @@ AERIALSWING_INLINE void allocation_layout(const PlanarMultilink& m, const double
 /// det M <= 1e-24 (tr M / 4)^4 (collinear rotors). Below the model's tolerance f is NaN.
 AERIALSWING_INLINE double allocate(const PlanarMultilink& m, const double* hub_xy, const double* G,
                                    double thrust, const double* torque, double* f,
-                                   SampleCache& cache) {
+                                   SampleCache& cache, bool hubs_unchanged = false) {
   const int N = m.n_rotors;
-  bool same = cache.layout_valid;
-  for (int i = 0; i < 2 * N && same; ++i) same = cache.hub[i] == hub_xy[i];
-  if (!same) allocation_layout(m, hub_xy, cache);
+  if (!hubs_unchanged) {  // hubs_unchanged: planar_dynamics found the cached layout's hubs
+    bool same = cache.layout_valid;
+    for (int i = 0; i < 2 * N && same; ++i) same = cache.hub[i] == hub_xy[i];
+    if (!same) allocation_layout(m, hub_xy, cache);
+  }
   const double ell = m.allocation_length;
   const double cy = m.drag_ratio > 0.0 ? m.drag_ratio : ell;
   const double Gx = G[0], Gy = G[1];
@@ -721,8 +737,9 @@ AERIALSWING_INLINE void inverse_dynamics_sample(const PlanarMultilink& m, double
               in.yaw_acceleration.at(k), R, w, wd, &thrust);
   out.total_thrust[row] = thrust;
   double G[3], hub[2 * kMaxRotors], moment[kMaxBodies];
-  planar_dynamics(m, q, qd, qdd, w, wd, torque, G, hub, moment, cache);
-  out.allocation_condition[row] = allocate(m, hub, G, thrust, torque, f, cache);
+  bool hubs_unchanged = false;
+  planar_dynamics(m, q, qd, qdd, w, wd, torque, G, hub, moment, cache, &hubs_unchanged);
+  out.allocation_condition[row] = allocate(m, hub, G, thrust, torque, f, cache, hubs_unchanged);
   if (!cache.drag_valid) {
     drag_to_joint(m, cache.drag);
     cache.drag_valid = true;
