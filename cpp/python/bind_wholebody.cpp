@@ -11,7 +11,9 @@
 // planner's recovery batch (the primitives from the hit state to hover, certified under the
 // recovery limits with the near-floor second chance) in one call: batch.hpp's solve_batch and
 // check_batch on the views the Python Batch would pass them (here, not in bind_planning.cpp, so
-// that they are compiled with the same flags as bindings.cpp's solve and check).
+// that they are compiled with the same flags as bindings.cpp's solve and check). Both work on one
+// verified candidate (a few hundred samples, a dozen primitives): no `threads` (a thread start
+// costs more than the work), the GIL released all the same.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 
