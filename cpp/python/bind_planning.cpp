@@ -16,14 +16,17 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/array.h>
+#include <nanobind/stl/optional.h>
 #include <nanobind/stl/pair.h>
 #include <nanobind/stl/vector.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <utility>
@@ -429,6 +432,44 @@ void bind_planning(nb::module_& m) {
           "(18,)) of this duration, under `gravity`.");
 
   m.def(
+      "select_order",
+      [](In1 cost, In1 speed, double target, double band, std::size_t count, OutIndex order,
+         std::optional<Index> cost_index) {
+        const std::size_t n = speed.shape(0);
+        const std::int64_t* ci = nullptr;
+        if (cost_index) {
+          length("cost_index", cost_index->shape(0), n);
+          ci = cost_index->data();
+          const std::int64_t m = static_cast<std::int64_t>(cost.shape(0));
+          for (std::size_t j = 0; j < n; ++j)
+            if (ci[j] < 0 || ci[j] >= m)
+              fail("cost_index[" + std::to_string(j) + "] = " + std::to_string(ci[j]) +
+                   ": out of range for " + std::to_string(m) + " costs");
+        } else {
+          length("cost", cost.shape(0), n);
+        }
+        if (!(band > 0.0 && std::isfinite(band))) fail("band: must be finite and > 0, got " + num(band));
+        if (std::isnan(target)) fail("target: must not be NaN");
+        if (order.shape(0) < std::min(count, n))
+          fail("order: expected room for " + std::to_string(std::min(count, n)) + " indices");
+        std::vector<double> classes(count);
+        const double *c = cost.data(), *s = speed.data();
+        std::int64_t* o = order.data();
+        double threshold = 0.0;
+        std::size_t kept;
+        {
+          nb::gil_scoped_release release;
+          kept = select_order(c, s, n, target, band, count, o, classes.data(), threshold, ci);
+        }
+        return std::make_pair(kept, threshold);
+      },
+      nb::arg("cost"), nb::arg("speed"), nb::arg("target"), nb::arg("band"), nb::arg("count"),
+      nb::arg("order"), nb::arg("cost_index").none() = nb::none(),
+      "The selection order (aerialswing/candidates.hpp, select_order): the first `count` "
+      "candidates by (class, cost, index) into order (candidate j's cost cost[cost_index[j]] "
+      "when cost_index is given, else cost[j]); returns (how many, the threshold).");
+
+  m.def(
       "sample_pieces",
       [](In2 parts, Index lengths, In1 times, In1 starts, In1 ends, In2 coefficients, In1 rest,
          int joint, Out2 out) {
@@ -510,45 +551,6 @@ void bind_planning(nb::module_& m) {
       nb::arg("status"), nb::arg("ok"), nb::arg("feasible"), nb::arg("counts"), nb::arg("index"),
       "Counts (256,) of the int8 status codes (as bytes) where ok, and the indices of the "
       "`feasible` ones among them into index; returns how many.");
-
-  m.def(
-      "runs_violating",
-      [](In2 f, In2 tau, In1 thrust_min, In1 thrust_max, In1 torque_max, double margin,
-         double tolerance, Index lengths) {
-        const std::size_t K = f.shape(0), R = f.shape(1), J = tau.shape(1), runs = lengths.shape(0);
-        rows("tau", tau.shape(0), J, K, J);
-        length("thrust_min", thrust_min.shape(0), R);
-        length("thrust_max", thrust_max.shape(0), R);
-        length("torque_max", torque_max.shape(0), J);
-        finite("margin", margin);
-        finite("tolerance", tolerance);
-        std::size_t total = 0;
-        for (std::size_t r = 0; r < runs; ++r) {
-          if (lengths.data()[r] < 0) fail("lengths: must be >= 0");
-          total += static_cast<std::size_t>(lengths.data()[r]);
-        }
-        if (total > K)
-          fail("lengths: sum to " + std::to_string(total) + " but f has " + std::to_string(K) + " rows");
-        std::vector<bool> out(runs);
-        {
-          const double *F = f.data(), *T = tau.data(), *lo = thrust_min.data(),
-                       *hi = thrust_max.data(), *tm = torque_max.data();
-          const std::int64_t* len = lengths.data();
-          std::unique_ptr<bool[]> flags(new bool[runs > 0 ? runs : 1]);
-          {
-            nb::gil_scoped_release release;
-            runs_violating(F, static_cast<int>(R), T, static_cast<int>(J), lo, hi, tm, margin,
-                           tolerance, len, runs, flags.get());
-          }
-          for (std::size_t r = 0; r < runs; ++r) out[r] = flags[r];
-        }
-        return out;
-      },
-      nb::arg("f"), nb::arg("tau"), nb::arg("thrust_min"), nb::arg("thrust_max"),
-      nb::arg("torque_max"), nb::arg("margin"), nb::arg("tolerance"), nb::arg("lengths"),
-      "Per run of lengths[r] consecutive rows of f (K, R) and tau (K, J): whether a row has a "
-      "thrust below thrust_min + (margin - tolerance) or above thrust_max - (margin - tolerance), "
-      "or a |torque| above torque_max + tolerance.");
 
   auto swing_limits = [](double velocity, double acceleration, double jerk,
                          std::array<double, 3> peaks) {

@@ -5,17 +5,30 @@
 // trajectory pieces, laid out as the Python API's tuples, in one call: it validates every piece
 // (ValueError naming the piece and the argument), takes the pointers with the GIL held, releases
 // it for the computation and returns one (reason, index, time, sampling_error) per piece.
+// wholebody_verify is the planner's own path (aerialswing/verify.hpp, ``verify_whole_body``): the
+// pieces given as primitives and time grids, sampled and checked in C++, only the pieces that
+// decide computed, only the rotor thrusts returned. CertifiedLimits and recovery_batch are the
+// planner's recovery batch (the primitives from the hit state to hover, certified under the
+// recovery limits with the near-floor second chance) in one call: batch.hpp's solve_batch and
+// check_batch on the views the Python Batch would pass them (here, not in bind_planning.cpp, so
+// that they are compiled with the same flags as bindings.cpp's solve and check). Both work on one
+// verified candidate (a few hundred samples, a dozen primitives): no `threads` (a thread start
+// costs more than the work), the GIL released all the same.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 
 #include <cmath>
+#include <algorithm>
 #include <cstdint>
+#include <cstdio>
 #include <deque>
 #include <stdexcept>
 #include <string>
 #include <tuple>
 #include <vector>
 
+#include <aerialswing/batch.hpp>
+#include <aerialswing/verify.hpp>
 #include <aerialswing/wholebody.hpp>
 
 namespace nb = nanobind;
@@ -409,6 +422,310 @@ nb::object run_pieces(const WholeBodyModel& model, nb::handle pieces, std::size_
   return res;
 }
 
+std::string number(double x) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", x);
+  return buf;
+}
+
+/// The primitive of a (20,) row: p0, v0, a0, alpha, beta, gamma, duration, offset.
+Primitive primitive_row(const double* row) {
+  Primitive p{};
+  for (int k = 0; k < 3; ++k) {
+    p.p0[k] = row[k];
+    p.v0[k] = row[3 + k];
+    p.a0[k] = row[6 + k];
+    p.alpha[k] = row[9 + k];
+    p.beta[k] = row[12 + k];
+    p.gamma[k] = row[15 + k];
+  }
+  p.duration = row[18];
+  return p;
+}
+
+/// times[0, K) finite and strictly increasing, else ValueError naming `name`.
+void increasing(const double* t, std::size_t K, const std::string& name) {
+  for (std::size_t k = 0; k < K; ++k) {
+    if (!std::isfinite(t[k])) fail(name + ": contains NaN or inf (sample " + std::to_string(k) + ")");
+    if (k > 0 && !(t[k] > t[k - 1])) fail(name + ": must be strictly increasing (sample " + std::to_string(k) + ")");
+  }
+}
+
+nb::tuple run_verify(const WholeBodyModel& model, In1 approach_row, In1 approach_times,
+                     nb::ndarray<const double, nb::ndim<3>, nb::c_contig, nb::device::cpu> rec,
+                     In1 durations, InI tries, In2 start, double hit_time, double dt, In1 extra,
+                     In1 starts, In1 ends, In2 coefficients, In1 rest, int joint, double yaw,
+                     double margin, In1 hover_sample, Out2 thrusts, Out1 hover_thrusts,
+                     Out1 grid) {
+  if (!model.planar()) fail("model: no planar-multilink description (use method='pinocchio')");
+  const std::size_t n = static_cast<std::size_t>(model.n_joints());
+  const std::size_t N = static_cast<std::size_t>(model.n_rotors());
+  if (approach_row.shape(0) != 20) fail("approach: expected shape (20,) (p0, v0, a0, alpha, beta, gamma, duration, offset)");
+  for (std::size_t i = 0; i < 20; ++i)
+    if (!std::isfinite(approach_row.data()[i])) fail("approach: contains NaN or inf");
+  if (!(approach_row.data()[18] >= 0.0)) fail("approach: negative duration");
+  const std::size_t Ka = approach_times.shape(0);
+  if (Ka < 1) fail("approach_times: expected at least one time");
+  increasing(approach_times.data(), Ka, "approach_times");
+  const std::size_t M = durations.shape(0);
+  if (rec.shape(0) != 3 || rec.shape(1) != M || rec.shape(2) != 3)
+    fail("rec: expected shape (3, " + std::to_string(M) + ", 3) (alpha, beta, gamma rows)");
+  if (start.shape(0) != 3 || start.shape(1) != 3) fail("start: expected shape (3, 3) (position, velocity, acceleration)");
+  for (std::size_t i = 0; i < 9; ++i)
+    if (!std::isfinite(start.data()[i])) fail("start: contains NaN or inf");
+  const std::size_t T = tries.shape(0);
+  if (T < 1) fail("tries: expected at least one recovery try");
+  for (std::size_t r = 0; r < T; ++r) {
+    const std::int64_t k = tries.data()[r];
+    if (k < 0 || static_cast<std::size_t>(k) >= M)
+      fail("tries[" + std::to_string(r) + "] = " + std::to_string(k) + ": out of range for " + std::to_string(M) + " recoveries");
+    if (!(durations.data()[k] > 0.0 && std::isfinite(durations.data()[k])))
+      fail("durations: try " + std::to_string(r) + " has duration " + number(durations.data()[k]) + " (expected finite and > 0)");
+    for (int c = 0; c < 3; ++c)
+      for (int j = 0; j < 3; ++j)
+        if (!std::isfinite(rec.data()[(c * M + static_cast<std::size_t>(k)) * 3 + j])) fail("rec: contains NaN or inf");
+  }
+  if (!std::isfinite(hit_time)) fail("hit_time: must be finite, got " + number(hit_time));
+  if (!(dt > 0.0 && std::isfinite(dt))) fail("dt: must be finite and > 0, got " + number(dt));
+  const std::size_t E = extra.shape(0);
+  for (std::size_t i = 0; i < E; ++i)
+    if (std::isnan(extra.data()[i])) fail("extra[" + std::to_string(i) + "]: must not be NaN");
+  const std::size_t S = starts.shape(0);
+  if (S < 1 || ends.shape(0) != S || coefficients.shape(0) != S || coefficients.shape(1) < 1 ||
+      coefficients.shape(1) > 64)
+    fail("coefficients: expected starts (S,), ends (S,) and coefficients (S, W), S >= 1, 1 <= W <= 64");
+  for (std::size_t i = 0; i < S; ++i)
+    if (!std::isfinite(starts.data()[i]) || !std::isfinite(ends.data()[i]))
+      fail("starts, ends: must be finite");
+  for (std::size_t i = 0; i < S * coefficients.shape(1); ++i)
+    if (!std::isfinite(coefficients.data()[i])) fail("coefficients: contains NaN or inf");
+  if (rest.shape(0) != n) fail("rest: expected " + std::to_string(n) + " joint angles, got " + std::to_string(rest.shape(0)));
+  if (joint < 0 || static_cast<std::size_t>(joint) >= n)
+    fail("joint: " + std::to_string(joint) + " out of range for " + std::to_string(n) + " joints");
+  if (!std::isfinite(yaw)) fail("yaw: must be finite, got " + number(yaw));
+  if (!(std::isfinite(margin) && margin >= 0))
+    fail("thrust_margin: expected a finite number >= 0, got " + number(margin));
+  const std::size_t width = 15 + 3 * n;
+  if (hover_sample.shape(0) != width)
+    fail("hover_sample: expected shape (" + std::to_string(width) + ",), got (" + std::to_string(hover_sample.shape(0)) + ",)");
+  for (std::size_t i = 0; i < width; ++i)
+    if (!std::isfinite(hover_sample.data()[i])) fail("hover_sample: contains NaN or inf");
+  // the tries' grids (selection.py's _time_grid: offset hit_time + k·step merged with `extra`),
+  // one after another
+  std::vector<std::size_t> steps(T);
+  std::size_t room = 0;
+  for (std::size_t r = 0; r < T; ++r) {
+    const double end = durations.data()[tries.data()[r]];
+    const double c = std::ceil(end / dt);
+    if (!(c < 1e8)) fail("dt: too small for a duration of " + number(end));
+    steps[r] = std::max<std::size_t>(2, static_cast<std::size_t>(c) + 1);
+    room += steps[r] + E;
+  }
+  std::vector<double> times(room), sorted(E);
+  std::vector<std::int64_t> lengths(T);
+  std::size_t used = 0, longest = 0;
+  for (std::size_t r = 0; r < T; ++r) {
+    const double end = durations.data()[tries.data()[r]];
+    const double step = end / static_cast<double>(steps[r] - 1);
+    std::copy(extra.data(), extra.data() + E, sorted.begin());
+    const std::size_t K = time_grid(end, steps[r], step, sorted.data(), E, hit_time, times.data() + used);
+    lengths[r] = static_cast<std::int64_t>(K);
+    longest = std::max(longest, K);
+    used += K;
+  }
+  if (thrusts.shape(0) < Ka + longest || thrusts.shape(1) != N)
+    fail("thrusts: expected shape (>= " + std::to_string(Ka + longest) + ", " + std::to_string(N) + ")");
+  if (hover_thrusts.shape(0) != N) fail("hover_thrusts: expected shape (" + std::to_string(N) + ",)");
+  if (grid.shape(0) < longest) fail("grid: expected room for " + std::to_string(longest) + " times");
+  std::vector<Primitive> prims(T);
+  std::vector<double> offsets(T, hit_time);
+  const double* st = start.data();
+  for (std::size_t r = 0; r < T; ++r) {
+    const std::size_t k = static_cast<std::size_t>(tries.data()[r]);
+    Primitive& p = prims[r];
+    for (int c = 0; c < 3; ++c) {
+      p.p0[c] = st[c];
+      p.v0[c] = st[3 + c];
+      p.a0[c] = st[6 + c];
+      p.alpha[c] = rec.data()[(0 * M + k) * 3 + c];
+      p.beta[c] = rec.data()[(1 * M + k) * 3 + c];
+      p.gamma[c] = rec.data()[(2 * M + k) * 3 + c];
+    }
+    p.duration = durations.data()[k];
+  }
+  const Primitive approach = primitive_row(approach_row.data());
+  const double hover_time = times[static_cast<std::size_t>(lengths[0]) - 1];
+  const wb::PlanarMultilink m = model.view();
+  const wb::Limits lim = model.limits();
+  WholeBodyVerify v{&m, &lim, model.mass, model.gravity, yaw, margin,
+                    JointPiecewise{starts.data(), ends.data(), coefficients.data(),
+                                   static_cast<int>(S), static_cast<int>(coefficients.shape(1))},
+                    rest.data(), joint};
+  // scratch for the longest piece: one buffer per thread, kept between calls (a fresh 100 kB
+  // per verified candidate is a malloc/free of fresh pages; the contents are never read before
+  // they are written)
+  const std::size_t capacity = std::max<std::size_t>(Ka, longest);
+  static thread_local std::vector<double> buffer;
+  const std::size_t need = capacity * (width + 9 + 3 + 3 + 1 + 3 + n + 1 + 3);
+  if (buffer.size() < need) buffer.resize(need);
+  double* b = buffer.data();
+  WholeBodyScratch s;
+  s.samples = b;
+  s.attitude = (b += capacity * width);
+  s.body_rate = (b += capacity * 9);
+  s.angular_acceleration = (b += capacity * 3);
+  s.total_thrust = (b += capacity * 3);
+  s.torque = (b += capacity);
+  s.joint_torques = (b += capacity * 3);
+  s.allocation_condition = (b += capacity * n);
+  s.base_position = (b += capacity);
+  const double* ta = approach_times.data();
+  const double* hs = hover_sample.data();
+  double *f = thrusts.data(), *fh = hover_thrusts.data();
+  WholeBodyVerdict verdict;
+  {
+    nb::gil_scoped_release release;
+    verdict = verify_whole_body(v, s, approach, ta, Ka, prims.data(), offsets.data(),
+                                times.data(), lengths.data(), static_cast<int>(T), hs, hover_time,
+                                f, fh);
+  }
+  std::size_t K = 0;
+  if (verdict.chosen >= 0) {
+    std::size_t first = 0;
+    for (int r = 0; r < verdict.chosen; ++r) first += static_cast<std::size_t>(lengths[r]);
+    K = static_cast<std::size_t>(lengths[verdict.chosen]);
+    std::copy(times.data() + first, times.data() + first + K, grid.data());
+  }
+  return nb::make_tuple(verdict.chosen, verdict.reason, verdict.hover, K);
+}
+
+/// One certified limit set (``primitives.Limits._pack()``'s fields) as the C++ Limits, with the
+/// obstacle arrays it points to.
+struct CertifiedLimits {
+  Limits lim;
+  std::vector<HalfSpace> halfspaces;
+  std::vector<Sphere> spheres;
+  std::vector<Box> boxes;
+};
+
+void make_limits(CertifiedLimits* self, bool use_thrust, double thrust_min, double thrust_max,
+                 bool use_body_rate, double body_rate_max, bool use_velocity, In2 velocity,
+                 bool use_acceleration, In2 acceleration, In2 halfspaces, In2 spheres, In2 boxes) {
+  CertifiedLimits c;
+  Limits& lim = c.lim;
+  lim.check_thrust = use_thrust;
+  lim.thrust_min = thrust_min;
+  lim.thrust_max = thrust_max;
+  lim.check_body_rate = use_body_rate;
+  lim.body_rate_max = body_rate_max;
+  if (use_velocity) {
+    if (velocity.shape(0) != 2 || velocity.shape(1) != 3) fail("velocity: expected (2, 3)");
+    for (int k = 0; k < 3; ++k) {
+      lim.velocity_min[k] = velocity.data()[k];
+      lim.velocity_max[k] = velocity.data()[3 + k];
+    }
+  }
+  lim.check_velocity = use_velocity;
+  if (use_acceleration) {
+    if (acceleration.shape(0) != 2 || acceleration.shape(1) != 3) fail("acceleration: expected (2, 3)");
+    for (int k = 0; k < 3; ++k) {
+      lim.acceleration_min[k] = acceleration.data()[k];
+      lim.acceleration_max[k] = acceleration.data()[3 + k];
+    }
+  }
+  lim.check_acceleration = use_acceleration;
+  if (halfspaces.shape(0) > 0 && halfspaces.shape(1) != 4) fail("halfspaces: expected (H, 4)");
+  if (spheres.shape(0) > 0 && spheres.shape(1) != 4) fail("spheres: expected (S, 4)");
+  if (boxes.shape(0) > 0 && boxes.shape(1) != 6) fail("boxes: expected (B, 6)");
+  for (std::size_t i = 0; i < halfspaces.shape(0); ++i) {
+    const double* r = halfspaces.data() + 4 * i;
+    c.halfspaces.push_back(HalfSpace{{r[0], r[1], r[2]}, r[3]});
+  }
+  for (std::size_t i = 0; i < spheres.shape(0); ++i) {
+    const double* r = spheres.data() + 4 * i;
+    c.spheres.push_back(Sphere{{r[0], r[1], r[2]}, r[3]});
+  }
+  for (std::size_t i = 0; i < boxes.shape(0); ++i) {
+    const double* r = boxes.data() + 6 * i;
+    c.boxes.push_back(Box{{r[0], r[1], r[2]}, {r[3], r[4], r[5]}});
+  }
+  new (self) CertifiedLimits(std::move(c));
+  self->lim.halfspaces = self->halfspaces.data();
+  self->lim.n_halfspaces = static_cast<int>(self->halfspaces.size());
+  self->lim.spheres = self->spheres.data();
+  self->lim.n_spheres = static_cast<int>(self->spheres.size());
+  self->lim.boxes = self->boxes.data();
+  self->lim.n_boxes = static_cast<int>(self->boxes.size());
+}
+
+/// The recovery batch of one verified candidate: primitives from (position, velocity,
+/// acceleration) = `start` rows to hover at `target` (NaN entries free; zero velocity and
+/// acceleration) for each duration, solved as ``primitives.core._solve_rows`` does (the start and
+/// end rows broadcast), certified under `main` and, for those it rejects with `halfspace_code`,
+/// again under `near_floor` (``TieredLimits.check``: the rejected rows gathered into a sub-batch).
+void run_recovery(In2 start, In1 target, In1 durations, In1 gravity, const CertifiedLimits& main,
+                  const CertifiedLimits* near_floor, int halfspace_code, Out2 alpha, Out2 beta,
+                  Out2 gamma, Out1 cost, nb::ndarray<std::int8_t, nb::ndim<1>, nb::c_contig,
+                  nb::device::cpu> status) {
+  const std::size_t n = durations.shape(0);
+  if (n < 1) fail("durations: expected at least one duration");
+  if (start.shape(0) != 3 || start.shape(1) != 3)
+    fail("start: expected shape (3, 3) (position, velocity, acceleration rows)");
+  if (target.shape(0) != 3) fail("target: expected shape (3,)");
+  if (gravity.shape(0) != 3) fail("gravity: expected shape (3,)");
+  for (const Out2* o : {&alpha, &beta, &gamma})
+    if (o->shape(0) != n || o->shape(1) != 3) fail("alpha, beta, gamma: expected (N, 3) outputs");
+  if (cost.shape(0) != n) fail("cost: expected shape (" + std::to_string(n) + ",)");
+  if (status.shape(0) != n) fail("status: expected shape (" + std::to_string(n) + ",)");
+  const double zero[3] = {0.0, 0.0, 0.0};
+  const std::size_t one = n == 1 ? 3 : 0;  // a (1, 3) row: stride 0 unless N = 1 (as bindings.cpp)
+  const double* st = start.data();
+  const Vec3View P0{st, one}, V0{st + 3, one}, A0{st + 6, one};
+  const Vec3View Pf{target.data(), one}, Vf{zero, one}, Af{zero, one};
+  const ScalarView T{durations.data(), 1};
+  const double g[3] = {gravity.data()[0], gravity.data()[1], gravity.data()[2]};
+  double *al = alpha.data(), *be = beta.data(), *ga = gamma.data(), *co = cost.data();
+  std::int8_t* out = status.data();
+  nb::gil_scoped_release release;
+  solve_batch(n, P0, V0, A0, Pf, Vf, Af, T, al, be, ga, co, 1);
+  PrimitiveArrays P;
+  P.p0 = P0;
+  P.v0 = V0;
+  P.a0 = A0;
+  P.alpha = Vec3View{al, 3};
+  P.beta = Vec3View{be, 3};
+  P.gamma = Vec3View{ga, 3};
+  P.duration = T;
+  std::vector<double> witness(n);
+  check_batch(n, P, g, main.lim, out, witness.data(), 1);
+  if (near_floor == nullptr) return;
+  std::vector<std::size_t> again;
+  for (std::size_t i = 0; i < n; ++i)
+    if (out[i] == halfspace_code) again.push_back(i);
+  if (again.empty()) return;
+  const std::size_t m = again.size();
+  std::vector<double> rows(10 * m);  // the sub-batch: alpha, beta, gamma (m, 3) and T (m)
+  for (std::size_t j = 0; j < m; ++j)
+    for (int k = 0; k < 3; ++k) {
+      rows[3 * j + k] = al[3 * again[j] + k];
+      rows[3 * (m + j) + k] = be[3 * again[j] + k];
+      rows[3 * (2 * m + j) + k] = ga[3 * again[j] + k];
+    }
+  for (std::size_t j = 0; j < m; ++j) rows[9 * m + j] = durations.data()[again[j]];
+  const std::size_t sub = m == 1 ? 3 : 0;
+  PrimitiveArrays Q;
+  Q.p0 = Vec3View{st, sub};
+  Q.v0 = Vec3View{st + 3, sub};
+  Q.a0 = Vec3View{st + 6, sub};
+  Q.alpha = Vec3View{rows.data(), 3};
+  Q.beta = Vec3View{rows.data() + 3 * m, 3};
+  Q.gamma = Vec3View{rows.data() + 6 * m, 3};
+  Q.duration = ScalarView{rows.data() + 9 * m, 1};
+  std::vector<std::int8_t> second(m);
+  check_batch(m, Q, g, near_floor->lim, second.data(), witness.data(), 1);
+  for (std::size_t j = 0; j < m; ++j) out[again[j]] = second[j];
+}
+
 }  // namespace
 
 void bind_wholebody(nb::module_& m) {
@@ -444,6 +761,40 @@ void bind_wholebody(nb::module_& m) {
         "yaw_acceleration) into the concatenated (K_total, ...) outputs; with check, the limit "
         "check of each piece: a list of (reason code, index or None, time or None, "
         "sampling_error, K).");
+
+  nb::class_<CertifiedLimits>(m, "CertifiedLimits",
+                              "One certified limit set (primitives.Limits._pack()'s fields) held "
+                              "as the C++ Limits, for recovery_batch")
+      .def("__init__", &make_limits, nb::arg("use_thrust"), nb::arg("thrust_min"),
+           nb::arg("thrust_max"), nb::arg("use_body_rate"), nb::arg("body_rate_max"),
+           nb::arg("use_velocity"), nb::arg("velocity"), nb::arg("use_acceleration"),
+           nb::arg("acceleration"), nb::arg("halfspaces"), nb::arg("spheres"), nb::arg("boxes"));
+
+  m.def("recovery_batch", &run_recovery, nb::arg("start"), nb::arg("target"),
+        nb::arg("durations"), nb::arg("gravity"), nb::arg("main"), nb::arg("near_floor").none(),
+        nb::arg("halfspace_code"), nb::arg("alpha"), nb::arg("beta"), nb::arg("gamma"),
+        nb::arg("cost"), nb::arg("status"),
+        "The planner's recovery batch: primitives from the start rows (3, 3) (position, "
+        "velocity, acceleration) to hover at target (NaN entries free) for each duration into "
+        "alpha, beta, gamma (N, 3) and cost (N,); their certified status under main, and under "
+        "near_floor for those main rejects with halfspace_code, into status (N,) int8.");
+
+  m.def("wholebody_verify", &run_verify, nb::arg("model"), nb::arg("approach"),
+        nb::arg("approach_times"), nb::arg("rec"), nb::arg("durations"), nb::arg("tries"),
+        nb::arg("start"), nb::arg("hit_time"), nb::arg("dt"), nb::arg("extra"),
+        nb::arg("starts"), nb::arg("ends"), nb::arg("coefficients"), nb::arg("rest"),
+        nb::arg("joint"), nb::arg("yaw"), nb::arg("thrust_margin"), nb::arg("hover_sample"),
+        nb::arg("thrusts"), nb::arg("hover_thrusts"), nb::arg("grid"),
+        "The planner's whole-body decision (aerialswing/verify.hpp, verify_whole_body): the "
+        "approach (20,) row (p0, v0, a0, alpha, beta, gamma, duration, offset) at approach_times; "
+        "the recovery tries `tries` (indices into the recovery batch: rec (3, M, 3) alpha, beta, "
+        "gamma, durations (M,), all from the `start` rows (3, 3)) on their grids hit_time + "
+        "k*step (step <= dt) merged with `extra` (selection.py's _time_grid); the racket's "
+        "piecewise polynomial (starts, ends, coefficients), the other joints at `rest`; the "
+        "final hover one sample row (15 + 3n,) at the end of the first try's grid. Writes the "
+        "approach's and the taken try's rotor thrusts into thrusts' first rows, the hover's into "
+        "hover_thrusts, the taken try's grid into grid; returns (taken try or -1, reason code, "
+        "whether the reason is the hover's, the taken grid's length).");
 
   m.def(
       "wholebody_flatness",

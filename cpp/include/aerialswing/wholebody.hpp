@@ -174,38 +174,43 @@ AERIALSWING_INLINE void flatness(double mass, double gravity, const double* acc,
 
 // ---------------------------------------------------------------------------- per-sequence cache
 /// What consecutive samples of a trajectory usually share, kept by the caller between samples
-/// (one per sequential loop; start with `SampleCache{}`): the last yaw and body angles with their
+/// (one per sequential loop; start with `SampleCache cache;`): the last yaw and body angles with their
 /// cosines/sines (link joints held still: only the racket's angle changes), and the allocation
 /// constants of the last rotor layout in the base frame (hubs still in the base frame: only the
 /// CoG moves); the composite inertias of the bodies that do not move in the base frame. A hit
 /// reuses numbers computed from bit-identical inputs, so results do not depend on the order or
-/// grouping of the samples.
+/// grouping of the samples. Only the flags and scalars are initialised: every array is read only
+/// behind the flag that is set when it is filled (zeroing the 13 kB of arrays for every piece was
+/// ~9% of the planner's whole-body work).
 struct SampleCache {
   bool yaw_valid = false;
   double yaw = 0.0, cy = 1.0, sy = 0.0;
   int bodies_valid = 0;
-  double th[kMaxBodies] = {};
-  double cth[kMaxBodies] = {}, sth[kMaxBodies] = {};
+  double th[kMaxBodies];
+  double cth[kMaxBodies], sth[kMaxBodies];
   // the still cluster (bodies whose chain from the base has zero joint rates and accelerations):
   // which bodies, their angles, and its composites per subtree (see planar_dynamics)
   bool cluster_valid = false;
-  bool still[kMaxBodies] = {};
-  double still_q[kMaxBodies] = {};   // joint angle of each still body (entry 0 unused)
-  double still_th[kMaxBodies] = {};  // and its kinematics: yaw, e^{i theta}, joint origin, CoM
-  Cx still_e[kMaxBodies] = {}, still_o[kMaxBodies] = {}, still_c[kMaxBodies] = {};
-  double still_oz[kMaxBodies] = {}, still_cz[kMaxBodies] = {};
-  double J[kMaxBodies][9] = {};  // sum over still bodies of sub(b): I_b + m (|c|^2 1 - c c^T), base axes
-  double S[kMaxBodies][3] = {};  // sum over still bodies of sub(b): m c
-  double Mc[kMaxBodies] = {};    // their mass
+  bool still[kMaxBodies];
+  double still_q[kMaxBodies];   // joint angle of each still body (entry 0 unused)
+  double still_th[kMaxBodies];  // and its kinematics: yaw, e^{i theta}, joint origin, CoM
+  Cx still_e[kMaxBodies], still_o[kMaxBodies], still_c[kMaxBodies];
+  double still_oz[kMaxBodies], still_cz[kMaxBodies];
+  double J[kMaxBodies][9];  // sum over still bodies of sub(b): I_b + m (|c|^2 1 - c c^T), base axes
+  double S[kMaxBodies][3];  // sum over still bodies of sub(b): m c
+  double Mc[kMaxBodies];    // their mass
   bool drag_valid = false;
-  double drag[kMaxRotors * (kMaxBodies - 1)] = {};  // drag_to_joint
+  double drag[kMaxRotors * (kMaxBodies - 1)];  // drag_to_joint
   bool layout_valid = false;
-  double hub[2 * kMaxRotors] = {};
+  // the layout's hubs are those of the current still cluster (every rotor on a still body): while
+  // the cluster is reused they are recomputed bit for bit, so neither computed nor compared
+  bool hubs_still = false;
+  double hub[2 * kMaxRotors];
   bool layout_singular = false;  // det(A_r A_r^T) not positive
   double det_s = 0.0;            // det(A_r A_r^T) (unscaled)
   double sum_x = 0.0, sum_y = 0.0, sum_r2 = 0.0, sum_d2 = 0.0;
-  double H[16] = {};             // (A_r A_r^T)^-1
-  double P[4 * kMaxRotors] = {}; // (N, 4) map w_r -> f: A_r^-1 (N = 4) or A_r^T H
+  double H[16];             // (A_r A_r^T)^-1
+  double P[4 * kMaxRotors]; // (N, 4) map w_r -> f: A_r^-1 (N = 4) or A_r^T H
 };
 
 // ---------------------------------------------------------------------------- 2. dynamics
@@ -232,7 +237,8 @@ AERIALSWING_INLINE void sym_apply(const double* J, const double* w, double* out)
 AERIALSWING_INLINE void planar_dynamics(const PlanarMultilink& m, const double* q, const double* qd,
                                         const double* qdd, const double* w, const double* wd,
                                         double* torque, double* G, double* hub_xy,
-                                        double* joint_moment, SampleCache& cache) {
+                                        double* joint_moment, SampleCache& cache,
+                                        bool* hubs_unchanged = nullptr) {
   const int nb = m.n_bodies;
   double th[kMaxBodies], thd[kMaxBodies], thdd[kMaxBodies], cz[kMaxBodies], oz[kMaxBodies];
   Cx e[kMaxBodies], o[kMaxBodies], od[kMaxBodies], odd[kMaxBodies];
@@ -298,6 +304,7 @@ AERIALSWING_INLINE void planar_dynamics(const PlanarMultilink& m, const double* 
   Gxy = (1.0 / M) * Gxy;
   Gz /= M;
   if (!same_cluster) {
+    cache.hubs_still = false;
     // the still bodies' inertias about the base origin (base axes), summed over each subtree
     for (int b = nb - 1; b >= 0; --b) {
       double* J = cache.J[b];
@@ -436,6 +443,15 @@ AERIALSWING_INLINE void planar_dynamics(const PlanarMultilink& m, const double* 
       Msub += cache.Mc[b];
     }
     joint_moment[b - 1] = L - cross_z(Sxy, mean) - cross_z(o[b], FA - Msub * mean);
+  }
+  if (hubs_unchanged != nullptr) {
+    bool reused = cache.hubs_still;
+    for (int i = 0; i < m.n_rotors && reused; ++i) reused = reuse[m.rotor_body[i]];
+    *hubs_unchanged = reused;
+    if (reused) return;  // hub_xy not written: allocate keeps the cached layout
+    bool on_still = true;
+    for (int i = 0; i < m.n_rotors; ++i) on_still = on_still && still[m.rotor_body[i]];
+    cache.hubs_still = on_still;  // true once allocate has taken these hubs as its layout
   }
   for (int i = 0; i < m.n_rotors; ++i) {
     const int rb = m.rotor_body[i];
@@ -593,11 +609,13 @@ AERIALSWING_INLINE void allocation_layout(const PlanarMultilink& m, const double
 /// det M <= 1e-24 (tr M / 4)^4 (collinear rotors). Below the model's tolerance f is NaN.
 AERIALSWING_INLINE double allocate(const PlanarMultilink& m, const double* hub_xy, const double* G,
                                    double thrust, const double* torque, double* f,
-                                   SampleCache& cache) {
+                                   SampleCache& cache, bool hubs_unchanged = false) {
   const int N = m.n_rotors;
-  bool same = cache.layout_valid;
-  for (int i = 0; i < 2 * N && same; ++i) same = cache.hub[i] == hub_xy[i];
-  if (!same) allocation_layout(m, hub_xy, cache);
+  if (!hubs_unchanged) {  // hubs_unchanged: planar_dynamics found the cached layout's hubs
+    bool same = cache.layout_valid;
+    for (int i = 0; i < 2 * N && same; ++i) same = cache.hub[i] == hub_xy[i];
+    if (!same) allocation_layout(m, hub_xy, cache);
+  }
   const double ell = m.allocation_length;
   const double cy = m.drag_ratio > 0.0 ? m.drag_ratio : ell;
   const double Gx = G[0], Gy = G[1];
@@ -719,8 +737,9 @@ AERIALSWING_INLINE void inverse_dynamics_sample(const PlanarMultilink& m, double
               in.yaw_acceleration.at(k), R, w, wd, &thrust);
   out.total_thrust[row] = thrust;
   double G[3], hub[2 * kMaxRotors], moment[kMaxBodies];
-  planar_dynamics(m, q, qd, qdd, w, wd, torque, G, hub, moment, cache);
-  out.allocation_condition[row] = allocate(m, hub, G, thrust, torque, f, cache);
+  bool hubs_unchanged = false;
+  planar_dynamics(m, q, qd, qdd, w, wd, torque, G, hub, moment, cache, &hubs_unchanged);
+  out.allocation_condition[row] = allocate(m, hub, G, thrust, torque, f, cache, hubs_unchanged);
   if (!cache.drag_valid) {
     drag_to_joint(m, cache.drag);
     cache.drag_valid = true;
@@ -776,54 +795,62 @@ struct CheckResult {
   double sampling_error = 0.0;
 };
 
+/// The limit check of sample k of computed inverse dynamics (rows of the Outputs-layout arrays,
+/// q/q_dot views) with sampling error `err`: the first of Reason's order that binds there, kOk if
+/// none. With err = 0 a non-kOk answer holds for every err >= 0 (only the rotor limits depend on
+/// err, and they only tighten): the sample fails whatever the piece's sampling error.
+AERIALSWING_INLINE int sample_reason(const Limits& lim, std::size_t k, const Strided& q,
+                                     const Strided& qd, const double* total_thrust,
+                                     const double* attitude, const double* torque, const double* f,
+                                     const double* tau, const double* cond, double margin,
+                                     double err) {
+  const int N = lim.n_rotors, n = lim.n_joints;
+  const double tol = 1e-9;
+  bool finite_state = std::isfinite(total_thrust[k]);
+  for (int c = 0; c < 9; ++c) finite_state = finite_state && std::isfinite(attitude[9 * k + c]);
+  for (int c = 0; c < 3; ++c) finite_state = finite_state && std::isfinite(torque[3 * k + c]);
+  const double* fk = f + k * N;
+  const double* tk = tau + k * n;
+  bool good = true, good_tau = true;
+  for (int i = 0; i < N; ++i) good = good && std::isfinite(fk[i]);
+  for (int i = 0; i < n; ++i) good_tau = good_tau && std::isfinite(tk[i]);
+  const bool singular = finite_state && cond[k] < lim.singular_tolerance;
+  if (!finite_state || (!singular && !(good && good_tau))) return kNonFinite;
+  if (singular) return kSingularAllocation;
+  bool angle = false, velocity = false, low = false, high = false, torque_hit = false;
+  for (int i = 0; i < n; ++i) {
+    const double qi = q.at(k, i), qdi = qd.at(k, i);
+    angle = angle || qi < lim.position_min[i] - tol || qi > lim.position_max[i] + tol;
+    velocity = velocity || std::fabs(qdi) > lim.velocity_max[i] + tol;
+    torque_hit = torque_hit || std::fabs(tk[i]) > lim.torque_max[i];
+  }
+  for (int i = 0; i < N; ++i) {
+    low = low || fk[i] < lim.thrust_min[i] + margin + err;
+    high = high || fk[i] > lim.thrust_max[i] - margin - err;
+  }
+  return angle ? kJointAngle
+         : velocity ? kJointVelocity
+         : low ? kRotorLow
+         : high ? kRotorHigh
+         : torque_hit ? kJointTorque
+                      : kOk;
+}
+
 /// The limit check of K computed samples (rows of the Outputs-layout arrays, q/q_dot views).
 /// Rotor limits thrust_min + margin + e <= f <= thrust_max - margin - e with e the sampling error;
 /// joint angles and velocities with a 1e-9 tolerance; the earliest binding sample, and at one
-/// sample the order of Reason.
+/// sample the order of Reason (sample_reason).
 AERIALSWING_INLINE CheckResult evaluate(const Limits& lim, std::size_t K, const double* t,
                                         const Strided& q, const Strided& qd,
                                         const double* total_thrust, const double* attitude,
                                         const double* torque, const double* f, const double* tau,
                                         const double* cond, double margin) {
-  const int N = lim.n_rotors, n = lim.n_joints;
-  const double tol = 1e-9;
   CheckResult res;
-  res.sampling_error = sampling_error(t, K, f, N);
+  res.sampling_error = sampling_error(t, K, f, lim.n_rotors);
   const double err = res.sampling_error;
   for (std::size_t k = 0; k < K; ++k) {
-    bool finite_state = std::isfinite(total_thrust[k]);
-    for (int c = 0; c < 9; ++c) finite_state = finite_state && std::isfinite(attitude[9 * k + c]);
-    for (int c = 0; c < 3; ++c) finite_state = finite_state && std::isfinite(torque[3 * k + c]);
-    const double* fk = f + k * N;
-    const double* tk = tau + k * n;
-    bool good = true, good_tau = true;
-    for (int i = 0; i < N; ++i) good = good && std::isfinite(fk[i]);
-    for (int i = 0; i < n; ++i) good_tau = good_tau && std::isfinite(tk[i]);
-    const bool singular = finite_state && cond[k] < lim.singular_tolerance;
-    int reason = kOk;
-    if (!finite_state || (!singular && !(good && good_tau))) {
-      reason = kNonFinite;
-    } else if (singular) {
-      reason = kSingularAllocation;
-    } else {
-      bool angle = false, velocity = false, low = false, high = false, torque_hit = false;
-      for (int i = 0; i < n; ++i) {
-        const double qi = q.at(k, i), qdi = qd.at(k, i);
-        angle = angle || qi < lim.position_min[i] - tol || qi > lim.position_max[i] + tol;
-        velocity = velocity || std::fabs(qdi) > lim.velocity_max[i] + tol;
-        torque_hit = torque_hit || std::fabs(tk[i]) > lim.torque_max[i];
-      }
-      for (int i = 0; i < N; ++i) {
-        low = low || fk[i] < lim.thrust_min[i] + margin + err;
-        high = high || fk[i] > lim.thrust_max[i] - margin - err;
-      }
-      reason = angle ? kJointAngle
-               : velocity ? kJointVelocity
-               : low ? kRotorLow
-               : high ? kRotorHigh
-               : torque_hit ? kJointTorque
-                            : kOk;
-    }
+    const int reason = sample_reason(lim, k, q, qd, total_thrust, attitude, torque, f, tau, cond,
+                                     margin, err);
     if (reason != kOk) {
       res.reason = reason;
       res.index = static_cast<std::int64_t>(k);

@@ -53,8 +53,6 @@ from .swing_joint import (HitSpeedTable, JointLimits, JointTrajectory, backswing
 
 RECOVERY_DURATIONS = np.linspace(0.8, 4.0, 17)  # s, tried shortest first (after the follow-through)
 _RECOVERY_LIST = RECOVERY_DURATIONS.tolist()
-_ZERO_ROW = np.zeros((1, 3))
-_ZERO_ROW.flags.writeable = False
 RECOVERY_TRIES = 4                                # whole-body checks per candidate's recovery
 #: successive recovery tries are at least this factor longer: after a fast hit the shortest
 #: recoveries fail together (their initial snap — angular acceleration — is what the rotors
@@ -360,8 +358,8 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
 
     # 4. selection (lexicographic: the hit-speed target, then the cost), whole-body verified -------
     speed = predict(index) if speed_of is None else speed_of[index]
-    best, threshold = select_order(cost[index], speed, hit_speed_target, hit_speed_band,
-                                   sampling.verify_best)
+    best, threshold = select_order(cost, speed, hit_speed_target, hit_speed_band,
+                                   sampling.verify_best, index)
     best = index[best]
     details.update(hit_speed_target=hit_speed_target, hit_speed_band=hit_speed_band,
                    hit_speed_threshold=threshold,
@@ -567,6 +565,16 @@ class TieredLimits:
     def __init__(self, main, near_floor, halfspace_code: int):
         self.main, self.near_floor, self.halfspace = main, near_floor, halfspace_code
 
+    def core_limits(self) -> tuple:
+        """(main, near_floor) as ``_core.CertifiedLimits`` (near_floor None if absent), built
+        once: the arguments of ``_core.recovery_batch``."""
+        packed = self.__dict__.get("_core_limits")
+        if packed is None:
+            packed = self._core_limits = tuple(
+                None if limits is None else _core.CertifiedLimits(**limits._pack())
+                for limits in (self.main, self.near_floor))
+        return packed
+
     def check(self, batch, threads) -> np.ndarray:
         status = np.array(batch.check(self.main, threads=threads)[0], dtype=np.int8)
         if self.near_floor is not None:
@@ -703,15 +711,13 @@ def _time_grid(end: float, dt: float, extra, offset: float = 0.0) -> np.ndarray:
     return offset + np.linspace(0.0, end, steps)[[0, -1]]
 
 
-def _recoveries(rec, tries, pf, vf, af) -> list:
-    """``Polynomial.from_primitives(rec, tries)`` for the recovery batch, whose start state is
-    the hit state (pf, vf, af) for every duration (the batch holds exactly these values): each
-    array read once as lists (a dozen rows), the tries picked in Python."""
-    alpha, beta, gamma, duration, cost = (x.tolist() for x in (
-        rec.alpha, rec.beta, rec.gamma, rec.duration, rec.cost))
-    p0, v0, a0 = list(pf), list(vf), list(af)
-    return [Polynomial(p0, v0, a0, alpha[k], beta[k], gamma[k], duration[k], cost[k])
-            for k in tries]
+def _recovery_row(rec, durations, cost, k, pf, vf, af) -> tuple:
+    """Recovery ``k`` of the recovery batch (coefficients ``rec`` (3, M, 3) alpha, beta, gamma,
+    ``durations`` (list), ``cost``) as ``Polynomial``'s fields (p0, v0, a0, alpha, beta, gamma,
+    duration, cost), its start state the hit state (pf, vf, af): only the tries that are used
+    become lists (the taken one a ``Polynomial``)."""
+    return (list(pf), list(vf), list(af), rec[0, k].tolist(), rec[1, k].tolist(),
+            rec[2, k].tolist(), durations[k], float(cost[k]))
 
 
 def _approach(context, batch, i) -> Polynomial:
@@ -750,16 +756,20 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
         target = (math.nan, math.nan, float(context["p0"][2]))
     else:
         target = recovery_point
-    # ``prim.solve`` of (pf, vf, af) over ``choices`` to hover at ``target``, without its argument
-    # validation (these arrays are the planner's own: the same coefficients)
-    ends = np.array([pf, vf, af, target], dtype=float)   # rows: start state, hover target
-    rec = prim.core._solve_rows(ends[0:1], ends[1:2], ends[2:3], choices, ends[3:4], _ZERO_ROW,
-                                _ZERO_ROW, context["gravity_rows"], 1)
-    rec_status = recovery_limits.check(rec, 1)
+    # ``prim.solve`` of (pf, vf, af) over ``choices`` to hover at ``target`` and
+    # ``recovery_limits.check`` of that batch, in one C++ call (``_core.recovery_batch``: the same
+    # kernels on the same rows, without the Python batch's argument handling)
+    count = len(choices)
+    rec = np.empty((3, count, 3))                        # alpha, beta, gamma
+    rec_cost = np.empty(count)
+    rec_status = np.empty(count, dtype=np.int8)
+    start = np.array([pf, vf, af])
+    _core.recovery_batch(start, np.array(target, dtype=float), choices, context["gravity_rows"],
+                         *recovery_limits.core_limits(), recovery_limits.halfspace, rec[0],
+                         rec[1], rec[2], rec_cost, rec_status)
     ok = np.flatnonzero(rec_status == context["feasible_code"])
     if len(ok) == 0:
         return {"feasible": False, "reason": "recovery_" + prim.Status(int(rec_status[0])).name.lower()}
-    reason = "recovery"
     dt = context["sampling"].check_dt
     boundaries = [seg.start for seg in swing.trajectory.segments]
     # the hit is where the plan is most violent (the recovery's snap starts there, the racket's
@@ -770,89 +780,103 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     n = len(q)
     q_end = q.copy()
     q_end[r] = swing.end_angle
-    zeros = np.zeros((1, 3))
-    joint_zeros = np.zeros((1, n))
+    durations = choices.tolist()
+    tries = _recovery_tries(durations, ok)
+    first = _recovery_row(rec, durations, rec_cost, tries[0], pf, vf, af)
+    final = Polynomial(*first).evaluate_scalar(first[6])[0]
+    hover_sample = [*final, *([0.0] * 12), *q_end.tolist(), *([0.0] * (2 * n))]
+    # the recovery tries: their batch rows, on grids hit_time + the uniform grid (step ≤ dt) of
+    # their duration with the swing's segment starts and the fine points after the hit
+    recovery = (rec, choices, rec_cost, tries, start, [b - hit_time for b in boundaries] + fine, dt)
     margin = limits.whole_body_thrust_margin
-    tries = _recovery_tries(choices, ok)
-    recoveries = _recoveries(rec, tries, pf, vf, af)
-    after = [b - hit_time for b in boundaries] + fine
-    grids = [_time_grid(rc.duration, dt, after, hit_time) for rc in recoveries]
-    final = np.array([recoveries[0].evaluate_scalar(recoveries[0].duration)[0]])
-    full = min(len(tries), FIRST_CALL_TRIES)
-    # the CoG pieces: approach, the fully checked tries, the pre-screen heads of the others (one
-    # racket evaluation for all of them)
-    heads = [g[:PRESCREEN_SAMPLES] for g in grids[full:]]
-    parts = ([(approach, times_a, 0.0)] + [(recoveries[k], grids[k], hit_time) for k in range(full)]
-             + [(rc, h, hit_time) for rc, h in zip(recoveries[full:], heads)])
-    cog = _pieces(context, pose, parts, swing)
-    pieces = [(np.array([grids[0][-1]]), final, zeros, zeros, zeros, zeros, pose.yaw, q_end[None],
-               joint_zeros, joint_zeros)] + cog[:1 + full]
-    if heads:
-        # one piece for all heads: only its inverse dynamics are used, its times are placeholders
-        rows = cog[1 + full:]
-        stacked = [np.concatenate([piece[i] for piece in rows]) for i in range(1, 10) if i != 6]
-        pieces.append((np.arange(len(stacked[0]), dtype=float), *stacked[:5], pose.yaw,
-                       *stacked[5:]))
-    results = model.check_whole_body_pieces(pieces, thrust_margin=margin)
-    hover, check_a = results[0], results[1]
-    skip = [False] * full
-    if len(tries) > full:
-        skip += _prescreen_rejects(model, results[-1],
-                                   [min(len(g), PRESCREEN_SAMPLES) for g in grids[full:]], margin)
-    for k, recovery in enumerate(recoveries):
-        if k < full:
-            check = results[2 + k]
-        elif skip[k] and k < len(tries) - 1:
-            continue     # fails its full check for sure; a later try's reason is the one reported
-        else:
-            check = model.check_whole_body_pieces(
-                [_piece(context, pose, recovery, grids[k], hit_time, swing)], thrust_margin=margin)[0]
-        if check.feasible:
-            if not hover.feasible:
-                reason = "hover_" + hover.reason
-                continue
-            if not check_a.feasible:
-                return {"feasible": False, "reason": check_a.reason}
-            thrusts = np.vstack([check_a.inverse_dynamics.rotor_thrusts,
-                                 check.inverse_dynamics.rotor_thrusts])
-            return {"hover_thrusts": np.asarray(hover.inverse_dynamics.rotor_thrusts)[0],
-                    "feasible": True, "reason": "ok", "swing": swing, "approach": approach,
-                    "recovery": recovery, "times": np.concatenate([times_a, grids[k]]),
-                    "rotor_thrusts": thrusts, "hit_state": (pf, vf, af)}
-        reason = check.reason
-    return {"feasible": False, "reason": reason}
+    decide = _whole_body_decision if model._fast is not None else _whole_body_decision_reference
+    chosen, reason, thrusts, hover_thrusts, grid = decide(context, pose, approach, times_a,
+                                                          recovery, hit_time, swing, hover_sample,
+                                                          margin)
+    if chosen < 0:
+        return {"feasible": False, "reason": reason}
+    return {"hover_thrusts": hover_thrusts, "feasible": True, "reason": "ok", "swing": swing,
+            "approach": approach,
+            "recovery": Polynomial(*_recovery_row(rec, durations, rec_cost, tries[chosen], pf, vf,
+                                                  af)),
+            "times": np.concatenate([times_a, grid]), "rotor_thrusts": thrusts,
+            "hit_state": (pf, vf, af)}
 
 
-#: recovery tries fully checked in the first whole-body call (the shortest one mostly fails after
-#: a fast hit and the next one passes: checking both in one call saves a call)
-FIRST_CALL_TRIES = 2
-#: grid points per recovery try in the pre-screen (the fine 35 ms after the hit and ~0.3 s more:
-#: where fast hits fail)
-PRESCREEN_SAMPLES = 24
-#: a pre-screen violation must exceed the limit by this much (N, N·m) to count as real: far above
-#: the rounding differences between evaluations, far below any sampling error
-PRESCREEN_TOLERANCE = 1e-9
+#: the decision over the pieces of ``_verify`` (``aerialswing/verify.hpp``, ``verify_whole_body``):
+#: with the final hover feasible, the first recovery try that passes is taken and then the
+#: approach decides (its reason if it fails); no try passes: the last try's reason; the hover
+#: infeasible: the last try decides ("hover_" + the hover's reason if it passes, else its own).
+#: A try before the last matters only through pass/fail, so the kernel drops it at its first
+#: sample that fails whatever the sampling error, and computes the approach only once a try passed.
 
 
-def _prescreen_rejects(model, check, lengths, margin) -> list:
-    """For each pre-screened try (``lengths``: its points in the pre-screen piece, in order):
-    whether one of its grid points violates the rotor-thrust or joint-torque limits
-    (untightened, beyond ``PRESCREEN_TOLERANCE``; the C++ kernel ``runs_violating``)."""
-    ids = check.inverse_dynamics
-    limits = _PRESCREEN_LIMITS.get(id(model))
-    if limits is None or limits[0] is not model:
-        if len(_PRESCREEN_LIMITS) > 16:
-            _PRESCREEN_LIMITS.clear()
-        limits = _PRESCREEN_LIMITS[id(model)] = (model, *(
-            np.ascontiguousarray(x, dtype=float) for x in (
-                np.broadcast_to(model.thrust_min, ids.rotor_thrusts.shape[1:]),
-                np.broadcast_to(model.thrust_max, ids.rotor_thrusts.shape[1:]),
-                np.broadcast_to(model.joint_torque_max, ids.joint_torques.shape[1:]))))
-    return _core.runs_violating(ids.rotor_thrusts, ids.joint_torques, *limits[1:], float(margin),
-                                PRESCREEN_TOLERANCE, np.array(lengths, dtype=np.int64))
+def _whole_body_decision(context, pose, approach, times_a, recovery, hit_time, swing,
+                         hover_sample, margin):
+    """The decision (above) in one C++ call (``_core.wholebody_verify``): the tries' grids, the
+    pieces' samples, inverse dynamics and checks there. ``recovery``: (batch coefficients
+    (3, M, 3), durations (M,), costs, tries, the hit state rows (3, 3), the grids' extra points,
+    dt). Returns (taken try or -1, reason, the approach's and the taken try's rotor thrusts
+    (rows), the hover's, the taken try's grid)."""
+    rec, durations, _, tries, start, extra, dt = recovery
+    wm = context["model"]._fast
+    longest = max(2, int(math.ceil(float(durations[tries].max()) / dt)) + 1) + len(extra)
+    thrusts = np.empty((len(times_a) + longest, wm.n_rotors))
+    hover_thrusts = np.empty(wm.n_rotors)
+    grid = np.empty(longest)
+    starts, ends, coefficients = swing.trajectory.segment_table()
+    row = np.array([*approach.p0, *approach.v0, *approach.a0, *approach.alpha, *approach.beta,
+                    *approach.gamma, approach.duration, 0.0])
+    chosen, code, by_hover, length = _core.wholebody_verify(
+        wm, row, times_a, rec, durations, np.array(tries, dtype=np.int64), start,
+        float(hit_time), float(dt), np.array(extra, dtype=float), starts, ends, coefficients,
+        context["q"], context["racket_joint"], float(pose.yaw), float(margin),
+        np.array(hover_sample), thrusts, hover_thrusts, grid)
+    if chosen < 0:
+        return chosen, ("hover_" if by_hover else "") + _WHOLEBODY_REASONS[code], None, None, None
+    return chosen, "ok", thrusts[:len(times_a) + length], hover_thrusts, grid[:length]
 
 
-_PRESCREEN_LIMITS: dict = {}
+_WHOLEBODY_REASONS = _core.WHOLEBODY_REASONS
+
+
+def _whole_body_decision_reference(context, pose, approach, times_a, recovery, hit_time, swing,
+                                   hover_sample, margin):
+    """``_whole_body_decision`` on the public ``model.check_whole_body_pieces``, every piece it
+    needs checked in full, the grids by ``_time_grid`` and the pieces' samples by
+    ``_core.sample_pieces``: the path of models without the planar fast path, and the tests'
+    reference for the kernel."""
+    model, n = context["model"], len(context["q"])
+    rec, durations, cost, tries, start, extra, dt = recovery
+    pf, vf, af = start.tolist()
+    durations_list = durations.tolist()
+    rows = [_recovery_row(rec, durations_list, cost, k, pf, vf, af) for k in tries]
+    grids = [_time_grid(row[6], dt, extra, hit_time) for row in rows]
+    sample = np.asarray(hover_sample, dtype=float)[None, :]
+    hover_piece = (np.array([grids[0][-1]]), sample[:, 0:3], sample[:, 3:6], sample[:, 6:9],
+                   sample[:, 9:12], sample[:, 12:15], pose.yaw, sample[:, 15:15 + n],
+                   sample[:, 15 + n:15 + 2 * n], sample[:, 15 + 2 * n:])
+    hover = model.check_whole_body_pieces([hover_piece], thrust_margin=margin)[0]
+    reason = "recovery"
+    for k, row in enumerate(rows):
+        if not hover.feasible and k < len(rows) - 1:
+            continue
+        check = model.check_whole_body_pieces(
+            [_piece(context, pose, Polynomial(*row), grids[k], hit_time, swing)],
+            thrust_margin=margin)[0]
+        if not check.feasible:
+            reason = check.reason
+            continue
+        if not hover.feasible:
+            return -1, "hover_" + hover.reason, None, None, None
+        check_a = model.check_whole_body_pieces(
+            [_piece(context, pose, approach, times_a, 0.0, swing)], thrust_margin=margin)[0]
+        if not check_a.feasible:
+            return -1, check_a.reason, None, None, None
+        thrusts = np.vstack([check_a.inverse_dynamics.rotor_thrusts,
+                             check.inverse_dynamics.rotor_thrusts])
+        return (k, "ok", thrusts, np.asarray(hover.inverse_dynamics.rotor_thrusts)[0], grids[k])
+    return -1, reason, None, None, None
 
 
 def _recovery_tries(durations, ok):
