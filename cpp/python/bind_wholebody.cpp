@@ -697,33 +697,43 @@ void run_recovery(In2 start, In1 target, In1 durations, In1 gravity, const Certi
   P.gamma = Vec3View{ga, 3};
   P.duration = T;
   std::vector<double> witness(n);
-  check_batch(n, P, g, main.lim, out, witness.data(), 1);
-  if (near_floor == nullptr) return;
-  std::vector<std::size_t> again;
-  for (std::size_t i = 0; i < n; ++i)
-    if (out[i] == halfspace_code) again.push_back(i);
-  if (again.empty()) return;
-  const std::size_t m = again.size();
-  std::vector<double> rows(10 * m);  // the sub-batch: alpha, beta, gamma (m, 3) and T (m)
-  for (std::size_t j = 0; j < m; ++j)
-    for (int k = 0; k < 3; ++k) {
-      rows[3 * j + k] = al[3 * again[j] + k];
-      rows[3 * (m + j) + k] = be[3 * again[j] + k];
-      rows[3 * (2 * m + j) + k] = ga[3 * again[j] + k];
-    }
-  for (std::size_t j = 0; j < m; ++j) rows[9 * m + j] = durations.data()[again[j]];
-  const std::size_t sub = m == 1 ? 3 : 0;
-  PrimitiveArrays Q;
-  Q.p0 = Vec3View{st, sub};
-  Q.v0 = Vec3View{st + 3, sub};
-  Q.a0 = Vec3View{st + 6, sub};
-  Q.alpha = Vec3View{rows.data(), 3};
-  Q.beta = Vec3View{rows.data() + 3 * m, 3};
-  Q.gamma = Vec3View{rows.data() + 6 * m, 3};
-  Q.duration = ScalarView{rows.data() + 9 * m, 1};
-  std::vector<std::int8_t> second(m);
-  check_batch(m, Q, g, near_floor->lim, second.data(), witness.data(), 1);
-  for (std::size_t j = 0; j < m; ++j) out[again[j]] = second[j];
+  check_batch_tiered(n, P, g, main.lim, near_floor == nullptr ? nullptr : &near_floor->lim,
+                     static_cast<std::int8_t>(halfspace_code), out, witness.data(), 1);
+}
+
+/// The planner's certified check of its candidates (``TieredLimits.check``): a Batch's arrays
+/// ((1, 3) or (N, 3) rows; T (1,) or (N,)), certified under `main` and, for those it rejects
+/// with `halfspace_code`, again under `near_floor` (batch.hpp, check_batch_tiered).
+void run_tiered_check(In2 p0, In2 v0, In2 a0, In2 alpha, In2 beta, In2 gamma, In1 duration,
+                      In1 gravity, const CertifiedLimits& main, const CertifiedLimits* near_floor,
+                      int halfspace_code,
+                      nb::ndarray<std::int8_t, nb::ndim<1>, nb::c_contig, nb::device::cpu> status,
+                      Out1 witness, int threads) {
+  const std::size_t n = status.shape(0);
+  if (witness.shape(0) != n) fail("witness: expected shape (" + std::to_string(n) + ",)");
+  if (gravity.shape(0) != 3) fail("gravity: expected shape (3,)");
+  auto rows = [n](const In2& a, const char* name) {
+    if (a.shape(1) != 3 || (a.shape(0) != n && a.shape(0) != 1))
+      fail(std::string(name) + ": expected shape (1, 3) or (" + std::to_string(n) + ", 3)");
+    return Vec3View{a.data(), a.shape(0) == 1 && n != 1 ? std::size_t(0) : std::size_t(3)};
+  };
+  PrimitiveArrays P;
+  P.p0 = rows(p0, "p0");
+  P.v0 = rows(v0, "v0");
+  P.a0 = rows(a0, "a0");
+  P.alpha = rows(alpha, "alpha");
+  P.beta = rows(beta, "beta");
+  P.gamma = rows(gamma, "gamma");
+  if (duration.shape(0) != n && duration.shape(0) != 1)
+    fail("duration: expected shape (1,) or (" + std::to_string(n) + ",)");
+  P.duration = ScalarView{duration.data(), duration.shape(0) == 1 && n != 1 ? std::size_t(0)
+                                                                           : std::size_t(1)};
+  const double g[3] = {gravity.data()[0], gravity.data()[1], gravity.data()[2]};
+  std::int8_t* out = status.data();
+  double* w = witness.data();
+  nb::gil_scoped_release release;
+  check_batch_tiered(n, P, g, main.lim, near_floor == nullptr ? nullptr : &near_floor->lim,
+                     static_cast<std::int8_t>(halfspace_code), out, w, threads);
 }
 
 }  // namespace
@@ -778,6 +788,14 @@ void bind_wholebody(nb::module_& m) {
         "velocity, acceleration) to hover at target (NaN entries free) for each duration into "
         "alpha, beta, gamma (N, 3) and cost (N,); their certified status under main, and under "
         "near_floor for those main rejects with halfspace_code, into status (N,) int8.");
+
+  m.def("tiered_check", &run_tiered_check, nb::arg("p0"), nb::arg("v0"), nb::arg("a0"),
+        nb::arg("alpha"), nb::arg("beta"), nb::arg("gamma"), nb::arg("duration"),
+        nb::arg("gravity"), nb::arg("main"), nb::arg("near_floor").none(),
+        nb::arg("halfspace_code"), nb::arg("status"), nb::arg("witness"), nb::arg("threads"),
+        "The planner's certified check of a batch's arrays: status (N,) int8 and witness (N,) "
+        "under main, and under near_floor for those main rejects with halfspace_code "
+        "(TieredLimits.check).");
 
   m.def("wholebody_verify", &run_verify, nb::arg("model"), nb::arg("approach"),
         nb::arg("approach_times"), nb::arg("rec"), nb::arg("durations"), nb::arg("tries"),

@@ -313,6 +313,47 @@ inline void check_batch(std::size_t n, const PrimitiveArrays& prims, const doubl
   });
 }
 
+/// check_batch under `main`, then a second chance: the primitives it rejects with status
+/// `retry` are certified again under `second` (when not null), and that check's status and
+/// witness replace the first (the planner's near-floor tier, planning/selection.py's
+/// TieredLimits: a smaller acceleration box allows a lower floor). The retried rows are gathered
+/// into a contiguous sub-batch, so the second check has the block path too; the statuses are
+/// those of check_batch on that sub-batch.
+inline void check_batch_tiered(std::size_t n, const PrimitiveArrays& prims,
+                               const double (&gravity)[3], const Limits& main,
+                               const Limits* second, std::int8_t retry, std::int8_t* status_out,
+                               double* witness_out, int threads) {
+  check_batch(n, prims, gravity, main, status_out, witness_out, threads);
+  if (second == nullptr) return;
+  std::vector<std::size_t> again;
+  for (std::size_t i = 0; i < n; ++i)
+    if (status_out[i] == retry) again.push_back(i);
+  const std::size_t m = again.size();
+  if (m == 0) return;
+  // rows of the sub-batch: p0, v0, a0, alpha, beta, gamma (m, 3) each, then T (m)
+  std::vector<double> rows(19 * m);
+  const Vec3View* fields[6] = {&prims.p0, &prims.v0, &prims.a0,
+                               &prims.alpha, &prims.beta, &prims.gamma};
+  for (std::size_t j = 0; j < m; ++j) {
+    for (int q = 0; q < 6; ++q) {
+      const double* r = fields[q]->row(again[j]);
+      for (int k = 0; k < 3; ++k) rows[3 * (q * m + j) + k] = r[k];
+    }
+    rows[18 * m + j] = prims.duration.at(again[j]);
+  }
+  PrimitiveArrays sub;
+  Vec3View* out_fields[6] = {&sub.p0, &sub.v0, &sub.a0, &sub.alpha, &sub.beta, &sub.gamma};
+  for (int q = 0; q < 6; ++q) *out_fields[q] = Vec3View{rows.data() + 3 * q * m, 3};
+  sub.duration = ScalarView{rows.data() + 18 * m, 1};
+  std::vector<std::int8_t> status(m);
+  std::vector<double> witness(m);
+  check_batch(m, sub, gravity, *second, status.data(), witness.data(), threads);
+  for (std::size_t j = 0; j < m; ++j) {
+    status_out[again[j]] = status[j];
+    witness_out[again[j]] = witness[j];
+  }
+}
+
 /// Sample N primitives at K times each: times (N, K) row-major (row stride `time_stride`, 0 to
 /// share one row of K times). Outputs (N, K, 3) contiguous; any output pointer may be null.
 inline void sample_batch(std::size_t n, const PrimitiveArrays& prims, const double* times,

@@ -42,6 +42,7 @@ from collections import Counter
 import numpy as np
 
 from .. import _core
+from ..primitives._validate import threads_arg
 from .hit_geometry import RobotGeometry
 from .hit_speed import HitSpeedPredictor, cog_rate, select_order
 from .plan import Polynomial, SwingPlan, _flat_scalar
@@ -576,11 +577,14 @@ class TieredLimits:
         return packed
 
     def check(self, batch, threads) -> np.ndarray:
-        status = np.array(batch.check(self.main, threads=threads)[0], dtype=np.int8)
-        if self.near_floor is not None:
-            again = np.flatnonzero(status == self.halfspace)
-            if len(again):
-                status[again] = np.asarray(batch[again].check(self.near_floor, threads=threads)[0])
+        """Statuses (N,) int8 of ``batch``: one C++ call (batch.hpp, check_batch_tiered; the
+        second check on the rejected rows gathered into a sub-batch)."""
+        main, near_floor = self.core_limits()
+        status = np.empty(batch._n, dtype=np.int8)
+        witness = np.empty(batch._n)
+        _core.tiered_check(batch._p0, batch._v0, batch._a0, batch._alpha, batch._beta,
+                           batch._gamma, batch._T, batch._gravity, main, near_floor,
+                           self.halfspace, status, witness, threads_arg(threads))
         return status
 
 
