@@ -43,6 +43,7 @@ import numpy as np
 
 from .. import _core
 from ..primitives._validate import threads_arg
+from ..primitives.core import _gravity, _solve_rows
 from .hit_geometry import RobotGeometry
 from .hit_speed import HitSpeedPredictor, cog_rate, select_order
 from .plan import Polynomial, SwingPlan, _flat_scalar
@@ -323,9 +324,10 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     timing["sampling"] = time.perf_counter() - mark
     mark = time.perf_counter()
     # 3. batch solve and certified check ------------------------------------------------------------
-    solve_kwargs = {} if sampling.threads is None else {"threads": sampling.threads}
-    batch = prim.solve(p0, v0, a0, duration, hit_position, hit_velocity, hit_acceleration,
-                       gravity=tuple(gravity), **solve_kwargs)
+    # the planner's own arrays (validated starts, the sampler's C-contiguous (N, 3) outputs):
+    # solve without re-validating them (primitives.core._solve_rows; the same coefficients)
+    batch = _solve_rows(_row3(p0), _row3(v0), _row3(a0), duration, hit_position, hit_velocity,
+                        hit_acceleration, _gravity(tuple(gravity)), threads_arg(sampling.threads))
     cost = np.asarray(batch.cost)
     predict = HitSpeedPredictor(batch, hit_velocity, hit_acceleration, pose, geometry,
                                 _speed_table(q0_racket, pose, racket_limits), direction, gravity,
@@ -554,6 +556,11 @@ def _predicted(i, index, speed, speed_of, predict) -> float:
     if position < len(index) and index[position] == i:
         return float(speed[position])
     return float(predict(np.array([i]))[0])
+
+
+def _row3(v) -> np.ndarray:
+    """A validated 3-vector as a fresh C-contiguous float64 (1, 3) row (``_solve_rows``' form)."""
+    return np.array(v, dtype=np.float64).reshape(1, 3)
 
 
 class TieredLimits:
