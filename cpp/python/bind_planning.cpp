@@ -20,6 +20,8 @@
 #include <nanobind/stl/pair.h>
 #include <nanobind/stl/vector.h>
 
+#include "binding_args.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -178,19 +180,6 @@ JointPiecewise joint_table(const In1& starts, const In1& ends, const In2& coeffi
                         static_cast<int>(coefficients.shape(1))};
 }
 
-Primitive primitive_of(const double* row, double duration) {
-  Primitive p{};
-  for (int k = 0; k < 3; ++k) {
-    p.p0[k] = row[k];
-    p.v0[k] = row[3 + k];
-    p.a0[k] = row[6 + k];
-    p.alpha[k] = row[9 + k];
-    p.beta[k] = row[12 + k];
-    p.gamma[k] = row[15 + k];
-  }
-  p.duration = duration;
-  return p;
-}
 
 }  // namespace
 
@@ -421,7 +410,7 @@ void bind_planning(nb::module_& m) {
             if (duration / test.p.dt > 1e7)
               fail("duration: " + num(duration) + " s is more than 1e7 samples of " + num(test.p.dt));
             const JointPiecewise racket = joint_table(starts, ends, coefficients);
-            const Primitive approach = primitive_of(primitive.data(), duration);
+            const Primitive approach = binding::primitive_from_row(primitive.data(), duration);
             nb::gil_scoped_release release;
             return racket_clear_of_ball(p, approach, racket);
           },
@@ -499,7 +488,7 @@ void bind_planning(nb::module_& m) {
         for (std::size_t j = 0; j < P; ++j) {
           const double* row = table + 20 * j;
           const std::size_t count = static_cast<std::size_t>(len[j]);
-          sample_piece(primitive_of(row, row[18]), row[19], racket, r, static_cast<int>(n), joint,
+          sample_piece(binding::primitive_from_row(row, row[18]), row[19], racket, r, static_cast<int>(n), joint,
                        t + start, count, o + (15 + 3 * n) * start);
           start += count;
         }

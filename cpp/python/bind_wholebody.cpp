@@ -31,6 +31,8 @@
 #include <aerialswing/verify.hpp>
 #include <aerialswing/wholebody.hpp>
 
+#include "binding_args.hpp"
+
 namespace nb = nanobind;
 using namespace aerialswing;
 namespace wb = aerialswing::wholebody;
@@ -428,20 +430,6 @@ std::string number(double x) {
   return buf;
 }
 
-/// The primitive of a (20,) row: p0, v0, a0, alpha, beta, gamma, duration, offset.
-Primitive primitive_row(const double* row) {
-  Primitive p{};
-  for (int k = 0; k < 3; ++k) {
-    p.p0[k] = row[k];
-    p.v0[k] = row[3 + k];
-    p.a0[k] = row[6 + k];
-    p.alpha[k] = row[9 + k];
-    p.beta[k] = row[12 + k];
-    p.gamma[k] = row[15 + k];
-  }
-  p.duration = row[18];
-  return p;
-}
 
 /// times[0, K) finite and strictly increasing, else ValueError naming `name`.
 void increasing(const double* t, std::size_t K, const std::string& name) {
@@ -553,7 +541,8 @@ nb::tuple run_verify(const WholeBodyModel& model, In1 approach_row, In1 approach
     }
     p.duration = durations.data()[k];
   }
-  const Primitive approach = primitive_row(approach_row.data());
+  const Primitive approach =  // the (20,) row: p0, v0, a0, alpha, beta, gamma, duration, offset
+      binding::primitive_from_row(approach_row.data(), approach_row.data()[18]);
   const double hover_time = times[static_cast<std::size_t>(lengths[0]) - 1];
   const wb::PlanarMultilink m = model.view();
   const wb::Limits lim = model.limits();
@@ -599,63 +588,17 @@ nb::tuple run_verify(const WholeBodyModel& model, In1 approach_row, In1 approach
   return nb::make_tuple(verdict.chosen, verdict.reason, verdict.hover, K);
 }
 
-/// One certified limit set (``primitives.Limits._pack()``'s fields) as the C++ Limits, with the
-/// obstacle arrays it points to.
-struct CertifiedLimits {
-  Limits lim;
-  std::vector<HalfSpace> halfspaces;
-  std::vector<Sphere> spheres;
-  std::vector<Box> boxes;
-};
+using binding::CertifiedLimits;
 
 void make_limits(CertifiedLimits* self, bool use_thrust, double thrust_min, double thrust_max,
                  bool use_body_rate, double body_rate_max, bool use_velocity, In2 velocity,
                  bool use_acceleration, In2 acceleration, In2 halfspaces, In2 spheres, In2 boxes) {
   CertifiedLimits c;
-  Limits& lim = c.lim;
-  lim.check_thrust = use_thrust;
-  lim.thrust_min = thrust_min;
-  lim.thrust_max = thrust_max;
-  lim.check_body_rate = use_body_rate;
-  lim.body_rate_max = body_rate_max;
-  if (use_velocity) {
-    if (velocity.shape(0) != 2 || velocity.shape(1) != 3) fail("velocity: expected (2, 3)");
-    for (int k = 0; k < 3; ++k) {
-      lim.velocity_min[k] = velocity.data()[k];
-      lim.velocity_max[k] = velocity.data()[3 + k];
-    }
-  }
-  lim.check_velocity = use_velocity;
-  if (use_acceleration) {
-    if (acceleration.shape(0) != 2 || acceleration.shape(1) != 3) fail("acceleration: expected (2, 3)");
-    for (int k = 0; k < 3; ++k) {
-      lim.acceleration_min[k] = acceleration.data()[k];
-      lim.acceleration_max[k] = acceleration.data()[3 + k];
-    }
-  }
-  lim.check_acceleration = use_acceleration;
-  if (halfspaces.shape(0) > 0 && halfspaces.shape(1) != 4) fail("halfspaces: expected (H, 4)");
-  if (spheres.shape(0) > 0 && spheres.shape(1) != 4) fail("spheres: expected (S, 4)");
-  if (boxes.shape(0) > 0 && boxes.shape(1) != 6) fail("boxes: expected (B, 6)");
-  for (std::size_t i = 0; i < halfspaces.shape(0); ++i) {
-    const double* r = halfspaces.data() + 4 * i;
-    c.halfspaces.push_back(HalfSpace{{r[0], r[1], r[2]}, r[3]});
-  }
-  for (std::size_t i = 0; i < spheres.shape(0); ++i) {
-    const double* r = spheres.data() + 4 * i;
-    c.spheres.push_back(Sphere{{r[0], r[1], r[2]}, r[3]});
-  }
-  for (std::size_t i = 0; i < boxes.shape(0); ++i) {
-    const double* r = boxes.data() + 6 * i;
-    c.boxes.push_back(Box{{r[0], r[1], r[2]}, {r[3], r[4], r[5]}});
-  }
+  binding::build_limits(c, use_thrust, thrust_min, thrust_max, use_body_rate, body_rate_max,
+                        use_velocity, velocity, use_acceleration, acceleration, halfspaces,
+                        spheres, boxes);
   new (self) CertifiedLimits(std::move(c));
-  self->lim.halfspaces = self->halfspaces.data();
-  self->lim.n_halfspaces = static_cast<int>(self->halfspaces.size());
-  self->lim.spheres = self->spheres.data();
-  self->lim.n_spheres = static_cast<int>(self->spheres.size());
-  self->lim.boxes = self->boxes.data();
-  self->lim.n_boxes = static_cast<int>(self->boxes.size());
+  self->point();
 }
 
 /// The recovery batch of one verified candidate: primitives from (position, velocity,

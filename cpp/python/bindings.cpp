@@ -17,6 +17,8 @@
 
 #include <aerialswing/aerialswing.hpp>
 
+#include "binding_args.hpp"
+
 namespace nb = nanobind;
 using namespace aerialswing;
 
@@ -142,53 +144,11 @@ NB_MODULE(_core, m) {
         const PrimitiveArrays P = prims(p0, v0, a0, alpha, beta, gamma, duration, n);
         if (gravity.shape(0) != 3) fail("gravity: expected shape (3,)");
         const double g[3] = {gravity.data()[0], gravity.data()[1], gravity.data()[2]};
-        Limits lim;
-        lim.check_thrust = use_thrust;
-        lim.thrust_min = thrust_min;
-        lim.thrust_max = thrust_max;
-        lim.check_body_rate = use_body_rate;
-        lim.body_rate_max = body_rate_max;
-        if (use_velocity) {
-          if (velocity.shape(0) != 2 || velocity.shape(1) != 3) fail("velocity: expected (2, 3)");
-          for (int k = 0; k < 3; ++k) {
-            lim.velocity_min[k] = velocity.data()[k];
-            lim.velocity_max[k] = velocity.data()[3 + k];
-          }
-        }
-        lim.check_velocity = use_velocity;
-        if (use_acceleration) {
-          if (acceleration.shape(0) != 2 || acceleration.shape(1) != 3)
-            fail("acceleration: expected (2, 3)");
-          for (int k = 0; k < 3; ++k) {
-            lim.acceleration_min[k] = acceleration.data()[k];
-            lim.acceleration_max[k] = acceleration.data()[3 + k];
-          }
-        }
-        lim.check_acceleration = use_acceleration;
-        if (halfspaces.shape(0) > 0 && halfspaces.shape(1) != 4) fail("halfspaces: expected (H, 4)");
-        if (spheres.shape(0) > 0 && spheres.shape(1) != 4) fail("spheres: expected (S, 4)");
-        if (boxes.shape(0) > 0 && boxes.shape(1) != 6) fail("boxes: expected (B, 6)");
-        std::vector<HalfSpace> hs(halfspaces.shape(0));
-        for (std::size_t i = 0; i < hs.size(); ++i) {
-          const double* r = halfspaces.data() + 4 * i;
-          hs[i] = HalfSpace{{r[0], r[1], r[2]}, r[3]};
-        }
-        std::vector<Sphere> sp(spheres.shape(0));
-        for (std::size_t i = 0; i < sp.size(); ++i) {
-          const double* r = spheres.data() + 4 * i;
-          sp[i] = Sphere{{r[0], r[1], r[2]}, r[3]};
-        }
-        std::vector<Box> bx(boxes.shape(0));
-        for (std::size_t i = 0; i < bx.size(); ++i) {
-          const double* r = boxes.data() + 6 * i;
-          bx[i] = Box{{r[0], r[1], r[2]}, {r[3], r[4], r[5]}};
-        }
-        lim.halfspaces = hs.data();
-        lim.n_halfspaces = static_cast<int>(hs.size());
-        lim.spheres = sp.data();
-        lim.n_spheres = static_cast<int>(sp.size());
-        lim.boxes = bx.data();
-        lim.n_boxes = static_cast<int>(bx.size());
+        binding::CertifiedLimits c;
+        binding::build_limits(c, use_thrust, thrust_min, thrust_max, use_body_rate,
+                              body_rate_max, use_velocity, velocity, use_acceleration,
+                              acceleration, halfspaces, spheres, boxes);
+        const Limits& lim = c.lim;
         std::int8_t* st = status.data();
         double* wi = witness.data();
         nb::gil_scoped_release release;
