@@ -26,3 +26,13 @@ def machine() -> dict:
         "load_average": [round(x, 2) for x in os.getloadavg()],
         "python": sys.version.split()[0],
     }
+
+
+def emit(result: dict, as_json: bool) -> None:
+    """Print a benchmark's figures: one JSON object, or one aligned line per figure."""
+    import json
+    if as_json:
+        print(json.dumps(result))
+    else:
+        for key, value in result.items():
+            print(f"{key:28s} {value}")

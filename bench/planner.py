@@ -23,7 +23,6 @@ plus the machine (nproc, CPU model) and peak memory.
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import resource
 import statistics
@@ -35,7 +34,7 @@ import numpy as np
 from aerialswing.planning import SamplingSettings, plan_swing
 from aerialswing.robot import load_hydrus
 
-from _machine import cpu_model  # noqa: E402  (bench/ is on sys.path when run as a script)
+from _machine import cpu_model, emit  # noqa: E402  (bench/ is on sys.path when run as a script)
 
 START = (0.0, 0.0, 1.5)
 BALL = (1.5, 0.5, 1.4)
@@ -104,11 +103,7 @@ def main(argv=None) -> int:
         "peak_rss_mb": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0, 1),
         "load_average": [round(x, 2) for x in os.getloadavg()],
     }
-    if args.json:
-        print(json.dumps(result))
-    else:
-        for key, value in result.items():
-            print(f"{key:28s} {value}")
+    emit(result, args.json)
     return 0
 
 

@@ -29,7 +29,6 @@ planner-like batch, and docs/primitives.md section 6 gives the figures for this 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import statistics
 import sys
@@ -39,6 +38,8 @@ import numpy as np
 
 from aerialswing import _core
 from aerialswing import primitives as prim
+
+from _machine import emit  # noqa: E402  (bench/ is on sys.path when run as a script)
 
 START = (0.0, 0.0, 1.5)
 BALL = (1.5, 0.5, 1.4)
@@ -176,11 +177,7 @@ def main(argv=None) -> int:
             result["near_floor_ns_per_candidate_of_batch"] = round(1e9 * best / n, 1)
     result["nproc"] = os.cpu_count()
     result["load_average"] = [round(x, 2) for x in os.getloadavg()]
-    if args.json:
-        print(json.dumps(result))
-    else:
-        for key, value in result.items():
-            print(f"{key:28s} {value}")
+    emit(result, args.json)
     return 0
 
 
