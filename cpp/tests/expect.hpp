@@ -15,3 +15,13 @@ inline int failures = 0;
       std::printf("\n");                                           \
     }                                                              \
   } while (0)
+
+/// main()'s return value: prints the failure count (exit 1) or `passed` (exit 0).
+inline int test_result(const char* passed) {
+  if (failures) {
+    std::printf("%d failure(s)\n", failures);
+    return 1;
+  }
+  std::printf("%s\n", passed);
+  return 0;
+}

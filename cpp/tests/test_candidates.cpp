@@ -370,10 +370,5 @@ int main() {
   test_predict_hit_speed();
   test_batch_loops();
   test_select_order();
-  if (failures) {
-    std::printf("%d failure(s)\n", failures);
-    return 1;
-  }
-  std::printf("all candidate tests passed\n");
-  return 0;
+  return test_result("all candidate tests passed");
 }

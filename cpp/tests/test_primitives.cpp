@@ -645,10 +645,5 @@ int main() {
   test_sphere_slack_bernstein();
   test_tight_acceleration_box_and_end_sphere();
   test_block_proves_planner_like_batch();
-  if (failures) {
-    std::printf("%d failure(s)\n", failures);
-    return 1;
-  }
-  std::puts("ok");
-  return 0;
+  return test_result("ok");
 }

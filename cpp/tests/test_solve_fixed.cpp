@@ -7,10 +7,11 @@
 #include <random>
 #include <vector>
 
+#include "expect.hpp"
+
 using namespace aerialswing;
 
 int main() {
-  int failures = 0;
   const std::size_t n = 3000;
   std::mt19937_64 rng(11);
   std::uniform_real_distribution<double> U(-3.0, 3.0), UT(0.3, 4.0);
@@ -49,10 +50,5 @@ int main() {
       }
     }
   }
-  if (failures) {
-    std::printf("%d failure(s)\n", failures);
-    return 1;
-  }
-  std::printf("solve_batch fixed path: same bits as solve()\n");
-  return 0;
+  return test_result("solve_batch fixed path: same bits as solve()");
 }

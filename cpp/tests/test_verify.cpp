@@ -312,10 +312,5 @@ int main() {
   test_joint_state();
   test_racket_clear_of_ball();
   test_sample_piece();
-  if (failures) {
-    std::printf("%d failure(s)\n", failures);
-    return 1;
-  }
-  std::printf("all verify tests passed\n");
-  return 0;
+  return test_result("all verify tests passed");
 }

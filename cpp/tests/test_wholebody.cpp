@@ -764,10 +764,5 @@ int main() {
   test_subtree_newton_euler();
   test_sampling_error_and_evaluate();
   test_cache_consistency();
-  if (failures) {
-    std::printf("%d failure(s)\n", failures);
-    return 1;
-  }
-  std::printf("test_wholebody: all passed\n");
-  return 0;
+  return test_result("test_wholebody: all passed");
 }
