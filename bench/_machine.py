@@ -36,3 +36,21 @@ def emit(result: dict, as_json: bool) -> None:
     else:
         for key, value in result.items():
             print(f"{key:28s} {value}")
+
+
+def reference_ms(repeats: int = 7) -> float:
+    """Fastest of `repeats` runs of a fixed workload that no project code touches (numpy's PCG64
+    filling 2,000,000 doubles): a gauge of the machine's speed at the time of a benchmark. On the
+    shared project VM it reads ≈ 5 ms in its normal phases and ≈ 8 ms in its slow ones, in which
+    every figure of a benchmark is slower in proportion."""
+    import time
+
+    import numpy as np
+    buffer = np.empty(2_000_000)
+    generator = np.random.Generator(np.random.PCG64(0))
+    best = float("inf")
+    for _ in range(repeats):
+        start = time.perf_counter()
+        generator.random(out=buffer)
+        best = min(best, time.perf_counter() - start)
+    return round(1e3 * best, 3)

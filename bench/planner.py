@@ -17,7 +17,9 @@ robot geometry; ``*_min_ms``: the fastest run, the better estimate on a shared m
   plan1e6_stages_ms        its stages
   plan1e6_cost_ordered_ms_all_threads   the same, check_all=False
   cold_plan5000_ms         first call on a fresh model (geometry and racket budget built)
-plus the machine (nproc, CPU model) and peak memory.
+plus the machine (nproc, CPU model), peak memory, and machine_reference_ms: a fixed numpy
+workload timed before and after (bench/_machine.py, reference_ms), a gauge of the machine's speed
+while the figures were taken (≈ 5 ms on the project VM in its normal phases, ≈ 8 in its slow ones).
 """
 
 from __future__ import annotations
@@ -34,7 +36,7 @@ import numpy as np
 from aerialswing.planning import SamplingSettings, plan_swing
 from aerialswing.robot import load_hydrus
 
-from _machine import cpu_model, emit  # noqa: E402  (bench/ is on sys.path when run as a script)
+from _machine import cpu_model, emit, reference_ms  # noqa: E402  (bench/ is on sys.path when run as a script)
 
 START = (0.0, 0.0, 1.5)
 BALL = (1.5, 0.5, 1.4)
@@ -65,6 +67,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
 
     model = load_hydrus()
+    gauge_before = reference_ms()
     start = time.perf_counter()
     cold = plan_swing(model, START, BALL, start_yaw=None, candidates=5000, threads=1)
     cold_ms = 1e3 * (time.perf_counter() - start)
@@ -77,6 +80,7 @@ def main(argv=None) -> int:
     large_lazy_ms, large_lazy_stages, _ = run(model, args.large, None, args.repeats_large,
                                               check_all=False)
     large_lazy_min = run.last_min_ms
+    gauge_after = reference_ms()
     result = {
         "plan5000_ms": round(small_ms, 3),
         "plan5000_min_ms": round(small_min, 3),
@@ -96,6 +100,7 @@ def main(argv=None) -> int:
         "cold_plan5000_ms": round(cold_ms, 2),
         "cold_status": cold.status,
         "targets_ms": {"plan5000": 2.0, "plan1e6_all_threads": 200.0},
+        "machine_reference_ms": [gauge_before, gauge_after],
         "nproc": os.cpu_count(),
         "cpu_model": cpu_model(),
         "python": sys.version.split()[0],
