@@ -450,3 +450,28 @@ def test_body_rate_end_violations_are_reported_at_the_end(seed, w):
         assert _rate(b[i], witness[i])[0] > w, (i, witness[i])
         ends += witness[i] == 0.0 or witness[i] == T[i]
     assert ends > 0
+
+
+@settings(derandomize=True, max_examples=6, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), a_max=st.sampled_from([2.0, 4.0, 8.0]))
+def test_acceleration_witness_is_a_real_violation_at_an_extreme(seed, a_max):
+    """Acceleration-box rejections: the witness is a time where some axis's acceleration is
+    beyond the box, and for interior overshoots (the box's usual failure) it is the cubic's
+    critical point, where that axis's jerk vanishes (the check reports the extreme itself)."""
+    rng = np.random.default_rng(seed)
+    b = workload(rng, 300)
+    lim = prim.Limits(acceleration=(-a_max, a_max))
+    status, witness = b.check(lim)
+    T = np.asarray(b.duration)
+    rejected = np.flatnonzero(status == prim.Status.ACCELERATION)
+    assert rejected.size > 0
+    at_extreme = 0
+    for i in rejected:
+        s = b[i].sample(float(witness[i]))
+        beyond = np.abs(s.acceleration) > a_max
+        assert beyond.any(), (i, witness[i], s.acceleration)
+        k = int(np.argmax(np.abs(s.acceleration) - a_max))
+        if 0.0 < witness[i] < T[i]:
+            scale = 1.0 + np.abs(b[i].sample(np.linspace(0, T[i], 201)).jerk[:, k]).max()
+            at_extreme += abs(s.jerk[k]) < 1e-6 * scale
+    assert at_extreme > 0

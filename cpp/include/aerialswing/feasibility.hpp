@@ -325,9 +325,11 @@ AERIALSWING_NOINLINE Outcome certify_side(const double (&c)[N + 1], const double
 /// one only a slightly wider hull). lo_ok / hi_ok are set when every piece's smallest (largest)
 /// coefficient clears lo_need (hi_need). The conversion and the <= 2 splits add < 30 eps A of
 /// rounding to the coefficients, far inside the margin that lo_need / hi_need contain.
+/// `split` (optional): the split points used, (x1, x2), -1 where none.
 AERIALSWING_INLINE void cubic_sides_by_critical_points(const double (&c)[4], const double (&b)[4],
                                                        double lo_need, double hi_need,
-                                                       bool& lo_ok, bool& hi_ok) {
+                                                       bool& lo_ok, bool& hi_ok,
+                                                       double* split = nullptr) {
   // derivative qa s^2 + qb s + qc
   const double qa = 3.0 * c[3], qb = 2.0 * c[2], qc = c[1];
   double x1 = -1.0, x2 = -1.0;  // split points in (0, 1), x1 < x2; -1: none
@@ -344,6 +346,10 @@ AERIALSWING_INLINE void cubic_sides_by_critical_points(const double (&c)[4], con
   } else if (qb != 0.0) {
     const double v = -qc / qb;
     if (v > 0.0 && v < 1.0) x1 = v;
+  }
+  if (split != nullptr) {
+    split[0] = x1;
+    split[1] = x2;
   }
   if (!(x1 > 0.0)) return;  // no split point: the root hull (already tried) is all there is
   double p0[4], rest[4];
@@ -379,7 +385,8 @@ AERIALSWING_INLINE void cubic_sides_by_critical_points(const double (&c)[4], con
 ///     critical points (cubic_sides_by_critical_points), which bound the exact range; a side
 ///     proven there by margin + band is one that step 3 would prove too (its exact slack exceeds
 ///     the band everywhere, so certify can neither stop undecided nor find a violation), so the
-///     outcome is the same, cheaper.
+///     outcome is the same, cheaper. A side violated beyond margin + band at one of those
+///     critical points is reported there (the extreme itself is the witness).
 ///  3. The sides left: certify_side, lower side first; the first violation is the witness.
 template <int N, class Direct>
 AERIALSWING_FORCEINLINE Outcome check_interval(const double (&c)[N + 1], const double (&b)[N + 1],
@@ -394,9 +401,26 @@ AERIALSWING_FORCEINLINE Outcome check_interval(const double (&c)[N + 1], const d
   if (lo_ok && hi_ok) return {0, 0.0};
   if constexpr (N == 3) {
     constexpr double need = kMarginRelative + kBandRelative;
+    double split[2] = {-1.0, -1.0};
     cubic_sides_by_critical_points(c, b, lo_lim + need * lo_scale, hi_lim - need * hi_scale,
-                                   lo_ok, hi_ok);
+                                   lo_ok, hi_ok, split);
     if (lo_ok && hi_ok) return {0, 0.0};
+    // A side violated beyond margin + band at a critical point (where the cubic's extremes are)
+    // is reported there, lower side first, before certify_side searches by subdivision: its
+    // exact slack is below -band there, so certify_side would report a violation of this side
+    // too (the status is the same; the witness is the critical point instead of the point the
+    // subdivision reaches first). The planner's acceleration rejections are such interior
+    // overshoots (docs/primitives.md section 6).
+    for (int side = 0; side < 2; ++side) {
+      const bool upper = side == 1;
+      if (upper ? hi_ok : lo_ok) continue;
+      for (const double x : split) {
+        if (!(x > 0.0)) continue;
+        const double v = value_at(x * T);
+        const double slack = upper ? hi_lim - v : v - lo_lim;
+        if (slack < -need * (upper ? hi_scale : lo_scale)) return {1, x * T};
+      }
+    }
   }
   Outcome und{0, 0.0};
   if (!lo_ok) {
