@@ -404,8 +404,17 @@ static void test_tight_acceleration_box_and_end_sphere() {
         const detail::Outcome hi = detail::certify_side<3>(c, b, A, ahi[k], true, T, value);
         if (hi.code == 1 || (hi.code == 2 && ref.code == 0)) ref = hi;
       }
-      EXPECT(fast.code == ref.code && (fast.code == 0 || fast.t == ref.t),
-             "check_interval %d %g vs certify %d %g", fast.code, fast.t, ref.code, ref.t);
+      // the same outcome; a violation's witness is certify's, or the cubic's critical point
+      // (where the jerk on this axis vanishes) with the acceleration beyond the box there
+      EXPECT(fast.code == ref.code, "check_interval %d %g vs certify %d %g", fast.code, fast.t,
+             ref.code, ref.t);
+      if (fast.code == 1 && ref.code == 1 && fast.t != ref.t) {
+        const double a = value(fast.t), j = detail::jerk_at(p, k, fast.t);
+        const double jscale = std::fabs(p.gamma[k]) + T * (std::fabs(p.beta[k]) + T * std::fabs(p.alpha[k]));
+        EXPECT(a < alo[k] || a > ahi[k], "witness %g: a = %g inside [%g, %g]", fast.t, a, alo[k],
+               ahi[k]);
+        EXPECT(std::fabs(j) <= 1e-9 * jscale, "witness %g: jerk %g, not a critical point", fast.t, j);
+      }
     }
   }
   EXPECT(counts[0] > 30 && counts[int(Status::kAcceleration)] > 30 &&
