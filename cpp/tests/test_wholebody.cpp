@@ -264,27 +264,60 @@ struct Traj {
   }
 };
 
+// The bodies' poses at q and at q -/+ eps qd (central differences of the 3-D kinematics), the
+// CoG G (base frame) and its rate Gd.
+struct Kinematics {
+  Pose P, Pp, Pm;
+  double G[3] = {0, 0, 0}, Gd[3] = {0, 0, 0};
+  double eps = 1e-6;
+  // rate of a body CoM or hub position from the two displaced poses
+  double rate(double plus, double minus) const { return (plus - minus) / (2 * eps); }
+};
+static Kinematics kinematics(const TestRobot& r, const double* q, const double* qd) {
+  Kinematics K;
+  double qp[4], qm[4];
+  for (int k = 0; k < 4; ++k) {
+    qp[k] = q[k] + K.eps * qd[k];
+    qm[k] = q[k] - K.eps * qd[k];
+  }
+  K.P = forward(r, q);
+  K.Pp = forward(r, qp);
+  K.Pm = forward(r, qm);
+  const double M = r.total_mass();
+  for (int b = 0; b < 5; ++b)
+    for (int k = 0; k < 3; ++k) {
+      K.G[k] += r.mass[b] * K.P.c[b][k] / M;
+      K.Gd[k] += r.mass[b] * K.rate(K.Pp.c[b][k], K.Pm.c[b][k]) / M;
+    }
+  return K;
+}
+
+// Body b's angular velocity W (base axes: the base rate w plus its joints' rates about z) and its
+// spin angular momentum L = R_b I_b R_b^T W.
+static void body_spin(const TestRobot& r, const Pose& P, int b, const double* w, const double* qd,
+                      double (&W)[3], double (&L)[3]) {
+  double thd = 0.0;
+  for (int k = b; k > 0; k = r.parent[k]) thd += r.axis_sign[k] * qd[k - 1];
+  W[0] = w[0];
+  W[1] = w[1];
+  W[2] = w[2] + thd;
+  Mat3 I;
+  for (int k = 0; k < 9; ++k) I.a[k] = r.inertia[9 * b + k];
+  const Mat3 Ib = mul(mul(P.R[b], I), transpose(P.R[b]));
+  apply(Ib, W, L);
+}
+
 // Angular momentum about the CoG in the world frame, from its definition, given the base
 // attitude R and body rate w (base axes) and the joints.
 static void momentum(const TestRobot& r, const double* R9, const double* w, const double* q,
                      const double* qd, double* h) {
-  const double eps = 1e-6;
   // body CoM velocities relative to the base frame by central differences of the 3-D kinematics
-  double qp[4], qm[4];
-  for (int k = 0; k < 4; ++k) {
-    qp[k] = q[k] + eps * qd[k];
-    qm[k] = q[k] - eps * qd[k];
-  }
-  const Pose P = forward(r, q), Pp = forward(r, qp), Pm = forward(r, qm);
-  const double M = r.total_mass();
-  double G[3] = {0, 0, 0}, Gd[3] = {0, 0, 0};
+  const Kinematics K = kinematics(r, q, qd);
+  const Pose& P = K.P;
+  const double *G = K.G, *Gd = K.Gd;
   double cd[5][3];
   for (int b = 0; b < 5; ++b)
-    for (int k = 0; k < 3; ++k) {
-      cd[b][k] = (Pp.c[b][k] - Pm.c[b][k]) / (2 * eps);
-      G[k] += r.mass[b] * P.c[b][k] / M;
-      Gd[k] += r.mass[b] * cd[b][k] / M;
-    }
+    for (int k = 0; k < 3; ++k) cd[b][k] = K.rate(K.Pp.c[b][k], K.Pm.c[b][k]);
   double hb[3] = {0, 0, 0};  // base axes
   for (int b = 0; b < 5; ++b) {
     double d[3], dd[3], v[3];
@@ -300,14 +333,8 @@ static void momentum(const TestRobot& r, const double* R9, const double* w, cons
     hb[1] += r.mass[b] * (d[2] * v[0] - d[0] * v[2]);
     hb[2] += r.mass[b] * (d[0] * v[1] - d[1] * v[0]);
     // spin: R_b I_b R_b^T (w + theta_dot_b e_z); theta_dot_b from the chain
-    double thd = 0.0;
-    for (int k = b; k > 0; k = r.parent[k]) thd += r.axis_sign[k] * qd[k - 1];
-    const double W[3] = {w[0], w[1], w[2] + thd};
-    Mat3 I;
-    for (int k = 0; k < 9; ++k) I.a[k] = r.inertia[9 * b + k];
-    const Mat3 Ib = mul(mul(P.R[b], I), transpose(P.R[b]));
-    double L[3];
-    apply(Ib, W, L);
+    double W[3], L[3];
+    body_spin(r, P, b, w, qd, W, L);
     for (int k = 0; k < 3; ++k) hb[k] += L[k];
   }
   Mat3 R;
@@ -325,20 +352,9 @@ struct Motion {
 };
 static Motion motion(const TestRobot& r, const double* R9, const double* w, const double* vG,
                      const double* q, const double* qd) {
-  const double eps = 1e-6;
-  double qp[4], qm[4];
-  for (int k = 0; k < 4; ++k) {
-    qp[k] = q[k] + eps * qd[k];
-    qm[k] = q[k] - eps * qd[k];
-  }
-  const Pose P = forward(r, q), Pp = forward(r, qp), Pm = forward(r, qm);
-  const double M = r.total_mass();
-  double G[3] = {0, 0, 0}, Gd[3] = {0, 0, 0};
-  for (int b = 0; b < 5; ++b)
-    for (int k = 0; k < 3; ++k) {
-      G[k] += r.mass[b] * P.c[b][k] / M;
-      Gd[k] += r.mass[b] * (Pp.c[b][k] - Pm.c[b][k]) / (2 * eps) / M;
-    }
+  const Kinematics K = kinematics(r, q, qd);
+  const Pose &P = K.P, &Pp = K.Pp, &Pm = K.Pm;
+  const double *G = K.G, *Gd = K.Gd;
   Mat3 R;
   for (int k = 0; k < 9; ++k) R.a[k] = R9[k];
   double vGb[3];
@@ -353,23 +369,17 @@ static Motion motion(const TestRobot& r, const double* R9, const double* w, cons
   Motion out{};
   for (int b = 0; b < 5; ++b) {
     double cd[3], v[3];
-    for (int k = 0; k < 3; ++k) cd[k] = (Pp.c[b][k] - Pm.c[b][k]) / (2 * eps);
+    for (int k = 0; k < 3; ++k) cd[k] = K.rate(Pp.c[b][k], Pm.c[b][k]);
     velocity(P.c[b], cd, v);
-    double thd = 0.0;
-    for (int k = b; k > 0; k = r.parent[k]) thd += r.axis_sign[k] * qd[k - 1];
-    const double W[3] = {w[0], w[1], w[2] + thd};
-    Mat3 I;
-    for (int k = 0; k < 9; ++k) I.a[k] = r.inertia[9 * b + k];
-    const Mat3 Ib = mul(mul(P.R[b], I), transpose(P.R[b]));
-    double L[3];
-    apply(Ib, W, L);
+    double W[3], L[3];
+    body_spin(r, P, b, w, qd, W, L);
     out.T += 0.5 * r.mass[b] * (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]) +
              0.5 * (W[0] * L[0] + W[1] * L[1] + W[2] * L[2]);
     for (int k = 0; k < 3; ++k) out.W[b][k] = W[k];
   }
   for (int i = 0; i < r.m.n_rotors; ++i) {
     double hd[3];
-    for (int k = 0; k < 3; ++k) hd[k] = (Pp.hub[i][k] - Pm.hub[i][k]) / (2 * eps);
+    for (int k = 0; k < 3; ++k) hd[k] = K.rate(Pp.hub[i][k], Pm.hub[i][k]);
     velocity(P.hub[i], hd, out.v_hub[i]);
   }
   return out;
