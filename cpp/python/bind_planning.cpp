@@ -52,15 +52,15 @@ using namespace aerialswing;
 
 namespace {
 
-using In1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using In2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
-using Out1 = nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using Out2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
-using OutBool = nb::ndarray<bool, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using Index = nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using OutIndex = nb::ndarray<std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using Codes = nb::ndarray<const std::int8_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using Flags = nb::ndarray<const bool, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using binding::In1;
+using binding::In2;
+using binding::Out1;
+using binding::Out2;
+using OutBool = binding::Array<bool, 1>;
+using Index = binding::Array<const std::int64_t, 1>;
+using OutIndex = binding::Array<std::int64_t, 1>;
+using Codes = binding::Array<const std::int8_t, 1>;
+using Flags = binding::Array<const bool, 1>;
 using Vec3 = std::array<double, 3>;
 using Interval = std::pair<double, double>;
 

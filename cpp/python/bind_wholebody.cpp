@@ -39,12 +39,12 @@ namespace wb = aerialswing::wholebody;
 
 namespace {
 
-using In1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using In2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
-using InI = nb::ndarray<const std::int64_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using Out1 = nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using Out2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
-using Out3 = nb::ndarray<double, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
+using binding::In1;
+using binding::In2;
+using binding::Out1;
+using binding::Out2;
+using binding::Out3;
+using InI = binding::Array<const std::int64_t, 1>;
 
 [[noreturn]] void fail(const std::string& what) { throw std::invalid_argument(what); }
 
@@ -440,7 +440,7 @@ void increasing(const double* t, std::size_t K, const std::string& name) {
 }
 
 nb::tuple run_verify(const WholeBodyModel& model, In1 approach_row, In1 approach_times,
-                     nb::ndarray<const double, nb::ndim<3>, nb::c_contig, nb::device::cpu> rec,
+                     binding::Array<const double, 3> rec,
                      In1 durations, InI tries, In2 start, double hit_time, double dt, In1 extra,
                      In1 starts, In1 ends, In2 coefficients, In1 rest, int joint, double yaw,
                      double margin, In1 hover_sample, Out2 thrusts, Out1 hover_thrusts,
@@ -608,8 +608,7 @@ void make_limits(CertifiedLimits* self, bool use_thrust, double thrust_min, doub
 /// again under `near_floor` (``TieredLimits.check``: the rejected rows gathered into a sub-batch).
 void run_recovery(In2 start, In1 target, In1 durations, In1 gravity, const CertifiedLimits& main,
                   const CertifiedLimits* near_floor, int halfspace_code, Out2 alpha, Out2 beta,
-                  Out2 gamma, Out1 cost, nb::ndarray<std::int8_t, nb::ndim<1>, nb::c_contig,
-                  nb::device::cpu> status) {
+                  Out2 gamma, Out1 cost, binding::Array<std::int8_t, 1> status) {
   const std::size_t n = durations.shape(0);
   if (n < 1) fail("durations: expected at least one duration");
   if (start.shape(0) != 3 || start.shape(1) != 3)
@@ -650,7 +649,7 @@ void run_recovery(In2 start, In1 target, In1 durations, In1 gravity, const Certi
 void run_tiered_check(In2 p0, In2 v0, In2 a0, In2 alpha, In2 beta, In2 gamma, In1 duration,
                       In1 gravity, const CertifiedLimits& main, const CertifiedLimits* near_floor,
                       int halfspace_code,
-                      nb::ndarray<std::int8_t, nb::ndim<1>, nb::c_contig, nb::device::cpu> status,
+                      binding::Array<std::int8_t, 1> status,
                       Out1 witness, int threads) {
   const std::size_t n = status.shape(0);
   if (witness.shape(0) != n) fail("witness: expected shape (" + std::to_string(n) + ",)");
@@ -802,7 +801,7 @@ void bind_wholebody(nb::module_& m) {
   m.def(
       "wholebody_evaluate",
       [](const WholeBodyModel& model, In1 times, nb::handle q, nb::handle q_dot, In1 total_thrust,
-         nb::ndarray<const double, nb::ndim<3>, nb::c_contig, nb::device::cpu> attitude,
+         binding::Array<const double, 3> attitude,
          In2 torque, In2 rotor_thrusts, In2 joint_torques, In1 allocation_condition,
          double margin) {
         const std::size_t K = times.shape(0);

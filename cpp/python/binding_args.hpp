@@ -17,7 +17,16 @@ namespace aerialswing {
 namespace binding {
 
 namespace nb = nanobind;
-using LimitsArray = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
+
+/// The array types the bindings take: C-contiguous CPU arrays of the given element and rank.
+template <class T, std::size_t Rank>
+using Array = nb::ndarray<T, nb::ndim<Rank>, nb::c_contig, nb::device::cpu>;
+using In1 = Array<const double, 1>;
+using In2 = Array<const double, 2>;
+using Out1 = Array<double, 1>;
+using Out2 = Array<double, 2>;
+using Out3 = Array<double, 3>;
+using LimitsArray = In2;
 
 /// One certified limit set (``primitives.Limits._pack()``'s fields) as the C++ Limits, with the
 /// obstacle arrays it points to. After a copy or move, call point() again.

@@ -24,12 +24,12 @@ using namespace aerialswing;
 
 namespace {
 
-using In2 = nb::ndarray<const double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
-using In1 = nb::ndarray<const double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using Out2 = nb::ndarray<double, nb::ndim<2>, nb::c_contig, nb::device::cpu>;
-using Out1 = nb::ndarray<double, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
-using Out3 = nb::ndarray<double, nb::ndim<3>, nb::c_contig, nb::device::cpu>;
-using OutStatus = nb::ndarray<std::int8_t, nb::ndim<1>, nb::c_contig, nb::device::cpu>;
+using binding::In2;
+using binding::In1;
+using binding::Out2;
+using binding::Out1;
+using binding::Out3;
+using OutStatus = binding::Array<std::int8_t, 1>;
 
 [[noreturn]] void fail(const std::string& what) { throw std::invalid_argument(what); }
 
