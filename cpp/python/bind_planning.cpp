@@ -1,5 +1,7 @@
 // nanobind bindings of the planner's per-candidate kernels (aerialswing/candidates.hpp):
-// ``CandidateSampler`` (hit states and poses from uniforms), ``HitSpeedModel`` (predicted
+// ``CandidateSampler`` (``draw``: the planner's candidates from the seed — numpy's uniforms, hit
+// states and poses, solved approach primitives — in one call; ``sample``: hit states and poses
+// from given uniforms), ``HitSpeedModel`` (predicted
 // sweet-spot speed of solved candidates) and ``racket_speed`` (the racket's hit-speed table);
 // and the verification's per-sample kernels (aerialswing/verify.hpp): ``RacketBallTest`` (the
 // sampled racket–ball test of one approach) and ``sample_pieces`` (the CoG and joint samples of
@@ -61,6 +63,7 @@ using Index = binding::Array<const std::int64_t, 1>;
 using OutIndex = binding::Array<std::int64_t, 1>;
 using Codes = binding::Array<const std::int8_t, 1>;
 using Flags = binding::Array<const bool, 1>;
+using Words = binding::Array<const std::uint32_t, 1>;
 using Vec3 = std::array<double, 3>;
 using Interval = std::pair<double, double>;
 
@@ -114,6 +117,12 @@ AERIALSWING_CLONES void sample_range(const SamplingParams& p, const double* u, s
                                      double* velocity, double* acceleration, double* duration,
                                      bool* normal_ok) {
   sample_candidates_range(p, u, row, b, e, position, velocity, acceleration, duration, normal_ok);
+}
+
+AERIALSWING_CLONES void draw_range(const SamplingParams& p, const DrawSeed& seed,
+                                   std::size_t count, const double (&V)[3], const double (&A)[3],
+                                   std::size_t b, std::size_t e, const DrawOutputs& out) {
+  draw_and_solve_range(p, seed, count, V, A, b, e, out);
 }
 
 AERIALSWING_CLONES std::size_t check_unit(const double* x, std::size_t n) {
@@ -184,6 +193,7 @@ JointPiecewise joint_table(const In1& starts, const In1& ends, const In2& coeffi
 }  // namespace
 
 void bind_planning(nb::module_& m) {
+  m.attr("DRAW_CHUNK") = kDrawChunk;
   nb::class_<CandidateSampler>(
       m, "CandidateSampler",
       "Hit states and hit poses of candidates from uniform random numbers (candidates.hpp).")
@@ -286,7 +296,49 @@ void bind_planning(nb::module_& m) {
           nb::arg("uniforms"), nb::arg("position"), nb::arg("velocity"),
           nb::arg("acceleration"), nb::arg("duration"), nb::arg("normal_ok"),
           nb::arg("threads") = 0,
-          "Candidates of the uniforms (7, N), each in [0, 1), into the (N, 3) and (N,) outputs.");
+          "Candidates of the uniforms (7, N), each in [0, 1), into the (N, 3) and (N,) outputs.")
+      .def(
+          "draw",
+          [](const CandidateSampler& s, Words seed, Vec3 start_velocity, Vec3 start_acceleration,
+             Out2 position, Out2 velocity, Out2 acceleration, Out1 duration, OutBool normal_ok,
+             Out2 alpha, Out2 beta, Out2 gamma, Out1 cost, int threads) {
+            const std::size_t n = duration.shape(0), words = seed.shape(0);
+            if (words < 1 || words > 4096)
+              fail("seed: expected 1 to 4096 32-bit words (numpy's coercion of the seed), got " +
+                   std::to_string(words));
+            if (n / kDrawChunk >= (std::size_t(1) << 32))
+              fail("duration: " + std::to_string(n) + " candidates are too many");
+            finite("start_velocity", start_velocity);
+            finite("start_acceleration", start_acceleration);
+            rows("position", position.shape(0), position.shape(1), n, 3);
+            rows("velocity", velocity.shape(0), velocity.shape(1), n, 3);
+            rows("acceleration", acceleration.shape(0), acceleration.shape(1), n, 3);
+            length("normal_ok", normal_ok.shape(0), n);
+            rows("alpha", alpha.shape(0), alpha.shape(1), n, 3);
+            rows("beta", beta.shape(0), beta.shape(1), n, 3);
+            rows("gamma", gamma.shape(0), gamma.shape(1), n, 3);
+            length("cost", cost.shape(0), n);
+            const DrawSeed key{seed.data(), static_cast<int>(words)};
+            const DrawOutputs out{position.data(), velocity.data(), acceleration.data(),
+                                  duration.data(),  normal_ok.data(), alpha.data(),
+                                  beta.data(),      gamma.data(),     cost.data()};
+            double V[3], A[3];
+            copy3(V, start_velocity);
+            copy3(A, start_acceleration);
+            nb::gil_scoped_release release;
+            parallel_for(n, threads, [&](std::size_t b, std::size_t e) {
+              draw_range(s.p, key, n, V, A, b, e, out);
+            });
+          },
+          nb::arg("seed"), nb::arg("start_velocity"), nb::arg("start_acceleration"),
+          nb::arg("position"), nb::arg("velocity"), nb::arg("acceleration"), nb::arg("duration"),
+          nb::arg("normal_ok"), nb::arg("alpha"), nb::arg("beta"), nb::arg("gamma"),
+          nb::arg("cost"), nb::arg("threads") = 0,
+          "The planner's N = len(duration) candidates in one call (candidates.hpp, "
+          "draw_and_solve_range): numpy's uniforms of the seed (uint32 words), chunk k of "
+          "8192 from SeedSequence(seed, spawn_key=(k,)); their hit states into the (N, 3) and "
+          "(N,) outputs; the approach primitives from (start, start_velocity, "
+          "start_acceleration) to them: jerk coefficients alpha, beta, gamma (N, 3) and cost (N,).");
 
   nb::class_<HitSpeedModel>(
       m, "HitSpeedModel",

@@ -34,6 +34,7 @@
 
 #include "batch.hpp"
 #include "config.hpp"
+#include "rng.hpp"
 
 namespace aerialswing {
 
@@ -291,6 +292,75 @@ inline void sample_candidates_range(const SamplingParams& params, const double* 
     }
     duration[i] = h.duration;
     normal_ok[i] = h.normal_ok;
+  }
+}
+
+/// The planner's draw: candidates come in chunks of kDrawChunk; chunk k's uniforms are numpy's
+/// ``Generator(PCG64(SeedSequence(seed, spawn_key=(k,)))).random((7, m))`` (m ≤ kDrawChunk its
+/// candidates; row r, the r-th uniform of every candidate, is draws r·m … r·m + m − 1).
+/// Fixed, so a seed gives the same candidates for any thread count or block split.
+constexpr std::size_t kDrawChunk = 8192;
+/// Candidates per block of the fused loop: the block's 7 × 512 uniforms (28 KB) and its outputs
+/// stay in L1/L2 cache between the generator, the sampling and the solve.
+constexpr std::size_t kDrawBlock = 512;
+
+/// The seed as numpy's SeedSequence takes a non-negative int: little-endian 32-bit words ([0] for
+/// 0).
+struct DrawSeed {
+  const std::uint32_t* words;
+  int n_words;
+};
+
+/// The outputs of draw_and_solve_range, (N, 3) row-major and (N,).
+struct DrawOutputs {
+  double *position, *velocity, *acceleration, *duration;
+  bool* normal_ok;
+  double *alpha, *beta, *gamma, *cost;
+};
+
+/// Candidates [b, e) of the planner's draw (see kDrawChunk), fused: the uniforms (numpy's stream,
+/// rng.hpp), the hit states (sample_candidates_range) and the approach primitives from the start
+/// state (params.start, V, A) to the hit states, with their costs (batch.hpp's solve_fixed_range; blocks
+/// with a NaN end entry go through solve_batch, which takes NaN as a free end: the same values
+/// the planner's separate solve gave). Block by block (kDrawBlock); the seven rows of a chunk are
+/// seven jumped-ahead copies of its stream (pcg64_advance), so a block needs only its own
+/// uniforms and the seven LCGs run interleaved. No allocation (the uniforms: 28 KB of stack).
+inline void draw_and_solve_range(const SamplingParams& params, const DrawSeed& seed,
+                                 std::size_t count, const double (&V)[3], const double (&A)[3],
+                                 std::size_t b, std::size_t e, const DrawOutputs& out) {
+  const double P[3] = {params.start[0], params.start[1], params.start[2]};
+  double u[7 * kDrawBlock];
+  for (std::size_t x = b; x < e;) {
+    const std::size_t k = x / kDrawChunk, chunk_begin = k * kDrawChunk;
+    const std::size_t chunk_end = count - chunk_begin < kDrawChunk ? count : chunk_begin + kDrawChunk;
+    const std::size_t y = e < chunk_end ? e : chunk_end;  // [x, y): this chunk's part of [b, e)
+    const std::size_t m = chunk_end - chunk_begin;
+    const Pcg64 stream = numpy_pcg64(seed.words, seed.n_words, static_cast<std::uint32_t>(k));
+    Pcg64 row[7];
+    for (int r = 0; r < 7; ++r) {
+      row[r] = stream;
+      pcg64_advance(row[r], static_cast<std::uint64_t>(r) * m + (x - chunk_begin));
+    }
+    for (std::size_t s = x; s < y; s += kDrawBlock) {
+      const std::size_t len = y - s < kDrawBlock ? y - s : kDrawBlock;
+      for (std::size_t j = 0; j < len; ++j) {
+        AERIALSWING_UNROLL
+        for (int r = 0; r < 7; ++r) u[r * kDrawBlock + j] = pcg64_double(row[r]);
+      }
+      double *pf = out.position + 3 * s, *vf = out.velocity + 3 * s,
+             *af = out.acceleration + 3 * s, *T = out.duration + s;
+      sample_candidates_range(params, u, kDrawBlock, 0, len, pf, vf, af, T, out.normal_ok + s);
+      if (no_nan(pf, 3 * len) && no_nan(vf, 3 * len) && no_nan(af, 3 * len)) {
+        solve_fixed_range(P, V, A, pf, vf, af, T, 0, len, out.alpha + 3 * s, out.beta + 3 * s,
+                          out.gamma + 3 * s, out.cost + s);
+      } else {
+        // a degenerate hit attitude (a = g) gives a NaN position: solve_batch's general path
+        solve_batch(len, Vec3View{P, 0}, Vec3View{V, 0}, Vec3View{A, 0}, Vec3View{pf, 3},
+                    Vec3View{vf, 3}, Vec3View{af, 3}, ScalarView{T, 1}, out.alpha + 3 * s,
+                    out.beta + 3 * s, out.gamma + 3 * s, out.cost + s, 1);
+      }
+    }
+    x = y;
   }
 }
 

@@ -19,43 +19,75 @@ which holds the formulas:
   clipped to the duration range (whose lower end also covers the racket's swing time).
 
 Streams: candidates come in chunks of ``CHUNK``; chunk k draws ``rng.random((7, m))`` (m ≤ CHUNK
-candidates, row r = the r-th uniform of each) from the k-th child of ``SeedSequence(seed)``. The
-chunking is fixed, so a seed gives the same candidates for any thread count; the kernel computes
-cos/sin and the cube root itself (within about 1 ulp of numpy's; the same bits on every machine).
+candidates, row r = the r-th uniform of each) from ``Generator(PCG64(SeedSequence(seed,
+spawn_key=(k,))))``, the k-th child of ``SeedSequence(seed)``. The chunking is fixed, so a seed
+gives the same candidates for any thread count; the kernel computes cos/sin and the cube root
+itself (within about 1 ulp of numpy's; the same bits on every machine).
+
+One C++ call (``_core.CandidateSampler.draw``, ``draw_and_solve_range`` of candidates.hpp), GIL
+released, on its own threads: numpy's uniforms, reproduced bit for bit in C++ (``rng.hpp``: PCG64
+and numpy's SeedSequence mixing, both published algorithms; the tests compare the streams with
+numpy's), the hit states, and the approach primitives from the start state to them (jerk
+coefficients and cost: batch.hpp's ``solve_fixed_range``, the planner's batch solve), written
+straight into the arrays the planner's ``primitives.Batch`` holds. Why in C++: the numpy
+generator, the per-chunk ``SeedSequence`` (≈ 13 µs each) and a Python thread pool cost more than
+the arithmetic, and the separate solve read the hit states back from memory. The seeding is done
+in C++ too (a few hundred integer operations per chunk) rather than by passing each chunk's
+``PCG64(...).state`` from Python: 123 chunks for 10⁶ candidates would cost ≈ 1.7 ms of Python.
+Each thread starts its rows' streams where its range begins (``pcg64_advance``, O(log n)), so the
+work splits over candidates, not chunks: a single chunk runs on several threads too.
 """
 
 from __future__ import annotations
 
-import os
-from concurrent.futures import ThreadPoolExecutor
-
 import numpy as np
 
 from .. import _core
+from ..primitives._validate import threads_arg
+from ..primitives.core import Batch
 
-#: candidates per chunk: each chunk's uniforms (7 × 64 KB) stay in cache between the generator
-#: and the kernel, and chunks run on threads (both release the GIL). Fixed, so a seed gives the
-#: same candidates for any thread count.
+#: candidates per chunk: chunk k's uniforms come from the k-th child of ``SeedSequence(seed)``
+#: (the C++ kernel's ``kDrawChunk``). Fixed, so a seed gives the same candidates for any thread
+#: count.
 CHUNK = 8192
+assert CHUNK == _core.DRAW_CHUNK
+
+_MASK32 = 0xFFFFFFFF
+
+
+def seed_words(seed: int) -> np.ndarray:
+    """``seed`` as numpy's ``SeedSequence`` takes an int: its little-endian 32-bit words ([0] for
+    0). ValueError for a negative seed (numpy's rule)."""
+    seed = int(seed)
+    if seed < 0:
+        raise ValueError(f"seed: must be a non-negative integer, got {seed!r}")
+    words = [seed & _MASK32]
+    seed >>= 32
+    while seed:
+        words.append(seed & _MASK32)
+        seed >>= 32
+    return np.array(words, dtype=np.uint32)
 
 
 def sample_candidates(seed: int, settings, direction, yaw: float, gravity, offset, normal, ball,
                       start_position, duration_min: float, cos_tolerance: float,
-                      threads: int | None = None) -> dict:
-    """All candidates' hit states, in chunks of ``CHUNK`` (one child generator of
-    ``SeedSequence(seed)`` per chunk), on ``threads`` threads (None: all cores).
+                      threads: int | None = None, start_velocity=(0.0, 0.0, 0.0),
+                      start_acceleration=(0.0, 0.0, 0.0)) -> dict:
+    """All ``settings.candidates`` candidates of ``seed``, in chunks of ``CHUNK`` (chunk k from
+    the k-th child of ``SeedSequence(seed)``), on ``threads`` threads (None: all cores).
 
     For each candidate: velocity and acceleration at the hit, the hit attitude from the
     acceleration and yaw, the CoG position that puts the sweet spot (``offset`` = sweet spot −
     CoG, base frame) on the ball, the face normal's alignment with ``direction`` (``normal_ok``:
-    cos ≥ ``cos_tolerance``), and the duration (clipped to [max(duration[0], duration_min),
-    duration[1]]). Returns a dict of arrays ``hit_position``, ``hit_velocity``,
-    ``hit_acceleration`` (N, 3), ``duration`` (N,), ``normal_ok`` (N,) bool.
+    cos ≥ ``cos_tolerance``), the duration (clipped to [max(duration[0], duration_min),
+    duration[1]]), and the approach primitive from (``start_position``, ``start_velocity``,
+    ``start_acceleration``) to the hit state in that duration. Returns a dict of arrays
+    ``hit_position``, ``hit_velocity``, ``hit_acceleration`` (N, 3), ``duration`` (N,),
+    ``normal_ok`` (N,) bool, the primitives' jerk coefficients ``alpha``, ``beta``, ``gamma``
+    (N, 3) and ``cost`` (N,).
     """
     count = settings.candidates
-    out = {"hit_position": np.empty((count, 3)), "hit_velocity": np.empty((count, 3)),
-           "hit_acceleration": np.empty((count, 3)), "duration": np.empty(count),
-           "normal_ok": np.empty(count, dtype=bool)}
+    words = seed_words(seed)
     lo = max(settings.duration[0], duration_min)
     sampler = _core.CandidateSampler(
         direction=tuple(direction), yaw=float(yaw), gravity=tuple(gravity), offset=tuple(offset),
@@ -64,27 +96,25 @@ def sample_candidates(seed: int, settings, direction, yaw: float, gravity, offse
         hit_acceleration_max=settings.hit_acceleration_max,
         average_speed=settings.average_speed, path_stretch=settings.path_stretch,
         duration=(lo, max(settings.duration[1], lo)), cos_tolerance=float(cos_tolerance))
-    starts = range(0, count, CHUNK)
-
-    def fill(chunks) -> None:
-        buffer = np.empty(7 * min(CHUNK, count))
-        for k in chunks:
-            a = starts[k]
-            b = min(a + CHUNK, count)
-            uniforms = buffer[:7 * (b - a)].reshape(7, b - a)
-            # the k-th child of SeedSequence(seed), built directly (what spawn() builds)
-            child = np.random.SeedSequence(seed, spawn_key=(k,))
-            np.random.Generator(np.random.PCG64(child)).random(out=uniforms)
-            sampler.sample(uniforms, out["hit_position"][a:b], out["hit_velocity"][a:b],
-                           out["hit_acceleration"][a:b], out["duration"][a:b],
-                           out["normal_ok"][a:b], threads=1)
-
-    workers = min(threads if threads is not None else (os.cpu_count() or 1), len(starts))
-    if workers <= 1:
-        fill(range(len(starts)))
-    else:
-        # contiguous runs of chunks, one per worker (fewer tasks: less pool overhead)
-        bounds = np.linspace(0, len(starts), workers + 1).astype(int)
-        with ThreadPoolExecutor(max_workers=workers) as pool:
-            list(pool.map(fill, [range(bounds[w], bounds[w + 1]) for w in range(workers)]))
+    alpha, beta, gamma = np.empty((3, count, 3))    # one allocation, three C-contiguous blocks
+    out = {"hit_position": np.empty((count, 3)), "hit_velocity": np.empty((count, 3)),
+           "hit_acceleration": np.empty((count, 3)), "duration": np.empty(count),
+           "normal_ok": np.empty(count, dtype=bool), "alpha": alpha, "beta": beta,
+           "gamma": gamma, "cost": np.empty(count)}
+    sampler.draw(words, tuple(start_velocity), tuple(start_acceleration), out["hit_position"],
+                 out["hit_velocity"], out["hit_acceleration"], out["duration"], out["normal_ok"],
+                 alpha, beta, gamma, out["cost"], threads=threads_arg(threads))
     return out
+
+
+def candidate_batch(drawn: dict, p0, v0, a0, gravity) -> Batch:
+    """The approach primitives of ``sample_candidates``' output as a ``primitives.Batch`` that
+    holds its arrays (no copies; made read-only): ``p0``, ``v0``, ``a0`` the start state as
+    C-contiguous (1, 3) rows, ``gravity`` (3,) float64 (``primitives.core._gravity``'s form)."""
+    arrays = (p0, v0, a0, drawn["duration"], drawn["alpha"], drawn["beta"], drawn["gamma"],
+              drawn["cost"])
+    for a in arrays:
+        a.flags.writeable = False
+    T = drawn["duration"]
+    return Batch._new(p0, v0, a0, drawn["alpha"], drawn["beta"], drawn["gamma"], T, T.shape[0],
+                      drawn["cost"], gravity)

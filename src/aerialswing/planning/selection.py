@@ -43,13 +43,13 @@ import numpy as np
 
 from .. import _core
 from ..primitives._validate import threads_arg
-from ..primitives.core import _gravity, _solve_rows
+from ..primitives.core import _gravity
 from .hit_geometry import RobotGeometry
 from .hit_speed import HitSpeedPredictor, cog_rate, select_order
 from .plan import Polynomial, SwingPlan, _flat_scalar
 from .problem import (TENNIS_BALL_RADIUS, Obstacles, PlannerLimits, SamplingSettings,
                       positive, vector3)
-from .sampling import sample_candidates
+from .sampling import candidate_batch, sample_candidates
 from .swing_joint import (HitSpeedTable, JointLimits, JointTrajectory, backswing_duration,
                           plan_swing_joint)
 
@@ -315,20 +315,18 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     mark = time.perf_counter()
     # 2. sampling ---------------------------------------------------------------------------------
     n = sampling.candidates
+    # the hit states and their approach primitives (jerk coefficients, cost) in one C++ call
     drawn = sample_candidates(sampling.seed, sampling, direction, pose.yaw, gravity, pose.offset,
                               pose.normal, ball, p0, duration_min, math.cos(tolerance),
-                              sampling.threads)
-    hit_position, hit_velocity = drawn["hit_position"], drawn["hit_velocity"]
-    hit_acceleration, duration, normal_ok = (drawn["hit_acceleration"], drawn["duration"],
-                                             drawn["normal_ok"])
+                              sampling.threads, v0, a0)
+    hit_velocity, hit_acceleration = drawn["hit_velocity"], drawn["hit_acceleration"]
+    normal_ok = drawn["normal_ok"]
     timing["sampling"] = time.perf_counter() - mark
     mark = time.perf_counter()
-    # 3. batch solve and certified check ------------------------------------------------------------
-    # the planner's own arrays (validated starts, the sampler's C-contiguous (N, 3) outputs):
-    # solve without re-validating them (primitives.core._solve_rows; the same coefficients)
-    batch = _solve_rows(_row3(p0), _row3(v0), _row3(a0), duration, hit_position, hit_velocity,
-                        hit_acceleration, _gravity(tuple(gravity)), threads_arg(sampling.threads))
-    cost = np.asarray(batch.cost)
+    # 3. batch and certified check ------------------------------------------------------------------
+    # the batch holds the sampler's arrays (validated starts, C-contiguous outputs; no copies)
+    batch = candidate_batch(drawn, _row3(p0), _row3(v0), _row3(a0), _gravity(tuple(gravity)))
+    cost = drawn["cost"]
     predict = HitSpeedPredictor(batch, hit_velocity, hit_acceleration, pose, geometry,
                                 _speed_table(q0_racket, pose, racket_limits), direction, gravity,
                                 sampling.threads)
@@ -559,7 +557,7 @@ def _predicted(i, index, speed, speed_of, predict) -> float:
 
 
 def _row3(v) -> np.ndarray:
-    """A validated 3-vector as a fresh C-contiguous float64 (1, 3) row (``_solve_rows``' form)."""
+    """A validated 3-vector as a fresh C-contiguous float64 (1, 3) row (``candidate_batch``'s form)."""
     return np.array(v, dtype=np.float64).reshape(1, 3)
 
 
