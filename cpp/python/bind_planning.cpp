@@ -300,7 +300,7 @@ void bind_planning(nb::module_& m) {
       .def(
           "draw",
           [](const CandidateSampler& s, Words seed, Vec3 start_velocity, Vec3 start_acceleration,
-             Out2 position, Out2 velocity, Out2 acceleration, Out1 duration, OutBool normal_ok,
+             std::optional<Out2> position, Out2 velocity, Out2 acceleration, Out1 duration, OutBool normal_ok,
              Out2 alpha, Out2 beta, Out2 gamma, Out1 cost, int threads) {
             const std::size_t n = duration.shape(0), words = seed.shape(0);
             if (words < 1 || words > 4096)
@@ -310,7 +310,7 @@ void bind_planning(nb::module_& m) {
               fail("duration: " + std::to_string(n) + " candidates are too many");
             finite("start_velocity", start_velocity);
             finite("start_acceleration", start_acceleration);
-            rows("position", position.shape(0), position.shape(1), n, 3);
+            if (position) rows("position", position->shape(0), position->shape(1), n, 3);
             rows("velocity", velocity.shape(0), velocity.shape(1), n, 3);
             rows("acceleration", acceleration.shape(0), acceleration.shape(1), n, 3);
             length("normal_ok", normal_ok.shape(0), n);
@@ -319,9 +319,15 @@ void bind_planning(nb::module_& m) {
             rows("gamma", gamma.shape(0), gamma.shape(1), n, 3);
             length("cost", cost.shape(0), n);
             const DrawSeed key{seed.data(), static_cast<int>(words)};
-            const DrawOutputs out{position.data(), velocity.data(), acceleration.data(),
-                                  duration.data(),  normal_ok.data(), alpha.data(),
-                                  beta.data(),      gamma.data(),     cost.data()};
+            const DrawOutputs out{position ? position->data() : nullptr,
+                                  velocity.data(),
+                                  acceleration.data(),
+                                  duration.data(),
+                                  normal_ok.data(),
+                                  alpha.data(),
+                                  beta.data(),
+                                  gamma.data(),
+                                  cost.data()};
             double V[3], A[3];
             copy3(V, start_velocity);
             copy3(A, start_acceleration);
@@ -331,13 +337,13 @@ void bind_planning(nb::module_& m) {
             });
           },
           nb::arg("seed"), nb::arg("start_velocity"), nb::arg("start_acceleration"),
-          nb::arg("position"), nb::arg("velocity"), nb::arg("acceleration"), nb::arg("duration"),
-          nb::arg("normal_ok"), nb::arg("alpha"), nb::arg("beta"), nb::arg("gamma"),
+          nb::arg("position").none(), nb::arg("velocity"), nb::arg("acceleration"),
+          nb::arg("duration"), nb::arg("normal_ok"), nb::arg("alpha"), nb::arg("beta"), nb::arg("gamma"),
           nb::arg("cost"), nb::arg("threads") = 0,
           "The planner's N = len(duration) candidates in one call (candidates.hpp, "
           "draw_and_solve_range): numpy's uniforms of the seed (uint32 words), chunk k of "
           "8192 from SeedSequence(seed, spawn_key=(k,)); their hit states into the (N, 3) and "
-          "(N,) outputs; the approach primitives from (start, start_velocity, "
+          "(N,) outputs (position None: not kept); the approach primitives from (start, start_velocity, "
           "start_acceleration) to them: jerk coefficients alpha, beta, gamma (N, 3) and cost (N,).");
 
   nb::class_<HitSpeedModel>(

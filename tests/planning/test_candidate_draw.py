@@ -108,6 +108,17 @@ def test_thread_counts_give_the_same_bits():
             assert np.array_equal(one[key], other[key]), (threads, key)
 
 
+def test_without_hit_positions_the_rest_is_the_same():
+    s = SamplingSettings(candidates=CHUNK + 600, seed=13)
+    full = draw(s, threads=2)
+    c = sample_candidates(13, s, D, 0.4, G, np.array([0.3, -0.8, 0.0]), np.array([1.0, 0.0, 0.0]),
+                          np.array([1.0, 1.0, 1.2]), START, 0.5, math.cos(0.2), threads=2,
+                          start_velocity=V0, start_acceleration=A0, hit_positions=False)
+    assert "hit_position" not in c and set(full) - set(c) == {"hit_position"}
+    for key in c:
+        assert np.array_equal(c[key], full[key]), key
+
+
 def test_degenerate_attitude_gives_free_ends_as_the_separate_solve():
     """Gravity 0 and no hit acceleration: a = g, no thrust direction, NaN hit positions and
     durations. The separate solve took NaN ends as free; the fused draw does the same (its

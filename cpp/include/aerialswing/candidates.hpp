@@ -311,7 +311,8 @@ struct DrawSeed {
   int n_words;
 };
 
-/// The outputs of draw_and_solve_range, (N, 3) row-major and (N,).
+/// The outputs of draw_and_solve_range, (N, 3) row-major and (N,). `position` may be null: the
+/// planner needs the hit positions only for the solve (24 bytes per candidate less to write).
 struct DrawOutputs {
   double *position, *velocity, *acceleration, *duration;
   bool* normal_ok;
@@ -324,12 +325,14 @@ struct DrawOutputs {
 /// with a NaN end entry go through solve_batch, which takes NaN as a free end: the same values
 /// the planner's separate solve gave). Block by block (kDrawBlock); the seven rows of a chunk are
 /// seven jumped-ahead copies of its stream (pcg64_advance), so a block needs only its own
-/// uniforms and the seven LCGs run interleaved. No allocation (the uniforms: 28 KB of stack).
+/// uniforms and the seven LCGs run interleaved. No allocation (the block's uniforms and
+/// positions: 40 KB of stack).
 inline void draw_and_solve_range(const SamplingParams& params, const DrawSeed& seed,
                                  std::size_t count, const double (&V)[3], const double (&A)[3],
                                  std::size_t b, std::size_t e, const DrawOutputs& out) {
   const double P[3] = {params.start[0], params.start[1], params.start[2]};
   double u[7 * kDrawBlock];
+  double position[3 * kDrawBlock];  // the block's hit positions when out.position is null
   for (std::size_t x = b; x < e;) {
     const std::size_t k = x / kDrawChunk, chunk_begin = k * kDrawChunk;
     const std::size_t chunk_end = count - chunk_begin < kDrawChunk ? count : chunk_begin + kDrawChunk;
@@ -347,8 +350,8 @@ inline void draw_and_solve_range(const SamplingParams& params, const DrawSeed& s
         AERIALSWING_UNROLL
         for (int r = 0; r < 7; ++r) u[r * kDrawBlock + j] = pcg64_double(row[r]);
       }
-      double *pf = out.position + 3 * s, *vf = out.velocity + 3 * s,
-             *af = out.acceleration + 3 * s, *T = out.duration + s;
+      double *pf = out.position != nullptr ? out.position + 3 * s : position,
+             *vf = out.velocity + 3 * s, *af = out.acceleration + 3 * s, *T = out.duration + s;
       sample_candidates_range(params, u, kDrawBlock, 0, len, pf, vf, af, T, out.normal_ok + s);
       if (no_nan(pf, 3 * len) && no_nan(vf, 3 * len) && no_nan(af, 3 * len)) {
         solve_fixed_range(P, V, A, pf, vf, af, T, 0, len, out.alpha + 3 * s, out.beta + 3 * s,

@@ -72,7 +72,7 @@ def seed_words(seed: int) -> np.ndarray:
 def sample_candidates(seed: int, settings, direction, yaw: float, gravity, offset, normal, ball,
                       start_position, duration_min: float, cos_tolerance: float,
                       threads: int | None = None, start_velocity=(0.0, 0.0, 0.0),
-                      start_acceleration=(0.0, 0.0, 0.0)) -> dict:
+                      start_acceleration=(0.0, 0.0, 0.0), hit_positions: bool = True) -> dict:
     """All ``settings.candidates`` candidates of ``seed``, in chunks of ``CHUNK`` (chunk k from
     the k-th child of ``SeedSequence(seed)``), on ``threads`` threads (None: all cores).
 
@@ -84,7 +84,8 @@ def sample_candidates(seed: int, settings, direction, yaw: float, gravity, offse
     ``start_acceleration``) to the hit state in that duration. Returns a dict of arrays
     ``hit_position``, ``hit_velocity``, ``hit_acceleration`` (N, 3), ``duration`` (N,),
     ``normal_ok`` (N,) bool, the primitives' jerk coefficients ``alpha``, ``beta``, ``gamma``
-    (N, 3) and ``cost`` (N,).
+    (N, 3) and ``cost`` (N,). ``hit_positions=False`` leaves ``hit_position`` out (the planner
+    needs it only for the solve: 24 bytes per candidate less to write, ≈ 15 % of the traffic).
     """
     count = settings.candidates
     words = seed_words(seed)
@@ -97,11 +98,12 @@ def sample_candidates(seed: int, settings, direction, yaw: float, gravity, offse
         average_speed=settings.average_speed, path_stretch=settings.path_stretch,
         duration=(lo, max(settings.duration[1], lo)), cos_tolerance=float(cos_tolerance))
     alpha, beta, gamma = np.empty((3, count, 3))    # one allocation, three C-contiguous blocks
-    out = {"hit_position": np.empty((count, 3)), "hit_velocity": np.empty((count, 3)),
-           "hit_acceleration": np.empty((count, 3)), "duration": np.empty(count),
-           "normal_ok": np.empty(count, dtype=bool), "alpha": alpha, "beta": beta,
-           "gamma": gamma, "cost": np.empty(count)}
-    sampler.draw(words, tuple(start_velocity), tuple(start_acceleration), out["hit_position"],
+    out = {"hit_velocity": np.empty((count, 3)), "hit_acceleration": np.empty((count, 3)),
+           "duration": np.empty(count), "normal_ok": np.empty(count, dtype=bool),
+           "alpha": alpha, "beta": beta, "gamma": gamma, "cost": np.empty(count)}
+    if hit_positions:
+        out["hit_position"] = np.empty((count, 3))
+    sampler.draw(words, tuple(start_velocity), tuple(start_acceleration), out.get("hit_position"),
                  out["hit_velocity"], out["hit_acceleration"], out["duration"], out["normal_ok"],
                  alpha, beta, gamma, out["cost"], threads=threads_arg(threads))
     return out

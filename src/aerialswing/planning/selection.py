@@ -318,7 +318,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     # the hit states and their approach primitives (jerk coefficients, cost) in one C++ call
     drawn = sample_candidates(sampling.seed, sampling, direction, pose.yaw, gravity, pose.offset,
                               pose.normal, ball, p0, duration_min, math.cos(tolerance),
-                              sampling.threads, v0, a0)
+                              sampling.threads, v0, a0, hit_positions=False)
     hit_velocity, hit_acceleration = drawn["hit_velocity"], drawn["hit_acceleration"]
     normal_ok = drawn["normal_ok"]
     timing["sampling"] = time.perf_counter() - mark
