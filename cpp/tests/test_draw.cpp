@@ -2,8 +2,8 @@
 // any split of the candidates into ranges gives the unfused pipeline's values bit for bit —
 // numpy's row-major (7, m) draw per chunk by plain stepping (no jump-ahead), the sampling loop
 // over the whole chunk, solve_batch over the whole chunk — also when a degenerate hit attitude
-// makes the positions NaN (solve_batch's free-end path). Under ASan/UBSan: the block and chunk
-// bookkeeping stays inside the buffers.
+// makes the positions NaN (solve_batch's free-end path), and without the positions output.
+// Under ASan/UBSan: the block and chunk bookkeeping stays inside the buffers.
 #include <aerialswing/candidates.hpp>
 
 #include <cmath>
@@ -102,6 +102,18 @@ static void compare(const char* what, double gravity_z, double acceleration_max,
                bits_equal(got.gamma, want.gamma) && bits_equal(got.cost, want.cost),
            "%s, %zu cuts: primitives differ from solve_batch", what, cuts.size());
   }
+  // without the positions (a block-local buffer): everything else the same
+  Arrays got(count);
+  DrawOutputs out = got.outputs();
+  out.position = nullptr;
+  draw_and_solve_range(p, seed, count, V, A, 0, count / 3, out);
+  draw_and_solve_range(p, seed, count, V, A, count / 3, count, out);
+  EXPECT(bits_equal(got.velocity, want.velocity) &&
+             bits_equal(got.acceleration, want.acceleration) &&
+             bits_equal(got.duration, want.duration) && got.ok == want.ok &&
+             bits_equal(got.alpha, want.alpha) && bits_equal(got.beta, want.beta) &&
+             bits_equal(got.gamma, want.gamma) && bits_equal(got.cost, want.cost),
+         "%s: without positions, the outputs differ", what);
 }
 
 int main() {
