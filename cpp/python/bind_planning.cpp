@@ -300,8 +300,8 @@ void bind_planning(nb::module_& m) {
       .def(
           "draw",
           [](const CandidateSampler& s, Words seed, Vec3 start_velocity, Vec3 start_acceleration,
-             std::optional<Out2> position, Out2 velocity, Out2 acceleration, Out1 duration, OutBool normal_ok,
-             Out2 alpha, Out2 beta, Out2 gamma, Out1 cost, int threads) {
+             std::optional<Out2> position, Out2 velocity, Out2 acceleration, Out1 duration,
+             OutBool normal_ok, Out2 alpha, Out2 beta, Out2 gamma, Out1 cost, int threads) {
             const std::size_t n = duration.shape(0), words = seed.shape(0);
             if (words < 1 || words > 4096)
               fail("seed: expected 1 to 4096 32-bit words (numpy's coercion of the seed), got " +
@@ -338,13 +338,14 @@ void bind_planning(nb::module_& m) {
           },
           nb::arg("seed"), nb::arg("start_velocity"), nb::arg("start_acceleration"),
           nb::arg("position").none(), nb::arg("velocity"), nb::arg("acceleration"),
-          nb::arg("duration"), nb::arg("normal_ok"), nb::arg("alpha"), nb::arg("beta"), nb::arg("gamma"),
-          nb::arg("cost"), nb::arg("threads") = 0,
+          nb::arg("duration"), nb::arg("normal_ok"), nb::arg("alpha"), nb::arg("beta"),
+          nb::arg("gamma"), nb::arg("cost"), nb::arg("threads") = 0,
           "The planner's N = len(duration) candidates in one call (candidates.hpp, "
           "draw_and_solve_range): numpy's uniforms of the seed (uint32 words), chunk k of "
           "8192 from SeedSequence(seed, spawn_key=(k,)); their hit states into the (N, 3) and "
-          "(N,) outputs (position None: not kept); the approach primitives from (start, start_velocity, "
-          "start_acceleration) to them: jerk coefficients alpha, beta, gamma (N, 3) and cost (N,).");
+          "(N,) outputs (position None: not kept); the approach primitives from (start, "
+          "start_velocity, start_acceleration) to them: jerk coefficients alpha, beta, gamma "
+          "(N, 3) and cost (N,).");
 
   nb::class_<HitSpeedModel>(
       m, "HitSpeedModel",

@@ -18,6 +18,12 @@
 // instruction set (no fused multiply-add: the build uses -ffp-contract=off) and vectorisable,
 // where a libm call would be neither.
 //
+// The planner's draw (``draw_and_solve_range``, host): the uniforms of every candidate from the
+// seed — numpy's stream, reproduced in rng.hpp so that plans stay what numpy drew —, the hit
+// states, and the approach primitives to them (batch.hpp's solve_fixed_range), fused block by
+// block so that each block's uniforms and hit states stay in cache (see planning/sampling.py and
+// docs/planning.md §3).
+//
 // Prediction (``predict_hit_speed``, see planning/hit_speed.py for the derivation): the
 // sweet-spot speed along d at the hit of a solved primitive,
 //   d·v_spot = d·v + ω·(o × Rᵀd) + ω_r(T)·(Rᵀd)·k,
@@ -321,9 +327,9 @@ struct DrawOutputs {
 
 /// Candidates [b, e) of the planner's draw (see kDrawChunk), fused: the uniforms (numpy's stream,
 /// rng.hpp), the hit states (sample_candidates_range) and the approach primitives from the start
-/// state (params.start, V, A) to the hit states, with their costs (batch.hpp's solve_fixed_range; blocks
-/// with a NaN end entry go through solve_batch, which takes NaN as a free end: the same values
-/// the planner's separate solve gave). Block by block (kDrawBlock); the seven rows of a chunk are
+/// state (params.start, V, A) to the hit states, with their costs (batch.hpp's
+/// solve_fixed_range; blocks with a NaN end entry go through solve_batch, which takes NaN as a
+/// free end: the same values the planner's separate solve gave). Block by block (kDrawBlock); the seven rows of a chunk are
 /// seven jumped-ahead copies of its stream (pcg64_advance), so a block needs only its own
 /// uniforms and the seven LCGs run interleaved. No allocation (the block's uniforms and
 /// positions: 40 KB of stack).
@@ -335,7 +341,8 @@ inline void draw_and_solve_range(const SamplingParams& params, const DrawSeed& s
   double position[3 * kDrawBlock];  // the block's hit positions when out.position is null
   for (std::size_t x = b; x < e;) {
     const std::size_t k = x / kDrawChunk, chunk_begin = k * kDrawChunk;
-    const std::size_t chunk_end = count - chunk_begin < kDrawChunk ? count : chunk_begin + kDrawChunk;
+    const std::size_t chunk_end =
+        count - chunk_begin < kDrawChunk ? count : chunk_begin + kDrawChunk;
     const std::size_t y = e < chunk_end ? e : chunk_end;  // [x, y): this chunk's part of [b, e)
     const std::size_t m = chunk_end - chunk_begin;
     const Pcg64 stream = numpy_pcg64(seed.words, seed.n_words, static_cast<std::uint32_t>(k));
