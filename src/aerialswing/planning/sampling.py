@@ -46,11 +46,10 @@ from .. import _core
 from ..primitives._validate import threads_arg
 from ..primitives.core import Batch
 
-#: candidates per chunk: chunk k's uniforms come from the k-th child of ``SeedSequence(seed)``
-#: (the C++ kernel's ``kDrawChunk``). Fixed, so a seed gives the same candidates for any thread
+#: candidates per chunk (8192, the C++ kernel's ``kDrawChunk``): chunk k's uniforms come from the
+#: k-th child of ``SeedSequence(seed)``. Fixed, so a seed gives the same candidates for any thread
 #: count.
-CHUNK = 8192
-assert CHUNK == _core.DRAW_CHUNK
+CHUNK = int(_core.DRAW_CHUNK)
 
 _MASK32 = 0xFFFFFFFF
 
@@ -85,7 +84,7 @@ def sample_candidates(seed: int, settings, direction, yaw: float, gravity, offse
     ``hit_position``, ``hit_velocity``, ``hit_acceleration`` (N, 3), ``duration`` (N,),
     ``normal_ok`` (N,) bool, the primitives' jerk coefficients ``alpha``, ``beta``, ``gamma``
     (N, 3) and ``cost`` (N,). ``hit_positions=False`` leaves ``hit_position`` out (the planner
-    needs it only for the solve: 24 bytes per candidate less to write, ≈ 15 % of the traffic).
+    needs it only for the solve: 24 of the 161 bytes per candidate less to write).
     """
     count = settings.candidates
     words = seed_words(seed)
