@@ -6,6 +6,7 @@
 #pragma once
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -78,23 +79,35 @@ inline int worker_count(std::size_t n, int threads, std::size_t min_chunk = 2048
 }
 
 /// Run body(begin, end) over [0, n) in contiguous chunks on `threads` workers (the calling
-/// thread does the first chunk).
+/// thread is one of them). The chunks are claimed one after another from a shared counter rather
+/// than split evenly up front: on a machine whose cores run at different speeds (a VM whose
+/// second core is sometimes worth half the first, measured on the project's machine), the
+/// faster worker takes more chunks instead of waiting for the slower one. About 8 chunks per
+/// worker, none smaller than `min_chunk` items. The bodies compute each item on its own, so
+/// results do not depend on which worker runs which chunk.
 template <class Body>
-void parallel_for(std::size_t n, int threads, const Body& body) {
-  const int t = worker_count(n, threads);
+void parallel_for(std::size_t n, int threads, const Body& body, std::size_t min_chunk = 2048) {
+  const int t = worker_count(n, threads, min_chunk);
   if (t <= 1) {
     body(std::size_t(0), n);
     return;
   }
+  constexpr std::size_t kChunksPerWorker = 8;
+  const std::size_t chunk = std::max<std::size_t>(
+      min_chunk, (n + kChunksPerWorker * static_cast<std::size_t>(t) - 1) /
+                     (kChunksPerWorker * static_cast<std::size_t>(t)));
+  std::atomic<std::size_t> next{0};
+  auto worker = [&]() {
+    for (;;) {
+      const std::size_t b = next.fetch_add(chunk, std::memory_order_relaxed);
+      if (b >= n) return;
+      body(b, std::min(n, b + chunk));
+    }
+  };
   std::vector<std::thread> pool;
   pool.reserve(static_cast<std::size_t>(t - 1));
-  const std::size_t chunk = (n + static_cast<std::size_t>(t) - 1) / static_cast<std::size_t>(t);
-  for (int w = 1; w < t; ++w) {
-    const std::size_t b = std::min(n, chunk * static_cast<std::size_t>(w));
-    const std::size_t e = std::min(n, b + chunk);
-    pool.emplace_back([&body, b, e] { body(b, e); });
-  }
-  body(std::size_t(0), std::min(n, chunk));
+  for (int w = 1; w < t; ++w) pool.emplace_back(worker);
+  worker();
   for (auto& th : pool) th.join();
 }
 
