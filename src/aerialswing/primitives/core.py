@@ -363,19 +363,3 @@ def solve(p0, v0, a0, T, pf=None, vf=None, af=None, gravity=DEFAULT_GRAVITY, thr
     return Batch._new(_own(rows["p0"]), _own(rows["v0"]), _own(rows["a0"]), alpha, beta, gamma,
                       _own(dur), n, cost, g)
 
-
-def _solve_rows(p0, v0, a0, T, pf, vf, af, gravity, threads: int = 1) -> Batch:
-    """``solve`` for internal callers whose arguments already have the form ``solve``'s validation
-    gives them: C-contiguous float64 (M, 3) rows (M = 1 or N; NaN marks a free end entry), (N,)
-    durations, gravity (3,), ``threads`` an int (0: all cores). No checks and no copies — the
-    batch keeps these arrays (made read-only; the caller must not change them afterwards) —, so
-    the same coefficients as ``solve`` without its per-call overhead (≈ 25 µs; the planner solves
-    one small recovery batch per verified candidate). Not for user input: a non-finite value is
-    not rejected here, it gives non-finite coefficients, which ``check`` reports as NOT_FINITE."""
-    n = T.shape[0]
-    alpha, beta, gamma = np.empty((3, n, 3))    # one allocation, three C-contiguous blocks
-    cost = np.empty(n)
-    _core.solve(p0, v0, a0, pf, vf, af, T, alpha, beta, gamma, cost, threads)
-    for a in (p0, v0, a0, T, alpha, beta, gamma, cost):
-        a.flags.writeable = False
-    return Batch._new(p0, v0, a0, alpha, beta, gamma, T, n, cost, gravity)
