@@ -163,9 +163,6 @@ struct HitSpeedModel {
   RacketTable table;
 };
 
-struct RacketBallTest {
-  RacketBallParams p;
-};
 
 /// A joint's piecewise polynomial from (S,) starts and ends and (S, W) coefficients, checked:
 /// S >= 1, W >= 1, matching lengths.
@@ -358,12 +355,14 @@ void bind_planning(nb::module_& m) {
       nb::arg("threads") = 0,
       "speeds[k] for the largest k with needed[k] <= hit_time (0 if none), per hit time.");
 
-  nb::class_<RacketBallTest>(
+  // bound as the kernel's own parameter struct, so that bind_wholebody.cpp's CandidateVerifier
+  // can take it (one nanobind type, visible to both files through verify.hpp)
+  nb::class_<RacketBallParams>(
       m, "RacketBallTest",
       "The sampled racket-ball test of an approach, in the racket's own frame (verify.hpp).")
       .def(
           "__init__",
-          [](RacketBallTest* self, double yaw, double close, double near, Vec3 cog, Vec3 k,
+          [](RacketBallParams* self, double yaw, double close, double near, Vec3 cog, Vec3 k,
              double q_ref, Vec3 axis, double length, Vec3 normal, double front, double dt) {
             RacketBallParams p{};
             finite("yaw", yaw);
@@ -390,25 +389,25 @@ void bind_planning(nb::module_& m) {
             copy3(p.normal, normal);
             p.front = front;
             p.dt = dt;
-            new (self) RacketBallTest{p};
+            new (self) RacketBallParams(p);
           },
           nb::arg("yaw"), nb::arg("close"), nb::arg("near"),
           nb::arg("cog"), nb::arg("k"), nb::arg("q_ref"), nb::arg("axis"), nb::arg("length"),
           nb::arg("normal"), nb::arg("front"), nb::arg("dt"))
       .def(
           "clear",
-          [](const RacketBallTest& test, In1 primitive, double duration, In1 starts, In1 ends,
+          [](const RacketBallParams& test, In1 primitive, double duration, In1 starts, In1 ends,
              In2 coefficients, Vec3 ball, Vec3 gravity) {
             finite("ball", ball);
             finite("gravity", gravity);
-            RacketBallParams p = test.p;
+            RacketBallParams p = test;
             copy3(p.ball, ball);
             copy3(p.gravity, gravity);
             length("primitive", primitive.shape(0), 18);
             if (!(duration >= 0.0 && std::isfinite(duration)))
               fail("duration: must be finite and >= 0, got " + num(duration));
-            if (duration / test.p.dt > 1e7)
-              fail("duration: " + num(duration) + " s is more than 1e7 samples of " + num(test.p.dt));
+            if (duration / test.dt > 1e7)
+              fail("duration: " + num(duration) + " s is more than 1e7 samples of " + num(test.dt));
             const JointPiecewise racket = joint_table(starts, ends, coefficients);
             const Primitive approach = binding::primitive_from_row(primitive.data(), duration);
             nb::gil_scoped_release release;

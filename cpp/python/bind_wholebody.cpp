@@ -5,20 +5,24 @@
 // trajectory pieces, laid out as the Python API's tuples, in one call: it validates every piece
 // (ValueError naming the piece and the argument), takes the pointers with the GIL held, releases
 // it for the computation and returns one (reason, index, time, sampling_error) per piece.
-// wholebody_verify is the planner's own path (aerialswing/verify.hpp, ``verify_whole_body``): the
-// pieces given as primitives and time grids, sampled and checked in C++, only the pieces that
-// decide computed, only the rotor thrusts returned. CertifiedLimits and recovery_batch are the
-// planner's recovery batch (the primitives from the hit state to hover, certified under the
-// recovery limits with the near-floor second chance) in one call: batch.hpp's solve_batch and
-// check_batch on the views the Python Batch would pass them (here, not in bind_planning.cpp, so
-// that they are compiled with the same flags as bindings.cpp's solve and check). Both work on one
+// CandidateVerifier is the planner's own path (aerialswing/verify.hpp, ``verify_candidate``):
+// built once per plan setup, its ``verify`` takes one candidate after its racket swing and does
+// the racket–ball test, the recovery batch and tries, the grids and the whole-body decision in
+// one call (only the pieces that decide computed), returning Python lists (what the plan
+// stores). CertifiedLimits and recovery_batch are the planner's recovery batch (the primitives
+// from the hit state to hover, certified under the recovery limits with the near-floor second
+// chance) alone: batch.hpp's solve_batch and check_batch on the views the Python Batch would
+// pass them (here, not in bind_planning.cpp, so that they are compiled with the same flags as
+// bindings.cpp's solve and check); the reference path and the tests use it. Both work on one
 // verified candidate (a few hundred samples, a dozen primitives): no `threads` (a thread start
 // costs more than the work), the GIL released all the same.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
+#include <nanobind/stl/array.h>
 
-#include <cmath>
 #include <algorithm>
+#include <array>
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 #include <deque>
@@ -431,164 +435,211 @@ std::string number(double x) {
 }
 
 
-/// times[0, K) finite and strictly increasing, else ValueError naming `name`.
-void increasing(const double* t, std::size_t K, const std::string& name) {
-  for (std::size_t k = 0; k < K; ++k) {
-    if (!std::isfinite(t[k])) fail(name + ": contains NaN or inf (sample " + std::to_string(k) + ")");
-    if (k > 0 && !(t[k] > t[k - 1])) fail(name + ": must be strictly increasing (sample " + std::to_string(k) + ")");
+using binding::CertifiedLimits;
+
+/// A Python list of n floats.
+nb::object float_list(const double* x, std::size_t n) {
+  PyObject* list = PyList_New(static_cast<Py_ssize_t>(n));
+  if (list == nullptr) throw nb::python_error();
+  for (std::size_t i = 0; i < n; ++i) {
+    PyObject* f = PyFloat_FromDouble(x[i]);
+    if (f == nullptr) {
+      Py_DECREF(list);
+      throw nb::python_error();
+    }
+    PyList_SET_ITEM(list, static_cast<Py_ssize_t>(i), f);
   }
+  return nb::steal(list);
 }
 
-nb::tuple run_verify(const WholeBodyModel& model, In1 approach_row, In1 approach_times,
-                     binding::Array<const double, 3> rec,
-                     In1 durations, InI tries, In2 start, double hit_time, double dt, In1 extra,
-                     In1 starts, In1 ends, In2 coefficients, In1 rest, int joint, double yaw,
-                     double margin, In1 hover_sample, Out2 thrusts, Out1 hover_thrusts,
-                     Out1 grid) {
-  if (!model.planar()) fail("model: no planar-multilink description (use method='pinocchio')");
+/// The planner's per-setup verifier of candidates (verify.hpp, ``verify_candidate``): the
+/// constants of one plan setup (the robot, the racket–ball test, the recovery's certified limits
+/// and durations, the tries' rule, the still joints, yaw, thrust margin, ball, gravity), checked
+/// once; ``verify`` takes one candidate. The model and the limit sets are kept alive by nanobind
+/// (keep_alive), their arrays referenced, not copied.
+struct CandidateVerifier {
+  const WholeBodyModel* model = nullptr;
+  wb::PlanarMultilink view;
+  wb::Limits limits;
+  RacketBallParams racket_ball{};
+  const Limits* main = nullptr;
+  const Limits* near_floor = nullptr;
+  std::int8_t retry = 0;
+  std::vector<double> durations, rest;
+  double spread = 1.0, yaw = 0.0, margin = 0.0;
+  int max_tries = 1, joint = 0;
+  double gravity[3] = {0.0, 0.0, 0.0};
+};
+
+void make_verifier(CandidateVerifier* self, const WholeBodyModel& model,
+                   const RacketBallParams& racket_ball, const CertifiedLimits& main,
+                   const CertifiedLimits* near_floor, int halfspace_code, In1 durations,
+                   double spread, int max_tries, In1 rest, int joint, double yaw, double margin,
+                   In1 ball, In1 gravity) {
+  if (!model.planar()) fail("model: no planar-multilink description (use the reference path)");
   const std::size_t n = static_cast<std::size_t>(model.n_joints());
-  const std::size_t N = static_cast<std::size_t>(model.n_rotors());
-  if (approach_row.shape(0) != 20) fail("approach: expected shape (20,) (p0, v0, a0, alpha, beta, gamma, duration, offset)");
-  for (std::size_t i = 0; i < 20; ++i)
-    if (!std::isfinite(approach_row.data()[i])) fail("approach: contains NaN or inf");
-  if (!(approach_row.data()[18] >= 0.0)) fail("approach: negative duration");
-  const std::size_t Ka = approach_times.shape(0);
-  if (Ka < 1) fail("approach_times: expected at least one time");
-  increasing(approach_times.data(), Ka, "approach_times");
+  CandidateVerifier v;
+  v.model = &model;
+  v.view = model.view();
+  v.limits = model.limits();
+  v.racket_ball = racket_ball;
+  v.main = &main.lim;
+  v.near_floor = near_floor == nullptr ? nullptr : &near_floor->lim;
+  if (halfspace_code < -128 || halfspace_code > 127)
+    fail("halfspace_code: expected a status code, got " + std::to_string(halfspace_code));
+  v.retry = static_cast<std::int8_t>(halfspace_code);
   const std::size_t M = durations.shape(0);
-  if (rec.shape(0) != 3 || rec.shape(1) != M || rec.shape(2) != 3)
-    fail("rec: expected shape (3, " + std::to_string(M) + ", 3) (alpha, beta, gamma rows)");
-  if (start.shape(0) != 3 || start.shape(1) != 3) fail("start: expected shape (3, 3) (position, velocity, acceleration)");
-  for (std::size_t i = 0; i < 9; ++i)
-    if (!std::isfinite(start.data()[i])) fail("start: contains NaN or inf");
-  const std::size_t T = tries.shape(0);
-  if (T < 1) fail("tries: expected at least one recovery try");
-  for (std::size_t r = 0; r < T; ++r) {
-    const std::int64_t k = tries.data()[r];
-    if (k < 0 || static_cast<std::size_t>(k) >= M)
-      fail("tries[" + std::to_string(r) + "] = " + std::to_string(k) + ": out of range for " + std::to_string(M) + " recoveries");
-    if (!(durations.data()[k] > 0.0 && std::isfinite(durations.data()[k])))
-      fail("durations: try " + std::to_string(r) + " has duration " + number(durations.data()[k]) + " (expected finite and > 0)");
-    for (int c = 0; c < 3; ++c)
-      for (int j = 0; j < 3; ++j)
-        if (!std::isfinite(rec.data()[(c * M + static_cast<std::size_t>(k)) * 3 + j])) fail("rec: contains NaN or inf");
+  if (M < 1) fail("durations: expected at least one recovery duration");
+  for (std::size_t j = 0; j < M; ++j) {
+    const double d = durations.data()[j];
+    if (!(d > 0.0 && std::isfinite(d)))
+      fail("durations[" + std::to_string(j) + "] = " + number(d) + ": expected finite and > 0");
+    if (j > 0 && !(d > durations.data()[j - 1])) fail("durations: must be strictly increasing");
   }
-  if (!std::isfinite(hit_time)) fail("hit_time: must be finite, got " + number(hit_time));
-  if (!(dt > 0.0 && std::isfinite(dt))) fail("dt: must be finite and > 0, got " + number(dt));
-  const std::size_t E = extra.shape(0);
-  for (std::size_t i = 0; i < E; ++i)
-    if (std::isnan(extra.data()[i])) fail("extra[" + std::to_string(i) + "]: must not be NaN");
+  v.durations.assign(durations.data(), durations.data() + M);
+  if (!(spread >= 1.0 && std::isfinite(spread)))
+    fail("spread: expected a finite number >= 1, got " + number(spread));
+  v.spread = spread;
+  if (max_tries < 1 || max_tries > kMaxTries)
+    fail("max_tries: expected 1 to " + std::to_string(kMaxTries) + ", got " + std::to_string(max_tries));
+  v.max_tries = max_tries;
+  v.rest = vec(rest, n, "rest");
+  if (joint < 0 || static_cast<std::size_t>(joint) >= n)
+    fail("joint: " + std::to_string(joint) + " out of range for " + std::to_string(n) + " joints");
+  v.joint = joint;
+  if (!std::isfinite(yaw)) fail("yaw: must be finite, got " + number(yaw));
+  v.yaw = yaw;
+  if (!(std::isfinite(margin) && margin >= 0))
+    fail("thrust_margin: expected a finite number >= 0, got " + number(margin));
+  v.margin = margin;
+  const std::vector<double> b = vec(ball, 3, "ball"), g = vec(gravity, 3, "gravity");
+  for (int k = 0; k < 3; ++k) {
+    v.racket_ball.ball[k] = b[k];
+    v.racket_ball.gravity[k] = v.gravity[k] = g[k];
+  }
+  new (self) CandidateVerifier(std::move(v));
+}
+
+/// One candidate (verify.hpp, ``verify_candidate``); see the binding's docstring for the result.
+nb::tuple run_candidate(const CandidateVerifier& self, In1 approach_row, double duration,
+                        In1 starts, In1 ends, In2 coefficients, double follow_through,
+                        double end_angle, std::array<double, 3> target, double dt) {
+  const std::size_t n = self.rest.size();
+  const std::size_t N = static_cast<std::size_t>(self.limits.n_rotors);
+  if (approach_row.shape(0) != 18)
+    fail("approach: expected shape (18,) (p0, v0, a0, alpha, beta, gamma), got (" +
+         std::to_string(approach_row.shape(0)) + ",)");
+  for (std::size_t i = 0; i < 18; ++i)
+    if (!std::isfinite(approach_row.data()[i])) fail("approach: contains NaN or inf");
+  if (!(duration > 0.0 && std::isfinite(duration)))
+    fail("duration: must be finite and > 0, got " + number(duration));
+  if (duration / self.racket_ball.dt > 1e7)
+    fail("duration: " + number(duration) + " s is more than 1e7 racket-ball samples");
   const std::size_t S = starts.shape(0);
-  if (S < 1 || ends.shape(0) != S || coefficients.shape(0) != S || coefficients.shape(1) < 1 ||
-      coefficients.shape(1) > 64)
-    fail("coefficients: expected starts (S,), ends (S,) and coefficients (S, W), S >= 1, 1 <= W <= 64");
+  if (S < 1 || S > 4096 || ends.shape(0) != S || coefficients.shape(0) != S ||
+      coefficients.shape(1) < 1 || coefficients.shape(1) > 64)
+    fail("coefficients: expected starts (S,), ends (S,) and coefficients (S, W), 1 <= S <= 4096, "
+         "1 <= W <= 64");
   for (std::size_t i = 0; i < S; ++i)
     if (!std::isfinite(starts.data()[i]) || !std::isfinite(ends.data()[i]))
       fail("starts, ends: must be finite");
   for (std::size_t i = 0; i < S * coefficients.shape(1); ++i)
     if (!std::isfinite(coefficients.data()[i])) fail("coefficients: contains NaN or inf");
-  if (rest.shape(0) != n) fail("rest: expected " + std::to_string(n) + " joint angles, got " + std::to_string(rest.shape(0)));
-  if (joint < 0 || static_cast<std::size_t>(joint) >= n)
-    fail("joint: " + std::to_string(joint) + " out of range for " + std::to_string(n) + " joints");
-  if (!std::isfinite(yaw)) fail("yaw: must be finite, got " + number(yaw));
-  if (!(std::isfinite(margin) && margin >= 0))
-    fail("thrust_margin: expected a finite number >= 0, got " + number(margin));
+  if (!(follow_through >= 0.0 && std::isfinite(follow_through)))
+    fail("follow_through: must be finite and >= 0, got " + number(follow_through));
+  if (!std::isfinite(end_angle)) fail("end_angle: must be finite, got " + number(end_angle));
+  for (int k = 0; k < 3; ++k)
+    if (std::isinf(target[k])) fail("target: must be finite or NaN (free), got " + number(target[k]));
+  if (!(dt > 0.0 && std::isfinite(dt))) fail("dt: must be finite and > 0, got " + number(dt));
+  const double longest = std::max(self.durations.back(), 1.2 * follow_through);
+  if (!(std::max(duration, longest) / dt < 1e7))
+    fail("dt: " + number(dt) + " s is too small for durations up to " + number(std::max(duration, longest)) + " s");
+  const CandidateRoom room = candidate_room(duration, longest, dt, S);
+  const std::size_t capacity = std::max(room.approach, room.recovery);
   const std::size_t width = 15 + 3 * n;
-  if (hover_sample.shape(0) != width)
-    fail("hover_sample: expected shape (" + std::to_string(width) + ",), got (" + std::to_string(hover_sample.shape(0)) + ",)");
-  for (std::size_t i = 0; i < width; ++i)
-    if (!std::isfinite(hover_sample.data()[i])) fail("hover_sample: contains NaN or inf");
-  // the tries' grids (selection.py's _time_grid: offset hit_time + k·step merged with `extra`),
-  // one after another
-  std::vector<std::size_t> steps(T);
-  std::size_t room = 0;
-  for (std::size_t r = 0; r < T; ++r) {
-    const double end = durations.data()[tries.data()[r]];
-    const double c = std::ceil(end / dt);
-    if (!(c < 1e8)) fail("dt: too small for a duration of " + number(end));
-    steps[r] = std::max<std::size_t>(2, static_cast<std::size_t>(c) + 1);
-    room += steps[r] + E;
-  }
-  std::vector<double> times(room), sorted(E);
-  std::vector<std::int64_t> lengths(T);
-  std::size_t used = 0, longest = 0;
-  for (std::size_t r = 0; r < T; ++r) {
-    const double end = durations.data()[tries.data()[r]];
-    const double step = end / static_cast<double>(steps[r] - 1);
-    std::copy(extra.data(), extra.data() + E, sorted.begin());
-    const std::size_t K = time_grid(end, steps[r], step, sorted.data(), E, hit_time, times.data() + used);
-    lengths[r] = static_cast<std::int64_t>(K);
-    longest = std::max(longest, K);
-    used += K;
-  }
-  if (thrusts.shape(0) < Ka + longest || thrusts.shape(1) != N)
-    fail("thrusts: expected shape (>= " + std::to_string(Ka + longest) + ", " + std::to_string(N) + ")");
-  if (hover_thrusts.shape(0) != N) fail("hover_thrusts: expected shape (" + std::to_string(N) + ",)");
-  if (grid.shape(0) < longest) fail("grid: expected room for " + std::to_string(longest) + " times");
-  std::vector<Primitive> prims(T);
-  std::vector<double> offsets(T, hit_time);
-  const double* st = start.data();
-  for (std::size_t r = 0; r < T; ++r) {
-    const std::size_t k = static_cast<std::size_t>(tries.data()[r]);
-    Primitive& p = prims[r];
-    for (int c = 0; c < 3; ++c) {
-      p.p0[c] = st[c];
-      p.v0[c] = st[3 + c];
-      p.a0[c] = st[6 + c];
-      p.alpha[c] = rec.data()[(0 * M + k) * 3 + c];
-      p.beta[c] = rec.data()[(1 * M + k) * 3 + c];
-      p.gamma[c] = rec.data()[(2 * M + k) * 3 + c];
-    }
-    p.duration = durations.data()[k];
-  }
-  const Primitive approach =  // the (20,) row: p0, v0, a0, alpha, beta, gamma, duration, offset
-      binding::primitive_from_row(approach_row.data(), approach_row.data()[18]);
-  const double hover_time = times[static_cast<std::size_t>(lengths[0]) - 1];
-  const wb::PlanarMultilink m = model.view();
-  const wb::Limits lim = model.limits();
-  WholeBodyVerify v{&m, &lim, model.mass, model.gravity, yaw, margin,
-                    JointPiecewise{starts.data(), ends.data(), coefficients.data(),
-                                   static_cast<int>(S), static_cast<int>(coefficients.shape(1))},
-                    rest.data(), joint};
-  // scratch for the longest piece: one buffer per thread, kept between calls (a fresh 100 kB
-  // per verified candidate is a malloc/free of fresh pages; the contents are never read before
-  // they are written)
-  const std::size_t capacity = std::max<std::size_t>(Ka, longest);
+  const std::size_t M = self.durations.size() + 1;
+  const std::size_t T = static_cast<std::size_t>(self.max_tries);
+  const std::size_t rows = room.approach + room.recovery;
+  // one buffer per thread, kept between calls (a fresh 100 kB per verified candidate is a
+  // malloc/free of fresh pages; nothing in it is read before it is written)
   static thread_local std::vector<double> buffer;
-  const std::size_t need = capacity * (width + 9 + 3 + 3 + 1 + 3 + n + 1 + 3);
+  static thread_local std::vector<std::int8_t> codes;
+  const std::size_t need = capacity * (width + 9 + 3 + 3 + 1 + 3 + n + 1 + 3) + M * 12 +
+                           room.extra + T * room.recovery + width + rows * (1 + N) + N;
   if (buffer.size() < need) buffer.resize(need);
+  if (codes.size() < M) codes.resize(M);
   double* b = buffer.data();
-  WholeBodyScratch s;
-  s.samples = b;
-  s.attitude = (b += capacity * width);
-  s.body_rate = (b += capacity * 9);
-  s.angular_acceleration = (b += capacity * 3);
-  s.total_thrust = (b += capacity * 3);
-  s.torque = (b += capacity);
-  s.joint_torques = (b += capacity * 3);
-  s.allocation_condition = (b += capacity * n);
-  s.base_position = (b += capacity);
-  const double* ta = approach_times.data();
-  const double* hs = hover_sample.data();
-  double *f = thrusts.data(), *fh = hover_thrusts.data();
-  WholeBodyVerdict verdict;
+  auto take = [&b](std::size_t count) {
+    double* p = b;
+    b += count;
+    return p;
+  };
+  CandidateScratch s;
+  s.body.samples = take(capacity * width);
+  s.body.attitude = take(capacity * 9);
+  s.body.body_rate = take(capacity * 3);
+  s.body.angular_acceleration = take(capacity * 3);
+  s.body.total_thrust = take(capacity);
+  s.body.torque = take(capacity * 3);
+  s.body.joint_torques = take(capacity * n);
+  s.body.allocation_condition = take(capacity);
+  s.body.base_position = take(capacity * 3);
+  s.rec_durations = take(M);
+  s.rec_alpha = take(3 * M);
+  s.rec_beta = take(3 * M);
+  s.rec_gamma = take(3 * M);
+  s.rec_cost = take(M);
+  s.rec_witness = take(M);
+  s.rec_status = codes.data();
+  s.extra = take(room.extra);
+  s.try_times = take(T * room.recovery);
+  s.hover_sample = take(width);
+  double* times = take(rows);
+  double* thrusts = take(rows * N);
+  double* hover_thrusts = take(N);
+  CandidateSetup setup;
+  setup.body = WholeBodyVerify{&self.view, &self.limits, self.model->mass, self.model->gravity,
+                               self.yaw, self.margin,
+                               JointPiecewise{starts.data(), ends.data(), coefficients.data(),
+                                              static_cast<int>(S),
+                                              static_cast<int>(coefficients.shape(1))},
+                               self.rest.data(), self.joint};
+  setup.racket_ball = self.racket_ball;
+  setup.recovery_main = self.main;
+  setup.recovery_near_floor = self.near_floor;
+  setup.recovery_retry = self.retry;
+  setup.durations = self.durations.data();
+  setup.n_durations = self.durations.size();
+  setup.spread = self.spread;
+  setup.max_tries = self.max_tries;
+  for (int k = 0; k < 3; ++k) setup.gravity[k] = self.gravity[k];
+  CandidateInputs in;
+  in.approach = binding::primitive_from_row(approach_row.data(), duration);
+  in.follow_through = follow_through;
+  in.end_angle = end_angle;
+  for (int k = 0; k < 3; ++k) in.target[k] = target[k];
+  in.dt = dt;
+  CandidateVerdict v;
   {
     nb::gil_scoped_release release;
-    verdict = verify_whole_body(v, s, approach, ta, Ka, prims.data(), offsets.data(),
-                                times.data(), lengths.data(), static_cast<int>(T), hs, hover_time,
-                                f, fh);
+    v = verify_candidate(setup, in, s, times, thrusts, hover_thrusts);
   }
-  std::size_t K = 0;
-  if (verdict.chosen >= 0) {
-    std::size_t first = 0;
-    for (int r = 0; r < verdict.chosen; ++r) first += static_cast<std::size_t>(lengths[r]);
-    K = static_cast<std::size_t>(lengths[verdict.chosen]);
-    std::copy(times.data() + first, times.data() + first + K, grid.data());
-  }
-  return nb::make_tuple(verdict.chosen, verdict.reason, verdict.hover, K);
+  if (v.stage != kCandidateOk) return nb::make_tuple(v.stage, v.reason, v.hover);
+  const std::size_t K = v.approach_points + v.recovery_points;
+  PyObject* table = PyList_New(static_cast<Py_ssize_t>(K));
+  if (table == nullptr) throw nb::python_error();
+  nb::object rows_list = nb::steal(table);
+  for (std::size_t k = 0; k < K; ++k)
+    PyList_SET_ITEM(table, static_cast<Py_ssize_t>(k), float_list(thrusts + N * k, N).release().ptr());
+  const std::size_t j = static_cast<std::size_t>(v.recovery);
+  nb::tuple recovery = nb::make_tuple(
+      float_list(v.hit, 3), float_list(v.hit + 3, 3), float_list(v.hit + 6, 3),
+      float_list(s.rec_alpha + 3 * j, 3), float_list(s.rec_beta + 3 * j, 3),
+      float_list(s.rec_gamma + 3 * j, 3), s.rec_durations[j], s.rec_cost[j]);
+  return nb::make_tuple(static_cast<int>(kCandidateOk), float_list(times, K), rows_list, float_list(hover_thrusts, N),
+                        recovery);
 }
 
-using binding::CertifiedLimits;
 
 void make_limits(CertifiedLimits* self, bool use_thrust, double thrust_min, double thrust_max,
                  bool use_body_rate, double body_rate_max, bool use_velocity, In2 velocity,
@@ -619,28 +670,14 @@ void run_recovery(In2 start, In1 target, In1 durations, In1 gravity, const Certi
     if (o->shape(0) != n || o->shape(1) != 3) fail("alpha, beta, gamma: expected (N, 3) outputs");
   if (cost.shape(0) != n) fail("cost: expected shape (" + std::to_string(n) + ",)");
   if (status.shape(0) != n) fail("status: expected shape (" + std::to_string(n) + ",)");
-  const double zero[3] = {0.0, 0.0, 0.0};
-  const std::size_t one = n == 1 ? 3 : 0;  // a (1, 3) row: stride 0 unless N = 1 (as bindings.cpp)
-  const double* st = start.data();
-  const Vec3View P0{st, one}, V0{st + 3, one}, A0{st + 6, one};
-  const Vec3View Pf{target.data(), one}, Vf{zero, one}, Af{zero, one};
-  const ScalarView T{durations.data(), 1};
   const double g[3] = {gravity.data()[0], gravity.data()[1], gravity.data()[2]};
+  const double *st = start.data(), *tg = target.data(), *T = durations.data();
   double *al = alpha.data(), *be = beta.data(), *ga = gamma.data(), *co = cost.data();
   std::int8_t* out = status.data();
   nb::gil_scoped_release release;
-  solve_batch(n, P0, V0, A0, Pf, Vf, Af, T, al, be, ga, co, 1);
-  PrimitiveArrays P;
-  P.p0 = P0;
-  P.v0 = V0;
-  P.a0 = A0;
-  P.alpha = Vec3View{al, 3};
-  P.beta = Vec3View{be, 3};
-  P.gamma = Vec3View{ga, 3};
-  P.duration = T;
   std::vector<double> witness(n);
-  check_batch_tiered(n, P, g, main.lim, near_floor == nullptr ? nullptr : &near_floor->lim,
-                     static_cast<std::int8_t>(halfspace_code), out, witness.data(), 1);
+  recovery_batch(n, st, tg, T, g, main.lim, near_floor == nullptr ? nullptr : &near_floor->lim,
+                 static_cast<std::int8_t>(halfspace_code), al, be, ga, co, out, witness.data());
 }
 
 /// The planner's certified check of its candidates (``TieredLimits.check``): a Batch's arrays
@@ -739,22 +776,31 @@ void bind_wholebody(nb::module_& m) {
         "under main, and under near_floor for those main rejects with halfspace_code "
         "(TieredLimits.check).");
 
-  m.def("wholebody_verify", &run_verify, nb::arg("model"), nb::arg("approach"),
-        nb::arg("approach_times"), nb::arg("rec"), nb::arg("durations"), nb::arg("tries"),
-        nb::arg("start"), nb::arg("hit_time"), nb::arg("dt"), nb::arg("extra"),
-        nb::arg("starts"), nb::arg("ends"), nb::arg("coefficients"), nb::arg("rest"),
-        nb::arg("joint"), nb::arg("yaw"), nb::arg("thrust_margin"), nb::arg("hover_sample"),
-        nb::arg("thrusts"), nb::arg("hover_thrusts"), nb::arg("grid"),
-        "The planner's whole-body decision (aerialswing/verify.hpp, verify_whole_body): the "
-        "approach (20,) row (p0, v0, a0, alpha, beta, gamma, duration, offset) at approach_times; "
-        "the recovery tries `tries` (indices into the recovery batch: rec (3, M, 3) alpha, beta, "
-        "gamma, durations (M,), all from the `start` rows (3, 3)) on their grids hit_time + "
-        "k*step (step <= dt) merged with `extra` (selection.py's _time_grid); the racket's "
-        "piecewise polynomial (starts, ends, coefficients), the other joints at `rest`; the "
-        "final hover one sample row (15 + 3n,) at the end of the first try's grid. Writes the "
-        "approach's and the taken try's rotor thrusts into thrusts' first rows, the hover's into "
-        "hover_thrusts, the taken try's grid into grid; returns (taken try or -1, reason code, "
-        "whether the reason is the hover's, the taken grid's length).");
+  nb::class_<CandidateVerifier>(
+      m, "CandidateVerifier",
+      "The planner's verification of one candidate after its racket swing (aerialswing/verify.hpp, "
+      "verify_candidate), for one plan setup.")
+      .def("__init__", &make_verifier, nb::arg("model"), nb::arg("racket_ball"), nb::arg("main"),
+           nb::arg("near_floor").none(), nb::arg("halfspace_code"), nb::arg("durations"),
+           nb::arg("spread"), nb::arg("max_tries"), nb::arg("rest"), nb::arg("joint"),
+           nb::arg("yaw"), nb::arg("thrust_margin"), nb::arg("ball"), nb::arg("gravity"),
+           nb::keep_alive<1, 2>(), nb::keep_alive<1, 4>(), nb::keep_alive<1, 5>(),
+           "The setup: the planar model, the racket-ball test (RacketBallTest), the recovery's "
+           "certified limits (main, near_floor or None, the status that gets the second chance), "
+           "the recovery durations (ascending), the tries' spread and number, the joints' rest "
+           "angles, the racket joint, the yaw, the whole-body thrust margin, the ball centre and "
+           "gravity (3,).")
+      .def("verify", &run_candidate, nb::arg("approach"), nb::arg("duration"), nb::arg("starts"),
+           nb::arg("ends"), nb::arg("coefficients"), nb::arg("follow_through"),
+           nb::arg("end_angle"), nb::arg("target"), nb::arg("dt"),
+           "One candidate: the approach (18,) (p0, v0, a0, alpha, beta, gamma) of this duration, "
+           "the racket's piecewise polynomial (starts, ends, (S, W) coefficients), its "
+           "follow-through duration and end angle, the recovery target (3,) (NaN: free), the "
+           "check step dt. Returns (stage, reason, hover) when rejected — stage 1 racket-ball, "
+           "2 recovery (reason: the certified status of the shortest recovery), 3 whole body "
+           "(reason: a WHOLEBODY_REASONS index, hover: the final hover's) —, else (0, times, "
+           "rotor thrusts (rows), hover thrusts, the taken recovery (p0, v0, a0, alpha, beta, "
+           "gamma, duration, cost)), all Python floats and lists.");
 
   m.def(
       "wholebody_flatness",

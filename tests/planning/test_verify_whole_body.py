@@ -1,10 +1,13 @@
-"""The planner's whole-body decision in C++ (``selection._whole_body_decision``, the kernel
-``verify_whole_body`` of ``aerialswing/verify.hpp``) against the same rule applied to the public
-check of every piece in full (``selection._whole_body_decision_reference``: the pieces sampled by
-``_core.sample_pieces`` and checked one by one with ``model.check_whole_body_pieces``): the same
-try taken, the same reason, bit-identical rotor thrusts — on the decisions of real plans (rotor
-limits binding through the thrust margins and fast swings, several tries) and on the hover
-failing (a final shape outside the joint limits), which real plans do not reach."""
+"""The planner's verification of a candidate in C++ (``selection._verify``: one call of
+``_core.CandidateVerifier.verify``, the kernel ``verify_candidate`` of ``aerialswing/verify.hpp``)
+against the same steps as Python glue around the separate kernels and the public checks
+(``selection._verify_reference``: the racket–ball test, the recovery batch, ``_time_grid``,
+``_recovery_tries`` and the decision rule applied to every piece checked in full by
+``model.check_whole_body_pieces`` — ``_whole_body_decision_reference``): the same outcome, the
+same reason, the same recovery and bit-identical grids and rotor thrusts — on the candidates of
+real plans (rotor limits binding through the thrust margins and fast swings, later tries taken,
+racket–ball rejections) and on the final hover failing (a racket end angle outside the joint
+limits), which real plans do not reach."""
 
 import math
 
@@ -14,6 +17,7 @@ import pytest
 from aerialswing import _core
 from aerialswing.planning import PlannerLimits, SamplingSettings, plan_swing
 from aerialswing.planning import selection
+from aerialswing.planning.swing_joint import plan_swing_joint
 from aerialswing.robot import load_hydrus
 
 
@@ -23,16 +27,16 @@ def model():
 
 
 @pytest.fixture(scope="module")
-def decisions(model):
-    """The arguments of every ``_whole_body_decision`` call of a few dozen plans."""
+def candidates(model):
+    """The arguments of every ``_verify`` call of a few dozen plans."""
     calls = []
-    original = selection._whole_body_decision
+    original = selection._verify
 
     def spy(*args):
         calls.append(args)
         return original(*args)
 
-    selection._whole_body_decision = spy
+    selection._verify = spy
     try:
         for seed in range(6):
             for margin, fraction, target in ((0.0, 0.5, 0.0), (0.0, 0.5, 5.5), (0.0, 2.0, 5.5),
@@ -42,83 +46,127 @@ def decisions(model):
                            limits=PlannerLimits(whole_body_thrust_margin=margin),
                            sampling=SamplingSettings(candidates=1000, seed=seed, threads=1))
     finally:
-        selection._whole_body_decision = original
+        selection._verify = original
     return calls
 
 
+def _reference(args, decisions=None):
+    """``_verify`` on the reference path (the context without its verifier), recording the
+    arguments and results of ``_whole_body_decision_reference`` into ``decisions``."""
+    context = dict(args[0], verifier=None)
+    original = selection._whole_body_decision_reference
+
+    def spy(*a):
+        out = original(*a)
+        if decisions is not None:
+            decisions.append((a, out))
+        return out
+
+    selection._whole_body_decision_reference = spy
+    try:
+        return selection._verify(context, *args[1:])
+    finally:
+        selection._whole_body_decision_reference = original
+
+
 def _same(got, want):
-    assert got[0] == want[0]
-    assert got[1] == want[1]
-    if want[0] >= 0:
-        for a, b in zip(got[2:], want[2:]):   # thrusts, hover thrusts, the taken try's grid
-            assert np.array_equal(a, b)
-    else:
-        assert got[2:] == (None, None, None) and want[2:] == (None, None, None)
+    assert got["feasible"] == want["feasible"]
+    assert got["reason"] == want["reason"]
+    if want["feasible"]:
+        assert got["approach"] == want["approach"]
+        assert got["recovery"] == want["recovery"]      # every field, bit for bit
+        for key in ("times", "rotor_thrusts", "hover_thrusts"):
+            assert type(got[key]) is list and got[key] == want[key], key
 
 
-def test_decisions_of_plans_match_the_full_checks(decisions):
-    outcomes = set()
-    for args in decisions:
-        want = selection._whole_body_decision_reference(*args)
-        _same(selection._whole_body_decision(*args), want)
-        outcomes.add(want[0] if want[0] >= 0 else want[1])
+def test_candidates_of_plans_match_the_reference_path(candidates):
+    reasons, taken = set(), set()
+    for args in candidates:
+        decisions = []
+        want = _reference(args, decisions)
+        got = selection._verify(*args)
+        _same(got, want)
+        reasons.add(want["reason"])
+        taken.update(out[0] for _, out in decisions if out[0] >= 0)
     # the scenarios reach a taken first try, a later try and rotor failures
-    assert 0 in outcomes and any(isinstance(o, int) and o > 0 for o in outcomes), outcomes
-    assert {"rotor_low", "rotor_high"} & outcomes, outcomes
-    assert len(decisions) >= 40
+    assert 0 in taken and any(k > 0 for k in taken), taken
+    assert {"rotor_low", "rotor_high"} & reasons, reasons
+    assert len(candidates) >= 40
 
 
-def test_a_failing_hover_decides_as_the_full_checks(decisions, model):
+def test_a_failing_hover_decides_as_the_full_checks(candidates, model):
+    """The verifier with a racket end angle outside the joint limits (only the final hover's
+    sample sees it: the swing's pieces keep their own angles) against the reference decision on
+    the same hover sample."""
     checked, by_hover = 0, 0
-    for args in decisions[::4]:
-        context, pose, approach, times_a, recovery, hit_time, swing, hover, margin = args
-        n = len(context["q"])
-        for bad in (-math.pi, 4.0):
-            shape = list(hover)
-            shape[15] = bad            # the first link joint far outside its range
-            shifted = (*args[:7], shape, margin)
-            want = selection._whole_body_decision_reference(*shifted)
+    for args in candidates[::3]:
+        context, batch, i, pose, joint_limits, recovery_point, recovery_limits, limits, prim, \
+            q0_racket = args
+        decisions = []
+        _reference(args, decisions)
+        if not decisions:        # rejected before the whole-body check
+            continue
+        (wb_args, _), = decisions
+        approach = selection._approach(context, batch, i)
+        swing = plan_swing_joint(q0_racket, pose.hit_angle, approach.duration,
+                                 pose.swing_direction, joint_limits)
+        target = (math.nan, math.nan, float(context["p0"][2]))
+        verifier = selection._candidate_verifier(context, pose, recovery_limits,
+                                                 limits.whole_body_thrust_margin)
+        r = context["racket_joint"]
+        for bad in (-4.0, 4.0):   # the racket's range is [-pi, pi]
+            hover = list(wb_args[7])
+            hover[15 + r] = bad
+            want = selection._whole_body_decision_reference(*wb_args[:7], hover, wb_args[8])
             assert want[0] < 0      # never taken with the hover outside the limits
-            _same(selection._whole_body_decision(*shifted), want)
+            got = verifier.verify(approach.core_row(), approach.duration,
+                                  *swing.trajectory.segment_table(),
+                                  swing.follow_through_duration, bad, target,
+                                  context["sampling"].check_dt)
+            assert selection._candidate_reason(got, prim) == want[1]
             checked += 1
             by_hover += want[1] == "hover_joint_angle"
-        assert len(hover) == 15 + 3 * n
     assert checked >= 10 and by_hover >= 3, (checked, by_hover)
 
 
-def test_verify_binding_rejects_bad_arguments(decisions, model):
-    context, pose, approach, times_a, recovery, hit_time, swing, hover, margin = decisions[0]
-    rec, durations, _, tries, start, extra, dt = recovery
+def test_verifier_rejects_bad_arguments(candidates, model):
+    context, batch, i, pose, joint_limits, recovery_point, recovery_limits, limits, prim, \
+        q0_racket = candidates[0]
+    approach = selection._approach(context, batch, i)
+    swing = plan_swing_joint(q0_racket, pose.hit_angle, approach.duration, pose.swing_direction,
+                             joint_limits)
     starts, ends, coefficients = swing.trajectory.segment_table()
-    N = model._fast.n_rotors
-    row = np.array([*approach.p0, *approach.v0, *approach.a0, *approach.alpha, *approach.beta,
-                    *approach.gamma, approach.duration, 0.0])
-    room = 400
-    good = dict(model=model._fast, approach=row, approach_times=times_a, rec=rec,
-                durations=durations, tries=np.array(tries, dtype=np.int64), start=start,
-                hit_time=float(hit_time), dt=float(dt), extra=np.array(extra, dtype=float),
-                starts=starts, ends=ends, coefficients=coefficients, rest=context["q"],
-                joint=context["racket_joint"], yaw=float(pose.yaw), thrust_margin=0.0,
-                hover_sample=np.array(hover), thrusts=np.empty((len(times_a) + room, N)),
-                hover_thrusts=np.empty(N), grid=np.empty(room))
-    _core.wholebody_verify(**good)
-    times = times_a.copy()
-    times[3] = times[2]
-    nan_row = row.copy()
+    main, near = recovery_limits.core_limits()
+    setup = dict(model=model._fast, racket_ball=context["racket_ball"], main=main,
+                 near_floor=near, halfspace_code=recovery_limits.halfspace,
+                 durations=selection.RECOVERY_DURATIONS, spread=selection.RECOVERY_SPREAD,
+                 max_tries=selection.RECOVERY_TRIES, rest=context["q"],
+                 joint=context["racket_joint"], yaw=float(pose.yaw), thrust_margin=0.0,
+                 ball=context["ball"], gravity=context["gravity"])
+    verifier = _core.CandidateVerifier(**setup)
+    for name, value in (("durations", np.zeros(0)), ("durations", np.array([1.0, 1.0])),
+                        ("durations", np.array([1.0, math.nan])), ("spread", 0.5),
+                        ("max_tries", 0), ("max_tries", 99), ("rest", context["q"][:-1]),
+                        ("joint", 99), ("yaw", math.nan), ("thrust_margin", -1.0),
+                        ("ball", np.array([0.0, math.inf, 0.0])), ("gravity", np.zeros(2))):
+        with pytest.raises(ValueError, match=name):
+            _core.CandidateVerifier(**dict(setup, **{name: value}))
+    good = dict(approach=approach.core_row(), duration=approach.duration, starts=starts,
+                ends=ends, coefficients=coefficients,
+                follow_through=swing.follow_through_duration, end_angle=swing.end_angle,
+                target=(math.nan, math.nan, 1.5), dt=0.02)
+    assert verifier.verify(**good)[0] in (0, 1, 2, 3)
+    nan_row = approach.core_row().copy()
     nan_row[4] = math.nan
-    nan_hover = good["hover_sample"].copy()
-    nan_hover[2] = math.inf
-    for name, value in (("approach", row[:-1]), ("approach", nan_row), ("approach_times", times),
-                        ("rec", rec[:, :-1]), ("tries", np.array([len(durations)], dtype=np.int64)),
-                        ("tries", np.zeros(0, dtype=np.int64)), ("start", start[:2]),
-                        ("dt", 0.0), ("extra", np.array([math.nan])),
-                        ("rest", good["rest"][:-1]), ("joint", 99), ("yaw", math.nan),
-                        ("thrust_margin", -1.0), ("hover_sample", nan_hover),
-                        ("hover_sample", good["hover_sample"][:-1]),
-                        ("thrusts", np.empty((len(times_a), N))), ("hover_thrusts", np.empty(N + 1)),
-                        ("grid", np.empty(3))):
+    nan_coefficients = coefficients.copy()
+    nan_coefficients[0, 0] = math.nan
+    for name, value in (("approach", nan_row), ("approach", nan_row[:-1]), ("duration", 0.0),
+                        ("duration", math.inf), ("coefficients", coefficients[:-1]),
+                        ("coefficients", nan_coefficients), ("follow_through", -1.0),
+                        ("end_angle", math.nan), ("target", (0.0, math.inf, 0.0)), ("dt", 0.0),
+                        ("dt", 1e-9)):
         with pytest.raises(ValueError, match=name.split("_")[0]):
-            _core.wholebody_verify(**dict(good, **{name: value}))
+            verifier.verify(**dict(good, **{name: value}))
 
 
 def test_recovery_batch_matches_the_python_batch_and_tiered_check(model):

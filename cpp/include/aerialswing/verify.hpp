@@ -52,14 +52,31 @@
 // in full (``wholebody::evaluate``). Every piece's samples come from ``sample_piece`` and its
 // inverse dynamics from a fresh ``SampleCache``, the values of the separate pieces' checks.
 //
-// Kernels are AERIALSWING_HD: no allocation, no exceptions; the caller owns every buffer.
+// One candidate (``verify_candidate``, host code): everything ``_verify`` checks after the racket
+// swing is planned, in one call — the racket–ball test; the hit state (the approach's position,
+// velocity and acceleration at its end, in the operations of ``Polynomial.evaluate_scalar``:
+// the recovery starts there and the plan stores it); the recovery batch (``recovery_batch``: the
+// primitives from the hit state to hover for every recovery duration not shorter than the swing's
+// follow-through — or 1.2 × the follow-through if none is —, solved and certified with the
+// near-floor second chance, batch.hpp's solve_batch and check_batch_tiered); the recovery tries
+// (the shortest certified one, then each next at least `spread` times longer, `max_tries` at
+// most); the approach's grid (step ≤ dt, with the swing's segment starts and 7 points dt/4 apart
+// before the hit), the tries' grids (hit time + step ≤ dt over their duration, with the segment
+// starts and the same 7 points after the hit) and the final hover's sample (the first try's end
+// position, at rest, the racket at its end angle); then ``verify_whole_body``. Every number is the
+// one the Python glue computed before it moved here (same operations in the same order).
+//
+// Kernels are AERIALSWING_HD: no allocation, no exceptions; the caller owns every buffer. The
+// recovery batch and ``verify_candidate`` are host code (batch.hpp's certified check).
 #pragma once
 
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
 
+#include "batch.hpp"
 #include "config.hpp"
+#include "feasibility.hpp"
 #include "primitive.hpp"
 #include "wholebody.hpp"
 
@@ -419,6 +436,255 @@ AERIALSWING_INLINE WholeBodyVerdict verify_whole_body(
     return verdict;
   }
   return verdict;
+}
+
+// ---------------------------------------------------------------------------- one candidate
+/// Position, velocity and acceleration (x[0..3), x[3..6), x[6..9)) of `p` at t clamped to [0, T],
+/// in the operations of ``Polynomial.evaluate_scalar`` (divisions, (t·α)/120: not primitive.hpp's
+/// ``sample``, whose reciprocal products differ in the last bit), so the values are the same.
+AERIALSWING_INLINE void evaluate_scalar(const Primitive& p, double t, double* x) {
+  t = t < 0.0 ? 0.0 : t;  // Python's min(max(t, 0.0), T)
+  t = p.duration < t ? p.duration : t;
+  for (int k = 0; k < 3; ++k) {
+    const double p0 = p.p0[k], v0 = p.v0[k], a0 = p.a0[k];
+    const double al = p.alpha[k], be = p.beta[k], ga = p.gamma[k];
+    x[k] = p0 + t * (v0 + t * (a0 / 2.0 + t * (ga / 6.0 + t * (be / 24.0 + t * al / 120.0))));
+    x[3 + k] = v0 + t * (a0 + t * (ga / 2.0 + t * (be / 6.0 + t * al / 24.0)));
+    x[6 + k] = a0 + t * (ga + t * (be / 2.0 + t * al / 6.0));
+  }
+}
+
+/// The recovery batch (host): for each of the n `durations`, the primitive from the `start` rows
+/// (position, velocity, acceleration: 9 numbers) to hover at `target` (NaN entries free; zero
+/// velocity and acceleration) into alpha, beta, gamma (n, 3) and cost (n), solved as
+/// ``primitives.core._solve_rows`` does (start and end rows broadcast), and its certified status
+/// under `main` and, for those it rejects with `retry`, again under `near_floor` (may be null)
+/// into status (n); witness (n) scratch.
+inline void recovery_batch(std::size_t n, const double* start, const double* target,
+                           const double* durations, const double (&gravity)[3], const Limits& main,
+                           const Limits* near_floor, std::int8_t retry, double* alpha,
+                           double* beta, double* gamma, double* cost, std::int8_t* status,
+                           double* witness) {
+  const double zero[3] = {0.0, 0.0, 0.0};
+  const std::size_t one = n == 1 ? 3 : 0;  // a (1, 3) row: stride 0 unless N = 1 (as bindings.cpp)
+  const Vec3View P0{start, one}, V0{start + 3, one}, A0{start + 6, one};
+  const Vec3View Pf{target, one}, Vf{zero, one}, Af{zero, one};
+  const ScalarView T{durations, 1};
+  solve_batch(n, P0, V0, A0, Pf, Vf, Af, T, alpha, beta, gamma, cost, 1);
+  PrimitiveArrays P;
+  P.p0 = P0;
+  P.v0 = V0;
+  P.a0 = A0;
+  P.alpha = Vec3View{alpha, 3};
+  P.beta = Vec3View{beta, 3};
+  P.gamma = Vec3View{gamma, 3};
+  P.duration = T;
+  check_batch_tiered(n, P, gravity, main, near_floor, retry, status, witness, 1);
+}
+
+/// Number of points of the grid k·step of (end, dt) (``_time_grid``'s max(2, ⌈end/dt⌉ + 1)).
+AERIALSWING_INLINE std::size_t grid_steps(double end, double dt) {
+  const double c = std::ceil(end / dt);
+  const std::size_t s = static_cast<std::size_t>(c) + 1;
+  return s < 2 ? 2 : s;
+}
+
+/// The 7 points dt/4 apart next to the hit of ``verify_candidate`` (file comment).
+constexpr int kHitFinePoints = 7;
+
+/// What ``verify_candidate`` needs besides the candidate: the whole-body verification (its
+/// `racket` is the candidate's), the racket–ball test (ball and gravity set), the recovery's
+/// certified limits and durations (ascending), the tries' rule and gravity.
+struct CandidateSetup {
+  WholeBodyVerify body;
+  RacketBallParams racket_ball;
+  const Limits* recovery_main;
+  const Limits* recovery_near_floor;  // null: no second chance
+  std::int8_t recovery_retry;         // the status that gets the second chance
+  const double* durations;            // (M) recovery durations, ascending
+  std::size_t n_durations;
+  double spread;                      // a try at least this factor longer than the previous
+  int max_tries;                      // at most this many tries (1 ... kMaxTries)
+  double gravity[3];
+};
+
+constexpr int kMaxTries = 16;
+
+/// One candidate: its approach, the racket swing's segments (also in `setup.body.racket`), the
+/// swing's follow-through duration and end angle, the recovery target (NaN entries free), dt.
+struct CandidateInputs {
+  Primitive approach;
+  double follow_through;
+  double end_angle;
+  double target[3];
+  double dt;
+};
+
+/// Room ``verify_candidate`` needs (numbers of doubles) for a candidate with `segments` racket
+/// segments, approach duration `hit_time` and recovery durations up to `longest`.
+struct CandidateRoom {
+  std::size_t approach;  // approach grid points
+  std::size_t recovery;  // points of one try's grid
+  std::size_t extra;     // extra points of a grid (segment starts + the fine points)
+};
+
+AERIALSWING_INLINE CandidateRoom candidate_room(double hit_time, double longest, double dt,
+                                                std::size_t segments) {
+  CandidateRoom r;
+  r.extra = segments + kHitFinePoints;
+  r.approach = grid_steps(hit_time, dt) + r.extra;
+  r.recovery = grid_steps(longest, dt) + r.extra;
+  return r;
+}
+
+/// Caller-owned buffers of ``verify_candidate`` (M recovery durations, room from candidate_room,
+/// capacity = max(room.approach, room.recovery) for `body`).
+struct CandidateScratch {
+  WholeBodyScratch body;
+  double* rec_durations;  // (M + 1)
+  double* rec_alpha;      // (M + 1, 3)
+  double* rec_beta;       // (M + 1, 3)
+  double* rec_gamma;      // (M + 1, 3)
+  double* rec_cost;       // (M + 1)
+  double* rec_witness;    // (M + 1)
+  std::int8_t* rec_status;  // (M + 1)
+  double* extra;          // (room.extra) the extra points of one grid (reordered by time_grid)
+  double* try_times;      // (max_tries × room.recovery) the tries' grids, one after another
+  double* hover_sample;   // (15 + 3n)
+};
+
+/// What decided a candidate (``verify_candidate``).
+enum CandidateStage : int {
+  kCandidateOk = 0,
+  kCandidateRacketBall = 1,  // the racket comes near the ball other than face first
+  kCandidateRecovery = 2,    // no recovery duration certified: `reason` = the first's Status
+  kCandidateWholeBody = 3,   // the whole-body decision: `reason` a wholebody::Reason, `hover`
+};
+
+struct CandidateVerdict {
+  int stage = kCandidateOk;
+  int reason = 0;
+  bool hover = false;
+  double hit[9] = {};           // the hit state (position, velocity, acceleration)
+  int recovery = -1;            // the taken recovery's row in the scratch rec_* arrays
+  std::size_t approach_points = 0, recovery_points = 0;  // of `times` (taken: both)
+};
+
+/// The candidate's checks of the file comment. Writes (when taken) the approach's grid and the
+/// taken try's into `times` (room.approach + room.recovery), their rotor thrusts into `thrusts`
+/// (same rows, N each) and the hover's into `hover_thrusts` (N); the taken recovery's coefficients
+/// are row `recovery` of the scratch rec_* arrays.
+inline CandidateVerdict verify_candidate(const CandidateSetup& setup, const CandidateInputs& in,
+                                         const CandidateScratch& s, double* times, double* thrusts,
+                                         double* hover_thrusts) {
+  CandidateVerdict v;
+  const Primitive& approach = in.approach;
+  const JointPiecewise& racket = setup.body.racket;
+  if (!racket_clear_of_ball(setup.racket_ball, approach, racket)) {
+    v.stage = kCandidateRacketBall;
+    return v;
+  }
+  const double hit_time = approach.duration;
+  evaluate_scalar(approach, hit_time, v.hit);
+  // the recovery durations not shorter than the follow-through (bisect_left: a suffix)
+  std::size_t first = 0;
+  while (first < setup.n_durations && setup.durations[first] < in.follow_through) ++first;
+  std::size_t M = setup.n_durations - first;
+  if (M == 0) {
+    s.rec_durations[0] = in.follow_through * 1.2;
+    M = 1;
+  } else {
+    for (std::size_t j = 0; j < M; ++j) s.rec_durations[j] = setup.durations[first + j];
+  }
+  recovery_batch(M, v.hit, in.target, s.rec_durations, setup.gravity, *setup.recovery_main,
+                 setup.recovery_near_floor, setup.recovery_retry, s.rec_alpha, s.rec_beta,
+                 s.rec_gamma, s.rec_cost, s.rec_status, s.rec_witness);
+  // the tries: the certified durations, the shortest, then each next `spread` times longer
+  int tries[kMaxTries];
+  int n_tries = 0;
+  double last = 0.0;
+  for (std::size_t j = 0; j < M && n_tries < setup.max_tries; ++j) {
+    if (s.rec_status[j] != static_cast<std::int8_t>(Status::kFeasible)) continue;
+    if (s.rec_durations[j] >= last * setup.spread) {
+      tries[n_tries++] = static_cast<int>(j);
+      last = s.rec_durations[j];
+    }
+  }
+  if (n_tries == 0) {
+    v.stage = kCandidateRecovery;
+    v.reason = s.rec_status[0];
+    return v;
+  }
+  // the grids: the approach's (the segment starts, the fine points before the hit) ...
+  const std::size_t S = static_cast<std::size_t>(racket.count);
+  const double dt = in.dt;
+  const std::size_t E = S + kHitFinePoints;
+  double fine[kHitFinePoints];
+  for (int k = 0; k < kHitFinePoints; ++k) fine[k] = dt / 4.0 * static_cast<double>(k + 1);
+  const auto fill_extra = [&](double sign) {  // the segment starts then the fine points
+    for (std::size_t i = 0; i < S; ++i)
+      s.extra[i] = sign > 0.0 ? racket.starts[i] - hit_time : racket.starts[i];
+    for (int k = 0; k < kHitFinePoints; ++k)
+      s.extra[S + k] = sign > 0.0 ? fine[k] : hit_time - fine[k];
+  };
+  fill_extra(-1.0);
+  const std::size_t steps_a = grid_steps(hit_time, dt);
+  const std::size_t Ka =
+      time_grid(hit_time, steps_a, hit_time / static_cast<double>(steps_a - 1), s.extra, E, 0.0,
+                times);
+  // ... and the tries' (hit time + their grid, the segment starts and fine points after the hit)
+  std::int64_t lengths[kMaxTries];
+  Primitive prims[kMaxTries];
+  double offsets[kMaxTries];
+  std::size_t used = 0;
+  for (int r = 0; r < n_tries; ++r) {
+    const std::size_t j = static_cast<std::size_t>(tries[r]);
+    const double end = s.rec_durations[j];
+    const std::size_t steps = grid_steps(end, dt);
+    fill_extra(1.0);
+    const std::size_t K = time_grid(end, steps, end / static_cast<double>(steps - 1), s.extra, E,
+                                    hit_time, s.try_times + used);
+    lengths[r] = static_cast<std::int64_t>(K);
+    used += K;
+    Primitive& p = prims[r];
+    for (int c = 0; c < 3; ++c) {
+      p.p0[c] = v.hit[c];
+      p.v0[c] = v.hit[3 + c];
+      p.a0[c] = v.hit[6 + c];
+      p.alpha[c] = s.rec_alpha[3 * j + c];
+      p.beta[c] = s.rec_beta[3 * j + c];
+      p.gamma[c] = s.rec_gamma[3 * j + c];
+    }
+    p.duration = end;
+    offsets[r] = hit_time;
+  }
+  // the final hover: the first try's end position, at rest, the racket at its end angle
+  const int n = setup.body.limits->n_joints;
+  double end_state[9];
+  evaluate_scalar(prims[0], prims[0].duration, end_state);
+  double* h = s.hover_sample;
+  for (int c = 0; c < 3; ++c) h[c] = end_state[c];
+  for (int c = 3; c < 15 + 3 * n; ++c) h[c] = 0.0;
+  for (int c = 0; c < n; ++c) h[15 + c] = setup.body.rest[c];
+  h[15 + setup.body.joint] = in.end_angle;
+  const double hover_time = s.try_times[lengths[0] - 1];
+  const WholeBodyVerdict w =
+      verify_whole_body(setup.body, s.body, approach, times, Ka, prims, offsets, s.try_times,
+                        lengths, n_tries, h, hover_time, thrusts, hover_thrusts);
+  if (w.chosen < 0) {
+    v.stage = kCandidateWholeBody;
+    v.reason = w.reason;
+    v.hover = w.hover;
+    return v;
+  }
+  std::size_t at = 0;
+  for (int r = 0; r < w.chosen; ++r) at += static_cast<std::size_t>(lengths[r]);
+  const std::size_t K = static_cast<std::size_t>(lengths[w.chosen]);
+  for (std::size_t k = 0; k < K; ++k) times[Ka + k] = s.try_times[at + k];
+  v.recovery = tries[w.chosen];
+  v.approach_points = Ka;
+  v.recovery_points = K;
+  return v;
 }
 
 }  // namespace aerialswing

@@ -748,13 +748,96 @@ def _approach(context, batch, i) -> Polynomial:
 
 def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limits, limits, prim,
             q0_racket) -> dict:
-    """Racket swing + recovery + whole-body check for candidate ``i``."""
-    model, q, r = context["model"], context["q"], context["racket_joint"]
+    """Racket swing + racket–ball test + recovery + whole-body check for candidate ``i``.
+
+    The swing is planned here (``plan_swing_joint``); everything after it is one C++ call,
+    ``_core.CandidateVerifier.verify`` (``aerialswing/verify.hpp``, ``verify_candidate``: the
+    racket–ball test, the hit state, the recovery batch and its tries, the time grids, the final
+    hover's sample and the whole-body decision), which returns what the plan stores as Python
+    lists. Models without the planar fast path take ``_verify_reference`` (the same steps as
+    Python glue around the public checks), which is also the tests' reference for the kernel."""
     approach = _approach(context, batch, i)
     hit_time = approach.duration
     swing = plan_swing_joint(q0_racket, pose.hit_angle, hit_time, pose.swing_direction, joint_limits)
     if not swing.feasible:
         return {"feasible": False, "reason": swing.reason}
+    if recovery_point is None:
+        target = (math.nan, math.nan, float(context["p0"][2]))
+    else:
+        target = tuple(recovery_point.tolist())
+    margin = limits.whole_body_thrust_margin
+    verifier = _candidate_verifier(context, pose, recovery_limits, margin)
+    if verifier is None:
+        return _verify_reference(context, approach, swing, pose, target, recovery_limits, margin,
+                                 prim)
+    starts, ends, coefficients = swing.trajectory.segment_table()
+    result = verifier.verify(approach.core_row(), hit_time, starts, ends, coefficients,
+                             swing.follow_through_duration, swing.end_angle, target,
+                             context["sampling"].check_dt)
+    if result[0] != _CANDIDATE_OK:
+        return {"feasible": False, "reason": _candidate_reason(result, prim)}
+    _, times, thrusts, hover_thrusts, recovery = result
+    return {"feasible": True, "reason": "ok", "swing": swing, "approach": approach,
+            "recovery": Polynomial(*recovery), "times": times, "rotor_thrusts": thrusts,
+            "hover_thrusts": hover_thrusts}
+
+
+#: ``verify_candidate``'s stages (``aerialswing/verify.hpp``, ``CandidateStage``)
+_CANDIDATE_OK, _CANDIDATE_RACKET_BALL, _CANDIDATE_RECOVERY = 0, 1, 2
+
+
+def _candidate_reason(result, prim) -> str:
+    """The reason string of a rejected ``CandidateVerifier.verify`` result (stage, code, hover)."""
+    stage, code, by_hover = result
+    if stage == _CANDIDATE_RACKET_BALL:
+        return "racket_ball"
+    if stage == _CANDIDATE_RECOVERY:
+        return "recovery_" + prim.Status(code).name.lower()
+    return ("hover_" if by_hover else "") + _WHOLEBODY_REASONS[code]
+
+
+_VERIFIER_CACHE: dict = {}
+
+
+def _candidate_verifier(context, pose, recovery_limits, margin):
+    """The ``_core.CandidateVerifier`` of this plan's setup (None for models without the planar
+    fast path), built once per setup: cached by the setup's recovery limits (one object per
+    cached setup), checked by identity with the racket–ball test and the model and by the values
+    it holds; kept in ``context`` for the plan's further candidates."""
+    verifier = context.get("verifier", False)
+    if verifier is not False:
+        return verifier
+    model = context["model"]
+    wm = model._fast
+    if wm is None:
+        context["verifier"] = None
+        return None
+    q, racket_ball = context["q"], context["racket_ball"]
+    values = (float(pose.yaw), float(margin), context["racket_joint"], context["ball_tuple"],
+              context["gravity_tuple"], q.tobytes())
+    entry = _VERIFIER_CACHE.get(id(recovery_limits))
+    if (entry is None or entry[0] is not recovery_limits or entry[1] is not racket_ball
+            or entry[2] is not wm or entry[3] != values):
+        if len(_VERIFIER_CACHE) > 64:
+            _VERIFIER_CACHE.clear()
+        main, near_floor = recovery_limits.core_limits()
+        verifier = _core.CandidateVerifier(
+            wm, racket_ball, main, near_floor, recovery_limits.halfspace, RECOVERY_DURATIONS,
+            RECOVERY_SPREAD, RECOVERY_TRIES, q, context["racket_joint"], float(pose.yaw),
+            float(margin), context["ball"], context["gravity"])
+        entry = _VERIFIER_CACHE[id(recovery_limits)] = (recovery_limits, racket_ball, wm, values,
+                                                        verifier)
+    context["verifier"] = entry[4]
+    return entry[4]
+
+
+def _verify_reference(context, approach, swing, pose, target, recovery_limits, margin,
+                      prim) -> dict:
+    """``_verify`` after the swing, as Python glue around the separate kernels and the public
+    whole-body check (``_whole_body_decision_reference``): the path of models without the planar
+    fast path, and the tests' reference for ``CandidateVerifier.verify``."""
+    q, r = context["q"], context["racket_joint"]
+    hit_time = approach.duration
     if not _racket_clear_of_ball(context, approach, swing, pose):
         return {"feasible": False, "reason": "racket_ball"}
     pf, vf, af = approach.evaluate_scalar(hit_time)[:3]   # the same arithmetic as ``evaluate``
@@ -763,13 +846,8 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     choices = RECOVERY_DURATIONS[bisect.bisect_left(_RECOVERY_LIST, follow):]
     if len(choices) == 0:
         choices = np.array([follow * 1.2])
-    if recovery_point is None:
-        target = (math.nan, math.nan, float(context["p0"][2]))
-    else:
-        target = recovery_point
     # ``prim.solve`` of (pf, vf, af) over ``choices`` to hover at ``target`` and
-    # ``recovery_limits.check`` of that batch, in one C++ call (``_core.recovery_batch``: the same
-    # kernels on the same rows, without the Python batch's argument handling)
+    # ``recovery_limits.check`` of that batch, in one C++ call (``_core.recovery_batch``)
     count = len(choices)
     rec = np.empty((3, count, 3))                        # alpha, beta, gamma
     rec_cost = np.empty(count)
@@ -799,19 +877,15 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     # the recovery tries: their batch rows, on grids hit_time + the uniform grid (step ≤ dt) of
     # their duration with the swing's segment starts and the fine points after the hit
     recovery = (rec, choices, rec_cost, tries, start, [b - hit_time for b in boundaries] + fine, dt)
-    margin = limits.whole_body_thrust_margin
-    decide = _whole_body_decision if model._fast is not None else _whole_body_decision_reference
-    chosen, reason, thrusts, hover_thrusts, grid = decide(context, pose, approach, times_a,
-                                                          recovery, hit_time, swing, hover_sample,
-                                                          margin)
+    chosen, reason, thrusts, hover_thrusts, grid = _whole_body_decision_reference(
+        context, pose, approach, times_a, recovery, hit_time, swing, hover_sample, margin)
     if chosen < 0:
         return {"feasible": False, "reason": reason}
-    return {"hover_thrusts": hover_thrusts, "feasible": True, "reason": "ok", "swing": swing,
-            "approach": approach,
+    return {"hover_thrusts": hover_thrusts.tolist(), "feasible": True, "reason": "ok",
+            "swing": swing, "approach": approach,
             "recovery": Polynomial(*_recovery_row(rec, durations, rec_cost, tries[chosen], pf, vf,
                                                   af)),
-            "times": np.concatenate([times_a, grid]), "rotor_thrusts": thrusts,
-            "hit_state": (pf, vf, af)}
+            "times": np.concatenate([times_a, grid]).tolist(), "rotor_thrusts": thrusts.tolist()}
 
 
 #: the decision over the pieces of ``_verify`` (``aerialswing/verify.hpp``, ``verify_whole_body``):
@@ -820,43 +894,18 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
 #: infeasible: the last try decides ("hover_" + the hover's reason if it passes, else its own).
 #: A try before the last matters only through pass/fail, so the kernel drops it at its first
 #: sample that fails whatever the sampling error, and computes the approach only once a try passed.
-
-
-def _whole_body_decision(context, pose, approach, times_a, recovery, hit_time, swing,
-                         hover_sample, margin):
-    """The decision (above) in one C++ call (``_core.wholebody_verify``): the tries' grids, the
-    pieces' samples, inverse dynamics and checks there. ``recovery``: (batch coefficients
-    (3, M, 3), durations (M,), costs, tries, the hit state rows (3, 3), the grids' extra points,
-    dt). Returns (taken try or -1, reason, the approach's and the taken try's rotor thrusts
-    (rows), the hover's, the taken try's grid)."""
-    rec, durations, _, tries, start, extra, dt = recovery
-    wm = context["model"]._fast
-    longest = max(2, int(math.ceil(float(durations[tries].max()) / dt)) + 1) + len(extra)
-    thrusts = np.empty((len(times_a) + longest, wm.n_rotors))
-    hover_thrusts = np.empty(wm.n_rotors)
-    grid = np.empty(longest)
-    starts, ends, coefficients = swing.trajectory.segment_table()
-    row = np.array([*approach.p0, *approach.v0, *approach.a0, *approach.alpha, *approach.beta,
-                    *approach.gamma, approach.duration, 0.0])
-    chosen, code, by_hover, length = _core.wholebody_verify(
-        wm, row, times_a, rec, durations, np.array(tries, dtype=np.int64), start,
-        float(hit_time), float(dt), np.array(extra, dtype=float), starts, ends, coefficients,
-        context["q"], context["racket_joint"], float(pose.yaw), float(margin),
-        np.array(hover_sample), thrusts, hover_thrusts, grid)
-    if chosen < 0:
-        return chosen, ("hover_" if by_hover else "") + _WHOLEBODY_REASONS[code], None, None, None
-    return chosen, "ok", thrusts[:len(times_a) + length], hover_thrusts, grid[:length]
-
-
 _WHOLEBODY_REASONS = _core.WHOLEBODY_REASONS
 
 
 def _whole_body_decision_reference(context, pose, approach, times_a, recovery, hit_time, swing,
                                    hover_sample, margin):
-    """``_whole_body_decision`` on the public ``model.check_whole_body_pieces``, every piece it
+    """The decision (above) on the public ``model.check_whole_body_pieces``, every piece it
     needs checked in full, the grids by ``_time_grid`` and the pieces' samples by
     ``_core.sample_pieces``: the path of models without the planar fast path, and the tests'
-    reference for the kernel."""
+    reference for the kernel. ``recovery``: (batch coefficients (3, M, 3), durations (M,), costs,
+    tries, the hit state rows (3, 3), the grids' extra points, dt). Returns (taken try or -1,
+    reason, the approach's and the taken try's rotor thrusts (rows), the hover's, the taken
+    try's grid)."""
     model, n = context["model"], len(context["q"])
     rec, durations, cost, tries, start, extra, dt = recovery
     pf, vf, af = start.tolist()
@@ -1049,9 +1098,8 @@ def _assemble(context, batch, i, pose, outcome, rejections, feasible_count) -> S
         rejections=rejections, candidates=context["sampling"].candidates,
         feasible_candidates=feasible_count, selected=i, cost=approach.cost,
         planning_time=time.perf_counter() - context["clock"], seed=context["sampling"].seed,
-        feedforward_time=outcome["times"].tolist(),
-        feedforward_rotor_thrusts=outcome["rotor_thrusts"].tolist(),
-        hover_rotor_thrusts=outcome["hover_thrusts"].tolist(), gravity=context["gravity"].tolist(),
+        feedforward_time=outcome["times"], feedforward_rotor_thrusts=outcome["rotor_thrusts"],
+        hover_rotor_thrusts=outcome["hover_thrusts"], gravity=context["gravity"].tolist(),
         message="", details=details, hit_speed=hit_speed,
         hit_speed_target=context["hit_speed_target"])
 
