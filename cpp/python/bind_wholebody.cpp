@@ -520,31 +520,117 @@ void make_verifier(CandidateVerifier* self, const WholeBodyModel& model,
   new (self) CandidateVerifier(std::move(v));
 }
 
+/// An interned attribute name (created once, kept for the module's life).
+PyObject* name(const char* text) {
+  PyObject* s = PyUnicode_InternFromString(text);
+  if (s == nullptr) throw nb::python_error();
+  return s;
+}
+
+/// Up to `most` floats of a sequence into out; returns how many (ValueError naming `what`).
+std::size_t read_floats(PyObject* seq, double* out, std::size_t most, const std::string& what) {
+  nb::object fast = nb::steal(PySequence_Fast(seq, "expected a sequence"));
+  if (!fast.is_valid()) {
+    PyErr_Clear();
+    fail(what + ": expected a sequence of numbers");
+  }
+  const std::size_t n = static_cast<std::size_t>(PySequence_Fast_GET_SIZE(fast.ptr()));
+  if (n > most) fail(what + ": expected at most " + std::to_string(most) + " numbers, got " + std::to_string(n));
+  PyObject** items = PySequence_Fast_ITEMS(fast.ptr());
+  for (std::size_t i = 0; i < n; ++i) {
+    const double x = PyFloat_AsDouble(items[i]);
+    if (x == -1.0 && PyErr_Occurred()) {
+      PyErr_Clear();
+      fail(what + ": expected numbers");
+    }
+    out[i] = x;
+  }
+  return n;
+}
+
+/// Attribute `attr` of `obj` (ValueError naming `what` when missing).
+nb::object attribute(PyObject* obj, PyObject* attr, const std::string& what) {
+  PyObject* v = PyObject_GetAttr(obj, attr);
+  if (v == nullptr) {
+    PyErr_Clear();
+    fail(what + ": missing");
+  }
+  return nb::steal(v);
+}
+
+/// A float attribute.
+double float_attribute(PyObject* obj, PyObject* attr, const std::string& what) {
+  nb::object v = attribute(obj, attr, what);
+  const double x = PyFloat_AsDouble(v.ptr());
+  if (x == -1.0 && PyErr_Occurred()) {
+    PyErr_Clear();
+    fail(what + ": expected a number");
+  }
+  return x;
+}
+
 /// One candidate (verify.hpp, ``verify_candidate``); see the binding's docstring for the result.
-nb::tuple run_candidate(const CandidateVerifier& self, In1 approach_row, double duration,
-                        In1 starts, In1 ends, In2 coefficients, double follow_through,
-                        double end_angle, std::array<double, 3> target, double dt) {
+/// The approach and the racket's segments are read from the planner's own objects
+/// (``Polynomial``'s p0 … gamma lists and duration; ``Segment``'s start, end, coefficients):
+/// no arrays built for them per candidate.
+nb::tuple run_candidate(const CandidateVerifier& self, nb::handle approach_obj,
+                        nb::handle segments, double follow_through, double end_angle,
+                        std::array<double, 3> target, double dt) {
+  static PyObject* const kFields[6] = {name("p0"), name("v0"), name("a0"),
+                                       name("alpha"), name("beta"), name("gamma")};
+  static PyObject* const kDuration = name("duration");
+  static PyObject* const kStart = name("start");
+  static PyObject* const kEnd = name("end");
+  static PyObject* const kCoefficients = name("coefficients");
+  static const char* const kFieldNames[6] = {"p0", "v0", "a0", "alpha", "beta", "gamma"};
   const std::size_t n = self.rest.size();
   const std::size_t N = static_cast<std::size_t>(self.limits.n_rotors);
-  if (approach_row.shape(0) != 18)
-    fail("approach: expected shape (18,) (p0, v0, a0, alpha, beta, gamma), got (" +
-         std::to_string(approach_row.shape(0)) + ",)");
-  for (std::size_t i = 0; i < 18; ++i)
-    if (!std::isfinite(approach_row.data()[i])) fail("approach: contains NaN or inf");
+  double approach_row[18];
+  for (int f = 0; f < 6; ++f) {
+    const std::string what = std::string("approach.") + kFieldNames[f];
+    nb::object v = attribute(approach_obj.ptr(), kFields[f], what);
+    if (read_floats(v.ptr(), approach_row + 3 * f, 3, what) != 3) fail(what + ": expected 3 numbers");
+  }
+  for (int i = 0; i < 18; ++i)
+    if (!std::isfinite(approach_row[i])) fail("approach: contains NaN or inf");
+  const double duration = float_attribute(approach_obj.ptr(), kDuration, "approach.duration");
   if (!(duration > 0.0 && std::isfinite(duration)))
-    fail("duration: must be finite and > 0, got " + number(duration));
+    fail("approach.duration: must be finite and > 0, got " + number(duration));
   if (duration / self.racket_ball.dt > 1e7)
-    fail("duration: " + number(duration) + " s is more than 1e7 racket-ball samples");
-  const std::size_t S = starts.shape(0);
-  if (S < 1 || S > 4096 || ends.shape(0) != S || coefficients.shape(0) != S ||
-      coefficients.shape(1) < 1 || coefficients.shape(1) > 64)
-    fail("coefficients: expected starts (S,), ends (S,) and coefficients (S, W), 1 <= S <= 4096, "
-         "1 <= W <= 64");
+    fail("approach.duration: " + number(duration) + " s is more than 1e7 racket-ball samples");
+  // the racket's segments as the (S,), (S,), (S, W) table of JointPiecewise (zero-padded)
+  nb::object seq = nb::steal(PySequence_Fast(segments.ptr(), "segments: expected a sequence"));
+  if (!seq.is_valid()) {
+    PyErr_Clear();
+    fail("segments: expected a sequence of segments (start, end, coefficients)");
+  }
+  const std::size_t S = static_cast<std::size_t>(PySequence_Fast_GET_SIZE(seq.ptr()));
+  if (S < 1 || S > 4096) fail("segments: expected 1 to 4096 segments, got " + std::to_string(S));
+  constexpr std::size_t kWidth = 64;
+  static thread_local std::vector<double> segment_table;
+  if (segment_table.size() < S * (2 + kWidth)) segment_table.resize(S * (2 + kWidth));
+  double *starts = segment_table.data(), *ends = starts + S, *raw = ends + S;
+  std::size_t W = 1;
+  static thread_local std::vector<std::size_t> widths;
+  if (widths.size() < S) widths.resize(S);
+  PyObject** items = PySequence_Fast_ITEMS(seq.ptr());
+  for (std::size_t i = 0; i < S; ++i) {
+    const std::string what = "segments[" + std::to_string(i) + "]";
+    starts[i] = float_attribute(items[i], kStart, what + ".start");
+    ends[i] = float_attribute(items[i], kEnd, what + ".end");
+    if (!std::isfinite(starts[i]) || !std::isfinite(ends[i])) fail(what + ": start, end must be finite");
+    nb::object c = attribute(items[i], kCoefficients, what + ".coefficients");
+    widths[i] = read_floats(c.ptr(), raw + kWidth * i, kWidth, what + ".coefficients");
+    if (widths[i] < 1) fail(what + ".coefficients: expected 1 to 64 numbers");
+    for (std::size_t k = 0; k < widths[i]; ++k)
+      if (!std::isfinite(raw[kWidth * i + k])) fail(what + ".coefficients: contains NaN or inf");
+    W = std::max(W, widths[i]);
+  }
+  // pack rows to width W in place (row i moves to i·W <= 64·i: never over a row not yet moved)
+  double* coefficients = raw;
   for (std::size_t i = 0; i < S; ++i)
-    if (!std::isfinite(starts.data()[i]) || !std::isfinite(ends.data()[i]))
-      fail("starts, ends: must be finite");
-  for (std::size_t i = 0; i < S * coefficients.shape(1); ++i)
-    if (!std::isfinite(coefficients.data()[i])) fail("coefficients: contains NaN or inf");
+    for (std::size_t k = 0; k < W; ++k)
+      coefficients[W * i + k] = k < widths[i] ? raw[kWidth * i + k] : 0.0;
   if (!(follow_through >= 0.0 && std::isfinite(follow_through)))
     fail("follow_through: must be finite and >= 0, got " + number(follow_through));
   if (!std::isfinite(end_angle)) fail("end_angle: must be finite, got " + number(end_angle));
@@ -600,9 +686,8 @@ nb::tuple run_candidate(const CandidateVerifier& self, In1 approach_row, double 
   CandidateSetup setup;
   setup.body = WholeBodyVerify{&self.view, &self.limits, self.model->mass, self.model->gravity,
                                self.yaw, self.margin,
-                               JointPiecewise{starts.data(), ends.data(), coefficients.data(),
-                                              static_cast<int>(S),
-                                              static_cast<int>(coefficients.shape(1))},
+                               JointPiecewise{starts, ends, coefficients, static_cast<int>(S),
+                                              static_cast<int>(W)},
                                self.rest.data(), self.joint};
   setup.racket_ball = self.racket_ball;
   setup.recovery_main = self.main;
@@ -614,7 +699,7 @@ nb::tuple run_candidate(const CandidateVerifier& self, In1 approach_row, double 
   setup.max_tries = self.max_tries;
   for (int k = 0; k < 3; ++k) setup.gravity[k] = self.gravity[k];
   CandidateInputs in;
-  in.approach = binding::primitive_from_row(approach_row.data(), duration);
+  in.approach = binding::primitive_from_row(approach_row, duration);
   in.follow_through = follow_through;
   in.end_angle = end_angle;
   for (int k = 0; k < 3; ++k) in.target[k] = target[k];
@@ -790,17 +875,17 @@ void bind_wholebody(nb::module_& m) {
            "the recovery durations (ascending), the tries' spread and number, the joints' rest "
            "angles, the racket joint, the yaw, the whole-body thrust margin, the ball centre and "
            "gravity (3,).")
-      .def("verify", &run_candidate, nb::arg("approach"), nb::arg("duration"), nb::arg("starts"),
-           nb::arg("ends"), nb::arg("coefficients"), nb::arg("follow_through"),
-           nb::arg("end_angle"), nb::arg("target"), nb::arg("dt"),
-           "One candidate: the approach (18,) (p0, v0, a0, alpha, beta, gamma) of this duration, "
-           "the racket's piecewise polynomial (starts, ends, (S, W) coefficients), its "
-           "follow-through duration and end angle, the recovery target (3,) (NaN: free), the "
-           "check step dt. Returns (stage, reason, hover) when rejected — stage 1 racket-ball, "
-           "2 recovery (reason: the certified status of the shortest recovery), 3 whole body "
-           "(reason: a WHOLEBODY_REASONS index, hover: the final hover's) —, else (0, times, "
-           "rotor thrusts (rows), hover thrusts, the taken recovery (p0, v0, a0, alpha, beta, "
-           "gamma, duration, cost)), all Python floats and lists.");
+      .def("verify", &run_candidate, nb::arg("approach"), nb::arg("segments"),
+           nb::arg("follow_through"), nb::arg("end_angle"), nb::arg("target"), nb::arg("dt"),
+           "One candidate: the approach (a Polynomial: p0, v0, a0, alpha, beta, gamma, 3 numbers "
+           "each, and duration), the racket's segments (start, end, coefficients each: "
+           "JointTrajectory.segments), the swing's follow-through duration and end angle, the "
+           "recovery target (3,) (NaN: free), the check step dt. Returns (stage, reason, hover) "
+           "when rejected — stage 1 racket-ball, 2 recovery (reason: the certified status of the "
+           "shortest recovery), 3 whole body (reason: a WHOLEBODY_REASONS index, hover: the "
+           "final hover's) —, else (0, times, rotor thrusts (rows), hover thrusts, the taken "
+           "recovery (p0, v0, a0, alpha, beta, gamma, duration, cost)), all Python floats and "
+           "lists.");
 
   m.def(
       "wholebody_flatness",

@@ -306,11 +306,207 @@ void test_sample_piece() {
   }
 }
 
+/// evaluate_scalar against the power sums in long double (position, velocity, acceleration of
+/// the jerk polynomial), and its clamping to [0, T].
+void test_evaluate_scalar() {
+  std::mt19937_64 rng(21);
+  std::uniform_real_distribution<double> U(-2.0, 2.0), D(0.2, 3.0);
+  for (int trial = 0; trial < 500; ++trial) {
+    Primitive p{};
+    for (int k = 0; k < 3; ++k) {
+      p.p0[k] = U(rng);
+      p.v0[k] = U(rng);
+      p.a0[k] = U(rng);
+      p.alpha[k] = 5.0 * U(rng);
+      p.beta[k] = 5.0 * U(rng);
+      p.gamma[k] = 5.0 * U(rng);
+    }
+    p.duration = D(rng);
+    for (int s = 0; s < 8; ++s) {
+      const double t = (s / 7.0) * p.duration;
+      double x[9];
+      evaluate_scalar(p, t, x);
+      const long double T = t;
+      for (int k = 0; k < 3; ++k) {
+        const long double c[6] = {p.p0[k], p.v0[k], p.a0[k] / 2.0L, p.gamma[k] / 6.0L,
+                                  p.beta[k] / 24.0L, p.alpha[k] / 120.0L};
+        long double want[3] = {0.0L, 0.0L, 0.0L};
+        for (int e = 0; e < 6; ++e) {
+          long double power = 1.0L;
+          for (int i = 0; i < e; ++i) power *= T;
+          want[0] += c[e] * power;
+          if (e >= 1) want[1] += e * c[e] * power / T;
+          if (e >= 2) want[2] += e * (e - 1) * c[e] * power / (T * T);
+        }
+        if (t == 0.0) want[1] = p.v0[k], want[2] = p.a0[k];
+        for (int d = 0; d < 3; ++d)
+          EXPECT(std::fabs(x[3 * d + k] - static_cast<double>(want[d])) <=
+                     1e-12 * (1.0 + std::fabs(static_cast<double>(want[d]))),
+                 "derivative %d axis %d at %g: %.17g vs %.17g", d, k, t, x[3 * d + k],
+                 static_cast<double>(want[d]));
+      }
+    }
+    double before[9], at0[9], after[9], atT[9];
+    evaluate_scalar(p, -1.0, before);
+    evaluate_scalar(p, 0.0, at0);
+    evaluate_scalar(p, p.duration + 1.0, after);
+    evaluate_scalar(p, p.duration, atT);
+    for (int i = 0; i < 9; ++i)
+      EXPECT(before[i] == at0[i] && after[i] == atT[i], "clamping, entry %d", i);
+    EXPECT(at0[0] == p.p0[0] && at0[3] == p.v0[0] && at0[6] == p.a0[0], "t = 0");
+  }
+}
+
+/// recovery_batch: each primitive meets its boundary conditions (the start state, hover at the
+/// target's fixed coordinates, zero velocity and acceleration), its cost is cost(), and its
+/// status is check()'s, with the near-floor second chance for the rows `main` rejects on a
+/// half-space.
+void test_recovery_batch() {
+  std::mt19937_64 rng(22);
+  std::uniform_real_distribution<double> U(-1.0, 1.0);
+  const double gravity[3] = {0.0, 0.0, -9.81};
+  const HalfSpace floor_main{{0.0, 0.0, 1.0}, 1.0}, floor_near{{0.0, 0.0, 1.0}, 0.6};
+  Limits main{}, near{};
+  main.check_thrust = near.check_thrust = true;
+  main.thrust_min = near.thrust_min = 2.0;
+  main.thrust_max = near.thrust_max = 20.0;
+  main.halfspaces = &floor_main;
+  near.halfspaces = &floor_near;
+  main.n_halfspaces = near.n_halfspaces = 1;
+  const double durations[6] = {0.8, 1.2, 1.6, 2.4, 3.2, 4.0};
+  int second_chances = 0, feasible = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const double start[9] = {U(rng), U(rng), 1.2 + 0.5 * U(rng), 2.0 * U(rng), 2.0 * U(rng),
+                             U(rng), 3.0 * U(rng), 3.0 * U(rng), 3.0 * U(rng)};
+    const double nan = std::nan("");
+    const double target[3] = {trial % 2 ? nan : U(rng), trial % 2 ? nan : U(rng),
+                              1.0 + 0.5 * U(rng)};
+    const std::size_t n = 1 + static_cast<std::size_t>(trial % 6);
+    double alpha[18], beta[18], gamma[18], cost_out[6], witness[6];
+    std::int8_t status[6];
+    recovery_batch(n, start, target, durations, gravity, main, &near,
+                   static_cast<std::int8_t>(Status::kHalfspace), alpha, beta, gamma, cost_out,
+                   status, witness);
+    for (std::size_t j = 0; j < n; ++j) {
+      Primitive p{};
+      for (int k = 0; k < 3; ++k) {
+        p.p0[k] = start[k];
+        p.v0[k] = start[3 + k];
+        p.a0[k] = start[6 + k];
+        p.alpha[k] = alpha[3 * j + k];
+        p.beta[k] = beta[3 * j + k];
+        p.gamma[k] = gamma[3 * j + k];
+      }
+      p.duration = durations[j];
+      const State end = sample(p, p.duration);
+      for (int k = 0; k < 3; ++k) {
+        if (!std::isnan(target[k]))
+          EXPECT(std::fabs(end.position[k] - target[k]) < 1e-9, "end position %d", k);
+        EXPECT(std::fabs(end.velocity[k]) < 1e-9 && std::fabs(end.acceleration[k]) < 1e-9,
+               "end velocity/acceleration %d", k);
+      }
+      EXPECT(cost_out[j] == cost(p), "cost %zu", j);
+      const Status first = check(p, gravity, main).status;
+      const Status want = first == Status::kHalfspace ? check(p, gravity, near).status : first;
+      EXPECT(static_cast<int>(status[j]) == static_cast<int>(want), "status %zu: %d vs %d", j,
+             static_cast<int>(status[j]), static_cast<int>(want));
+      second_chances += first == Status::kHalfspace && want != first;
+      feasible += want == Status::kFeasible;
+    }
+  }
+  EXPECT(second_chances >= 5 && feasible >= 50, "coverage: %d second chances, %d feasible",
+         second_chances, feasible);
+}
+
+/// verify_candidate's first two stages (the whole-body part needs a robot: the Python tests
+/// compare whole candidates with the reference path): a racket–ball test that rejects every
+/// sample near the ball, and recovery limits nothing passes (the reason: the shortest
+/// recovery's status); the hit state is the approach's end either way.
+void test_verify_candidate_stages() {
+  Primitive approach{};
+  for (int k = 0; k < 3; ++k) {
+    approach.p0[k] = 0.0;
+    approach.gamma[k] = 0.3 * (k + 1);
+  }
+  approach.duration = 1.0;
+  const double starts[2] = {0.0, 0.5}, ends[2] = {0.5, 0.5}, coefficients[2] = {0.1, 0.2};
+  CandidateSetup setup{};
+  setup.body.racket = JointPiecewise{starts, ends, coefficients, 2, 1};
+  RacketBallParams& rb = setup.racket_ball;
+  rb.cos_yaw = 1.0;
+  rb.close = rb.near = 1e6;  // the ball always near the racket's segment ...
+  rb.axis[0] = 1.0;
+  rb.length = 0.5;
+  rb.normal[0] = 1.0;
+  rb.front = 1e6;            // ... and always behind the face: rejected at the first sample
+  rb.dt = 0.005;
+  rb.gravity[2] = setup.gravity[2] = -9.81;
+  Limits impossible{};
+  impossible.check_thrust = true;
+  impossible.thrust_min = 1e3;  // nothing reaches this much thrust
+  impossible.thrust_max = 2e3;
+  setup.recovery_main = &impossible;
+  setup.recovery_near_floor = nullptr;
+  setup.recovery_retry = static_cast<std::int8_t>(Status::kHalfspace);
+  const double durations[3] = {0.8, 1.6, 3.2};
+  setup.durations = durations;
+  setup.n_durations = 3;
+  setup.spread = 1.4;
+  setup.max_tries = 4;
+  CandidateInputs in{};
+  in.approach = approach;
+  in.follow_through = 1.0;
+  in.target[0] = in.target[1] = std::nan("");
+  in.target[2] = 1.0;
+  in.dt = 0.02;
+  double rec[4 * 12];
+  std::int8_t codes[4];
+  CandidateScratch s{};
+  s.rec_durations = rec;
+  s.rec_alpha = rec + 4;
+  s.rec_beta = rec + 16;
+  s.rec_gamma = rec + 28;
+  s.rec_cost = rec + 40;
+  s.rec_witness = rec + 44;
+  s.rec_status = codes;
+  CandidateVerdict v = verify_candidate(setup, in, s, nullptr, nullptr, nullptr);
+  EXPECT(v.stage == kCandidateRacketBall, "stage %d", v.stage);
+  rb.front = -1e6;  // every sample in front of the face: clear
+  v = verify_candidate(setup, in, s, nullptr, nullptr, nullptr);
+  EXPECT(v.stage == kCandidateRecovery, "stage %d", v.stage);
+  // the durations not shorter than the follow-through (1.6, 3.2), the first's status decides
+  EXPECT(s.rec_durations[0] == 1.6 && s.rec_durations[1] == 3.2, "durations %g %g",
+         s.rec_durations[0], s.rec_durations[1]);
+  Primitive first{};
+  double hit[9];
+  evaluate_scalar(approach, 1.0, hit);
+  for (int k = 0; k < 3; ++k) {
+    first.p0[k] = hit[k];
+    first.v0[k] = hit[3 + k];
+    first.a0[k] = hit[6 + k];
+    first.alpha[k] = s.rec_alpha[k];
+    first.beta[k] = s.rec_beta[k];
+    first.gamma[k] = s.rec_gamma[k];
+  }
+  first.duration = 1.6;
+  EXPECT(v.reason == static_cast<int>(check(first, setup.gravity, impossible).status) &&
+             v.reason != static_cast<int>(Status::kFeasible),
+         "reason %d", v.reason);
+  for (int i = 0; i < 9; ++i) EXPECT(v.hit[i] == hit[i], "hit state %d", i);
+  in.follow_through = 5.0;  // longer than every duration: 1.2 × the follow-through alone
+  v = verify_candidate(setup, in, s, nullptr, nullptr, nullptr);
+  EXPECT(v.stage == kCandidateRecovery && s.rec_durations[0] == 6.0, "stage %d, duration %g",
+         v.stage, s.rec_durations[0]);
+}
+
 }  // namespace
 
 int main() {
   test_joint_state();
   test_racket_clear_of_ball();
   test_sample_piece();
+  test_evaluate_scalar();
+  test_recovery_batch();
+  test_verify_candidate_stages();
   return test_result("all verify tests passed");
 }

@@ -9,6 +9,7 @@ real plans (rotor limits binding through the thrust margins and fast swings, lat
 racket–ball rejections) and on the final hover failing (a racket end angle outside the joint
 limits), which real plans do not reach."""
 
+import dataclasses
 import math
 
 import numpy as np
@@ -17,7 +18,7 @@ import pytest
 from aerialswing import _core
 from aerialswing.planning import PlannerLimits, SamplingSettings, plan_swing
 from aerialswing.planning import selection
-from aerialswing.planning.swing_joint import plan_swing_joint
+from aerialswing.planning.swing_joint import Segment, plan_swing_joint
 from aerialswing.robot import load_hydrus
 
 
@@ -119,8 +120,7 @@ def test_a_failing_hover_decides_as_the_full_checks(candidates, model):
             hover[15 + r] = bad
             want = selection._whole_body_decision_reference(*wb_args[:7], hover, wb_args[8])
             assert want[0] < 0      # never taken with the hover outside the limits
-            got = verifier.verify(approach.core_row(), approach.duration,
-                                  *swing.trajectory.segment_table(),
+            got = verifier.verify(approach, swing.trajectory.segments,
                                   swing.follow_through_duration, bad, target,
                                   context["sampling"].check_dt)
             assert selection._candidate_reason(got, prim) == want[1]
@@ -135,7 +135,6 @@ def test_verifier_rejects_bad_arguments(candidates, model):
     approach = selection._approach(context, batch, i)
     swing = plan_swing_joint(q0_racket, pose.hit_angle, approach.duration, pose.swing_direction,
                              joint_limits)
-    starts, ends, coefficients = swing.trajectory.segment_table()
     main, near = recovery_limits.core_limits()
     setup = dict(model=model._fast, racket_ball=context["racket_ball"], main=main,
                  near_floor=near, halfspace_code=recovery_limits.halfspace,
@@ -151,20 +150,21 @@ def test_verifier_rejects_bad_arguments(candidates, model):
                         ("ball", np.array([0.0, math.inf, 0.0])), ("gravity", np.zeros(2))):
         with pytest.raises(ValueError, match=name):
             _core.CandidateVerifier(**dict(setup, **{name: value}))
-    good = dict(approach=approach.core_row(), duration=approach.duration, starts=starts,
-                ends=ends, coefficients=coefficients,
+    good = dict(approach=approach, segments=swing.trajectory.segments,
                 follow_through=swing.follow_through_duration, end_angle=swing.end_angle,
                 target=(math.nan, math.nan, 1.5), dt=0.02)
     assert verifier.verify(**good)[0] in (0, 1, 2, 3)
-    nan_row = approach.core_row().copy()
-    nan_row[4] = math.nan
-    nan_coefficients = coefficients.copy()
-    nan_coefficients[0, 0] = math.nan
-    for name, value in (("approach", nan_row), ("approach", nan_row[:-1]), ("duration", 0.0),
-                        ("duration", math.inf), ("coefficients", coefficients[:-1]),
-                        ("coefficients", nan_coefficients), ("follow_through", -1.0),
-                        ("end_angle", math.nan), ("target", (0.0, math.inf, 0.0)), ("dt", 0.0),
-                        ("dt", 1e-9)):
+    segments = swing.trajectory.segments
+    bad_segment = Segment(segments[0].start, segments[0].end, [math.nan], "hold")
+    for name, value in (("approach", dataclasses.replace(approach, alpha=[0.0, math.nan, 0.0])),
+                        ("approach", dataclasses.replace(approach, beta=[0.0, 0.0])),
+                        ("approach", dataclasses.replace(approach, duration=0.0)),
+                        ("approach", dataclasses.replace(approach, duration=math.inf)),
+                        ("approach", object()), ("segments", []), ("segments", 3.0),
+                        ("segments", [bad_segment, *segments[1:]]),
+                        ("segments", [Segment(0.0, math.inf, [1.0], "hold")]),
+                        ("follow_through", -1.0), ("end_angle", math.nan),
+                        ("target", (0.0, math.inf, 0.0)), ("dt", 0.0), ("dt", 1e-9)):
         with pytest.raises(ValueError, match=name.split("_")[0]):
             verifier.verify(**dict(good, **{name: value}))
 

@@ -31,7 +31,15 @@ from .swing_joint import JointTrajectory
 
 
 def _flat_scalar(acc, jerk, yaw: float, gravity):
-    """Scalar twin of ``flatness.attitude_from_acceleration`` and ``body_rate_from_jerk``."""
+    """Scalar twin of ``flatness.attitude_from_acceleration`` and ``body_rate_from_jerk``:
+    the attitude (3, 3) and body rate (3,) as arrays."""
+    R, w = _flat_scalar_rows(acc, jerk, yaw, gravity)
+    return np.array(R), np.array(w)
+
+
+def _flat_scalar_rows(acc, jerk, yaw: float, gravity):
+    """``_flat_scalar`` as Python floats: the attitude's rows (three 3-tuples) and the body rate
+    (a 3-tuple), for callers that go on in scalar code (no arrays built and read back)."""
     tx, ty, tz = acc[0] - gravity[0], acc[1] - gravity[1], acc[2] - gravity[2]
     f = math.sqrt(tx * tx + ty * ty + tz * tz)
     nx, ny, nz = tx / f, ty / f, tz / f
@@ -40,15 +48,15 @@ def _flat_scalar(acc, jerk, yaw: float, gravity):
     roll = -math.asin(max(-1.0, min(1.0, ly)))
     pitch = math.atan2(lx, lz)
     cr, sr, cp, sp = math.cos(roll), math.sin(roll), math.cos(pitch), math.sin(pitch)
-    R = np.array([[c * cp, c * sp * sr - s * cr, c * sp * cr + s * sr],
-                  [s * cp, s * sp * sr + c * cr, s * sp * cr - c * sr],
-                  [-sp, cp * sr, cp * cr]])
+    R = ((c * cp, c * sp * sr - s * cr, c * sp * cr + s * sr),
+         (s * cp, s * sp * sr + c * cr, s * sp * cr - c * sr),
+         (-sp, cp * sr, cp * cr))
     jn = jerk[0] * nx + jerk[1] * ny + jerk[2] * nz
     dx, dy, dz = (jerk[0] - jn * nx) / f, (jerk[1] - jn * ny) / f, (jerk[2] - jn * nz) / f
     ldx, ldy, ldz = c * dx + s * dy, -s * dx + c * dy, dz
     roll_rate = -ldy / cr
     pitch_rate = (lz * ldx - lx * ldz) / (lx * lx + lz * lz)
-    return R, np.array([roll_rate, pitch_rate * cr, -pitch_rate * sr])
+    return R, (roll_rate, pitch_rate * cr, -pitch_rate * sr)
 
 
 def powers(tau, degree: int = 5) -> np.ndarray:

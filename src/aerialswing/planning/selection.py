@@ -46,7 +46,7 @@ from ..primitives._validate import threads_arg
 from ..primitives.core import _gravity, _solve_rows
 from .hit_geometry import RobotGeometry
 from .hit_speed import HitSpeedPredictor, cog_rate, select_order
-from .plan import Polynomial, SwingPlan, _flat_scalar
+from .plan import Polynomial, SwingPlan, _flat_scalar_rows
 from .problem import (TENNIS_BALL_RADIUS, Obstacles, PlannerLimits, SamplingSettings,
                       positive, vector3)
 from .sampling import sample_candidates
@@ -770,10 +770,8 @@ def _verify(context, batch, i, pose, joint_limits, recovery_point, recovery_limi
     if verifier is None:
         return _verify_reference(context, approach, swing, pose, target, recovery_limits, margin,
                                  prim)
-    starts, ends, coefficients = swing.trajectory.segment_table()
-    result = verifier.verify(approach.core_row(), hit_time, starts, ends, coefficients,
-                             swing.follow_through_duration, swing.end_angle, target,
-                             context["sampling"].check_dt)
+    result = verifier.verify(approach, swing.trajectory.segments, swing.follow_through_duration,
+                             swing.end_angle, target, context["sampling"].check_dt)
     if result[0] != _CANDIDATE_OK:
         return {"feasible": False, "reason": _candidate_reason(result, prim)}
     _, times, thrusts, hover_thrusts, recovery = result
@@ -1042,8 +1040,7 @@ def _sweet_spot_at_hit(context, pose, approach, swing):
     n = R·n_b, o = s_b − c_b (``pose.offset``). ``model.sweet_spot`` (forward kinematics) gives
     the same to rounding; the tests compare the two."""
     pos, vel, acc, jerk = approach.evaluate_scalar(approach.duration)[:4]
-    R, w = _flat_scalar(acc, jerk, pose.yaw, context["gravity"])
-    R, w = R.tolist(), w.tolist()
+    R, w = _flat_scalar_rows(acc, jerk, pose.yaw, context["gravity_tuple"])
     o, lever = _spot_constants(context["geometry"], pose)
     q_dot = swing.hit_velocity
     rel = (w[1] * o[2] - w[2] * o[1] + lever[0] * q_dot,
