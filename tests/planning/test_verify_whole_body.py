@@ -129,6 +129,26 @@ def test_a_failing_hover_decides_as_the_full_checks(candidates, model):
     assert checked >= 10 and by_hover >= 3, (checked, by_hover)
 
 
+def test_a_racket_ball_rejection_matches_the_reference_path(candidates):
+    """With a racket–ball test that rejects every sample near the ball (a huge reach and head, the
+    face's front beyond reach), every candidate whose swing is feasible is rejected as
+    "racket_ball" by the verifier and by the reference path alike."""
+    checked = 0
+    for args in candidates[::5]:
+        context = {k: v for k, v in args[0].items() if k != "verifier"}
+        context["racket_ball"] = _core.RacketBallTest(
+            yaw=0.0, close=1e6, near=1e6, cog=(0.0, 0.0, 0.0), k=(0.0, 0.0, 0.0), q_ref=0.0,
+            axis=(1.0, 0.0, 0.0), length=0.5, normal=(1.0, 0.0, 0.0), front=1e6, dt=0.005)
+        got = selection._verify(context, *args[1:])
+        want = _reference((context, *args[1:]))
+        _same(got, want)
+        if want["reason"] == "racket_ball":
+            checked += 1
+        else:
+            assert want["reason"].startswith("racket_"), want["reason"]   # the swing's own
+    assert checked >= 5, checked
+
+
 def test_verifier_rejects_bad_arguments(candidates, model):
     context, batch, i, pose, joint_limits, recovery_point, recovery_limits, limits, prim, \
         q0_racket = candidates[0]
