@@ -481,7 +481,7 @@ void bind_planning(nb::module_& m) {
   m.def(
       "select_order",
       [](In1 cost, In1 speed, double target, double band, std::size_t count, OutIndex order,
-         std::optional<Index> cost_index) {
+         std::optional<Index> cost_index, int threads) {
         const std::size_t n = speed.shape(0);
         const std::int64_t* ci = nullptr;
         if (cost_index) {
@@ -497,6 +497,7 @@ void bind_planning(nb::module_& m) {
         }
         if (!(band > 0.0 && std::isfinite(band))) fail("band: must be finite and > 0, got " + num(band));
         if (std::isnan(target)) fail("target: must not be NaN");
+        if (threads < 0) fail("threads: must be >= 0 (0: all cores), got " + std::to_string(threads));
         if (order.shape(0) < std::min(count, n))
           fail("order: expected room for " + std::to_string(std::min(count, n)) + " indices");
         std::vector<double> classes(count);
@@ -506,15 +507,17 @@ void bind_planning(nb::module_& m) {
         std::size_t kept;
         {
           nb::gil_scoped_release release;
-          kept = select_order(c, s, n, target, band, count, o, classes.data(), threshold, ci);
+          kept = select_order_parallel(c, s, n, target, band, count, o, classes.data(),
+                                       threshold, ci, threads);
         }
         return std::make_pair(kept, threshold);
       },
       nb::arg("cost"), nb::arg("speed"), nb::arg("target"), nb::arg("band"), nb::arg("count"),
-      nb::arg("order"), nb::arg("cost_index").none() = nb::none(),
+      nb::arg("order"), nb::arg("cost_index").none() = nb::none(), nb::arg("threads") = 1,
       "The selection order (aerialswing/candidates.hpp, select_order): the first `count` "
       "candidates by (class, cost, index) into order (candidate j's cost cost[cost_index[j]] "
-      "when cost_index is given, else cost[j]); returns (how many, the threshold).");
+      "when cost_index is given, else cost[j]); returns (how many, the threshold). On `threads` "
+      "workers (0: all cores; the same result for any number).");
 
   m.def(
       "sample_pieces",
@@ -583,21 +586,24 @@ void bind_planning(nb::module_& m) {
 
   m.def(
       "status_census",
-      [](Codes status, Flags ok, int feasible, OutIndex counts, OutIndex index) {
+      [](Codes status, Flags ok, int feasible, OutIndex counts, OutIndex index, int threads) {
         const std::size_t n = status.shape(0);
         length("ok", ok.shape(0), n);
         length("counts", counts.shape(0), 256);
         length("index", index.shape(0), n);
         if (feasible < -128 || feasible > 127) fail("feasible: must be an int8 code, got " + std::to_string(feasible));
+        if (threads < 0) fail("threads: must be >= 0 (0: all cores), got " + std::to_string(threads));
         const std::int8_t* s = status.data();
         const bool* o = ok.data();
         std::int64_t *c = counts.data(), *i = index.data();
         nb::gil_scoped_release release;
-        return status_census(s, o, n, static_cast<std::int8_t>(feasible), c, i);
+        return status_census_parallel(s, o, n, static_cast<std::int8_t>(feasible), c, i, threads);
       },
       nb::arg("status"), nb::arg("ok"), nb::arg("feasible"), nb::arg("counts"), nb::arg("index"),
+      nb::arg("threads") = 1,
       "Counts (256,) of the int8 status codes (as bytes) where ok, and the indices of the "
-      "`feasible` ones among them into index; returns how many.");
+      "`feasible` ones among them into index; returns how many. On `threads` workers (0: all "
+      "cores; the same result for any number).");
 
   auto swing_limits = [](double velocity, double acceleration, double jerk,
                          std::array<double, 3> peaks) {

@@ -38,9 +38,12 @@
 #include <cstddef>
 #include <cstdint>
 
+#include <vector>
+
 #include "batch.hpp"
 #include "config.hpp"
 #include "rng.hpp"
+#include "verify.hpp"  // status_census, for its parallel pass
 
 namespace aerialswing {
 
@@ -455,33 +458,43 @@ AERIALSWING_INLINE bool selection_before(double class_a, double cost_a, std::int
   return a < b;
 }
 
-/// The selection order of planning/hit_speed.py's ``select_order``: the threshold (target if
-/// the fastest predicted speed reaches it, else the fastest minus `band`; NaN if a speed is NaN),
-/// each candidate's class (0 at or above the threshold, else floor((threshold − speed) / band)
-/// + 1), and the first `count` candidates by (class, cost, index) into `order`; returns how many
-/// (min(count, n)). One pass keeping the `count` best in insertion order. Candidate j's cost is
-/// cost[cost_index[j]] when cost_index is given (the feasible candidates' costs read in place from
-/// all candidates' costs), else cost[j].
-AERIALSWING_HD inline std::size_t select_order(const double* cost, const double* speed,
-                                               std::size_t n, double target, double band,
-                                               std::size_t count, std::int64_t* order,
-                                               double* classes_of_order, double& threshold,
-                                               const std::int64_t* cost_index = nullptr) {
-  if (count == 0) return 0;
-  double best = -INFINITY;
-  bool nan = false;
-  for (std::size_t i = 0; i < n; ++i) {
+/// Step 1 of the selection order over speeds [b, e): their largest value (−∞ if none) and
+/// whether one is NaN (combined over ranges with max and or: the same as over all at once).
+AERIALSWING_HD inline void speed_extent(const double* speed, std::size_t b, std::size_t e,
+                                        double& best, bool& nan) {
+  best = -INFINITY;
+  nan = false;
+  for (std::size_t i = b; i < e; ++i) {
     nan = nan || speed[i] != speed[i];
     best = speed[i] > best ? speed[i] : best;
   }
-  if (nan) best = NAN;  // numpy's max propagates NaN
-  threshold = best >= target ? target : best - band;
+}
+
+/// The selection threshold: target if the fastest predicted speed reaches it, else the fastest
+/// minus `band`; NaN if a speed is NaN (numpy's max propagates NaN).
+AERIALSWING_HD inline double selection_threshold(double best, bool nan, double target,
+                                                 double band) {
+  if (nan) best = NAN;
+  return best >= target ? target : best - band;
+}
+
+/// Step 2 over candidates [b, e) for a threshold: each one's class (0 at or above the threshold,
+/// else floor((threshold − speed) / band) + 1) and the first `count` of them by (class, cost,
+/// index) into order / classes_of_order (kept in that order); returns how many (min(count,
+/// e − b)). The indices are global (b … e − 1); candidate i's cost is cost[cost_index[i]] when
+/// cost_index is given, else cost[i].
+AERIALSWING_HD inline std::size_t select_range(const double* cost, const double* speed,
+                                               std::size_t b, std::size_t e, double threshold,
+                                               double band, std::size_t count,
+                                               std::int64_t* order, double* classes_of_order,
+                                               const std::int64_t* cost_index) {
+  if (count == 0) return 0;
   const double step = band > 1e-12 ? band : 1e-12;  // Python's max(band, 1e-12)
   auto cost_of = [cost, cost_index](std::size_t i) {
     return cost_index != nullptr ? cost[cost_index[i]] : cost[i];
   };
   std::size_t kept = 0;
-  for (std::size_t i = 0; i < n; ++i) {
+  for (std::size_t i = b; i < e; ++i) {
     const double c = speed[i] >= threshold ? 0.0 : std::floor((threshold - speed[i]) / step) + 1.0;
     const double ci = cost_of(i);
     const std::int64_t id = static_cast<std::int64_t>(i);
@@ -500,6 +513,147 @@ AERIALSWING_HD inline std::size_t select_order(const double* cost, const double*
     classes_of_order[j] = c;
   }
   return kept;
+}
+
+/// The selection order of planning/hit_speed.py's ``select_order``: the threshold
+/// (``selection_threshold`` of all speeds), each candidate's class, and the first `count`
+/// candidates by (class, cost, index) into `order`; returns how many (min(count, n)). One pass
+/// keeping the `count` best in insertion order (``select_range`` over all candidates).
+/// Candidate j's cost is cost[cost_index[j]] when cost_index is given (the feasible candidates'
+/// costs read in place from all candidates' costs), else cost[j].
+AERIALSWING_HD inline std::size_t select_order(const double* cost, const double* speed,
+                                               std::size_t n, double target, double band,
+                                               std::size_t count, std::int64_t* order,
+                                               double* classes_of_order, double& threshold,
+                                               const std::int64_t* cost_index = nullptr) {
+  if (count == 0) return 0;
+  double best;
+  bool nan;
+  speed_extent(speed, 0, n, best, nan);
+  threshold = selection_threshold(best, nan, target, band);
+  return select_range(cost, speed, 0, n, threshold, band, count, order, classes_of_order,
+                      cost_index);
+}
+
+// ---- parallel host passes over the candidates (not AERIALSWING_HD) --------------------------------
+
+/// Candidates per range of the parallel passes below (at least): each range's partial result
+/// (its best `count`, its 256 counts) is merged afterwards, so ranges are few and large; there
+/// are several per worker so that parallel_for's dynamic claiming balances unequal cores.
+constexpr std::size_t kPassRange = 1 << 16;
+
+/// Range r of n candidates cut into `ranges` equal parts: [n·r/ranges, n·(r+1)/ranges).
+inline std::size_t pass_bound(std::size_t n, std::size_t ranges, std::size_t r) {
+  return static_cast<std::size_t>(static_cast<unsigned long long>(n) * r / ranges);
+}
+
+/// How many ranges a parallel pass over n candidates on `threads` uses (1: run it serially).
+inline std::size_t pass_ranges(std::size_t n, int threads) {
+  const int t = worker_count(n, threads, kPassRange);
+  if (t <= 1) return 1;
+  const std::size_t by_size = n / kPassRange;
+  const std::size_t wanted = 8 * static_cast<std::size_t>(t);
+  return wanted < by_size ? wanted : by_size;
+}
+
+/// ``select_order`` on `threads` workers (0: all cores), the same result: every range keeps its
+/// best `count` (select_range under the common threshold), then those are merged by inserting
+/// them, range by range, into one best-`count` list. The order (class, cost, index) is total, so
+/// the global best `count` — each of which is among its own range's best — come out exactly as
+/// the serial pass gives them.
+inline std::size_t select_order_parallel(const double* cost, const double* speed, std::size_t n,
+                                         double target, double band, std::size_t count,
+                                         std::int64_t* order, double* classes_of_order,
+                                         double& threshold, const std::int64_t* cost_index,
+                                         int threads) {
+  const std::size_t R = pass_ranges(n, threads);
+  // serial when a range's best `count` would be much of the range (nothing to gain by merging)
+  if (R <= 1 || count == 0 || count > n / (4 * R))
+    return select_order(cost, speed, n, target, band, count, order, classes_of_order, threshold,
+                        cost_index);
+  std::vector<double> best(R);
+  std::vector<char> nan(R);
+  parallel_for(R, threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t r = b; r < e; ++r) {
+      bool x;
+      speed_extent(speed, pass_bound(n, R, r), pass_bound(n, R, r + 1), best[r], x);
+      nan[r] = x;
+    }
+  }, 1);
+  double top = -INFINITY;
+  bool any_nan = false;
+  for (std::size_t r = 0; r < R; ++r) {
+    any_nan = any_nan || nan[r] != 0;
+    top = best[r] > top ? best[r] : top;
+  }
+  threshold = selection_threshold(top, any_nan, target, band);
+  std::vector<std::int64_t> orders(R * count);
+  std::vector<double> classes(R * count);
+  std::vector<std::size_t> kept(R);
+  const double t = threshold;
+  parallel_for(R, threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t r = b; r < e; ++r)
+      kept[r] = select_range(cost, speed, pass_bound(n, R, r), pass_bound(n, R, r + 1), t, band,
+                             count, orders.data() + r * count, classes.data() + r * count,
+                             cost_index);
+  }, 1);
+  // merge: insert every range's kept candidates (with their classes) into one list
+  auto cost_of = [cost, cost_index](std::int64_t i) {
+    return cost_index != nullptr ? cost[cost_index[i]] : cost[i];
+  };
+  std::size_t total = 0;
+  for (std::size_t r = 0; r < R; ++r) {
+    for (std::size_t x = 0; x < kept[r]; ++x) {
+      const std::int64_t id = orders[r * count + x];
+      const double c = classes[r * count + x], ci = cost_of(id);
+      if (total == count &&
+          !selection_before(c, ci, id, classes_of_order[total - 1], cost_of(order[total - 1]),
+                            order[total - 1]))
+        break;  // this range's later ones come after its current one: none of them enters
+      std::size_t j = total < count ? total++ : count - 1;
+      for (; j > 0 && selection_before(c, ci, id, classes_of_order[j - 1], cost_of(order[j - 1]),
+                                       order[j - 1]);
+           --j) {
+        order[j] = order[j - 1];
+        classes_of_order[j] = classes_of_order[j - 1];
+      }
+      order[j] = id;
+      classes_of_order[j] = c;
+    }
+  }
+  return total;
+}
+
+/// ``status_census`` (verify.hpp) on `threads` workers (0: all cores), the same result: each
+/// range counts its codes into its own 256 counts and writes its feasible indices where the
+/// range starts (relative to it); then the counts are summed and the index runs moved down into
+/// one ascending list, range by range (each run's destination starts at or before its source,
+/// so a forward copy never overwrites an index not yet moved).
+inline std::size_t status_census_parallel(const std::int8_t* status, const bool* ok,
+                                          std::size_t n, std::int8_t feasible,
+                                          std::int64_t* counts, std::int64_t* index,
+                                          int threads) {
+  const std::size_t R = pass_ranges(n, threads);
+  if (R <= 1) return status_census(status, ok, n, feasible, counts, index);
+  std::vector<std::int64_t> part(R * 256);
+  std::vector<std::size_t> found(R);
+  parallel_for(R, threads, [&](std::size_t b, std::size_t e) {
+    for (std::size_t r = b; r < e; ++r) {
+      const std::size_t lo = pass_bound(n, R, r), hi = pass_bound(n, R, r + 1);
+      found[r] = status_census(status + lo, ok + lo, hi - lo, feasible, part.data() + 256 * r,
+                               index + lo);
+    }
+  }, 1);
+  for (int c = 0; c < 256; ++c) counts[c] = 0;
+  std::size_t m = 0;
+  for (std::size_t r = 0; r < R; ++r) {
+    for (int c = 0; c < 256; ++c) counts[c] += part[256 * r + c];
+    const std::size_t lo = pass_bound(n, R, r);
+    const std::int64_t shift = static_cast<std::int64_t>(lo);
+    for (std::size_t j = 0; j < found[r]; ++j) index[m + j] = index[lo + j] + shift;
+    m += found[r];
+  }
+  return m;
 }
 
 }  // namespace aerialswing

@@ -26,6 +26,7 @@ import math
 import numpy as np
 
 from .. import _core
+from ..primitives._validate import threads_arg
 
 
 def cog_rate(geometry, angle: float, step: float = 1e-6) -> np.ndarray:
@@ -91,17 +92,19 @@ class HitSpeedPredictor:
         self.gravity = gravity
         self.lever, self._kernel = _kernel(pose, geometry, speed_table, direction, gravity)
 
-    def __call__(self, index) -> np.ndarray:
-        """Predicted speeds (len(index),), on ``threads`` threads (None: all cores)."""
+    def __call__(self, index, buffer=None) -> np.ndarray:
+        """Predicted speeds (len(index),), on ``threads`` threads (None: all cores). ``buffer``:
+        a float64 array of at least len(index) entries to write them into (the result is a view
+        of its first len(index)), else a fresh one."""
         index = np.ascontiguousarray(index, dtype=np.int64)
-        out = np.empty(len(index))
+        out = np.empty(len(index)) if buffer is None else buffer[:len(index)]
         self._kernel.predict(index, self.duration, self.alpha, self.beta, self.gamma,
                              self.hit_velocity, self.hit_acceleration, out,
                              threads=0 if self.threads is None else int(self.threads))
         return out
 
 
-def select_order(cost, speed, target: float, band: float, count: int, index=None):
+def select_order(cost, speed, target: float, band: float, count: int, index=None, threads=1):
     """The first ``count`` candidates (indices into ``cost``/``speed``, the feasible ones) in the
     selection's lexicographic order, and the speed threshold of the first class. With ``index``
     (int64, one per speed), candidate j's cost is ``cost[index[j]]`` (read in place).
@@ -112,7 +115,9 @@ def select_order(cost, speed, target: float, band: float, count: int, index=None
     index. ``target`` = 0 gives the paper's selection (every candidate is in the first class).
     One pass of the C++ kernel ``select_order`` (``aerialswing/candidates.hpp``) keeping the best
     ``count`` (numpy's partition and lexsort of the thousands of feasible candidates were a dozen
-    calls, ≈ 0.05 ms per plan)."""
+    calls, ≈ 0.05 ms per plan), on ``threads`` threads (None: all cores): each keeps the best
+    ``count`` of its range of candidates, then those are merged by the same order — the order
+    is total (ties broken by the lower index), so the result does not depend on the split."""
     n = len(speed)
     if n == 0:
         return np.empty(0, dtype=np.int64), math.nan
@@ -120,5 +125,6 @@ def select_order(cost, speed, target: float, band: float, count: int, index=None
     kept, threshold = _core.select_order(
         np.ascontiguousarray(cost, dtype=np.float64), np.ascontiguousarray(speed, dtype=np.float64),
         float(target), float(band), int(count), order,
-        None if index is None else np.ascontiguousarray(index, dtype=np.int64))
+        None if index is None else np.ascontiguousarray(index, dtype=np.int64),
+        threads=threads_arg(threads))
     return order[:kept], threshold

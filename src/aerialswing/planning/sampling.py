@@ -36,9 +36,32 @@ in C++ too (a few hundred integer operations per chunk) rather than by passing e
 ``PCG64(...).state`` from Python: 123 chunks for 10⁶ candidates would cost ≈ 1.7 ms of Python.
 Each thread starts its rows' streams where its range begins (``pcg64_advance``, O(log n)), so the
 work splits over candidates, not chunks: a single chunk runs on several threads too.
+
+Workspace (``candidate_workspace``): the planner's per-candidate buffers (the draw's outputs, the
+check's status and witness, the census's indices, the predicted speeds: 154 bytes per candidate,
+≈ 154 MB for 10⁶) are views of one slab per candidate count, kept between plans. Why: fresh
+arrays of that size are fresh mmap'd pages, and zeroing them on first touch cost 30–56 ms of
+system time per 10⁶-candidate plan (≈ 4,000 page faults). Every buffer is fully written by its
+kernel before it is read (the draw, the check), or read only where written (the census's first
+``found`` indices, the speeds of the ranked candidates), so a reused slab gives the same plan.
+
+The reuse rule: a slab is handed out again only when nothing outside the cache references it —
+numpy views keep their base alive, so any array the planner gave out (``diagnostics["batch"]``,
+a view of it, a ``Primitive`` row of it) holds a reference to the slab, and
+``sys.getrefcount(slab)`` is then above what a free slab shows (that number is measured at import
+on the same code path, not assumed, since interpreters count differently). A busy slab is never
+written: the plan gets a new slab, which replaces the old one in the cache (the old one lives on
+as long as the caller holds it). The look-up and the check happen under a lock, and the plan
+holds the slab in a local from the check on, so two threads never get the same slab. Raw
+pointers taken out of numpy (``ctypes``, C extensions keeping ``data`` pointers without a
+reference) are not seen: do not keep those past a plan. At most ``WORKSPACE_SIZES`` candidate
+counts are cached (the most recent); ``clear_workspaces()`` frees them.
 """
 
 from __future__ import annotations
+
+import sys
+import threading
 
 import numpy as np
 
@@ -52,6 +75,69 @@ from ..primitives.core import Batch
 CHUNK = int(_core.DRAW_CHUNK)
 
 _MASK32 = 0xFFFFFFFF
+
+#: the workspace's buffers: name, dtype, values per candidate (float64 first: 64-byte aligned)
+_LAYOUT = (("alpha", np.float64, 3), ("beta", np.float64, 3), ("gamma", np.float64, 3),
+           ("hit_velocity", np.float64, 3), ("hit_acceleration", np.float64, 3),
+           ("duration", np.float64, 1), ("cost", np.float64, 1), ("witness", np.float64, 1),
+           ("speed", np.float64, 1), ("index", np.int64, 1), ("status", np.int8, 1),
+           ("normal_ok", np.bool_, 1))
+#: how many candidate counts keep a workspace (the most recently used)
+WORKSPACE_SIZES = 2
+_WORKSPACES: dict = {}          # candidate count -> slab (uint8), in use order (last: newest)
+_WORKSPACE_LOCK = threading.Lock()
+
+
+def _offsets(count: int):
+    """(name, dtype, shape, byte offset) of each buffer, and the slab's size in bytes."""
+    layout, offset = [], 0
+    for name, dtype, width in _LAYOUT:
+        shape = (count, width) if width > 1 else (count,)
+        layout.append((name, dtype, shape, offset))
+        offset += -(-count * width * np.dtype(dtype).itemsize // 64) * 64
+    return layout, max(offset, 64)
+
+
+def _take(cache: dict, key):
+    """``cache[key]`` if nothing outside the cache references it, else None (the same code path
+    measures ``_FREE_REFS``)."""
+    slab = cache.get(key)
+    if slab is not None and sys.getrefcount(slab) <= _FREE_REFS:
+        return slab
+    return None
+
+
+def _free_refs() -> int:
+    """The reference count ``_take`` sees for an object only a dict holds (its own code path)."""
+    probe = {0: object()}
+    slab = probe.get(0)
+    return sys.getrefcount(slab)
+
+
+_FREE_REFS = _free_refs()
+
+
+def candidate_workspace(count: int) -> dict:
+    """Buffers for ``count`` candidates (see the module docstring): a dict of fresh, writable
+    views (``_LAYOUT``) of a cached slab that nothing else references, or of a new one."""
+    count = int(count)
+    layout, size = _offsets(count)
+    with _WORKSPACE_LOCK:
+        slab = _take(_WORKSPACES, count)
+        if slab is None:
+            slab = np.empty(size, dtype=np.uint8)
+        _WORKSPACES.pop(count, None)
+        _WORKSPACES[count] = slab                 # the newest last
+        while len(_WORKSPACES) > WORKSPACE_SIZES:
+            del _WORKSPACES[next(iter(_WORKSPACES))]
+    return {name: slab[offset:offset + int(np.prod(shape)) * np.dtype(dtype).itemsize]
+            .view(dtype).reshape(shape) for name, dtype, shape, offset in layout}
+
+
+def clear_workspaces() -> None:
+    """Drop the cached workspaces (their memory is freed once no plan's arrays use it)."""
+    with _WORKSPACE_LOCK:
+        _WORKSPACES.clear()
 
 
 def seed_words(seed: int) -> np.ndarray:
@@ -71,7 +157,8 @@ def seed_words(seed: int) -> np.ndarray:
 def sample_candidates(seed: int, settings, direction, yaw: float, gravity, offset, normal, ball,
                       start_position, duration_min: float, cos_tolerance: float,
                       threads: int | None = None, start_velocity=(0.0, 0.0, 0.0),
-                      start_acceleration=(0.0, 0.0, 0.0), hit_positions: bool = True) -> dict:
+                      start_acceleration=(0.0, 0.0, 0.0), hit_positions: bool = True,
+                      out: dict | None = None) -> dict:
     """All ``settings.candidates`` candidates of ``seed``, in chunks of ``CHUNK`` (chunk k from
     the k-th child of ``SeedSequence(seed)``), on ``threads`` threads (None: all cores).
 
@@ -84,7 +171,9 @@ def sample_candidates(seed: int, settings, direction, yaw: float, gravity, offse
     ``hit_position``, ``hit_velocity``, ``hit_acceleration`` (N, 3), ``duration`` (N,),
     ``normal_ok`` (N,) bool, the primitives' jerk coefficients ``alpha``, ``beta``, ``gamma``
     (N, 3) and ``cost`` (N,). ``hit_positions=False`` leaves ``hit_position`` out (the planner
-    needs it only for the solve: 24 of the 161 bytes per candidate less to write).
+    needs it only for the solve: 24 of the 161 bytes per candidate less to write). ``out``: a
+    ``candidate_workspace`` to write into (its arrays are returned, fully overwritten) instead
+    of fresh arrays.
     """
     count = settings.candidates
     words = seed_words(seed)
@@ -96,10 +185,15 @@ def sample_candidates(seed: int, settings, direction, yaw: float, gravity, offse
         hit_acceleration_max=settings.hit_acceleration_max,
         average_speed=settings.average_speed, path_stretch=settings.path_stretch,
         duration=(lo, max(settings.duration[1], lo)), cos_tolerance=float(cos_tolerance))
-    alpha, beta, gamma = np.empty((3, count, 3))    # one allocation, three C-contiguous blocks
-    out = {"hit_velocity": np.empty((count, 3)), "hit_acceleration": np.empty((count, 3)),
-           "duration": np.empty(count), "normal_ok": np.empty(count, dtype=bool),
-           "alpha": alpha, "beta": beta, "gamma": gamma, "cost": np.empty(count)}
+    if out is None:
+        alpha, beta, gamma = np.empty((3, count, 3))    # one allocation, three C-contiguous blocks
+        out = {"hit_velocity": np.empty((count, 3)), "hit_acceleration": np.empty((count, 3)),
+               "duration": np.empty(count), "normal_ok": np.empty(count, dtype=bool),
+               "alpha": alpha, "beta": beta, "gamma": gamma, "cost": np.empty(count)}
+    else:
+        out = {name: out[name] for name in ("hit_velocity", "hit_acceleration", "duration",
+                                            "normal_ok", "alpha", "beta", "gamma", "cost")}
+        alpha, beta, gamma = out["alpha"], out["beta"], out["gamma"]
     if hit_positions:
         out["hit_position"] = np.empty((count, 3))
     sampler.draw(words, tuple(start_velocity), tuple(start_acceleration), out.get("hit_position"),

@@ -49,7 +49,7 @@ from .hit_speed import HitSpeedPredictor, cog_rate, select_order
 from .plan import Polynomial, SwingPlan, _flat_scalar_rows
 from .problem import (TENNIS_BALL_RADIUS, Obstacles, PlannerLimits, SamplingSettings,
                       positive, vector3)
-from .sampling import candidate_batch, sample_candidates
+from .sampling import candidate_batch, candidate_workspace, sample_candidates
 from .swing_joint import (HitSpeedTable, JointLimits, JointTrajectory, backswing_duration,
                           plan_swing_joint)
 
@@ -315,10 +315,13 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     mark = time.perf_counter()
     # 2. sampling ---------------------------------------------------------------------------------
     n = sampling.candidates
+    # the per-candidate buffers, reused between plans of this size when nobody else holds them
+    # (``sampling.candidate_workspace``: no fresh pages to fault in and zero)
+    workspace = candidate_workspace(n)
     # the hit states and their approach primitives (jerk coefficients, cost) in one C++ call
     drawn = sample_candidates(sampling.seed, sampling, direction, pose.yaw, gravity, pose.offset,
                               pose.normal, ball, p0, duration_min, math.cos(tolerance),
-                              sampling.threads, v0, a0, hit_positions=False)
+                              sampling.threads, v0, a0, hit_positions=False, out=workspace)
     hit_velocity, hit_acceleration = drawn["hit_velocity"], drawn["hit_acceleration"]
     normal_ok = drawn["normal_ok"]
     timing["sampling"] = time.perf_counter() - mark
@@ -333,7 +336,8 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     timing["solve"] = time.perf_counter() - mark
     mark = time.perf_counter()
     if sampling.check_all:
-        status = approach_limits.check(batch, sampling.threads)
+        status = approach_limits.check(batch, sampling.threads, workspace["status"],
+                                       workspace["witness"])
         speed_of = None
     else:
         # cost-ordered certification of the candidates the selection prefers (predicted to reach
@@ -348,7 +352,8 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
             _check_rest(batch, normal_ok, approach_limits, sampling, status)
     timing["check"] = time.perf_counter() - mark
     mark = time.perf_counter()
-    index, rejections = _census(status, normal_ok, prim.Status)   # the feasible ones, the counts
+    # the feasible ones, the counts
+    index, rejections = _census(status, normal_ok, prim.Status, workspace["index"], sampling.threads)
     feasible_count = len(index)
     if diagnostics is not None:
         diagnostics.update(batch=batch, status=status, normal_ok=normal_ok,
@@ -358,9 +363,9 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
         details["limits_near_floor"] = _repr(approach_limits.near_floor)
 
     # 4. selection (lexicographic: the hit-speed target, then the cost), whole-body verified -------
-    speed = predict(index) if speed_of is None else speed_of[index]
+    speed = predict(index, workspace["speed"]) if speed_of is None else speed_of[index]
     best, threshold = select_order(cost, speed, hit_speed_target, hit_speed_band,
-                                   sampling.verify_best, index)
+                                   sampling.verify_best, index, sampling.threads)
     best = index[best]
     details.update(hit_speed_target=hit_speed_target, hit_speed_band=hit_speed_band,
                    hit_speed_threshold=threshold,
@@ -581,12 +586,17 @@ class TieredLimits:
                 for limits in (self.main, self.near_floor))
         return packed
 
-    def check(self, batch, threads) -> np.ndarray:
+    def check(self, batch, threads, status=None, witness=None) -> np.ndarray:
         """Statuses (N,) int8 of ``batch``: one C++ call (batch.hpp, check_batch_tiered; the
-        second check on the rejected rows gathered into a sub-batch)."""
+        second check on the rejected rows gathered into a sub-batch). ``status`` (N,) int8 and
+        ``witness`` (N,) float64: buffers to write into (the planner's workspace; the kernel
+        writes every entry of both), else fresh ones. The witnesses are not returned (the
+        planner reads only the statuses; the kernel writes them anyway)."""
         main, near_floor = self.core_limits()
-        status = np.empty(batch._n, dtype=np.int8)
-        witness = np.empty(batch._n)
+        if status is None:
+            status = np.empty(batch._n, dtype=np.int8)
+        if witness is None:
+            witness = np.empty(batch._n)
         _core.tiered_check(batch._p0, batch._v0, batch._a0, batch._alpha, batch._beta,
                            batch._gamma, batch._T, batch._gravity, main, near_floor,
                            self.halfspace, status, witness, threads_arg(threads))
@@ -673,16 +683,18 @@ def _cheapest_fallback(batch, cost, normal_ok, status, limits, sampling, tried, 
     return index[np.argsort(cost[index], kind="stable")]
 
 
-def _census(status, normal_ok, Status):
+def _census(status, normal_ok, Status, index=None, threads=1):
     """The feasible candidates (indices, ascending) among those whose face normal passed, and the
     rejections by reason among those, in code order (``unchecked`` first), then
-    ``normal_tolerance``: one pass of the C++ kernel ``status_census`` over the int8 codes seen as
-    bytes (−1, ``UNCHECKED``, is 255)."""
+    ``normal_tolerance``: the C++ kernel ``status_census`` over the int8 codes seen as bytes (−1,
+    ``UNCHECKED``, is 255), on ``threads`` threads (None: all cores). ``index``: an (N,) int64
+    buffer for the indices (the result is a view of its first entries), else a fresh one."""
     counts = np.empty(256, dtype=np.int64)
-    index = np.empty(len(status), dtype=np.int64)
+    if index is None:
+        index = np.empty(len(status), dtype=np.int64)
     found = _core.status_census(np.ascontiguousarray(status, dtype=np.int8),
                                 np.ascontiguousarray(normal_ok, dtype=bool),
-                                int(Status.FEASIBLE), counts, index)
+                                int(Status.FEASIBLE), counts, index, threads=threads_arg(threads))
     names = _STATUS_NAMES.get(Status)
     if names is None:
         names = _STATUS_NAMES[Status] = [(code, "unchecked" if code == UNCHECKED
