@@ -89,13 +89,22 @@ _WORKSPACE_LOCK = threading.Lock()
 
 
 def _offsets(count: int):
-    """(name, dtype, shape, byte offset) of each buffer, and the slab's size in bytes."""
-    layout, offset = [], 0
-    for name, dtype, width in _LAYOUT:
-        shape = (count, width) if width > 1 else (count,)
-        layout.append((name, dtype, shape, offset))
-        offset += -(-count * width * np.dtype(dtype).itemsize // 64) * 64
-    return layout, max(offset, 64)
+    """(name, shape, dtype, byte offset) of each buffer, and the slab's size in bytes (cached per
+    count: the planner asks for the same few)."""
+    cached = _LAYOUTS.get(count)
+    if cached is None:
+        layout, offset = [], 0
+        for name, dtype, width in _LAYOUT:
+            dtype = np.dtype(dtype)
+            layout.append((name, (count, width) if width > 1 else (count,), dtype, offset))
+            offset += -(-count * width * dtype.itemsize // 64) * 64
+        if len(_LAYOUTS) > 16:
+            _LAYOUTS.clear()
+        cached = _LAYOUTS[count] = (tuple(layout), max(offset, 64))
+    return cached
+
+
+_LAYOUTS: dict = {}
 
 
 def _take(cache: dict, key):
@@ -125,13 +134,15 @@ def candidate_workspace(count: int) -> dict:
     with _WORKSPACE_LOCK:
         slab = _take(_WORKSPACES, count)
         if slab is None:
-            slab = np.empty(size, dtype=np.uint8)
+            slab = np.empty(size + 64, dtype=np.uint8)   # room to start at a 64-byte boundary
         _WORKSPACES.pop(count, None)
         _WORKSPACES[count] = slab                 # the newest last
         while len(_WORKSPACES) > WORKSPACE_SIZES:
             del _WORKSPACES[next(iter(_WORKSPACES))]
-    return {name: slab[offset:offset + int(np.prod(shape)) * np.dtype(dtype).itemsize]
-            .view(dtype).reshape(shape) for name, dtype, shape, offset in layout}
+    # views whose base is the slab (np.ndarray over its buffer: ≈ 0.5 µs each), 64-byte aligned
+    shift = -slab.ctypes.data % 64
+    return {name: np.ndarray(shape, dtype, slab, shift + offset)
+            for name, shape, dtype, offset in layout}
 
 
 def clear_workspaces() -> None:
