@@ -342,11 +342,13 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     else:
         # cost-ordered certification of the candidates the selection prefers (predicted to reach
         # the target); everything else is certified only when the selection needs it
-        speed_of = np.full(n, -np.inf)
+        speed_of = workspace["speed"]
+        speed_of.fill(-np.inf)
         ok_index = np.flatnonzero(normal_ok)
         speed_of[ok_index] = predict(ok_index)
         meets = normal_ok & (speed_of >= hit_speed_target)
-        status = np.full(n, UNCHECKED, dtype=np.int8)
+        status = workspace["status"]
+        status.fill(UNCHECKED)
         found = _check_in_cost_order(batch, cost, meets, approach_limits, sampling, status)
         if found < sampling.verify_best:
             _check_rest(batch, normal_ok, approach_limits, sampling, status)
@@ -356,6 +358,8 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     index, rejections = _census(status, normal_ok, prim.Status, workspace["index"], sampling.threads)
     feasible_count = len(index)
     if diagnostics is not None:
+        # views of the workspace: while the caller keeps them, plans of this size get a fresh
+        # workspace (``sampling.candidate_workspace``'s rule), so these are never overwritten
         diagnostics.update(batch=batch, status=status, normal_ok=normal_ok,
                            feasible=(status == int(prim.Status.FEASIBLE)) & normal_ok)
     details["limits"] = _repr(approach_limits.main)
