@@ -25,9 +25,10 @@ def model():
     return load_hydrus()
 
 
-def _plan(model, seed, diagnostics=None, n=N, threads=1):
+def _plan(model, seed, diagnostics=None, n=N, threads=1, check_all=True):
     return plan_swing(model, START, BALL, start_yaw=None, diagnostics=diagnostics,
-                      sampling=SamplingSettings(candidates=n, seed=seed, threads=threads))
+                      sampling=SamplingSettings(candidates=n, seed=seed, threads=threads,
+                                                check_all=check_all))
 
 
 def _text(plan) -> str:
@@ -45,13 +46,14 @@ def _arrays(diagnostics) -> dict:
             "normal_ok": np.array(diagnostics["normal_ok"])}
 
 
-def test_a_kept_batch_is_never_overwritten(model):
+@pytest.mark.parametrize("check_all", [True, False])
+def test_a_kept_batch_is_never_overwritten(model, check_all):
     sampling.clear_workspaces()
     kept = {}
-    _plan(model, 1, kept)
+    _plan(model, 1, kept, check_all=check_all)
     copies = _arrays(kept)
-    for seed in (2, 3):                        # plans of the same size after it
-        _plan(model, seed)
+    for seed, full in ((2, True), (3, False)):   # plans of the same size after it
+        _plan(model, seed, check_all=full)
     for name, want in _arrays(kept).items():
         assert np.array_equal(want, copies[name]), name
     # the batch's arrays are views of one slab; the next plan did not get that slab
