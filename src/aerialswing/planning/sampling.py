@@ -38,8 +38,8 @@ Each thread starts its rows' streams where its range begins (``pcg64_advance``, 
 work splits over candidates, not chunks: a single chunk runs on several threads too.
 
 Workspace (``candidate_workspace``): the planner's per-candidate buffers (the draw's outputs, the
-check's status and witness, the census's indices, the predicted speeds: 154 bytes per candidate,
-≈ 154 MB for 10⁶) are views of one slab per candidate count, kept between plans. Why: fresh
+check's status and witness, the census's indices, the predicted speeds: 162 bytes per candidate,
+≈ 162 MB for 10⁶) are views of one slab per candidate count, kept between plans. Why: fresh
 arrays of that size are fresh mmap'd pages, and zeroing them on first touch cost 30–56 ms of
 system time per 10⁶-candidate plan (≈ 4,000 page faults). Every buffer is fully written by its
 kernel before it is read (the draw, the check), or read only where written (the census's first
