@@ -478,6 +478,30 @@ AERIALSWING_HD inline double selection_threshold(double best, bool nan, double t
   return best >= target ? target : best - band;
 }
 
+/// Candidate `id` (class c, cost ci) into the first `kept` entries of order / classes_of_order,
+/// kept sorted by (class, cost, index) and at most `count` long (count >= 1): false, and nothing
+/// changed, when the order is full and it comes after the last entry. cost_of(index) reads an
+/// entry's cost.
+template <class CostOf>
+AERIALSWING_HD inline bool insert_in_order(double c, double ci, std::int64_t id,
+                                           std::size_t count, std::int64_t* order,
+                                           double* classes_of_order, std::size_t& kept,
+                                           const CostOf& cost_of) {
+  if (kept == count && !selection_before(c, ci, id, classes_of_order[kept - 1],
+                                         cost_of(order[kept - 1]), order[kept - 1]))
+    return false;
+  std::size_t j = kept < count ? kept++ : count - 1;
+  for (; j > 0 && selection_before(c, ci, id, classes_of_order[j - 1], cost_of(order[j - 1]),
+                                   order[j - 1]);
+       --j) {
+    order[j] = order[j - 1];
+    classes_of_order[j] = classes_of_order[j - 1];
+  }
+  order[j] = id;
+  classes_of_order[j] = c;
+  return true;
+}
+
 /// Step 2 over candidates [b, e) for a threshold: each one's class (0 at or above the threshold,
 /// else floor((threshold − speed) / band) + 1) and the first `count` of them by (class, cost,
 /// index) into order / classes_of_order (kept in that order); returns how many (min(count,
@@ -490,27 +514,15 @@ AERIALSWING_HD inline std::size_t select_range(const double* cost, const double*
                                                const std::int64_t* cost_index) {
   if (count == 0) return 0;
   const double step = band > 1e-12 ? band : 1e-12;  // Python's max(band, 1e-12)
-  auto cost_of = [cost, cost_index](std::size_t i) {
+  auto cost_of = [cost, cost_index](std::int64_t i) {
     return cost_index != nullptr ? cost[cost_index[i]] : cost[i];
   };
   std::size_t kept = 0;
   for (std::size_t i = b; i < e; ++i) {
     const double c = speed[i] >= threshold ? 0.0 : std::floor((threshold - speed[i]) / step) + 1.0;
-    const double ci = cost_of(i);
-    const std::int64_t id = static_cast<std::int64_t>(i);
-    if (kept == count &&
-        !selection_before(c, ci, id, classes_of_order[kept - 1],
-                          cost_of(static_cast<std::size_t>(order[kept - 1])), order[kept - 1]))
-      continue;
-    std::size_t j = kept < count ? kept++ : count - 1;
-    for (; j > 0 && selection_before(c, ci, id, classes_of_order[j - 1],
-                                     cost_of(static_cast<std::size_t>(order[j - 1])), order[j - 1]);
-         --j) {
-      order[j] = order[j - 1];
-      classes_of_order[j] = classes_of_order[j - 1];
-    }
-    order[j] = id;
-    classes_of_order[j] = c;
+    const double ci = cost_of(static_cast<std::int64_t>(i));
+    insert_in_order(c, ci, static_cast<std::int64_t>(i), count, order, classes_of_order, kept,
+                    cost_of);
   }
   return kept;
 }
@@ -606,19 +618,8 @@ inline std::size_t select_order_parallel(const double* cost, const double* speed
     for (std::size_t x = 0; x < kept[r]; ++x) {
       const std::int64_t id = orders[r * count + x];
       const double c = classes[r * count + x], ci = cost_of(id);
-      if (total == count &&
-          !selection_before(c, ci, id, classes_of_order[total - 1], cost_of(order[total - 1]),
-                            order[total - 1]))
-        break;  // this range's later ones come after its current one: none of them enters
-      std::size_t j = total < count ? total++ : count - 1;
-      for (; j > 0 && selection_before(c, ci, id, classes_of_order[j - 1], cost_of(order[j - 1]),
-                                       order[j - 1]);
-           --j) {
-        order[j] = order[j - 1];
-        classes_of_order[j] = classes_of_order[j - 1];
-      }
-      order[j] = id;
-      classes_of_order[j] = c;
+      // this range's later ones come after its current one: once one stays out, all do
+      if (!insert_in_order(c, ci, id, count, order, classes_of_order, total, cost_of)) break;
     }
   }
   return total;
