@@ -12,8 +12,10 @@ yaw, reach), ``flatness`` (attitude from acceleration), ``swing_joint`` (racket 
 
 from .plan import PlanSample, Polynomial, SwingPlan
 from .problem import Obstacles, PlannerLimits, SamplingSettings
+from .sampling import clear_workspaces
 from .selection import plan_swing
 from .swing_joint import JointLimits, JointTrajectory, plan_swing_joint
 
 __all__ = ["plan_swing", "SwingPlan", "PlanSample", "Polynomial", "Obstacles", "PlannerLimits",
-           "SamplingSettings", "JointLimits", "JointTrajectory", "plan_swing_joint"]
+           "SamplingSettings", "JointLimits", "JointTrajectory", "plan_swing_joint",
+           "clear_workspaces"]

@@ -217,6 +217,10 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
         ``planning.hit_speed`` and docs/planning.md.
     diagnostics : optional dict; if given, the planner stores its working arrays there
         (``batch``, ``status``, ``normal_ok``, ``feasible``, ``verified``) for plots and studies.
+        Memory: the per-candidate arrays (162 bytes per candidate) come from a workspace kept
+        between plans of the same candidate count (``planning.sampling``; about 162 MB stay
+        allocated after a plan of 10⁶ candidates, ``planning.clear_workspaces()`` frees them);
+        while a caller keeps these arrays, the next plan of that size allocates a fresh one.
 
     Returns a ``SwingPlan``; ``status`` is "ok" or the name of the check that rejected most
     candidates. Invalid input raises ``ValueError`` naming the argument.
