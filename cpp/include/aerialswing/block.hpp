@@ -358,7 +358,8 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
   }
   const Lanes T = f[18];
   // nothing proven yet for check_given (set below where proven; an early return keeps these)
-  for (double* flag : {setup.thrust_high_proven, setup.thrust_low_proven, setup.halfspaces_proven})
+  for (double* flag : {setup.thrust_high_proven, setup.thrust_low_proven, setup.halfspaces_proven,
+                       setup.acceleration_proven, setup.velocity_proven})
     Lanes::splat(0.0).store(flag + off);
   // finiteness of the 19 inputs: their sum is finite only if all are (or it overflows: rejected)
   Lanes sum = T;
@@ -382,6 +383,11 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     pabs[k].store(setup.pabs[k] + off);
   }
 
+  // The lanes still finite here: the thrust and half-space tests below also run (with their
+  // subdivision) for those of them that a box test rejects, because check() certifies the thrust
+  // and the half-spaces before the boxes (its order decides the status): the flags handed over
+  // then let check_given skip those certificates (performance only; see `live` below).
+  const Mask live0 = ok;
   // ---- boxes: the root test of check_box (upper bound of the depth below -(margin + band)) ----
   for (int h = 0; h < lim.n_boxes && any(ok); ++h) {
     const Box& bx = lim.boxes[h];
@@ -398,14 +404,18 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     ok &= ub < -proof_threshold(scale, margin);
   }
   // ---- acceleration and velocity boxes: Bernstein bounds per axis and side, subdivided ----
+  // every axis and side proven, with room above the band (flags for check_given, stored below)
+  Mask acc_ok = simd::mask_all<W>(true), vel_ok = simd::mask_all<W>(true);
   if (lim.check_acceleration) {
     for (int k = 0; k < 3; ++k) {
       Lanes c[4], b[4];
       detail::acceleration_coefs(a0[k], ga[k], be[k], al[k], T, T2, T3, c);
       poly::power_to_bernstein<3>(c, b);
       const Lanes A = ((vabs(c[0]) + vabs(c[1])) + vabs(c[2])) + vabs(c[3]);
-      ok &= (A < 1e300) & interval_subdivided<3, kBoxLevels, W>(
-                              b, A, lim.acceleration_min[k], lim.acceleration_max[k], ok);
+      const Mask r = (A < 1e300) & interval_subdivided<3, kBoxLevels, W>(
+                                       b, A, lim.acceleration_min[k], lim.acceleration_max[k], ok);
+      ok &= r;
+      acc_ok &= r;
     }
   }
   if (lim.check_velocity) {
@@ -414,22 +424,28 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
       detail::velocity_coefs(v0[k], a0[k], ga[k], be[k], al[k], T, T2, T3, c);
       poly::power_to_bernstein<4>(c, b);
       const Lanes A = (((vabs(c[0]) + vabs(c[1])) + vabs(c[2])) + vabs(c[3])) + vabs(c[4]);
-      ok &= (A < 1e300) &
-            interval_subdivided<4, kBoxLevels, W>(b, A, lim.velocity_min[k], lim.velocity_max[k], ok);
+      const Mask r = (A < 1e300) & interval_subdivided<4, kBoxLevels, W>(
+                                       b, A, lim.velocity_min[k], lim.velocity_max[k], ok);
+      ok &= r;
+      vel_ok &= r;
     }
   }
+  select(acc_ok & live0, Lanes::splat(1.0), Lanes::splat(0.0)).store(setup.acceleration_proven + off);
+  select(vel_ok & live0, Lanes::splat(1.0), Lanes::splat(0.0)).store(setup.velocity_proven + off);
 
   // the cheap tests above decide most failures of planner-like limits: stop if nothing is left
   stored = !plan.need_f;
   if (!any(ok)) return 0u;
 
   Lanes u[3][4], uab[3], uabs2 = Lanes::splat(0.0), F[7], FB[7];
+  Mask live = live0;
   Lanes fb_min = Lanes::splat(0.0), fb_max = Lanes::splat(0.0), f2_low = Lanes::splat(0.0);
   if (plan.need_f) {
     detail::thrust_setup(a0, ga, be, al, plan.g, T, T2, T3, u, uab, uabs2, F);
     poly::power_to_bernstein<6>(F, FB);
     lanes_minmax<6, W>(FB, fb_min, fb_max);
     ok &= uabs2 < 1e300;
+    live &= uabs2 < 1e300;
     f2_low = fb_min - kMarginRelative * uabs2;  // proven lower bound of f^2 (may be < 0)
     for (int k = 0; k < 3; ++k) {
       for (int i = 0; i < 4; ++i) u[k][i].store(setup.u[k][i] + off);
@@ -461,7 +477,7 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     Mask hi_ok = (fmax2 - fb_max) > thr_hi;
     Mask lo_ok = fmin > 0.0 ? (fb_min - fmin2) > thr_lo : simd::mask_all<W>(true);
     Mask dead = simd::mask_all<W>(false);
-    if (any(ok & ~(hi_ok & lo_ok))) {
+    if (any(live & ~(hi_ok & lo_ok))) {
       Subdivision<6, kThrustLevels, W> sub(FB);
       Lanes lo, hi, elo, ehi;
       while (sub.next(lo, hi, elo, ehi)) {
@@ -470,7 +486,7 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
         f2_low = vmax(lo - kMarginRelative * uabs2, f2_low);
         // a piece end above f_max^2 (or below f_min^2) by more than the margin: violated for sure
         dead |= (ehi - fmax2 > margin) | ((fmin2 - elo > margin) & simd::mask_all<W>(fmin > 0.0));
-        if (!any(ok & ~(hi_ok & lo_ok) & ~dead)) break;
+        if (!any(live & ~(hi_ok & lo_ok) & ~dead)) break;
       }
     }
     ok &= hi_ok & lo_ok;
@@ -484,7 +500,7 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
   // ---- half-spaces n . p > d ----
   Mask hs_all = simd::mask_all<W>(true);  // every half-space proven (for check_given)
   int h_done = 0;
-  for (int h = 0; h < lim.n_halfspaces && any(ok); ++h, ++h_done) {
+  for (int h = 0; h < lim.n_halfspaces && any(live); ++h, ++h_done) {
     const HalfSpace& hs = lim.halfspaces[h];
     const double n[3] = {hs.normal[0], hs.normal[1], hs.normal[2]}, d = hs.offset;
     Lanes b[6];
@@ -503,13 +519,13 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     Mask hs_ok = bmin > thr;
     // an end value at or below -margin: violated for sure (strict half-space)
     Mask dead = (b[0] < -margin) | (b[5] < -margin);
-    if (any(ok & ~hs_ok & ~dead)) {
+    if (any(live & ~hs_ok & ~dead)) {
       Subdivision<5, kHalfspaceLevels, W> sub(b);
       Lanes lo, hi, elo, ehi;
       while (sub.next(lo, hi, elo, ehi)) {
         hs_ok |= lo > thr;
         dead |= elo < -margin;
-        if (!any(ok & ~hs_ok & ~dead)) break;
+        if (!any(live & ~hs_ok & ~dead)) break;
       }
     }
     ok &= hs_ok;

@@ -630,6 +630,8 @@ struct SetupLanes {
   double thrust_high_proven[kSetupLanes];  // 1: f <= f_max proven by the block (else 0)
   double thrust_low_proven[kSetupLanes];   // 1: f >= f_min proven by the block (else 0)
   double halfspaces_proven[kSetupLanes];   // 1: every half-space proven by the block (else 0)
+  double acceleration_proven[kSetupLanes];  // 1: the acceleration box proven by the block
+  double velocity_proven[kSetupLanes];      // 1: the velocity box proven by the block
 };
 
 }  // namespace detail
@@ -872,7 +874,9 @@ AERIALSWING_HD AERIALSWING_NOINLINE inline CheckResult check_from(const Primitiv
   }
 
   // ---- acceleration box, degree 3 per axis ----
-  if (lim.check_acceleration) {
+  // (given set-up: skipped where the block path proved every axis and side with room above the
+  // band, so check_interval would find it satisfied; the block runs only with non-NaN limits)
+  if (lim.check_acceleration && !(kGiven && given->acceleration_proven[lane] != 0.0)) {
     for (int k = 0; k < 3; ++k) {
       const double lo = lim.acceleration_min[k], hi = lim.acceleration_max[k];
       if (std::isnan(lo) || std::isnan(hi)) return {Status::kNotFinite, nan};
@@ -889,7 +893,8 @@ AERIALSWING_HD AERIALSWING_NOINLINE inline CheckResult check_from(const Primitiv
   }
 
   // ---- velocity box, degree 4 per axis ----
-  if (lim.check_velocity) {
+  // (given set-up: skipped where the block path proved it, as the acceleration box)
+  if (lim.check_velocity && !(kGiven && given->velocity_proven[lane] != 0.0)) {
     for (int k = 0; k < 3; ++k) {
       const double lo = lim.velocity_min[k], hi = lim.velocity_max[k];
       if (std::isnan(lo) || std::isnan(hi)) return {Status::kNotFinite, nan};
