@@ -10,8 +10,9 @@ Rebuilds the batch and the limits that ``plan_swing`` certifies in bench/planner
 5,000 candidates, check_all=True): the planner is run once with ``diagnostics`` (which returns its
 batch) and its cached set-up gives the ``TieredLimits`` it used. Then ``Batch.check`` of the
 main limits is timed on that batch (threads=1; minimum and median of --repeats, every version
-alternated in the same loop) through the block path of each compiled ISA and through the scalar
-path only, with:
+alternated in the same loop) through the block path of each compiled ISA, through the scalar
+path only, and in the planner's own mode ("planner_mode": the best ISA with exact_witness=False,
+the same statuses), with:
   ns_per_candidate      {version: min ns}, median in ns_median
   feasible_fraction     fraction of candidates FEASIBLE (any path)
   status_counts         counts per Status name
@@ -93,13 +94,13 @@ class RawBatch:
         self.a, self.pack = arrays, pack
         self.n = max(len(arrays[k]) for k in ("p0", "alpha", "T"))
 
-    def check(self, fast=True, isa=0):
+    def check(self, fast=True, isa=0, exact_witness=True):
         status = np.empty(self.n, dtype=np.int8)
         witness = np.empty(self.n)
         a = self.a
         _core.check(a["p0"], a["v0"], a["a0"], a["alpha"], a["beta"], a["gamma"], a["T"],
                     a["gravity"], **self.pack, status=status, witness=witness, threads=1,
-                    fast_path=fast, block_isa=isa)
+                    fast_path=fast, block_isa=isa, exact_witness=exact_witness)
         return status, witness
 
 
@@ -139,21 +140,24 @@ def main(argv=None) -> int:
         raw.check(fast=not args.scalar, isa=ISAS[args.isa])
         return 0
 
-    versions = {"scalar": (False, 0)}
+    versions = {"scalar": (False, 0, True)}
     for name, code in ISAS.items():
         if code and _core.block_isa_supported(code):
-            versions[name] = (True, code)
+            versions[name] = (True, code, True)
+    # the planner's own mode: the best ISA, exact_witness=False (the same statuses; the
+    # witnesses of the violations the block decides are its own)
+    versions["planner_mode"] = (True, 0, False)
     ref = raw.check(fast=False)
-    for name, (fast, code) in versions.items():
-        s, w = raw.check(fast, code)
-        same = np.array_equal(s, ref[0]) and np.array_equal(w, ref[1], equal_nan=True)
+    for name, (fast, code, exact) in versions.items():
+        s, w = raw.check(fast, code, exact)
+        same = np.array_equal(s, ref[0]) and (not exact or np.array_equal(w, ref[1], equal_nan=True))
         if not same:
             raise SystemExit(f"{name}: statuses/witnesses differ from the scalar path")
     times = {name: [] for name in versions}
     for _ in range(args.repeats):
-        for name, (fast, code) in versions.items():
+        for name, (fast, code, exact) in versions.items():
             t = time.perf_counter()
-            raw.check(fast, code)
+            raw.check(fast, code, exact)
             times[name].append(time.perf_counter() - t)
     n = raw.n
     status = ref[0]

@@ -2,9 +2,10 @@
 // one check_batch of the planner's batch, threads = 1, built like the extension.
 //   g++ -std=c++17 -O3 -ffp-contract=off -Icpp/include bench/planner_check_driver.cpp -lpthread
 //       -o /tmp/planner_check_driver
-//   valgrind --tool=callgrind /tmp/planner_check_driver FILE MODE
+//   valgrind --tool=callgrind /tmp/planner_check_driver FILE MODE [status]
 // MODE: scalar (fast_path = false), baseline, avx2 (valgrind runs no AVX-512), none (load only:
-// subtract its count). Prints the statuses' checksum (the same for every mode).
+// subtract its count). `status`: exact_witness = false, the planner's mode (the same statuses).
+// Prints the statuses' checksum (the same for every mode).
 #include <aerialswing/aerialswing.hpp>
 
 #include <cstdio>
@@ -64,7 +65,8 @@ int main(int argc, char** argv) {
   if (std::strcmp(mode, "none") == 0) return 0;
   const bool fast = std::strcmp(mode, "scalar") != 0;
   const BlockIsa isa = std::strcmp(mode, "avx2") == 0 ? BlockIsa::kAvx2 : BlockIsa::kBaseline;
-  check_batch(n, P, g, lim, status.data(), witness.data(), 1, fast, isa);
+  const bool exact_witness = !(argc > 3 && std::strcmp(argv[3], "status") == 0);
+  check_batch(n, P, g, lim, status.data(), witness.data(), 1, fast, isa, exact_witness);
   long sum = 0;
   for (std::size_t i = 0; i < n; ++i) sum += status[i] * static_cast<long>(i % 7 + 1);
   std::printf("%ld\n", sum);

@@ -772,7 +772,7 @@ void run_tiered_check(In2 p0, In2 v0, In2 a0, In2 alpha, In2 beta, In2 gamma, In
                       In1 gravity, const CertifiedLimits& main, const CertifiedLimits* near_floor,
                       int halfspace_code,
                       binding::Array<std::int8_t, 1> status,
-                      Out1 witness, int threads) {
+                      Out1 witness, int threads, bool exact_witness) {
   const std::size_t n = status.shape(0);
   if (witness.shape(0) != n) fail("witness: expected shape (" + std::to_string(n) + ",)");
   if (gravity.shape(0) != 3) fail("gravity: expected shape (3,)");
@@ -797,7 +797,7 @@ void run_tiered_check(In2 p0, In2 v0, In2 a0, In2 alpha, In2 beta, In2 gamma, In
   double* w = witness.data();
   nb::gil_scoped_release release;
   check_batch_tiered(n, P, g, main.lim, near_floor == nullptr ? nullptr : &near_floor->lim,
-                     static_cast<std::int8_t>(halfspace_code), out, w, threads);
+                     static_cast<std::int8_t>(halfspace_code), out, w, threads, exact_witness);
 }
 
 }  // namespace
@@ -857,9 +857,11 @@ void bind_wholebody(nb::module_& m) {
         nb::arg("alpha"), nb::arg("beta"), nb::arg("gamma"), nb::arg("duration"),
         nb::arg("gravity"), nb::arg("main"), nb::arg("near_floor").none(),
         nb::arg("halfspace_code"), nb::arg("status"), nb::arg("witness"), nb::arg("threads"),
+        nb::arg("exact_witness") = true,
         "The planner's certified check of a batch's arrays: status (N,) int8 and witness (N,) "
         "under main, and under near_floor for those main rejects with halfspace_code "
-        "(TieredLimits.check).");
+        "(TieredLimits.check). exact_witness=False: the same statuses, the witnesses of the "
+        "violations the block path decides are its own (batch.hpp check_batch).");
 
   nb::class_<CandidateVerifier>(
       m, "CandidateVerifier",

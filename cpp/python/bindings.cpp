@@ -134,7 +134,7 @@ NB_MODULE(_core, m) {
          bool use_thrust, double thrust_min, double thrust_max, bool use_body_rate,
          double body_rate_max, bool use_velocity, In2 velocity, bool use_acceleration,
          In2 acceleration, In2 halfspaces, In2 spheres, In2 boxes, OutStatus status,
-         Out1 witness, int threads, bool fast_path, int block_isa) {
+         Out1 witness, int threads, bool fast_path, int block_isa, bool exact_witness) {
         const std::size_t n = status.shape(0);
         if (block_isa < 0 || block_isa > 3 || !block_isa_supported(static_cast<BlockIsa>(block_isa)))
           fail("block_isa: " + std::to_string(block_isa) +
@@ -152,7 +152,8 @@ NB_MODULE(_core, m) {
         std::int8_t* st = status.data();
         double* wi = witness.data();
         nb::gil_scoped_release release;
-        check_batch(n, P, g, lim, st, wi, threads, fast_path, static_cast<BlockIsa>(block_isa));
+        check_batch(n, P, g, lim, st, wi, threads, fast_path, static_cast<BlockIsa>(block_isa),
+                    exact_witness);
       },
       nb::arg("p0"), nb::arg("v0"), nb::arg("a0"), nb::arg("alpha"), nb::arg("beta"),
       nb::arg("gamma"), nb::arg("duration"), nb::arg("gravity"), nb::arg("use_thrust"),
@@ -161,9 +162,12 @@ NB_MODULE(_core, m) {
       nb::arg("use_acceleration"), nb::arg("acceleration"), nb::arg("halfspaces"),
       nb::arg("spheres"), nb::arg("boxes"), nb::arg("status"), nb::arg("witness"),
       nb::arg("threads") = 0, nb::arg("fast_path") = true, nb::arg("block_isa") = 0,
+      nb::arg("exact_witness") = true,
       "Certified feasibility of N primitives into status/witness. fast_path=False skips the block\n"
       "fast path (every primitive through the scalar check; same results, for tests); block_isa\n"
-      "picks its compiled version (0 auto, 1 baseline, 2 AVX2, 3 AVX-512VL; for tests).");
+      "picks its compiled version (0 auto, 1 baseline, 2 AVX2, 3 AVX-512VL; for tests);\n"
+      "exact_witness=False: the same statuses, but the witness of a violation the block path\n"
+      "decided is its own violation time (the planner's mode, batch.hpp check_batch).");
   m.def(
       "block_isa_supported",
       [](int isa) { return isa >= 0 && isa <= 3 && block_isa_supported(static_cast<BlockIsa>(isa)); },

@@ -611,6 +611,32 @@ static void test_block_proves_planner_like_batch() {
       EXPECT(st[i] == st2[i], "isa %d: status %d vs %d at %zu", isa, st2[i], st[i], i);
       EXPECT(std::memcmp(&wi[i], &wi2[i], sizeof(double)) == 0, "isa %d: witness at %zu", isa, i);
     }
+    // the planner's mode (exact_witness = false): the same statuses; a witness that moved belongs
+    // to an ACCELERATION rejection and is a time in [0, T] where an axis is outside the box
+    check_batch(n, arr, kG, lim, st2.data(), wi2.data(), 1, true, static_cast<BlockIsa>(isa),
+                /*exact_witness=*/false);
+    int moved = 0, acceleration = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      EXPECT(st[i] == st2[i], "isa %d, planner mode: status %d vs %d at %zu", isa, st2[i], st[i], i);
+      acceleration += st[i] == static_cast<std::int8_t>(Status::kAcceleration);
+      if (std::memcmp(&wi[i], &wi2[i], sizeof(double)) == 0) continue;
+      ++moved;
+      // (a BODY_RATE witness of the block is an end, as check()'s are on such batches: it
+      // moves only where check()'s came from its sufficient test's failure point)
+      const bool acc = st[i] == static_cast<std::int8_t>(Status::kAcceleration);
+      EXPECT(acc || st[i] == static_cast<std::int8_t>(Status::kBodyRate),
+             "isa %d, planner mode: witness moved for status %d at %zu", isa, st[i], i);
+      const Primitive p = arr.get(i);
+      const double t = wi2[i];
+      EXPECT(t >= 0.0 && t <= p.duration, "isa %d, planner mode: witness %g at %zu", isa, t, i);
+      const Status want = static_cast<Status>(st[i]);
+      EXPECT(violated_at(p, lim, t, want) == want,
+             "isa %d, planner mode: witness %g at %zu is no violation of status %d", isa, t, i,
+             st[i]);
+      (void)acc;
+    }
+    std::printf("block, planner-like batch (isa %d), planner mode: %d witnesses moved (%d "
+                "ACCELERATION rejections)\n", isa, moved, acceleration);
     const block::Plan plan = block::make_plan(kG, lim);
     EXPECT(plan.usable, "plan usable");
     detail::SetupLanes setup;

@@ -51,8 +51,34 @@ def shell_batch(rng, n, gaps):
     return prim.solve(START, np.zeros(3), np.zeros(3), T, pf=pf, vf=vf, af=af)
 
 
+def acceleration_beyond(batch, lim, index, t):
+    """Whether the acceleration of primitives ``index`` at times ``t`` is outside ``lim``'s box
+    on some axis (numpy, from the primitives' own coefficients: a_k(t) = a0 + γt + βt²/2 + αt³/6)."""
+    a0 = np.broadcast_to(batch.a0, (len(batch), 3))[index]
+    al, be, ga = (np.asarray(x)[index] for x in (batch.alpha, batch.beta, batch.gamma))
+    tt = np.asarray(t)[:, None]
+    acc = a0 + ga * tt + be * tt ** 2 / 2 + al * tt ** 3 / 6
+    lo, hi = (np.asarray(x) for x in lim.acceleration)
+    return np.any((acc < lo) | (acc > hi), axis=1)
+
+
+def body_rate_beyond(batch, lim, index, t):
+    """Whether the body rate |(a - g) x j| / |a - g|^2 of primitives ``index`` at times ``t``
+    exceeds ``lim``'s (numpy, from the primitives' own coefficients)."""
+    a0 = np.broadcast_to(batch.a0, (len(batch), 3))[index]
+    al, be, ga = (np.asarray(x)[index] for x in (batch.alpha, batch.beta, batch.gamma))
+    tt = np.asarray(t)[:, None]
+    u = a0 + ga * tt + be * tt ** 2 / 2 + al * tt ** 3 / 6 - np.asarray(batch.gravity)
+    j = ga + be * tt + al * tt ** 2 / 2
+    rate = np.linalg.norm(np.cross(u, j), axis=1) / np.sum(u * u, axis=1)
+    return rate > lim.body_rate
+
+
 def check_all_versions(batch, lim):
-    """Scalar statuses and witnesses; every compiled block version gives the same bytes."""
+    """Scalar statuses and witnesses; every compiled block version gives the same bytes. In the
+    planner's mode (``_exact_witness=False``) the statuses are the same bytes too, and a witness
+    may differ only for an ACCELERATION or BODY_RATE rejection, where it is a time inside [0, T]
+    at which that limit is violated."""
     s0, w0 = batch.check(lim, threads=1, _fast_path=False)
     for isa in ISAS:
         s, w = batch.check(lim, threads=1, _block_isa=isa)
@@ -60,6 +86,17 @@ def check_all_versions(batch, lim):
         assert diff.size == 0, (isa, diff[:10], s[diff[:10]], s0[diff[:10]])
         bad = np.flatnonzero(w.view(np.int64) != w0.view(np.int64))
         assert bad.size == 0, (isa, bad[:10], w[bad[:10]], w0[bad[:10]])
+        s, w = batch.check(lim, threads=1, _block_isa=isa, _exact_witness=False)
+        diff = np.flatnonzero(s != s0)
+        assert diff.size == 0, ("planner mode", isa, diff[:10], s[diff[:10]], s0[diff[:10]])
+        moved = np.flatnonzero(w.view(np.int64) != w0.view(np.int64))
+        acc = moved[s[moved] == prim.Status.ACCELERATION]
+        rate = moved[s[moved] == prim.Status.BODY_RATE]
+        assert len(acc) + len(rate) == len(moved), (isa, moved[:10], s[moved[:10]])
+        T = np.broadcast_to(np.asarray(batch.duration), (len(batch),))
+        assert np.all((w[moved] >= 0) & (w[moved] <= T[moved]))
+        assert np.all(acceleration_beyond(batch, lim, acc, w[acc])), isa
+        assert np.all(body_rate_beyond(batch, lim, rate, w[rate])), isa
     return s0, w0
 
 
@@ -172,7 +209,13 @@ def test_planner_batch_every_version_same_as_scalar():
                sampling=SamplingSettings(candidates=5000, seed=0, threads=1))
     (setup,) = selection._SETUP_CACHE.values()
     tiered = setup["approach_limits"]
-    s, _ = check_all_versions(d["batch"], tiered.main)
+    s, w = check_all_versions(d["batch"], tiered.main)
     assert 0.3 < np.mean(s == prim.Status.FEASIBLE) < 0.9
+    # the planner's mode decides most of the ACCELERATION rejections in the block (their
+    # witnesses then move): measured 1,321 of 1,475 for this batch
+    _, w_planner = d["batch"].check(tiered.main, threads=1, _exact_witness=False)
+    moved = np.count_nonzero(w_planner.view(np.int64) != w.view(np.int64))
+    if 3 in ISAS or 2 in ISAS:
+        assert moved > 0.5 * np.count_nonzero(s == prim.Status.ACCELERATION)
     if tiered.near_floor is not None:
         check_all_versions(d["batch"], tiered.near_floor)

@@ -216,7 +216,8 @@ template <int W>
 AERIALSWING_LANE unsigned prove_block_w(const PrimitiveArrays& prims, std::size_t i0, int count,
                                         const block::Plan& plan, detail::SetupLanes& setup,
                                         unsigned& stored) {
-  return block::prove_block<W>(prims, i0, count, plan, setup, stored);
+  return plan.decide ? block::prove_block<W, true>(prims, i0, count, plan, setup, stored)
+                     : block::prove_block<W, false>(prims, i0, count, plan, setup, stored);
 }
 using ProveBlockFn = unsigned (*)(const PrimitiveArrays&, std::size_t, int, const block::Plan&,
                                   detail::SetupLanes&, unsigned&);
@@ -282,10 +283,16 @@ inline ProveBlockFn prove_block_for_cpu(BlockIsa isa = BlockIsa::kAuto) {
 /// Check N primitives; status_out (N,) int8 codes of Status, witness_out (N,) times.
 /// `fast_path`: prove as many as possible with the block path first (block.hpp); the others, and
 /// all of them when false, go to check() one by one. Both give the same statuses and witnesses.
+/// `exact_witness` false (the planner, which reads the statuses only): the statuses are the same,
+/// but a lane the block finds certainly ACCELERATION or BODY_RATE (detail::SetupLanes::decided)
+/// is not handed to check(), and its witness is the block's violation time, a time where that
+/// limit is violated too but not always the one check() reports.
 inline void check_batch(std::size_t n, const PrimitiveArrays& prims, const double (&gravity)[3],
                         const Limits& limits, std::int8_t* status_out, double* witness_out,
-                        int threads, bool fast_path = true, BlockIsa isa = BlockIsa::kAuto) {
-  const block::Plan plan = block::make_plan(gravity, limits);
+                        int threads, bool fast_path = true, BlockIsa isa = BlockIsa::kAuto,
+                        bool exact_witness = true) {
+  block::Plan plan = block::make_plan(gravity, limits);
+  plan.decide = !exact_witness;
   const bool use_block = fast_path && plan.usable;
   const ProveBlockFn prove_block = prove_block_for_cpu(isa);
   parallel_for(n, threads, [&](std::size_t b, std::size_t e) {
@@ -313,6 +320,9 @@ inline void check_batch(std::size_t n, const PrimitiveArrays& prims, const doubl
         if (proven >> l & 1u) {
           status_out[i] = static_cast<std::int8_t>(Status::kFeasible);
           witness_out[i] = nan;
+        } else if (plan.decide && (stored >> l & 1u) && setup.decided[l] != 0.0) {
+          status_out[i] = static_cast<std::int8_t>(setup.decided[l]);
+          witness_out[i] = setup.decided_witness[l];
         } else {
           // the block's set-up is check()'s, value for value: reuse it rather than recompute it
           const Primitive p = prims.get(i);
@@ -335,8 +345,9 @@ inline void check_batch(std::size_t n, const PrimitiveArrays& prims, const doubl
 inline void check_batch_tiered(std::size_t n, const PrimitiveArrays& prims,
                                const double (&gravity)[3], const Limits& main,
                                const Limits* second, std::int8_t retry, std::int8_t* status_out,
-                               double* witness_out, int threads) {
-  check_batch(n, prims, gravity, main, status_out, witness_out, threads);
+                               double* witness_out, int threads, bool exact_witness = true) {
+  check_batch(n, prims, gravity, main, status_out, witness_out, threads, true, BlockIsa::kAuto,
+              exact_witness);
   if (second == nullptr) return;
   std::vector<std::size_t> again;
   for (std::size_t i = 0; i < n; ++i)
@@ -360,7 +371,8 @@ inline void check_batch_tiered(std::size_t n, const PrimitiveArrays& prims,
   sub.duration = ScalarView{rows.data() + 18 * m, 1};
   std::vector<std::int8_t> status(m);
   std::vector<double> witness(m);
-  check_batch(m, sub, gravity, *second, status.data(), witness.data(), threads);
+  check_batch(m, sub, gravity, *second, status.data(), witness.data(), threads, true,
+              BlockIsa::kAuto, exact_witness);
   for (std::size_t j = 0; j < m; ++j) {
     status_out[again[j]] = status[j];
     witness_out[again[j]] = witness[j];

@@ -84,6 +84,8 @@ struct Plan {
   double g[3] = {0, 0, 0};
   bool need_f = false;
   bool need_axis[3] = {false, false, false};
+  // decide certain ACCELERATION statuses too (check_batch's exact_witness = false)
+  bool decide = false;
 };
 
 inline bool finite(double x) { return x - x == 0.0; }
@@ -239,8 +241,67 @@ AERIALSWING_LANE simd::Mask<W> interval_proven(simd::Lanes<W> bmin, simd::Lanes<
   return r;
 }
 
+/// Lanes whose value x (a value of the polynomial at s, up to rounding of a few eps A) lies below
+/// lo_by or above hi_by (the limits moved out by 2 margin + band, see interval_subdivided): the
+/// exact polynomial is beyond the limit by more than margin + band there, so check()'s
+/// check_interval reports a violation (docs/primitives.md section 2: a slack below -band at a
+/// point is a violation its search finds). Newly violated lanes get s as their witness abscissa.
+template <int W>
+AERIALSWING_LANE void note_beyond(simd::Lanes<W> x, double s, simd::Lanes<W> lo_by,
+                                  simd::Lanes<W> hi_by, simd::Mask<W>& violated,
+                                  simd::Lanes<W>& at) {
+  const simd::Mask<W> v = ((x < lo_by) | (x > hi_by)) & ~violated;
+  at = select(v, simd::Lanes<W>::splat(s), at);
+  violated |= v;
+}
+
 /// interval_proven for the Bernstein coefficients b of x, subdivided (up to Levels) while some lane
-/// of `active` is not proven.
+/// of `active` is neither proven nor `violated`. With `detect`, `violated` (or-ed into): lanes
+/// with a value of x certainly beyond a side (note_beyond) at a piece end of the subdivision
+/// (s = 1/2, then 1/4 and 3/4: where the planner's interior overshoots are; its ends lie inside
+/// the box, and testing them cost more than it found); `at`: the abscissa of the first such value
+/// found for each of them.
+template <int N, int Levels, bool detect, int W>
+AERIALSWING_LANE simd::Mask<W> interval_subdivided(const simd::Lanes<W> (&b)[N + 1], simd::Lanes<W> A,
+                                                   double lo, double hi, simd::Mask<W> active,
+                                                   simd::Mask<W>& violated, simd::Lanes<W>& at) {
+  static_assert(Levels <= 2, "piece ends are read for levels 1 and 2 only");
+  using Lanes = simd::Lanes<W>;
+  Lanes bmin, bmax;
+  lanes_minmax<N, W>(b, bmin, bmax);
+  simd::Mask<W> r = interval_proven<W>(bmin, bmax, A, lo, hi);
+  if (any(active & ~r)) {
+    // the limits moved out by 2 margin + band (an infinite side stays infinite: no test)
+    Lanes lo_by = Lanes::splat(lo), hi_by = Lanes::splat(hi);
+    if (detect && !(std::isinf(lo) && lo < 0)) {  // (detect: compiled out when false)
+      const Lanes scale = A + std::fabs(lo), margin = kMarginRelative * scale;
+      lo_by = lo - (proof_threshold(scale, margin) + margin);
+    }
+    if (detect && !(std::isinf(hi) && hi > 0)) {
+      const Lanes scale = A + std::fabs(hi), margin = kMarginRelative * scale;
+      hi_by = hi + (proof_threshold(scale, margin) + margin);
+    }
+    Subdivision<N, Levels, W> sub(b);
+    Lanes l, h, el, eh;
+    while (sub.next(l, h, el, eh)) {
+      r |= interval_proven<W>(l, h, A, lo, hi);
+      if constexpr (!detect) {
+        if (!any(active & ~r)) break;
+        continue;
+      }
+      if (sub.level == 1) {
+        note_beyond<W>(sub.p1[0][N], 0.5, lo_by, hi_by, violated, at);
+      } else {
+        note_beyond<W>(sub.p2[0][N], 0.25, lo_by, hi_by, violated, at);
+        note_beyond<W>(sub.p2[2][N], 0.75, lo_by, hi_by, violated, at);
+      }
+      if (!any(active & ~r & ~violated)) break;
+    }
+  }
+  return r;
+}
+
+/// interval_subdivided without the violation test (the velocity box).
 template <int N, int Levels, int W>
 AERIALSWING_LANE simd::Mask<W> interval_subdivided(const simd::Lanes<W> (&b)[N + 1], simd::Lanes<W> A,
                                                    double lo, double hi, simd::Mask<W> active) {
@@ -341,7 +402,9 @@ AERIALSWING_LANE simd::Mask<W> rate_proven_by(simd::Lanes<W> lo, simd::Lanes<W> 
 /// q = 0..5, and f[18] = duration). Returns bit l set when lane l is proven FEASIBLE. The root-level
 /// set-up of check() (u, f^2, positions) is stored into lanes [off, off + W) of `setup`; `stored`
 /// says whether all of it was computed (not when the cheap box tests already decided every lane).
-template <int W>
+/// kDecide (= plan.decide, a template parameter so that the exact mode carries none of its code):
+/// also store which lanes are certainly ACCELERATION (detail::SetupLanes::acceleration_violated).
+template <int W, bool kDecide>
 AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan& plan,
                                       detail::SetupLanes& __restrict setup, int off, bool& stored) {
   using Lanes = simd::Lanes<W>;
@@ -359,7 +422,8 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
   const Lanes T = f[18];
   // nothing proven yet for check_given (set below where proven; an early return keeps these)
   for (double* flag : {setup.thrust_high_proven, setup.thrust_low_proven, setup.halfspaces_proven,
-                       setup.acceleration_proven, setup.velocity_proven})
+                       setup.acceleration_proven, setup.velocity_proven,
+                       setup.decided})
     Lanes::splat(0.0).store(flag + off);
   // finiteness of the 19 inputs: their sum is finite only if all are (or it overflows: rejected)
   Lanes sum = T;
@@ -406,14 +470,21 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
   // ---- acceleration and velocity boxes: Bernstein bounds per axis and side, subdivided ----
   // every axis and side proven, with room above the band (flags for check_given, stored below)
   Mask acc_ok = simd::mask_all<W>(true), vel_ok = simd::mask_all<W>(true);
+  // lanes whose acceleration box is certainly violated, and where (abscissa s)
+  Mask acc_violated = simd::mask_all<W>(false);
+  Lanes acc_at = Lanes::splat(0.0);
   if (lim.check_acceleration) {
     for (int k = 0; k < 3; ++k) {
       Lanes c[4], b[4];
       detail::acceleration_coefs(a0[k], ga[k], be[k], al[k], T, T2, T3, c);
       poly::power_to_bernstein<3>(c, b);
       const Lanes A = ((vabs(c[0]) + vabs(c[1])) + vabs(c[2])) + vabs(c[3]);
-      const Mask r = (A < 1e300) & interval_subdivided<3, kBoxLevels, W>(
-                                       b, A, lim.acceleration_min[k], lim.acceleration_max[k], ok);
+      const Mask finite_A = A < 1e300;
+      Mask violated = acc_violated;
+      const Mask r = finite_A & interval_subdivided<3, kBoxLevels, kDecide, W>(
+                                    b, A, lim.acceleration_min[k], lim.acceleration_max[k], ok,
+                                    violated, acc_at);
+      acc_violated = acc_violated | (violated & finite_A);
       ok &= r;
       acc_ok &= r;
     }
@@ -468,6 +539,7 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
   }
 
   // ---- thrust ----
+  Mask thrust_both = simd::mask_all<W>(false);  // both sides proven (check_thrust only)
   if (lim.check_thrust) {
     const double fmin = lim.thrust_min, fmax = lim.thrust_max;
     const double fmin2 = fmin * fmin, fmax2 = fmax * fmax;
@@ -490,6 +562,7 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
       }
     }
     ok &= hi_ok & lo_ok;
+    thrust_both = hi_ok & lo_ok;
     // proven with room above check()'s band: its certificates would find both sides satisfied
     select(hi_ok, Lanes::splat(1.0), Lanes::splat(0.0)).store(setup.thrust_high_proven + off);
     select(lo_ok, Lanes::splat(1.0), Lanes::splat(0.0)).store(setup.thrust_low_proven + off);
@@ -533,6 +606,18 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
   }
   if (h_done < lim.n_halfspaces) hs_all = simd::mask_all<W>(false);
   select(hs_all, Lanes::splat(1.0), Lanes::splat(0.0)).store(setup.halfspaces_proven + off);
+  // status ACCELERATION for sure: check() certifies the thrust and the half-spaces first (proven
+  // here with room above the band: satisfied there), then finds the acceleration box violated
+  // (checks before the body rate all proven: for its decision below)
+  Mask before_rate = live & hs_all & acc_ok & vel_ok;
+  if (lim.check_thrust) before_rate &= thrust_both;
+  if (kDecide && lim.check_acceleration) {
+    Mask decided = acc_violated & live & hs_all;
+    if (lim.check_thrust) decided &= thrust_both;
+    select(decided, Lanes::splat(static_cast<double>(Status::kAcceleration)), Lanes::splat(0.0))
+        .store(setup.decided + off);
+    (acc_at * T).store(setup.decided_witness + off);
+  }
 
   // ---- body rate: the cheap test w_max^2 f_low^2 > max_s |j|^2, then E = w^2 f^2 - |j|^2 > 0 ----
   if (lim.check_body_rate && any(ok)) {
@@ -584,6 +669,43 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
           rate_ok |= rate_proven_by<W>(lo, margin, f2_low, b4);
           if (!any(ok & ~rate_ok & (f2_low > 0.0))) break;
         }
+      }
+    }
+    if constexpr (kDecide) {
+      // status BODY_RATE for sure: check() reaches its body-rate check (everything before it
+      // proven here, with room above the band) and, not proving it, tries the direct slack at
+      // s = 0 and s = 1 (feasibility.hpp); it is computed here by the same operations on the
+      // same numbers (the same bits, -ffp-contract=off), and negative: check() reports the body
+      // rate there, or at the failure point of its sufficient test if that comes first
+      const Mask open = ok & ~rate_ok & before_rate & (A12 < 1e300);
+      if (any(open)) {
+        Lanes q[2];
+        for (int e = 0; e < 2; ++e) {
+          Lanes uu[3], jj[3];
+          for (int k = 0; k < 3; ++k) {
+            if (e == 0) {  // t = 0: acc_at = a0, jerk_at = gamma exactly
+              uu[k] = a0[k] - plan.g[k];
+              jj[k] = ga[k];
+            } else {  // t = T: detail::acc_at / jerk_at, operation for operation
+              uu[k] = (a0[k] + T * (ga[k] + T * (be[k] * 0.5 + T * (al[k] * (1.0 / 6.0))))) -
+                      plan.g[k];
+              jj[k] = ga[k] + T * (be[k] + T * (al[k] * 0.5));
+            }
+          }
+          const Lanes f2 = uu[0] * uu[0] + uu[1] * uu[1] + uu[2] * uu[2];
+          const Lanes cx = uu[1] * jj[2] - uu[2] * jj[1];
+          const Lanes cy = uu[2] * jj[0] - uu[0] * jj[2];
+          const Lanes cz = uu[0] * jj[1] - uu[1] * jj[0];
+          q[e] = w2 * f2 * f2 - (cx * cx + cy * cy + cz * cz);
+        }
+        const Mask at0 = open & (q[0] < 0.0), at1 = open & ~at0 & (q[1] < 0.0);
+        const Mask rate = at0 | at1;
+        Lanes code = Lanes::load(setup.decided + off);
+        code = select(rate, Lanes::splat(static_cast<double>(Status::kBodyRate)), code);
+        code.store(setup.decided + off);
+        Lanes wt = Lanes::load(setup.decided_witness + off);
+        wt = select(at0, Lanes::splat(0.0), select(at1, T, wt));
+        wt.store(setup.decided_witness + off);
       }
     }
     ok &= rate_ok;
@@ -660,7 +782,7 @@ AERIALSWING_LANE void gather(const Arrays& P, std::size_t i0, int count,
 /// when i0 + l is proven.
 /// `setup` receives check()'s root-level set-up of the W-lane groups whose bits are set in
 /// `stored` (bit l for primitive i0 + l).
-template <int W, class Arrays>
+template <int W, bool kDecide, class Arrays>
 AERIALSWING_LANE unsigned prove_block(const Arrays& P, std::size_t i0, int count,
                                       const Plan& plan, detail::SetupLanes& setup,
                                       unsigned& stored) {
@@ -680,7 +802,7 @@ AERIALSWING_LANE unsigned prove_block(const Arrays& P, std::size_t i0, int count
       if (contiguous) load_contiguous<W>(P, i0 + static_cast<std::size_t>(off), f);
       else load_one_start<W>(P, i0 + static_cast<std::size_t>(off), f);
       bool st = false;
-      proven |= prove_lanes<W>(f, plan, setup, off, st) << off;
+      proven |= prove_lanes<W, kDecide>(f, plan, setup, off, st) << off;
       stored |= st ? kGroup << off : 0u;
     }
   } else {
@@ -690,7 +812,7 @@ AERIALSWING_LANE unsigned prove_block(const Arrays& P, std::size_t i0, int count
       simd::Lanes<W> f[19];
       for (int q = 0; q < 19; ++q) f[q] = simd::Lanes<W>::load(in[q] + off);
       bool st = false;
-      proven |= prove_lanes<W>(f, plan, setup, off, st) << off;
+      proven |= prove_lanes<W, kDecide>(f, plan, setup, off, st) << off;
       stored |= st ? kGroup << off : 0u;
     }
   }

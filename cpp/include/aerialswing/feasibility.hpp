@@ -632,6 +632,13 @@ struct SetupLanes {
   double halfspaces_proven[kSetupLanes];   // 1: every half-space proven by the block (else 0)
   double acceleration_proven[kSetupLanes];  // 1: the acceleration box proven by the block
   double velocity_proven[kSetupLanes];      // 1: the velocity box proven by the block
+  // Statuses decided by the block without check() (check_batch with exact_witness = false
+  // only): the Status code where the lane's status is certainly ACCELERATION (thrust and
+  // half-spaces proven, the box violated beyond the band at a point the block evaluated) or
+  // BODY_RATE (everything before it proven, check()'s own direct slack negative at an end),
+  // else 0; the violation time in decided_witness.
+  double decided[kSetupLanes];
+  double decided_witness[kSetupLanes];
 };
 
 }  // namespace detail

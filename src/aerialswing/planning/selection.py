@@ -599,7 +599,10 @@ class TieredLimits:
         second check on the rejected rows gathered into a sub-batch). ``status`` (N,) int8 and
         ``witness`` (N,) float64: buffers to write into (the planner's workspace; the kernel
         writes every entry of both), else fresh ones. The witnesses are not returned (the
-        planner reads only the statuses; the kernel writes them anyway)."""
+        planner reads only the statuses; the kernel writes them anyway): the check runs with
+        ``exact_witness=False``, which gives the same statuses as ``Batch.check`` but skips the
+        scalar check of the candidates the block path finds certainly violating the acceleration
+        box (their witness is a violation time, not always the one ``Batch.check`` reports)."""
         main, near_floor = self.core_limits()
         if status is None:
             status = np.empty(batch._n, dtype=np.int8)
@@ -607,7 +610,8 @@ class TieredLimits:
             witness = np.empty(batch._n)
         _core.tiered_check(batch._p0, batch._v0, batch._a0, batch._alpha, batch._beta,
                            batch._gamma, batch._T, batch._gravity, main, near_floor,
-                           self.halfspace, status, witness, threads_arg(threads))
+                           self.halfspace, status, witness, threads_arg(threads),
+                           exact_witness=False)
         return status
 
 

@@ -193,8 +193,8 @@ class Batch:
         """Snap s(t) = beta + alpha t, same shapes as :meth:`sample`."""
         return self._evaluate(t, threads)[4]
 
-    def check(self, limits: Limits, threads=None, *, _fast_path: bool = True, _block_isa: int = 0
-              ) -> tuple[np.ndarray, np.ndarray]:
+    def check(self, limits: Limits, threads=None, *, _fast_path: bool = True, _block_isa: int = 0,
+              _exact_witness: bool = True) -> tuple[np.ndarray, np.ndarray]:
         """Certified feasibility on [0, T]: ``(status, witness_time)``, both (N,).
 
         ``status`` holds :class:`Status` codes (int8); ``witness_time`` is a time at which the
@@ -202,7 +202,9 @@ class Batch:
         checks every primitive with the scalar kernel instead of the block fast path first; the
         results are the same. ``_block_isa`` (internal, for tests) picks the block path's compiled
         version: 0 the best this CPU runs, 1 baseline x86-64, 2 AVX2, 3 AVX-512VL
-        (``_core.block_isa_supported``).
+        (``_core.block_isa_supported``). ``_exact_witness=False`` (internal: the planner's mode,
+        for tests) gives the same statuses, but the witness of an ACCELERATION violation that the
+        block path decides on its own is its violation time, not always the one reported here.
         """
         if not isinstance(limits, Limits):
             raise ValueError(f"limits must be an aerialswing.primitives.Limits, got {limits!r}")
@@ -211,7 +213,7 @@ class Batch:
         _core.check(self._p0, self._v0, self._a0, self._alpha, self._beta, self._gamma, self._T,
                     self._gravity, **limits._pack(), status=status, witness=witness,
                     threads=threads_arg(threads), fast_path=bool(_fast_path),
-                    block_isa=int(_block_isa))
+                    block_isa=int(_block_isa), exact_witness=bool(_exact_witness))
         return status, witness
 
     # ---- indexing ---------------------------------------------------------------------------
