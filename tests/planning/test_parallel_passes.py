@@ -170,7 +170,8 @@ def test_parallel_select_order_through_an_index(threads):
 @pytest.mark.parametrize("threads", [0, 1, 2, 3, 16])
 def test_parallel_status_census_is_numpys(threads):
     rng = np.random.default_rng(23)
-    for n in (0, 65_535, 200_001, 1_000_000):
+    # (the census runs on threads from 2^22 candidates on: the last size takes that path)
+    for n in (0, 65_535, 200_001, 1_000_000, (1 << 22) + 5):
         status = rng.integers(-1, 11, n).astype(np.int8)
         ok = rng.random(n) < 0.7
         counts = np.full(256, -7, dtype=np.int64)

@@ -634,7 +634,10 @@ inline std::size_t status_census_parallel(const std::int8_t* status, const bool*
                                           std::size_t n, std::int8_t feasible,
                                           std::int64_t* counts, std::int64_t* index,
                                           int threads) {
-  const std::size_t R = pass_ranges(n, threads);
+  // Serial below 2^22 candidates: the branch-free census takes ≈ 1.4 ns a candidate, and at 10^6
+  // the serial move of the index runs (and the threads' start) cost more than the second worker
+  // saved (measured: 1.38 ms on one thread, 1.67 ms on two).
+  const std::size_t R = n < (std::size_t(1) << 22) ? 1 : pass_ranges(n, threads);
   if (R <= 1) return status_census(status, ok, n, feasible, counts, index);
   std::vector<std::int64_t> part(R * 256);
   std::vector<std::size_t> found(R);

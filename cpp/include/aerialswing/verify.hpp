@@ -272,13 +272,21 @@ AERIALSWING_INLINE double swing_speed_fitting(double low, double high, int itera
 AERIALSWING_HD inline std::size_t status_census(const std::int8_t* status, const bool* ok, std::size_t n,
                                                 std::int8_t feasible, std::int64_t* counts,
                                                 std::int64_t* index) {
-  for (int c = 0; c < 256; ++c) counts[c] = 0;
+  // Branch-free (the statuses are a mix the predictor cannot learn): every index is written at
+  // index[m] and kept only when it counts (m <= i < n, so the write stays inside index); four
+  // histograms in turn, so that runs of one status do not chain their increments.
+  std::int64_t part[4][256];
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 256; ++c) part[r][c] = 0;
   std::size_t m = 0;
   for (std::size_t i = 0; i < n; ++i) {
-    if (!ok[i]) continue;
-    ++counts[static_cast<std::uint8_t>(status[i])];
-    if (status[i] == feasible) index[m++] = static_cast<std::int64_t>(i);
+    const std::int64_t o = ok[i] ? 1 : 0;
+    const std::uint8_t c = static_cast<std::uint8_t>(status[i]);
+    part[i & 3u][c] += o;
+    index[m] = static_cast<std::int64_t>(i);
+    m += static_cast<std::size_t>(o & static_cast<std::int64_t>(status[i] == feasible));
   }
+  for (int c = 0; c < 256; ++c) counts[c] = (part[0][c] + part[1][c]) + (part[2][c] + part[3][c]);
   return m;
 }
 
