@@ -630,6 +630,15 @@ struct SetupLanes {
   double thrust_high_proven[kSetupLanes];  // 1: f <= f_max proven by the block (else 0)
   double thrust_low_proven[kSetupLanes];   // 1: f >= f_min proven by the block (else 0)
   double halfspaces_proven[kSetupLanes];   // 1: every half-space proven by the block (else 0)
+  double acceleration_proven[kSetupLanes];  // 1: the acceleration box proven by the block
+  double velocity_proven[kSetupLanes];      // 1: the velocity box proven by the block
+  // Statuses decided by the block without check() (check_batch with exact_witness = false
+  // only): the Status code where the lane's status is certainly ACCELERATION (thrust and
+  // half-spaces proven, the box violated beyond the band at a point the block evaluated) or
+  // BODY_RATE (everything before it proven, check()'s own direct slack negative at an end),
+  // else 0; the violation time in decided_witness.
+  double decided[kSetupLanes];
+  double decided_witness[kSetupLanes];
 };
 
 }  // namespace detail
@@ -872,7 +881,9 @@ AERIALSWING_HD AERIALSWING_NOINLINE inline CheckResult check_from(const Primitiv
   }
 
   // ---- acceleration box, degree 3 per axis ----
-  if (lim.check_acceleration) {
+  // (given set-up: skipped where the block path proved every axis and side with room above the
+  // band, so check_interval would find it satisfied; the block runs only with non-NaN limits)
+  if (lim.check_acceleration && !(kGiven && given->acceleration_proven[lane] != 0.0)) {
     for (int k = 0; k < 3; ++k) {
       const double lo = lim.acceleration_min[k], hi = lim.acceleration_max[k];
       if (std::isnan(lo) || std::isnan(hi)) return {Status::kNotFinite, nan};
@@ -889,7 +900,8 @@ AERIALSWING_HD AERIALSWING_NOINLINE inline CheckResult check_from(const Primitiv
   }
 
   // ---- velocity box, degree 4 per axis ----
-  if (lim.check_velocity) {
+  // (given set-up: skipped where the block path proved it, as the acceleration box)
+  if (lim.check_velocity && !(kGiven && given->velocity_proven[lane] != 0.0)) {
     for (int k = 0; k < 3; ++k) {
       const double lo = lim.velocity_min[k], hi = lim.velocity_max[k];
       if (std::isnan(lo) || std::isnan(hi)) return {Status::kNotFinite, nan};
