@@ -623,8 +623,8 @@ static void test_block_proves_planner_like_batch() {
       ++moved;
       // (a BODY_RATE witness of the block is an end, as check()'s are on such batches: it
       // moves only where check()'s came from its sufficient test's failure point)
-      const bool acc = st[i] == static_cast<std::int8_t>(Status::kAcceleration);
-      EXPECT(acc || st[i] == static_cast<std::int8_t>(Status::kBodyRate),
+      EXPECT(st[i] == static_cast<std::int8_t>(Status::kAcceleration) ||
+                 st[i] == static_cast<std::int8_t>(Status::kBodyRate),
              "isa %d, planner mode: witness moved for status %d at %zu", isa, st[i], i);
       const Primitive p = arr.get(i);
       const double t = wi2[i];
@@ -633,7 +633,6 @@ static void test_block_proves_planner_like_batch() {
       EXPECT(violated_at(p, lim, t, want) == want,
              "isa %d, planner mode: witness %g at %zu is no violation of status %d", isa, t, i,
              st[i]);
-      (void)acc;
     }
     std::printf("block, planner-like batch (isa %d), planner mode: %d witnesses moved (%d "
                 "ACCELERATION rejections)\n", isa, moved, acceleration);

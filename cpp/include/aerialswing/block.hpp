@@ -84,7 +84,7 @@ struct Plan {
   double g[3] = {0, 0, 0};
   bool need_f = false;
   bool need_axis[3] = {false, false, false};
-  // decide certain ACCELERATION statuses too (check_batch's exact_witness = false)
+  // decide certain ACCELERATION and BODY_RATE statuses too (check_batch's exact_witness = false)
   bool decide = false;
 };
 
@@ -403,7 +403,8 @@ AERIALSWING_LANE simd::Mask<W> rate_proven_by(simd::Lanes<W> lo, simd::Lanes<W> 
 /// set-up of check() (u, f^2, positions) is stored into lanes [off, off + W) of `setup`; `stored`
 /// says whether all of it was computed (not when the cheap box tests already decided every lane).
 /// kDecide (= plan.decide, a template parameter so that the exact mode carries none of its code):
-/// also store which lanes are certainly ACCELERATION (detail::SetupLanes::acceleration_violated).
+/// also store which lanes are certainly ACCELERATION or BODY_RATE, with a violation time
+/// (detail::SetupLanes::decided, decided_witness).
 template <int W, bool kDecide>
 AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan& plan,
                                       detail::SetupLanes& __restrict setup, int off, bool& stored) {
