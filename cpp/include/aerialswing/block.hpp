@@ -256,7 +256,8 @@ AERIALSWING_LANE void note_beyond(simd::Lanes<W> x, double s, simd::Lanes<W> lo_
 }
 
 /// interval_proven for the Bernstein coefficients b of x, subdivided (up to Levels) while some lane
-/// of `active` is neither proven nor `violated`. With `detect`, `violated` (or-ed into): lanes
+/// of `active` is neither proven nor `violated` (without `detect`: while some lane of `active` is
+/// not proven; the velocity box). With `detect`, `violated` (or-ed into): lanes
 /// with a value of x certainly beyond a side (note_beyond) at a piece end of the subdivision
 /// (s = 1/2, then 1/4 and 3/4: where the planner's interior overshoots are; its ends lie inside
 /// the box, and testing them cost more than it found); `at`: the abscissa of the first such value
@@ -265,7 +266,7 @@ template <int N, int Levels, bool detect, int W>
 AERIALSWING_LANE simd::Mask<W> interval_subdivided(const simd::Lanes<W> (&b)[N + 1], simd::Lanes<W> A,
                                                    double lo, double hi, simd::Mask<W> active,
                                                    simd::Mask<W>& violated, simd::Lanes<W>& at) {
-  static_assert(Levels <= 2, "piece ends are read for levels 1 and 2 only");
+  static_assert(!detect || Levels <= 2, "piece ends are read for levels 1 and 2 only");
   using Lanes = simd::Lanes<W>;
   Lanes bmin, bmax;
   lanes_minmax<N, W>(b, bmin, bmax);
@@ -301,23 +302,6 @@ AERIALSWING_LANE simd::Mask<W> interval_subdivided(const simd::Lanes<W> (&b)[N +
   return r;
 }
 
-/// interval_subdivided without the violation test (the velocity box).
-template <int N, int Levels, int W>
-AERIALSWING_LANE simd::Mask<W> interval_subdivided(const simd::Lanes<W> (&b)[N + 1], simd::Lanes<W> A,
-                                                   double lo, double hi, simd::Mask<W> active) {
-  simd::Lanes<W> bmin, bmax;
-  lanes_minmax<N, W>(b, bmin, bmax);
-  simd::Mask<W> r = interval_proven<W>(bmin, bmax, A, lo, hi);
-  if (any(active & ~r)) {
-    Subdivision<N, Levels, W> sub(b);
-    simd::Lanes<W> l, h, el, eh;
-    while (sub.next(l, h, el, eh)) {
-      r |= interval_proven<W>(l, h, A, lo, hi);
-      if (!any(active & ~r)) break;
-    }
-  }
-  return r;
-}
 
 /// Deepest halving level of the position quintics for the sphere test (pieces 1/16 of [0, T];
 /// on the planner's batch deeper levels prove nothing more).
@@ -496,8 +480,11 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
       detail::velocity_coefs(v0[k], a0[k], ga[k], be[k], al[k], T, T2, T3, c);
       poly::power_to_bernstein<4>(c, b);
       const Lanes A = (((vabs(c[0]) + vabs(c[1])) + vabs(c[2])) + vabs(c[3])) + vabs(c[4]);
-      const Mask r = (A < 1e300) & interval_subdivided<4, kBoxLevels, W>(
-                                       b, A, lim.velocity_min[k], lim.velocity_max[k], ok);
+      Mask unused_violated = simd::mask_all<W>(false);  // (no violation test: detect = false)
+      Lanes unused_at = Lanes::splat(0.0);
+      const Mask r = (A < 1e300) & interval_subdivided<4, kBoxLevels, false, W>(
+                                       b, A, lim.velocity_min[k], lim.velocity_max[k], ok,
+                                       unused_violated, unused_at);
       ok &= r;
       vel_ok &= r;
     }
@@ -687,17 +674,12 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
             if (e == 0) {  // t = 0: acc_at = a0, jerk_at = gamma exactly
               uu[k] = a0[k] - plan.g[k];
               jj[k] = ga[k];
-            } else {  // t = T: detail::acc_at / jerk_at, operation for operation
-              uu[k] = (a0[k] + T * (ga[k] + T * (be[k] * 0.5 + T * (al[k] * (1.0 / 6.0))))) -
-                      plan.g[k];
-              jj[k] = ga[k] + T * (be[k] + T * (al[k] * 0.5));
+            } else {  // t = T: the templates of detail::acc_at / jerk_at
+              uu[k] = detail::acceleration_value(a0[k], ga[k], be[k], al[k], T) - plan.g[k];
+              jj[k] = detail::jerk_value(ga[k], be[k], al[k], T);
             }
           }
-          const Lanes f2 = uu[0] * uu[0] + uu[1] * uu[1] + uu[2] * uu[2];
-          const Lanes cx = uu[1] * jj[2] - uu[2] * jj[1];
-          const Lanes cy = uu[2] * jj[0] - uu[0] * jj[2];
-          const Lanes cz = uu[0] * jj[1] - uu[1] * jj[0];
-          q[e] = w2 * f2 * f2 - (cx * cx + cy * cy + cz * cz);
+          q[e] = detail::body_rate_slack_value<Lanes>(uu, jj, w2);
         }
         const Mask at0 = open & (q[0] < 0.0), at1 = open & ~at0 & (q[1] < 0.0);
         const Mask rate = at0 | at1;

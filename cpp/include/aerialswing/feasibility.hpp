@@ -116,11 +116,32 @@ AERIALSWING_INLINE double vel_at(const Primitive& p, int k, double t) {
          t * (p.a0[k] + t * (p.gamma[k] * 0.5 +
                              t * (p.beta[k] * (1.0 / 6.0) + t * (p.alpha[k] * (1.0 / 24.0)))));
 }
+/// Acceleration and jerk of one axis at time t, for a number type R (double, or simd::Lanes in
+/// the block path, which must compute check()'s direct values bit for bit).
+template <class R, class Rt>
+AERIALSWING_FORCEINLINE R acceleration_value(const R& a0, const R& gamma, const R& beta,
+                                             const R& alpha, const Rt& t) {
+  return a0 + t * (gamma + t * (beta * 0.5 + t * (alpha * (1.0 / 6.0))));
+}
+template <class R, class Rt>
+AERIALSWING_FORCEINLINE R jerk_value(const R& gamma, const R& beta, const R& alpha, const Rt& t) {
+  return gamma + t * (beta + t * (alpha * 0.5));
+}
+/// The body-rate slack w^2 f^4 - |u x j|^2 at one point, from u = a - g and the jerk j there (the
+/// direct evaluation of check() and of the block path's decision: one formula, the same bits).
+template <class R>
+AERIALSWING_FORCEINLINE R body_rate_slack_value(const R (&uu)[3], const R (&jj)[3], double w2) {
+  const R f2 = uu[0] * uu[0] + uu[1] * uu[1] + uu[2] * uu[2];
+  const R cx = uu[1] * jj[2] - uu[2] * jj[1];
+  const R cy = uu[2] * jj[0] - uu[0] * jj[2];
+  const R cz = uu[0] * jj[1] - uu[1] * jj[0];
+  return w2 * f2 * f2 - (cx * cx + cy * cy + cz * cz);
+}
 AERIALSWING_INLINE double acc_at(const Primitive& p, int k, double t) {
-  return p.a0[k] + t * (p.gamma[k] + t * (p.beta[k] * 0.5 + t * (p.alpha[k] * (1.0 / 6.0))));
+  return acceleration_value(p.a0[k], p.gamma[k], p.beta[k], p.alpha[k], t);
 }
 AERIALSWING_INLINE double jerk_at(const Primitive& p, int k, double t) {
-  return p.gamma[k] + t * (p.beta[k] + t * (p.alpha[k] * 0.5));
+  return jerk_value(p.gamma[k], p.beta[k], p.alpha[k], t);
 }
 
 // ---- Root-level set-up, written once for a number type R: double here, simd::Lanes (several
@@ -962,11 +983,7 @@ AERIALSWING_HD AERIALSWING_NOINLINE inline CheckResult check_from(const Primitiv
         uu[k] = detail::acc_at(prim, k, t) - g[k];
         jj[k] = detail::jerk_at(prim, k, t);
       }
-      const double f2 = uu[0] * uu[0] + uu[1] * uu[1] + uu[2] * uu[2];
-      const double cx = uu[1] * jj[2] - uu[2] * jj[1];
-      const double cy = uu[2] * jj[0] - uu[0] * jj[2];
-      const double cz = uu[0] * jj[1] - uu[1] * jj[0];
-      return w2 * f2 * f2 - (cx * cx + cy * cy + cz * cz);
+      return detail::body_rate_slack_value(uu, jj, w2);
     };
     if (!sufficient && direct(s_fail) < 0.0) return {Status::kBodyRate, s_fail * T};
     // The degree-12 certificate below tries the ends first (poly::certify: s = 0, then s = 1,
