@@ -592,26 +592,23 @@ def feasible_control(V: np.ndarray, thrust_max: np.ndarray) -> FeasibleControl:
     V = np.swapaxes(V[None] if single else V, 1, 2)          # (B, N, 3)
     f = np.broadcast_to(np.asarray(thrust_max, dtype=float), V.shape[:2])
     n = V.shape[1]
-    t_min = np.full(V.shape[0], np.inf)
-    for i in range(n):
-        for j in range(n):
-            if i == j:
-                continue
-            c = np.cross(V[:, i], V[:, j])
-            norm = np.linalg.norm(c, axis=1)
-            ok = norm >= 1e-5
-            unit = c / np.where(ok, norm, 1.0)[:, None]
-            others = [k for k in range(n) if k not in (i, j)]
-            d = sum(np.maximum(0.0, f[:, k] * np.einsum("bx,bx->b", unit, V[:, k])) for k in others)
-            t_min = np.minimum(t_min, np.where(ok, d, 0.0))
+    # every ordered pair (i, j) and every rotor k at once (one shape's loops in numpy cost
+    # ≈ 1.5 ms: a replanning robot tests its start shape every 20 ms)
+    pair = ~np.eye(n, dtype=bool)
+    c = np.cross(V[:, :, None, :], V[:, None, :, :])                       # (B, i, j, 3)
+    norm = np.linalg.norm(c, axis=-1)
+    ok = norm >= 1e-5
+    unit = c / np.where(ok, norm, 1.0)[..., None]
+    reach = np.maximum(0.0, f[:, None, None, :] * np.einsum("bijx,bkx->bijk", unit, V))
+    others = pair[:, :, None] & pair[:, None, :] & pair[None, :, :]        # k not in (i, j)
+    d = np.where(others, reach, 0.0).sum(axis=-1)
+    t_min = np.where(pair, np.where(ok, d, 0.0), np.inf).min(axis=(1, 2))
     W = V[:, :, :2]
-    rp_min = np.full(V.shape[0], np.inf)
-    for i in range(n):
-        length = np.linalg.norm(W[:, i], axis=1)
-        wi = W[:, i] / np.where(length > 0.0, length, 1.0)[:, None]
-        d = sum(np.maximum(0.0, f[:, j] * (W[:, j, 0] * wi[:, 1] - W[:, j, 1] * wi[:, 0]))
-                for j in range(n) if j != i)
-        rp_min = np.minimum(rp_min, np.where(length > 0.0, d, 0.0))
+    length = np.linalg.norm(W, axis=-1)                                      # (B, i)
+    w = W / np.where(length > 0.0, length, 1.0)[..., None]
+    cross_z = W[:, None, :, 0] * w[:, :, None, 1] - W[:, None, :, 1] * w[:, :, None, 0]
+    d = np.where(pair, np.maximum(0.0, f[:, None, :] * cross_z), 0.0).sum(axis=-1)
+    rp_min = np.where(length > 0.0, d, 0.0).min(axis=1)
     if single:
         return FeasibleControl(rp_min[0], t_min[0])
     return FeasibleControl(rp_min, t_min)
