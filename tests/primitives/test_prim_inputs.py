@@ -289,3 +289,31 @@ def test_batch_methods_refuse_bad_times_and_threads():
 def test_demo_refuses_bad_counts(kwargs, match):
     with pytest.raises(ValueError, match=match):
         prim.demo(**kwargs, out=lambda *_: None)
+
+
+def test_limits_with_spheres_is_the_constructor_with_those_spheres():
+    base = prim.Limits(thrust=(1.0, 20.0), body_rate=3.0, velocity=((-4, -4, -2), (4, 4, 2)),
+                       acceleration=(-5.0, 5.0), halfspaces=[((0, 0, 1), 0.5)],
+                       spheres=[((1, 2, 3), 0.5)], boxes=[((0, 0, 0), (1, 1, 1))])
+    base._pack()                      # a packed base hands its packed arrays on
+    spheres = [((4.0, 5.0, 6.0), 0.25), ((1, 2, 3), 0.5)]
+    derived = base.with_spheres(spheres)
+    fresh = prim.Limits(thrust=(1.0, 20.0), body_rate=3.0, velocity=((-4, -4, -2), (4, 4, 2)),
+                        acceleration=(-5.0, 5.0), halfspaces=[((0, 0, 1), 0.5)],
+                        spheres=spheres, boxes=[((0, 0, 0), (1, 1, 1))])
+    assert repr(derived) == repr(fresh) and derived == fresh
+    for key, value in fresh._pack().items():
+        assert np.array_equal(derived._pack()[key], value), key
+    assert base.spheres == (((1.0, 2.0, 3.0), 0.5),)          # the base is unchanged
+    unpacked = prim.Limits(spheres=[((0, 0, 0), 1.0)]).with_spheres([])
+    assert unpacked.spheres == () and unpacked._pack()["spheres"].shape == (0, 4)
+
+
+@pytest.mark.parametrize("spheres, match", [
+    ([((0, 0, np.nan), 1.0)], r"spheres\[0\] center"),
+    ([((0, 0, 0), -1.0)], r"spheres\[0\]: negative radius"),
+    ([((0, 0, 0),)], r"spheres\[0\] must be a pair"),
+])
+def test_limits_with_spheres_validates_them(spheres, match):
+    with pytest.raises(ValueError, match=match):
+        prim.Limits(body_rate=1.0).with_spheres(spheres)

@@ -317,8 +317,8 @@ def _stored_setup(context, settings, free_start, prim, durations=None) -> Setup:
     elif base.failure is not None:
         setup = base                       # no failure depends on the ball's position
     else:
-        setup = dataclasses.replace(base, approach_limits=_limit_sets(
-            prim, context, settings, base.details)[0])
+        setup = dataclasses.replace(base, approach_limits=_approach_limits(
+            context, base.recovery_limits, base.details))
     if key is not None:
         for table, k in ((store.setups, key), (store.base_setups, base_key)):
             if len(table) > 64:
@@ -720,20 +720,24 @@ def _limit_sets(prim, context, settings, details):
     common = dict(thrust=tuple(details["thrust_box"]), body_rate=limits.body_rate_max,
                   velocity=_sides(limits.velocity_box()),
                   acceleration=_sides(limits.acceleration_box()), halfspaces=halfspaces,
-                  boxes=boxes)
-    ball_spheres = [(tuple(context.ball), details["ball_sphere_radius"])] + spheres
-    main = (store.limits(prim, spheres=ball_spheres, **common),
-            store.limits(prim, spheres=spheres, **common))
-    near = (None, None)
+                  boxes=boxes, spheres=spheres)
+    near = None
     if details["max_tilt_near_floor"] is not None:
-        common_near = dict(common, acceleration=_sides(limits.acceleration_box(near_floor=True)),
-                           halfspaces=[((0.0, 0.0, 1.0), limits.floor_height
-                                        + details["floor_clearance_near_floor"])]
-                           + user_halfspaces)
-        near = (store.limits(prim, spheres=ball_spheres, **common_near),
-                store.limits(prim, spheres=spheres, **common_near))
-    halfspace = int(prim.Status.HALFSPACE)
-    return TieredLimits(main[0], near[0], halfspace), TieredLimits(main[1], near[1], halfspace)
+        near = store.limits(prim, **dict(
+            common, acceleration=_sides(limits.acceleration_box(near_floor=True)),
+            halfspaces=[((0.0, 0.0, 1.0), limits.floor_height
+                         + details["floor_clearance_near_floor"])] + user_halfspaces))
+    recovery = TieredLimits(store.limits(prim, **common), near, int(prim.Status.HALFSPACE))
+    return _approach_limits(context, recovery, details), recovery
+
+
+def _approach_limits(context, recovery, details):
+    """The approach's ``TieredLimits``: the recovery's with the ball's keep-out sphere first
+    (``Limits.with_spheres``; a thrown ball's slots differ only in it)."""
+    ball = (tuple(context.ball), details["ball_sphere_radius"])
+    main, near = (None if limits is None else limits.with_spheres((ball,) + limits.spheres)
+                  for limits in (recovery.main, recovery.near_floor))
+    return TieredLimits(main, near, recovery.halfspace)
 
 
 def _unflyable(model, q, racket_joint, racket_range, store) -> str:

@@ -132,6 +132,20 @@ class Limits:
         self._boxes = tuple(bx)
         self._packed = None
 
+    def with_spheres(self, spheres) -> "Limits":
+        """These limits with ``spheres`` in place of their own (validated as in the constructor;
+        the other, already validated, values are shared): the planner's approach limits are its
+        recovery's plus the ball's keep-out sphere, one per hit slot of a thrown ball, and the
+        constructor's checks of the dozen unchanged entries cost ≈ 0.2 ms a time."""
+        out = Limits.__new__(Limits)
+        for name in Limits.__slots__:
+            setattr(out, name, getattr(self, name))
+        out._spheres = Limits(spheres=spheres)._spheres
+        if self._packed is not None:
+            out._packed = dict(self._packed, spheres=np.array(
+                [(*c, r) for c, r in out._spheres], dtype=np.float64).reshape(-1, 4))
+        return out
+
     # Read-only views of the validated values.
     thrust = property(lambda self: self._thrust, doc="(f_min, f_max) or None")
     body_rate = property(lambda self: self._body_rate, doc="w_max or None")
