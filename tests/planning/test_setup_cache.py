@@ -108,3 +108,33 @@ def test_a_changed_rotor_range_is_seen_by_a_kept_planner(model):
     assert after[1] < before[1]
     fresh = plan_swing(model, START, BALL, start_yaw=None, candidates=500, seed=0, threads=1)
     assert fresh.details["thrust_box"] == before
+
+
+def test_a_full_table_drops_its_least_recently_used_entry():
+    """A replanning robot adds a start shape to the store's tables every plan; the entries
+    every plan reads (the racket range's shapes) must stay: the least recently used go."""
+    table: dict = {}
+    store_module._bounded(table, 3)["range"] = 1
+    for k in range(10):
+        assert store_module._recent(table, "range") == 1           # read by every plan
+        store_module._bounded(table, 3)[f"start {k}"] = k
+        assert len(table) <= 3
+    assert "range" in table and "start 0" not in table and "start 9" in table
+    assert store_module._recent(table, "absent") is None
+
+
+def test_a_replanning_robot_keeps_the_racket_ranges_flyability(model, monkeypatch):
+    """Plans from 80 racket start angles (the store's tables hold 64): the range's 25 shapes
+    are tested once, each start shape once."""
+    calls = []
+    real = type(model).flyable
+    monkeypatch.setattr(type(model), "flyable",
+                        lambda self, q: calls.append(np.shape(q)) or real(self, q))
+    planner = Planner(model, settings())
+    default = np.array(model.params["model"]["default_q"], dtype=float)
+    for angle in np.linspace(-0.2, 0.2, 80):
+        q = default.copy()
+        q[-1] += angle
+        planner.plan(PlannerState(START, yaw=0.0, joint_angles=q), BALL)
+    assert calls.count((25, len(q))) == 1
+    assert calls.count((1, len(q))) == 80

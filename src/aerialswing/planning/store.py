@@ -8,10 +8,10 @@ Building them takes a few milliseconds; a planner that replans at 50 Hz must not
 
 They used to be module-level caches keyed by argument values (``_GEOMETRY_CACHE`` …); now one
 ``SetupStore`` belongs to one ``Planner`` (an engine object owns its set-up): its memory is the
-planner's, freed with it, and two planners never share state. Each table is bounded (cleared when
-it grows past its size: a planner sees few shapes, directions and balls); the values are exact
-functions of their keys, so a kept value gives the same plan as a fresh one, bit for bit (the
-selection oracle checks this).
+planner's, freed with it, and two planners never share state. Each table is bounded (the least
+recently used entries go when it is full: a planner sees few shapes, directions and balls); the
+values are exact functions of their keys, so a kept value gives the same plan as a fresh one, bit
+for bit (the selection oracle checks this).
 
 A store is not meant to be shared by threads that plan at once (a plan mutates nothing in it but
 its dictionaries, whose single operations are atomic; the workspaces have their own lock).
@@ -32,9 +32,21 @@ from .yaw import YawCoupling
 
 
 def _bounded(table: dict, size: int) -> dict:
-    if len(table) > size:
-        table.clear()
+    """``table`` with room for one more entry: the least recently used ones go (``_recent``
+    keeps a used entry last). A replanning robot adds a new start shape to some tables every
+    20 ms; clearing a full table instead dropped, every 64 plans, the racket range's shapes
+    that every plan reads, and that plan took 5 ms more."""
+    while len(table) >= size:
+        del table[next(iter(table))]
     return table
+
+
+def _recent(table: dict, key):
+    """``table[key]`` (None if absent), moved to the end: the most recently used."""
+    value = table.pop(key, None)
+    if value is not None:
+        table[key] = value
+    return value
 
 
 def racket_acceleration_budget(model, q, racket_joint, torque_fraction: float,
@@ -128,7 +140,7 @@ class SetupStore:
         if default is not None and len(default) == len(reference):
             reference[racket_joint] = float(default[racket_joint])
         key = (tuple(np.round(reference, 12)), racket_joint)
-        geometry = self._geometry.get(key)
+        geometry = _recent(self._geometry, key)
         if geometry is None:
             geometry = RobotGeometry(self.model, reference, racket_joint)
             _bounded(self._geometry, 32)[key] = geometry
@@ -137,7 +149,7 @@ class SetupStore:
     def flyable(self, shapes: np.ndarray) -> np.ndarray:
         """``model.flyable(shapes)`` (booleans), kept per set of shapes and rotor thrust range."""
         key = (shapes.shape, tuple(shapes.ravel().tolist()), self._thrust_range())
-        ok = self._flyable.get(key)
+        ok = _recent(self._flyable, key)
         if ok is None:
             ok = _bounded(self._flyable, 64)[key] = np.asarray(self.model.flyable(shapes))
         return ok
@@ -145,7 +157,7 @@ class SetupStore:
     def coupling(self, q, racket_joint) -> YawCoupling:
         """Φ of the shape (``planning/yaw.py``): it does not depend on the racket angle."""
         key = (tuple(np.round(q[np.arange(len(q)) != racket_joint], 12)), racket_joint)
-        coupling = self._coupling.get(key)
+        coupling = _recent(self._coupling, key)
         if coupling is None:
             coupling = YawCoupling.from_model(self.model, q, racket_joint)
             _bounded(self._coupling, 32)[key] = coupling
@@ -155,7 +167,7 @@ class SetupStore:
         """``racket_acceleration_budget``, kept per shape and rotor thrust range."""
         key = (tuple(np.round(q, 12)), racket_joint, float(torque_fraction),
                round(float(yaw_per_racket), 12), self._thrust_range())
-        budget = self._budget.get(key)
+        budget = _recent(self._budget, key)
         if budget is None:
             budget = racket_acceleration_budget(self.model, q, racket_joint, torque_fraction,
                                                 yaw_per_racket)
@@ -187,7 +199,7 @@ class SetupStore:
         starts that late (a moving racket braked first, ``racket_start``), so every needed time
         is that much longer."""
         key = (float(q0_racket), pose.hit_angle, pose.swing_direction, racket_limits, delay)
-        table = self._tables.get(key)
+        table = _recent(self._tables, key)
         if table is None:
             table = HitSpeedTable(q0_racket, pose.hit_angle, pose.swing_direction, racket_limits)
             if delay:
@@ -198,7 +210,7 @@ class SetupStore:
     def spot_lever(self, geometry, pose) -> list:
         """∂s/∂q − ∂c/∂q at the pose's hit angle (``selection._sweet_spot_at_hit``) as a list."""
         key = (id(geometry), pose.hit_angle, *pose.lever.tolist())
-        entry = self._spot.get(key)
+        entry = _recent(self._spot, key)
         if entry is None or entry[0] is not geometry:
             entry = _bounded(self._spot, 64)[key] = (
                 geometry, (pose.lever - cog_rate(geometry, pose.hit_angle)).tolist())
