@@ -4,9 +4,10 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from aerialswing.planning import Obstacles, PlannerLimits, SamplingSettings
-from aerialswing.planning.hit_geometry import RobotGeometry
+from aerialswing.planning.hit_geometry import RobotGeometry, _free_runs
 from aerialswing.robot import load_hydrus
 
 
@@ -128,3 +129,18 @@ def test_reprs_are_runnable():
                 Obstacles(spheres=[((1, 2, 3), 0.5)], boxes=[((0, 0, 0), (1, 1, 1))])):
         again = eval(repr(obj), {"aerialswing": aerialswing})
         assert repr(again) == repr(obj)
+
+
+@settings(max_examples=300, deadline=None, derandomize=True)
+@given(st.lists(st.booleans(), min_size=1, max_size=60))
+def test_free_runs_are_the_runs_a_walk_along_the_grid_finds(free):
+    free = np.array(free)
+    first, last = _free_runs(free)
+    for i in np.flatnonzero(free):
+        lo = hi = i
+        while lo > 0 and free[lo - 1]:
+            lo -= 1
+        while hi < len(free) - 1 and free[hi + 1]:
+            hi += 1
+        assert (first[i], last[i]) == (lo, hi)
+        assert free[first[i]:last[i] + 1].all()

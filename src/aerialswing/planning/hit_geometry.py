@@ -157,6 +157,7 @@ class RobotGeometry:
         self.racket_velocity_max = float(joint["velocity_max"])
         self.racket_torque_max = float(joint["torque_max"])
         self._collision_free = self._scan_collisions()
+        self._runs = _free_runs(self._collision_free[1])
         self._widest = None
         self._reach_cache: dict = {}
         self._interval_cache: dict = {}
@@ -238,13 +239,8 @@ class RobotGeometry:
         i = int(np.clip(np.searchsorted(angles, angle), 0, len(angles) - 1))
         if not free[i] or (i > 0 and not free[i - 1] and angles[i] != angle):
             return None
-        lo = i
-        while lo > 0 and free[lo - 1]:
-            lo -= 1
-        hi = i
-        while hi < len(angles) - 1 and free[hi + 1]:
-            hi += 1
-        return float(angles[lo]), float(angles[hi])
+        first, last = self._runs
+        return float(angles[first[i]]), float(angles[last[i]])
 
     def widest_interval(self):
         if self._widest is None:
@@ -364,3 +360,15 @@ def robot_outline(geometry: RobotGeometry, position, attitude, racket_angle: flo
     handle = np.array([geometry.joint_position, head_center - geometry.head_radius * direction])
     return {"links": world(chain), "propellers": disks, "racket_handle": world(handle),
             "racket_head": world(head), "sweet_spot": world(geometry.spot_at(racket_angle)[None])[0]}
+
+
+def _free_runs(free: np.ndarray) -> tuple:
+    """For each grid point, the first and last index of the run of collision-free points it
+    belongs to ((K,) int arrays; meaningful where ``free``): a hit pose's interval is then a
+    look-up, not a walk along the grid (the yaw's fixed point asks for a dozen angles a plan)."""
+    k = np.arange(len(free))
+    starts = np.maximum.accumulate(np.where(free & ~np.r_[False, free[:-1]], k, 0))
+    ends = np.where(free & ~np.r_[free[1:], False], k, len(free) - 1)
+    ends = np.minimum.accumulate(ends[::-1])[::-1]
+    return starts, ends
+
