@@ -33,6 +33,7 @@ from .selection import (HIT_SPEED_BAND, HIT_SPEED_TARGET, MAX_YAW_EXCURSION, _no
                         plan_fixed_ball)
 from .state import PlannerState
 from .store import SetupStore
+from .thrown import plan_thrown_ball
 
 #: thrown ball: a hit is only planned where the prediction's largest position σ is at most this
 #: share of the racket head's radius (the sweet spot then lies on the ball's 1-σ cloud)
@@ -126,6 +127,20 @@ class Planner:
             raise ValueError(f"settings: expected PlannerSettings, got {type(settings).__name__}")
         self.settings = copy.deepcopy(settings)
         self.store = SetupStore(self.model)
+        self._build_robot_setup()
+
+    def _build_robot_setup(self) -> None:
+        """The robot-only set-up of the model's own shape — its geometry and yaw coupling — built
+        with the planner rather than by its first plan: a thrown ball's first replan paid
+        ≈ 10 ms for them (a model without a racket has neither)."""
+        model = self.model
+        names = list(model.joint_names)
+        racket = model.params.get("racket", {}).get("joint")
+        if racket not in names:
+            return
+        q = np.asarray(model.params["model"]["default_q"], dtype=float)
+        self.store.geometry(q, names.index(racket))
+        self.store.coupling(q, names.index(racket))
 
     def plan(self, state: PlannerState, ball, *, seed: int | None = None,
              diagnostics: dict | None = None) -> SwingPlan:
@@ -143,7 +158,6 @@ class Planner:
             settings = copy.copy(settings)
             settings.sampling = SamplingSettings(**{**settings.sampling.__dict__, "seed": seed})
         if isinstance(ball, BallPrediction):
-            from .thrown import plan_thrown_ball
             return plan_thrown_ball(self.store, settings, state, ball, diagnostics, clock)
         ball = vector3("ball", ball)
         return plan_fixed_ball(self.store, settings, state, ball, diagnostics, clock)
