@@ -313,6 +313,8 @@ def test_limits_with_spheres_is_the_constructor_with_those_spheres():
     ([((0, 0, np.nan), 1.0)], r"spheres\[0\] center"),
     ([((0, 0, 0), -1.0)], r"spheres\[0\]: negative radius"),
     ([((0, 0, 0),)], r"spheres\[0\] must be a pair"),
+    ([((0.0, 0.0, 0.0), 1.0), ((0.0, 0.0, 0.0), float("inf"))], r"spheres\[1\] radius"),
+    ([((0.0, 0.0, 0.0), 1.0), ((0.0, 0.0, "1"), 1.0)], r"spheres\[1\] center"),
 ])
 def test_limits_with_spheres_validates_them(spheres, match):
     with pytest.raises(ValueError, match=match):

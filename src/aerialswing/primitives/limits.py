@@ -66,6 +66,21 @@ def _box_sides(name: str, value, *, allow_inf: bool):
     return lo3, hi3
 
 
+def _plain_sphere(sphere):
+    """``sphere`` as validated ((x, y, z), r) when it already is plain floats — finite, r >= 0
+    (the planner's own spheres) — else None (the constructor then checks it and names what is
+    wrong)."""
+    if type(sphere) is not tuple or len(sphere) != 2:
+        return None
+    center, radius = sphere
+    if type(center) is not tuple or len(center) != 3:
+        return None
+    values = (*center, radius)
+    if not all(isinstance(x, float) and math.isfinite(x) for x in values) or radius < 0.0:
+        return None
+    return (float(center[0]), float(center[1]), float(center[2])), float(radius)
+
+
 class Limits:
     """Limits checked by ``Batch.check``; ``None`` (or an empty list) leaves a check off.
 
@@ -140,7 +155,10 @@ class Limits:
         out = Limits.__new__(Limits)
         for name in Limits.__slots__:
             setattr(out, name, getattr(self, name))
-        out._spheres = Limits(spheres=spheres)._spheres
+        spheres = list(spheres or ())
+        plain = [_plain_sphere(s) for s in spheres]
+        out._spheres = (tuple(plain) if None not in plain
+                        else Limits(spheres=spheres)._spheres)
         if self._packed is not None:
             out._packed = dict(self._packed, spheres=np.array(
                 [(*c, r) for c, r in out._spheres], dtype=np.float64).reshape(-1, 4))
