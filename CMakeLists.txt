@@ -41,7 +41,7 @@ if(AERIALSWING_BUILD_PYTHON OR SKBUILD)
                   OUTPUT_STRIP_TRAILING_WHITESPACE OUTPUT_VARIABLE nanobind_ROOT)
   find_package(nanobind CONFIG REQUIRED)
   nanobind_add_module(_core NB_STATIC cpp/python/bindings.cpp cpp/python/bind_wholebody.cpp
-                      cpp/python/bind_planning.cpp)
+                      cpp/python/bind_planning.cpp cpp/python/bind_ball.cpp)
   target_link_libraries(_core PRIVATE aerialswing::core)
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
     target_compile_options(_core PRIVATE -O3 -ffp-contract=off)

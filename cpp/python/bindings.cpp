@@ -68,6 +68,7 @@ PrimitiveArrays prims(const In2& p0, const In2& v0, const In2& a0, const In2& al
 
 void bind_wholebody(nb::module_& m);  // bind_wholebody.cpp
 void bind_planning(nb::module_& m);  // bind_planning.cpp
+void bind_ball(nb::module_& m);      // bind_ball.cpp
 
 NB_MODULE(_core, m) {
   m.doc() = "aerialswing C++ core (motion primitives, certified feasibility)";
@@ -201,4 +202,5 @@ NB_MODULE(_core, m) {
 
   bind_wholebody(m);
   bind_planning(m);
+  bind_ball(m);
 }

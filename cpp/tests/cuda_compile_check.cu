@@ -6,8 +6,9 @@
 // same headers: solve (solve_axis: all 8 fixed/free cases, chosen at run time per axis, and
 // solve_axis_fixed), sample, cost, check() and check_given() (both instantiations of
 // check_from, so every limit kind and every status path of the certificate is compiled for the
-// device), and the planner's random stream (rng.hpp). They are compiled, never launched: no GPU
-// batch backend exists yet (part 2 of the issue lands only with a device run behind it).
+// device), the planner's random stream (rng.hpp) and the ball estimator's flight (ball.hpp).
+// They are compiled, never launched: no GPU batch backend exists yet (part 2 of the issue lands
+// only with a device run behind it).
 //
 // Not compiled here, because they are host only by nature: batch.hpp (std::thread workers) and the
 // block fast path of check_batch (block.hpp, lanes.hpp: GCC vector-extension SIMD types, which
@@ -17,6 +18,7 @@
 // as compiled by nvcc's host pass, and checks that it reaches every status with the expected
 // status (first principles: a hover needs |g| of thrust, a fixed end is reached, ...). It is the
 // table a device run of these kernels would be compared on.
+#include <aerialswing/ball.hpp>
 #include <aerialswing/feasibility.hpp>
 #include <aerialswing/polynomial.hpp>
 #include <aerialswing/primitive.hpp>
@@ -100,6 +102,13 @@ __global__ void rng_kernel(int n, const std::uint32_t* entropy, int n_words, dou
   Pcg64 g = numpy_pcg64(entropy, n_words, 0u);
   pcg64_advance(g, static_cast<std::uint64_t>(i));
   out[i] = pcg64_double(g);
+}
+
+/// The ball estimator's flight model: one thread per sigma point (ball.hpp).
+__global__ void ball_kernel(int n, const BallModel model, double* states, double h, int steps) {
+  const int i = blockIdx.x * blockDim.x + threadIdx.x;
+  if (i >= n) return;
+  ball_flow(model, states + i * kBallState, h, steps);
 }
 
 // ---- host: the case table through the same functions --------------------------------------------
@@ -223,9 +232,24 @@ static void rng_cases() {
   EXPECT(pcg64_double(a) == pcg64_double(b), "advance(5) == five steps");
 }
 
+/// Without drag the flight is a parabola, which RK4 integrates exactly (to rounding).
+static void ball_cases() {
+  const BallModel model = {{0.0, 0.0, -9.81}, 0.0, 0.0};
+  double path[3 * kBallState];
+  const double x0[kBallState] = {1.0, 2.0, 3.0, 4.0, -1.0, 5.0, 0.55};
+  ball_flow_path(model, x0, 1, 0.01, 50, 2, path);
+  const double t = 1.0, z = 3.0 + 5.0 * t - 0.5 * 9.81 * t * t;
+  EXPECT(std::fabs(path[2 * kBallState + 0] - 5.0) < 1e-12, "ball: x(1 s)");
+  EXPECT(std::fabs(path[2 * kBallState + 2] - z) < 1e-12, "ball: z(1 s) %g vs %g",
+         path[2 * kBallState + 2], z);
+  EXPECT(std::fabs(path[2 * kBallState + 5] - (5.0 - 9.81)) < 1e-12, "ball: vz(1 s)");
+  EXPECT(path[2 * kBallState + 6] == 0.55, "ball: C_d is constant");
+}
+
 int main() {
   solve_cases();
   check_cases();
   rng_cases();
+  ball_cases();
   return test_result("cuda_compile_check: host table passed (kernels compiled, not launched)");
 }

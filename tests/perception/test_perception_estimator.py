@@ -165,3 +165,42 @@ def test_the_path_transform_is_filterpys_unscented_transform_at_every_time():
         x, P = unscented_transform(path[k], points.Wm, points.Wc, process_noise(tau, cfg))
         assert np.allclose(means[k], x, rtol=1e-12, atol=1e-14)
         assert np.allclose(covs[k], P, rtol=1e-12, atol=1e-14)
+
+
+def test_the_path_kernel_is_the_flow_interval_by_interval_and_a_parabola_without_drag():
+    """``_core.ball_flow_path`` (the prediction's) gives, bit for bit, the per-interval flow of
+    ``flow`` (the filter's); without drag both are the exact parabola (RK4 integrates a
+    quadratic in t exactly)."""
+    from aerialswing import _core
+    from aerialswing.perception.estimator import flow
+
+    cfg = BallFilterConfig()
+    rng = np.random.default_rng(7)
+    x0 = np.column_stack([rng.uniform(-5, 5, (15, 3)), rng.uniform(-12, 12, (15, 3)),
+                          rng.uniform(0.3, 0.8, 15)])
+    path = np.empty((11, 15, 7))
+    _core.ball_flow_path(x0, 0.01, 2, path, 0.0, 0.0, -cfg.gravity, cfg.drag_gain,
+                         cfg.viscous_rate)
+    y = x0
+    for k in range(1, 11):
+        y = flow(y, 0.02, BallFilterConfig(rk4_step_s=0.01))
+        assert np.array_equal(path[k], y)
+    t, end = 1.3, x0.copy()
+    _core.ball_flow(end, t / 65, 65, 0.0, 0.0, -cfg.gravity, 0.0, 0.0)      # no air
+    expected = x0[:, 0:3] + x0[:, 3:6] * t + 0.5 * np.array([0, 0, -cfg.gravity]) * t * t
+    assert np.allclose(end[:, 0:3], expected, rtol=0, atol=1e-12)
+    assert np.array_equal(end[:, 6], x0[:, 6])
+
+
+def test_the_flow_kernels_refuse_bad_arrays():
+    from aerialswing import _core
+
+    with pytest.raises(ValueError, match="y: expected"):
+        _core.ball_flow(np.zeros((3, 6)), 0.01, 1, 0.0, 0.0, -9.8, 0.01, 0.0)
+    with pytest.raises(ValueError, match="steps"):
+        _core.ball_flow(np.zeros((3, 7)), 0.01, 0, 0.0, 0.0, -9.8, 0.01, 0.0)
+    with pytest.raises(ValueError, match="out: expected"):
+        _core.ball_flow_path(np.zeros((3, 7)), 0.01, 1, np.zeros((4, 2, 7)), 0.0, 0.0, -9.8,
+                             0.01, 0.0)
+    with pytest.raises(ValueError, match="finite"):
+        _core.ball_flow(np.zeros((3, 7)), 0.01, 1, 0.0, float("nan"), -9.8, 0.01, 0.0)

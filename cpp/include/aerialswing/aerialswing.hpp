@@ -1,6 +1,7 @@
 // aerialswing core: umbrella header (primitives, certified feasibility, batch loops, whole body).
 #pragma once
 
+#include "ball.hpp"
 #include "batch.hpp"
 #include "config.hpp"
 #include "feasibility.hpp"

@@ -17,8 +17,9 @@ random walk of ``drag_psd`` on ``c``. Measurement: the position, ``noise_m`` (3 
 carry the uncertainty into the 2 s prediction. filterpy's UKF is used for the filtering steps;
 the prediction applies the same unscented transform as filterpy's ``unscented_transform`` to the
 whole path at once (``_unscented_path``: one numpy call instead of one per grid time, which was
-most of a prediction's cost); the flow of the ODE (RK4 of the model above) is written here,
-vectorised over the sigma points.
+most of a prediction's cost). The flow of the ODE (RK4 of the model above, fixed steps) is the
+C++ core's (``aerialswing/ball.hpp``): in numpy, carrying 15 sigma points over a 2-s path was
+~3,000 small array calls, 7.6 ms a prediction, every 20 ms while the robot replans.
 
 **Start.** The filter starts from ``init_observations`` (3) accepted positions by least squares
 with gravity and the prior's drag (position and velocity covariance from the fit, the drag
@@ -47,6 +48,7 @@ import numpy as np
 from filterpy.kalman import MerweScaledSigmaPoints, UnscentedKalmanFilter
 from scipy.stats import chi2
 
+from aerialswing import _core
 from aerialswing.perception.prediction import BallPrediction
 
 
@@ -122,26 +124,23 @@ class EstimatorRecord:
     nis: list = field(default_factory=list)
 
 
+def _steps(dt: float, cfg: BallFilterConfig) -> tuple[float, int]:
+    """RK4 steps of at most ``cfg.rk4_step_s`` covering ``dt``: (step, count)."""
+    n = max(1, int(math.ceil(abs(dt) / cfg.rk4_step_s - 1e-9)))
+    return dt / n, n
+
+
+def _model(cfg: BallFilterConfig) -> tuple:
+    """The flight model's constants as ``_core.ball_flow``'s trailing arguments."""
+    return 0.0, 0.0, -cfg.gravity, cfg.drag_gain, cfg.viscous_rate
+
+
 def flow(x: np.ndarray, dt: float, cfg: BallFilterConfig) -> np.ndarray:
     """Integrate the model (module docstring) over ``dt`` for states (…, 7) by RK4 steps of at
-    most ``cfg.rk4_step_s``."""
-    g = np.array([0.0, 0.0, -cfg.gravity])
-    k, b = cfg.drag_gain, cfg.viscous_rate
-
-    def f(y):
-        v, c = y[..., 3:6], y[..., 6:7]
-        speed = np.sqrt((v * v).sum(axis=-1, keepdims=True))
-        return np.concatenate([v, g - (k * c * speed + b) * v, np.zeros_like(c)], axis=-1)
-
+    most ``cfg.rk4_step_s``: the C++ core's ``ball_flow`` (``aerialswing/ball.hpp``), on a copy."""
     y = np.array(x, dtype=float)
-    n = max(1, int(math.ceil(abs(dt) / cfg.rk4_step_s - 1e-9)))
-    h = dt / n
-    for _ in range(n):
-        k1 = f(y)
-        k2 = f(y + 0.5 * h * k1)
-        k3 = f(y + 0.5 * h * k2)
-        k4 = f(y + h * k3)
-        y = y + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+    h, n = _steps(dt, cfg)
+    _core.ball_flow(y.reshape(-1, _STATE), h, n, *_model(cfg))
     return y
 
 
@@ -342,9 +341,9 @@ class BallEstimator:
         n = int(math.ceil(horizon / step - 1e-9))
         taus = np.linspace(0.0, n * step, n + 1)
         path = np.empty((n + 1, 2 * _STATE + 1, _STATE))     # the sigma points at every grid time
-        path[0] = self._points.sigma_points(self._ukf.x, self._ukf.P)
-        for i in range(1, n + 1):
-            path[i] = flow(path[i - 1], step, cfg)
+        h, steps = _steps(step, cfg)
+        _core.ball_flow_path(np.ascontiguousarray(self._points.sigma_points(self._ukf.x, self._ukf.P)),
+                             h, steps, path, *_model(cfg))
         means, covs = _unscented_path(path, self._points.Wm, self._points.Wc)
         covs[1:] += process_noise_path(taus[1:], cfg)
         return BallPrediction(stamp=self._time, times=self._time + taus, positions=means[:, 0:3],
