@@ -40,7 +40,8 @@ from .thrown import plan_thrown_ball
 BALL_SIGMA_FRACTION = 0.5
 #: thrown ball: spacing of the candidate hit times over the window (s)
 HIT_TIME_STEP = 0.02
-#: thrown ball: hit slots planned at most (each costs a set-up, ≈ 1–2 ms)
+#: thrown ball: hit slots planned at most (they share one set-up; each costs its own draw and
+#: certified check of its share of the candidates, ≈ 0.5 ms)
 MAX_HIT_SLOTS = 6
 
 
