@@ -927,55 +927,49 @@ RECOVERY_WALL_ROOM = 0.3
 EXCURSION_MARGIN = 0.15
 
 
-def stop_duration(v, limits, brake=0.0):
-    """The recovery's duration for a hit velocity v ((3,) or (K, 3)): ``STOP_SLOWDOWN`` times the
-    shortest the acceleration box allows (the free-end stop's peak deceleration is 1.5|v|/D), and
-    no shorter than the recovery's shortest nor the yaw's brake after the ball's kick (``brake``:
-    it runs during the recovery, ``_verify``)."""
-    lo_a, hi_a = limits.acceleration_box()
-    deceleration = np.minimum(-lo_a, hi_a)
-    D = STOP_SLOWDOWN * np.max(1.5 * np.abs(v) / deceleration, axis=-1)
-    return np.maximum(np.maximum(D, RECOVERY_DURATIONS[0]), brake)
+def stop_duration(v, deceleration, brake=0.0) -> float:
+    """The recovery's duration for a hit velocity v (3 floats): ``STOP_SLOWDOWN`` times the
+    shortest the acceleration box (its smaller side per axis: ``deceleration``) allows (the
+    free-end stop's peak deceleration is 1.5|v|/D), and no shorter than the recovery's shortest
+    nor the yaw's brake after the ball's kick (``brake``: it runs during the recovery,
+    ``_verify``). Scalar code (a few per plan; numpy's per-call cost was most of it); the room
+    test's kernel (``stops_inside``) computes the same for every candidate."""
+    D = STOP_SLOWDOWN * max(1.5 * abs(v[k]) / deceleration[k] for k in range(3))
+    return max(max(D, float(RECOVERY_DURATIONS[0])), brake)
 
 
-def stop_point(p, v, a, D):
+def stop_point(p, v, a, D) -> list:
     """Where the free-end recovery of duration D from the hit state (p, v, a) comes to rest: per
     axis j = γ + βt with β = 12(v + aD/2)/D³ (the minimum-jerk solution, α = 0) ends at
     p + vD/2 + aD²/12."""
-    D = np.asarray(D)[..., None]
-    return p + v * D / 2 + a * D * D / 12
+    return [p[k] + v[k] * D / 2 + a[k] * D * D / 12 for k in range(3)]
 
 
-def _reach(context, end):
-    """``end`` ((3,) or (K, 3)) moved inside the recovery's room: no farther than the reach from
-    the start–ball box when the arena is the default one (the corners of its box lie farther out
-    than its sides; the flight's excursion is a distance from that box), and
-    ``RECOVERY_WALL_ROOM`` (or less, in a small arena) inside the arena's walls."""
-    arena = context.arena
-    end = np.array(end, dtype=float)
-    if context.arena_default:
-        lo_b = np.minimum(context.p0, context.ball)
-        hi_b = np.maximum(context.p0, context.ball)
-        nearest = np.minimum(np.maximum(end, lo_b), hi_b)
-        out = np.linalg.norm(end - nearest, axis=-1, keepdims=True)
-        reach = ARENA_HORIZONTAL_ROOM - EXCURSION_MARGIN
-        end = np.where(out > reach, nearest + (end - nearest) * (reach / np.maximum(out, 1e-300)),
-                       end)
-    lo = np.asarray(arena.lower) + arena.margin
-    hi = np.asarray(arena.upper) - arena.margin
-    room = np.minimum(RECOVERY_WALL_ROOM, 0.25 * (hi - lo))
-    return np.minimum(np.maximum(end, lo + room), hi - room)
+def _reach(end, reach, box_lo, box_hi, lo, hi) -> tuple:
+    """``end`` (3 floats) moved inside the recovery's room: no farther than ``reach`` from the
+    start–ball box (``box_lo``, ``box_hi``; ``reach`` is infinite unless the arena is the default
+    one: the corners of its box lie farther out than its sides, and the flight's excursion is a
+    distance from that box), and inside [``lo``, ``hi``]: ``RECOVERY_WALL_ROOM`` (or less, in a
+    small arena) inside the arena's walls (``_room_constants``)."""
+    nearest = [min(max(end[k], box_lo[k]), box_hi[k]) for k in range(3)]
+    d = [end[k] - nearest[k] for k in range(3)]
+    out = math.sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2])
+    if out > reach:
+        scale = reach / max(out, 1e-300)
+        end = [nearest[k] + (end[k] - nearest[k]) * scale for k in range(3)]
+    return tuple(min(max(end[k], lo[k]), hi[k]) for k in range(3))
 
 
 def _recovery_target(context, approach, brake) -> tuple:
     """The recovery's hover point for this approach: where its free-end stop of the recovery's
     duration (``stop_duration``, the yaw's ``brake`` included) ends, at the start height, moved
     inside the recovery's room (``_reach``): every recovery try then stops near its natural
-    end, without overshooting past it."""
-    p, v, a = (np.array(x) for x in approach.evaluate_scalar(approach.duration)[:3])
-    end = stop_point(p, v, a, stop_duration(v, context.limits, brake))
-    end[2] = float(context.p0[2])
-    return tuple(_reach(context, end).tolist())
+    end, without overshooting past it. The constants are the room test's (``_room_constants``)."""
+    p, v, a = approach.evaluate_scalar(approach.duration)[:3]
+    room = _room_constants(context)
+    end = stop_point(p, v, a, stop_duration(v, room[3], brake))
+    end[2] = room[8]
+    return _reach(end, *room[9:])
 
 
 def _room_to_stop(context, batch, index, speed, rejections):
