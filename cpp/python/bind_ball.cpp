@@ -3,6 +3,7 @@
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 
+#include <climits>
 #include <cmath>
 #include <stdexcept>
 #include <string>
@@ -38,6 +39,8 @@ void check_states(const char* name, std::size_t rows, std::size_t cols) {
   if (cols != static_cast<std::size_t>(kBallState))
     fail(std::string(name) + ": expected (M, 7) states, got (" + std::to_string(rows) + ", " +
          std::to_string(cols) + ")");
+  if (rows > static_cast<std::size_t>(INT_MAX / kBallState))
+    fail(std::string(name) + ": too many states (" + std::to_string(rows) + ")");
 }
 
 }  // namespace
@@ -55,7 +58,10 @@ void bind_ball(nb::module_& m) {
         nb::gil_scoped_release release;
         for (std::size_t i = 0; i < count; ++i) ball_flow(model, p + i * kBallState, h, steps);
       },
-      nb::arg("y"), nb::arg("h"), nb::arg("steps"), nb::arg("gx"), nb::arg("gy"), nb::arg("gz"),
+      // noconvert: y is written in place, so a copy nanobind made of a strided or float32 array
+      // would take the result away from the caller; such arrays are refused (TypeError)
+      nb::arg("y").noconvert(), nb::arg("h"), nb::arg("steps"), nb::arg("gx"), nb::arg("gy"),
+      nb::arg("gz"),
       nb::arg("drag_gain"), nb::arg("viscous_rate"),
       "The states y (M, 7) = [p, v, C_d] carried `steps` RK4 steps of h s, in place.");
 
@@ -66,8 +72,8 @@ void bind_ball(nb::module_& m) {
         check_states("x0", x0.shape(0), x0.shape(1));
         check_steps(h, steps);
         const std::size_t count = x0.shape(0);
-        if (out.shape(0) < 1 || out.shape(1) != count ||
-            out.shape(2) != static_cast<std::size_t>(kBallState))
+        if (out.shape(0) < 1 || out.shape(0) > static_cast<std::size_t>(INT_MAX) ||
+            out.shape(1) != count || out.shape(2) != static_cast<std::size_t>(kBallState))
           fail("out: expected (K + 1, " + std::to_string(count) + ", 7)");
         const BallModel model = ball_model(gx, gy, gz, drag_gain, viscous_rate);
         const double* x = x0.data();
@@ -76,7 +82,7 @@ void bind_ball(nb::module_& m) {
         nb::gil_scoped_release release;
         ball_flow_path(model, x, static_cast<int>(count), h, steps, intervals, o);
       },
-      nb::arg("x0"), nb::arg("h"), nb::arg("steps"), nb::arg("out"), nb::arg("gx"),
+      nb::arg("x0"), nb::arg("h"), nb::arg("steps"), nb::arg("out").noconvert(), nb::arg("gx"),
       nb::arg("gy"), nb::arg("gz"), nb::arg("drag_gain"), nb::arg("viscous_rate"),
       "The path of the states x0 (M, 7) into out (K + 1, M, 7): x0, then the states after each "
       "of K intervals of `steps` RK4 steps of h s.");

@@ -204,3 +204,54 @@ def test_the_flow_kernels_refuse_bad_arrays():
                              0.01, 0.0)
     with pytest.raises(ValueError, match="finite"):
         _core.ball_flow(np.zeros((3, 7)), 0.01, 1, 0.0, float("nan"), -9.8, 0.01, 0.0)
+
+
+def _numpy_rk4(x, dt, cfg, steps):
+    """An independent RK4 of the estimator's model in numpy (the flow's first implementation)."""
+    g = np.array([0.0, 0.0, -cfg.gravity])
+    k, b = cfg.drag_gain, cfg.viscous_rate
+
+    def f(y):
+        v, c = y[..., 3:6], y[..., 6:7]
+        speed = np.sqrt((v * v).sum(axis=-1, keepdims=True))
+        return np.concatenate([v, g - (k * c * speed + b) * v, np.zeros_like(c)], axis=-1)
+
+    y, h = np.array(x, dtype=float), dt / steps
+    for _ in range(steps):
+        k1 = f(y)
+        k2 = f(y + 0.5 * h * k1)
+        k3 = f(y + 0.5 * h * k2)
+        k4 = f(y + h * k3)
+        y = y + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+    return y
+
+
+def test_the_flow_is_rk4_of_the_model_for_any_memory_layout():
+    from aerialswing.perception.estimator import flow
+
+    cfg = BallFilterConfig()
+    rng = np.random.default_rng(11)
+    x = np.column_stack([rng.uniform(-5, 5, (15, 3)), rng.uniform(-12, 12, (15, 3)),
+                         rng.uniform(0.3, 0.8, 15)])
+    want = _numpy_rk4(x, 0.05, cfg, 3)        # 3 steps of <= rk4_step_s (0.02 s)
+    for layout in (x, np.asfortranarray(x), x.T.copy().T, x.astype(np.float32).astype(float)):
+        got = flow(layout, 0.05, cfg)
+        assert np.allclose(got, _numpy_rk4(layout, 0.05, cfg, 3), rtol=1e-14, atol=1e-14)
+    assert np.allclose(flow(x, 0.05, cfg), want, rtol=1e-14, atol=1e-14)
+    assert np.allclose(flow(x[3], -0.05, cfg), _numpy_rk4(x[3], -0.05, cfg, 3), rtol=1e-14,
+                       atol=1e-14)
+    for bad in (np.zeros(14), np.zeros((7, 2)), np.float64(1.0)):
+        with pytest.raises(ValueError, match="x: expected states"):
+            flow(bad, 0.02, cfg)
+
+
+def test_the_kernels_refuse_arrays_they_could_only_write_a_copy_of():
+    from aerialswing import _core
+
+    big = np.zeros((3, 14))
+    for y in (big[:, ::2], np.asfortranarray(np.zeros((3, 7))), np.zeros((3, 7), np.float32)):
+        with pytest.raises(TypeError):
+            _core.ball_flow(y, 0.01, 1, 0.0, 0.0, -9.8, 0.01, 0.0)
+    out = np.zeros((4, 3, 14))[:, :, ::2]
+    with pytest.raises(TypeError):
+        _core.ball_flow_path(np.zeros((3, 7)), 0.01, 1, out, 0.0, 0.0, -9.8, 0.01, 0.0)

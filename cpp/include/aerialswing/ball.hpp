@@ -60,13 +60,13 @@ AERIALSWING_INLINE void ball_flow(const BallModel& m, double* y, double h, int s
 // then the states at the end of each interval.
 AERIALSWING_INLINE void ball_flow_path(const BallModel& m, const double* x0, int count, double h,
                                        int steps, int intervals, double* out) {
-  const int row = count * kBallState;
-  for (int i = 0; i < row; ++i) out[i] = x0[i];
+  const long row = static_cast<long>(count) * kBallState;
+  for (long i = 0; i < row; ++i) out[i] = x0[i];
   for (int j = 1; j <= intervals; ++j) {
-    double* now = out + static_cast<long>(j) * row;
+    double* now = out + j * row;
     const double* before = now - row;
-    for (int i = 0; i < row; ++i) now[i] = before[i];
-    for (int p = 0; p < count; ++p) ball_flow(m, now + p * kBallState, h, steps);
+    for (long i = 0; i < row; ++i) now[i] = before[i];
+    for (long p = 0; p < count; ++p) ball_flow(m, now + p * kBallState, h, steps);
   }
 }
 

@@ -138,7 +138,9 @@ def _model(cfg: BallFilterConfig) -> tuple:
 def flow(x: np.ndarray, dt: float, cfg: BallFilterConfig) -> np.ndarray:
     """Integrate the model (module docstring) over ``dt`` for states (…, 7) by RK4 steps of at
     most ``cfg.rk4_step_s``: the C++ core's ``ball_flow`` (``aerialswing/ball.hpp``), on a copy."""
-    y = np.array(x, dtype=float)
+    y = np.array(x, dtype=float, order="C")
+    if y.ndim == 0 or y.shape[-1] != _STATE:
+        raise ValueError(f"x: expected states of shape (..., {_STATE}), got {y.shape}")
     h, n = _steps(dt, cfg)
     _core.ball_flow(y.reshape(-1, _STATE), h, n, *_model(cfg))
     return y
