@@ -215,3 +215,31 @@ def test_gravity_is_the_description_s_everywhere(g):
     assert Controller(m, None, servo).gravity == expected
     w = np.asarray(m.hover_thrusts(m.default_q)).sum()
     assert w == pytest.approx(m.mass * expected, rel=1e-9)
+
+
+def test_the_measures_of_eight_rotors_agree_with_the_pairwise_loops():
+    """Any rotor count (a URDF may have eight): the vectorised measures against the definitions'
+    loops over rotor pairs, written out."""
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        V = rng.normal(size=(3, 8)) * np.array([[1.0], [1.0], [0.05]])
+        f = rng.uniform(10.0, 20.0, 8)
+        fc = feasible_control(V, f)
+        W = V.T
+        t_min = math.inf
+        for i, j in itertools.permutations(range(8), 2):
+            c = np.cross(W[i], W[j])
+            norm = np.linalg.norm(c)
+            if norm < 1e-5:
+                t_min = min(t_min, 0.0)
+                continue
+            u = c / norm
+            t_min = min(t_min, sum(max(0.0, f[k] * float(u @ W[k]))
+                                   for k in range(8) if k not in (i, j)))
+        rp = math.inf
+        for i in range(8):
+            wi = W[i, :2] / np.linalg.norm(W[i, :2])
+            rp = min(rp, sum(max(0.0, f[j] * (W[j, 0] * wi[1] - W[j, 1] * wi[0]))
+                             for j in range(8) if j != i))
+        assert float(fc.t_min) == pytest.approx(t_min, rel=1e-12)
+        assert float(fc.rp_min) == pytest.approx(rp, rel=1e-12)

@@ -601,17 +601,26 @@ def feasible_control(V: np.ndarray, thrust_max: np.ndarray) -> FeasibleControl:
     unit = c / np.where(ok, norm, 1.0)[..., None]
     reach = np.maximum(0.0, f[:, None, None, :] * np.einsum("bijx,bkx->bijk", unit, V))
     others = pair[:, :, None] & pair[:, None, :] & pair[None, :, :]        # k not in (i, j)
-    d = np.where(others, reach, 0.0).sum(axis=-1)
+    d = _sum_in_order(np.where(others, reach, 0.0))
     t_min = np.where(pair, np.where(ok, d, 0.0), np.inf).min(axis=(1, 2))
     W = V[:, :, :2]
     length = np.linalg.norm(W, axis=-1)                                      # (B, i)
     w = W / np.where(length > 0.0, length, 1.0)[..., None]
     cross_z = W[:, None, :, 0] * w[:, :, None, 1] - W[:, None, :, 1] * w[:, :, None, 0]
-    d = np.where(pair, np.maximum(0.0, f[:, None, :] * cross_z), 0.0).sum(axis=-1)
+    d = _sum_in_order(np.where(pair, np.maximum(0.0, f[:, None, :] * cross_z), 0.0))
     rp_min = np.where(length > 0.0, d, 0.0).min(axis=1)
     if single:
         return FeasibleControl(rp_min[0], t_min[0])
     return FeasibleControl(rp_min, t_min)
+
+
+def _sum_in_order(terms: np.ndarray) -> np.ndarray:
+    """``terms`` summed over the last axis one term after the other (numpy's ``sum`` pairs the
+    terms from eight on, which changes the last bit; the margins are compared with thresholds)."""
+    total = terms[..., 0]
+    for k in range(1, terms.shape[-1]):
+        total = total + terms[..., k]
+    return total
 
 
 def load(urdf_path: str | Path, params_path: str | Path) -> RobotModel:
