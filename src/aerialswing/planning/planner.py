@@ -13,7 +13,10 @@ caller that plans often (a sweep, a replanning loop, a benchmark) keeps one ``Pl
 saves the set-up (a few ms per call).
 
 Settings are copied when the planner is made (``copy.deepcopy``): changing a ``PlannerLimits``
-in place afterwards does not change the planner; make a new one.
+in place afterwards does not change the planner; make a new one. The planner also builds its
+model's geometry and yaw coupling then, so a model the planner cannot use (a racket whose CoG
+does not turn rigidly with it, ...) raises its ``ValueError`` when the planner is made, not at
+the first plan.
 """
 
 from __future__ import annotations

@@ -8,13 +8,17 @@ Building them takes a few milliseconds; a planner that replans at 50 Hz must not
 
 They used to be module-level caches keyed by argument values (``_GEOMETRY_CACHE`` …); now one
 ``SetupStore`` belongs to one ``Planner`` (an engine object owns its set-up): its memory is the
-planner's, freed with it, and two planners never share state. Each table is bounded (the least
-recently used entries go when it is full: a planner sees few shapes, directions and balls); the
-values are exact functions of their keys, so a kept value gives the same plan as a fresh one, bit
-for bit (the selection oracle checks this).
+planner's, freed with it, and two planners never share state. Each table is bounded (a planner
+sees few shapes, directions and balls): the tables of the robot's pieces (geometry, coupling,
+racket budget, flyability, hit-speed tables, levers) drop their least recently used entry when
+full (a replanning robot adds a start shape every plan, and the racket range's entries must stay);
+the limit sets, set-ups and verifiers are cleared when they outgrow their size. The values are
+exact functions of their keys, so a kept value gives the same plan as a fresh one, bit for bit
+(the selection oracle checks this).
 
-A store is not meant to be shared by threads that plan at once (a plan mutates nothing in it but
-its dictionaries, whose single operations are atomic; the workspaces have their own lock).
+A store is not meant to be shared by threads that plan at once: its tables are updated in
+several steps (a hit is moved to the end, a full table drops its oldest entry) without a lock;
+only the workspaces have their own. One planner per planning thread.
 """
 
 from __future__ import annotations

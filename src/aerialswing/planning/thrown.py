@@ -253,8 +253,10 @@ def _slots(store, settings, state, window, direction, clock, prim):
             first = _plan_context(store, s_k, state, ball, clock, prim)
             context, free_start = first
         else:       # the same start, settings and arena: only the ball and the sampling differ
+            # ``room_constants`` hold the ball's box: each slot builds its own
             context = dataclasses.replace(first[0], ball=ball, ball_tuple=tuple(ball.tolist()),
-                                          sampling=s_k.sampling, details={})
+                                          sampling=s_k.sampling, details={},
+                                          room_constants=None)
         far = out_of_reach(lambda: store.geometry(context.q, context.racket_joint),
                            context.model, context.racket_joint, context.p0, ball, s_k.limits,
                            s_k.sampling)

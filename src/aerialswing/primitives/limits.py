@@ -160,8 +160,9 @@ class Limits:
         out._spheres = (tuple(plain) if None not in plain
                         else Limits(spheres=spheres)._spheres)
         if self._packed is not None:
-            out._packed = dict(self._packed, spheres=np.array(
-                [(*c, r) for c, r in out._spheres], dtype=np.float64).reshape(-1, 4))
+            spheres = np.array([(*c, r) for c, r in out._spheres], dtype=np.float64).reshape(-1, 4)
+            spheres.flags.writeable = False
+            out._packed = dict(self._packed, spheres=spheres)
         return out
 
     # Read-only views of the validated values.
@@ -225,4 +226,7 @@ class Limits:
                 boxes=np.array([(*lo, *hi) for lo, hi in self._boxes],
                                dtype=np.float64).reshape(-1, 6),
             )
+            for value in self._packed.values():      # shared with ``with_spheres``' copies
+                if isinstance(value, np.ndarray):
+                    value.flags.writeable = False
         return self._packed
