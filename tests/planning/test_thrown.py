@@ -136,3 +136,28 @@ def test_same_seed_same_plan_on_any_thread_count(model):
         d.pop("planning_time")
         d["details"].pop("timing")
     assert a == b
+
+
+def test_the_slots_travel_test_is_out_of_reach_for_each_slot(model):
+    """``_ReachBound.within_travel`` (all slots at once) decides as ``reach.out_of_reach`` does
+    for one hit time, on balls around the reach's edge."""
+    from types import SimpleNamespace
+
+    from aerialswing.planning.reach import out_of_reach
+    from aerialswing.planning.thrown import _racket_joint, _ReachBound
+
+    settings = PlannerSettings(arena=Arena((-20.0, -20.0, 0.0), (20.0, 20.0, 20.0)))
+    joint = _racket_joint(model)
+    q = np.array(model.params["model"]["default_q"], dtype=float)
+    geometry = Planner(model, settings).store.geometry(q, joint)
+    state = PlannerState((0.2, -0.1, 1.5), velocity=(0.5, 0.0, 0.0))
+    bound = _ReachBound(model, geometry, joint, state, settings)
+    rng = np.random.default_rng(5)
+    times = rng.uniform(0.05, 2.0, 400)
+    reach = np.array(settings.limits.velocity_max) * times[:, None] + bound.radius
+    balls = np.asarray(state.position) + reach * rng.uniform(-1.15, 1.15, (400, 3))
+    got = bound.within_travel(times, balls)
+    want = [out_of_reach(lambda: geometry, model, joint, state.position, b, settings.limits,
+                         SimpleNamespace(duration=(t, t))) is None
+            for t, b in zip(times.tolist(), balls)]
+    assert got.tolist() == want and 0 < got.sum() < len(got)

@@ -33,7 +33,6 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
-from typing import NamedTuple
 
 import numpy as np
 
@@ -61,8 +60,9 @@ def hit_window(settings, state, prediction, head_radius: float, reachable=None,
     """Every usable hit slot of ``prediction`` for a plan starting at ``state.time`` (module
     docstring), from ``earliest`` (default ``sampling.duration[0]``); ``reachable(times (K,),
     balls (K, 3))``: whether each slot can be reached at all (bool (K,): the ball high enough
-    above the floor, ``_ReachBound``, ``reach.out_of_reach``), asked only for the well-predicted
-    slots. ``spread`` then keeps at most ``max_hit_slots`` of them."""
+    above the floor, ``_ReachBound``'s acceleration bound and ``reach.out_of_reach``'s travel
+    test, ``_ReachBound.within_travel``), asked only for the well-predicted slots. ``spread``
+    then keeps at most ``max_hit_slots`` of them."""
     sampling = settings.sampling
     latest = min(sampling.duration[1], prediction.horizon - state.time)
     earliest = max(sampling.duration[0] if earliest is None else earliest,
@@ -138,12 +138,8 @@ def plan_thrown_ball(store, settings, state, prediction, diagnostics, clock) -> 
     reach = _ReachBound(store.model, geometry, racket_joint, state, settings)
 
     def reachable(times, balls) -> np.ndarray:
-        ok = (balls[:, 2] >= MIN_BALL_HEIGHT) & reach.may_reach(times, balls)
-        for k in np.flatnonzero(ok).tolist():
-            ok[k] = out_of_reach(lambda: geometry, store.model, racket_joint, state.position,
-                                 balls[k], settings.limits,
-                                 _Durations((float(times[k]), float(times[k])))) is None
-        return ok
+        return ((balls[:, 2] >= MIN_BALL_HEIGHT) & reach.may_reach(times, balls)
+                & reach.within_travel(times, balls))
 
     window = hit_window(settings, state, prediction, geometry.head_radius, reachable,
                         earliest=settings.hit_time_step)
@@ -182,10 +178,19 @@ class _ReachBound:
                                            limits.body_depth)[2])
         lo, hi = limits.acceleration_box()
         self.accel = np.maximum(-lo, hi)
+        self.velocity_max = np.array([float(v) for v in limits.velocity_max])
         self.p0, self.v0 = np.asarray(state.position, float), np.asarray(state.velocity, float)
         arena = settings.arena
         self.box = None if arena is None else (np.asarray(arena.lower) + arena.margin - self.radius,
                                                np.asarray(arena.upper) - arena.margin + self.radius)
+
+    def within_travel(self, times, balls) -> np.ndarray:
+        """Per slot: ``reach.out_of_reach``'s test for a hit at its time (bool (K,)), all slots at
+        once — every axis of the ball's offset from the start within the CoG's travel at the
+        certified velocity box plus the racket's ``radius`` (the same arithmetic per slot)."""
+        t = np.asarray(times, dtype=float)[:, None]
+        offset = np.abs(np.asarray(balls, dtype=float) - self.p0)
+        return np.all(offset <= self.velocity_max * t + self.radius, axis=1)
 
     def may_reach(self, times, balls) -> np.ndarray:
         """Per slot (``times`` (K,), ``balls`` (K, 3)): whether the bound admits it (bool (K,))."""
@@ -217,12 +222,6 @@ def _racket_joint(model) -> int:
     names = list(model.joint_names)
     name = model.params.get("racket", {}).get("joint", names[-1])
     return names.index(name) if name in names else len(names) - 1
-
-
-class _Durations(NamedTuple):
-    """What ``reach.out_of_reach`` reads of the sampling settings: the durations."""
-
-    duration: tuple
 
 
 def _slot_settings(settings, k: int, hit_time: float, direction, candidates: int):
