@@ -144,10 +144,11 @@ def test_the_slots_travel_test_is_out_of_reach_for_each_slot(model):
     from types import SimpleNamespace
 
     from aerialswing.planning.reach import out_of_reach
-    from aerialswing.planning.thrown import _racket_joint, _ReachBound
+    from aerialswing.planning.selection import racket_joint_index
+    from aerialswing.planning.thrown import _ReachBound
 
     settings = PlannerSettings(arena=Arena((-20.0, -20.0, 0.0), (20.0, 20.0, 20.0)))
-    joint = _racket_joint(model)
+    joint = racket_joint_index(model)
     q = np.array(model.params["model"]["default_q"], dtype=float)
     geometry = Planner(model, settings).store.geometry(q, joint)
     state = PlannerState((0.2, -0.1, 1.5), velocity=(0.5, 0.0, 0.0))

@@ -33,7 +33,7 @@ from .plan import SwingPlan
 from .problem import (TENNIS_BALL_MASS, TENNIS_BALL_RADIUS, Arena, Obstacles, PlannerLimits,
                       SamplingSettings, finite, positive, robot_model, vector3, yaw_or_none)
 from .selection import (HIT_SPEED_BAND, HIT_SPEED_TARGET, MAX_YAW_EXCURSION, _norm,
-                        plan_fixed_ball)
+                        plan_fixed_ball, racket_joint_index)
 from .state import PlannerState
 from .store import SetupStore
 from .thrown import plan_thrown_ball
@@ -138,13 +138,12 @@ class Planner:
         with the planner rather than by its first plan: a thrown ball's first replan paid
         ≈ 10 ms for them (a model without a racket has neither)."""
         model = self.model
-        names = list(model.joint_names)
-        racket = model.params.get("racket", {}).get("joint")
-        if racket not in names:
+        if model.params.get("racket", {}).get("joint") not in model.joint_names:
             return
         q = np.asarray(model.params["model"]["default_q"], dtype=float)
-        self.store.geometry(q, names.index(racket))
-        self.store.coupling(q, names.index(racket))
+        joint = racket_joint_index(model)
+        self.store.geometry(q, joint)
+        self.store.coupling(q, joint)
 
     def plan(self, state: PlannerState, ball, *, seed: int | None = None,
              diagnostics: dict | None = None) -> SwingPlan:

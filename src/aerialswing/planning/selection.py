@@ -242,8 +242,7 @@ def _plan_context(store, settings, state, ball, clock, prim):
     if joint_angles is None:
         joint_angles = model.params["model"]["default_q"]
     q = joint_vector("joint_angles", joint_angles, names)
-    racket_name = model.params.get("racket", {}).get("joint", names[-1])
-    racket_joint = names.index(racket_name) if racket_name in names else len(names) - 1
+    racket_joint = racket_joint_index(model)
     p0 = np.array(state.position, dtype=float)
     direction = _direction(settings.hit_direction, p0, ball)
     gravity = np.array([0.0, 0.0, -float(model.params["model"].get("gravity", 9.81))])
@@ -263,6 +262,14 @@ def _plan_context(store, settings, state, ball, clock, prim):
         coupling=coupling, normal_tolerance=settings.normal_tolerance,
         racket_rate=state.racket_rate, racket_acceleration=state.racket_acceleration)
     return context, free_start
+
+
+def racket_joint_index(model) -> int:
+    """The racket joint's index among the model's joints: the parameter file's ``[racket]
+    joint``, else the last joint."""
+    names = list(model.joint_names)
+    name = model.params.get("racket", {}).get("joint", names[-1])
+    return names.index(name) if name in names else len(names) - 1
 
 
 def _free_start(coupling, q0, state) -> tuple:
@@ -301,11 +308,7 @@ def _stored_setup(context, settings, free_start, prim, durations=None) -> Setup:
     everything else equal is reused with those limits rebuilt (``SetupStore.base_setups``)."""
     store = context.store
     durations = context.sampling.duration if durations is None else durations
-    key = _setup_key(context.q, context.racket_joint, context.direction, free_start,
-                     settings.swing_torque_fraction, settings.limits, context.ball,
-                     settings.ball_radius, settings.ball_clearance, settings.obstacles,
-                     context.gravity, context.arena, durations, settings.max_yaw_excursion,
-                     store.model, (context.racket_rate, context.racket_acceleration))
+    key = _setup_key(context, settings, free_start, durations)
     setup = None if key is None else store.setups.get(key)
     if setup is not None:
         return setup
@@ -769,24 +772,26 @@ def _setup_failure(yaw, status, message, details=None) -> Setup:
     return Setup(failure=(float(yaw), status, message), details=details)
 
 
-def _setup_key(q, racket_joint, direction, free_start, swing_torque_fraction, limits, ball,
-               ball_radius, ball_clearance, obstacles, gravity, arena, durations, excursion,
-               model, racket_motion):
-    """The exact values ``_setup`` depends on, hashable (None when some value is not: then the
-    setup is computed afresh). The model's rotor thrust range is part of it (the model's
-    parameters may change between plans)."""
+def _setup_key(context, settings, free_start, durations):
+    """The exact values ``_setup`` depends on — the plan's shape, direction, ball, arena, gravity
+    and racket motion (``context``), the settings it reads, the free yaw's start and the hit-time
+    range — hashable (None when some value is not: then the setup is computed afresh). The
+    model's rotor thrust range is part of it (the model's parameters may change between plans)."""
+    model, arena = context.store.model, context.arena
+    limits, obstacles = settings.limits, settings.obstacles
     try:
         rotor = model.params["rotor"]
-        key = (tuple(ball.tolist()),      # first: ``_stored_setup``'s base key is key[1:]
-               tuple(q.tolist()), racket_joint, tuple(direction.tolist()), free_start,
-               arena.lower, arena.upper, arena.margin, tuple(durations), excursion,
-               swing_torque_fraction, ball_radius, ball_clearance,
-               tuple(gravity.tolist()), type(limits), tuple(limits.__dict__.items()),
+        key = (tuple(context.ball.tolist()),      # first: ``_stored_setup``'s base key is key[1:]
+               tuple(context.q.tolist()), context.racket_joint, tuple(context.direction.tolist()),
+               free_start, arena.lower, arena.upper, arena.margin, tuple(durations),
+               settings.max_yaw_excursion, settings.swing_torque_fraction, settings.ball_radius,
+               settings.ball_clearance, tuple(context.gravity.tolist()), type(limits),
+               tuple(limits.__dict__.items()),
                type(obstacles), tuple((tuple(c.tolist()), r) for c, r in obstacles.spheres),
                tuple((tuple(lo.tolist()), tuple(hi.tolist())) for lo, hi in obstacles.boxes),
                tuple((tuple(n.tolist()), d) for n, d in obstacles.halfspaces),
                float(rotor["thrust_min"]), float(rotor["thrust_max"]), float(model.mass),
-               racket_motion)
+               (context.racket_rate, context.racket_acceleration))
         hash(key)
     except (TypeError, AttributeError):
         return None

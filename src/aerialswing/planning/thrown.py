@@ -41,7 +41,7 @@ from .plan import SwingPlan
 from .problem import MIN_BALL_HEIGHT
 from .reach import out_of_reach
 from .selection import (_adopt, _draw_and_certify, _infeasible, _plan_context, _stored_setup,
-                        _verify_group)
+                        _verify_group, racket_joint_index)
 
 @dataclasses.dataclass(frozen=True)
 class HitWindow:
@@ -133,7 +133,7 @@ def plan_thrown_ball(store, settings, state, prediction, diagnostics, clock) -> 
     """One plan from ``state`` to the ball of ``prediction`` (see the module docstring)."""
     from aerialswing import primitives as prim
 
-    q, racket_joint = _joint_angles(store, state), _racket_joint(store.model)
+    q, racket_joint = _joint_angles(store, state), racket_joint_index(store.model)
     geometry = store.geometry(q, racket_joint)
     reach = _ReachBound(store.model, geometry, racket_joint, state, settings)
 
@@ -216,12 +216,6 @@ def _earliest_swing(store, settings, state, window, direction, clock, prim) -> f
 def _joint_angles(store, state):
     q = state.joint_angles
     return np.asarray(store.model.params["model"]["default_q"] if q is None else q, dtype=float)
-
-
-def _racket_joint(model) -> int:
-    names = list(model.joint_names)
-    name = model.params.get("racket", {}).get("joint", names[-1])
-    return names.index(name) if name in names else len(names) - 1
 
 
 def _slot_settings(settings, k: int, hit_time: float, direction, candidates: int):
