@@ -39,6 +39,7 @@ import math
 import time
 from collections import Counter
 import dataclasses
+from typing import NamedTuple
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -155,7 +156,7 @@ class PlanContext:
     brake: RacketBrake | None = None  # the racket's start (``racket_start``)
     # the plan's working values
     candidate_arrays: tuple | None = None
-    room_constants: tuple | None = None
+    room_constants: object = None          # ``RoomConstants``, built on first use
     batch_arrays: tuple | None = None
     verifier: object = False          # False: not looked up yet; None: no planar fast path
 
@@ -972,9 +973,9 @@ def _recovery_target(context, approach, brake) -> tuple:
     end, without overshooting past it. The constants are the room test's (``_room_constants``)."""
     p, v, a = approach.evaluate_scalar(approach.duration)[:3]
     room = _room_constants(context)
-    end = stop_point(p, v, a, stop_duration(v, room[3], brake))
-    end[2] = room[8]
-    return _reach(end, *room[9:])
+    end = stop_point(p, v, a, stop_duration(v, room.deceleration, brake))
+    end[2] = room.height
+    return _reach(end, room.reach, room.box_lo, room.box_hi, room.lo, room.hi)
 
 
 def _room_to_stop(context, batch, index, speed, rejections):
@@ -1004,7 +1005,29 @@ def _stops_inside(context, batch, index, speed) -> np.ndarray:
     return out
 
 
-def _room_constants(context) -> tuple:
+class RoomConstants(NamedTuple):
+    """``_core.stops_inside``'s arguments before the candidates' arrays (its order), once per
+    plan: the start state, the stop's deceleration per axis and its duration rule, the kick's
+    brake, the hover height, and the room (the reach from the start–ball box, infinite unless
+    the arena is the default one; the walls less ``RECOVERY_WALL_ROOM``)."""
+
+    p0: tuple
+    v0: tuple
+    a0: tuple
+    deceleration: tuple
+    slowdown: float
+    shortest: float
+    brake_per_speed: float
+    settle_min: float
+    height: float
+    reach: float
+    box_lo: tuple
+    box_hi: tuple
+    lo: tuple
+    hi: tuple
+
+
+def _room_constants(context) -> RoomConstants:
     """The arguments of ``_core.stops_inside`` before the candidates' arrays, once per plan."""
     room = context.room_constants
     if room is None:
@@ -1016,7 +1039,7 @@ def _room_constants(context) -> tuple:
         brake_per_speed = 1.5 * context.kick_per_speed * context.yaw_inertia / (
             KICK_BRAKE_AUTHORITY * context.yaw_authority)
         reach = ARENA_HORIZONTAL_ROOM - EXCURSION_MARGIN if context.arena_default else math.inf
-        room = context.room_constants = (
+        room = context.room_constants = RoomConstants(
             *(tuple(getattr(context, k).tolist()) for k in ("p0", "v0", "a0")),
             tuple(np.minimum(-lo_a, hi_a).tolist()), STOP_SLOWDOWN, float(RECOVERY_DURATIONS[0]),
             brake_per_speed, YAW_SETTLE_MIN, float(context.p0[2]), reach,
