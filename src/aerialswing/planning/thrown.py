@@ -246,10 +246,7 @@ def _slots(store, settings, state, window, direction, clock, prim):
             first = _plan_context(store, s_k, state, ball, clock, prim)
             context, free_start = first
         else:       # the same start, settings and arena: only the ball and the sampling differ
-            # ``room_constants`` hold the ball's box: each slot builds its own
-            context = dataclasses.replace(first[0], ball=ball, ball_tuple=tuple(ball.tolist()),
-                                          sampling=s_k.sampling, details={},
-                                          room_constants=None)
+            context = _slot_context(first[0], ball, s_k.sampling)
         far = out_of_reach(lambda: store.geometry(context.q, context.racket_joint),
                            context.model, context.racket_joint, context.p0, ball, s_k.limits,
                            s_k.sampling)
@@ -270,6 +267,16 @@ def _slots(store, settings, state, window, direction, clock, prim):
         slot.candidates = _draw_and_certify(context, setup, setup.brake.rest_angle, prim, None)
         slots.append(slot)
     return slots, refused
+
+
+def _slot_context(first, ball, sampling):
+    """The first slot's context for another slot's ball and sampling: a shallow copy (what
+    ``dataclasses.replace`` gives, without re-running ``__init__`` over its ~40 fields, ≈ 0.03 ms
+    a slot). ``room_constants`` hold the ball's box: each slot builds its own."""
+    context = copy.copy(first)
+    context.ball, context.ball_tuple, context.sampling = ball, tuple(ball.tolist()), sampling
+    context.details, context.room_constants = {}, None
+    return context
 
 
 def _select_over_slots(slots, settings, refused, window, prim, diagnostics) -> SwingPlan:

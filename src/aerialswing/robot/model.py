@@ -311,8 +311,9 @@ class RobotModel:
         (1.8 and 0.01 N m for Hydrus) and hover thrusts inside [thrust_min, thrust_max]. The
         allocation conditioning (``allocation_condition``) is this project's own, looser, test of
         invertibility; a shape must pass both to be planned for."""
-        fc = self.feasible_control(q)
-        hover = np.asarray(self.hover_thrusts(q))
+        A = np.asarray(self.allocation(q))      # once for both measures (≈ 0.1 ms a shape)
+        fc = feasible_control(A[..., 1:4, :], self.thrust_max)
+        hover = self._hover_from_allocation(A)
         inside = np.all((hover >= self.thrust_min) & (hover <= self.thrust_max), axis=-1)
         return (fc.rp_min >= self.fc_rp_min) & (fc.t_min >= self.fc_t_min) & inside
 
@@ -322,7 +323,10 @@ class RobotModel:
         Solves allocation(q) f = [m g, 0, 0, 0] (minimum-norm for N > 4). Singular shapes
         (``allocation_condition(q) < singular_tolerance``) are not inverted: their rows are NaN.
         """
-        A = np.asarray(self.allocation(q))
+        return self._hover_from_allocation(np.asarray(self.allocation(q)))
+
+    def _hover_from_allocation(self, A) -> np.ndarray:
+        """``hover_thrusts`` of the shapes whose allocation is ``A`` ((4, N) or (B, 4, N))."""
         single = A.ndim == 2
         A = A[None] if single else A
         cond = np.atleast_1d(allocation_condition(A, self.allocation_length, self.drag_ratio))
