@@ -14,7 +14,8 @@ from hypothesis import given, settings, strategies as st
 from aerialswing import _core
 from aerialswing import primitives as prim
 from aerialswing.planning.problem import SamplingSettings
-from aerialswing.planning.sampling import CHUNK, candidate_batch, sample_candidates, seed_words
+from aerialswing.planning.sampling import (CHUNK, HitRequest, candidate_batch, sample_candidates,
+                                           seed_words)
 
 G = np.array([0.0, 0.0, -9.81])
 D = np.array([1.0, 0.2, 0.0]) / np.hypot(1.0, 0.2)
@@ -34,11 +35,16 @@ def sampler(s, gravity=G, duration_min=0.5, cos_tolerance=math.cos(0.2)):
         duration=(lo, max(s.duration[1], lo)), cos_tolerance=cos_tolerance)
 
 
+def request(gravity=G):
+    return HitRequest(direction=D, yaw=0.4, gravity=gravity, offset=np.array([0.3, -0.8, 0.0]),
+                      normal=np.array([1.0, 0.0, 0.0]), ball=np.array([1.0, 1.0, 1.2]),
+                      start_position=START, duration_min=0.5, cos_tolerance=math.cos(0.2),
+                      start_velocity=V0, start_acceleration=A0)
+
+
 def draw(s, seed=None, threads=None, gravity=G):
-    return sample_candidates(s.seed if seed is None else seed, s, D, 0.4, gravity,
-                             np.array([0.3, -0.8, 0.0]), np.array([1.0, 0.0, 0.0]),
-                             np.array([1.0, 1.0, 1.2]), START, 0.5, math.cos(0.2),
-                             threads=threads, start_velocity=V0, start_acceleration=A0)
+    return sample_candidates(s.seed if seed is None else seed, s, request(gravity),
+                             threads=threads)
 
 
 def numpy_hit_states(s, seed, gravity=G):
@@ -111,9 +117,7 @@ def test_thread_counts_give_the_same_bits():
 def test_without_hit_positions_the_rest_is_the_same():
     s = SamplingSettings(candidates=CHUNK + 600, seed=13)
     full = draw(s, threads=2)
-    c = sample_candidates(13, s, D, 0.4, G, np.array([0.3, -0.8, 0.0]), np.array([1.0, 0.0, 0.0]),
-                          np.array([1.0, 1.0, 1.2]), START, 0.5, math.cos(0.2), threads=2,
-                          start_velocity=V0, start_acceleration=A0, hit_positions=False)
+    c = sample_candidates(13, s, request(), threads=2, hit_positions=False)
     assert "hit_position" not in c and set(full) - set(c) == {"hit_position"}
     for key in c:
         assert np.array_equal(c[key], full[key]), key

@@ -12,7 +12,7 @@ from aerialswing.planning.flatness import (attitude_from_acceleration, body_rate
                                            rotation_zyx)
 from aerialswing.planning.hit_geometry import RobotGeometry
 from aerialswing.planning.problem import SamplingSettings
-from aerialswing.planning.sampling import CHUNK, sample_candidates
+from aerialswing.planning.sampling import CHUNK, HitRequest, sample_candidates
 from aerialswing.robot import load_hydrus
 
 G = np.array([0.0, 0.0, -9.81])
@@ -23,10 +23,11 @@ START = np.zeros(3)
 
 def draw(settings, direction=D, yaw=0.4, offset=(0.3, -0.8, 0.0), normal=(1.0, 0.0, 0.0),
          ball=BALL, start=START, duration_min=0.5, cos_tolerance=math.cos(0.2), threads=None):
-    return sample_candidates(settings.seed, settings, np.asarray(direction, float), yaw, G,
-                             np.asarray(offset, float), np.asarray(normal, float),
-                             np.asarray(ball, float), np.asarray(start, float), duration_min,
-                             cos_tolerance, threads=threads)
+    request = HitRequest(direction=np.asarray(direction, float), yaw=yaw, gravity=G,
+                         offset=np.asarray(offset, float), normal=np.asarray(normal, float),
+                         ball=np.asarray(ball, float), start_position=np.asarray(start, float),
+                         duration_min=duration_min, cos_tolerance=cos_tolerance)
+    return sample_candidates(settings.seed, settings, request, threads=threads)
 
 
 def ks_uniform(x, lo, hi):

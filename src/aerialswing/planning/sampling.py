@@ -63,6 +63,8 @@ from __future__ import annotations
 
 import sys
 import threading
+from collections.abc import Sequence
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -182,51 +184,94 @@ def seed_words(seed: int) -> np.ndarray:
     return np.array(words, dtype=np.uint32)
 
 
-def sample_candidates(seed: int, settings, direction, yaw: float, gravity, offset, normal, ball,
-                      start_position, duration_min: float, cos_tolerance: float,
-                      threads: int | None = None, start_velocity=(0.0, 0.0, 0.0),
-                      start_acceleration=(0.0, 0.0, 0.0), hit_positions: bool = True,
-                      out: dict | None = None) -> dict:
-    """All ``settings.candidates`` candidates of ``seed``, in chunks of ``CHUNK`` (chunk k from
-    the k-th child of ``SeedSequence(seed)``), on ``threads`` threads (None: all cores).
+@dataclass(frozen=True)
+class HitRequest:
+    """What the candidates are drawn for (the caller's geometry and start state; the sampling
+    settings give the ranges). Vectors are 3-sequences (tuples or (3,) arrays), world frame
+    unless said otherwise.
 
-    For each candidate: velocity and acceleration at the hit, the hit attitude from the
-    acceleration and yaw, the CoG position that puts the sweet spot (``offset`` = sweet spot −
-    CoG, base frame) on the ball, the face normal's alignment with ``direction`` (``normal_ok``:
-    cos ≥ ``cos_tolerance``), the duration (clipped to [max(duration[0], duration_min),
-    duration[1]]), and the approach primitive from (``start_position``, ``start_velocity``,
-    ``start_acceleration``) to the hit state in that duration. Returns a dict of arrays
-    ``hit_position``, ``hit_velocity``, ``hit_acceleration`` (N, 3), ``duration`` (N,),
-    ``normal_ok`` (N,) bool, the primitives' jerk coefficients ``alpha``, ``beta``, ``gamma``
-    (N, 3) and ``cost`` (N,). ``hit_positions=False`` leaves ``hit_position`` out (the planner
-    needs it only for the solve: 24 of the 161 bytes per candidate less to write). ``out``: a
-    ``candidate_workspace`` to write into (its arrays are returned, fully overwritten) instead
-    of fresh arrays.
-    """
-    count = settings.candidates
-    words = seed_words(seed)
-    lo = max(settings.duration[0], duration_min)
-    sampler = _core.CandidateSampler(
-        direction=tuple(direction), yaw=float(yaw), gravity=tuple(gravity), offset=tuple(offset),
-        normal=tuple(normal), ball=tuple(ball), start=tuple(start_position),
-        hit_speed=settings.hit_speed, velocity_cone=settings.velocity_cone,
+    ``direction``: the desired ball direction (unit); ``yaw``: the fixed hit yaw (rad);
+    ``gravity``: the gravity vector (m/s²); ``offset``: sweet spot − CoG in the base frame;
+    ``normal``: the racket face normal in the base frame; ``ball``: the ball's position;
+    ``start_position``, ``start_velocity``, ``start_acceleration``: the CoG's start state (the
+    approach primitives start there); ``duration_min``: the lower end of the duration clip
+    besides ``settings.duration[0]`` (s: the racket's swing time); ``cos_tolerance``: the cosine
+    of the face normal's allowed angle to ``direction`` (``normal_ok``)."""
+
+    direction: Sequence[float]
+    yaw: float
+    gravity: Sequence[float]
+    offset: Sequence[float]
+    normal: Sequence[float]
+    ball: Sequence[float]
+    start_position: Sequence[float]
+    duration_min: float
+    cos_tolerance: float
+    start_velocity: Sequence[float] = (0.0, 0.0, 0.0)
+    start_acceleration: Sequence[float] = (0.0, 0.0, 0.0)
+
+
+def _sampler(settings, request: HitRequest):
+    """The C++ sampler of ``request`` with the ranges of ``settings`` (the duration clipped to
+    [max(duration[0], duration_min), duration[1]], never an empty range)."""
+    lo = max(settings.duration[0], request.duration_min)
+    return _core.CandidateSampler(
+        direction=tuple(request.direction), yaw=float(request.yaw),
+        gravity=tuple(request.gravity), offset=tuple(request.offset),
+        normal=tuple(request.normal), ball=tuple(request.ball),
+        start=tuple(request.start_position), hit_speed=settings.hit_speed,
+        velocity_cone=settings.velocity_cone,
         hit_acceleration_max=settings.hit_acceleration_max,
         average_speed=settings.average_speed, path_stretch=settings.path_stretch,
-        duration=(lo, max(settings.duration[1], lo)), cos_tolerance=float(cos_tolerance))
+        duration=(lo, max(settings.duration[1], lo)),
+        cos_tolerance=float(request.cos_tolerance))
+
+
+_DRAWN = ("hit_velocity", "hit_acceleration", "duration", "normal_ok", "alpha", "beta", "gamma",
+          "cost")
+
+
+def _draw_outputs(count: int, hit_positions: bool, out: dict | None) -> dict:
+    """The arrays the draw writes: ``out``'s (a ``candidate_workspace``) or fresh ones, and a
+    fresh ``hit_position`` if asked for."""
     if out is None:
         alpha, beta, gamma = np.empty((3, count, 3))    # one allocation, three C-contiguous blocks
         out = {"hit_velocity": np.empty((count, 3)), "hit_acceleration": np.empty((count, 3)),
                "duration": np.empty(count), "normal_ok": np.empty(count, dtype=bool),
                "alpha": alpha, "beta": beta, "gamma": gamma, "cost": np.empty(count)}
     else:
-        out = {name: out[name] for name in ("hit_velocity", "hit_acceleration", "duration",
-                                            "normal_ok", "alpha", "beta", "gamma", "cost")}
-        alpha, beta, gamma = out["alpha"], out["beta"], out["gamma"]
+        out = {name: out[name] for name in _DRAWN}
     if hit_positions:
         out["hit_position"] = np.empty((count, 3))
-    sampler.draw(words, tuple(start_velocity), tuple(start_acceleration), out.get("hit_position"),
-                 out["hit_velocity"], out["hit_acceleration"], out["duration"], out["normal_ok"],
-                 alpha, beta, gamma, out["cost"], threads=threads_arg(threads))
+    return out
+
+
+def sample_candidates(seed: int, settings, request: HitRequest, threads: int | None = None,
+                      hit_positions: bool = True, out: dict | None = None) -> dict:
+    """All ``settings.candidates`` candidates of ``seed`` for ``request``, in chunks of
+    ``CHUNK`` (chunk k from the k-th child of ``SeedSequence(seed)``), on ``threads`` threads
+    (None: all cores).
+
+    For each candidate: velocity and acceleration at the hit, the hit attitude from the
+    acceleration and ``request.yaw``, the CoG position that puts the sweet spot
+    (``request.offset`` = sweet spot − CoG, base frame) on the ball, the face normal's alignment
+    with ``request.direction`` (``normal_ok``: cos ≥ ``request.cos_tolerance``), the duration
+    (clipped to [max(duration[0], request.duration_min), duration[1]]), and the approach
+    primitive from the request's start state to the hit state in that duration. Returns a dict
+    of arrays ``hit_position``, ``hit_velocity``, ``hit_acceleration`` (N, 3), ``duration``
+    (N,), ``normal_ok`` (N,) bool, the primitives' jerk coefficients ``alpha``, ``beta``,
+    ``gamma`` (N, 3) and ``cost`` (N,). ``hit_positions=False`` leaves ``hit_position`` out
+    (the planner needs it only for the solve: 24 of the 161 bytes per candidate less to
+    write). ``out``: a ``candidate_workspace`` to write into (its arrays are returned, fully
+    overwritten) instead of fresh arrays.
+    """
+    words = seed_words(seed)
+    sampler = _sampler(settings, request)
+    out = _draw_outputs(settings.candidates, hit_positions, out)
+    sampler.draw(words, tuple(request.start_velocity), tuple(request.start_acceleration),
+                 out.get("hit_position"), out["hit_velocity"], out["hit_acceleration"],
+                 out["duration"], out["normal_ok"], out["alpha"], out["beta"], out["gamma"],
+                 out["cost"], threads=threads_arg(threads))
     return out
 
 

@@ -54,7 +54,7 @@ from .problem import (ARENA_HORIZONTAL_ROOM, Arena, PlannerLimits, SamplingSetti
                       joint_vector)
 from .racket_start import RacketBrake, racket_brake, with_brake
 from .reach import OUT_OF_REACH, out_of_reach
-from .sampling import candidate_batch, sample_candidates
+from .sampling import HitRequest, candidate_batch, sample_candidates
 from .store import SetupStore, racket_acceleration_budget  # noqa: F401 (re-exported)
 from .swing_joint import JointLimits, JointTrajectory, backswing_duration, plan_swing_joint
 from .swing_joint import _infeasible as swing_infeasible
@@ -342,6 +342,18 @@ def _adopt(context, setup) -> None:
     context.brake = setup.brake
 
 
+def _hit_request(context, setup) -> HitRequest:
+    """What the plan's candidates are drawn for: the context's ball, direction, normal tolerance
+    and start state, the set-up's hit pose (yaw, sweet-spot offset, face normal) and shortest
+    duration."""
+    pose = setup.pose
+    return HitRequest(direction=context.direction, yaw=pose.yaw, gravity=context.gravity,
+                      offset=pose.offset, normal=pose.normal, ball=context.ball,
+                      start_position=context.p0, duration_min=setup.duration_min,
+                      cos_tolerance=math.cos(context.normal_tolerance),
+                      start_velocity=context.v0, start_acceleration=context.a0)
+
+
 def _draw_and_certify(context, setup, q0_racket, prim, diagnostics) -> Candidates:
     """Steps 2–3: sample and solve the candidates, certify them, count them, keep those with
     room to stop."""
@@ -355,10 +367,8 @@ def _draw_and_certify(context, setup, q0_racket, prim, diagnostics) -> Candidate
     # (``sampling.Workspaces``: no fresh pages to fault in and zero)
     workspace = context.store.workspaces.take(n)
     # the hit states and their approach primitives (jerk coefficients, cost) in one C++ call
-    drawn = sample_candidates(sampling.seed, sampling, context.direction, pose.yaw, gravity,
-                              pose.offset, pose.normal, context.ball, p0, setup.duration_min,
-                              math.cos(context.normal_tolerance), sampling.threads, v0, a0,
-                              hit_positions=False, out=workspace)
+    drawn = sample_candidates(sampling.seed, sampling, _hit_request(context, setup),
+                              sampling.threads, hit_positions=False, out=workspace)
     normal_ok = drawn["normal_ok"]
     timing["sampling"] = time.perf_counter() - mark
     mark = time.perf_counter()
