@@ -137,6 +137,39 @@ class _ContactProbe:
         self.vel6 = np.zeros(6)
 
 
+@dataclass(frozen=True, slots=True)
+class _Loop:
+    """A run's fixed quantities (``Simulation._loop``)."""
+    n_ticks: int                  # control ticks to the end
+    steps_per_tick: int           # physics steps per control tick
+    frame_dt: float | None        # s between video frames (None: no frames)
+    head: set                     # the racket head's geoms (a contact with one is a hit)
+    rotor_act_adr: object         # the rotors' actuator states (slice or index array)
+    ball_dof: int | None          # the ball's first velocity index (None: no ball)
+    wind: np.ndarray              # the steady wind (m/s)
+    gust: DrydenGust | None       # the run's turbulence
+    probe: _ContactProbe          # the state before the last physics step near the ball
+
+
+@dataclass(slots=True)
+class _Flight:
+    """What a run's ticks accumulate (``Simulation._tick``): the log and the frames, the ball's
+    contact and velocities, and the figures the metrics read."""
+    launched: bool = True                      # the thrown ball released (True: no throw)
+    log: SimLog = field(default_factory=SimLog)
+    frames: list = field(default_factory=list)
+    next_frame: float = 0.0                    # s: the next video frame's time
+    contact: ContactEvent | None = None
+    ball_launch: tuple | None = None           # (time, velocity): the first tick off the strings
+    ball_exit: np.ndarray | None = None        # velocity BALL_EXIT_DELAY after the contact
+    crashed: bool = False
+    max_tilt: float = 0.0                      # deg
+    max_yaw_err: float = 0.0                   # rad
+    saturated_ticks: int = 0
+    sq_err: float = 0.0                        # sum of squared CoG tracking errors (m²)
+    n_err: int = 0
+
+
 class Simulation:
     """One closed-loop run. ``robot_model`` is the controller's model (``aerialswing.robot``);
     ``reference`` is a ``SwingPlan`` or any object with its ``sample(t)``."""
@@ -345,91 +378,123 @@ class Simulation:
                 self.m.body_gravcomp[self.sim.ball_body] = 1.0   # leave the model as it was built
 
     def _run(self, progress=None) -> SimResult:
-        m, d, s, cfg = self.m, self.d, self.sim, self.config
+        """The loop: set-up (``_loop``), one ``_tick`` per control period until the end or a
+        crash (with ``stop_on_crash``), then the metrics (``_result``)."""
         self._reset()
-        gust = self._gust()
-        wind = np.asarray(self.perturbation.wind, dtype=float)
-        total = self.total_time
-        n_steps = int(round(total / m.opt.timestep))
-        steps_per_tick = max(1, int(round(1.0 / (cfg.control_rate_hz * m.opt.timestep))))
-        log = SimLog()
-        frames = []
-        frame_dt = 1.0 / cfg.frame_rate if cfg.frame_rate > 0 else None
-        next_frame = 0.0
-        ball_body = s.ball_body
-        head = set(int(x) for x in s.racket_head_geoms)
-        contact: ContactEvent | None = None
-        ball_exit = None
-        ball_launch = None
-        saturated_ticks = 0
-        ticks = 0
-        crashed = False
-        max_tilt = 0.0
-        max_yaw_err = 0.0
-        sq_err, n_err = 0.0, 0
-        probe = _ContactProbe()
-        rotor_act_adr = _as_slice(m.actuator_actadr[s.rotor_actuators])
+        loop, flight = self._loop(), _Flight(launched=self.throw is None)
         wall0 = _time.perf_counter()
-        cmd = None
-        n_ticks = int(math.ceil(n_steps / steps_per_tick))
-        ball_dof = m.jnt_dofadr[m.body_jntadr[ball_body]] if ball_body is not None else None
-        rotor_ctrl, joint_ctrl = self._rotor_ctrl, self._joint_ctrl
-        base = s.base_body
-        truth, estimate, control = self.truth, self.estimator.update, self.controller.update
-        launched = self.throw is None
-        hook = self.tick_hook
-        for tick in range(n_ticks):
-            if not launched and d.time >= self.throw.launch_time - 1e-9:
-                launch(m, d, self.throw.launch_velocity, position=self.throw.launch_position)
-                launched = True
-            if hook is not None:
-                hook(d.time, contact is not None)
-            est = estimate(truth())
-            cmd = control(est)
-            d.ctrl[rotor_ctrl] = cmd.rotor_thrusts
-            d.ctrl[joint_ctrl] = cmd.joint_targets
-            if self.drag is not None:
-                self.drag.apply(d, wind + gust.step() if gust is not None else wind)
-            self._supervise(est, cmd)
-            ticks += 1
-            saturated_ticks += int(cmd.saturated)
-            ref = self.controller.last_reference
-            xm = d.xmat[base]
-            xl = xm.tolist()
-            xm0, _, _, xm3, _, _, _, _, xm8 = xl
-            tilt = math.degrees(math.acos(max(-1.0, min(1.0, xm8))))
-            yaw_err = abs((math.atan2(xm3, xm0) - float(ref.yaw) + math.pi) % (2 * math.pi) - math.pi)
-            max_tilt = max(max_tilt, tilt)
-            max_yaw_err = max(max_yaw_err, yaw_err)
-            cx, cy, cz = d.subtree_com[base].tolist()
-            rx, ry, rz = ref.cog_position.tolist()
-            ex, ey, ez = cx - rx, cy - ry, cz - rz
-            sq_err += ex * ex + ey * ey + ez * ez
-            n_err += 1
-            if tilt > CRASH_TILT_DEG:
-                crashed = True
-            if tick % cfg.log_every == 0:
-                if self._log_row(log, ref, cmd, xl, tilt, yaw_err, rotor_act_adr) < CRASH_HEIGHT:
-                    crashed = True
-                if progress is not None and tick % (10 * cfg.log_every) == 0:
-                    progress(d.time, total)
-            if crashed and cfg.stop_on_crash:
+        for tick in range(loop.n_ticks):
+            if not self._tick(loop, flight, tick, progress):
                 break
-            if frame_dt is not None and d.time >= next_frame - 1e-9:
-                next_frame += self._record_frame(frames, frame_dt)
-            contact = self._step_tick(steps_per_tick, contact, head, probe)
-            if contact is not None and ball_launch is None and not self._ball_touching():
-                ball_launch = (d.time, d.qvel[ball_dof:ball_dof + 3].copy())
-            if contact is not None and ball_exit is None and d.time >= contact.time + BALL_EXIT_DELAY - 1e-9:
-                ball_exit = d.qvel[ball_dof:ball_dof + 3].copy()
-        wall = _time.perf_counter() - wall0
-        logs = log.arrays()
-        metrics = compute_metrics(self, logs, contact, ball_exit, ball_launch=ball_launch, crashed=crashed, max_tilt=max_tilt,
-                                  max_yaw_err=max_yaw_err, saturated_s=saturated_ticks / cfg.control_rate_hz,
-                                  tracking_rms=math.sqrt(sq_err / n_err) if n_err else float("nan"),
+        return self._result(flight, _time.perf_counter() - wall0)
+
+    def _loop(self) -> _Loop:
+        """The run's fixed quantities (after ``_reset``: the gust starts its stream here)."""
+        m, s, cfg = self.m, self.sim, self.config
+        n_steps = int(round(self.total_time / m.opt.timestep))
+        steps_per_tick = max(1, int(round(1.0 / (cfg.control_rate_hz * m.opt.timestep))))
+        ball_body = s.ball_body
+        return _Loop(
+            n_ticks=int(math.ceil(n_steps / steps_per_tick)), steps_per_tick=steps_per_tick,
+            frame_dt=1.0 / cfg.frame_rate if cfg.frame_rate > 0 else None,
+            head=set(int(x) for x in s.racket_head_geoms),
+            rotor_act_adr=_as_slice(m.actuator_actadr[s.rotor_actuators]),
+            ball_dof=m.jnt_dofadr[m.body_jntadr[ball_body]] if ball_body is not None else None,
+            wind=np.asarray(self.perturbation.wind, dtype=float), gust=self._gust(),
+            probe=_ContactProbe())
+
+    def _tick(self, loop: _Loop, flight: _Flight, tick: int, progress) -> bool:
+        """One control period: the throw's release and the hook, the control, the tracking
+        figures, the log row (every ``log_every`` ticks), the crash check, a video frame when
+        due, the physics; False when the run stops here (a crash, with ``stop_on_crash``)."""
+        d, cfg = self.d, self.config
+        self._before_control(flight)
+        cmd = self._control(loop)
+        flight.saturated_ticks += int(cmd.saturated)
+        ref = self.controller.last_reference
+        xl, tilt, yaw_err = self._track(flight, ref)
+        if tilt > CRASH_TILT_DEG:
+            flight.crashed = True
+        if tick % cfg.log_every == 0:
+            if self._log_row(flight.log, ref, cmd, xl, tilt, yaw_err,
+                             loop.rotor_act_adr) < CRASH_HEIGHT:
+                flight.crashed = True
+            if progress is not None and tick % (10 * cfg.log_every) == 0:
+                progress(d.time, self.total_time)
+        if flight.crashed and cfg.stop_on_crash:
+            return False
+        if loop.frame_dt is not None and d.time >= flight.next_frame - 1e-9:
+            flight.next_frame += self._record_frame(flight.frames, loop.frame_dt)
+        self._physics(loop, flight)
+        return True
+
+    def _before_control(self, flight: _Flight) -> None:
+        """Release the thrown ball when its launch time has come; call the tick hook."""
+        d = self.d
+        if not flight.launched and d.time >= self.throw.launch_time - 1e-9:
+            launch(self.m, d, self.throw.launch_velocity, position=self.throw.launch_position)
+            flight.launched = True
+        if self.tick_hook is not None:
+            self.tick_hook(d.time, flight.contact is not None)
+
+    def _control(self, loop: _Loop):
+        """Estimate, control, write the commands (and the wind's drag), feed the supervisor;
+        returns the controller's command."""
+        d = self.d
+        est = self.estimator.update(self.truth())
+        cmd = self.controller.update(est)
+        d.ctrl[self._rotor_ctrl] = cmd.rotor_thrusts
+        d.ctrl[self._joint_ctrl] = cmd.joint_targets
+        if self.drag is not None:
+            gust = loop.gust
+            self.drag.apply(d, loop.wind + gust.step() if gust is not None else loop.wind)
+        self._supervise(est, cmd)
+        return cmd
+
+    def _track(self, flight: _Flight, ref) -> tuple:
+        """This tick's tilt (deg) and yaw error (rad) against ``ref`` into the run's maxima, the
+        CoG's squared tracking error into its sum; returns (base rotation as a row-major
+        9-list, tilt, yaw error)."""
+        d, base = self.d, self.sim.base_body
+        xl = d.xmat[base].tolist()
+        xm0, _, _, xm3, _, _, _, _, xm8 = xl
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, xm8))))
+        yaw_err = abs((math.atan2(xm3, xm0) - float(ref.yaw) + math.pi) % (2 * math.pi) - math.pi)
+        flight.max_tilt = max(flight.max_tilt, tilt)
+        flight.max_yaw_err = max(flight.max_yaw_err, yaw_err)
+        cx, cy, cz = d.subtree_com[base].tolist()
+        rx, ry, rz = ref.cog_position.tolist()
+        ex, ey, ez = cx - rx, cy - ry, cz - rz
+        flight.sq_err += ex * ex + ey * ey + ez * ez
+        flight.n_err += 1
+        return xl, tilt, yaw_err
+
+    def _physics(self, loop: _Loop, flight: _Flight) -> None:
+        """One control period of physics (``_step_tick``); the ball's velocity as it leaves the
+        strings and ``BALL_EXIT_DELAY`` after the contact."""
+        d, dof = self.d, loop.ball_dof
+        contact = flight.contact = self._step_tick(loop.steps_per_tick, flight.contact, loop.head,
+                                                   loop.probe)
+        if contact is not None and flight.ball_launch is None and not self._ball_touching():
+            flight.ball_launch = (d.time, d.qvel[dof:dof + 3].copy())
+        if (contact is not None and flight.ball_exit is None
+                and d.time >= contact.time + BALL_EXIT_DELAY - 1e-9):
+            flight.ball_exit = d.qvel[dof:dof + 3].copy()
+
+    def _result(self, flight: _Flight, wall: float) -> SimResult:
+        """The run's log, metrics (with the supervisor's) and frames."""
+        d, cfg = self.d, self.config
+        logs = flight.log.arrays()
+        metrics = compute_metrics(self, logs, flight.contact, flight.ball_exit,
+                                  ball_launch=flight.ball_launch, crashed=flight.crashed,
+                                  max_tilt=flight.max_tilt, max_yaw_err=flight.max_yaw_err,
+                                  saturated_s=flight.saturated_ticks / cfg.control_rate_hz,
+                                  tracking_rms=(math.sqrt(flight.sq_err / flight.n_err)
+                                                if flight.n_err else float("nan")),
                                   sim_time=d.time, wall=wall)
         metrics.update(self.supervisor.metrics())
-        return SimResult(metrics, logs, contact, frames, self.thrust_range, self.hit_time)
+        return SimResult(metrics, logs, flight.contact, flight.frames, self.thrust_range,
+                         self.hit_time)
 
 
 def _wrap(angle):
