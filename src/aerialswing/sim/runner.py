@@ -483,18 +483,20 @@ class Simulation:
 
     def _result(self, flight: _Flight, wall: float) -> SimResult:
         """The run's log, metrics (with the supervisor's) and frames."""
-        d, cfg = self.d, self.config
         logs = flight.log.arrays()
-        metrics = compute_metrics(self, logs, flight.contact, flight.ball_exit,
-                                  ball_launch=flight.ball_launch, crashed=flight.crashed,
-                                  max_tilt=flight.max_tilt, max_yaw_err=flight.max_yaw_err,
-                                  saturated_s=flight.saturated_ticks / cfg.control_rate_hz,
-                                  tracking_rms=(math.sqrt(flight.sq_err / flight.n_err)
-                                                if flight.n_err else float("nan")),
-                                  sim_time=d.time, wall=wall)
+        metrics = compute_metrics(self, logs, self._summary(flight, wall))
         metrics.update(self.supervisor.metrics())
         return SimResult(metrics, logs, flight.contact, flight.frames, self.thrust_range,
                          self.hit_time)
+
+    def _summary(self, flight: _Flight, wall: float) -> FlightSummary:
+        """The loop's figures as ``compute_metrics`` reads them (``wall``: s of the loop)."""
+        rms = math.sqrt(flight.sq_err / flight.n_err) if flight.n_err else float("nan")
+        return FlightSummary(
+            contact=flight.contact, ball_exit=flight.ball_exit, ball_launch=flight.ball_launch,
+            crashed=flight.crashed, max_tilt=flight.max_tilt, max_yaw_err=flight.max_yaw_err,
+            saturated_s=flight.saturated_ticks / self.config.control_rate_hz, tracking_rms=rms,
+            sim_time=self.d.time, wall=wall)
 
 
 def _wrap(angle):
@@ -533,45 +535,91 @@ def swing_metrics(plan, log: dict, contact: ContactEvent | None) -> dict:
     return out
 
 
-def compute_metrics(simulation: Simulation, log: dict, contact: ContactEvent | None, ball_exit,
-                    *, ball_launch=None, crashed: bool, max_tilt: float, max_yaw_err: float, saturated_s: float,
-                    tracking_rms: float, sim_time: float, wall: float) -> dict:
-    sim = simulation
-    hit = bool(contact is not None and contact.racket_head)
-    out = {"hit": hit}
-    if contact is not None:
-        out["contact_time_s"] = float(contact.time)
-        out["contact_offset_m"] = float(np.linalg.norm(contact.position - contact.sweet_spot_position))
-        out["racket_speed_mps"] = float(np.linalg.norm(contact.sweet_spot_velocity))
-    else:
-        out["contact_time_s"] = None
-        out["contact_offset_m"] = None
-        out["racket_speed_mps"] = None
-    if ball_exit is not None:
-        out["ball_speed_mps"] = float(np.linalg.norm(ball_exit))
-        if sim.ball_direction is not None and np.linalg.norm(ball_exit) > 1e-9:
-            c = float(ball_exit @ sim.ball_direction / np.linalg.norm(ball_exit))
-            out["ball_direction_error_deg"] = math.degrees(math.acos(max(-1.0, min(1.0, c))))
-        else:
-            out["ball_direction_error_deg"] = None
-    else:
-        out["ball_speed_mps"] = None
-        out["ball_direction_error_deg"] = None
-    # the ball as it leaves the strings (first control tick without contact), free of gravity's
-    # 0.1 s of bending: the momentum exchange itself
-    if ball_launch is not None:
-        t_l, v_l = ball_launch
-        out["contact_duration_s"] = float(t_l - contact.time)
-        out["ball_launch_velocity"] = [float(x) for x in v_l]
-        out["ball_launch_speed_mps"] = float(np.linalg.norm(v_l))
-        if sim.ball_direction is not None and np.linalg.norm(v_l) > 1e-9:
-            c = float(v_l @ sim.ball_direction / np.linalg.norm(v_l))
-            out["ball_launch_direction_error_deg"] = math.degrees(math.acos(max(-1.0, min(1.0, c))))
+@dataclass(frozen=True)
+class FlightSummary:
+    """What ``compute_metrics`` reads of a run besides its log (``Simulation._summary``)."""
+    contact: ContactEvent | None   # the ball's first contact with the robot
+    ball_exit: np.ndarray | None   # the ball's velocity BALL_EXIT_DELAY after the contact
+    ball_launch: tuple | None      # (time, velocity) at the first tick the ball is off the strings
+    crashed: bool
+    max_tilt: float                # deg
+    max_yaw_err: float             # rad
+    saturated_s: float             # s of rotor saturation
+    tracking_rms: float            # m: the CoG's RMS tracking error over the control ticks
+    sim_time: float                # s simulated
+    wall: float                    # s of wall time of the loop
+
+
+def compute_metrics(simulation: Simulation, log: dict, flight: FlightSummary) -> dict:
+    """The run's metrics (docs/simulation.md) from its log (``SimLog.arrays()``) and
+    ``flight``; the simulation gives the ball direction, recovery point, planned hit time and
+    reference (a tick hook may have changed them during the run)."""
+    contact = flight.contact
+    out = {"hit": bool(contact is not None and contact.racket_head)}
+    out.update(_contact_metrics(contact))
+    out.update(_ball_metrics(flight.ball_exit, simulation.ball_direction))
+    if flight.ball_launch is not None:
+        out.update(_launch_metrics(flight.ball_launch, contact, simulation.ball_direction))
     if contact is not None:
         out["racket_velocity"] = [float(x) for x in contact.sweet_spot_velocity]
-    out["crashed"] = bool(crashed)
-    # recovery: from the contact (or the planned hit time), the first time after which the CoG
-    # stays within RECOVERY_RADIUS of the recovery point and below RECOVERY_SPEED to the end
+    out["crashed"] = bool(flight.crashed)
+    out.update(_recovery_metrics(simulation, log, contact, flight.crashed))
+    out["max_tilt_deg"] = float(flight.max_tilt)
+    out["max_yaw_error_deg"] = math.degrees(flight.max_yaw_err)
+    out["rotor_saturation_s"] = float(flight.saturated_s)
+    out.update(swing_metrics(simulation.reference, log, contact))
+    out["tracking_rms_m"] = float(flight.tracking_rms)
+    out["sim_time_s"] = float(flight.sim_time)
+    out["sim_realtime_factor"] = float(flight.sim_time / flight.wall) if flight.wall > 0 else None
+    return out
+
+
+def _contact_metrics(contact: ContactEvent | None) -> dict:
+    """The contact's time, its offset from the sweet spot and the racket's speed (None each
+    without a contact)."""
+    if contact is None:
+        return {"contact_time_s": None, "contact_offset_m": None, "racket_speed_mps": None}
+    return {"contact_time_s": float(contact.time),
+            "contact_offset_m": float(np.linalg.norm(contact.position - contact.sweet_spot_position)),
+            "racket_speed_mps": float(np.linalg.norm(contact.sweet_spot_velocity))}
+
+
+def _direction_error_deg(velocity, direction) -> float | None:
+    """The angle (deg) of ``velocity`` to the unit ``direction``; None without a direction or
+    for a zero (or NaN) velocity."""
+    speed = np.linalg.norm(velocity)
+    if direction is None or not speed > 1e-9:
+        return None
+    c = float(velocity @ direction / speed)
+    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+
+
+def _ball_metrics(ball_exit, direction) -> dict:
+    """The ball's speed and direction error ``BALL_EXIT_DELAY`` after the contact."""
+    if ball_exit is None:
+        return {"ball_speed_mps": None, "ball_direction_error_deg": None}
+    return {"ball_speed_mps": float(np.linalg.norm(ball_exit)),
+            "ball_direction_error_deg": _direction_error_deg(ball_exit, direction)}
+
+
+def _launch_metrics(ball_launch, contact: ContactEvent, direction) -> dict:
+    """The ball as it leaves the strings (first control tick without contact), free of
+    gravity's 0.1 s of bending: the momentum exchange itself. The direction error only where
+    it is defined."""
+    t_l, v_l = ball_launch
+    out = {"contact_duration_s": float(t_l - contact.time),
+           "ball_launch_velocity": [float(x) for x in v_l],
+           "ball_launch_speed_mps": float(np.linalg.norm(v_l))}
+    error = _direction_error_deg(v_l, direction)
+    if error is not None:
+        out["ball_launch_direction_error_deg"] = error
+    return out
+
+
+def _recovery_metrics(sim: Simulation, log: dict, contact: ContactEvent | None,
+                      crashed: bool) -> dict:
+    """Recovery: from the contact (or the planned hit time), the first time after which the CoG
+    stays within RECOVERY_RADIUS of the recovery point and below RECOVERY_SPEED to the end."""
     t = log["time"]
     rec_t0 = contact.time if contact is not None else (sim.hit_time or 0.0)
     recovered, rec_time = False, None
@@ -584,13 +632,4 @@ def compute_metrics(simulation: Simulation, log: dict, contact: ContactEvent | N
             first = bad[-1] + 1 if len(bad) else 0
             recovered = True
             rec_time = float(t[first] - rec_t0)
-    out["recovered"] = recovered
-    out["recovery_time_s"] = rec_time
-    out["max_tilt_deg"] = float(max_tilt)
-    out["max_yaw_error_deg"] = math.degrees(max_yaw_err)
-    out["rotor_saturation_s"] = float(saturated_s)
-    out.update(swing_metrics(sim.reference, log, contact))
-    out["tracking_rms_m"] = float(tracking_rms)
-    out["sim_time_s"] = float(sim_time)
-    out["sim_realtime_factor"] = float(sim_time / wall) if wall > 0 else None
-    return out
+    return {"recovered": recovered, "recovery_time_s": rec_time}
