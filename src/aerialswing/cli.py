@@ -122,14 +122,14 @@ def _simulate(args: argparse.Namespace) -> int:
         os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: offscreen rendering
     if args.throw is not None:
         return _simulate_throw(args)
-    from aerialswing.sim.command import run_simulate
+    from aerialswing.sim.command import SwingRequest, run_simulate
 
-    return run_simulate(ball=args.ball, seed=args.seed, json_path=args.json, video_path=args.video,
-                        progress=not args.no_progress, hit_direction=args.hit_direction,
-                        arena=_arena(args.arena), start=args.start, yaw=args.yaw,
-                        candidates=args.candidates, replay_path=args.replay, camera=args.camera,
-                        perturbation=_perturbation(args),
-                        battery_voltage=args.battery_voltage)
+    swing = SwingRequest(args.ball, seed=args.seed, start=args.start, yaw=args.yaw,
+                         hit_direction=args.hit_direction, arena=_arena(args.arena),
+                         candidates=args.candidates, perturbation=_perturbation(args),
+                         battery_voltage=args.battery_voltage)
+    return run_simulate(swing, json_path=args.json, video_path=args.video, replay_path=args.replay,
+                        camera=args.camera, progress=not args.no_progress)
 
 
 def _simulate_throw(args: argparse.Namespace) -> int:

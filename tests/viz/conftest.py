@@ -6,10 +6,11 @@ import pytest
 @pytest.fixture(scope="session")
 def demo_swing():
     """(robot model, SwingRun with frames at 30/s and 120/s around the hit, planner diagnostics)."""
-    from aerialswing.sim.command import DEMO_BALL, run_one
+    from aerialswing.sim.command import DEMO_BALL, SwingRequest, run_one
 
     diagnostics: dict = {}
-    model, run = run_one(DEMO_BALL, seed=0, progress=False, frame_rate=30.0, diagnostics=diagnostics)
+    model, run = run_one(SwingRequest(DEMO_BALL, seed=0), progress=False, frame_rate=30.0,
+                         diagnostics=diagnostics)
     return model, run, diagnostics
 
 

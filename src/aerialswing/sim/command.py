@@ -12,6 +12,7 @@ import json
 import math
 import os
 import sys
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -69,45 +70,87 @@ def _estimated_duration(plan, settle: float) -> float:
     return float(plan.duration) + settle
 
 
-def run_one(ball, *, seed: int, progress: bool, frame_rate: float = 0.0, diagnostics=None, candidates=None,
-            start=None, yaw=None, hit_direction=None, arena=None, perturbation=None, battery_voltage=None):
-    """Plan and simulate one swing from ``start`` (default ``scenario.DEFAULT_START``) at the start
-    yaw ``yaw`` (default: the planner's choice), in ``arena`` (default: the planner's), planned
-    and flown at ``battery_voltage`` (V, default the full battery: the robot measures it). Returns
-    ``(robot model, SwingRun)``."""
-    from aerialswing.planning import plan_swing
-    from aerialswing.cli_support import robot_model
-    from aerialswing.sim.runner import RunConfig
-    from aerialswing.sim.scenario import (DEFAULT_START, NoFeasibleSwing, ScenarioError, simulate_swing,
-                                          validate_ball)
+@dataclass(frozen=True)
+class SwingRequest:
+    """One swing to plan and fly (``run_one``): the ball (m, world frame), the seed, the start
+    (default ``scenario.DEFAULT_START``), the start yaw (default: the planner's choice), the
+    hit direction and the arena (default: the planner's), the sampled candidates (default: the
+    planner's), the simulated robot's perturbation (default: none) and the battery voltage (V,
+    default the full battery: the robot measures it; the plan and the flight use it). Plain
+    values: ``run_one`` checks them (``ScenarioError`` naming the option)."""
+    ball: object
+    seed: int = 0
+    start: object = None
+    yaw: float | None = None
+    hit_direction: object = None
+    arena: object = None
+    candidates: int | None = None
+    perturbation: object = None
+    battery_voltage: float | None = None
 
-    start = validate_start(DEFAULT_START if start is None else start)
-    ball = validate_ball(ball, start)
-    if yaw is not None and not math.isfinite(yaw):
-        raise ScenarioError(f"--yaw must be finite, got {yaw!r}")
-    if candidates is not None and candidates < 1:
-        raise ScenarioError(f"--candidates must be >= 1, got {candidates}")
-    model = robot_model(battery_voltage)
-    kwargs = {"seed": seed, "start_yaw": yaw, "diagnostics": diagnostics, "hit_direction": hit_direction,
-              "arena": arena}
-    if candidates is not None:
-        kwargs["candidates"] = candidates
+
+def run_one(swing: SwingRequest, *, progress: bool, frame_rate: float = 0.0, diagnostics=None):
+    """Plan and simulate ``swing``, with ``frame_rate`` video frames a second (0: none) and the
+    planner's ``diagnostics``. Returns ``(robot model, SwingRun)``; ``NoFeasibleSwing`` if the
+    planner finds no swing."""
+    from aerialswing.cli_support import robot_model
+    from aerialswing.sim.scenario import simulate_swing
+
+    start, ball = _checked(swing)
+    model = robot_model(swing.battery_voltage)
+    plan = _plan_one(swing, model, start, ball, diagnostics)
+    cfg = _run_config(swing, plan, frame_rate)
+    callback, close = _progress_bar(_estimated_duration(plan, cfg.settle_time), "simulating", progress)
+    try:
+        run = simulate_swing(ball, seed=swing.seed, start_position=start, robot_model=model, plan=plan,
+                             run_config=cfg, frame_rate=frame_rate, progress=callback)
+    finally:
+        close()
+    return model, run
+
+
+def _checked(swing: SwingRequest) -> tuple:
+    """(start, ball) of ``swing`` as arrays; ``ScenarioError`` for a bad start, ball, yaw or
+    candidate count."""
+    from aerialswing.sim.scenario import DEFAULT_START, ScenarioError, validate_ball
+
+    start = validate_start(DEFAULT_START if swing.start is None else swing.start)
+    ball = validate_ball(swing.ball, start)
+    if swing.yaw is not None and not math.isfinite(swing.yaw):
+        raise ScenarioError(f"--yaw must be finite, got {swing.yaw!r}")
+    if swing.candidates is not None and swing.candidates < 1:
+        raise ScenarioError(f"--candidates must be >= 1, got {swing.candidates}")
+    return start, ball
+
+
+def _plan_one(swing: SwingRequest, model, start, ball, diagnostics):
+    """The swing's plan; ``NoFeasibleSwing`` naming what blocked it."""
+    from aerialswing.planning import plan_swing
+    from aerialswing.sim.scenario import NoFeasibleSwing
+
+    kwargs = {"seed": swing.seed, "start_yaw": swing.yaw, "diagnostics": diagnostics,
+              "hit_direction": swing.hit_direction, "arena": swing.arena}
+    if swing.candidates is not None:
+        kwargs["candidates"] = swing.candidates
     plan = plan_swing(model, start, ball, **kwargs)
     if plan.status != "ok":
         raise NoFeasibleSwing(f"no feasible swing to the ball at {tuple(float(x) for x in ball)}: blocked by "
                               f"{plan.status!r}" + (f" ({plan.message})" if plan.message else ""))
-    cfg = RunConfig(seed=seed) if perturbation is None else RunConfig(seed=seed, perturbation=perturbation)
+    return plan
+
+
+def _run_config(swing: SwingRequest, plan, frame_rate: float):
+    """The flight's ``RunConfig``: the swing's seed and perturbation; with frames, 4x slow motion
+    (120 frames/s played at 30) for 0.3 s either side of the planned hit."""
+    from aerialswing.sim.runner import RunConfig
+
+    perturbation = swing.perturbation
+    cfg = RunConfig(seed=swing.seed) if perturbation is None else RunConfig(seed=swing.seed,
+                                                                             perturbation=perturbation)
     if frame_rate:
-        # 4x slow motion (120 frames/s played at 30) for 0.3 s either side of the planned hit
         cfg.slow_motion_window = _slow_window(plan)
         cfg.slow_motion_rate = 4 * frame_rate
-    callback, close = _progress_bar(_estimated_duration(plan, cfg.settle_time), "simulating", progress)
-    try:
-        run = simulate_swing(ball, seed=seed, start_position=start, robot_model=model, plan=plan, run_config=cfg,
-                             frame_rate=frame_rate, progress=callback)
-    finally:
-        close()
-    return model, run
+    return cfg
 
 
 def validate_start(start) -> np.ndarray:
@@ -124,28 +167,24 @@ def validate_start(start) -> np.ndarray:
     return s
 
 
-def run_simulate(*, ball, seed=0, json_path=None, video_path=None, progress=True, start=None, yaw=None,
-                 candidates=None, replay_path=None, camera="side", hit_direction=None, arena=None,
-                 perturbation=None, battery_voltage=None) -> int:
+def run_simulate(swing: SwingRequest, *, json_path=None, video_path=None, replay_path=None, camera="side",
+                 progress=True) -> int:
+    """``aerialswing simulate --ball``: plan and fly ``swing``, print its metrics, write the
+    outputs asked for (checked, with the scenario and the battery voltage, before any work)."""
     if video_path:
         _gl_default()  # before anything imports mujoco: the GL backend is chosen at import
+    from aerialswing.cli_support import robot_model
     from aerialswing.planning.command import check_scenario
     from aerialswing.sim.scenario import DEFAULT_START
 
-    from aerialswing.cli_support import robot_model
-
-    check_scenario(ball, DEFAULT_START if start is None else start, hit_direction)
-    robot_model(battery_voltage)   # a bad --battery-voltage before any work
+    check_scenario(swing.ball, DEFAULT_START if swing.start is None else swing.start, swing.hit_direction)
+    robot_model(swing.battery_voltage)   # a bad --battery-voltage before any work
     json_path, video_path = output_file("--json", json_path), output_file("--video", video_path)
     replay_path = output_file("--replay", replay_path)
     diagnostics: dict | None = {} if replay_path else None
-    model, run = run_one(ball, seed=seed, progress=progress, diagnostics=diagnostics, candidates=candidates,
-                         start=start, yaw=yaw, frame_rate=30.0 if video_path or replay_path else 0.0,
-                         hit_direction=hit_direction, arena=arena, perturbation=perturbation,
-                         battery_voltage=battery_voltage)
-    where = "" if start is None else f" from {tuple(round(float(x), 3) for x in start)}"
-    flown = "" if perturbation is None or perturbation.is_nominal else f", perturbed: {perturbation.describe()}"
-    print(f"simulated swing to the ball at {tuple(round(float(x), 3) for x in ball)}{where} (seed {seed}{flown}):")
+    model, run = run_one(swing, progress=progress, diagnostics=diagnostics,
+                         frame_rate=30.0 if video_path or replay_path else 0.0)
+    print(_simulated_header(swing))
     print("\n".join(summary_lines(run.metrics)))
     if json_path:
         _write_json(json_path, run.metrics)
@@ -155,6 +194,15 @@ def run_simulate(*, ball, seed=0, json_path=None, video_path=None, progress=True
     if replay_path:
         _write_replay(run, model, diagnostics, replay_path)
     return 0
+
+
+def _simulated_header(swing: SwingRequest) -> str:
+    """The line above the metrics: the ball, the start (if given), the seed, the perturbation."""
+    start, perturbation = swing.start, swing.perturbation
+    where = "" if start is None else f" from {tuple(round(float(x), 3) for x in start)}"
+    flown = "" if perturbation is None or perturbation.is_nominal else f", perturbed: {perturbation.describe()}"
+    return (f"simulated swing to the ball at {tuple(round(float(x), 3) for x in swing.ball)}{where} "
+            f"(seed {swing.seed}{flown}):")
 
 
 def run_path_for(replay_path) -> Path:
@@ -306,8 +354,8 @@ def run_demo(*, out="out", seed=0, ball=DEMO_BALL, progress=True, video=True, ca
     folder = output_folder("--out", out)
     diagnostics: dict = {}
     print(f"aerialswing demo: robot hovering at (0, 0, 1.5) m, ball at {tuple(float(x) for x in ball)} m")
-    model, run = run_one(ball, seed=seed, progress=progress, frame_rate=30.0, diagnostics=diagnostics,
-                         arena=arena, battery_voltage=battery_voltage)
+    model, run = run_one(SwingRequest(ball, seed=seed, arena=arena, battery_voltage=battery_voltage),
+                         progress=progress, frame_rate=30.0, diagnostics=diagnostics)
     m = run.metrics
     _write_json(folder / "metrics.json", m)
     (folder / "plan.json").write_text(run.plan.to_json(indent=1))
