@@ -19,7 +19,8 @@ from aerialswing.robot import wholebody as wb
 
 def general_path(model, p, v, a, j, s, yaw, q, qd, qdd, yaw_rate=0.0, yaw_acc=0.0):
     """The previous numpy implementation (flatness + _fast + _solve_allocation)."""
-    p, v, a, j, s, yaw, q, qd, qdd, yr, ya = wb._inputs(model, p, v, a, j, s, yaw, q, qd, qdd, yaw_rate, yaw_acc)
+    p, v, a, j, s, yaw, q, qd, qdd, yr, ya = wb._inputs(model, wb._Trajectory(p, v, a, j, s, yaw, q, qd, qdd,
+                                                                         yaw_rate, yaw_acc))
     fk = ref_np.PlanarKinematics.from_model(model)
     with np.errstate(invalid="ignore", divide="ignore"):
         R, omega, omega_dot, thrust, (b1, b2, b3) = ref_np.flatness(model.mass, model.gravity, a, j, s, yaw, yr, ya)

@@ -36,7 +36,8 @@ Two implementations:
   kernel validates every argument, computes flatness, dynamics, allocation, joint torques and
   the limit check, so the per-call cost is a few microseconds of Python around it.
   Inputs that are not already float64 arrays of the plain shapes (lists, (3,) vectors for one
-  sample, ...) are normalised here first (:func:`_inputs`, which also words the errors).
+  sample, ...) are normalised here first (:func:`_inputs`, on a ``_Trajectory``, which also
+  words the errors).
 * ``method="pinocchio"``: per sample with Pinocchio's centroidal dynamics
   (``computeCentroidalMomentumTimeVariation``) and RNEA with the rotor forces as external forces,
   after the same flatness map (``_core.wholebody_flatness``; the map is checked against finite
@@ -58,6 +59,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -204,41 +206,63 @@ def _scalar_series(x, name, K):
     return arr
 
 
-_NAMES = ("cog_position", "cog_velocity", "cog_acceleration", "cog_jerk", "cog_snap", "yaw", "q", "q_dot",
-          "q_ddot", "yaw_rate", "yaw_acceleration")
+class _Trajectory(NamedTuple):
+    """The trajectory arguments of ``inverse_dynamics`` / ``check_whole_body`` (the public
+    names: ``_inputs``' errors use them), as given or, from ``_inputs``, normalised: cog_* (K, 3)
+    float64, yaw, yaw_rate, yaw_acceleration (K,), q, q_dot, q_ddot (K, n_joints)."""
+    cog_position: np.ndarray
+    cog_velocity: np.ndarray
+    cog_acceleration: np.ndarray
+    cog_jerk: np.ndarray
+    cog_snap: np.ndarray
+    yaw: np.ndarray
+    q: np.ndarray
+    q_dot: np.ndarray
+    q_ddot: np.ndarray
+    yaw_rate: np.ndarray
+    yaw_acceleration: np.ndarray
 
 
-def _inputs(model, p, v, a, j, s, yaw, q, qd, qdd, yaw_rate, yaw_acc):
-    p = _as(p, "cog_position")
-    K = p.shape[0]
-    v, a = _as(v, "cog_velocity", K), _as(a, "cog_acceleration", K)
-    j, s = _as(j, "cog_jerk", K), _as(s, "cog_snap", K)
-    n = model.n_joints
-    q, qd, qdd = _as(q, "q", K, n), _as(qd, "q_dot", K, n), _as(qdd, "q_ddot", K, n)
-    out = (p, v, a, j, s, _scalar_series(yaw, "yaw", K), q, qd, qdd, _scalar_series(yaw_rate, "yaw_rate", K),
-           _scalar_series(yaw_acc, "yaw_acceleration", K))
+def _inputs(model, given: _Trajectory) -> _Trajectory:
+    """``given`` as float64 arrays of the plain shapes, for ``model``'s joints; ValueError
+    naming the argument for a wrong shape or a NaN/inf (the first bad sample)."""
+    g = given
+    p = _as(g.cog_position, "cog_position")
+    K, n = p.shape[0], model.n_joints
+    v, a = _as(g.cog_velocity, "cog_velocity", K), _as(g.cog_acceleration, "cog_acceleration", K)
+    j, s = _as(g.cog_jerk, "cog_jerk", K), _as(g.cog_snap, "cog_snap", K)
+    q, qd, qdd = _as(g.q, "q", K, n), _as(g.q_dot, "q_dot", K, n), _as(g.q_ddot, "q_ddot", K, n)
+    out = _Trajectory(p, v, a, j, s, _scalar_series(g.yaw, "yaw", K), q, qd, qdd,
+                      _scalar_series(g.yaw_rate, "yaw_rate", K),
+                      _scalar_series(g.yaw_acceleration, "yaw_acceleration", K))
+    _check_finite(out, K)
+    return out
+
+
+def _check_finite(trajectory: _Trajectory, K: int) -> None:
+    """ValueError naming the first argument with a NaN or inf (and its first bad sample)."""
     # one check for all: a sum is finite only if every term is (huge finite values overflowing to inf
     # are rejected too, which is fine for physical trajectories)
     with np.errstate(over="ignore", invalid="ignore"):
-        total = sum(x.sum() for x in out)
+        total = sum(x.sum() for x in trajectory)
     if not np.isfinite(total):
-        for name, x in zip(_NAMES, out):
+        for name, x in zip(_Trajectory._fields, trajectory):
             bad = ~np.isfinite(x)
             if bad.any():
                 first = int(np.argmax(bad.reshape(K, -1).any(1)))
                 raise ValueError(f"{name}: contains NaN or inf (first bad sample {first})")
         raise ValueError("trajectory values too large (their sum overflows)")
-    return out
 
 
 def _normalised(model, piece, items, check, where):
     """``piece`` validated and converted (the errors worded as the public API's), for the kernel."""
     t = _check_times(piece[0]) if check else None
     extra = piece[10:12] if items == 12 else (0.0, 0.0)
-    p, v, a, j, s, yaw, q, qd, qdd, yr, ya = _inputs(model, *piece[1:10], *extra)
-    if check and t.shape[0] != p.shape[0]:
-        raise ValueError(f"{where}times: {t.shape[0]} samples but the trajectory arguments have {p.shape[0]}")
-    return (t, p, v, a, j, s, yaw, q, qd, qdd) + ((yr, ya) if items == 12 else ())
+    clean = _inputs(model, _Trajectory(*piece[1:10], *extra))
+    K = clean.cog_position.shape[0]
+    if check and t.shape[0] != K:
+        raise ValueError(f"{where}times: {t.shape[0]} samples but the trajectory arguments have {K}")
+    return (t, *clean[:9]) + (tuple(clean[9:]) if items == 12 else ())
 
 
 def _kernel(wm, pieces, items, check, margin):
@@ -284,9 +308,9 @@ def inverse_dynamics(model, cog_position, cog_velocity, cog_acceleration, cog_je
         out, _ = _run(model, [(None, cog_position, cog_velocity, cog_acceleration, cog_jerk, cog_snap, yaw, q,
                                   q_dot, q_ddot, yaw_rate, yaw_acceleration)], 12, False, 0.0, "")
         return InverseDynamics(*out)
-    p, v, a, j, s, yaw, q, qd, qdd, yr, ya = _inputs(model, cog_position, cog_velocity, cog_acceleration,
-                                                     cog_jerk, cog_snap, yaw, q, q_dot, q_ddot, yaw_rate,
-                                                     yaw_acceleration)
+    p, v, a, j, s, yaw, q, qd, qdd, yr, ya = _inputs(model, _Trajectory(
+        cog_position, cog_velocity, cog_acceleration, cog_jerk, cog_snap, yaw, q, q_dot, q_ddot, yaw_rate,
+        yaw_acceleration))
     if method not in ("fast", "pinocchio"):
         raise ValueError(f"method: expected 'fast' or 'pinocchio', got {method!r}")
     K = p.shape[0]
