@@ -308,65 +308,99 @@ def inverse_dynamics(model, cog_position, cog_velocity, cog_acceleration, cog_je
         out, _ = _run(model, [(None, cog_position, cog_velocity, cog_acceleration, cog_jerk, cog_snap, yaw, q,
                                   q_dot, q_ddot, yaw_rate, yaw_acceleration)], 12, False, 0.0, "")
         return InverseDynamics(*out)
-    p, v, a, j, s, yaw, q, qd, qdd, yr, ya = _inputs(model, _Trajectory(
-        cog_position, cog_velocity, cog_acceleration, cog_jerk, cog_snap, yaw, q, q_dot, q_ddot, yaw_rate,
-        yaw_acceleration))
+    trajectory = _inputs(model, _Trajectory(cog_position, cog_velocity, cog_acceleration, cog_jerk, cog_snap,
+                                            yaw, q, q_dot, q_ddot, yaw_rate, yaw_acceleration))
     if method not in ("fast", "pinocchio"):
         raise ValueError(f"method: expected 'fast' or 'pinocchio', got {method!r}")
-    K = p.shape[0]
-    R, omega, omega_dot, thrust = np.empty((K, 3, 3)), np.empty((K, 3)), np.empty((K, 3)), np.empty(K)
-    _core.wholebody_flatness(model.mass, model.gravity, a, j, s, yaw, yr, ya, R, omega, omega_dot, thrust)
-    torque, f, cond, joint_torques, G = _pinocchio_path(model, p, v, a, R, omega, omega_dot, q, qd, qdd, thrust)
-    base_position = p - np.einsum("kij,kj->ki", R, G)
-    return InverseDynamics(attitude=R, body_rate=omega, angular_acceleration=omega_dot, total_thrust=thrust,
+    flat = _flatness(model, trajectory)
+    torque, f, cond, joint_torques, G = _pinocchio_path(model, trajectory, flat)
+    base_position = trajectory.cog_position - np.einsum("kij,kj->ki", flat.attitude, G)
+    return InverseDynamics(attitude=flat.attitude, body_rate=flat.body_rate,
+                           angular_acceleration=flat.angular_acceleration, total_thrust=flat.thrust,
                            torque=torque, rotor_thrusts=f, joint_torques=joint_torques, allocation_condition=cond,
                            base_position=base_position)
 
 
-def _pinocchio_path(model, p, v, a, R, omega, omega_dot, q, qd, qdd, thrust):
-    """Reference implementation, one sample at a time with Pinocchio (see module docstring)."""
-    pm, data = model._pin, model._data
-    K, n = q.shape
+class _Flatness(NamedTuple):
+    """The flatness map over K samples (``_core.wholebody_flatness``; module docstring, step 1)."""
+    attitude: np.ndarray              # (K, 3, 3) base-link rotation in the world
+    body_rate: np.ndarray             # (K, 3) base-link axes
+    angular_acceleration: np.ndarray  # (K, 3) base-link axes
+    thrust: np.ndarray                # (K,) the rotors' total thrust
+
+
+def _flatness(model, trajectory: _Trajectory) -> _Flatness:
+    """The flatness map of a normalised ``trajectory`` (``_inputs``)."""
+    K = trajectory.cog_position.shape[0]
+    out = _Flatness(np.empty((K, 3, 3)), np.empty((K, 3)), np.empty((K, 3)), np.empty(K))
+    _core.wholebody_flatness(model.mass, model.gravity, trajectory.cog_acceleration, trajectory.cog_jerk,
+                             trajectory.cog_snap, trajectory.yaw, trajectory.yaw_rate, trajectory.yaw_acceleration,
+                             *out)
+    return out
+
+
+def _pinocchio_path(model, trajectory: _Trajectory, flat: _Flatness):
+    """Reference implementation, one sample at a time with Pinocchio (module docstring, steps
+    2-4): (torque about the CoG (K, 3), rotor thrusts (K, N), allocation conditioning (K,), joint
+    torques (K, n), CoG offset from the base in base axes (K, 3)). A sample whose attitude or
+    thrust is not finite stays NaN (conditioning 0); a singular allocation leaves its thrusts and
+    joint torques NaN."""
+    K, n = trajectory.q.shape
     torque = np.full((K, 3), np.nan)
     f = np.full((K, model.n_rotors), np.nan)
     cond = np.zeros(K)
     joint_torques = np.full((K, n), np.nan)
     G = np.full((K, 3), np.nan)
     for k in range(K):
-        if not (np.all(np.isfinite(R[k])) and np.isfinite(thrust[k])):
+        Rk = flat.attitude[k]
+        if not (np.all(np.isfinite(Rk)) and np.isfinite(flat.thrust[k])):
             continue
-        Rk = R[k]
-        qf = model._full_q(q[k], np.zeros(3), Rk)
-        c_b = pin.centerOfMass(pm, data, qf, False).copy()
-        G[k] = Rk.T @ c_b                       # base at the origin: CoG offset in base axes
-        qf[:3] = p[k] - c_b
-        # base velocity so that the CoG moves with v[k]: start from zero base linear velocity
-        vf = np.concatenate([np.zeros(3), omega[k], qd[k]])
-        pin.centerOfMass(pm, data, qf, vf, False)
-        vf[:3] = Rk.T @ (v[k] - data.vcom[0])
-        af = np.concatenate([np.zeros(3), omega_dot[k], qdd[k]])
-        pin.centerOfMass(pm, data, qf, vf, af, False)
-        af[:3] = Rk.T @ (a[k] - data.acom[0])
-        dhg = pin.computeCentroidalMomentumTimeVariation(pm, data, qf, vf, af)
+        qf, vf, af, G[k] = _full_motion(model, trajectory, flat, k)
+        dhg = pin.computeCentroidalMomentumTimeVariation(model._pin, model._data, qf, vf, af)
         torque[k] = Rk.T @ dhg.angular
-        A = model.allocation(q[k])
+        A = model.allocation(trajectory.q[k])
         cond[k] = allocation_condition(A, model.allocation_length, model.drag_ratio)
         if cond[k] < model.singular_tolerance:
             continue
-        f[k] = np.linalg.lstsq(A, np.concatenate([[thrust[k]], torque[k]]), rcond=None)[0]
-        # joint torques: RNEA with the rotor wrenches as external forces (local joint frames)
-        pin.framesForwardKinematics(pm, data, qf)
-        fext = pin.StdVec_Force()
-        for _ in range(pm.njoints):
-            fext.append(pin.Force.Zero())
-        for i, fid in enumerate(model._rotor_fid):
-            frame = pm.frames[fid]
-            local = pin.Force(np.array([0, 0, f[k, i]]), np.array([0, 0, -model.drag_ratio * model.rotor_spin[i]
-                                                                   * f[k, i]]))
-            fext[frame.parentJoint] += frame.placement.act(local)
-        tau = pin.rnea(pm, data, qf, vf, af, fext)
-        joint_torques[k] = tau[6:]
+        f[k] = np.linalg.lstsq(A, np.concatenate([[flat.thrust[k]], torque[k]]), rcond=None)[0]
+        joint_torques[k] = _joint_torques(model, qf, vf, af, f[k])
     return torque, f, cond, joint_torques, G
+
+
+def _full_motion(model, trajectory: _Trajectory, flat: _Flatness, k: int):
+    """Sample ``k``'s free-flyer configuration, velocity and acceleration (Pinocchio's order,
+    ``model._data`` left at them) whose CoG moves as the trajectory's, and the CoG's offset from
+    the base in base axes."""
+    pm, data = model._pin, model._data
+    Rk = flat.attitude[k]
+    qf = model._full_q(trajectory.q[k], np.zeros(3), Rk)
+    c_b = pin.centerOfMass(pm, data, qf, False).copy()
+    G = Rk.T @ c_b                          # base at the origin: CoG offset in base axes
+    qf[:3] = trajectory.cog_position[k] - c_b
+    # base velocity so that the CoG moves with v[k]: start from zero base linear velocity
+    vf = np.concatenate([np.zeros(3), flat.body_rate[k], trajectory.q_dot[k]])
+    pin.centerOfMass(pm, data, qf, vf, False)
+    vf[:3] = Rk.T @ (trajectory.cog_velocity[k] - data.vcom[0])
+    af = np.concatenate([np.zeros(3), flat.angular_acceleration[k], trajectory.q_ddot[k]])
+    pin.centerOfMass(pm, data, qf, vf, af, False)
+    af[:3] = Rk.T @ (trajectory.cog_acceleration[k] - data.acom[0])
+    return qf, vf, af, G
+
+
+def _joint_torques(model, qf, vf, af, thrusts) -> np.ndarray:
+    """The joint servos' torques: RNEA with the rotor wrenches (``thrusts`` along each rotor's
+    axis, its drag torque about it) as external forces (local joint frames)."""
+    pm, data = model._pin, model._data
+    pin.framesForwardKinematics(pm, data, qf)
+    fext = pin.StdVec_Force()
+    for _ in range(pm.njoints):
+        fext.append(pin.Force.Zero())
+    for i, fid in enumerate(model._rotor_fid):
+        frame = pm.frames[fid]
+        local = pin.Force(np.array([0, 0, thrusts[i]]), np.array([0, 0, -model.drag_ratio * model.rotor_spin[i]
+                                                                  * thrusts[i]]))
+        fext[frame.parentJoint] += frame.placement.act(local)
+    return pin.rnea(pm, data, qf, vf, af, fext)[6:]
 
 
 # ---------------------------------------------------------------------------------- feasibility
