@@ -36,7 +36,8 @@ Two implementations:
   kernel validates every argument, computes flatness, dynamics, allocation, joint torques and
   the limit check, so the per-call cost is a few microseconds of Python around it.
   Inputs that are not already float64 arrays of the plain shapes (lists, (3,) vectors for one
-  sample, ...) are normalised here first (:func:`_inputs`, which also words the errors).
+  sample, ...) are normalised here first (:func:`_inputs`, on a ``_Trajectory``, which also
+  words the errors).
 * ``method="pinocchio"``: per sample with Pinocchio's centroidal dynamics
   (``computeCentroidalMomentumTimeVariation``) and RNEA with the rotor forces as external forces,
   after the same flatness map (``_core.wholebody_flatness``; the map is checked against finite
@@ -58,6 +59,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -204,41 +206,63 @@ def _scalar_series(x, name, K):
     return arr
 
 
-_NAMES = ("cog_position", "cog_velocity", "cog_acceleration", "cog_jerk", "cog_snap", "yaw", "q", "q_dot",
-          "q_ddot", "yaw_rate", "yaw_acceleration")
+class _Trajectory(NamedTuple):
+    """The trajectory arguments of ``inverse_dynamics`` / ``check_whole_body`` (the public
+    names: ``_inputs``' errors use them), as given or, from ``_inputs``, normalised: cog_* (K, 3)
+    float64, yaw, yaw_rate, yaw_acceleration (K,), q, q_dot, q_ddot (K, n_joints)."""
+    cog_position: np.ndarray
+    cog_velocity: np.ndarray
+    cog_acceleration: np.ndarray
+    cog_jerk: np.ndarray
+    cog_snap: np.ndarray
+    yaw: np.ndarray
+    q: np.ndarray
+    q_dot: np.ndarray
+    q_ddot: np.ndarray
+    yaw_rate: np.ndarray
+    yaw_acceleration: np.ndarray
 
 
-def _inputs(model, p, v, a, j, s, yaw, q, qd, qdd, yaw_rate, yaw_acc):
-    p = _as(p, "cog_position")
-    K = p.shape[0]
-    v, a = _as(v, "cog_velocity", K), _as(a, "cog_acceleration", K)
-    j, s = _as(j, "cog_jerk", K), _as(s, "cog_snap", K)
-    n = model.n_joints
-    q, qd, qdd = _as(q, "q", K, n), _as(qd, "q_dot", K, n), _as(qdd, "q_ddot", K, n)
-    out = (p, v, a, j, s, _scalar_series(yaw, "yaw", K), q, qd, qdd, _scalar_series(yaw_rate, "yaw_rate", K),
-           _scalar_series(yaw_acc, "yaw_acceleration", K))
+def _inputs(model, given: _Trajectory) -> _Trajectory:
+    """``given`` as float64 arrays of the plain shapes, for ``model``'s joints; ValueError
+    naming the argument for a wrong shape or a NaN/inf (the first bad sample)."""
+    g = given
+    p = _as(g.cog_position, "cog_position")
+    K, n = p.shape[0], model.n_joints
+    v, a = _as(g.cog_velocity, "cog_velocity", K), _as(g.cog_acceleration, "cog_acceleration", K)
+    j, s = _as(g.cog_jerk, "cog_jerk", K), _as(g.cog_snap, "cog_snap", K)
+    q, qd, qdd = _as(g.q, "q", K, n), _as(g.q_dot, "q_dot", K, n), _as(g.q_ddot, "q_ddot", K, n)
+    out = _Trajectory(p, v, a, j, s, _scalar_series(g.yaw, "yaw", K), q, qd, qdd,
+                      _scalar_series(g.yaw_rate, "yaw_rate", K),
+                      _scalar_series(g.yaw_acceleration, "yaw_acceleration", K))
+    _check_finite(out, K)
+    return out
+
+
+def _check_finite(trajectory: _Trajectory, K: int) -> None:
+    """ValueError naming the first argument with a NaN or inf (and its first bad sample)."""
     # one check for all: a sum is finite only if every term is (huge finite values overflowing to inf
     # are rejected too, which is fine for physical trajectories)
     with np.errstate(over="ignore", invalid="ignore"):
-        total = sum(x.sum() for x in out)
+        total = sum(x.sum() for x in trajectory)
     if not np.isfinite(total):
-        for name, x in zip(_NAMES, out):
+        for name, x in zip(_Trajectory._fields, trajectory):
             bad = ~np.isfinite(x)
             if bad.any():
                 first = int(np.argmax(bad.reshape(K, -1).any(1)))
                 raise ValueError(f"{name}: contains NaN or inf (first bad sample {first})")
         raise ValueError("trajectory values too large (their sum overflows)")
-    return out
 
 
 def _normalised(model, piece, items, check, where):
     """``piece`` validated and converted (the errors worded as the public API's), for the kernel."""
     t = _check_times(piece[0]) if check else None
     extra = piece[10:12] if items == 12 else (0.0, 0.0)
-    p, v, a, j, s, yaw, q, qd, qdd, yr, ya = _inputs(model, *piece[1:10], *extra)
-    if check and t.shape[0] != p.shape[0]:
-        raise ValueError(f"{where}times: {t.shape[0]} samples but the trajectory arguments have {p.shape[0]}")
-    return (t, p, v, a, j, s, yaw, q, qd, qdd) + ((yr, ya) if items == 12 else ())
+    clean = _inputs(model, _Trajectory(*piece[1:10], *extra))
+    K = clean.cog_position.shape[0]
+    if check and t.shape[0] != K:
+        raise ValueError(f"{where}times: {t.shape[0]} samples but the trajectory arguments have {K}")
+    return (t, *clean[:9]) + (tuple(clean[9:]) if items == 12 else ())
 
 
 def _kernel(wm, pieces, items, check, margin):
@@ -284,65 +308,99 @@ def inverse_dynamics(model, cog_position, cog_velocity, cog_acceleration, cog_je
         out, _ = _run(model, [(None, cog_position, cog_velocity, cog_acceleration, cog_jerk, cog_snap, yaw, q,
                                   q_dot, q_ddot, yaw_rate, yaw_acceleration)], 12, False, 0.0, "")
         return InverseDynamics(*out)
-    p, v, a, j, s, yaw, q, qd, qdd, yr, ya = _inputs(model, cog_position, cog_velocity, cog_acceleration,
-                                                     cog_jerk, cog_snap, yaw, q, q_dot, q_ddot, yaw_rate,
-                                                     yaw_acceleration)
+    trajectory = _inputs(model, _Trajectory(cog_position, cog_velocity, cog_acceleration, cog_jerk, cog_snap,
+                                            yaw, q, q_dot, q_ddot, yaw_rate, yaw_acceleration))
     if method not in ("fast", "pinocchio"):
         raise ValueError(f"method: expected 'fast' or 'pinocchio', got {method!r}")
-    K = p.shape[0]
-    R, omega, omega_dot, thrust = np.empty((K, 3, 3)), np.empty((K, 3)), np.empty((K, 3)), np.empty(K)
-    _core.wholebody_flatness(model.mass, model.gravity, a, j, s, yaw, yr, ya, R, omega, omega_dot, thrust)
-    torque, f, cond, joint_torques, G = _pinocchio_path(model, p, v, a, R, omega, omega_dot, q, qd, qdd, thrust)
-    base_position = p - np.einsum("kij,kj->ki", R, G)
-    return InverseDynamics(attitude=R, body_rate=omega, angular_acceleration=omega_dot, total_thrust=thrust,
+    flat = _flatness(model, trajectory)
+    torque, f, cond, joint_torques, G = _pinocchio_path(model, trajectory, flat)
+    base_position = trajectory.cog_position - np.einsum("kij,kj->ki", flat.attitude, G)
+    return InverseDynamics(attitude=flat.attitude, body_rate=flat.body_rate,
+                           angular_acceleration=flat.angular_acceleration, total_thrust=flat.thrust,
                            torque=torque, rotor_thrusts=f, joint_torques=joint_torques, allocation_condition=cond,
                            base_position=base_position)
 
 
-def _pinocchio_path(model, p, v, a, R, omega, omega_dot, q, qd, qdd, thrust):
-    """Reference implementation, one sample at a time with Pinocchio (see module docstring)."""
-    pm, data = model._pin, model._data
-    K, n = q.shape
+class _Flatness(NamedTuple):
+    """The flatness map over K samples (``_core.wholebody_flatness``; module docstring, step 1)."""
+    attitude: np.ndarray              # (K, 3, 3) base-link rotation in the world
+    body_rate: np.ndarray             # (K, 3) base-link axes
+    angular_acceleration: np.ndarray  # (K, 3) base-link axes
+    thrust: np.ndarray                # (K,) the rotors' total thrust
+
+
+def _flatness(model, trajectory: _Trajectory) -> _Flatness:
+    """The flatness map of a normalised ``trajectory`` (``_inputs``)."""
+    K = trajectory.cog_position.shape[0]
+    out = _Flatness(np.empty((K, 3, 3)), np.empty((K, 3)), np.empty((K, 3)), np.empty(K))
+    _core.wholebody_flatness(model.mass, model.gravity, trajectory.cog_acceleration, trajectory.cog_jerk,
+                             trajectory.cog_snap, trajectory.yaw, trajectory.yaw_rate, trajectory.yaw_acceleration,
+                             *out)
+    return out
+
+
+def _pinocchio_path(model, trajectory: _Trajectory, flat: _Flatness):
+    """Reference implementation, one sample at a time with Pinocchio (module docstring, steps
+    2-4): (torque about the CoG (K, 3), rotor thrusts (K, N), allocation conditioning (K,), joint
+    torques (K, n), CoG offset from the base in base axes (K, 3)). A sample whose attitude or
+    thrust is not finite stays NaN (conditioning 0); a singular allocation leaves its thrusts and
+    joint torques NaN."""
+    K, n = trajectory.q.shape
     torque = np.full((K, 3), np.nan)
     f = np.full((K, model.n_rotors), np.nan)
     cond = np.zeros(K)
     joint_torques = np.full((K, n), np.nan)
     G = np.full((K, 3), np.nan)
     for k in range(K):
-        if not (np.all(np.isfinite(R[k])) and np.isfinite(thrust[k])):
+        Rk = flat.attitude[k]
+        if not (np.all(np.isfinite(Rk)) and np.isfinite(flat.thrust[k])):
             continue
-        Rk = R[k]
-        qf = model._full_q(q[k], np.zeros(3), Rk)
-        c_b = pin.centerOfMass(pm, data, qf, False).copy()
-        G[k] = Rk.T @ c_b                       # base at the origin: CoG offset in base axes
-        qf[:3] = p[k] - c_b
-        # base velocity so that the CoG moves with v[k]: start from zero base linear velocity
-        vf = np.concatenate([np.zeros(3), omega[k], qd[k]])
-        pin.centerOfMass(pm, data, qf, vf, False)
-        vf[:3] = Rk.T @ (v[k] - data.vcom[0])
-        af = np.concatenate([np.zeros(3), omega_dot[k], qdd[k]])
-        pin.centerOfMass(pm, data, qf, vf, af, False)
-        af[:3] = Rk.T @ (a[k] - data.acom[0])
-        dhg = pin.computeCentroidalMomentumTimeVariation(pm, data, qf, vf, af)
+        qf, vf, af, G[k] = _full_motion(model, trajectory, flat, k)
+        dhg = pin.computeCentroidalMomentumTimeVariation(model._pin, model._data, qf, vf, af)
         torque[k] = Rk.T @ dhg.angular
-        A = model.allocation(q[k])
+        A = model.allocation(trajectory.q[k])
         cond[k] = allocation_condition(A, model.allocation_length, model.drag_ratio)
         if cond[k] < model.singular_tolerance:
             continue
-        f[k] = np.linalg.lstsq(A, np.concatenate([[thrust[k]], torque[k]]), rcond=None)[0]
-        # joint torques: RNEA with the rotor wrenches as external forces (local joint frames)
-        pin.framesForwardKinematics(pm, data, qf)
-        fext = pin.StdVec_Force()
-        for _ in range(pm.njoints):
-            fext.append(pin.Force.Zero())
-        for i, fid in enumerate(model._rotor_fid):
-            frame = pm.frames[fid]
-            local = pin.Force(np.array([0, 0, f[k, i]]), np.array([0, 0, -model.drag_ratio * model.rotor_spin[i]
-                                                                   * f[k, i]]))
-            fext[frame.parentJoint] += frame.placement.act(local)
-        tau = pin.rnea(pm, data, qf, vf, af, fext)
-        joint_torques[k] = tau[6:]
+        f[k] = np.linalg.lstsq(A, np.concatenate([[flat.thrust[k]], torque[k]]), rcond=None)[0]
+        joint_torques[k] = _joint_torques(model, qf, vf, af, f[k])
     return torque, f, cond, joint_torques, G
+
+
+def _full_motion(model, trajectory: _Trajectory, flat: _Flatness, k: int):
+    """Sample ``k``'s free-flyer configuration, velocity and acceleration (Pinocchio's order,
+    ``model._data`` left at them) whose CoG moves as the trajectory's, and the CoG's offset from
+    the base in base axes."""
+    pm, data = model._pin, model._data
+    Rk = flat.attitude[k]
+    qf = model._full_q(trajectory.q[k], np.zeros(3), Rk)
+    c_b = pin.centerOfMass(pm, data, qf, False).copy()
+    G = Rk.T @ c_b                          # base at the origin: CoG offset in base axes
+    qf[:3] = trajectory.cog_position[k] - c_b
+    # base velocity so that the CoG moves with v[k]: start from zero base linear velocity
+    vf = np.concatenate([np.zeros(3), flat.body_rate[k], trajectory.q_dot[k]])
+    pin.centerOfMass(pm, data, qf, vf, False)
+    vf[:3] = Rk.T @ (trajectory.cog_velocity[k] - data.vcom[0])
+    af = np.concatenate([np.zeros(3), flat.angular_acceleration[k], trajectory.q_ddot[k]])
+    pin.centerOfMass(pm, data, qf, vf, af, False)
+    af[:3] = Rk.T @ (trajectory.cog_acceleration[k] - data.acom[0])
+    return qf, vf, af, G
+
+
+def _joint_torques(model, qf, vf, af, thrusts) -> np.ndarray:
+    """The joint servos' torques: RNEA with the rotor wrenches (``thrusts`` along each rotor's
+    axis, its drag torque about it) as external forces (local joint frames)."""
+    pm, data = model._pin, model._data
+    pin.framesForwardKinematics(pm, data, qf)
+    fext = pin.StdVec_Force()
+    for _ in range(pm.njoints):
+        fext.append(pin.Force.Zero())
+    for i, fid in enumerate(model._rotor_fid):
+        frame = pm.frames[fid]
+        local = pin.Force(np.array([0, 0, thrusts[i]]), np.array([0, 0, -model.drag_ratio * model.rotor_spin[i]
+                                                                  * thrusts[i]]))
+        fext[frame.parentJoint] += frame.placement.act(local)
+    return pin.rnea(pm, data, qf, vf, af, fext)[6:]
 
 
 # ---------------------------------------------------------------------------------- feasibility

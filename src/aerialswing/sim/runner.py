@@ -137,6 +137,39 @@ class _ContactProbe:
         self.vel6 = np.zeros(6)
 
 
+@dataclass(frozen=True, slots=True)
+class _Loop:
+    """A run's fixed quantities (``Simulation._loop``)."""
+    n_ticks: int                  # control ticks to the end
+    steps_per_tick: int           # physics steps per control tick
+    frame_dt: float | None        # s between video frames (None: no frames)
+    head: set                     # the racket head's geoms (a contact with one is a hit)
+    rotor_act_adr: object         # the rotors' actuator states (slice or index array)
+    ball_dof: int | None          # the ball's first velocity index (None: no ball)
+    wind: np.ndarray              # the steady wind (m/s)
+    gust: DrydenGust | None       # the run's turbulence
+    probe: _ContactProbe          # the state before the last physics step near the ball
+
+
+@dataclass(slots=True)
+class _Flight:
+    """What a run's ticks accumulate (``Simulation._tick``): the log and the frames, the ball's
+    contact and velocities, and the figures the metrics read."""
+    launched: bool = True                      # the thrown ball released (True: no throw)
+    log: SimLog = field(default_factory=SimLog)
+    frames: list = field(default_factory=list)
+    next_frame: float = 0.0                    # s: the next video frame's time
+    contact: ContactEvent | None = None
+    ball_launch: tuple | None = None           # (time, velocity): the first tick off the strings
+    ball_exit: np.ndarray | None = None        # velocity BALL_EXIT_DELAY after the contact
+    crashed: bool = False
+    max_tilt: float = 0.0                      # deg
+    max_yaw_err: float = 0.0                   # rad
+    saturated_ticks: int = 0
+    sq_err: float = 0.0                        # sum of squared CoG tracking errors (m²)
+    n_err: int = 0
+
+
 class Simulation:
     """One closed-loop run. ``robot_model`` is the controller's model (``aerialswing.robot``);
     ``reference`` is a ``SwingPlan`` or any object with its ``sample(t)``."""
@@ -345,91 +378,125 @@ class Simulation:
                 self.m.body_gravcomp[self.sim.ball_body] = 1.0   # leave the model as it was built
 
     def _run(self, progress=None) -> SimResult:
-        m, d, s, cfg = self.m, self.d, self.sim, self.config
+        """The loop: set-up (``_loop``), one ``_tick`` per control period until the end or a
+        crash (with ``stop_on_crash``), then the metrics (``_result``)."""
         self._reset()
-        gust = self._gust()
-        wind = np.asarray(self.perturbation.wind, dtype=float)
-        total = self.total_time
-        n_steps = int(round(total / m.opt.timestep))
-        steps_per_tick = max(1, int(round(1.0 / (cfg.control_rate_hz * m.opt.timestep))))
-        log = SimLog()
-        frames = []
-        frame_dt = 1.0 / cfg.frame_rate if cfg.frame_rate > 0 else None
-        next_frame = 0.0
-        ball_body = s.ball_body
-        head = set(int(x) for x in s.racket_head_geoms)
-        contact: ContactEvent | None = None
-        ball_exit = None
-        ball_launch = None
-        saturated_ticks = 0
-        ticks = 0
-        crashed = False
-        max_tilt = 0.0
-        max_yaw_err = 0.0
-        sq_err, n_err = 0.0, 0
-        probe = _ContactProbe()
-        rotor_act_adr = _as_slice(m.actuator_actadr[s.rotor_actuators])
+        loop, flight = self._loop(), _Flight(launched=self.throw is None)
         wall0 = _time.perf_counter()
-        cmd = None
-        n_ticks = int(math.ceil(n_steps / steps_per_tick))
-        ball_dof = m.jnt_dofadr[m.body_jntadr[ball_body]] if ball_body is not None else None
-        rotor_ctrl, joint_ctrl = self._rotor_ctrl, self._joint_ctrl
-        base = s.base_body
-        truth, estimate, control = self.truth, self.estimator.update, self.controller.update
-        launched = self.throw is None
-        hook = self.tick_hook
-        for tick in range(n_ticks):
-            if not launched and d.time >= self.throw.launch_time - 1e-9:
-                launch(m, d, self.throw.launch_velocity, position=self.throw.launch_position)
-                launched = True
-            if hook is not None:
-                hook(d.time, contact is not None)
-            est = estimate(truth())
-            cmd = control(est)
-            d.ctrl[rotor_ctrl] = cmd.rotor_thrusts
-            d.ctrl[joint_ctrl] = cmd.joint_targets
-            if self.drag is not None:
-                self.drag.apply(d, wind + gust.step() if gust is not None else wind)
-            self._supervise(est, cmd)
-            ticks += 1
-            saturated_ticks += int(cmd.saturated)
-            ref = self.controller.last_reference
-            xm = d.xmat[base]
-            xl = xm.tolist()
-            xm0, _, _, xm3, _, _, _, _, xm8 = xl
-            tilt = math.degrees(math.acos(max(-1.0, min(1.0, xm8))))
-            yaw_err = abs((math.atan2(xm3, xm0) - float(ref.yaw) + math.pi) % (2 * math.pi) - math.pi)
-            max_tilt = max(max_tilt, tilt)
-            max_yaw_err = max(max_yaw_err, yaw_err)
-            cx, cy, cz = d.subtree_com[base].tolist()
-            rx, ry, rz = ref.cog_position.tolist()
-            ex, ey, ez = cx - rx, cy - ry, cz - rz
-            sq_err += ex * ex + ey * ey + ez * ez
-            n_err += 1
-            if tilt > CRASH_TILT_DEG:
-                crashed = True
-            if tick % cfg.log_every == 0:
-                if self._log_row(log, ref, cmd, xl, tilt, yaw_err, rotor_act_adr) < CRASH_HEIGHT:
-                    crashed = True
-                if progress is not None and tick % (10 * cfg.log_every) == 0:
-                    progress(d.time, total)
-            if crashed and cfg.stop_on_crash:
+        for tick in range(loop.n_ticks):
+            if not self._tick(loop, flight, tick, progress):
                 break
-            if frame_dt is not None and d.time >= next_frame - 1e-9:
-                next_frame += self._record_frame(frames, frame_dt)
-            contact = self._step_tick(steps_per_tick, contact, head, probe)
-            if contact is not None and ball_launch is None and not self._ball_touching():
-                ball_launch = (d.time, d.qvel[ball_dof:ball_dof + 3].copy())
-            if contact is not None and ball_exit is None and d.time >= contact.time + BALL_EXIT_DELAY - 1e-9:
-                ball_exit = d.qvel[ball_dof:ball_dof + 3].copy()
-        wall = _time.perf_counter() - wall0
-        logs = log.arrays()
-        metrics = compute_metrics(self, logs, contact, ball_exit, ball_launch=ball_launch, crashed=crashed, max_tilt=max_tilt,
-                                  max_yaw_err=max_yaw_err, saturated_s=saturated_ticks / cfg.control_rate_hz,
-                                  tracking_rms=math.sqrt(sq_err / n_err) if n_err else float("nan"),
-                                  sim_time=d.time, wall=wall)
+        return self._result(flight, _time.perf_counter() - wall0)
+
+    def _loop(self) -> _Loop:
+        """The run's fixed quantities (after ``_reset``: the gust starts its stream here)."""
+        m, s, cfg = self.m, self.sim, self.config
+        n_steps = int(round(self.total_time / m.opt.timestep))
+        steps_per_tick = max(1, int(round(1.0 / (cfg.control_rate_hz * m.opt.timestep))))
+        ball_body = s.ball_body
+        return _Loop(
+            n_ticks=int(math.ceil(n_steps / steps_per_tick)), steps_per_tick=steps_per_tick,
+            frame_dt=1.0 / cfg.frame_rate if cfg.frame_rate > 0 else None,
+            head=set(int(x) for x in s.racket_head_geoms),
+            rotor_act_adr=_as_slice(m.actuator_actadr[s.rotor_actuators]),
+            ball_dof=m.jnt_dofadr[m.body_jntadr[ball_body]] if ball_body is not None else None,
+            wind=np.asarray(self.perturbation.wind, dtype=float), gust=self._gust(),
+            probe=_ContactProbe())
+
+    def _tick(self, loop: _Loop, flight: _Flight, tick: int, progress) -> bool:
+        """One control period: the throw's release and the hook, the control, the tracking
+        figures, the log row (every ``log_every`` ticks), the crash check, a video frame when
+        due, the physics; False when the run stops here (a crash, with ``stop_on_crash``)."""
+        d, cfg = self.d, self.config
+        self._before_control(flight)
+        cmd = self._control(loop)
+        flight.saturated_ticks += int(cmd.saturated)
+        ref = self.controller.last_reference
+        xl, tilt, yaw_err = self._track(flight, ref)
+        if tilt > CRASH_TILT_DEG:
+            flight.crashed = True
+        if tick % cfg.log_every == 0:
+            if self._log_row(flight.log, ref, cmd, xl, tilt, yaw_err,
+                             loop.rotor_act_adr) < CRASH_HEIGHT:
+                flight.crashed = True
+            if progress is not None and tick % (10 * cfg.log_every) == 0:
+                progress(d.time, self.total_time)
+        if flight.crashed and cfg.stop_on_crash:
+            return False
+        if loop.frame_dt is not None and d.time >= flight.next_frame - 1e-9:
+            flight.next_frame += self._record_frame(flight.frames, loop.frame_dt)
+        self._physics(loop, flight)
+        return True
+
+    def _before_control(self, flight: _Flight) -> None:
+        """Release the thrown ball when its launch time has come; call the tick hook."""
+        d = self.d
+        if not flight.launched and d.time >= self.throw.launch_time - 1e-9:
+            launch(self.m, d, self.throw.launch_velocity, position=self.throw.launch_position)
+            flight.launched = True
+        if self.tick_hook is not None:
+            self.tick_hook(d.time, flight.contact is not None)
+
+    def _control(self, loop: _Loop):
+        """Estimate, control, write the commands (and the wind's drag), feed the supervisor;
+        returns the controller's command."""
+        d = self.d
+        est = self.estimator.update(self.truth())
+        cmd = self.controller.update(est)
+        d.ctrl[self._rotor_ctrl] = cmd.rotor_thrusts
+        d.ctrl[self._joint_ctrl] = cmd.joint_targets
+        if self.drag is not None:
+            gust = loop.gust
+            self.drag.apply(d, loop.wind + gust.step() if gust is not None else loop.wind)
+        self._supervise(est, cmd)
+        return cmd
+
+    def _track(self, flight: _Flight, ref) -> tuple:
+        """This tick's tilt (deg) and yaw error (rad) against ``ref`` into the run's maxima, the
+        CoG's squared tracking error into its sum; returns (base rotation as a row-major
+        9-list, tilt, yaw error)."""
+        d, base = self.d, self.sim.base_body
+        xl = d.xmat[base].tolist()
+        xm0, _, _, xm3, _, _, _, _, xm8 = xl
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, xm8))))
+        yaw_err = abs((math.atan2(xm3, xm0) - float(ref.yaw) + math.pi) % (2 * math.pi) - math.pi)
+        flight.max_tilt = max(flight.max_tilt, tilt)
+        flight.max_yaw_err = max(flight.max_yaw_err, yaw_err)
+        cx, cy, cz = d.subtree_com[base].tolist()
+        rx, ry, rz = ref.cog_position.tolist()
+        ex, ey, ez = cx - rx, cy - ry, cz - rz
+        flight.sq_err += ex * ex + ey * ey + ez * ez
+        flight.n_err += 1
+        return xl, tilt, yaw_err
+
+    def _physics(self, loop: _Loop, flight: _Flight) -> None:
+        """One control period of physics (``_step_tick``); the ball's velocity as it leaves the
+        strings and ``BALL_EXIT_DELAY`` after the contact."""
+        d, dof = self.d, loop.ball_dof
+        contact = flight.contact = self._step_tick(loop.steps_per_tick, flight.contact, loop.head,
+                                                   loop.probe)
+        if contact is not None and flight.ball_launch is None and not self._ball_touching():
+            flight.ball_launch = (d.time, d.qvel[dof:dof + 3].copy())
+        if (contact is not None and flight.ball_exit is None
+                and d.time >= contact.time + BALL_EXIT_DELAY - 1e-9):
+            flight.ball_exit = d.qvel[dof:dof + 3].copy()
+
+    def _result(self, flight: _Flight, wall: float) -> SimResult:
+        """The run's log, metrics (with the supervisor's) and frames."""
+        logs = flight.log.arrays()
+        metrics = compute_metrics(self, logs, self._summary(flight, wall))
         metrics.update(self.supervisor.metrics())
-        return SimResult(metrics, logs, contact, frames, self.thrust_range, self.hit_time)
+        return SimResult(metrics, logs, flight.contact, flight.frames, self.thrust_range,
+                         self.hit_time)
+
+    def _summary(self, flight: _Flight, wall: float) -> FlightSummary:
+        """The loop's figures as ``compute_metrics`` reads them (``wall``: s of the loop)."""
+        rms = math.sqrt(flight.sq_err / flight.n_err) if flight.n_err else float("nan")
+        return FlightSummary(
+            contact=flight.contact, ball_exit=flight.ball_exit, ball_launch=flight.ball_launch,
+            crashed=flight.crashed, max_tilt=flight.max_tilt, max_yaw_err=flight.max_yaw_err,
+            saturated_s=flight.saturated_ticks / self.config.control_rate_hz, tracking_rms=rms,
+            sim_time=self.d.time, wall=wall)
 
 
 def _wrap(angle):
@@ -468,45 +535,91 @@ def swing_metrics(plan, log: dict, contact: ContactEvent | None) -> dict:
     return out
 
 
-def compute_metrics(simulation: Simulation, log: dict, contact: ContactEvent | None, ball_exit,
-                    *, ball_launch=None, crashed: bool, max_tilt: float, max_yaw_err: float, saturated_s: float,
-                    tracking_rms: float, sim_time: float, wall: float) -> dict:
-    sim = simulation
-    hit = bool(contact is not None and contact.racket_head)
-    out = {"hit": hit}
-    if contact is not None:
-        out["contact_time_s"] = float(contact.time)
-        out["contact_offset_m"] = float(np.linalg.norm(contact.position - contact.sweet_spot_position))
-        out["racket_speed_mps"] = float(np.linalg.norm(contact.sweet_spot_velocity))
-    else:
-        out["contact_time_s"] = None
-        out["contact_offset_m"] = None
-        out["racket_speed_mps"] = None
-    if ball_exit is not None:
-        out["ball_speed_mps"] = float(np.linalg.norm(ball_exit))
-        if sim.ball_direction is not None and np.linalg.norm(ball_exit) > 1e-9:
-            c = float(ball_exit @ sim.ball_direction / np.linalg.norm(ball_exit))
-            out["ball_direction_error_deg"] = math.degrees(math.acos(max(-1.0, min(1.0, c))))
-        else:
-            out["ball_direction_error_deg"] = None
-    else:
-        out["ball_speed_mps"] = None
-        out["ball_direction_error_deg"] = None
-    # the ball as it leaves the strings (first control tick without contact), free of gravity's
-    # 0.1 s of bending: the momentum exchange itself
-    if ball_launch is not None:
-        t_l, v_l = ball_launch
-        out["contact_duration_s"] = float(t_l - contact.time)
-        out["ball_launch_velocity"] = [float(x) for x in v_l]
-        out["ball_launch_speed_mps"] = float(np.linalg.norm(v_l))
-        if sim.ball_direction is not None and np.linalg.norm(v_l) > 1e-9:
-            c = float(v_l @ sim.ball_direction / np.linalg.norm(v_l))
-            out["ball_launch_direction_error_deg"] = math.degrees(math.acos(max(-1.0, min(1.0, c))))
+@dataclass(frozen=True)
+class FlightSummary:
+    """What ``compute_metrics`` reads of a run besides its log (``Simulation._summary``)."""
+    contact: ContactEvent | None   # the ball's first contact with the robot
+    ball_exit: np.ndarray | None   # the ball's velocity BALL_EXIT_DELAY after the contact
+    ball_launch: tuple | None      # (time, velocity) at the first tick the ball is off the strings
+    crashed: bool
+    max_tilt: float                # deg
+    max_yaw_err: float             # rad
+    saturated_s: float             # s of rotor saturation
+    tracking_rms: float            # m: the CoG's RMS tracking error over the control ticks
+    sim_time: float                # s simulated
+    wall: float                    # s of wall time of the loop
+
+
+def compute_metrics(simulation: Simulation, log: dict, flight: FlightSummary) -> dict:
+    """The run's metrics (docs/simulation.md) from its log (``SimLog.arrays()``) and
+    ``flight``; the simulation gives the ball direction, recovery point, planned hit time and
+    reference (a tick hook may have changed them during the run)."""
+    contact = flight.contact
+    out = {"hit": bool(contact is not None and contact.racket_head)}
+    out.update(_contact_metrics(contact))
+    out.update(_ball_metrics(flight.ball_exit, simulation.ball_direction))
+    if flight.ball_launch is not None:
+        out.update(_launch_metrics(flight.ball_launch, contact, simulation.ball_direction))
     if contact is not None:
         out["racket_velocity"] = [float(x) for x in contact.sweet_spot_velocity]
-    out["crashed"] = bool(crashed)
-    # recovery: from the contact (or the planned hit time), the first time after which the CoG
-    # stays within RECOVERY_RADIUS of the recovery point and below RECOVERY_SPEED to the end
+    out["crashed"] = bool(flight.crashed)
+    out.update(_recovery_metrics(simulation, log, contact, flight.crashed))
+    out["max_tilt_deg"] = float(flight.max_tilt)
+    out["max_yaw_error_deg"] = math.degrees(flight.max_yaw_err)
+    out["rotor_saturation_s"] = float(flight.saturated_s)
+    out.update(swing_metrics(simulation.reference, log, contact))
+    out["tracking_rms_m"] = float(flight.tracking_rms)
+    out["sim_time_s"] = float(flight.sim_time)
+    out["sim_realtime_factor"] = float(flight.sim_time / flight.wall) if flight.wall > 0 else None
+    return out
+
+
+def _contact_metrics(contact: ContactEvent | None) -> dict:
+    """The contact's time, its offset from the sweet spot and the racket's speed (None each
+    without a contact)."""
+    if contact is None:
+        return {"contact_time_s": None, "contact_offset_m": None, "racket_speed_mps": None}
+    return {"contact_time_s": float(contact.time),
+            "contact_offset_m": float(np.linalg.norm(contact.position - contact.sweet_spot_position)),
+            "racket_speed_mps": float(np.linalg.norm(contact.sweet_spot_velocity))}
+
+
+def _direction_error_deg(velocity, direction) -> float | None:
+    """The angle (deg) of ``velocity`` to the unit ``direction``; None without a direction or
+    for a zero (or NaN) velocity."""
+    speed = np.linalg.norm(velocity)
+    if direction is None or not speed > 1e-9:
+        return None
+    c = float(velocity @ direction / speed)
+    return math.degrees(math.acos(max(-1.0, min(1.0, c))))
+
+
+def _ball_metrics(ball_exit, direction) -> dict:
+    """The ball's speed and direction error ``BALL_EXIT_DELAY`` after the contact."""
+    if ball_exit is None:
+        return {"ball_speed_mps": None, "ball_direction_error_deg": None}
+    return {"ball_speed_mps": float(np.linalg.norm(ball_exit)),
+            "ball_direction_error_deg": _direction_error_deg(ball_exit, direction)}
+
+
+def _launch_metrics(ball_launch, contact: ContactEvent, direction) -> dict:
+    """The ball as it leaves the strings (first control tick without contact), free of
+    gravity's 0.1 s of bending: the momentum exchange itself. The direction error only where
+    it is defined."""
+    t_l, v_l = ball_launch
+    out = {"contact_duration_s": float(t_l - contact.time),
+           "ball_launch_velocity": [float(x) for x in v_l],
+           "ball_launch_speed_mps": float(np.linalg.norm(v_l))}
+    error = _direction_error_deg(v_l, direction)
+    if error is not None:
+        out["ball_launch_direction_error_deg"] = error
+    return out
+
+
+def _recovery_metrics(sim: Simulation, log: dict, contact: ContactEvent | None,
+                      crashed: bool) -> dict:
+    """Recovery: from the contact (or the planned hit time), the first time after which the CoG
+    stays within RECOVERY_RADIUS of the recovery point and below RECOVERY_SPEED to the end."""
     t = log["time"]
     rec_t0 = contact.time if contact is not None else (sim.hit_time or 0.0)
     recovered, rec_time = False, None
@@ -519,13 +632,4 @@ def compute_metrics(simulation: Simulation, log: dict, contact: ContactEvent | N
             first = bad[-1] + 1 if len(bad) else 0
             recovered = True
             rec_time = float(t[first] - rec_t0)
-    out["recovered"] = recovered
-    out["recovery_time_s"] = rec_time
-    out["max_tilt_deg"] = float(max_tilt)
-    out["max_yaw_error_deg"] = math.degrees(max_yaw_err)
-    out["rotor_saturation_s"] = float(saturated_s)
-    out.update(swing_metrics(sim.reference, log, contact))
-    out["tracking_rms_m"] = float(tracking_rms)
-    out["sim_time_s"] = float(sim_time)
-    out["sim_realtime_factor"] = float(sim_time / wall) if wall > 0 else None
-    return out
+    return {"recovered": recovered, "recovery_time_s": rec_time}
