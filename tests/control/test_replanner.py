@@ -21,7 +21,8 @@ from aerialswing.perception import BallEstimator, MocapBallTracker, TrackerConfi
 from aerialswing.planning import Planner
 from aerialswing.robot import load_hydrus
 from aerialswing.sim.ball import fly_ball
-from aerialswing.sim.throw import default_planner_settings, simulate_throw
+from aerialswing import sim
+from aerialswing.sim.throw import default_planner_settings
 from aerialswing.sim.throw_command import DEMO_THROW
 from aerialswing.sim.throws import sample_throws
 
@@ -42,8 +43,9 @@ def demo_throw():
 @pytest.fixture(scope="module")
 def flown(demo_throw, model):
     t = demo_throw
-    return simulate_throw(t.launch_position, t.launch_velocity, seed=0, drag_coefficient=t.drag_coefficient,
-                          aim_time=t.flight_time, robot_model=model)
+    # the public name (issue 13: ``aerialswing.sim.simulate_throw``)
+    return sim.simulate_throw(t.launch_position, t.launch_velocity, seed=0, drag_coefficient=t.drag_coefficient,
+                              aim_time=t.flight_time, robot_model=model)
 
 
 def test_a_thrown_ball_is_hit_and_the_robot_recovers(flown, demo_throw):

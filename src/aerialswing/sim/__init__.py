@@ -10,7 +10,10 @@
 * :func:`measure_restitution` -- the ball/strings restitution measurement used to tune contacts;
 * :func:`sample_throws` / :class:`Throw` / :func:`throw_config` -- thrown balls (issue 13): the
   throw envelope, launch velocities solved with drag; the ball flies through MuJoCo's own fluid
-  model (``aerialswing.sim.ball``: :func:`fly_ball`, :func:`reference_flight`).
+  model (``aerialswing.sim.ball``: :func:`fly_ball`, :func:`reference_flight`);
+* :func:`simulate_throw` / :class:`ThrowSettings` / :class:`ThrowRun` -- one thrown ball in the
+  closed loop: tracked, predicted, replanned at 50 Hz, swung at (``aerialswing.sim.throw``;
+  docs/replanning.md).
 """
 
 from aerialswing.sim.ball import BallFlight, fly_ball, reference_flight
@@ -20,8 +23,10 @@ from aerialswing.sim.calibration import measure_restitution
 from aerialswing.sim.runner import RunConfig, SimResult, Simulation
 from aerialswing.sim.scenario import (NoFeasibleSwing, ScenarioError, aggregate, sample_envelope,
                                       simulate_swing)
+from aerialswing.sim.throw import ThrowRun, ThrowSettings, simulate_throw
 from aerialswing.sim.throws import Throw, sample_throws, solve_launch_velocity, throw_config
 
 __all__ = ["BallFlight", "Throw", "fly_ball", "reference_flight", "sample_throws", "solve_launch_velocity",
            "throw_config", "NoFeasibleSwing", "RobotDescription", "RunConfig", "ScenarioError", "SimConfig", "SimModel", "SimResult", "Simulation",
-           "aggregate", "build_model", "measure_restitution", "sample_envelope", "simulate_swing"]
+           "ThrowRun", "ThrowSettings", "aggregate", "build_model", "measure_restitution",
+           "sample_envelope", "simulate_swing", "simulate_throw"]
