@@ -127,18 +127,27 @@ def _simulate(args: argparse.Namespace) -> int:
     return run_simulate(ball=args.ball, seed=args.seed, json_path=args.json, video_path=args.video,
                         progress=not args.no_progress, hit_direction=args.hit_direction,
                         arena=_arena(args.arena), start=args.start, yaw=args.yaw,
-                        candidates=args.candidates, replay_path=args.replay, camera=args.camera,
+                        candidates=args.candidates, replay_path=args.replay, camera=args.camera or "side",
                         perturbation=_perturbation(args),
                         battery_voltage=args.battery_voltage)
+
+
+def _perturbation_flags_given(args: argparse.Namespace) -> list[str]:
+    """The perturbation flags given on the command line (the thrown ball's commands have none)."""
+    return [flag for flag in PERTURBATION_FLAGS if getattr(args, flag[2:].replace("-", "_"), None) is not None]
 
 
 def _simulate_throw(args: argparse.Namespace) -> int:
     from aerialswing.sim.throw_command import run_simulate_throw
 
     for flag, value in (("--hit-direction", args.hit_direction), ("--arena", args.arena), ("--start", args.start),
-                        ("--yaw", args.yaw), ("--candidates", args.candidates), ("--replay", args.replay)):
+                        ("--yaw", args.yaw), ("--candidates", args.candidates), ("--replay", args.replay),
+                        ("--camera", args.camera)):
         if value is not None:
             raise ValueError(f"{flag}: not used with --throw (the thrown ball's robot starts hovering at 0 0 1.5)")
+    if _perturbation_flags_given(args):
+        raise ValueError(f"{', '.join(_perturbation_flags_given(args))}: not used with --throw "
+                         "(the thrown ball is flown by the nominal robot)")
     return run_simulate_throw(throw=args.throw, drag_coefficient=args.drag_coefficient, seed=args.seed,
                               json_path=args.json, video_path=args.video, progress=not args.no_progress,
                               battery_voltage=args.battery_voltage)
@@ -150,6 +159,9 @@ def _sweep(args: argparse.Namespace) -> int:
 
         if args.arena is not None or args.replay_dir is not None:
             raise ValueError("--arena, --replay-dir: not used with --throws")
+        if _perturbation_flags_given(args):
+            raise ValueError(f"{', '.join(_perturbation_flags_given(args))}: not used with --throws "
+                             "(the thrown balls are flown by the nominal robot)")
         return run_sweep_throws(n=args.n, seed=args.seed, json_path=args.json, progress=not args.no_progress,
                                 workers=args.workers, ray_address=args.ray, battery_voltage=args.battery_voltage)
     from aerialswing.sim.command import run_sweep
@@ -180,12 +192,15 @@ def _demo(args: argparse.Namespace) -> int:
     if args.throw:
         from aerialswing.sim.throw_command import run_demo_throw
 
+        for flag, value in (("--ball", args.ball), ("--arena", args.arena), ("--camera", args.camera)):
+            if value is not None:
+                raise ValueError(f"{flag}: not used with --throw (the demo throw is fixed: sim.throw_command.DEMO_THROW)")
         return run_demo_throw(out=args.out, seed=args.seed, progress=not args.no_progress, video=not args.no_video,
                               battery_voltage=args.battery_voltage)
-    from aerialswing.sim.command import run_demo
+    from aerialswing.sim.command import DEMO_BALL, run_demo
 
-    return run_demo(out=args.out, seed=args.seed, progress=not args.no_progress, ball=tuple(args.ball),
-                    video=not args.no_video, camera=args.camera, arena=_arena(args.arena),
+    return run_demo(out=args.out, seed=args.seed, progress=not args.no_progress, ball=tuple(args.ball or DEMO_BALL),
+                    video=not args.no_video, camera=args.camera or "side", arena=_arena(args.arena),
                     battery_voltage=args.battery_voltage)
 
 
@@ -196,7 +211,7 @@ def _replay(args: argparse.Namespace) -> int:
 
 
 def _add_view_args(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--camera", choices=("side", "follow"), default="side",
+    p.add_argument("--camera", choices=("side", "follow"), default=None,   # None: side (refused with --throw)
                    help="video camera: fixed beside the start-ball line (side, default) or following the robot")
 
 
@@ -204,7 +219,7 @@ def _add_demo_command(sub) -> None:
     p = sub.add_parser("demo", help="the main job: plan a swing, fly it in MuJoCo, hit the ball, recover; "
                                     "write metrics.json, plan.png, flight.png, replay.html, swing.mp4")
     p.add_argument("--out", default="out", help="output folder (default out)")
-    add_vector(p, "--ball", default=(1.8, 0.6, 1.6), help="ball position in m (default 1.8 0.6 1.6)")
+    add_vector(p, "--ball", default=None, help="ball position in m (default 1.8 0.6 1.6)")
     p.add_argument("--no-video", action="store_true", help="do not render swing.mp4")
     p.add_argument("--throw", action="store_true",
                    help="a thrown ball instead (the demo throw: tracked, predicted, replanned at 50 Hz); "

@@ -65,6 +65,25 @@ def test_sweep_throws_refuses_fixed_ball_options(capsys):
     assert "not used with --throws" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("argv, needle", [
+    (["simulate", "--throw", "8", "0", "1.5", "-4", "0", "5", "--mass-scale", "2"], "--mass-scale: not used with --throw"),
+    (["simulate", "--throw", "8", "0", "1.5", "-4", "0", "5", "--wind", "3", "0", "0", "--gust", "1"],
+     "--wind, --gust: not used with --throw"),
+    (["simulate", "--throw", "8", "0", "1.5", "-4", "0", "5", "--camera", "follow"], "--camera: not used with --throw"),
+    (["sweep", "--throws", "--n", "1", "--thrust-scale", "0.9", "1", "1", "1"], "--thrust-scale: not used with --throws"),
+    (["demo", "--throw", "--no-video", "--ball", "1", "0", "1.5"], "--ball: not used with --throw"),
+    (["demo", "--throw", "--no-video", "--arena", "-3", "3", "-3", "3", "0", "3"], "--arena: not used with --throw"),
+    (["demo", "--throw", "--no-video", "--camera", "follow"], "--camera: not used with --throw"),
+])
+def test_throw_commands_refuse_options_they_would_ignore(argv, needle, tmp_path, capsys):
+    """An option the thrown ball's commands do not use (the perturbations, the fixed ball's
+    ball, arena and camera) is bad input, not silently dropped: exit 2 before any simulation."""
+    assert cli([*argv, *(["--out", str(tmp_path / "demo")] if argv[0] == "demo" else [])]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert needle in err[-1] and "Traceback" not in "\n".join(err)
+    assert not (tmp_path / "demo").exists()
+
+
 def test_demo_throw_writes_its_outputs(tmp_path):
     out = tmp_path / "demo"
     assert cli(["demo", "--throw", "--no-video", "--no-progress", "--out", str(out)]) == 0
