@@ -53,6 +53,16 @@ def test_replay_of_a_missing_or_foreign_file_exits_2(tmp_path, capsys):
     assert "not an 'aerialswing-run' file" in capsys.readouterr().err
 
 
+def test_replay_to_an_unwritable_out_exits_2(demo_record, tmp_path, capsys):
+    """``--out`` is checked as every command's output path: a folder, or a path under a file, is
+    bad input (exit 2, one line), not an internal error after the scene is built."""
+    run_file = demo_record.save(tmp_path / "r.run.json")
+    for out in (tmp_path, run_file / "x.html"):
+        assert main(["replay", str(run_file), "--out", str(out)]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and err[0].startswith("aerialswing replay: --out:"), err
+
+
 def test_simulate_start_yaw_candidates_reach_the_run(tmp_path, capsys):
     html = tmp_path / "r.html"
     rc = main(["simulate", "--ball", "1.5", "0.5", "1.5", "--start", "0.2", "0.1", "1.4", "--yaw", "0.9",

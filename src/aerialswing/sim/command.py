@@ -189,6 +189,7 @@ def run_replay(*, run_file, out=None) -> int:
     if out is None:
         name = run_file.name[:-len(".run.json")] if run_file.name.endswith(".run.json") else run_file.stem
         out = run_file.with_name(name + ".html")
+    out = output_file("--out", out)       # before the work, as every command's output (exit 2)
     record = RunRecord.load(run_file)    # ValueError naming the field: exit 2 (cli_support)
     path = write_replay(record, out)
     print(f"replay -> {path} ({len(record.time)} frames, {record.time[-1]:.2f} s)")
