@@ -68,27 +68,15 @@ class RunRecord:
 
     @classmethod
     def from_dict(cls, data: dict) -> "RunRecord":
+        """The record of a run file's JSON, every field checked (:func:`_parse_fields`): a
+        ValueError naming the field for anything ``save`` would not have written."""
         if not isinstance(data, dict) or data.get("format") != FORMAT:
             raise ValueError(f"run file: not an {FORMAT!r} file (format {data.get('format')!r})"
                              if isinstance(data, dict) else "run file: not a JSON object")
-        if data.get("version") != VERSION:
-            raise ValueError(f"run file: version {data.get('version')!r}, this aerialswing reads {VERSION}")
-        kw = {k: v for k, v in data.items() if k not in ("format", "version")}
-        try:
-            for key in ("time", "base_position", "base_quaternion", "q", "ball_position", "plan_time", "plan_cog",
-                        "candidates"):
-                kw[key] = np.asarray(kw[key], dtype=float)
-            if kw["candidates"].size == 0:
-                kw["candidates"] = np.zeros((0, 0, 3))
-            kw["candidates_feasible"] = np.asarray(kw["candidates_feasible"], dtype=bool)
-            for key in ("contact_point", "planned_hit_point"):
-                kw[key] = None if kw[key] is None else np.asarray(kw[key], dtype=float).reshape(3)
-            kw["phases"] = [(str(n), float(a), math.inf if b is None else float(b)) for n, a, b in kw["phases"]]
-            if kw.get("slow_motion_window") is not None:
-                kw["slow_motion_window"] = tuple(float(x) for x in kw["slow_motion_window"])
-            record = cls(**kw)
-        except (KeyError, TypeError, ValueError) as error:
-            raise ValueError(f"run file: malformed ({type(error).__name__}: {error})") from None
+        version = data.get("version")
+        if type(version) is not int or version != VERSION:
+            raise ValueError(f"run file: version {version!r}, this aerialswing reads {VERSION}")
+        record = cls(**_parse_fields({k: v for k, v in data.items() if k not in ("format", "version")}))
         record.check()
         return record
 
@@ -105,12 +93,13 @@ class RunRecord:
 
     def check(self) -> None:
         """Consistent shapes (ValueError naming the field otherwise)."""
-        f = len(self.time)
+        f = len(self.time) if np.ndim(self.time) == 1 else 0
         n = len(self.joint_names)
         shapes = {"base_position": (f, 3), "base_quaternion": (f, 4), "q": (f, n), "ball_position": (f, 3),
-                  "plan_cog": (len(self.plan_time), 3)}
-        if f < 1:
-            raise ValueError("run file: time: no frames")
+                  "plan_time": (np.size(self.plan_time),), "plan_cog": (np.size(self.plan_time), 3)}
+        if np.ndim(self.time) != 1 or f < 1:
+            raise ValueError("run file: time: no frames" if np.ndim(self.time) == 1 else
+                             f"run file: time: must be a list of frame times, got shape {np.shape(self.time)}")
         for key, shape in shapes.items():
             if np.shape(getattr(self, key)) != shape:
                 raise ValueError(f"run file: {key}: shape {np.shape(getattr(self, key))}, expected {shape}")
@@ -118,6 +107,110 @@ class RunRecord:
             raise ValueError(f"run file: candidates: shape {self.candidates.shape}, expected (M, P, 3)")
         if len(self.candidates_feasible) != len(self.candidates):
             raise ValueError("run file: candidates_feasible: one flag per candidate expected")
+        for key in ("time", "plan_time"):
+            if np.any(np.diff(getattr(self, key)) < 0):
+                raise ValueError(f"run file: {key}: must be non-decreasing")
+        if not np.all(np.linalg.norm(self.base_quaternion, axis=1) > 0.0):
+            raise ValueError("run file: base_quaternion: a row is the zero quaternion")
+
+
+#: the run file's arrays (float, finite), its optional 3-vectors and its scalars (None allowed
+#: where ``record_run`` writes None)
+_ARRAYS = ("time", "base_position", "base_quaternion", "q", "ball_position", "plan_time", "plan_cog",
+           "candidates")
+_POINTS = ("contact_point", "planned_hit_point")
+_NUMBERS = {"ball_radius": False, "planned_hit_time": False, "contact_time": True, "racket_speed": True}
+
+
+def _field(key: str) -> str:
+    return f"run file: {key}"
+
+
+def _finite_array(key: str, value) -> np.ndarray:
+    """A finite float64 array (``as_float_array``'s rules: no strings, booleans or None entries)."""
+    from aerialswing.primitives._validate import as_float_array, first_bad
+
+    arr = np.array(as_float_array(_field(key), value), dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise ValueError(f"{_field(key)}: must be finite, got {first_bad(key, arr, ~np.isfinite(arr))}")
+    return arr
+
+
+def _number(key: str, value, *, allow_none: bool) -> float | None:
+    if value is None and allow_none:
+        return None
+    if type(value) not in (int, float) or not math.isfinite(value):
+        raise ValueError(f"{_field(key)}: must be a finite number{' or null' if allow_none else ''}, "
+                         f"got {value!r}")
+    return float(value)
+
+
+def _phases(value) -> list:
+    if not isinstance(value, list) or not all(isinstance(p, list) and len(p) == 3 for p in value):
+        raise ValueError(f"{_field('phases')}: must be a list of [name, start, end], got {value!r:.80}")
+    out = []
+    for i, (name, start, end) in enumerate(value):
+        if not isinstance(name, str):
+            raise ValueError(f"{_field('phases')}[{i}]: the name must be a string, got {name!r}")
+        start = _number(f"phases[{i}] start", start, allow_none=False)
+        end = _number(f"phases[{i}] end", end, allow_none=True)
+        out.append((name, start, math.inf if end is None else end))
+    return out
+
+
+def _plain_fields(kw: dict) -> None:
+    """The run file's non-numeric fields, checked in place."""
+    if not isinstance(kw["urdf_path"], str):
+        raise ValueError(f"{_field('urdf_path')}: must be a string, got {kw['urdf_path']!r}")
+    names = kw["joint_names"]
+    if not isinstance(names, list) or not all(isinstance(n, str) for n in names):
+        raise ValueError(f"{_field('joint_names')}: must be a list of strings, got {names!r:.80}")
+    if type(kw["hit"]) is not bool:
+        raise ValueError(f"{_field('hit')}: must be true or false, got {kw['hit']!r}")
+    flags = kw["candidates_feasible"]
+    if not isinstance(flags, list) or not all(type(f) is bool for f in flags):
+        raise ValueError(f"{_field('candidates_feasible')}: must be a list of true/false, got {flags!r:.80}")
+    kw["candidates_feasible"] = np.array(flags, dtype=bool)
+    metrics = kw.get("metrics", {})
+    if not isinstance(metrics, dict) or not all(
+            isinstance(v, (int, float, bool, str, type(None))) for v in metrics.values()):
+        raise ValueError(f"{_field('metrics')}: must be an object of plain values, got {metrics!r:.80}")
+
+
+def _parse_fields(kw: dict) -> dict:
+    """``RunRecord``'s keyword arguments from a run file's fields, each checked: a ValueError
+    naming the field (``run file: time[3]: ...``) for a missing or unknown field, a wrong type, a
+    non-finite number or a string where a number belongs."""
+    from dataclasses import fields
+
+    known = {f.name for f in fields(RunRecord)}
+    optional = {"slow_motion_window", "metrics"}
+    for key in sorted(set(kw) - known):
+        raise ValueError(f"run file: unknown field {key!r}")
+    for key in sorted(known - optional - set(kw)):
+        raise ValueError(f"run file: missing field {key!r}")
+    for key in _ARRAYS:
+        kw[key] = _finite_array(key, kw[key])
+    if kw["candidates"].size == 0:
+        kw["candidates"] = np.zeros((0, 0, 3))
+    for key in _POINTS:
+        kw[key] = None if kw[key] is None else _finite_array(key, kw[key])
+        if kw[key] is not None and kw[key].shape != (3,):
+            raise ValueError(f"{_field(key)}: must be 3 numbers or null, got shape {kw[key].shape}")
+    for key, allow_none in _NUMBERS.items():
+        kw[key] = _number(key, kw[key], allow_none=allow_none)
+    if kw["ball_radius"] <= 0:
+        raise ValueError(f"{_field('ball_radius')}: must be > 0, got {kw['ball_radius']!r}")
+    kw["phases"] = _phases(kw["phases"])
+    window = kw.get("slow_motion_window")
+    if window is not None:
+        window = _finite_array("slow_motion_window", window)
+        if window.shape != (2,) or window[0] > window[1]:
+            raise ValueError(f"{_field('slow_motion_window')}: must be [t0, t1] with t0 <= t1 or null, "
+                             f"got {window.tolist()!r}")
+        kw["slow_motion_window"] = tuple(window.tolist())
+    _plain_fields(kw)
+    return kw
 
 
 def json_default(o):
