@@ -100,6 +100,18 @@ def test_bad_run_file_is_refused_by_name(demo_record, tmp_path, edit, needle):
         RunRecord.load(path)
 
 
+def test_a_phase_name_cannot_end_the_pages_script(demo_record, tmp_path):
+    """A phase name is text from the file: written into the page's script as JSON, a "</script>"
+    in it must not close the script (the page's JSON escapes "<")."""
+    from aerialswing.viz.replay import write_replay
+
+    data = json.loads(json.dumps(demo_record.to_dict()))
+    data["phases"][0][0] = "</script><script>alert(1)</script>"
+    record = RunRecord.from_dict(data)
+    html = write_replay(record, tmp_path / "r.html").read_text()
+    assert "alert(1)" in html and "<script>alert(1)" not in html
+
+
 def test_missing_or_broken_file(tmp_path):
     with pytest.raises(ValueError, match="cannot read"):
         RunRecord.load(tmp_path / "nope.json")

@@ -92,7 +92,10 @@ def _robot(record, vis):
             raise ValueError(f"run file: urdf_path {urdf!r} does not exist")
         print(f"replay: {urdf} not found; using the packaged {packaged}", file=sys.stderr)
         urdf = str(packaged)
-    model, collision, visual = pin.buildModelsFromUrdf(urdf, root_joint=pin.JointModelFreeFlyer())
+    try:
+        model, collision, visual = pin.buildModelsFromUrdf(urdf, root_joint=pin.JointModelFreeFlyer())
+    except ValueError as error:     # not a URDF: Pinocchio's message, under the field's name
+        raise ValueError(f"run file: urdf_path {urdf!r}: {error}") from None
     viz = MeshcatVisualizer(model, collision, visual)
     viz.initViewer(viewer=vis)
     viz.loadViewerModel(rootNodeName="robot")
@@ -292,7 +295,8 @@ def write_replay(record, path, *, title: str = "aerialswing replay") -> Path:
             + ("; crashed" if m.get("crashed") else "") + ". Drag to orbit, scroll to zoom; "
             "Controls \u2192 Animations: play, pause, time.")
     page = _PAGE.format(title=title, note=note, viewer_js=viewer_js.replace("</script", "<\\/script"),
-                        info=json.dumps(page_info(record)), commands=commands)
+                        info=json.dumps(page_info(record)).replace("<", "\\u003c"),  # no "</script>" from a file
+                        commands=commands)
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(page)
