@@ -2,6 +2,7 @@
 (checked statistically with bounds from the binomial and chi-square laws), seeded, plain data."""
 
 import math
+import signal
 
 import numpy as np
 import pytest
@@ -82,3 +83,46 @@ def test_seeded():
 def test_bad_settings_are_value_errors_naming_them(field, value):
     with pytest.raises(ValueError, match=field):
         TrackerConfig(**{field: value})
+
+
+@pytest.mark.parametrize("field, value", [("rate_hz", "120"), ("noise_m", None), ("latency_s", True),
+                                          ("drop_probability", [0.1])])
+def test_settings_that_are_not_numbers_are_value_errors(field, value):
+    """Strings, None, booleans and lists are refused by name, not parsed or a TypeError."""
+    with pytest.raises(ValueError, match=field):
+        TrackerConfig(**{field: value})
+
+
+def _hang(*_):
+    raise TimeoutError("update() did not return within 20 s")
+
+
+@pytest.mark.parametrize("time", [float("inf"), 1e300, float("nan"), "0.1", None])
+def test_a_bad_time_is_a_value_error_not_a_hang(time):
+    """The tick grid advances by additions: an infinite or huge time never ended the loop (a hang),
+    a NaN was silently ignored. Both are refused by name; a long but valid gap is one jump."""
+    previous = signal.signal(signal.SIGALRM, _hang)
+    signal.alarm(20)
+    try:
+        with pytest.raises(ValueError, match="time"):
+            MocapBallTracker(seed=1).update(time, [1.0, 0.0, 1.5])
+        tr = MocapBallTracker(seed=1)
+        tr.update(0.0, [1.0, 0.0, 1.5])
+        tr.update(1e8, [1.0, 0.0, 1.5])                 # 1.2e10 ticks: jumped, not looped
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+    assert 1e8 < tr._next <= 1e8 + tr._period + 1e-6
+
+
+def test_time_going_back_and_bad_positions_are_refused():
+    tr = MocapBallTracker(seed=1)
+    tr.update(1.0, [1.0, 0.0, 1.5])
+    with pytest.raises(ValueError, match="non-decreasing"):
+        tr.update(0.5, [1.0, 0.0, 1.5])
+    for bad in ("1", [1.0, 2.0], [float("nan")] * 3):   # a string was broadcast to (3,)
+        with pytest.raises(ValueError, match="true_position"):
+            MocapBallTracker(seed=1).update(0.0, bad)
+    for kw, name in (({"config": {}}, "config"), ({"seed": 1.5}, "seed"), ({"start_time": float("nan")}, "start_time")):
+        with pytest.raises(ValueError, match=name):
+            MocapBallTracker(**kw)

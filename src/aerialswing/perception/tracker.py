@@ -19,6 +19,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aerialswing.primitives._validate import integer, real_number, show
+
+#: the largest time (s) the tracker takes: far beyond any flight, and small enough that one tick
+#: (1/rate_hz) still moves a float of that size (at 1e14 s, 1/120 s is below its resolution)
+MAX_TIME = 1e9
+#: ticks skipped at once by a gap in the fed times beyond which the grid jumps there in one step
+#: (a loop of this many additions takes about a second; never reached in a simulation)
+_MAX_TICK_LOOP = 1_000_000
+
 
 @dataclass(frozen=True)
 class BallObservation:
@@ -39,7 +48,10 @@ class TrackerConfig:
                   ("latency_s", self.latency_s, 0.0, 10.0, True),
                   ("drop_probability", self.drop_probability, 0.0, 1.0, True))
         for name, value, lo, hi, closed in checks:
-            v = float(value)
+            try:
+                v = real_number(name, value, finite=False)   # no strings, booleans, None
+            except ValueError:
+                v = math.nan
             ok = math.isfinite(v) and (lo <= v if closed else lo < v) and v <= hi
             if not ok:
                 raise ValueError(f"{name}: must be a finite number in {'[' if closed else '('}{lo}, {hi}], got {value!r}")
@@ -49,10 +61,13 @@ class MocapBallTracker:
     """Streaming tracker (module docstring). ``start_time`` is the first tick of its grid."""
 
     def __init__(self, config: TrackerConfig | None = None, *, seed: int = 0, start_time: float = 0.0):
+        if config is not None and not isinstance(config, TrackerConfig):
+            raise ValueError(f"config: must be a TrackerConfig or None, got {show(config)}")
         self.config = config or TrackerConfig()
-        self._rng = np.random.default_rng(seed)
+        self._rng = np.random.default_rng(integer("seed", seed, minimum=0))
         self._period = 1.0 / self.config.rate_hz
-        self._next = float(start_time)
+        self._next = _time("start_time", start_time)
+        self._last = -math.inf
         self._queue: deque[BallObservation] = deque()
         self.captured = 0
         self.dropped = 0
@@ -60,9 +75,15 @@ class MocapBallTracker:
     def update(self, time: float, true_position) -> list[BallObservation]:
         """Feed the true position at ``time`` (non-decreasing); returns the observations
         delivered by ``time``, oldest first."""
-        t = float(time)
+        t = _time("time", time)
+        if t < self._last:
+            raise ValueError(f"time: must be non-decreasing, got {t!r} after {self._last!r}")
+        self._last = t
         if t + 1e-12 >= self._next:
-            self._capture(t, np.asarray(true_position, dtype=float))
+            self._capture(t, _position(true_position))
+            skipped = math.floor((t - self._next) / self._period)
+            if skipped > _MAX_TICK_LOOP:          # a long gap: the grid jumps (see _MAX_TICK_LOOP)
+                self._next += skipped * self._period
             while self._next <= t + 1e-12:
                 self._next += self._period
         out = []
@@ -71,6 +92,7 @@ class MocapBallTracker:
         return out
 
     def _capture(self, t: float, p: np.ndarray) -> None:
+        """One frame at ``t`` of the true position ``p`` (finite (3,))."""
         cfg = self.config
         noise = self._rng.normal(0.0, cfg.noise_m, 3)   # drawn even for dropped frames: one stream
         drop = self._rng.uniform() < cfg.drop_probability
@@ -86,3 +108,18 @@ class MocapBallTracker:
         for t, p in zip(np.asarray(times, dtype=float), np.asarray(positions, dtype=float)):
             out.extend(self.update(t, p))
         return out
+
+
+def _time(name: str, value) -> float:
+    """A finite time in s, |t| <= MAX_TIME (ValueError naming ``name``)."""
+    t = value if type(value) is float else real_number(name, value, finite=False)
+    if not (math.isfinite(t) and abs(t) <= MAX_TIME):
+        raise ValueError(f"{name}: must be a finite time in s, |t| <= {MAX_TIME:g}, got {show(value)}")
+    return t
+
+
+def _position(value) -> np.ndarray:
+    """The true ball position: a finite (3,) array (a scalar or a NaN is a caller's error)."""
+    from aerialswing.planning.problem import vector3
+
+    return vector3("true_position", value)
