@@ -153,3 +153,44 @@ def test_full_model_ball_flies_as_the_ball_only_model():
         m.body_gravcomp[sim.ball_body] = 1.0
     alone = fly_ball([6.0, 2.0, 1.5], v0, 1.0, drag_coefficient=0.5)
     assert np.abs(np.array(ball) - alone.positions[1:]).max() < 1e-9
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"times": [math.nan] * 3}, "times"),           # the solver never ended
+    ({"times": [0.0, 1e300]}, "times"),             # integrated for ever
+    ({"times": 1.0}, "times"), ({"times": []}, "times"), ({"times": [1.0, 0.5]}, "times"),
+    ({"drag_coefficient": math.nan}, "drag_coefficient"),   # the solver never ended
+    ({"drag_coefficient": math.inf}, "drag_coefficient"),
+    ({"drag_coefficient": 1j}, "drag_coefficient"),  # the imaginary part was dropped
+    ({"drag_coefficient": "0.5"}, "drag_coefficient"),
+    ({"launch_velocity": "abc"}, "launch_velocity"), ({"launch_position": {}}, "launch_position"),
+    ({"gravity": -9.8}, "gravity"),
+])
+def test_reference_flight_refuses_bad_input_by_name(kwargs, name):
+    """reference_flight is public (``aerialswing.sim``): bad input is a ValueError naming the
+    argument, before the solver runs (NaN or huge times and a NaN drag coefficient hung it)."""
+    import signal
+
+    def stop(*_):
+        raise TimeoutError("reference_flight did not return within 20 s")
+
+    args = {"launch_position": [5.0, 0.0, 1.5], "launch_velocity": [-4.0, 0.0, 3.0], "times": [0.0, 0.5],
+            **kwargs}
+    previous = signal.signal(signal.SIGALRM, stop)
+    signal.alarm(20)
+    try:
+        with pytest.raises(ValueError, match=name):
+            reference_flight(**args)
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+@pytest.mark.parametrize("kwargs, name", [({"duration": math.nan}, "duration"), ({"duration": 1e9}, "duration"),
+                                          ({"duration": -1.0}, "duration"), ({"launch_position": [1, 2]}, "launch_position"),
+                                          ({"launch_velocity": "abc"}, "launch_velocity")])
+def test_fly_ball_refuses_bad_input_by_name(kwargs, name):
+    """A NaN duration was 'cannot convert float NaN to integer', 1e9 s an attempt to allocate 2e12 steps."""
+    args = {"launch_position": [5.0, 0.0, 1.5], "launch_velocity": [-4.0, 0.0, 3.0], "duration": 0.01, **kwargs}
+    with pytest.raises(ValueError, match=name):
+        fly_ball(**args)

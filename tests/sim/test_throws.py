@@ -86,6 +86,54 @@ def test_solve_launch_velocity_rejects_bad_input():
         solve_launch_velocity([8, 0, 1.5], [1, 0, 1.5], 1.2, -0.1)
 
 
+def _time_limit(seconds):
+    """A context that turns a call running past ``seconds`` into a TimeoutError (a hang is a failure)."""
+    import contextlib
+    import signal
+
+    @contextlib.contextmanager
+    def limit():
+        def stop(*_):
+            raise TimeoutError(f"did not return within {seconds} s")
+        previous = signal.signal(signal.SIGALRM, stop)
+        signal.alarm(seconds)
+        try:
+            yield
+        finally:
+            signal.alarm(0)
+            signal.signal(signal.SIGALRM, previous)
+    return limit()
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"flight_time": 1e300}, "flight_time"),        # integrated for ever: a hang
+    ({"flight_time": 100.0}, "flight_time"),        # 10 s of shooting, then no convergence
+    ({"flight_time": "1.2"}, "flight_time"),        # a string was parsed
+    ({"flight_time": True}, "flight_time"),
+    ({"flight_time": None}, "flight_time"),         # a TypeError
+    ({"launch_position": "abc"}, "launch_position"),
+    ({"launch_position": {}}, "launch_position"),
+    ({"target_position": [1.0, 2.0]}, "target_position"),
+])
+def test_solve_launch_velocity_refuses_what_it_cannot_shoot(kwargs, name):
+    args = {"launch_position": [8.0, 0.0, 1.5], "target_position": [1.0, 0.0, 1.5], "flight_time": 1.2,
+            "drag_coefficient": 0.55, **kwargs}
+    with _time_limit(20), pytest.raises(ValueError, match=name):
+        solve_launch_velocity(**args)
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"drag_range": (math.nan, 0.6)}, "drag_range"), ({"drag_range": None}, "drag_range"),
+    ({"drag_range": (0.4, 0.5, 0.6)}, "drag_range"), ({"launch_time": "0.5"}, "launch_time"),
+    ({"launch_time": None}, "launch_time"), ({"start_position": {}}, "start_position"),
+])
+def test_sample_throws_refuses_non_numbers_by_name(kwargs, name):
+    """Strings, None, complex and wrong counts: a ValueError naming the argument (were a TypeError,
+    or a string parsed as a number)."""
+    with pytest.raises(ValueError, match=name):
+        sample_throws(1, 0, **kwargs)
+
+
 def test_simulation_launches_the_ball_at_its_launch_time(robot_model):
     """The closed-loop simulator's thrown-ball mode: the ball waits at the launcher, leaves at the
     launch time, and flies as the ball-only model flies it (the robot hovering far from it)."""

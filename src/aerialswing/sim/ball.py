@@ -48,6 +48,9 @@ BALL_SOLIMP = (0.99, 0.99, 0.001, 0.5, 2.0)
 BALL_FRICTION = (0.4, 0.005, 0.0001)
 BALL_BITS = (1, 3)          # contype / conaffinity (robot 2/1, floor 1/2)
 SHIELD_RADIUS = 1e-6
+#: the longest flight (s) :func:`reference_flight` and :func:`fly_ball` take: far beyond any throw
+#: (the cost grows with it: 1e5 s took 3 s to integrate, 1e300 s never ended)
+MAX_FLIGHT_S = 3600.0
 
 
 def check_drag_coefficient(value) -> float:
@@ -130,10 +133,18 @@ def fly_ball(launch_position, launch_velocity, duration: float, *, drag_coeffici
              timestep: float = 0.0005, model: mujoco.MjModel | None = None, launch_time: float = 0.0) -> BallFlight:
     """Fly the ball in MuJoCo (``build_ball_model``) from ``launch_position`` with
     ``launch_velocity`` for ``duration`` s; every step is recorded (times from ``launch_time``)."""
-    m = model if model is not None else build_ball_model(drag_coefficient, timestep=timestep)
+    from aerialswing.planning.problem import finite, positive, vector3
+
+    launch_position, launch_velocity = vector3("launch_position", launch_position), vector3("launch_velocity",
+                                                                                           launch_velocity)
+    duration = positive("duration", duration, allow_zero=True)
+    if duration > MAX_FLIGHT_S:
+        raise ValueError(f"duration: must be at most {MAX_FLIGHT_S:g} s, got {duration!r}")
+    launch_time = finite("launch_time", launch_time)
+    m = model if model is not None else build_ball_model(drag_coefficient, timestep=positive("timestep", timestep))
     d = mujoco.MjData(m)
-    d.qpos[0:3] = np.asarray(launch_position, dtype=float)
-    d.qvel[0:3] = np.asarray(launch_velocity, dtype=float)
+    d.qpos[0:3] = launch_position
+    d.qvel[0:3] = launch_velocity
     n = int(round(duration / m.opt.timestep))
     t = np.empty(n + 1)
     p = np.empty((n + 1, 3))
@@ -172,13 +183,32 @@ def reference_flight(launch_position, launch_velocity, times, *, drag_coefficien
     DOP853 (8th-order Runge-Kutta) at ``times`` (s after the launch, increasing, from 0)."""
     from scipy.integrate import solve_ivp
 
-    t = np.asarray(times, dtype=float)
-    y0 = np.concatenate([np.asarray(launch_position, float), np.asarray(launch_velocity, float)])
+    from aerialswing.planning.problem import positive, vector3
+
+    t = _flight_times(times)
+    y0 = np.concatenate([vector3("launch_position", launch_position), vector3("launch_velocity", launch_velocity)])
+    drag_coefficient = check_drag_coefficient(drag_coefficient)
+    density, viscosity, gravity = (positive(name, value, allow_zero=True) for name, value in
+                                   (("density", density), ("viscosity", viscosity), ("gravity", gravity)))
+    rtol, atol = positive("rtol", rtol), positive("atol", atol)
     sol = solve_ivp(_rhs(drag_coefficient, density, viscosity, gravity), (0.0, float(t[-1])), y0,
                     method="DOP853", t_eval=t, rtol=rtol, atol=atol)
     if not sol.success:
         raise RuntimeError(f"reference_flight: the ODE solver failed: {sol.message}")
     return BallFlight(t, sol.y[0:3].T.copy(), sol.y[3:6].T.copy())
+
+
+def _flight_times(times) -> np.ndarray:
+    """``reference_flight``'s times: (K,) with K >= 1, finite, non-decreasing, in [0, MAX_FLIGHT_S]."""
+    from aerialswing.primitives._validate import as_float_array
+
+    t = np.array(as_float_array("times", times), dtype=float)
+    if t.ndim != 1 or t.size == 0:
+        raise ValueError(f"times: must be a non-empty list of times (s), got shape {t.shape}")
+    if not (np.all(np.isfinite(t)) and t[0] >= 0.0 and t[-1] <= MAX_FLIGHT_S and np.all(np.diff(t) >= 0.0)):
+        raise ValueError(f"times: must be finite, non-decreasing and in [0, {MAX_FLIGHT_S:g}] s, got "
+                         f"{t[:4].tolist()}{' ...' if t.size > 4 else ''}")
+    return t
 
 
 def launch(model: mujoco.MjModel, data: mujoco.MjData, velocity, *, position=None, body: str = "ball") -> None:

@@ -37,6 +37,10 @@ DRAG_RANGE = (0.45, 0.65)
 DEFAULT_START = (0.0, 0.0, 1.5)
 LAUNCH_TIME = 0.5
 TIME_GRID = 0.0005
+#: the longest flight (s) :func:`solve_launch_velocity` shoots for: a 60 m/s throw straight up is
+#: back down after about 12 s; each shot integrates the whole flight, so a longer one only costs
+#: time (100 s took 10 s to fail to converge, 1e300 s never ended)
+MAX_FLIGHT_TIME = 30.0
 
 
 @dataclass(frozen=True)
@@ -58,10 +62,10 @@ class Throw:
 
 
 def _finite3(name, value) -> np.ndarray:
-    a = np.asarray(value, dtype=float)
-    if a.shape != (3,) or not np.all(np.isfinite(a)):
-        raise ValueError(f"{name}: must be 3 finite numbers, got {value!r}")
-    return a
+    """3 finite numbers (``planning.problem.vector3``: no strings, None or booleans)."""
+    from aerialswing.planning.problem import vector3
+
+    return vector3(name, value)
 
 
 def solve_launch_velocity(launch_position, target_position, flight_time: float, drag_coefficient: float, *,
@@ -72,11 +76,14 @@ def solve_launch_velocity(launch_position, target_position, flight_time: float, 
     ``drag_coefficient``). Raises ValueError for bad input, RuntimeError if shooting fails."""
     from scipy.optimize import root
 
+    from aerialswing.primitives._validate import real_number
+
     p0 = _finite3("launch_position", launch_position)
     target = _finite3("target_position", target_position)
-    T = float(flight_time)
-    if not math.isfinite(T) or T <= 0.0:
-        raise ValueError(f"flight_time: must be a finite positive number, got {flight_time!r}")
+    T = real_number("flight_time", flight_time, finite=False)
+    if not math.isfinite(T) or not 0.0 < T <= MAX_FLIGHT_TIME:
+        raise ValueError(f"flight_time: must be a finite number in (0, {MAX_FLIGHT_TIME:g}] s, got "
+                         f"{flight_time!r}")
     drag_coefficient = check_drag_coefficient(drag_coefficient)
     g = np.array([0.0, 0.0, -gravity])
     v_guess = (target - p0) / T - 0.5 * g * T
@@ -103,15 +110,16 @@ def sample_throws(n: int, seed: int, *, start_position=DEFAULT_START, launch_tim
                   drag_range=DRAG_RANGE) -> list[Throw]:
     """``n`` throws drawn from the envelope (module docstring) with numpy's generator seeded with
     ``seed``; each launch velocity solved with drag (:func:`solve_launch_velocity`)."""
-    from aerialswing.primitives._validate import integer
+    from aerialswing.planning.problem import interval
+    from aerialswing.primitives._validate import integer, real_number
 
     n = integer("n", n, minimum=0)
     seed = integer("seed", seed, minimum=0)
     start = _finite3("start_position", start_position)
-    lt = float(launch_time)
+    lt = real_number("launch_time", launch_time, finite=False)
     if not math.isfinite(lt) or lt < 0.0 or abs(lt / TIME_GRID - round(lt / TIME_GRID)) > 1e-6:
         raise ValueError(f"launch_time: must be >= 0 and a multiple of {TIME_GRID} s, got {launch_time!r}")
-    lo, hi = (float(x) for x in drag_range)
+    lo, hi = interval("drag_range", drag_range)
     if not (0.0 < lo <= hi <= 5.0):
         raise ValueError(f"drag_range: must be 0 < low <= high <= 5, got {drag_range!r}")
     rng = np.random.default_rng(seed)
