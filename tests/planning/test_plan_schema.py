@@ -140,6 +140,12 @@ TAMPERED = [
     (("feedforward_rotor_thrusts", 5, 1), "9.8", "feedforward_rotor_thrusts[5][1]"),
     (("hover_rotor_thrusts",), [1.0, 2.0], "feedforward_rotor_thrusts"),
     (("gravity",), [0.0, -9.81], "gravity"),
+    (("gravity", 2), 0.0, "gravity"),        # accepted: sample() then divided by a zero thrust
+    (("gravity", 2), 9.80665, "gravity"),    # accepted: upside-down attitudes
+    (("gravity", 0), 1e308, "gravity"),
+    # finite entries whose end state overflows: inf was "close" to inf, the plan accepted
+    (("approach", "alpha", 0), 1e308, "approach"),
+    (("yaw_plan", "coupling", "center"), 1e308, "yaw_plan"),
     (("message",), None, "message"),
     (("hit_speed",), "fast", "hit_speed"),
     (("hit_speed_target",), -1.0, "hit_speed_target"),

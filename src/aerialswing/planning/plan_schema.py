@@ -220,6 +220,15 @@ def sweet_spot(path, value):
     return tuple(entry(f"{path}[{i}]", v) for i, v in enumerate(rows))
 
 
+def _gravity(path, value):
+    """Straight down, (0, 0, -g) with g > 0: the planner's and every model's (``_flat_scalar``
+    divides by the thrust, which is zero in hover under zero gravity)."""
+    g = vector(3)(path, value)
+    if g[0] != 0.0 or g[1] != 0.0 or not g[2] < 0.0:
+        raise ValueError(f"{path}: must point straight down, (0, 0, -g) with g > 0, got {show(g)}")
+    return g
+
+
 #: every field of a plan document, in ``SwingPlan``'s order
 FIELDS = (
     Field("status", text),
@@ -244,7 +253,7 @@ FIELDS = (
     Field("feedforward_time", vector(ordered=True)),
     Field("feedforward_rotor_thrusts", matrix(null_is_nan=True)),   # NaN: singular, infeasible
     Field("hover_rotor_thrusts", vector(null_is_nan=True), optional=True),
-    Field("gravity", vector(3), optional=True),
+    Field("gravity", _gravity, optional=True),
     Field("message", text, optional=True),
     Field("hit_speed", number(null=math.nan, nan=True), optional=True),
     Field("hit_speed_target", number(minimum=0.0), optional=True),
@@ -261,6 +270,10 @@ FIELDS = (
 
 # ---- checks across fields --------------------------------------------------------------------
 def _close(a: float, b: float, scale: float = 1.0) -> bool:
+    """a and b agree to TOLERANCE relative to the larger of them; never for a non-finite one (a
+    coefficient of 1e308 overflows the end state to inf, and inf is within inf of inf)."""
+    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(scale)):
+        return False
     return abs(a - b) <= TOLERANCE * max(1.0, abs(a), abs(b), scale)
 
 
