@@ -109,3 +109,16 @@ def test_no_feasible_swing_names_the_ball_in_plain_numbers():
         simulate_swing(ball, seed=46, robot_model=load_hydrus(battery_voltage=22.2))
     text = str(error.value)
     assert "np.float64" not in text and "(-0.8639, -1.1699, 0.8732)" in text
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"n": 2.0}, "^n"), ({"n": -1}, "^n"), ({"n": "2"}, "^n"),        # a TypeError or numpy's ValueError
+    ({"seed": -1}, "^seed"), ({"seed": 1.5}, "^seed"),
+    ({"start_position": [0.0, None, 1.5]}, "start_position"),           # None was read as NaN
+    ({"start_position": "abc"}, "start_position"), ({"start_position": [0.0, 1.5]}, "start_position"),
+])
+def test_sample_envelope_names_its_bad_arguments(kwargs, match):
+    from aerialswing.sim.scenario import sample_envelope
+
+    with pytest.raises(ValueError, match=match):
+        sample_envelope(**{"n": 2, "seed": 0, **kwargs})

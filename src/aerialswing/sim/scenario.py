@@ -101,11 +101,15 @@ def simulate_swing(ball_position, *, seed: int = 0, start_position=DEFAULT_START
 def sample_envelope(n: int, seed: int, start_position=DEFAULT_START) -> np.ndarray:
     """``n`` ball positions drawn uniformly from the working envelope: horizontal distance
     1.0-3.0 m from the start (uniform in distance), any bearing, height 0.8-2.5 m."""
+    from aerialswing.planning.problem import vector3
+    from aerialswing.primitives._validate import integer
+
+    n, seed = integer("n", n, minimum=0), integer("seed", seed, minimum=0)
+    s = vector3("start_position", start_position)
     rng = np.random.default_rng(seed)
     r = rng.uniform(*ENVELOPE_DISTANCE, n)
     bearing = rng.uniform(-math.pi, math.pi, n)
     z = rng.uniform(*ENVELOPE_HEIGHT, n)
-    s = np.asarray(start_position, dtype=float)
     return np.column_stack([s[0] + r * np.cos(bearing), s[1] + r * np.sin(bearing), z])
 
 
