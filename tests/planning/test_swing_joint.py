@@ -122,6 +122,30 @@ def test_bad_limits_raise(bad):
         JointLimits(**bad)
 
 
+@pytest.mark.parametrize("bad, name", [
+    (dict(angle=0.5, velocity=1, acceleration=1), "angle"),          # a TypeError
+    (dict(angle=(0, "1"), velocity=1, acceleration=1), "angle"),     # a string parsed
+    (dict(angle=(0, 1), velocity="5", acceleration=1), "velocity"),
+    (dict(angle=(0, 1), velocity=None, acceleration=1), "velocity"),
+    (dict(angle=(0, 1), velocity=1, acceleration=1j), "acceleration"),
+    (dict(angle=(0, 1), velocity=1, acceleration=1, jerk=True), "jerk"),   # True read as 1
+])
+def test_limits_that_are_not_numbers_name_themselves(bad, name):
+    with pytest.raises(ValueError, match=name):
+        JointLimits(**bad)
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    (dict(q0="0"), "q0"), (dict(q0=None), "q0"), (dict(hit_time=True), "hit_time"),
+    (dict(hit_angle=[1.0, 2.0]), "hit_angle"), (dict(limits=None), "limits"),   # an AttributeError
+    (dict(grid=0), "grid"), (dict(grid=2.5), "grid"), (dict(direction=True), "direction"),
+])
+def test_swing_arguments_that_are_not_numbers_name_themselves(kwargs, name):
+    args = {**dict(q0=0.0, hit_angle=0.5, hit_time=0.8, direction=1.0, limits=LIMITS, grid=64), **kwargs}
+    with pytest.raises(ValueError, match=name):
+        plan_swing_joint(**args)
+
+
 def test_bad_arguments_name_themselves():
     with pytest.raises(ValueError, match="hit_time"):
         plan_swing_joint(0.0, 0.0, -1.0, 1, LIMITS)

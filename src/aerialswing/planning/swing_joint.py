@@ -45,6 +45,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import _core
+from ..primitives._validate import integer, real_number, show
 
 # peak |velocity| and |acceleration| of the unit rest-to-rest quintic 10s³ − 15s⁴ + 6s⁵, s ∈ [0, 1]
 QUINTIC_PEAK_VELOCITY = 15.0 / 8.0
@@ -64,20 +65,29 @@ class JointLimits:
     jerk: float | None = None
 
     def __post_init__(self) -> None:
-        lo, hi = (float(x) for x in self.angle)
+        try:
+            lo, hi = (_real("angle", x) for x in self.angle)
+        except (TypeError, ValueError):
+            lo = hi = math.nan
         if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi):
-            raise ValueError(f"angle: need finite lower < upper, got {self.angle!r}")
+            raise ValueError(f"angle: need finite lower < upper, got {show(self.angle)}")
         for name in ("velocity", "acceleration"):
-            value = float(getattr(self, name))
+            value = _real(name, getattr(self, name))
             if not (math.isfinite(value) and value > 0):
                 raise ValueError(f"{name}: must be finite and > 0, got {value!r}")
         object.__setattr__(self, "angle", (lo, hi))
         object.__setattr__(self, "velocity", float(self.velocity))
         object.__setattr__(self, "acceleration", float(self.acceleration))
-        jerk = self.acceleration / DEFAULT_RAMP_TIME if self.jerk is None else float(self.jerk)
+        jerk = self.acceleration / DEFAULT_RAMP_TIME if self.jerk is None else _real("jerk", self.jerk)
         if not (math.isfinite(jerk) and jerk > 0):
             raise ValueError(f"jerk: must be finite and > 0, got {self.jerk!r}")
         object.__setattr__(self, "jerk", jerk)
+
+
+def _real(name: str, value) -> float:
+    """A real number as a float (NaN and inf pass: the callers say why they are refused);
+    strings, booleans, None: ValueError naming ``name``."""
+    return value if type(value) is float else real_number(name, value, finite=False)
 
 
 @dataclass
@@ -342,10 +352,11 @@ def plan_swing_joint(q0: float, hit_angle: float, hit_time: float, direction: fl
     ``cache``: a dict in which the caller keeps the speed grids of its swing setups (a planner's
     ``SetupStore``; they do not depend on the hit time).
     """
-    q0 = float(q0)
-    hit_angle = float(hit_angle)
-    hit_time = float(hit_time)
-    if direction not in (1, -1, 1.0, -1.0):
+    q0, hit_angle, hit_time = _real("q0", q0), _real("hit_angle", hit_angle), _real("hit_time", hit_time)
+    if not isinstance(limits, JointLimits):
+        raise ValueError(f"limits: must be a JointLimits, got {show(limits)}")
+    grid = integer("grid", grid, minimum=1)
+    if type(direction) is bool or direction not in (1, -1, 1.0, -1.0):
         raise ValueError(f"direction: must be +1 or -1, got {direction!r}")
     if not (math.isfinite(hit_time) and hit_time > 0):
         raise ValueError(f"hit_time: must be finite and > 0, got {hit_time!r}")
