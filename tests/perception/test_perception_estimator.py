@@ -121,6 +121,31 @@ def test_prediction_is_plain_data_over_the_next_two_seconds():
         est.predict(horizon=-1.0)
 
 
+def test_a_prediction_grid_too_large_for_memory_is_refused():
+    """horizon / step sets the path's size (840 bytes a grid time): 2000 s at 0.1 ms asked for
+    17 GB and the process was killed. At most MAX_PREDICTION_STEPS steps; strings refused."""
+    from aerialswing.perception.estimator import MAX_PREDICTION_STEPS
+
+    obs, _ = observations(duration=0.3)
+    est = BallEstimator()
+    for o in obs:
+        est.add(o)
+    assert len(est.predict(2.0, 2.0 / MAX_PREDICTION_STEPS).times) == MAX_PREDICTION_STEPS + 1
+    for horizon, step, name in ((200.0, 1e-3, "grid steps"), ("2", 0.02, "horizon"), (2.0, True, "step")):
+        with pytest.raises(ValueError, match=name):
+            est.predict(horizon, step)
+    with pytest.raises(ValueError, match="prediction_step_s"):
+        BallFilterConfig(horizon_s=200.0, prediction_step_s=1e-3)
+
+
+@pytest.mark.parametrize("field, value", [("gate_probability", "0.9"), ("gate_probability", None),
+                                          ("ball_mass", 10**400)], ids=["gate-str", "gate-none", "mass-bigint"])
+def test_settings_that_are_not_numbers_are_value_errors(field, value):
+    """A string or None gate probability was a TypeError, an int too large an OverflowError."""
+    with pytest.raises(ValueError, match=field):
+        BallFilterConfig(**{field: value})
+
+
 @pytest.mark.parametrize("field, value", [("noise_m", 0.0), ("drag_prior_std", float("nan")),
                                           ("gate_probability", 1.0), ("init_observations", 2),
                                           ("acceleration_psd", -1.0), ("reset_after", True)])

@@ -50,6 +50,12 @@ from scipy.stats import chi2
 
 from aerialswing import _core
 from aerialswing.perception.prediction import BallPrediction
+from aerialswing.primitives._validate import real_number
+
+#: the most grid intervals a prediction may have (horizon / step): 2 s at 0.2 ms. The path holds
+#: 15 sigma points of 7 states per grid time (840 bytes), so 10,000 intervals are 8 MB; a
+#: horizon of 2000 s at 0.1 ms (2e7 intervals, 17 GB) was killed for memory
+MAX_PREDICTION_STEPS = 10_000
 
 
 @dataclass(frozen=True)
@@ -77,13 +83,17 @@ class BallFilterConfig:
         for name in ("ball_mass", "ball_radius", "air_density", "gravity", "drag_prior_mean", "drag_prior_std",
                      "noise_m", "max_jump_m", "max_speed", "horizon_s", "prediction_step_s", "rk4_step_s"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v <= 0:
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not _finite(v) or v <= 0:
                 raise ValueError(f"{name}: must be a finite positive number, got {v!r}")
         for name in ("air_viscosity", "acceleration_psd", "drag_psd"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v) or v < 0:
+            if isinstance(v, bool) or not isinstance(v, (int, float)) or not _finite(v) or v < 0:
                 raise ValueError(f"{name}: must be a finite number >= 0, got {v!r}")
-        if not 0.0 < self.gate_probability < 1.0:
+        if self.horizon_s / self.prediction_step_s > MAX_PREDICTION_STEPS * (1 + 1e-9):
+            raise ValueError(f"horizon_s, prediction_step_s: at most {MAX_PREDICTION_STEPS} steps of the "
+                             f"prediction grid, got {self.horizon_s!r} / {self.prediction_step_s!r}")
+        if isinstance(self.gate_probability, bool) or not isinstance(self.gate_probability, (int, float)) \
+                or not 0.0 < self.gate_probability < 1.0:
             raise ValueError(f"gate_probability: must be in (0, 1), got {self.gate_probability!r}")
         for name in ("init_observations", "reset_after"):
             v = getattr(self, name)
@@ -99,6 +109,14 @@ class BallFilterConfig:
     def viscous_rate(self) -> float:
         """b = 6 pi r mu / m (1/s)."""
         return 6.0 * math.pi * self.ball_radius * self.air_viscosity / self.ball_mass
+
+
+def _finite(v) -> bool:
+    """math.isfinite, False for an int too large for a float (10**400: OverflowError)."""
+    try:
+        return math.isfinite(v)
+    except OverflowError:
+        return False
 
 
 @dataclass
@@ -336,10 +354,13 @@ class BallEstimator:
         if self._ukf is None:
             raise RuntimeError("BallEstimator.predict: the filter has not started (too few observations)")
         cfg = self.config
-        horizon = cfg.horizon_s if horizon is None else float(horizon)
-        step = cfg.prediction_step_s if step is None else float(step)
+        horizon = cfg.horizon_s if horizon is None else real_number("horizon", horizon, finite=False)
+        step = cfg.prediction_step_s if step is None else real_number("step", step, finite=False)
         if not (math.isfinite(horizon) and horizon > 0 and math.isfinite(step) and 0 < step <= horizon):
             raise ValueError(f"horizon, step: must satisfy 0 < step <= horizon, got {horizon!r}, {step!r}")
+        if horizon / step > MAX_PREDICTION_STEPS * (1 + 1e-9):
+            raise ValueError(f"horizon, step: at most {MAX_PREDICTION_STEPS} grid steps (horizon / step), "
+                             f"got {horizon!r} / {step!r}")
         n = int(math.ceil(horizon / step - 1e-9))
         taus = np.linspace(0.0, n * step, n + 1)
         path = np.empty((n + 1, 2 * _STATE + 1, _STATE))     # the sigma points at every grid time
