@@ -44,6 +44,8 @@ def test_the_table_holds_the_issues_conditions_and_targets():
         "noise x5, lag x3"]
     with pytest.raises(ValueError, match="unknown condition 'storm'"):
         table.find(["storm"])
+    with pytest.raises(ValueError, match="'nominal' given twice"):   # ran twice, reported twice
+        table.find(["nominal", "lag x2", "nominal"])
 
 
 def test_targets_are_judged_on_hits_and_crashes():

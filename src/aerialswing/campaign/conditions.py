@@ -62,13 +62,16 @@ CONDITIONS: tuple[Condition, ...] = (
 
 
 def find(names) -> tuple[Condition, ...]:
-    """The conditions named (all when ``names`` is None/empty); ValueError for an unknown name."""
+    """The conditions named (all when ``names`` is None/empty); ValueError for an unknown name or
+    one named twice. Names hold commas, so the known ones are listed with semicolons."""
     if not names:
         return CONDITIONS
     by_name = {c.name: c for c in CONDITIONS}
     out = []
     for name in names:
         if name not in by_name:
-            raise ValueError(f"--conditions: unknown condition {name!r} (known: {', '.join(by_name)})")
+            raise ValueError(f"--conditions: unknown condition {name!r} (known: {'; '.join(by_name)})")
+        if by_name[name] in out:   # it would run (and be reported) twice
+            raise ValueError(f"--conditions: {name!r} given twice")
         out.append(by_name[name])
     return tuple(out)
