@@ -126,3 +126,15 @@ def test_time_going_back_and_bad_positions_are_refused():
     for kw, name in (({"config": {}}, "config"), ({"seed": 1.5}, "seed"), ({"start_time": float("nan")}, "start_time")):
         with pytest.raises(ValueError, match=name):
             MocapBallTracker(**kw)
+
+
+@pytest.mark.parametrize("times, positions, name", [
+    (0.5, [1.0, 0.0, 1.5], "times, positions"),                     # a TypeError (0-d iteration)
+    ([0.0, 0.1], [[1.0, 0.0, 1.5]], "times, positions"),            # one position short: zip dropped a time
+    ([0.0, 0.1], [[1.0, 0.0], [1.0, 0.0]], "times, positions"),
+    (["0.0", "0.1"], [[1.0, 0.0, 1.5]] * 2, "times"),
+    ([0.0, float("nan")], [[1.0, 0.0, 1.5]] * 2, "time"),
+])
+def test_track_refuses_mismatched_or_bad_recordings(times, positions, name):
+    with pytest.raises(ValueError, match=name):
+        MocapBallTracker(seed=1).track(times, positions)

@@ -104,9 +104,14 @@ class MocapBallTracker:
 
     def track(self, times, positions) -> list[BallObservation]:
         """Feed a whole recorded flight (times (K,), positions (K, 3)); all delivered observations."""
+        from aerialswing.primitives._validate import as_float_array
+
+        t, p = as_float_array("times", times), as_float_array("positions", positions)
+        if t.ndim != 1 or p.shape != (len(t), 3):
+            raise ValueError(f"times, positions: need shapes (K,) and (K, 3), got {t.shape} and {p.shape}")
         out = []
-        for t, p in zip(np.asarray(times, dtype=float), np.asarray(positions, dtype=float)):
-            out.extend(self.update(t, p))
+        for ti, pi in zip(t.tolist(), p):
+            out.extend(self.update(ti, pi))
         return out
 
 
