@@ -121,6 +121,18 @@ def test_prediction_is_plain_data_over_the_next_two_seconds():
         est.predict(horizon=-1.0)
 
 
+@pytest.mark.parametrize("field, value", [("stamp", None), ("stamp", "0.0"), ("times", [0.0, 1j]),
+                                          ("positions", {}), ("velocities", [[0, 0, "1"]] * 2)])
+def test_a_prediction_built_from_bad_data_names_the_field(field, value):
+    """None or a string stamp was a TypeError, a complex time lost its imaginary part with a
+    warning, a dict was a TypeError: each a ValueError naming the field."""
+    data = dict(stamp=0.0, times=np.array([0.0, 0.1]), positions=np.zeros((2, 3)), velocities=np.zeros((2, 3)),
+                position_covariances=np.zeros((2, 3, 3)), velocity_covariances=np.zeros((2, 3, 3)))
+    data[field] = value
+    with pytest.raises(ValueError, match=field):
+        BallPrediction(**data)
+
+
 def test_a_prediction_grid_too_large_for_memory_is_refused():
     """horizon / step sets the path's size (840 bytes a grid time): 2000 s at 0.1 ms asked for
     17 GB and the process was killed. At most MAX_PREDICTION_STEPS steps; strings refused."""

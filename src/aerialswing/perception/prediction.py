@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aerialswing.primitives._validate import as_float_array, real_number
+
 
 @dataclass(frozen=True)
 class BallPrediction:
@@ -24,18 +26,19 @@ class BallPrediction:
     velocity_covariances: np.ndarray   # (K, 3, 3) (m/s)²
 
     def __post_init__(self):
-        t = np.asarray(self.times, dtype=float)
+        t = as_float_array("times", self.times)    # no strings, complex, None entries
         k = t.shape[0] if t.ndim == 1 else -1
         if k < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0.0):
             raise ValueError(f"times: must be a finite, strictly increasing (K>=2,) array, got shape {t.shape}")
         shapes = {"positions": (k, 3), "velocities": (k, 3),
                   "position_covariances": (k, 3, 3), "velocity_covariances": (k, 3, 3)}
         for name, shape in shapes.items():
-            a = np.asarray(getattr(self, name), dtype=float)
+            a = as_float_array(name, getattr(self, name))
             if a.shape != shape or not np.all(np.isfinite(a)):
                 raise ValueError(f"{name}: must be a finite array of shape {shape}, got {a.shape}")
             object.__setattr__(self, name, a)
         object.__setattr__(self, "times", t)
+        object.__setattr__(self, "stamp", real_number("stamp", self.stamp, finite=False))
         if not np.isfinite(self.stamp) or self.stamp > t[0] + 1e-12:
             raise ValueError(f"stamp: must be finite and <= times[0] ({t[0]}), got {self.stamp}")
 
