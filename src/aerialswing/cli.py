@@ -10,8 +10,8 @@ import argparse
 import os
 
 from aerialswing import __version__
-from aerialswing.cli_support import (MAX_CANDIDATES, MAX_SWEEP, add_battery_voltage, add_seed, add_threads,
-                                     add_vector, finite_float, integer, run_guarded)
+from aerialswing.cli_support import (MAX_CANDIDATES, MAX_SWEEP, accept_negative_exponents, add_battery_voltage,
+                                     add_seed, add_threads, add_vector, finite_float, integer, run_guarded)
 
 
 def _arena(values):
@@ -326,6 +326,7 @@ def _parser() -> argparse.ArgumentParser:
     for command in sub.choices.values():   # --debug also after the command name
         command.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
                              help="on an internal error, show the traceback")
+        accept_negative_exponents(command)
     return parser
 
 

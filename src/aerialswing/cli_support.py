@@ -20,6 +20,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
+import re
 import sys
 import tempfile
 from pathlib import Path
@@ -70,6 +71,20 @@ def finite_float(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f"must be finite, got {text}")
     return value
+
+
+#: what argparse takes for a negative number rather than an option: Python 3.13's rule, which
+#: also reads ``-1e-3`` and ``-.5e2`` as numbers (3.11's ``^-\d+$|^-\d*\.\d+$`` took ``-1e-3`` for an
+#: unknown option, so ``--ball 1 -1e-3 1.6`` failed with "expected 3 arguments"); ``-inf`` and
+#: ``-nan`` too, so that they are refused as not finite. No option of this CLI starts with "-"
+#: and a digit, "inf" or "nan", so nothing else is read differently.
+_NEGATIVE_NUMBER = re.compile(r"^-(\.?\d|inf|nan)", re.IGNORECASE)
+
+
+def accept_negative_exponents(parser: argparse.ArgumentParser) -> None:
+    """Let ``parser`` read ``-1e-3`` as a number (:data:`_NEGATIVE_NUMBER`; argparse keeps the
+    rule in an attribute of each parser, subcommands included)."""
+    parser._negative_number_matcher = _NEGATIVE_NUMBER
 
 
 def add_battery_voltage(parser: argparse.ArgumentParser) -> None:

@@ -90,3 +90,23 @@ def test_plan_command_prints_aligned_text_like_simulate(tmp_path, capsys):
     assert len(columns) == 1                                  # every value starts in the same column
     status = next(r for r in rows if r.split()[0] == "status")
     assert status.split()[1] == "ok"
+
+
+@pytest.mark.parametrize("argv, values", [
+    (["plan", "--ball", "1.8", "-6e-1", "1.6"], {"ball": [1.8, -0.6, 1.6]}),
+    (["plan", "--ball", "1.8", "0.6", "1.6", "--start", "-1E+0", "-.5e0", "1.5"], {"start": [-1.0, -0.5, 1.5]}),
+    (["simulate", "--throw", "4", "0", "1.5", "-4e0", "0", "3"], {"throw": [4.0, 0.0, 1.5, -4.0, 0.0, 3.0]}),
+    (["sweep", "--arena", "-3e0", "3", "-3", "3", "0", "3"], {"arena": [-3.0, 3.0, -3.0, 3.0, 0.0, 3.0]}),
+])
+def test_negative_numbers_with_an_exponent_are_numbers(argv, values):
+    """argparse (Python 3.11) took "-6e-1" for an unknown option: "expected 3 arguments"."""
+    from aerialswing.cli import _parser
+
+    args = _parser().parse_args(argv)
+    assert {k: getattr(args, k) for k in values} == values
+
+
+@pytest.mark.parametrize("text", ["-inf", "-NaN"])
+def test_negative_inf_and_nan_are_refused_as_not_finite(text, capsys):
+    assert cli(["plan", "--ball", "1.8", text, "1.6"]) == 2
+    assert f"must be finite, got {text}" in capsys.readouterr().err
