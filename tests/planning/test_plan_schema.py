@@ -208,6 +208,21 @@ def test_nan_coefficient_no_longer_flies(document):
         SwingPlan.from_json(text)
 
 
+@pytest.mark.parametrize("t", ["1.0", True, None, [0.1, 0.2]])
+def test_sample_takes_a_time_only(feasible, t):
+    """A string or True was read as a time, None or a list was a TypeError."""
+    with pytest.raises(ValueError, match="^t"):
+        feasible.sample(t)
+    assert np.array_equal(feasible.sample(1).cog_position, feasible.sample(1.0).cog_position)
+
+
+@pytest.mark.parametrize("times", [[0.5, math.nan], [0.5, math.inf], 1.0, [[0.1]], ["0.5"]])
+def test_sample_many_takes_finite_times_only(feasible, times):
+    """A NaN time gave NaN positions silently, a scalar was a TypeError, a 2-D array an IndexError."""
+    with pytest.raises(ValueError, match="^times"):
+        feasible.sample_many(times)
+
+
 def test_every_field_has_a_rule():
     """The table covers SwingPlan exactly: a new field needs a row (and gets validated)."""
     import dataclasses

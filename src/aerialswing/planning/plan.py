@@ -98,6 +98,13 @@ _POWER_DIVISOR = np.array([[1.0, 1.0, 1.0, 1.0, 1.0],
                            [120.0, 1.0, 1.0, 1.0, 1.0]])[:, :, None]
 
 
+def _real_time(value) -> float:
+    """``SwingPlan.sample``'s ``t`` when not a float: a real number (no strings, booleans, None)."""
+    from ..primitives._validate import real_number
+
+    return real_number("t", value, finite=False)
+
+
 def _finite_or_none(value):
     if isinstance(value, float):
         return value if math.isfinite(value) else None
@@ -343,7 +350,7 @@ class SwingPlan:
         Scalar code throughout (the controller calls this every control step): the same
         formulas as the vectorised ``Polynomial.evaluate``, ``JointTrajectory.evaluate`` and
         ``flatness`` (the tests compare them with the robot model's inverse dynamics)."""
-        t = float(t)
+        t = float(t) if isinstance(t, float) else _real_time(t)   # floats (numpy's too): no check
         if not math.isfinite(t):
             raise ValueError(f"t: must be finite, got {t!r}")
         cache = self._sample_cache()
@@ -400,7 +407,13 @@ class SwingPlan:
 
     def sample_many(self, times):
         """Vectorised CoG position/velocity/acceleration/jerk/snap and q for plotting: dict of arrays."""
-        times = np.asarray(times, dtype=float)
+        from ..primitives._validate import as_float_array, first_bad
+
+        times = as_float_array("times", times)
+        if times.ndim != 1:
+            raise ValueError(f"times: must be a list of times (N,), got shape {times.shape}")
+        if not np.all(np.isfinite(times)):
+            raise ValueError(f"times: must be finite, got {first_bad('times', times, ~np.isfinite(times))}")
         before = times < self.hit_time
         out = {key: np.empty((len(times), 3)) for key in
                ("cog_position", "cog_velocity", "cog_acceleration", "cog_jerk", "cog_snap")}
