@@ -122,3 +122,23 @@ def test_sample_envelope_names_its_bad_arguments(kwargs, match):
 
     with pytest.raises(ValueError, match=match):
         sample_envelope(**{"n": 2, "seed": 0, **kwargs})
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"control_rate_hz": 0.0}, "control_rate_hz"),       # ZeroDivisionError
+    ({"control_rate_hz": float("nan")}, "control_rate_hz"),   # "arange: cannot compute length"
+    ({"control_rate_hz": 1e9}, "control_rate_hz"),       # a 54 GB reference table: MemoryError
+    ({"control_rate_hz": "500"}, "control_rate_hz"),     # TypeError
+    ({"settle_time": -5.0}, "settle_time"),              # IndexError
+    ({"duration": 1e9}, "duration"), ({"duration": float("nan")}, "duration"),
+    ({"seed": 1.5}, "seed"), ({"log_every": 0}, "log_every"),   # TypeError, ZeroDivisionError
+    ({"log_every": -1}, "log_every"), ({"frame_rate": float("nan")}, "frame_rate"),
+    ({"slow_motion_window": (5.0, 1.0)}, "slow_motion_window"), ({"slow_motion_rate": 0.0}, "slow_motion_rate"),
+    ({"stop_on_crash": "no"}, "stop_on_crash"),          # a non-empty string was True
+    ({"gains": None}, "gains"), ({"perturbation": None}, "perturbation"),   # AttributeErrors mid-run
+])
+def test_run_config_names_its_bad_fields(kwargs, name):
+    from aerialswing.sim import RunConfig
+
+    with pytest.raises(ValueError, match=f"^{name}"):
+        RunConfig(**kwargs)

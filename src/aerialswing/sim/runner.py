@@ -32,6 +32,11 @@ RECOVERY_RADIUS = 0.10       # m
 RECOVERY_SPEED = 0.10        # m/s
 BALL_EXIT_DELAY = 0.10       # s after contact for the ball's exit velocity
 NEAR_RADIUS = 0.4            # m: sweet spot this close to the untouched ball -> single steps
+#: the fastest control (and slow-motion frame) rate a run takes: 5x the physics' 2 kHz, which
+#: steps the controller at most once a physics step anyway (the reference is tabulated at it)
+MAX_CONTROL_RATE_HZ = 10_000.0
+#: the longest simulated run (s): the logs and the tabulated reference grow with it
+MAX_RUN_DURATION_S = 3600.0
 
 
 @dataclass
@@ -53,6 +58,45 @@ class RunConfig:
     # planner and the controller keep the nominal model
     perturbation: Perturbation = field(default_factory=Perturbation)
     supervisor: SupervisorSettings = field(default_factory=SupervisorSettings)
+
+    def __post_init__(self) -> None:
+        """Every field checked by name (a NaN or zero rate was a ZeroDivisionError or numpy's
+        "arange: cannot compute length", a rate of 1e9 Hz or a duration of 1e9 s a MemoryError)."""
+        from aerialswing.planning.problem import positive
+        from aerialswing.primitives._validate import integer, show
+
+        for name, high in (("control_rate_hz", MAX_CONTROL_RATE_HZ), ("slow_motion_rate", MAX_CONTROL_RATE_HZ)):
+            value = positive(name, getattr(self, name))
+            if value > high:
+                raise ValueError(f"{name}: must be at most {high:g}, got {show(getattr(self, name))}")
+            setattr(self, name, value)
+        for name in ("settle_time", "duration"):
+            value = getattr(self, name)
+            if value is not None or name != "duration":
+                value = positive(name, value, allow_zero=name == "settle_time")
+                if value > MAX_RUN_DURATION_S:
+                    raise ValueError(f"{name}: must be at most {MAX_RUN_DURATION_S:g} s, got {show(value)}")
+            setattr(self, name, value)
+        self.frame_rate = positive("frame_rate", self.frame_rate, allow_zero=True)
+        self.seed = integer("seed", self.seed, minimum=0)
+        self.log_every = integer("log_every", self.log_every, minimum=1)
+        for name in ("stop_on_crash", "tabulate_reference", "use_feedforward"):
+            if not isinstance(getattr(self, name), (bool, np.bool_)):
+                raise ValueError(f"{name}: must be True or False, got {show(getattr(self, name))}")
+        _check_window(self.slow_motion_window)
+        for name, kind, optional in (("estimator", EstimatorConfig, True), ("gains", ControllerGains, False),
+                                     ("perturbation", Perturbation, False), ("supervisor", SupervisorSettings, False)):
+            value = getattr(self, name)
+            if not (isinstance(value, kind) or (optional and value is None)):
+                raise ValueError(f"{name}: must be a {kind.__name__}, got {show(value)}")
+
+
+def _check_window(window) -> None:
+    """``slow_motion_window``: None or (t0, t1), finite, t0 <= t1."""
+    from aerialswing.planning.problem import interval
+
+    if window is not None:
+        interval("slow_motion_window", window)
 
 
 @dataclass
