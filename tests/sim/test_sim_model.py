@@ -148,3 +148,18 @@ def test_bad_ball_positions_are_rejected():
         build(config=SimConfig(ball_position=(1.0, 0.0, 0.01)))
     with pytest.raises(ValueError, match="finite"):
         build(config=SimConfig(ball_position=(1.0, float("nan"), 1.0)))
+
+
+@pytest.mark.parametrize("kwargs, name", [
+    ({"timestep": 0.0}, "timestep"), ({"timestep": float("nan")}, "timestep"),   # failed deep in a run
+    ({"timestep": 1e-9}, "timestep"), ({"timestep": "0.001"}, "timestep"),
+    ({"motor_time_constant": float("nan")}, "motor_time_constant"),
+    ({"link_servo_time_constant": -0.05}, "link_servo_time_constant"),
+    ({"servo_target_margin": -1.0}, "servo_target_margin"),
+    ({"start_cog_position": (0.0, float("nan"), 1.5)}, "start_cog_position"),
+    ({"start_yaw": "0"}, "start_yaw"), ({"start_q": (0.0, float("nan"), 0.0, 0.0)}, "start_q"),
+    ({"ball_drag_coefficient": 0.0}, "drag_coefficient"),
+])
+def test_sim_config_names_its_bad_fields(kwargs, name):
+    with pytest.raises(ValueError, match=name):
+        SimConfig(**kwargs)

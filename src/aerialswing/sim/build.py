@@ -50,6 +50,9 @@ DEFAULT_PARAMS = DEFAULT_URDF.with_suffix(".toml")
 
 # contype / conaffinity bits: robot = 2 / 1, floor = 1 / 2, ball = 1 / 3
 ROBOT_BITS = (2, 1)
+#: the physics timestep a SimConfig takes (s): 10 us .. 10 ms (default 0.5 ms); below, a swing's
+#: few seconds are millions of steps, above, the rotors' 20 ms lag and the contacts are not resolved
+MIN_TIMESTEP, MAX_TIMESTEP = 1e-5, 0.01
 FLOOR_BITS = (1, 2)
 
 
@@ -131,6 +134,29 @@ class SimConfig:
     # None: no air (the hanging ball of the fixed-ball task); a number: the ball's true drag
     # coefficient C_d, MuJoCo's fluid model on (opt.density 1.2, opt.viscosity 1.8e-5, see sim.ball)
     ball_drag_coefficient: float | None = None
+
+    def __post_init__(self) -> None:
+        """Every field checked by name, the values kept as given (a zero or NaN timestep failed
+        deep in a run, 1e-9 s is 1e9 steps a simulated second; strings and NaN reached the model)."""
+        from aerialswing.planning.problem import finite, positive, vector3
+        from aerialswing.primitives._validate import as_float_array, show
+
+        step = positive("timestep", self.timestep)
+        if not MIN_TIMESTEP <= step <= MAX_TIMESTEP:
+            raise ValueError(f"timestep: must be in [{MIN_TIMESTEP:g}, {MAX_TIMESTEP:g}] s, got {show(self.timestep)}")
+        for name in ("motor_time_constant", "link_servo_time_constant", "racket_servo_time_constant"):
+            if getattr(self, name) is not None or name == "link_servo_time_constant":
+                positive(name, getattr(self, name))
+        positive("servo_target_margin", self.servo_target_margin, allow_zero=True)
+        vector3("ball_position", self.ball_position, allow_none=True)
+        vector3("start_cog_position", self.start_cog_position)
+        finite("start_yaw", self.start_yaw)
+        if self.start_q is not None and not np.all(np.isfinite(as_float_array("start_q", self.start_q))):
+            raise ValueError(f"start_q: must be finite, got {show(self.start_q)}")
+        if self.ball_drag_coefficient is not None:
+            from aerialswing.sim.ball import check_drag_coefficient
+
+            check_drag_coefficient(self.ball_drag_coefficient)
 
 
 @dataclass
