@@ -44,6 +44,8 @@ def model():
     (dict(ball_radius=np.float64(-30.0)), r"^ball_radius: must be finite and >= 0, got -30.0$"),
     (dict(seed=-1), r"^seed: seed must be an integer >= 0, got -1"),
     (dict(candidates=np.int64(0)), r"^candidates: .*got 0$"),
+    # more than the memory holds: 10**12 asked numpy for 147 TB (a MemoryError, or the OOM killer)
+    (dict(candidates=10**12), r"^candidates: .*<= 10000000, got 1000000000000$"),
 ])
 def test_bad_arguments_name_themselves(model, kwargs, match):
     args = dict(model=model, start_position=START, ball_position=BALL, candidates=200, threads=1)
@@ -133,3 +135,10 @@ def test_reach_bound_is_necessary_not_tighter(model):
     outside = plan_swing(model, START, (edge + 0.01, 0.0, 1.5), candidates=200, threads=1)
     assert inside.status != OUT_OF_REACH and not inside.feasible
     assert outside.status == OUT_OF_REACH
+
+
+def test_the_candidate_bound_is_the_clis():
+    from aerialswing.cli_support import MAX_CANDIDATES
+    from aerialswing.planning.problem import MAX_CANDIDATES as planner_bound
+
+    assert planner_bound == MAX_CANDIDATES

@@ -15,6 +15,10 @@ import numpy as np
 
 from ..primitives._validate import as_float_array, integer, real_number, show, threads_arg
 
+#: the most candidates a plan samples (``SamplingSettings.candidates``): the planner's workspace
+#: is 162 bytes a candidate and the batch and its check more, about 3 GB at 10⁷; 10¹² asked numpy
+#: for 147 TB. The CLI's bound (``cli_support.MAX_CANDIDATES``, kept equal by a test)
+MAX_CANDIDATES = 10_000_000
 GRAVITY = (0.0, 0.0, -9.80665)   # standard gravity (the real Hydrus stack's); a model states its own
 TENNIS_BALL_RADIUS = 0.0335  # m (Ø 6.7 cm)
 TENNIS_BALL_MASS = 0.057     # kg
@@ -418,7 +422,7 @@ class SamplingSettings:
         if not isinstance(self.check_all, (bool, np.bool_)):
             raise ValueError(f"check_all: must be True or False, got {show(self.check_all)}")
         self.check_all = bool(self.check_all)
-        self.candidates = _named(integer, "candidates", self.candidates, minimum=1)
+        self.candidates = _named(integer, "candidates", self.candidates, minimum=1, maximum=MAX_CANDIDATES)
         self.seed = _named(integer, "seed", self.seed, minimum=0)
         cone = finite("velocity_cone", self.velocity_cone)
         if not (0.0 <= cone <= math.pi):
