@@ -34,6 +34,16 @@ def test_settings_refuse_bad_thresholds_naming_them(field, value):
         SupervisorSettings(**{field: value})
 
 
+@pytest.mark.parametrize("field, value", [("enabled", "no"), ("enabled", None), ("safe_gains", None),
+                                          ("tracking_error_max", 10**400)], ids=["enabled-str", "enabled-none",
+                                                                                 "gains-none", "bigint"])
+def test_settings_refuse_non_flags_and_non_gains(field, value):
+    """enabled="no" was truthy (the supervisor ran), safe_gains=None failed at the first abort, an
+    int too large for a float was an OverflowError."""
+    with pytest.raises(ValueError, match=field):
+        SupervisorSettings(**{field: value})
+
+
 def test_a_short_spike_does_not_trip_it_a_lasting_one_does():
     s = SupervisorSettings()
     sup = Supervisor(s, rate_hz=500.0)

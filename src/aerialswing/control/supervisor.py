@@ -59,6 +59,14 @@ def safe_gains() -> ControllerGains:
                            attitude_p=np.array([40.0, 40.0, 6.0]), attitude_d=np.array([11.0, 11.0, 4.0]))
 
 
+def _finite(value) -> bool:
+    """math.isfinite, False for an int too large for a float (10**400: OverflowError)."""
+    try:
+        return math.isfinite(value)
+    except OverflowError:
+        return False
+
+
 @dataclass(frozen=True)
 class SupervisorSettings:
     """Thresholds (module docstring); ``enabled=False`` only records the signals; ``safe_gains``
@@ -79,14 +87,18 @@ class SupervisorSettings:
     safe_gains: ControllerGains = field(default_factory=safe_gains)
 
     def __post_init__(self):
+        if not isinstance(self.enabled, (bool, np.bool_)):   # "no" would be truthy: supervising
+            raise ValueError(f"enabled must be True or False, got {self.enabled!r}")
+        if not isinstance(self.safe_gains, ControllerGains):
+            raise ValueError(f"safe_gains must be a ControllerGains, got {self.safe_gains!r}")
         for name in ("tracking_error_max", "tilt_max_deg", "saturation_time_max", "safe_height",
                      "attitude_error_max_deg", "attitude_error_time", "recovery_attitude_error_max_deg",
                      "recovery_attitude_error_time", "recovery_saturation_time_max"):
             value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not _finite(value) or value <= 0:
                 raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
         p = self.persistence_s
-        if isinstance(p, bool) or not isinstance(p, (int, float)) or not math.isfinite(p) or p < 0:
+        if isinstance(p, bool) or not isinstance(p, (int, float)) or not _finite(p) or p < 0:
             raise ValueError(f"persistence_s must be a finite number >= 0, got {p!r}")
         if not 0 < self.tilt_max_deg < 90:
             raise ValueError(f"tilt_max_deg must be in (0, 90), got {self.tilt_max_deg!r}")
