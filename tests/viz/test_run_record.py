@@ -100,6 +100,17 @@ def test_bad_run_file_is_refused_by_name(demo_record, tmp_path, edit, needle):
         RunRecord.load(path)
 
 
+def test_a_record_from_python_numbers_of_numpy_loads(demo_record):
+    """from_dict of a dict built in Python (not read from JSON): numpy scalars are numbers."""
+    data = demo_record.to_dict()
+    data["racket_speed"], data["planned_hit_time"] = np.float64(4.5), np.float64(1.9)
+    record = RunRecord.from_dict(data)
+    assert record.racket_speed == 4.5 and type(record.planned_hit_time) is float
+    data["ball_radius"] = 10**400
+    with pytest.raises(ValueError, match="ball_radius"):
+        RunRecord.from_dict(data)
+
+
 def test_a_phase_name_cannot_end_the_pages_script(demo_record, tmp_path):
     """A phase name is text from the file: written into the page's script as JSON, a "</script>"
     in it must not close the script (the page's JSON escapes "<")."""

@@ -139,9 +139,16 @@ def _finite_array(key: str, value) -> np.ndarray:
 def _number(key: str, value, *, allow_none: bool) -> float | None:
     if value is None and allow_none:
         return None
-    if type(value) not in (int, float) or not math.isfinite(value):
+    number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
+    try:
+        finite = number and math.isfinite(value)
+    except OverflowError:   # an int too large for a float
+        finite = False
+    if not finite:
+        from aerialswing.primitives._validate import show
+
         raise ValueError(f"{_field(key)}: must be a finite number{' or null' if allow_none else ''}, "
-                         f"got {value!r}")
+                         f"got {show(value)}")
     return float(value)
 
 
