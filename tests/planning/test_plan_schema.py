@@ -140,6 +140,12 @@ TAMPERED = [
     (("feedforward_rotor_thrusts", 5, 1), "9.8", "feedforward_rotor_thrusts[5][1]"),
     (("hover_rotor_thrusts",), [1.0, 2.0], "feedforward_rotor_thrusts"),
     (("gravity",), [0.0, -9.81], "gravity"),
+    (("gravity", 2), 0.0, "gravity"),        # accepted: sample() then divided by a zero thrust
+    (("gravity", 2), 9.80665, "gravity"),    # accepted: upside-down attitudes
+    (("gravity", 0), 1e308, "gravity"),
+    # finite entries whose end state overflows: inf was "close" to inf, the plan accepted
+    (("approach", "alpha", 0), 1e308, "approach"),
+    (("yaw_plan", "coupling", "center"), 1e308, "yaw_plan"),
     (("message",), None, "message"),
     (("hit_speed",), "fast", "hit_speed"),
     (("hit_speed_target",), -1.0, "hit_speed_target"),
@@ -200,6 +206,21 @@ def test_nan_coefficient_no_longer_flies(document):
     assert "NaN" in text
     with pytest.raises(ValueError, match=r"^approach\.alpha\[1\]: must be finite, got nan"):
         SwingPlan.from_json(text)
+
+
+@pytest.mark.parametrize("t", ["1.0", True, None, [0.1, 0.2]])
+def test_sample_takes_a_time_only(feasible, t):
+    """A string or True was read as a time, None or a list was a TypeError."""
+    with pytest.raises(ValueError, match="^t"):
+        feasible.sample(t)
+    assert np.array_equal(feasible.sample(1).cog_position, feasible.sample(1.0).cog_position)
+
+
+@pytest.mark.parametrize("times", [[0.5, math.nan], [0.5, math.inf], 1.0, [[0.1]], ["0.5"]])
+def test_sample_many_takes_finite_times_only(feasible, times):
+    """A NaN time gave NaN positions silently, a scalar was a TypeError, a 2-D array an IndexError."""
+    with pytest.raises(ValueError, match="^times"):
+        feasible.sample_many(times)
 
 
 def test_every_field_has_a_rule():

@@ -61,6 +61,35 @@ def test_pinocchio_places_the_racket_where_mujoco_does(demo_swing, demo_record):
     (lambda d: d.update(version=99), "version"),
     (lambda d: d.update(q=d["q"][:-1]), "q"),
     (lambda d: d.pop("ball_position"), "ball_position"),
+    # every field is checked as any other input: NaN, null, strings, wrong types, wrong shapes
+    (lambda d: d["time"].__setitem__(3, math.nan), r"time: must be finite, got time\[3\] = nan"),
+    (lambda d: d["time"].__setitem__(3, None), r"time\[3\] must be a real number"),
+    (lambda d: d["time"].__setitem__(3, "1.0"), "time must be a real number or array, got a string"),
+    (lambda d: d.update(time=d["time"][::-1]), "time: must be non-decreasing"),
+    (lambda d: d.update(time=1.0), "time: must be a list of frame times"),
+    (lambda d: d.update(plan_time=1.0), "plan_time: shape"),
+    (lambda d: d["base_position"][2].__setitem__(0, math.inf), "base_position: must be finite"),
+    (lambda d: d["base_quaternion"].__setitem__(2, [0.0, 0.0, 0.0, 0.0]), "base_quaternion: a row is the zero"),
+    (lambda d: d["q"][2].__setitem__(0, math.nan), "q: must be finite"),
+    (lambda d: d["ball_position"][2].__setitem__(0, math.nan), "ball_position: must be finite"),
+    (lambda d: d["plan_cog"][0].__setitem__(0, math.nan), "plan_cog: must be finite"),
+    (lambda d: d.update(ball_radius=-1), "ball_radius: must be > 0"),
+    (lambda d: d.update(ball_radius="x"), "ball_radius: must be a finite number"),
+    (lambda d: d.update(planned_hit_time=None), "planned_hit_time: must be a finite number"),
+    (lambda d: d.update(racket_speed="fast"), "racket_speed: must be a finite number or null"),
+    (lambda d: d.update(contact_point=[1.0, 2.0]), "contact_point: must be 3 numbers or null"),
+    (lambda d: d.update(joint_names=[1, 2, 3, 4]), "joint_names: must be a list of strings"),
+    (lambda d: d.update(urdf_path=5), "urdf_path: must be a string"),
+    (lambda d: d.update(hit="yes"), "hit: must be true or false"),
+    (lambda d: d.update(candidates_feasible=["no"] * len(d["candidates_feasible"])), "candidates_feasible: must be"),
+    (lambda d: d["phases"][0].__setitem__(1, math.nan), r"phases\[0\] start: must be a finite number"),
+    (lambda d: d.update(phases=[["a"]]), r"phases: must be a list of \[name, start, end\]"),
+    (lambda d: d["phases"][0].__setitem__(0, 3), r"phases\[0\]: the name must be a string"),
+    (lambda d: d.update(slow_motion_window=[5.0, 1.0]), "slow_motion_window: must be"),
+    (lambda d: d.update(metrics=None), "metrics: must be an object"),
+    (lambda d: d.update(zzz=1), "unknown field 'zzz'"),
+    (lambda d: d.pop("hit"), "missing field 'hit'"),
+    (lambda d: d.update(version=True), "version True"),
 ])
 def test_bad_run_file_is_refused_by_name(demo_record, tmp_path, edit, needle):
     data = json.loads(json.dumps(demo_record.to_dict()))
@@ -69,6 +98,29 @@ def test_bad_run_file_is_refused_by_name(demo_record, tmp_path, edit, needle):
     path.write_text(json.dumps(data))
     with pytest.raises(ValueError, match=needle):
         RunRecord.load(path)
+
+
+def test_a_record_from_python_numbers_of_numpy_loads(demo_record):
+    """from_dict of a dict built in Python (not read from JSON): numpy scalars are numbers."""
+    data = demo_record.to_dict()
+    data["racket_speed"], data["planned_hit_time"] = np.float64(4.5), np.float64(1.9)
+    record = RunRecord.from_dict(data)
+    assert record.racket_speed == 4.5 and type(record.planned_hit_time) is float
+    data["ball_radius"] = 10**400
+    with pytest.raises(ValueError, match="ball_radius"):
+        RunRecord.from_dict(data)
+
+
+def test_a_phase_name_cannot_end_the_pages_script(demo_record, tmp_path):
+    """A phase name is text from the file: written into the page's script as JSON, a "</script>"
+    in it must not close the script (the page's JSON escapes "<")."""
+    from aerialswing.viz.replay import write_replay
+
+    data = json.loads(json.dumps(demo_record.to_dict()))
+    data["phases"][0][0] = "</script><script>alert(1)</script>"
+    record = RunRecord.from_dict(data)
+    html = write_replay(record, tmp_path / "r.html").read_text()
+    assert "alert(1)" in html and "<script>alert(1)" not in html
 
 
 def test_missing_or_broken_file(tmp_path):
