@@ -38,7 +38,8 @@ def test_thrust_max_is_linear_between_table_rows_and_full_by_default():
     assert np.allclose(robot.load_hydrus(battery_voltage=24.95).thrust_max, 19.0 + 0.75 * 1.0)
 
 
-@pytest.mark.parametrize("bad", [22.1, 25.3, 0.0, -24.0, math.nan, math.inf, "24", True, None])
+@pytest.mark.parametrize("bad", [22.1, 25.3, 0.0, -24.0, math.nan, math.inf, "24", True, None, 10**400],
+                         ids=lambda v: "bigint" if isinstance(v, int) and v > 10**300 else repr(v))
 def test_battery_voltage_outside_the_table_is_refused(bad):
     with pytest.raises(ValueError, match="battery_voltage"):
         robot.load_hydrus(battery_voltage=bad)

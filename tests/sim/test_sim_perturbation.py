@@ -32,6 +32,7 @@ def perturbed(sim, **fields):
     ({"mass_scale": float("nan")}, "mass_scale must be finite, got nan"),
     ({"mass_scale": "1.1"}, "mass_scale must be a number, got '1.1'"),
     ({"mass_scale": True}, "mass_scale must be a number, got True"),
+    ({"mass_scale": 10**400}, "mass_scale must be finite, got an integer of 401 digits"),   # was OverflowError
     ({"inertia_scale": 9.0}, "inertia_scale must be in [0.2, 5.0], got 9.0"),
     ({"cog_offset": (0.3, 0.0, 0.0)}, "cog_offset must be within 0.2 m"),
     ({"cog_offset": (0.0, 0.0)}, "cog_offset must have 3 numbers"),

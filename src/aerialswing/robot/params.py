@@ -222,8 +222,11 @@ def battery_thrust_max(battery: dict, where: str = "params [battery]") -> float:
         raise _bad(where, f"table_voltage must be strictly increasing, got {volts}")
     v = battery.get("voltage")
     name = "battery_voltage" if where.endswith("[battery]") else f"{where} voltage"
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(float(v)):
-        raise ValueError(f"{name}: expected a finite number of volts, got {v!r}")
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not (isinstance(v, float) or abs(v) < 10**300) \
+            or not math.isfinite(float(v)):   # an int too large for a float is not a voltage either
+        from aerialswing.primitives._validate import show
+
+        raise ValueError(f"{name}: expected a finite number of volts, got {show(v)}")
     v = float(v)
     if not volts[0] <= v <= volts[-1]:
         raise ValueError(f"{name}: {v!r} V is outside the motor table's {volts[0]!r} .. {volts[-1]!r} V")

@@ -52,9 +52,14 @@ _LIMITS = {"mass_scale": (0.2, 5.0), "inertia_scale": (0.2, 5.0), "noise_scale":
 def _finite(name: str, value) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise ValueError(f"{name} must be a number, got {value!r}")
-    x = float(value)
+    try:
+        x = float(value)
+    except OverflowError:   # an int too large for a float
+        x = math.inf
     if not math.isfinite(x):
-        raise ValueError(f"{name} must be finite, got {value!r}")
+        from aerialswing.primitives._validate import show
+
+        raise ValueError(f"{name} must be finite, got {show(value)}")
     return x
 
 
