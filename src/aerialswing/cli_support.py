@@ -7,7 +7,12 @@ Exit codes (README "Exit codes"):
   output path that cannot be written; a one-line message on stderr;
 - 3 valid input, but no feasible plan (``errors.NoFeasiblePlan``; ``plan`` still writes its
   files);
-- 1 an internal error: one line on stderr; ``--debug`` shows the traceback instead.
+- 1 an internal error: one line on stderr; ``--debug`` shows the traceback instead;
+- 130 interrupted (Ctrl-C); 141 the reader of standard output went away (``aerialswing plan ... |
+  head``): the command stops without a message, the status a shell gives a process that
+  SIGPIPE ended (128 + 13), as ``yes | head`` does. The default SIGPIPE action is not restored
+  instead: it would also end the process silently on a broken pipe to a worker process, which is
+  an internal error.
 
 Argument types raise ``argparse.ArgumentTypeError``, so argparse prints the usage line and the
 reason and exits 2 before any work starts. Output paths are checked (and their folders created)
@@ -31,6 +36,8 @@ EXIT_OK = 0
 EXIT_INTERNAL = 1
 EXIT_BAD_INPUT = 2
 EXIT_INFEASIBLE = 3
+EXIT_INTERRUPTED = 130
+EXIT_STDOUT_CLOSED = 141
 
 #: the largest candidate / primitive count a command accepts: 10⁷ candidates need about 3 GB
 #: (the planner's workspace is 162 bytes per candidate, the batch and its check more); beyond
@@ -162,6 +169,26 @@ def output_file(flag: str, path) -> Path | None:
     return file
 
 
+def _stdout_closed() -> bool:
+    """Whether standard output is a pipe whose reader has gone (poll reports an error on its
+    write end); if so, it is pointed at /dev/null so that the interpreter's final flush does not
+    fail, and print, again."""
+    import select
+
+    try:
+        fd = sys.stdout.fileno()
+        poll = select.poll()
+        poll.register(fd, select.POLLOUT)
+        gone = any(event & select.POLLERR for _, event in poll.poll(0))
+    except (AttributeError, OSError, ValueError):   # no real file (a test's StringIO, closed)
+        return False
+    if gone:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, fd)
+        os.close(devnull)
+    return gone
+
+
 # ---- running a command -----------------------------------------------------------------------------
 def run_guarded(command: str, func, args, *, debug: bool) -> int:
     """``func(args)`` with the exit-code contract above; every message is one line on stderr."""
@@ -175,8 +202,10 @@ def run_guarded(command: str, func, args, *, debug: bool) -> int:
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         print(f"aerialswing {command}: interrupted", file=sys.stderr)
-        return 130
+        return EXIT_INTERRUPTED
     except Exception as error:  # noqa: BLE001 - the contract: one line, traceback with --debug
+        if isinstance(error, BrokenPipeError) and _stdout_closed():
+            return EXIT_STDOUT_CLOSED   # (a broken pipe to a worker is an internal error)
         if debug:
             raise
         what = str(error).splitlines()[0] if str(error) else ""

@@ -153,3 +153,32 @@ def test_simulate_writes_metrics_json_into_new_folders(tmp_path, robot_model):
     m = json.loads(path.read_text())
     assert m["hit"] is True and m["crashed"] is False
     assert math.isfinite(m["racket_speed_mps"])
+
+
+def test_a_closed_stdout_stops_quietly_with_141(monkeypatch, capsys):
+    """``aerialswing plan ... | head``: the reader went away; no message, the SIGPIPE status."""
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    closed = open(write_end, "w", buffering=1)
+    monkeypatch.setattr(sys, "stdout", closed)
+
+    def prints(_):
+        print("plan: ok in 12 ms, hit at t = 2.00 s")
+        return 0
+
+    try:
+        assert run_guarded("plan", prints, None, debug=False) == 141
+        assert capsys.readouterr().err == ""
+        print("after the pipe broke")      # stdout now goes to /dev/null: no second error
+        sys.stdout.flush()
+    finally:
+        monkeypatch.undo()
+        closed.close()
+
+
+def test_a_broken_pipe_to_a_worker_is_an_internal_error(capsys):
+    def worker_gone(_):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    assert run_guarded("sweep", worker_gone, None, debug=False) == 1
+    assert "internal error: BrokenPipeError" in capsys.readouterr().err
