@@ -49,6 +49,7 @@ def _set(doc, path, value):
 
 DELETE = object()
 BIG = 10**400
+MAX_FLOAT = 1.7976931348623157e308
 
 
 def _scale(factor):
@@ -160,6 +161,12 @@ TAMPERED = [
     (("hit_yaw",), "x", "hit_yaw"),
     (("hit_time",), DELETE, "hit_time"),
     (("approach",), DELETE, "approach"),
+    # overflow and infinity pass no longer through the consistency checks' tolerance (it took
+    # an infinite value's own scale); a feasible plan's cost is that of its approach
+    (("cost",), math.inf, "cost"),
+    (("cost",), None, "cost"),                         # null: how to_dict writes inf
+    (("approach", "alpha", 0), MAX_FLOAT, "approach"),   # t·α overflows to inf
+    (("recovery", "alpha", 1), -MAX_FLOAT, "recovery"),
     (("feedforward_time",), DELETE, "feedforward_time"),
 ]
 
@@ -200,6 +207,18 @@ def test_nan_coefficient_no_longer_flies(document):
     assert "NaN" in text
     with pytest.raises(ValueError, match=r"^approach\.alpha\[1\]: must be finite, got nan"):
         SwingPlan.from_json(text)
+
+
+def test_a_huge_duration_is_refused_not_an_overflow_error(document):
+    """A plan that holds still for 1e300 s passes the joins; its cost integral's T**k raised
+    OverflowError (float ** does; * gives inf) instead of the ValueError naming the field."""
+    hold = {"v0": [0.0] * 3, "a0": [0.0] * 3, "alpha": [0.0] * 3, "beta": [0.0] * 3,
+            "gamma": [0.0] * 3, "cost": 0.0}
+    doc = dict(document, hit_time=1e300, duration=1e300, cost=0.0)
+    doc["approach"] = dict(hold, p0=document["approach"]["p0"], duration=1e300)
+    doc["recovery"] = dict(hold, p0=document["approach"]["p0"], duration=0.0)
+    with pytest.raises(ValueError, match=r"^approach\.cost: 0\.0, but its coefficients give inf"):
+        SwingPlan.from_dict(doc)
 
 
 def test_every_field_has_a_rule():

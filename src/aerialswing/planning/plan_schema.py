@@ -261,6 +261,11 @@ FIELDS = (
 
 # ---- checks across fields --------------------------------------------------------------------
 def _close(a: float, b: float, scale: float = 1.0) -> bool:
+    """Equal to ``TOLERANCE`` relative. A non-finite value is close to nothing: coefficients
+    whose polynomial overflows (evaluates to inf) and an infinite stored cost would otherwise
+    pass through the infinite tolerance they bring."""
+    if not (math.isfinite(a) and math.isfinite(b) and math.isfinite(scale)):
+        return False
     return abs(a - b) <= TOLERANCE * max(1.0, abs(a), abs(b), scale)
 
 
@@ -321,10 +326,13 @@ def _jerk_cost(poly) -> float:
     """∫_0^T ‖γ + βt + αt²/2‖² dt in closed form (the core's cost)."""
     T = poly.duration
     total = 0.0
-    for a, b, g in zip(poly.alpha, poly.beta, poly.gamma):
-        # (g + b t + a t²/2)² = g² + 2gb t + (b² + ga) t² + ab t³ + a²/4 t⁴
-        total += (g * g * T + g * b * T**2 + (b * b + g * a) * T**3 / 3.0 + a * b * T**4 / 4.0
-                  + a * a * T**5 / 20.0)
+    try:
+        for a, b, g in zip(poly.alpha, poly.beta, poly.gamma):
+            # (g + b t + a t²/2)² = g² + 2gb t + (b² + ga) t² + ab t³ + a²/4 t⁴
+            total += (g * g * T + g * b * T**2 + (b * b + g * a) * T**3 / 3.0
+                      + a * b * T**4 / 4.0 + a * a * T**5 / 20.0)
+    except OverflowError:   # T**k of a huge duration (float ** raises where * gives inf)
+        return math.inf
     return total
 
 
