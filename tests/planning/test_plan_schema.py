@@ -167,6 +167,12 @@ TAMPERED = [
     (("cost",), None, "cost"),                         # null: how to_dict writes inf
     (("approach", "alpha", 0), MAX_FLOAT, "approach"),   # t·α overflows to inf
     (("recovery", "alpha", 1), -MAX_FLOAT, "recovery"),
+    # gravity as the planner writes it, (0, 0, -g), g > 0: sample() divides by the thrust
+    (("gravity",), [0.0, 0.0, 0.0], "gravity"),
+    (("gravity",), [0.0, 0.0, 9.80665], "gravity"),
+    (("gravity",), [1.0, 0.0, -9.80665], "gravity"),
+    (("gravity",), [0.0, 0.0, -5e-324], "gravity"),    # g² underflows to 0
+    (("gravity",), [0.0, 0.0, -1e300], "gravity"),     # g² overflows
     (("feedforward_time",), DELETE, "feedforward_time"),
 ]
 

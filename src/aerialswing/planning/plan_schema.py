@@ -214,6 +214,17 @@ def yaw_plan(path, value):
                                              c.get("fit_error", 0.0)))
 
 
+def gravity(path, value):
+    """(0, 0, -g) with g > 0, as the planner writes it (``GRAVITY``, or the model's own g, which
+    ``robot.params`` requires positive): ``sample`` divides by the thrust's length, which a
+    sideways, upward, zero or under/overflowing g (g² not a positive float) breaks or bends."""
+    g = vector(3)(path, value)
+    if g[0] != 0.0 or g[1] != 0.0 or not (g[2] < 0.0 and 0.0 < g[2] * g[2] < math.inf):
+        raise ValueError(f"{path}: must be (0, 0, -g) with g > 0 (g² a positive float), "
+                         f"got {show(g)}")
+    return g
+
+
 def sweet_spot(path, value):
     entry = vector(3, null_is_nan=True)
     rows = _sequence(path, value, 3)
@@ -244,7 +255,7 @@ FIELDS = (
     Field("feedforward_time", vector(ordered=True)),
     Field("feedforward_rotor_thrusts", matrix(null_is_nan=True)),   # NaN: singular, infeasible
     Field("hover_rotor_thrusts", vector(null_is_nan=True), optional=True),
-    Field("gravity", vector(3), optional=True),
+    Field("gravity", gravity, optional=True),
     Field("message", text, optional=True),
     Field("hit_speed", number(null=math.nan, nan=True), optional=True),
     Field("hit_speed_target", number(minimum=0.0), optional=True),
