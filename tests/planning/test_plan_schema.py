@@ -173,6 +173,12 @@ TAMPERED = [
     (("gravity",), [1.0, 0.0, -9.80665], "gravity"),
     (("gravity",), [0.0, 0.0, -5e-324], "gravity"),    # g² underflows to 0
     (("gravity",), [0.0, 0.0, -1e300], "gravity"),     # g² overflows
+    # a feasible plan's rotor thrusts within what it was certified for: [0, thrust_max]
+    (("feedforward_rotor_thrusts", 5, 1), -1.0, "feedforward_rotor_thrusts[5][1]"),
+    (("feedforward_rotor_thrusts", 5, 1), 1e308, "feedforward_rotor_thrusts[5][1]"),
+    (("feedforward_rotor_thrusts", 0, 2), lambda f: 25.0, "feedforward_rotor_thrusts[0][2]"),
+    (("hover_rotor_thrusts", 3), 21.0, "hover_rotor_thrusts[3]"),
+    (("hover_rotor_thrusts", 0), -0.5, "hover_rotor_thrusts[0]"),
     (("feedforward_time",), DELETE, "feedforward_time"),
 ]
 

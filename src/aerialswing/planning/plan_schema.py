@@ -321,6 +321,21 @@ def _rotors(plan: dict) -> None:
         for name, rows in (("feedforward_rotor_thrusts", table), ("hover_rotor_thrusts", [hover or []])):
             if not all(math.isfinite(x) for row in rows for x in row):
                 raise ValueError(f"{name}: must be finite in a plan with status 'ok'")
+            _certified_thrusts(name, rows, certified)
+
+
+def _certified_thrusts(name: str, rows, certified) -> None:
+    """A feasible plan's rotor thrusts lie in [0, thrust_max] (the whole-body check certified
+    them between the model's thrust_min, >= 0 by ``robot.params``, and its thrust_max, which
+    the plan records; no bound above where it does not)."""
+    for k, row in enumerate(rows):
+        for i, x in enumerate(row):
+            top = certified[i] * (1.0 + TOLERANCE) if certified else math.inf
+            if not -TOLERANCE <= x <= top:
+                where = f"{name}[{k}][{i}]" if name.startswith("feed") else f"{name}[{i}]"
+                raise ValueError(f"{where}: {x!r} N is outside [0, thrust_max = "
+                                 f"{certified[i] if certified else math.inf!r}] N in a plan "
+                                 "with status 'ok'")
 
 
 def _counts(plan: dict) -> None:
