@@ -265,3 +265,40 @@ def test_a_document_without_the_new_optional_fields_still_loads(document):
         doc.pop(name)
     plan = SwingPlan.from_dict(doc)
     assert plan.feasible and plan.joint_names == [] and math.isnan(plan.robot_mass)
+
+
+@pytest.mark.parametrize("t, match", [
+    ("1.0", r"^t must be numeric, got a string '1.0'"),
+    (True, r"^t must be a real number or array, got a boolean"),
+    (None, r"^t must be a real number, got None"),
+    (np.array([0.5]), r"^t must be a scalar, got shape \(1,\)"),
+    (math.nan, r"^t: must be finite, got nan"),
+    (np.float32("inf"), r"^t: must be finite, got inf"),
+])
+def test_sample_refuses_what_is_not_a_time(feasible, t, match):
+    """A string or boolean was read as a time (float("1.0"), float(True)); None and arrays
+    raised TypeError."""
+    with pytest.raises(ValueError, match=match):
+        feasible.sample(t)
+
+
+@pytest.mark.parametrize("times, match", [
+    ([0.1, math.nan], r"^times: must be a \(K,\) array of finite times, got \[0\.1, nan\]"),
+    ([math.inf], r"^times: must be a \(K,\) array of finite times"),
+    (0.5, r"^times: must be a \(K,\) array"),                  # was TypeError (len())
+    (np.ones((2, 2)), r"^times: must be a \(K,\) array"),      # was IndexError
+    (["1.0"], r"^times must be a real number or array, got a string"),
+    ([True], r"^times must be a real number or array, got a boolean"),
+])
+def test_sample_many_refuses_what_are_not_times(feasible, times, match):
+    """NaN times gave NaN rows silently (no phase holds them), strings and booleans were read
+    as times."""
+    with pytest.raises(ValueError, match=match):
+        feasible.sample_many(times)
+
+
+def test_sample_takes_the_numbers_it_took(feasible):
+    for t in (0.3, np.float64(0.3), np.float32(0.3), 1, np.int64(1)):
+        assert np.array_equal(feasible.sample(t).cog_position, feasible.sample(float(t)).cog_position)
+    many = feasible.sample_many(np.float32([0.3, 1.0]))
+    assert np.array_equal(many["q"], feasible.sample_many([float(np.float32(0.3)), 1.0])["q"])

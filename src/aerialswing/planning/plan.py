@@ -27,6 +27,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from ..primitives._validate import as_float_array, real_number, show
 from .problem import GRAVITY
 from .swing_joint import JointTrajectory
 from .yaw import YawPlan
@@ -343,7 +344,9 @@ class SwingPlan:
         Scalar code throughout (the controller calls this every control step): the same
         formulas as the vectorised ``Polynomial.evaluate``, ``JointTrajectory.evaluate`` and
         ``flatness`` (the tests compare them with the robot model's inverse dynamics)."""
-        t = float(t)
+        # a float (numpy's float64 is one) as is; anything else by the package's rules (no
+        # strings, booleans, None or arrays read as a time)
+        t = float(t) if isinstance(t, float) else real_number("t", t, finite=False)
         if not math.isfinite(t):
             raise ValueError(f"t: must be finite, got {t!r}")
         cache = self._sample_cache()
@@ -399,8 +402,11 @@ class SwingPlan:
         return cache
 
     def sample_many(self, times):
-        """Vectorised CoG position/velocity/acceleration/jerk/snap and q for plotting: dict of arrays."""
-        times = np.asarray(times, dtype=float)
+        """Vectorised CoG position/velocity/acceleration/jerk/snap and q for plotting: dict of arrays.
+        ``times``: (K,) finite (NaN fell in no phase and came back as NaN rows, silently)."""
+        times = as_float_array("times", times)
+        if times.ndim != 1 or not np.all(np.isfinite(times)):
+            raise ValueError(f"times: must be a (K,) array of finite times, got {show(times)}")
         before = times < self.hit_time
         out = {key: np.empty((len(times), 3)) for key in
                ("cog_position", "cog_velocity", "cog_acceleration", "cog_jerk", "cog_snap")}
