@@ -162,3 +162,44 @@ def test_the_slots_travel_test_is_out_of_reach_for_each_slot(model):
                          SimpleNamespace(duration=(t, t))) is None
             for t, b in zip(times.tolist(), balls)]
     assert got.tolist() == want and 0 < got.sum() < len(got)
+
+
+def _prediction_args(**change):
+    good = ballistic()
+    args = dict(stamp=good.stamp, times=good.times, positions=good.positions,
+                velocities=good.velocities, position_covariances=good.position_covariances,
+                velocity_covariances=good.velocity_covariances)
+    args.update(change)
+    return args
+
+
+@pytest.mark.parametrize("change, match", [
+    (dict(times=[str(x) for x in np.linspace(0, 1, 261)]), r"^times must be a real number or array, got a string"),
+    (dict(stamp="0"), r"^stamp must be numeric, got a string '0'"),
+    (dict(stamp=None), r"^stamp must be a real number, got None"),
+    (dict(stamp=False), r"^stamp must be a real number or array, got a boolean"),
+    (dict(positions=ballistic().positions + 0j), r"^positions must be a real number or array, got complex"),
+    (dict(position_covariances=-ballistic().position_covariances),
+     r"^position_covariances\[0, 0, 0\]: a variance must be >= 0, got -2\.5e-05"),
+    (dict(velocity_covariances=ballistic().velocity_covariances * np.array([1.0, -1.0, 1.0])[:, None]),
+     r"^velocity_covariances\[0, 1, 1\]: a variance must be >= 0"),
+])
+def test_a_prediction_refuses_what_it_would_misread(change, match):
+    """Strings and booleans were parsed (np.asarray), a complex position lost its imaginary part
+    with a warning only, a str/None stamp raised TypeError, and a negative variance became
+    σ = 0 in the hit window: a perfectly known ball."""
+    with pytest.raises(ValueError, match=match):
+        BallPrediction(**_prediction_args(**change))
+
+
+def test_a_prediction_keeps_its_own_read_only_copies():
+    """The caller's arrays were kept as they were: changed afterwards, they broke the checked
+    order of ``times`` under the planner."""
+    times = ballistic().times.copy()
+    prediction = BallPrediction(**_prediction_args(times=times))
+    times[:] = times[::-1]
+    assert np.all(np.diff(prediction.times) > 0)
+    with pytest.raises(ValueError, match="read-only"):
+        prediction.times[0] = 5.0
+    with pytest.raises(ValueError, match=r"^t must be numeric, got a string"):
+        prediction.at("0.5")

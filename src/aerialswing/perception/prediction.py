@@ -13,6 +13,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..primitives._validate import as_float_array, real_number
+
+
+def _array(name: str, value) -> np.ndarray:
+    """``value`` as a read-only float64 private copy, or ValueError naming ``name``."""
+    a = np.array(as_float_array(name, value), dtype=float)
+    a.flags.writeable = False
+    return a
+
 
 @dataclass(frozen=True)
 class BallPrediction:
@@ -24,20 +33,30 @@ class BallPrediction:
     velocity_covariances: np.ndarray   # (K, 3, 3) (m/s)²
 
     def __post_init__(self):
-        t = np.asarray(self.times, dtype=float)
+        """Checked, and kept as read-only private copies (the caller's arrays may change after;
+        the planner relies on the order of ``times``). Numbers by the package's rules
+        (``primitives._validate``: no strings, booleans, complex or None entries); a variance
+        (a covariance's diagonal) is >= 0 (a negative one read as σ = 0, a perfect prediction)."""
+        t = _array("times", self.times)
         k = t.shape[0] if t.ndim == 1 else -1
         if k < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0.0):
             raise ValueError(f"times: must be a finite, strictly increasing (K>=2,) array, got shape {t.shape}")
         shapes = {"positions": (k, 3), "velocities": (k, 3),
                   "position_covariances": (k, 3, 3), "velocity_covariances": (k, 3, 3)}
         for name, shape in shapes.items():
-            a = np.asarray(getattr(self, name), dtype=float)
+            a = _array(name, getattr(self, name))
             if a.shape != shape or not np.all(np.isfinite(a)):
                 raise ValueError(f"{name}: must be a finite array of shape {shape}, got {a.shape}")
+            if a.ndim == 3 and np.any(np.diagonal(a, axis1=1, axis2=2) < 0.0):
+                i, j = np.argwhere(np.diagonal(a, axis1=1, axis2=2) < 0.0)[0]
+                raise ValueError(f"{name}[{i}, {j}, {j}]: a variance must be >= 0, got "
+                                 f"{float(a[i, j, j])!r}")
             object.__setattr__(self, name, a)
         object.__setattr__(self, "times", t)
-        if not np.isfinite(self.stamp) or self.stamp > t[0] + 1e-12:
+        stamp = real_number("stamp", self.stamp, finite=False)
+        if not np.isfinite(stamp) or stamp > t[0] + 1e-12:
             raise ValueError(f"stamp: must be finite and <= times[0] ({t[0]}), got {self.stamp}")
+        object.__setattr__(self, "stamp", stamp)
 
     @property
     def horizon(self) -> float:
@@ -48,7 +67,7 @@ class BallPrediction:
         """(position (…, 3), velocity (…, 3), position covariance (…, 3, 3)) at absolute time(s)
         ``t`` inside [times[0], times[-1]], by cubic Hermite interpolation of the position (from
         positions and velocities), linear interpolation of the velocity and covariance."""
-        t = np.asarray(t, dtype=float)
+        t = as_float_array("t", t)
         if not np.all(np.isfinite(t)) or np.any(t < self.times[0] - 1e-12) or np.any(t > self.times[-1] + 1e-12):
             raise ValueError(f"t: must lie in [{self.times[0]}, {self.times[-1]}], got {t}")
         tt = np.clip(t, self.times[0], self.times[-1])
