@@ -3,6 +3,9 @@
 // Thin layer: arrays in, arrays out. The Python package (aerialswing.primitives) validates the
 // input and allocates the outputs; these functions re-check shapes (so a wrong call raises
 // ValueError instead of crashing), take raw pointers while holding the GIL, then release it.
+// Outputs are .noconvert(): nanobind would otherwise write into a converted copy of an output of
+// another dtype or layout (int64, float32, a strided view) and drop the results silently; such a
+// call is a TypeError instead.
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
 #include <nanobind/stl/optional.h>
@@ -112,8 +115,8 @@ NB_MODULE(_core, m) {
         solve_batch(n, P0, V0, A0, Pf, Vf, Af, T, al, be, ga, co, threads);
       },
       nb::arg("p0"), nb::arg("v0"), nb::arg("a0"), nb::arg("pf"), nb::arg("vf"), nb::arg("af"),
-      nb::arg("duration"), nb::arg("alpha"), nb::arg("beta"), nb::arg("gamma"),
-      nb::arg("cost").none(), nb::arg("threads") = 0,
+      nb::arg("duration"), nb::arg("alpha").noconvert(), nb::arg("beta").noconvert(),
+      nb::arg("gamma").noconvert(), nb::arg("cost").none().noconvert(), nb::arg("threads") = 0,
       "Solve N primitives into the given (N, 3) outputs (NaN end entries = free).");
 
   m.def(
@@ -127,7 +130,7 @@ NB_MODULE(_core, m) {
         cost_batch(n, P, o, threads);
       },
       nb::arg("p0"), nb::arg("v0"), nb::arg("a0"), nb::arg("alpha"), nb::arg("beta"),
-      nb::arg("gamma"), nb::arg("duration"), nb::arg("out"), nb::arg("threads") = 0);
+      nb::arg("gamma"), nb::arg("duration"), nb::arg("out").noconvert(), nb::arg("threads") = 0);
 
   m.def(
       "check",
@@ -161,7 +164,8 @@ NB_MODULE(_core, m) {
       nb::arg("thrust_min"), nb::arg("thrust_max"), nb::arg("use_body_rate"),
       nb::arg("body_rate_max"), nb::arg("use_velocity"), nb::arg("velocity"),
       nb::arg("use_acceleration"), nb::arg("acceleration"), nb::arg("halfspaces"),
-      nb::arg("spheres"), nb::arg("boxes"), nb::arg("status"), nb::arg("witness"),
+      nb::arg("spheres"), nb::arg("boxes"), nb::arg("status").noconvert(),
+      nb::arg("witness").noconvert(),
       nb::arg("threads") = 0, nb::arg("fast_path") = true, nb::arg("block_isa") = 0,
       nb::arg("exact_witness") = true,
       "Certified feasibility of N primitives into status/witness. fast_path=False skips the block\n"
@@ -196,9 +200,9 @@ NB_MODULE(_core, m) {
         sample_batch(n, P, t, k, ts, p, v, a, j, s, threads);
       },
       nb::arg("p0"), nb::arg("v0"), nb::arg("a0"), nb::arg("alpha"), nb::arg("beta"),
-      nb::arg("gamma"), nb::arg("duration"), nb::arg("times"), nb::arg("position"),
-      nb::arg("velocity"), nb::arg("acceleration"), nb::arg("jerk"), nb::arg("snap"),
-      nb::arg("threads") = 0);
+      nb::arg("gamma"), nb::arg("duration"), nb::arg("times"), nb::arg("position").noconvert(),
+      nb::arg("velocity").noconvert(), nb::arg("acceleration").noconvert(),
+      nb::arg("jerk").noconvert(), nb::arg("snap").noconvert(), nb::arg("threads") = 0);
 
   bind_wholebody(m);
   bind_planning(m);

@@ -319,3 +319,61 @@ def test_limits_with_spheres_is_the_constructor_with_those_spheres():
 def test_limits_with_spheres_validates_them(spheres, match):
     with pytest.raises(ValueError, match=match):
         prim.Limits(body_rate=1.0).with_spheres(spheres)
+
+
+def _core_outputs(n=4, k=5):
+    """A valid raw call of each wrapped core function, its outputs by name, and the call."""
+    from aerialswing import _core
+
+    b = prim.solve(np.zeros((n, 3)), np.zeros((n, 3)), np.zeros((n, 3)), np.ones(n),
+                   pf=np.ones((n, 3)))
+    ins = [np.ascontiguousarray(x) for x in (b.p0, b.v0, b.a0, b.alpha, b.beta, b.gamma)]
+    T, g = np.ascontiguousarray(b.duration), np.ascontiguousarray(b.gravity)
+    ends = [np.ones((n, 3)), np.zeros((n, 3)), np.zeros((n, 3))]
+    limits = prim.Limits(thrust=(5, 30))._pack()
+    times = np.ones((n, k))
+    return {
+        "solve": (dict(alpha=(n, 3), beta=(n, 3), gamma=(n, 3), cost=(n,)),
+                  lambda o: _core.solve(*ins[:3], *ends, T, o["alpha"], o["beta"], o["gamma"],
+                                        o["cost"], 1)),
+        "cost": (dict(out=(n,)), lambda o: _core.cost(*ins, T, o["out"], 1)),
+        "check": (dict(status=(n,), witness=(n,)),
+                  lambda o: _core.check(*ins, T, g, **limits, status=o["status"],
+                                        witness=o["witness"], threads=1)),
+        "sample": (dict(position=(n, k, 3), velocity=(n, k, 3), acceleration=(n, k, 3),
+                        jerk=(n, k, 3), snap=(n, k, 3)),
+                   lambda o: _core.sample(*ins, T, times, o["position"], o["velocity"],
+                                          o["acceleration"], o["jerk"], o["snap"], 1)),
+    }
+
+
+def _outputs(shapes, bad=None, how=None):
+    out = {name: np.empty(shape, dtype=np.int8 if name == "status" else np.float64)
+           for name, shape in shapes.items()}
+    if bad is not None:
+        shape = shapes[bad]
+        out[bad] = {"int64": lambda: np.zeros(shape, dtype=np.int64),
+                    "float32": lambda: np.zeros(shape, dtype=np.float32),
+                    "strided": lambda: np.zeros(shape[:-1] + (2 * shape[-1],))[..., ::2],
+                    "fortran": lambda: np.asfortranarray(np.zeros(shape))}[how]()
+    return out
+
+
+@pytest.mark.parametrize("how", ["int64", "float32", "strided", "fortran"])
+@pytest.mark.parametrize("function", ["solve", "cost", "check", "sample"])
+def test_core_refuses_outputs_it_would_fill_a_copy_of(function, how):
+    """nanobind converted an output of another dtype or layout to a temporary float64 copy and
+    the core wrote into that: the call returned, the caller's array unchanged (results lost
+    silently). Now a TypeError; the right outputs still work."""
+    shapes, call = _core_outputs()[function]
+    call(_outputs(shapes))
+    for name, shape in shapes.items():
+        if how == "fortran" and len(shape) == 1:
+            continue   # a 1-D array is C- and Fortran-contiguous at once
+        if name == "status" and how in ("int64", "float32"):
+            continue   # status is int8: another integer or float type is the same case as below
+        with pytest.raises(TypeError, match="incompatible function arguments"):
+            call(_outputs(shapes, name, how))
+    if "status" in shapes:
+        with pytest.raises(TypeError, match="incompatible function arguments"):
+            call(dict(_outputs(shapes), status=np.zeros(4, dtype=np.int32)))
