@@ -133,3 +133,14 @@ def test_reach_bound_is_necessary_not_tighter(model):
     outside = plan_swing(model, START, (edge + 0.01, 0.0, 1.5), candidates=200, threads=1)
     assert inside.status != OUT_OF_REACH and not inside.feasible
     assert outside.status == OUT_OF_REACH
+
+
+def test_a_huge_verify_best_is_every_candidate(model):
+    """verify_best = 10**40 (a valid integer >= 1) overflowed the selection kernel's size_t:
+    TypeError from _core.select_order. Keeping the best 10**40 of n is keeping all n."""
+    def plan(verify_best):
+        sampling = SamplingSettings(candidates=300, seed=3, threads=1, verify_best=verify_best)
+        return plan_swing(model, START, BALL, start_yaw=None, sampling=sampling)
+
+    huge, every = plan(10**40), plan(300)
+    assert (huge.status, huge.selected, huge.cost) == (every.status, every.selected, every.cost)

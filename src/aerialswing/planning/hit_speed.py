@@ -125,10 +125,11 @@ def select_order(cost, speed, target: float, band: float, count: int, index=None
     n = len(speed)
     if n == 0:
         return np.empty(0, dtype=np.int64), math.nan
-    order = np.empty(min(count, n), dtype=np.int64)
+    count = min(int(count), n)   # of n, a huge count (10**40) keeps all n (the kernel: a size_t)
+    order = np.empty(count, dtype=np.int64)
     kept, threshold = _core.select_order(
         np.ascontiguousarray(cost, dtype=np.float64), np.ascontiguousarray(speed, dtype=np.float64),
-        float(target), float(band), int(count), order,
+        float(target), float(band), count, order,
         None if index is None else np.ascontiguousarray(index, dtype=np.int64),
         threads=threads_arg(threads))
     return order[:kept], threshold
