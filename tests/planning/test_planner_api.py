@@ -181,6 +181,16 @@ def test_bad_planner_inputs_name_the_argument(model):
             PlannerSettings(**kw)
 
 
+def test_diagnostics_must_be_a_mapping(model):
+    """diagnostics=5 raised AttributeError ('int' object has no attribute 'update') once the
+    candidates had been drawn and certified."""
+    for plan in (lambda d: Planner(model, settings()).plan(PlannerState(START), BALL, diagnostics=d),
+                 lambda d: plan_swing(model, START, BALL, candidates=200, diagnostics=d)):
+        for bad in (5, [], "batch"):
+            with pytest.raises(ValueError, match=r"^diagnostics: must be None or a dict, got"):
+                plan(bad)
+
+
 def test_settings_are_the_planners_own_copy(model):
     limits = PlannerLimits()
     planner = Planner(model, settings(limits=limits))

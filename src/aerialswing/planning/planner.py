@@ -24,12 +24,14 @@ from __future__ import annotations
 import copy
 import math
 import time
+from collections.abc import MutableMapping
 from dataclasses import dataclass, fields
 
 import numpy as np
 
 from ..perception.prediction import BallPrediction
 from .plan import SwingPlan
+from ..primitives._validate import show
 from .problem import (TENNIS_BALL_MASS, TENNIS_BALL_RADIUS, Arena, Obstacles, PlannerLimits,
                       SamplingSettings, finite, positive, robot_model, vector3, yaw_or_none)
 from .selection import (HIT_SPEED_BAND, HIT_SPEED_TARGET, MAX_YAW_EXCURSION, _norm,
@@ -156,6 +158,7 @@ class Planner:
         if not isinstance(state, PlannerState):
             raise ValueError(f"state: expected aerialswing.planning.PlannerState, got "
                              f"{type(state).__name__}")
+        _diagnostics("diagnostics", diagnostics)
         settings = self.settings
         if seed is not None and seed != settings.sampling.seed:
             settings = copy.copy(settings)
@@ -221,6 +224,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     """
     clock = time.perf_counter()
     model = robot_model("model", model)
+    _diagnostics("diagnostics", diagnostics)
     known = {f.name for f in fields(PlannerSettings)} - {"ball_sigma_fraction", "hit_time_step",
                                                           "max_hit_slots"}
     unknown = set(settings) - known
@@ -250,6 +254,13 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     # one plan: the settings need no private copy (``Planner`` makes one)
     return plan_fixed_ball(SetupStore(model), PlannerSettings(sampling=sampling, **settings), state,
                            ball, diagnostics, clock)
+
+
+def _diagnostics(name: str, value) -> None:
+    """None or a mapping the planner can store its arrays in (anything else raised
+    AttributeError after the whole plan had been made)."""
+    if value is not None and not isinstance(value, MutableMapping):
+        raise ValueError(f"{name}: must be None or a dict, got {show(value)}")
 
 
 def _joint_angles(model, joint_angles):
