@@ -181,6 +181,15 @@ def test_bad_planner_inputs_name_the_argument(model):
             PlannerSettings(**kw)
 
 
+def test_a_racket_rate_too_large_to_square_names_the_field(model):
+    """racket_rate = 1e160 rad/s (finite, so a valid PlannerState) raised OverflowError from
+    the free yaw's start (float ** overflows); 1e100 is planned (and refused) as before."""
+    planner = Planner(model, settings())
+    with pytest.raises(ValueError, match=r"^state\.racket_rate: 1e\+160 rad/s is too large"):
+        planner.plan(PlannerState(START, yaw=0.0, racket_rate=1e160), BALL)
+    assert not planner.plan(PlannerState(START, yaw=0.0, racket_rate=1e100), BALL).feasible
+
+
 def test_diagnostics_must_be_a_mapping(model):
     """diagnostics=5 raised AttributeError ('int' object has no attribute 'update') once the
     candidates had been drawn and certified."""

@@ -279,9 +279,14 @@ def _free_start(coupling, q0, state) -> tuple:
     phi, slope, curvature = coupling.value(q0)
     rate, acceleration = state.yaw_rate, state.yaw_acceleration
     if state.racket_rate != 0.0 or state.racket_acceleration != 0.0:
+        try:
+            square = state.racket_rate ** 2
+        except OverflowError:   # float ** raises where * would give inf
+            raise ValueError(f"state.racket_rate: {state.racket_rate!r} rad/s is too large "
+                             "(its square overflows a float)") from None
         rate = rate + slope * state.racket_rate
         acceleration = (acceleration + slope * state.racket_acceleration
-                        + curvature * state.racket_rate ** 2)
+                        + curvature * square)
     return (state.yaw + phi, float(rate), float(acceleration))
 
 
