@@ -321,6 +321,19 @@ def test_limits_with_spheres_validates_them(spheres, match):
         prim.Limits(body_rate=1.0).with_spheres(spheres)
 
 
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(halfspaces=np.zeros((2, 4))), r"^halfspaces\[0\] must be a pair \(normal, offset\)"),
+    (dict(spheres=np.zeros((1, 4))), r"^spheres\[0\] must be a pair \(center, radius\)"),
+    (dict(boxes=np.zeros((1, 6))), r"^boxes\[0\] must be a pair \(lo, hi\)"),
+    (dict(halfspaces=[(0, 0, 1)]), r"^halfspaces\[0\] must be a pair \(normal, offset\)"),
+])
+def test_limits_name_a_list_given_as_an_array(kwargs, match):
+    """An array for a list argument raised numpy's "truth value of an array ... is ambiguous"
+    (``halfspaces or ()``), naming no argument; a halfspace was asked to be "(lo, hi)"."""
+    with pytest.raises(ValueError, match=match):
+        prim.Limits(**kwargs)
+
+
 def _core_outputs(n=4, k=5):
     """A valid raw call of each wrapped core function, its outputs by name, and the call."""
     from aerialswing import _core

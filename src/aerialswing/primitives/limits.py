@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ._validate import as_float_array
+from ._validate import as_float_array, show
 
 __all__ = ["Limits"]
 
@@ -46,12 +46,18 @@ def _vec3(name: str, value, *, allow_inf: bool = False) -> tuple[float, float, f
     return tuple(float(x) for x in arr)
 
 
-def _pair(name: str, value):
+def _pair(name: str, value, form: str = "(lo, hi)"):
     try:
         lo, hi = value
     except (TypeError, ValueError) as exc:
-        raise ValueError(f"{name} must be a pair (lo, hi), got {value!r}") from exc
+        raise ValueError(f"{name} must be a pair {form}, got {show(value)}") from exc
     return lo, hi
+
+
+def _items(value):
+    """A list argument's entries (None: none); not ``value or ()``, which an array refuses
+    with numpy's "truth value ... is ambiguous", naming no argument."""
+    return () if value is None else value
 
 
 def _box_sides(name: str, value, *, allow_inf: bool):
@@ -121,22 +127,22 @@ class Limits:
         if acceleration is not None:
             acceleration = _box_sides("acceleration", acceleration, allow_inf=True)
         hs = []
-        for i, h in enumerate(halfspaces or ()):
-            normal, offset = _pair(f"halfspaces[{i}]", h)
+        for i, h in enumerate(_items(halfspaces)):
+            normal, offset = _pair(f"halfspaces[{i}]", h, "(normal, offset)")
             normal = _vec3(f"halfspaces[{i}] normal", normal)
             if not any(normal):
                 raise ValueError(f"halfspaces[{i}]: zero normal {normal!r}")
             hs.append((normal, _finite_scalar(f"halfspaces[{i}] offset", offset)))
         sp = []
-        for i, s in enumerate(spheres or ()):
-            center, radius = _pair(f"spheres[{i}]", s)
+        for i, s in enumerate(_items(spheres)):
+            center, radius = _pair(f"spheres[{i}]", s, "(center, radius)")
             center = _vec3(f"spheres[{i}] center", center)
             radius = _finite_scalar(f"spheres[{i}] radius", radius)
             if radius < 0:
                 raise ValueError(f"spheres[{i}]: negative radius {radius!r}")
             sp.append((center, radius))
         bx = []
-        for i, b in enumerate(boxes or ()):
+        for i, b in enumerate(_items(boxes)):
             bx.append(_box_sides(f"boxes[{i}]", b, allow_inf=False))
         self._thrust = thrust
         self._body_rate = body_rate
@@ -155,7 +161,7 @@ class Limits:
         out = Limits.__new__(Limits)
         for name in Limits.__slots__:
             setattr(out, name, getattr(self, name))
-        spheres = list(spheres or ())
+        spheres = list(_items(spheres))
         plain = [_plain_sphere(s) for s in spheres]
         out._spheres = (tuple(plain) if None not in plain
                         else Limits(spheres=spheres)._spheres)
