@@ -144,3 +144,19 @@ def test_a_huge_verify_best_is_every_candidate(model):
 
     huge, every = plan(10**40), plan(300)
     assert (huge.status, huge.selected, huge.cost) == (every.status, every.selected, every.cost)
+
+
+def test_a_long_halfspace_normal_keeps_its_direction():
+    """A normal too long to square (1e200, 0, 0) became the zero vector and offset 0 with an
+    overflow warning only (np.linalg.norm was inf); the core later refused "halfspaces[1]:
+    zero normal", naming no obstacle. Its unit vector is (1, 0, 0), its offset 1/1e200."""
+    import warnings
+
+    from aerialswing.planning import Obstacles
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        (normal, offset), = Obstacles(halfspaces=[((1e200, 0.0, 0.0), 1.0)]).halfspaces
+    assert normal.tolist() == [1.0, 0.0, 0.0] and offset == 1e-200
+    (normal, offset), = Obstacles(halfspaces=[((0.0, 3.0, 4.0), 2.0)]).halfspaces
+    assert normal.tolist() == [0.0, 0.6, 0.8] and offset == 0.4

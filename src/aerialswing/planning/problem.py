@@ -188,7 +188,8 @@ class Obstacles:
             except (TypeError, ValueError) as error:
                 raise ValueError(f"obstacles.halfspaces[{i}]: need (normal, offset)") from error
             normal = vector3(f"obstacles.halfspaces[{i}].normal", normal)
-            norm = float(np.linalg.norm(normal))
+            from .selection import _norm   # (a normal too long to square: np.linalg.norm is inf,
+            norm = _norm(normal)           # normal / norm zero, with an overflow warning only)
             if norm == 0.0:
                 raise ValueError(f"obstacles.halfspaces[{i}].normal: zero vector")
             offset = finite(f"obstacles.halfspaces[{i}].offset", offset)
