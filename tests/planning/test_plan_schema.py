@@ -49,6 +49,7 @@ def _set(doc, path, value):
 
 DELETE = object()
 BIG = 10**400
+MAX_FLOAT = 1.7976931348623157e308
 
 
 def _scale(factor):
@@ -166,6 +167,24 @@ TAMPERED = [
     (("hit_yaw",), "x", "hit_yaw"),
     (("hit_time",), DELETE, "hit_time"),
     (("approach",), DELETE, "approach"),
+    # overflow and infinity pass no longer through the consistency checks' tolerance (it took
+    # an infinite value's own scale); a feasible plan's cost is that of its approach
+    (("cost",), math.inf, "cost"),
+    (("cost",), None, "cost"),                         # null: how to_dict writes inf
+    (("approach", "alpha", 0), MAX_FLOAT, "approach"),   # t·α overflows to inf
+    (("recovery", "alpha", 1), -MAX_FLOAT, "recovery"),
+    # gravity as the planner writes it, (0, 0, -g), g > 0: sample() divides by the thrust
+    (("gravity",), [0.0, 0.0, 0.0], "gravity"),
+    (("gravity",), [0.0, 0.0, 9.80665], "gravity"),
+    (("gravity",), [1.0, 0.0, -9.80665], "gravity"),
+    (("gravity",), [0.0, 0.0, -5e-324], "gravity"),    # g² underflows to 0
+    (("gravity",), [0.0, 0.0, -1e300], "gravity"),     # g² overflows
+    # a feasible plan's rotor thrusts within what it was certified for: [0, thrust_max]
+    (("feedforward_rotor_thrusts", 5, 1), -1.0, "feedforward_rotor_thrusts[5][1]"),
+    (("feedforward_rotor_thrusts", 5, 1), 1e308, "feedforward_rotor_thrusts[5][1]"),
+    (("feedforward_rotor_thrusts", 0, 2), lambda f: 25.0, "feedforward_rotor_thrusts[0][2]"),
+    (("hover_rotor_thrusts", 3), 21.0, "hover_rotor_thrusts[3]"),
+    (("hover_rotor_thrusts", 0), -0.5, "hover_rotor_thrusts[0]"),
     (("feedforward_time",), DELETE, "feedforward_time"),
 ]
 
@@ -208,19 +227,16 @@ def test_nan_coefficient_no_longer_flies(document):
         SwingPlan.from_json(text)
 
 
-@pytest.mark.parametrize("t", ["1.0", True, None, [0.1, 0.2]])
-def test_sample_takes_a_time_only(feasible, t):
-    """A string or True was read as a time, None or a list was a TypeError."""
-    with pytest.raises(ValueError, match="^t"):
-        feasible.sample(t)
-    assert np.array_equal(feasible.sample(1).cog_position, feasible.sample(1.0).cog_position)
-
-
-@pytest.mark.parametrize("times", [[0.5, math.nan], [0.5, math.inf], 1.0, [[0.1]], ["0.5"]])
-def test_sample_many_takes_finite_times_only(feasible, times):
-    """A NaN time gave NaN positions silently, a scalar was a TypeError, a 2-D array an IndexError."""
-    with pytest.raises(ValueError, match="^times"):
-        feasible.sample_many(times)
+def test_a_huge_duration_is_refused_not_an_overflow_error(document):
+    """A plan that holds still for 1e300 s passes the joins; its cost integral's T**k raised
+    OverflowError (float ** does; * gives inf) instead of the ValueError naming the field."""
+    hold = {"v0": [0.0] * 3, "a0": [0.0] * 3, "alpha": [0.0] * 3, "beta": [0.0] * 3,
+            "gamma": [0.0] * 3, "cost": 0.0}
+    doc = dict(document, hit_time=1e300, duration=1e300, cost=0.0)
+    doc["approach"] = dict(hold, p0=document["approach"]["p0"], duration=1e300)
+    doc["recovery"] = dict(hold, p0=document["approach"]["p0"], duration=0.0)
+    with pytest.raises(ValueError, match=r"^approach\.cost: 0\.0, but its coefficients give inf"):
+        SwingPlan.from_dict(doc)
 
 
 def test_every_field_has_a_rule():
@@ -255,3 +271,40 @@ def test_a_document_without_the_new_optional_fields_still_loads(document):
         doc.pop(name)
     plan = SwingPlan.from_dict(doc)
     assert plan.feasible and plan.joint_names == [] and math.isnan(plan.robot_mass)
+
+
+@pytest.mark.parametrize("t, match", [
+    ("1.0", r"^t must be numeric, got a string '1.0'"),
+    (True, r"^t must be a real number or array, got a boolean"),
+    (None, r"^t must be a real number, got None"),
+    (np.array([0.5]), r"^t must be a scalar, got shape \(1,\)"),
+    (math.nan, r"^t: must be finite, got nan"),
+    (np.float32("inf"), r"^t: must be finite, got inf"),
+])
+def test_sample_refuses_what_is_not_a_time(feasible, t, match):
+    """A string or boolean was read as a time (float("1.0"), float(True)); None and arrays
+    raised TypeError."""
+    with pytest.raises(ValueError, match=match):
+        feasible.sample(t)
+
+
+@pytest.mark.parametrize("times, match", [
+    ([0.1, math.nan], r"^times: must be finite, got times\[1\] = nan"),
+    ([math.inf], r"^times: must be finite"),
+    (0.5, r"^times: must be a list of times \(N,\)"),         # was TypeError (len())
+    (np.ones((2, 2)), r"^times: must be a list of times \(N,\)"),  # was IndexError
+    (["1.0"], r"^times must be a real number or array, got a string"),
+    ([True], r"^times must be a real number or array, got a boolean"),
+])
+def test_sample_many_refuses_what_are_not_times(feasible, times, match):
+    """NaN times gave NaN rows silently (no phase holds them), strings and booleans were read
+    as times."""
+    with pytest.raises(ValueError, match=match):
+        feasible.sample_many(times)
+
+
+def test_sample_takes_the_numbers_it_took(feasible):
+    for t in (0.3, np.float64(0.3), np.float32(0.3), 1, np.int64(1)):
+        assert np.array_equal(feasible.sample(t).cog_position, feasible.sample(float(t)).cog_position)
+    many = feasible.sample_many(np.float32([0.3, 1.0]))
+    assert np.array_equal(many["q"], feasible.sample_many([float(np.float32(0.3)), 1.0])["q"])

@@ -214,19 +214,21 @@ def yaw_plan(path, value):
                                              c.get("fit_error", 0.0)))
 
 
+def gravity(path, value):
+    """(0, 0, -g) with g > 0, as the planner writes it (``GRAVITY``, or the model's own g, which
+    ``robot.params`` requires positive): ``sample`` divides by the thrust's length, which a
+    sideways, upward, zero or under/overflowing g (g² not a positive float) breaks or bends."""
+    g = vector(3)(path, value)
+    if g[0] != 0.0 or g[1] != 0.0 or not (g[2] < 0.0 and 0.0 < g[2] * g[2] < math.inf):
+        raise ValueError(f"{path}: must point straight down, (0, 0, -g) with g > 0 (g² a "
+                         f"positive float), got {show(g)}")
+    return g
+
+
 def sweet_spot(path, value):
     entry = vector(3, null_is_nan=True)
     rows = _sequence(path, value, 3)
     return tuple(entry(f"{path}[{i}]", v) for i, v in enumerate(rows))
-
-
-def _gravity(path, value):
-    """Straight down, (0, 0, -g) with g > 0: the planner's and every model's (``_flat_scalar``
-    divides by the thrust, which is zero in hover under zero gravity)."""
-    g = vector(3)(path, value)
-    if g[0] != 0.0 or g[1] != 0.0 or not g[2] < 0.0:
-        raise ValueError(f"{path}: must point straight down, (0, 0, -g) with g > 0, got {show(g)}")
-    return g
 
 
 #: every field of a plan document, in ``SwingPlan``'s order
@@ -253,7 +255,7 @@ FIELDS = (
     Field("feedforward_time", vector(ordered=True)),
     Field("feedforward_rotor_thrusts", matrix(null_is_nan=True)),   # NaN: singular, infeasible
     Field("hover_rotor_thrusts", vector(null_is_nan=True), optional=True),
-    Field("gravity", _gravity, optional=True),
+    Field("gravity", gravity, optional=True),
     Field("message", text, optional=True),
     Field("hit_speed", number(null=math.nan, nan=True), optional=True),
     Field("hit_speed_target", number(minimum=0.0), optional=True),
@@ -318,6 +320,21 @@ def _rotors(plan: dict) -> None:
         for name, rows in (("feedforward_rotor_thrusts", table), ("hover_rotor_thrusts", [hover or []])):
             if not all(math.isfinite(x) for row in rows for x in row):
                 raise ValueError(f"{name}: must be finite in a plan with status 'ok'")
+            _certified_thrusts(name, rows, certified)
+
+
+def _certified_thrusts(name: str, rows, certified) -> None:
+    """A feasible plan's rotor thrusts lie in [0, thrust_max] (the whole-body check certified
+    them between the model's thrust_min, >= 0 by ``robot.params``, and its thrust_max, which
+    the plan records; no bound above where it does not)."""
+    for k, row in enumerate(rows):
+        for i, x in enumerate(row):
+            top = certified[i] * (1.0 + TOLERANCE) if certified else math.inf
+            if not -TOLERANCE <= x <= top:
+                where = f"{name}[{k}][{i}]" if name.startswith("feed") else f"{name}[{i}]"
+                raise ValueError(f"{where}: {x!r} N is outside [0, thrust_max = "
+                                 f"{certified[i] if certified else math.inf!r}] N in a plan "
+                                 "with status 'ok'")
 
 
 def _counts(plan: dict) -> None:
@@ -334,10 +351,13 @@ def _jerk_cost(poly) -> float:
     """∫_0^T ‖γ + βt + αt²/2‖² dt in closed form (the core's cost)."""
     T = poly.duration
     total = 0.0
-    for a, b, g in zip(poly.alpha, poly.beta, poly.gamma):
-        # (g + b t + a t²/2)² = g² + 2gb t + (b² + ga) t² + ab t³ + a²/4 t⁴
-        total += (g * g * T + g * b * T**2 + (b * b + g * a) * T**3 / 3.0 + a * b * T**4 / 4.0
-                  + a * a * T**5 / 20.0)
+    try:
+        for a, b, g in zip(poly.alpha, poly.beta, poly.gamma):
+            # (g + b t + a t²/2)² = g² + 2gb t + (b² + ga) t² + ab t³ + a²/4 t⁴
+            total += (g * g * T + g * b * T**2 + (b * b + g * a) * T**3 / 3.0
+                      + a * b * T**4 / 4.0 + a * a * T**5 / 20.0)
+    except OverflowError:   # T**k of a huge duration (float ** raises where * gives inf)
+        return math.inf
     return total
 
 
