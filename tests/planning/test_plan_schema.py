@@ -308,3 +308,37 @@ def test_sample_takes_the_numbers_it_took(feasible):
         assert np.array_equal(feasible.sample(t).cog_position, feasible.sample(float(t)).cog_position)
     many = feasible.sample_many(np.float32([0.3, 1.0]))
     assert np.array_equal(many["q"], feasible.sample_many([float(np.float32(0.3)), 1.0])["q"])
+
+
+def test_every_racket_segment_joins_the_one_before(feasible, document):
+    """A wrong coefficient in a segment after the first loaded as 'ok' and was flown: the joins
+    of the racket (angle and rate) and of the free yaw (angle) are checked against each other,
+    evaluated from the coefficients (the planner's own plans pass)."""
+    segments = document["racket"]["segments"]
+    moving = [i for i, s in enumerate(segments) if i > 0 and len(s["coefficients"]) > 1]
+    assert moving, "the plan's racket has moving segments after the first"
+    for i in moving:
+        for k, shift in ((0, 0.05), (1, 0.5)):          # the start angle, the start rate
+            doc = copy.deepcopy(document)
+            doc["racket"]["segments"][i]["coefficients"][k] += shift
+            with pytest.raises(ValueError, match=rf"^racket\.segments\[{i}\]: starts at angle"):
+                SwingPlan.from_dict(doc)
+    free = document["yaw_plan"]["free"]["segments"]
+    assert len(free) > 2      # a hold, the kick's settle, a hold: change the middle one
+    doc = copy.deepcopy(document)
+    doc["yaw_plan"]["free"]["segments"][1]["coefficients"][0] += 0.1
+    with pytest.raises(ValueError, match=r"^yaw_plan\.free\.segments\["):
+        SwingPlan.from_dict(doc)
+    assert SwingPlan.from_dict(copy.deepcopy(document)).feasible
+
+
+def test_a_plan_of_a_moving_start_and_a_thrown_ball_loads(model):
+    """The joins of a braked racket (a replan from a moving racket) and of a kicked yaw pass."""
+    from aerialswing.planning import Planner, PlannerSettings, PlannerState, SamplingSettings
+
+    planner = Planner(model, PlannerSettings(sampling=SamplingSettings(candidates=800, threads=1)))
+    q = np.array(model.default_q, dtype=float)
+    state = PlannerState(START, yaw=0.3, joint_angles=q, racket_rate=1.5)
+    plan = planner.plan(state, (1.8, 0.6, 1.6), seed=3)
+    assert plan.feasible and plan.racket.segments[0].name == "brake"
+    assert SwingPlan.from_json(plan.to_json()).feasible

@@ -422,6 +422,38 @@ def _yaw(plan: dict) -> None:
             raise ValueError(f"final_yaw: {final!r}, but yaw_plan ends at {end!r}")
 
 
+def _piece_ends(segment) -> tuple:
+    """(angle, rate) of one segment at its start and at its end (q = Σ c_k (t − start)^k)."""
+    c, tau = segment.coefficients, segment.end - segment.start
+    angle = rate = 0.0
+    for k in range(len(c) - 1, -1, -1):        # Horner, the rate with it
+        rate = rate * tau + angle
+        angle = angle * tau + c[k]
+    return (c[0], c[1] if len(c) > 1 else 0.0), (angle, rate)
+
+
+def _joins(plan: dict) -> None:
+    """A feasible plan's racket joint is continuous in angle and rate where its segments meet (the
+    profile's acceleration is continuous too: ``swing_joint``), and its free yaw in angle (the
+    rate jumps at the hit by design: the ball's kick). A wrong coefficient in any segment but the
+    first would otherwise be flown."""
+    if plan["status"] != "ok":
+        return
+    yaw = plan.get("yaw_plan")
+    for name, trajectory, rate_too in (("racket", plan["racket"], True),
+                                       ("yaw_plan.free", None if yaw is None else yaw.free, False)):
+        if trajectory is None:
+            continue
+        segments = trajectory.segments
+        for i in range(len(segments) - 1):
+            _, (angle, rate) = _piece_ends(segments[i])
+            (angle_next, rate_next), _ = _piece_ends(segments[i + 1])
+            if not _close(angle, angle_next) or (rate_too and not _close(rate, rate_next)):
+                raise ValueError(
+                    f"{name}.segments[{i + 1}]: starts at angle {angle_next!r}, rate "
+                    f"{rate_next!r}, but segment {i} ends at angle {angle!r}, rate {rate!r}")
+
+
 def _direction(plan: dict) -> None:
     norm = math.sqrt(sum(x * x for x in plan["hit_direction"]))
     if abs(norm - 1.0) > 1e-6:
@@ -429,7 +461,7 @@ def _direction(plan: dict) -> None:
 
 
 #: the checks across fields, in order (each assumes the fields themselves passed ``FIELDS``)
-CONSISTENCY = (_times, _joints, _rotors, _counts, _direction, _motion, _yaw)
+CONSISTENCY = (_times, _joints, _rotors, _counts, _direction, _motion, _yaw, _joins)
 
 
 def parse(data) -> dict:
