@@ -308,6 +308,28 @@ def test_bad_trajectory_input(hydrus):
         hydrus.inverse_dynamics(*args[1:], method="magic")
 
 
+@pytest.mark.parametrize("index, name", [(0, "times"), (1, "cog_position"), (5, "cog_snap"),
+                                         (6, "yaw"), (7, "q"), (9, "q_ddot")])
+def test_strings_and_booleans_are_not_trajectories(hydrus, index, name):
+    """np.asarray(x, dtype=float) parsed a string array ('0.25' -> 0.25) and read booleans as
+    0/1: a trajectory of text was checked as numbers. Now the package's rule (ValueError)."""
+    args = list(vertical(hydrus, np.linspace(0, 1, 4), 0.0))
+    for bad in (np.asarray(args[index]).astype(str), np.asarray(args[index]).astype(bool)):
+        wrong = list(args)
+        wrong[index] = bad
+        with pytest.raises(ValueError, match=rf"^{name} must be a real number or array, got a"):
+            hydrus.check_whole_body(*wrong)
+        if index:
+            with pytest.raises(ValueError, match=rf"^{name} must be a real number or array"):
+                hydrus.inverse_dynamics(*wrong[1:])
+    for margin in ("0.5", True):
+        with pytest.raises(ValueError, match=r"^thrust_margin"):
+            hydrus.check_whole_body(*args, thrust_margin=margin)
+    for rate in (True, np.asarray("0.5")):
+        with pytest.raises(ValueError, match=r"^yaw_rate must be a real number or array"):
+            hydrus.check_whole_body(*args, yaw_rate=rate)
+
+
 @seed(205)
 @settings(max_examples=5, deadline=None, derandomize=True)
 @given(seeds)

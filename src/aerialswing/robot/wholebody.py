@@ -65,6 +65,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _core
+from ..primitives._validate import as_float_array, real_number
 from .model import allocation_condition
 
 _REASONS = ("non_finite", "singular_allocation", "joint_angle", "joint_velocity", "rotor_low", "rotor_high",
@@ -188,7 +189,7 @@ def _limits_model(model):
 
 # ---------------------------------------------------------------------------------- inputs
 def _as(x, name, K=None, width=3):
-    arr = np.asarray(x, dtype=float)
+    arr = as_float_array(name, x)   # no strings, booleans, None (np.asarray parsed them)
     if arr.ndim == 1 and arr.shape[0] == width and K in (None, 1):
         arr = arr[None]
     if arr.ndim != 2 or arr.shape[1] != width or (K is not None and arr.shape[0] != K):
@@ -198,7 +199,7 @@ def _as(x, name, K=None, width=3):
 
 
 def _scalar_series(x, name, K):
-    arr = np.asarray(x, dtype=float)
+    arr = as_float_array(name, x)
     if arr.ndim == 0:
         arr = np.full(K, float(arr))
     if arr.shape != (K,):
@@ -279,10 +280,11 @@ def _kernel(wm, pieces, items, check, margin):
 def _run(model, pieces, items, check, margin, where=None):
     """_kernel on the pieces as given (the common case: float64 arrays of the plain shapes), else
     on the pieces normalised by the Python validation (which raises the API's errors)."""
-    try:
-        return _kernel(model._fast, pieces, items, check, margin)
-    except (ValueError, TypeError, IndexError):
-        pass
+    if all(_numeric_yaws(piece) for piece in pieces):
+        try:
+            return _kernel(model._fast, pieces, items, check, margin)
+        except (ValueError, TypeError, IndexError):
+            pass
     for k, piece in enumerate(pieces):
         if len(piece) != items:
             raise ValueError(f"pieces[{k}]: expected (times, cog_position, cog_velocity, cog_acceleration, cog_jerk, "
@@ -290,6 +292,17 @@ def _run(model, pieces, items, check, margin, where=None):
     clean = [_normalised(model, piece, items, check, f"pieces[{k}] " if where is None else where)
              for k, piece in enumerate(pieces)]
     return _kernel(model._fast, clean, items, check, margin)
+
+
+def _numeric_yaws(piece) -> bool:
+    """Whether the piece's yaw, yaw rate and yaw acceleration (items 6, 10, 11) are numbers or
+    numeric arrays: the kernel's scalar conversion takes True and a 0-d string array ('0.5')
+    as numbers, so anything else goes to the Python validation (which names it)."""
+    for x in piece[6:7] + piece[10:12]:
+        kind = np.asarray(x).dtype.kind if isinstance(x, (np.ndarray, np.generic)) else None
+        if isinstance(x, (bool, str, bytes)) or (kind is not None and kind not in "fiu"):
+            return False
+    return True
 
 
 def _check_result(code, index, time, err, ids) -> WholeBodyCheck:
@@ -406,7 +419,7 @@ def _joint_torques(model, qf, vf, af, thrusts) -> np.ndarray:
 # ---------------------------------------------------------------------------------- feasibility
 def _check_times(times):
     """``times`` as a float array, validated (finite, 1-D, strictly increasing)."""
-    t = times if type(times) is np.ndarray and times.dtype == np.float64 else np.asarray(times, dtype=float)
+    t = times if type(times) is np.ndarray and times.dtype == np.float64 else as_float_array("times", times)
     if t.ndim == 1 and t.shape[0] >= 1 and math.isfinite(t[0]) and math.isfinite(t[-1]) \
             and (t.shape[0] == 1 or float(np.diff(t).min()) > 0):
         return t          # finite ends and positive steps (NaN fails the min): all finite, increasing
@@ -416,7 +429,7 @@ def _check_times(times):
 
 
 def _check_margin(thrust_margin) -> float:
-    margin = float(thrust_margin)
+    margin = real_number("thrust_margin", thrust_margin, finite=False)   # not float("1.0")
     if not math.isfinite(margin) or margin < 0:
         raise ValueError(f"thrust_margin: expected a finite number >= 0, got {thrust_margin!r}")
     return margin
