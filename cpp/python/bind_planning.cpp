@@ -310,8 +310,9 @@ void bind_planning(nb::module_& m) {
               fail("uniforms[" + std::to_string(bad / n) + ", " + std::to_string(bad % n) +
                    "] = " + num(u[bad]) + ": must be in [0, 1)");
           },
-          nb::arg("uniforms"), nb::arg("position"), nb::arg("velocity"),
-          nb::arg("acceleration"), nb::arg("duration"), nb::arg("normal_ok"),
+          nb::arg("uniforms"), nb::arg("position").noconvert(), nb::arg("velocity").noconvert(),
+          nb::arg("acceleration").noconvert(), nb::arg("duration").noconvert(),
+          nb::arg("normal_ok").noconvert(),
           nb::arg("threads") = 0,
           "Candidates of the uniforms (7, N), each in [0, 1), into the (N, 3) and (N,) outputs.")
       .def(
@@ -354,9 +355,11 @@ void bind_planning(nb::module_& m) {
             });
           },
           nb::arg("seed"), nb::arg("start_velocity"), nb::arg("start_acceleration"),
-          nb::arg("position").none(), nb::arg("velocity"), nb::arg("acceleration"),
-          nb::arg("duration"), nb::arg("normal_ok"), nb::arg("alpha"), nb::arg("beta"),
-          nb::arg("gamma"), nb::arg("cost"), nb::arg("threads") = 0,
+          nb::arg("position").noconvert().none(), nb::arg("velocity").noconvert(),
+          nb::arg("acceleration").noconvert(),
+          nb::arg("duration").noconvert(), nb::arg("normal_ok").noconvert(),
+          nb::arg("alpha").noconvert(), nb::arg("beta").noconvert(),
+          nb::arg("gamma").noconvert(), nb::arg("cost").noconvert(), nb::arg("threads") = 0,
           "The planner's N = len(duration) candidates in one call (candidates.hpp, "
           "draw_and_solve_range): numpy's uniforms of the seed (uint32 words), chunk k of "
           "8192 from SeedSequence(seed, spawn_key=(k,)); their hit states into the (N, 3) and "
@@ -412,7 +415,8 @@ void bind_planning(nb::module_& m) {
             });
           },
           nb::arg("index"), nb::arg("duration"), nb::arg("alpha"), nb::arg("beta"),
-          nb::arg("gamma"), nb::arg("hit_velocity"), nb::arg("hit_acceleration"), nb::arg("out"),
+          nb::arg("gamma"), nb::arg("hit_velocity"), nb::arg("hit_acceleration"),
+          nb::arg("out").noconvert(),
           nb::arg("threads") = 0,
           "Predicted speeds out[j] of the candidates index[j] (int64) of the (N,) / (N, 3) arrays.");
 
@@ -468,7 +472,7 @@ void bind_planning(nb::module_& m) {
       nb::arg("shortest"), nb::arg("brake_per_speed"), nb::arg("brake_min"), nb::arg("height"),
       nb::arg("reach"), nb::arg("box_lo"), nb::arg("box_hi"), nb::arg("lo"), nb::arg("hi"),
       nb::arg("index"), nb::arg("duration"), nb::arg("alpha"), nb::arg("beta"), nb::arg("gamma"),
-      nb::arg("speed"), nb::arg("out"),
+      nb::arg("speed"), nb::arg("out").noconvert(),
       "The planner's room test (candidates.hpp, stops_inside) of the candidates index[j] (int64) "
       "with predicted speeds speed[j], into out[j].");
 
@@ -485,7 +489,7 @@ void bind_planning(nb::module_& m) {
           lookup_range(table.needed.data(), table.speeds.data(), table.size(), t, b, e, o);
         });
       },
-      nb::arg("needed"), nb::arg("speeds"), nb::arg("hit_time"), nb::arg("out"),
+      nb::arg("needed"), nb::arg("speeds"), nb::arg("hit_time"), nb::arg("out").noconvert(),
       nb::arg("threads") = 0,
       "speeds[k] for the largest k with needed[k] <= hit_time (0 if none), per hit time.");
 
@@ -593,7 +597,8 @@ void bind_planning(nb::module_& m) {
           yaw_state(yaw, t[k], a[k], b[k], c[k], o[3 * k], o[3 * k + 1], o[3 * k + 2]);
       },
       nb::arg("coupling"), nb::arg("times"), nb::arg("q"), nb::arg("q_dot"), nb::arg("q_ddot"),
-      nb::arg("yaw_starts"), nb::arg("yaw_ends"), nb::arg("yaw_coefficients"), nb::arg("out"),
+      nb::arg("yaw_starts"), nb::arg("yaw_ends"), nb::arg("yaw_coefficients"),
+      nb::arg("out").noconvert(),
       "The yaw, yaw rate and yaw acceleration (K, 3) of a yaw map (verify.hpp, yaw_state) at "
       "times (K,) with the racket at q, q_dot, q_ddot (K,).");
 
@@ -632,7 +637,8 @@ void bind_planning(nb::module_& m) {
         return std::make_pair(kept, threshold);
       },
       nb::arg("cost"), nb::arg("speed"), nb::arg("target"), nb::arg("band"), nb::arg("count"),
-      nb::arg("order"), nb::arg("cost_index").none() = nb::none(), nb::arg("threads") = 1,
+      nb::arg("order").noconvert(), nb::arg("cost_index").none() = nb::none(),
+      nb::arg("threads") = 1,
       "The selection order (aerialswing/candidates.hpp, select_order): the first `count` "
       "candidates by (class, cost, index) into order (candidate j's cost cost[cost_index[j]] "
       "when cost_index is given, else cost[j]); returns (how many, the threshold). On `threads` "
@@ -674,7 +680,7 @@ void bind_planning(nb::module_& m) {
         }
       },
       nb::arg("parts"), nb::arg("lengths"), nb::arg("times"), nb::arg("starts"), nb::arg("ends"),
-      nb::arg("coefficients"), nb::arg("rest"), nb::arg("joint"), nb::arg("out"),
+      nb::arg("coefficients"), nb::arg("rest"), nb::arg("joint"), nb::arg("out").noconvert(),
       "The samples of P pieces (parts (P, 20): p0, v0, a0, alpha, beta, gamma, duration, offset) "
       "at their consecutive runs of `lengths` times, into out (K, 15 + 3n): the CoG state "
       "(position ... snap) at clamp(t - offset, 0, duration), then q, q_dot, q_ddot (n each): "
@@ -699,7 +705,7 @@ void bind_planning(nb::module_& m) {
         return time_grid(end, steps, step, extra.data(), extra.size(), offset, o);
       },
       nb::arg("end"), nb::arg("steps"), nb::arg("step"), nb::arg("extra"), nb::arg("offset"),
-      nb::arg("out"),
+      nb::arg("out").noconvert(),
       "offset + the grid k*step (k < steps, the last point `end`) merged with the `extra` points "
       "inside (0, end), near-repeats (<= 1e-9 s) dropped, into out; returns the point count.");
 
@@ -718,7 +724,8 @@ void bind_planning(nb::module_& m) {
         nb::gil_scoped_release release;
         return status_census_parallel(s, o, n, static_cast<std::int8_t>(feasible), c, i, threads);
       },
-      nb::arg("status"), nb::arg("ok"), nb::arg("feasible"), nb::arg("counts"), nb::arg("index"),
+      nb::arg("status"), nb::arg("ok"), nb::arg("feasible"), nb::arg("counts").noconvert(),
+      nb::arg("index").noconvert(),
       nb::arg("threads") = 1,
       "Counts (256,) of the int8 status codes (as bytes) where ok, and the indices of the "
       "`feasible` ones among them into index; returns how many. On `threads` workers (0: all "

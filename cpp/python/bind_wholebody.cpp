@@ -944,8 +944,9 @@ void bind_wholebody(nb::module_& m) {
       },
       nb::arg("mass"), nb::arg("gravity"), nb::arg("acceleration"), nb::arg("jerk"),
       nb::arg("snap"), nb::arg("yaw"), nb::arg("yaw_rate"), nb::arg("yaw_acceleration"),
-      nb::arg("attitude"), nb::arg("body_rate"), nb::arg("angular_acceleration"),
-      nb::arg("total_thrust"), nb::arg("threads") = 1,
+      nb::arg("attitude").noconvert(), nb::arg("body_rate").noconvert(),
+      nb::arg("angular_acceleration").noconvert(),
+      nb::arg("total_thrust").noconvert(), nb::arg("threads") = 1,
       "The flatness map alone (any model): attitude, body rate, angular acceleration and total "
       "thrust of K samples into the given outputs.");
 

@@ -324,3 +324,24 @@ def test_select_order_reads_costs_through_an_index():
         assert got[0].tolist() == want[0].tolist() and got[1] == want[1]
     with pytest.raises(ValueError, match="cost_index"):
         select_order(cost, speed, 5.5, 0.2, 5, np.full(len(speed), 300, dtype=np.int64))
+
+
+def test_core_selection_kernels_refuse_outputs_they_would_fill_a_copy_of():
+    """An int32 order or a float counts array was converted by nanobind to a temporary int64
+    copy that the kernel filled: the call returned, the caller's array untouched. Now a
+    TypeError (the bindings' outputs are noconvert); the right outputs still work."""
+    from aerialswing import _core
+
+    cost, speed = np.array([3.0, 1.0, 2.0]), np.ones(3)
+    order = np.empty(2, dtype=np.int64)
+    assert _core.select_order(cost, speed, 0.0, 0.2, 2, order, None, threads=1)[0] == 2
+    assert order.tolist() == [1, 2]
+    for bad in (np.zeros(2, dtype=np.int32), np.zeros(4, dtype=np.int64)[::2]):
+        with pytest.raises(TypeError, match="incompatible function arguments"):
+            _core.select_order(cost, speed, 0.0, 0.2, 2, bad, None, threads=1)
+    status, ok = np.array([0, 1, 0], dtype=np.int8), np.ones(3, dtype=bool)
+    counts, index = np.zeros(256, dtype=np.int64), np.empty(3, dtype=np.int64)
+    assert _core.status_census(status, ok, 0, counts, index, threads=1) == 2
+    assert counts[:2].tolist() == [2, 1] and index[:2].tolist() == [0, 2]
+    with pytest.raises(TypeError, match="incompatible function arguments"):
+        _core.status_census(status, ok, 0, np.zeros(256), index, threads=1)
