@@ -864,8 +864,8 @@ void bind_wholebody(nb::module_& m) {
 
   m.def("recovery_batch", &run_recovery, nb::arg("start"), nb::arg("target"),
         nb::arg("durations"), nb::arg("gravity"), nb::arg("main"), nb::arg("near_floor").none(),
-        nb::arg("halfspace_code"), nb::arg("alpha"), nb::arg("beta"), nb::arg("gamma"),
-        nb::arg("cost"), nb::arg("status"),
+        nb::arg("halfspace_code"), nb::arg("alpha").noconvert(), nb::arg("beta").noconvert(),
+        nb::arg("gamma").noconvert(), nb::arg("cost").noconvert(), nb::arg("status").noconvert(),
         "The planner's recovery batch: primitives from the start rows (3, 3) (position, "
         "velocity, acceleration) to hover at target (NaN entries free) for each duration into "
         "alpha, beta, gamma (N, 3) and cost (N,); their certified status under main, and under "
@@ -874,7 +874,8 @@ void bind_wholebody(nb::module_& m) {
   m.def("tiered_check", &run_tiered_check, nb::arg("p0"), nb::arg("v0"), nb::arg("a0"),
         nb::arg("alpha"), nb::arg("beta"), nb::arg("gamma"), nb::arg("duration"),
         nb::arg("gravity"), nb::arg("main"), nb::arg("near_floor").none(),
-        nb::arg("halfspace_code"), nb::arg("status"), nb::arg("witness"), nb::arg("threads"),
+        nb::arg("halfspace_code"), nb::arg("status").noconvert(), nb::arg("witness").noconvert(),
+        nb::arg("threads"),
         nb::arg("exact_witness") = true,
         "The planner's certified check of a batch's arrays: status (N,) int8 and witness (N,) "
         "under main, and under near_floor for those main rejects with halfspace_code "

@@ -345,3 +345,19 @@ def test_core_selection_kernels_refuse_outputs_they_would_fill_a_copy_of():
     assert counts[:2].tolist() == [2, 1] and index[:2].tolist() == [0, 2]
     with pytest.raises(TypeError, match="incompatible function arguments"):
         _core.status_census(status, ok, 0, np.zeros(256), index, threads=1)
+
+
+def test_core_tiered_check_refuses_outputs_it_would_fill_a_copy_of():
+    """The same for the planner's certified check: an int32 status array stayed unwritten."""
+    from aerialswing import _core
+
+    b = prim.solve(np.zeros((4, 3)), np.zeros((4, 3)), np.zeros((4, 3)), np.ones(4),
+                   pf=np.ones((4, 3)))
+    main = _core.CertifiedLimits(**prim.Limits(thrust=(5.0, 30.0))._pack())
+    ins = (b._p0, b._v0, b._a0, b._alpha, b._beta, b._gamma, b._T, b._gravity, main, None, 6)
+    status, witness = np.full(4, 99, dtype=np.int8), np.empty(4)
+    _core.tiered_check(*ins, status, witness, 1)
+    assert status.tolist() == b.check(prim.Limits(thrust=(5.0, 30.0)))[0].tolist()
+    for bad in ((np.zeros(4, dtype=np.int32), witness), (status, np.zeros(4, dtype=np.float32))):
+        with pytest.raises(TypeError, match="incompatible function arguments"):
+            _core.tiered_check(*ins, *bad, 1)
