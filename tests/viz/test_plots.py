@@ -49,6 +49,28 @@ def test_plan_ball_true_size(plan_fig):
     assert len(circles) == 1 and circles[0].get_radius() == data["ball_radius"]
 
 
+@pytest.mark.parametrize("ball", [(0.0, 1e16, 1.6), (1e200, 0.0, 1.6), (60.0, 0.0, 1.6)])
+def test_a_ball_far_out_of_reach_is_named_not_drawn(demo_swing, ball):
+    """``plan --ball 0 1e16 1.6`` failed the whole figure (equal-scale axes 1e16 m wide: a
+    singular transform, exit 2 'Singular matrix'); now the view fits the robot and names the ball."""
+    import matplotlib.pyplot as plt
+
+    from aerialswing.planning import plan_swing
+
+    model = demo_swing[0]
+    plan = plan_swing(model, (0.0, 0.0, 1.5), ball, start_yaw=None, candidates=200, threads=1)
+    assert plan.status == "out_of_reach"
+    fig = plan_figure(**figure_data(model, plan))
+    fig.canvas.draw()                                   # where the singular transform raised
+    ax3 = next(a for a in fig.axes if a.name == "3d")
+    limits = np.array([ax3.get_xlim(), ax3.get_ylim(), ax3.get_zlim()])
+    assert np.all(np.abs(limits) < 10.0)                # the robot's surroundings, not the ball's
+    assert any("out of view" in t.get_text() for t in ax3.texts)
+    top = next(a for a in fig.axes if a.get_title().startswith("top view"))
+    assert not [q for q in top.patches if isinstance(q, Circle)]
+    plt.close(fig)
+
+
 @pytest.fixture(scope="module")
 def flight_fig(demo_swing):
     model, run, _ = demo_swing

@@ -63,7 +63,8 @@ def figure_data(model, plan, diagnostics: dict | None = None, candidates: int = 
     R = attitude_from_acceleration(many["cog_acceleration"], plan.yaw, plan.gravity)
     offsets = np.array([geometry.spot_at(a) - geometry.cog_at(a) for a in racket])
     spots = many["cog_position"] + np.einsum("kij,kj->ki", R, offsets)
-    distance = np.linalg.norm(spots - np.asarray(plan.ball_position), axis=1)
+    gap = spots - np.asarray(plan.ball_position)
+    distance = np.hypot(np.hypot(gap[:, 0], gap[:, 1]), gap[:, 2])   # no overflow for far balls
     timeline = {"time": times, "racket_angle": racket,
                 "racket_rate": many["q_dot"][:, plan.racket_joint],
                 "sweet_spot_distance": distance, "hit_time": plan.hit_time}

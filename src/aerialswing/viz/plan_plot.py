@@ -40,6 +40,20 @@ def _sphere(ax, center, radius, color):
                     center[2] + radius * np.cos(v), color=color, shade=True, linewidth=0)
 
 
+#: the figure shows the ball only within this distance of the robot's paths and poses (m): a ball
+#: farther away (an "out of reach" plan) would stretch equal-scale axes until matplotlib's
+#: transforms are singular (a ball at 1e16 m failed the whole figure); it is named instead
+VIEW_REACH = 50.0
+
+
+def _in_view(ball, robot) -> bool:
+    """Whether ``ball`` lies within ``VIEW_REACH`` of the box of the robot's points."""
+    lo, hi = robot.min(axis=0), robot.max(axis=0)
+    outside = np.maximum(np.maximum(lo - ball, ball - hi), 0.0)
+    return bool(np.all(np.isfinite(ball)) and outside.max() <= VIEW_REACH
+                and np.linalg.norm(outside) <= VIEW_REACH)
+
+
 def _fit_3d(ax3, points, floor_height: float, margin: float = 0.3) -> None:
     """Limits that fit ``points`` (with ``margin``, not below the floor) and a box aspect equal to
     their ranges: one metre is as long on every axis."""
@@ -109,13 +123,20 @@ def plan_figure(*, approach, recovery, candidates, ball, ball_radius, outlines, 
                 axis.plot(points[:, 0], points[:, 1], color=color, lw=2.5, label=label)
         for k, (label, outline) in enumerate(outlines):
             _draw_outline(axis, outline, POSE_COLORS[k % len(POSE_COLORS)], three_d, label)
-    _sphere(ax3, ball, ball_radius, "gold")
-    ax_top.add_patch(plt.Circle(ball[:2], ball_radius, color="gold", ec="k", lw=0.5, zorder=5,
-                                label=f"ball (true size, r = {100 * ball_radius:.2f} cm)"))
-    ax_top.annotate("ball", ball[:2], xytext=(12, -14), textcoords="offset points", fontsize=8,
-                    arrowprops=dict(arrowstyle="->", lw=0.8))
-    everything = np.concatenate([approach, recovery, ball[None]] +
-                                [o["links"] for _, o in outlines] + [o["racket_head"] for _, o in outlines])
+    robot = np.concatenate([approach, recovery] + [o["links"] for _, o in outlines]
+                           + [o["racket_head"] for _, o in outlines])
+    if _in_view(ball, robot):
+        _sphere(ax3, ball, ball_radius, "gold")
+        ax_top.add_patch(plt.Circle(ball[:2], ball_radius, color="gold", ec="k", lw=0.5, zorder=5,
+                                    label=f"ball (true size, r = {100 * ball_radius:.2f} cm)"))
+        ax_top.annotate("ball", ball[:2], xytext=(12, -14), textcoords="offset points", fontsize=8,
+                        arrowprops=dict(arrowstyle="->", lw=0.8))
+        everything = np.concatenate([robot, ball[None]])
+    else:
+        where = ", ".join(f"{x:.4g}" for x in ball)
+        ax3.text2D(0.02, 0.02, f"ball at ({where}) m: out of view (over {VIEW_REACH:g} m away)",
+                   transform=ax3.transAxes, fontsize=9)
+        everything = robot
     _fit_3d(ax3, everything, floor_height)
     ax3.set_xlabel("x [m]")
     ax3.set_ylabel("y [m]")
