@@ -7,7 +7,8 @@ Exit codes (README "Exit codes"):
   output path that cannot be written; a one-line message on stderr;
 - 3 valid input, but no feasible plan (``errors.NoFeasiblePlan``; ``plan`` still writes its
   files);
-- 1 an internal error: one line on stderr; ``--debug`` shows the traceback instead;
+- 1 an internal error: one line on stderr; ``--debug`` shows the traceback instead (numpy's
+  ``LinAlgError`` is a ``ValueError`` but counts here: no input check raises it);
 - 130 interrupted (Ctrl-C); 141 the reader of standard output went away (``aerialswing plan ... |
   head``): the command stops without a message, the status a shell gives a process that
   SIGPIPE ended (128 + 13), as ``yes | head`` does. The default SIGPIPE action is not restored
@@ -198,6 +199,8 @@ def run_guarded(command: str, func, args, *, debug: bool) -> int:
         print(f"aerialswing {command}: {error}", file=sys.stderr)
         return EXIT_INFEASIBLE
     except ValueError as error:
+        if _numerical_failure(error):
+            return _internal_error(command, error, debug)
         print(f"aerialswing {command}: {error}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
@@ -206,10 +209,24 @@ def run_guarded(command: str, func, args, *, debug: bool) -> int:
     except Exception as error:  # noqa: BLE001 - the contract: one line, traceback with --debug
         if isinstance(error, BrokenPipeError) and _stdout_closed():
             return EXIT_STDOUT_CLOSED   # (a broken pipe to a worker is an internal error)
-        if debug:
-            raise
-        what = str(error).splitlines()[0] if str(error) else ""
-        print(f"aerialswing {command}: internal error: {type(error).__name__}"
-              + (f": {what}" if what else "") + " (run with --debug for the traceback)",
-              file=sys.stderr)
-        return EXIT_INTERNAL
+        return _internal_error(command, error, debug)
+
+
+def _numerical_failure(error: ValueError) -> bool:
+    """numpy's LinAlgError is a ValueError, but no input check raises it: a singular matrix deep
+    in a library is an internal error, not bad input (it read 'aerialswing plan: Singular
+    matrix', exit 2, for a ball 1e16 m away that broke the figure)."""
+    import numpy as np
+
+    return isinstance(error, np.linalg.LinAlgError)
+
+
+def _internal_error(command: str, error: Exception, debug: bool) -> int:
+    """Exit 1: one line naming the exception (``--debug``: raise it for the traceback)."""
+    if debug:
+        raise error
+    what = str(error).splitlines()[0] if str(error) else ""
+    print(f"aerialswing {command}: internal error: {type(error).__name__}"
+          + (f": {what}" if what else "") + " (run with --debug for the traceback)",
+          file=sys.stderr)
+    return EXIT_INTERNAL

@@ -182,3 +182,18 @@ def test_a_broken_pipe_to_a_worker_is_an_internal_error(capsys):
 
     assert run_guarded("sweep", worker_gone, None, debug=False) == 1
     assert "internal error: BrokenPipeError" in capsys.readouterr().err
+
+
+def test_a_numerical_failure_is_an_internal_error_not_bad_input(capsys):
+    """numpy's LinAlgError is a ValueError: it was reported as bad input (exit 2) with numpy's
+    bare message; no input check raises it, so it is an internal error."""
+    import numpy as np
+
+    def singular(_):
+        raise np.linalg.LinAlgError("Singular matrix")
+
+    assert run_guarded("plan", singular, None, debug=False) == 1
+    assert capsys.readouterr().err.strip() == ("aerialswing plan: internal error: LinAlgError: "
+                                               "Singular matrix (run with --debug for the traceback)")
+    with pytest.raises(np.linalg.LinAlgError):
+        run_guarded("plan", singular, None, debug=True)
