@@ -173,6 +173,9 @@ def test_bad_planner_inputs_name_the_argument(model):
         Planner("hydrus")
     for kw, match in ((dict(max_hit_slots=0), r"^max_hit_slots"),
                       (dict(hit_time_step=0.0), r"^hit_time_step"),
+                      # a 15 GB window grid (MemoryError), an overflowing count (OverflowError)
+                      (dict(hit_time_step=1e-9), r"^hit_time_step: must be at least 0.001 s"),
+                      (dict(hit_time_step=5e-324), r"^hit_time_step: must be at least"),
                       (dict(ball_sigma_fraction=-1.0), r"^ball_sigma_fraction"),
                       (dict(limits="tight"), r"^limits: expected PlannerLimits"),
                       (dict(hit_direction=(0, 0, 0)), r"^hit_direction: zero"),

@@ -45,6 +45,9 @@ from .thrown import plan_thrown_ball
 BALL_SIGMA_FRACTION = 0.5
 #: thrown ball: spacing of the candidate hit times over the window (s)
 HIT_TIME_STEP = 0.02
+#: the finest spacing taken (s): the window is a grid over the prediction's horizon (≈ 2.6 s), and
+#: a step of 1e-9 s asked for a 15 GB grid (MemoryError), 5e-324 s overflowed its count
+MIN_HIT_TIME_STEP = 1e-3
 #: thrown ball: hit slots planned at most (they share one set-up; each costs its own draw and
 #: certified check of its share of the candidates, ≈ 0.5 ms)
 MAX_HIT_SLOTS = 6
@@ -89,6 +92,9 @@ class PlannerSettings:
                            ("hit_speed_band", False), ("ball_sigma_fraction", False),
                            ("hit_time_step", False)):
             setattr(self, name, positive(name, getattr(self, name), allow_zero=zero))
+        if self.hit_time_step < MIN_HIT_TIME_STEP:
+            raise ValueError(f"hit_time_step: must be at least {MIN_HIT_TIME_STEP:g} s, got "
+                             f"{self.hit_time_step!r}")
         if self.recovery_position is not None:
             self.recovery_position = vector3("recovery_position", self.recovery_position)
         self._check_types()
