@@ -87,6 +87,15 @@ def test_a_plan_for_another_robot_is_refused(model, plan, tmp_path):
         simulate_swing(BALL, plan=plan, robot_model=load_hydrus(gravity=9.81))
 
 
+def test_a_plan_with_joints_outside_the_model_is_refused(model, plan):
+    """A plan file's link joints (not the racket) were taken at any value (1e308 too) and flown."""
+    for value in (2.0, 1e308):
+        bad = copy.deepcopy(plan)
+        bad.joint_angles = [value] + list(bad.joint_angles[1:])
+        with pytest.raises(ValueError, match=r"^joint_angles\[0\]: .* rad is outside joint1's range"):
+            simulate_swing(BALL, plan=bad, robot_model=model)
+
+
 def test_an_infeasible_plan_is_no_feasible_swing(model):
     """Valid input, no plan: its own exception type (the CLI's exit 3), still a ScenarioError."""
     far = plan_swing(model, START, (40.0, 0.0, 1.6), candidates=200, threads=1)

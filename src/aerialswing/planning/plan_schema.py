@@ -528,3 +528,8 @@ def check_plan_fits(plan, *, model, start_position, ball_position) -> None:
     if rotors != len(model.rotors):
         raise ValueError(f"plan: {rotors} rotor thrusts per row, this model has "
                          f"{len(model.rotors)} rotors")
+    lo, hi = model.joint_position_min, model.joint_position_max
+    for i, (name, q) in enumerate(zip(names, plan.joint_angles)):
+        if not lo[i] - TOLERANCE <= q <= hi[i] + TOLERANCE:
+            raise ValueError(f"joint_angles[{i}]: {q!r} rad is outside {name}'s range "
+                             f"[{lo[i]!r}, {hi[i]!r}] rad of this model")
