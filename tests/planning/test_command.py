@@ -54,6 +54,16 @@ def test_plan_command_bad_ball(ball, needle, tmp_path, capsys):
     assert not out.exists()      # refused before anything was written
 
 
+@pytest.mark.parametrize("command", ["plan", "simulate"])
+def test_a_start_too_close_to_the_floor_is_bad_input_for_both(command, tmp_path, capsys):
+    """``plan --start 0 0 0.1`` planned and exited 3 ('halfspace'), ``simulate`` refused it
+    (exit 2): both refuse it now, with one message."""
+    out = ["--out", str(tmp_path / "x")] if command == "plan" else ["--json", str(tmp_path / "m.json")]
+    assert cli([command, "--ball", "1.8", "0.6", "1.6", "--start", "0", "0", "0.1", *out]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"aerialswing {command}: --start at z = 0.100 m is too close to the floor (z >= 0.3 m)"
+
+
 def test_plan_command_out_of_reach(tmp_path, capsys):
     """A ball beyond reach: exit 3, and the summary says "out of reach" (not a limit's name)."""
     out = tmp_path / "far"

@@ -83,6 +83,9 @@ def finite(name: str, value) -> float:
 #: lowest ball the robot can reach without touching the floor (m): the racket sweeps below the
 #: body, and the CoG keeps its floor clearance (``PlannerLimits.floor_margin``, ``body_depth``)
 MIN_BALL_HEIGHT = 0.3
+#: the lowest hover a command starts from (m): the body reaches 0.18 m below the CoG's link
+#: plane (``PlannerLimits.body_depth``), so lower starts are in the floor's clearance already
+MIN_START_HEIGHT = 0.3
 
 
 def ball_above_floor(name: str, value, ball_radius: float = TENNIS_BALL_RADIUS) -> np.ndarray:
