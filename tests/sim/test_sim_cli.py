@@ -197,3 +197,17 @@ def test_a_numerical_failure_is_an_internal_error_not_bad_input(capsys):
                                                "Singular matrix (run with --debug for the traceback)")
     with pytest.raises(np.linalg.LinAlgError):
         run_guarded("plan", singular, None, debug=True)
+
+
+@pytest.mark.parametrize("flags, needle", [
+    (["--json", "a.run.json", "--replay", "a.html"], "--replay's run file: "),
+    (["--json", "a.json", "--video", "a.json"], "--video: "),
+])
+def test_two_outputs_of_one_run_must_be_different_files(flags, needle, tmp_path, capsys):
+    """``--json a.run.json --replay a.html``: the metrics and the replay's run file were the same
+    file, one overwrote the other. Refused before any work (exit 2)."""
+    flags = [str(tmp_path / f) if not f.startswith("--") else f for f in flags]
+    assert cli(["simulate", "--ball", "1.8", "0.6", "1.6", *flags]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.startswith(f"aerialswing simulate: {needle}") and "is also the --json output" in err
+    assert not any(tmp_path.iterdir())

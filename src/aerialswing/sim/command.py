@@ -183,6 +183,7 @@ def run_simulate(swing: SwingRequest, *, json_path=None, video_path=None, replay
     robot_model(swing.battery_voltage)   # a bad --battery-voltage before any work
     json_path, video_path = output_file("--json", json_path), output_file("--video", video_path)
     replay_path = output_file("--replay", replay_path)
+    _distinct_outputs(json_path, video_path, replay_path)
     diagnostics: dict | None = {} if replay_path else None
     model, run = run_one(swing, progress=progress, diagnostics=diagnostics,
                          frame_rate=30.0 if video_path or replay_path else 0.0)
@@ -205,6 +206,24 @@ def _simulated_header(swing: SwingRequest) -> str:
     flown = "" if perturbation is None or perturbation.is_nominal else f", perturbed: {perturbation.describe()}"
     return (f"simulated swing to the ball at {tuple(round(float(x), 3) for x in swing.ball)}{where} "
             f"(seed {swing.seed}{flown}):")
+
+
+def _distinct_outputs(json_path, video_path, replay_path) -> None:
+    """No two outputs of one run are the same file (``--json a.run.json --replay a.html``: the
+    metrics and the replay's run file overwrote each other, and the replay could not load)."""
+    from aerialswing.cli_support import BadOutput
+
+    named = [("--json", json_path), ("--video", video_path), ("--replay", replay_path)]
+    if replay_path:
+        named.append(("--replay's run file", run_path_for(replay_path)))
+    seen: dict = {}
+    for flag, path in named:
+        if not path:
+            continue
+        key = Path(path).resolve()
+        if key in seen:
+            raise BadOutput(f"{flag}: {str(path)!r} is also the {seen[key]} output; give another path")
+        seen[key] = flag
 
 
 def run_path_for(replay_path) -> Path:
