@@ -342,3 +342,28 @@ def test_a_plan_of_a_moving_start_and_a_thrown_ball_loads(model):
     plan = planner.plan(state, (1.8, 0.6, 1.6), seed=3)
     assert plan.feasible and plan.racket.segments[0].name == "brake"
     assert SwingPlan.from_json(plan.to_json()).feasible
+
+
+def test_a_plan_that_falls_freely_for_an_instant_is_refused(feasible):
+    """The attitude is the thrust's direction: where a − g vanishes it is undefined, and a crafted
+    plan falling freely at one instant made ``sample`` divide by zero there. The thrust of a
+    feasible plan's approach and recovery is certified above MIN_PLAN_THRUST (first principles:
+    a quintic whose acceleration passes through g at t = T/2 exactly)."""
+    from aerialswing.planning.plan import Polynomial
+    from aerialswing.planning.plan_schema import MIN_PLAN_THRUST, _thrust
+
+    g = [0.0, 0.0, -9.80665]
+    T = 1.0
+    # a(t) = a0 + γ t + β t²/2 with a0 = (1, 0, g_z + 1), β = 0, γ = -2 (a0 - g)/T: a(T/2) = g
+    a0 = [1.0, 0.0, g[2] + 1.0]
+    gamma = [-2.0 * (a - b) / T for a, b in zip(a0, g)]
+    falling = Polynomial(p0=[0.0, 0.0, 1.5], v0=[0.0] * 3, a0=a0, alpha=[0.0] * 3, beta=[0.0] * 3,
+                         gamma=gamma, duration=T)
+    accel = [a + c * T / 2 for a, c in zip(a0, gamma)]
+    assert np.allclose(accel, g)                              # it does fall freely at T/2
+    plan = {"status": "ok", "approach": falling, "recovery": feasible.recovery, "gravity": g}
+    with pytest.raises(ValueError, match=r"^approach: its thrust ‖a − g‖ is not certified above"):
+        _thrust(plan)
+    ok = {"status": "ok", "approach": feasible.approach, "recovery": feasible.recovery, "gravity": g}
+    _thrust(ok)                                               # the planner's own plan passes
+    assert MIN_PLAN_THRUST < 3.8                              # far below the certified thrust box

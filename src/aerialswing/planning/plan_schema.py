@@ -422,6 +422,36 @@ def _yaw(plan: dict) -> None:
             raise ValueError(f"final_yaw: {final!r}, but yaw_plan ends at {end!r}")
 
 
+#: the least thrust (mass-normalised, ‖a − g‖, m/s²) a feasible plan's approach and recovery
+#: must keep, certified: the attitude is the thrust's direction, undefined where it vanishes
+#: (``sample`` divided by zero in a crafted plan that falls freely for an instant); the planner's
+#: own plans keep the certified thrust box, ≥ 3.8 m/s² for Hydrus
+MIN_PLAN_THRUST = 0.1
+
+
+def _thrust(plan: dict) -> None:
+    """A feasible plan's approach and recovery never fall freely: ‖a − g‖ ≥ ``MIN_PLAN_THRUST``
+    over each, by the primitives' certified check."""
+    if plan["status"] != "ok":
+        return
+    from aerialswing import primitives as prim
+    from .plan import GRAVITY
+
+    gravity = plan.get("gravity", GRAVITY)
+    limits = prim.Limits(thrust=(MIN_PLAN_THRUST, 1e6))
+    for name in ("approach", "recovery"):
+        poly = plan[name]
+        if not poly.duration > 0.0:
+            continue
+        batch = prim.Batch(poly.p0, poly.v0, poly.a0, poly.alpha, poly.beta, poly.gamma,
+                           poly.duration, gravity=tuple(gravity))
+        status, witness = batch.check(limits)
+        if int(status[0]) != int(prim.Status.FEASIBLE):
+            raise ValueError(f"{name}: its thrust ‖a − g‖ is not certified above "
+                             f"{MIN_PLAN_THRUST} m/s² ({prim.Status(int(status[0])).name.lower()} "
+                             f"at t = {float(witness[0]):.4g} s): no attitude there")
+
+
 def _piece_ends(segment) -> tuple:
     """(angle, rate) of one segment at its start and at its end (q = Σ c_k (t − start)^k)."""
     c, tau = segment.coefficients, segment.end - segment.start
@@ -461,7 +491,8 @@ def _direction(plan: dict) -> None:
 
 
 #: the checks across fields, in order (each assumes the fields themselves passed ``FIELDS``)
-CONSISTENCY = (_times, _joints, _rotors, _counts, _direction, _motion, _yaw, _joins)
+CONSISTENCY = (_times, _joints, _rotors, _counts, _direction, _motion, _thrust, _yaw,
+               _joins)
 
 
 def parse(data) -> dict:
