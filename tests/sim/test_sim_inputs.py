@@ -122,6 +122,7 @@ def test_no_feasible_swing_names_the_ball_in_plain_numbers():
 
 @pytest.mark.parametrize("kwargs, match", [
     ({"n": 2.0}, "^n"), ({"n": -1}, "^n"), ({"n": "2"}, "^n"),        # a TypeError or numpy's ValueError
+    ({"n": 10**9}, "^n must be an integer >= 0 and <= 100000"),         # 24 GB of balls
     ({"seed": -1}, "^seed"), ({"seed": 1.5}, "^seed"),
     ({"start_position": [0.0, None, 1.5]}, "start_position"),           # None was read as NaN
     ({"start_position": "abc"}, "start_position"), ({"start_position": [0.0, 1.5]}, "start_position"),

@@ -68,6 +68,7 @@ def test_seeded_and_plain():
 
 
 @pytest.mark.parametrize("kwargs, name", [({"n": -1, "seed": 0}, "n"), ({"n": 1.5, "seed": 0}, "n"),
+                                          ({"n": 10**9, "seed": 0}, "n"),   # hours of launch solves
                                           ({"n": 1, "seed": True}, "seed"),
                                           ({"n": 1, "seed": 0, "launch_time": 0.1234}, "launch_time"),
                                           ({"n": 1, "seed": 0, "start_position": (0, float("nan"), 1)}, "start_position"),

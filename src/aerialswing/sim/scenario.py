@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aerialswing.cli_support import MAX_SWEEP as MAX_SAMPLES   # what a sweep flies at most
 from aerialswing.errors import NoFeasiblePlan
 from aerialswing.sim.build import BALL_RADIUS, SimConfig, build
 from aerialswing.sim.runner import RunConfig, SimResult, Simulation
@@ -104,7 +105,8 @@ def sample_envelope(n: int, seed: int, start_position=DEFAULT_START) -> np.ndarr
     from aerialswing.planning.problem import vector3
     from aerialswing.primitives._validate import integer
 
-    n, seed = integer("n", n, minimum=0), integer("seed", seed, minimum=0)
+    n = integer("n", n, minimum=0, maximum=MAX_SAMPLES)   # 10⁹ balls asked for 24 GB
+    seed = integer("seed", seed, minimum=0)
     s = vector3("start_position", start_position)
     rng = np.random.default_rng(seed)
     r = rng.uniform(*ENVELOPE_DISTANCE, n)

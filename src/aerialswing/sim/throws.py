@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from aerialswing.cli_support import MAX_SWEEP as MAX_SAMPLES   # what a sweep flies at most
 from aerialswing.sim.ball import AIR_DENSITY, AIR_VISCOSITY, GRAVITY, check_drag_coefficient, reference_flight
 
 LAUNCHER_DISTANCE = (7.0, 10.0)
@@ -113,7 +114,7 @@ def sample_throws(n: int, seed: int, *, start_position=DEFAULT_START, launch_tim
     from aerialswing.planning.problem import interval
     from aerialswing.primitives._validate import integer, real_number
 
-    n = integer("n", n, minimum=0)
+    n = integer("n", n, minimum=0, maximum=MAX_SAMPLES)   # each throw is a solved launch
     seed = integer("seed", seed, minimum=0)
     start = _finite3("start_position", start_position)
     lt = real_number("launch_time", launch_time, finite=False)
