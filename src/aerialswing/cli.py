@@ -11,7 +11,8 @@ import os
 
 from aerialswing import __version__
 from aerialswing.cli_support import (MAX_CANDIDATES, MAX_SWEEP, accept_negative_exponents, add_battery_voltage,
-                                     add_seed, add_threads, add_vector, finite_float, integer, run_guarded)
+                                     add_seed, add_threads, add_vector, finite_float, integer, run_guarded,
+                                     yaw_float)
 
 
 def _arena(values):
@@ -108,7 +109,7 @@ def _add_plan_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--candidates", type=integer(1, MAX_CANDIDATES), default=5000,
                    help=f"sampled candidates, 1 .. {MAX_CANDIDATES} (default 5000)")
     add_seed(p)
-    p.add_argument("--yaw", type=finite_float, default=None,
+    p.add_argument("--yaw", type=yaw_float, default=None,
                    help="the start yaw in rad, hovering (default: chosen by the planner)")
     add_threads(p)
     p.add_argument("--out", default="out/plan", help="output folder for plan.json, plan.png")
@@ -251,7 +252,7 @@ def _add_simulate_command(sub) -> None:
                    help="write the interactive 3D replay (HTML) and its run file PATH-stem.run.json")
     add_vector(p, "--start", default=None,
                help="robot CoG start position in m, hovering (default 0 0 1.5)")
-    p.add_argument("--yaw", type=finite_float, default=None, metavar="PSI",
+    p.add_argument("--yaw", type=yaw_float, default=None, metavar="PSI",
                    help="the start yaw in rad, hovering (default: chosen by the planner)")
     p.add_argument("--candidates", type=integer(1, MAX_CANDIDATES), default=None, metavar="N",
                    help=f"sampled candidates, 1 .. {MAX_CANDIDATES} (default: the planner's)")

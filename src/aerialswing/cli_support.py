@@ -81,6 +81,16 @@ def finite_float(text: str) -> float:
     return value
 
 
+def yaw_float(text: str) -> float:
+    """An argparse type: a yaw in rad, finite and within ``planning.problem.MAX_YAW``."""
+    from aerialswing.planning.problem import MAX_YAW
+
+    value = finite_float(text)
+    if abs(value) > MAX_YAW:
+        raise argparse.ArgumentTypeError(f"|yaw| must be at most {MAX_YAW:g} rad, got {text}")
+    return value
+
+
 #: what argparse takes for a negative number rather than an option: Python 3.13's rule, which
 #: also reads ``-1e-3`` and ``-.5e2`` as numbers (3.11's ``^-\d+$|^-\d*\.\d+$`` took ``-1e-3`` for an
 #: unknown option, so ``--ball 1 -1e-3 1.6`` failed with "expected 3 arguments"); ``-inf`` and

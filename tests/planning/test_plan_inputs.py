@@ -169,3 +169,23 @@ def test_a_long_halfspace_normal_keeps_its_direction():
     assert normal.tolist() == [1.0, 0.0, 0.0] and offset == 1e-200
     (normal, offset), = Obstacles(halfspaces=[((0.0, 3.0, 4.0), 2.0)]).halfspaces
     assert normal.tolist() == [0.0, 0.6, 0.8] and offset == 0.4
+
+
+def test_a_yaw_too_large_to_hold_an_angle_is_refused(model, tmp_path, capsys):
+    """--yaw 1e300 was 'finite', and planned to a 'racket_angle' failure (exit 3): sin and cos of
+    1e300 are rounding noise. A double keeps 1e-10 rad of resolution up to MAX_YAW = 1e6 rad."""
+    from aerialswing.cli import main
+    from aerialswing.planning import PlannerState
+    from aerialswing.planning.problem import MAX_YAW
+
+    assert math.ulp(MAX_YAW) < 1e-9                          # the angle is still an angle there
+    with pytest.raises(ValueError, match=r"^start_yaw: \|yaw\| must be at most 1e\+06 rad"):
+        plan_swing(model, (0, 0, 1.5), (1.8, 0.6, 1.6), start_yaw=1e300, candidates=50)
+    with pytest.raises(ValueError, match=r"^state\.yaw: \|yaw\| must be at most"):
+        PlannerState((0.0, 0.0, 1.5), yaw=-2e6)
+    assert PlannerState((0.0, 0.0, 1.5), yaw=MAX_YAW).yaw == MAX_YAW
+    with pytest.raises(SystemExit) as exit_info:
+        main(["plan", "--ball", "1.8", "0.6", "1.6", "--yaw", "1e300", "--out", str(tmp_path / "p")])
+    assert exit_info.value.code == 2
+    assert "argument --yaw: |yaw| must be at most 1e+06 rad, got 1e300" in capsys.readouterr().err
+    assert not (tmp_path / "p").exists()

@@ -112,9 +112,23 @@ def robot_model(name: str, value):
     return value
 
 
+#: the largest |yaw| taken (rad, ≈ 160,000 turns): a double keeps ≈ 1e-10 rad of resolution
+#: there; at 1e300 rad sin and cos are noise (it planned to a 'racket_angle' failure)
+MAX_YAW = 1e6
+
+
+def yaw(name: str, value) -> float:
+    """A finite yaw in rad, |yaw| <= ``MAX_YAW``."""
+    angle = finite(name, value)
+    if abs(angle) > MAX_YAW:
+        raise ValueError(f"{name}: |yaw| must be at most {MAX_YAW:g} rad (its angle is lost to "
+                         f"rounding beyond), got {angle!r}")
+    return angle
+
+
 def yaw_or_none(name: str, value) -> float | None:
-    """A finite yaw in rad, or None."""
-    return None if value is None else finite(name, value)
+    """A yaw (``yaw``) or None."""
+    return None if value is None else yaw(name, value)
 
 
 def joint_vector(name: str, value, joint_names) -> np.ndarray:

@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .problem import finite, vector3
+from .problem import yaw as yaw_angle
 
 
 @dataclass(frozen=True)
@@ -45,7 +46,7 @@ class PlannerState:
         put(self, "velocity", vector3("state.velocity", self.velocity))
         put(self, "acceleration", vector3("state.acceleration", self.acceleration))
         if self.yaw is not None:
-            put(self, "yaw", finite("state.yaw", self.yaw))
+            put(self, "yaw", yaw_angle("state.yaw", self.yaw))
         for name in ("yaw_rate", "yaw_acceleration", "racket_rate", "racket_acceleration",
                      "time"):
             put(self, name, finite(f"state.{name}", getattr(self, name)))
