@@ -190,3 +190,12 @@ def test_grid_speed_is_the_last_one_that_fits_by_brute_force():
                     assert abs(plan.hit_velocity) < speeds[best + 1]
             elif not needed[0] < T:
                 assert not plan.feasible and plan.reason == "racket_timing"
+
+
+@pytest.mark.parametrize("direction", [True, np.True_, np.array([1.0]), np.array(1.0) * [1, 1], "1"])
+def test_a_direction_is_plus_or_minus_one_itself(direction):
+    """numpy's True compared equal to 1 and was taken as +1; an array raised numpy's 'truth
+    value is ambiguous', naming nothing."""
+    with pytest.raises(ValueError, match=r"^direction: must be \+1 or -1"):
+        plan_swing_joint(0.0, 0.5, 1.0, direction, LIMITS)
+    assert plan_swing_joint(0.0, 0.5, 1.0, np.float64(1.0), LIMITS).feasible

@@ -406,3 +406,12 @@ def test_five_link_shape_with_racket_moved(tmp_path):
     J = np.eye(mj.nv)
     J[3:6, 3:6] = euler_rate_body(s[3], s[4])
     assert np.abs(m.mass_matrix(s) - J.T @ M @ J).max() < 1e-9
+
+
+@pytest.mark.parametrize("piece", [{}, set(), None, 5])
+def test_a_piece_that_is_no_tuple_is_named(piece):
+    """A dict or set as a piece raised TypeError ('unhashable type: slice') from the yaw test that
+    looked into it first; None and 5 a TypeError from len()."""
+    model = robot.load_hydrus()
+    with pytest.raises(ValueError, match=r"^pieces\[0\]: expected a tuple"):
+        model.check_whole_body_pieces([piece])

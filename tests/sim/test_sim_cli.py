@@ -211,3 +211,11 @@ def test_two_outputs_of_one_run_must_be_different_files(flags, needle, tmp_path,
     err = capsys.readouterr().err.strip()
     assert err.startswith(f"aerialswing simulate: {needle}") and "is also the --json output" in err
     assert not any(tmp_path.iterdir())
+
+
+def test_a_swing_request_with_a_huge_yaw_names_yaw(capsys):
+    """SwingRequest(yaw=1e300) (demo or a script) reached the planner and was named start_yaw."""
+    from aerialswing.sim.command import SwingRequest, run_simulate
+
+    with pytest.raises(ValueError, match=r"^--yaw: \|yaw\| must be at most 1e\+06 rad"):
+        run_simulate(SwingRequest((1.8, 0.6, 1.6), yaw=1e300), progress=False)

@@ -157,3 +157,15 @@ def test_simulation_launches_the_ball_at_its_launch_time(robot_model):
     expected = np.array([alone.positions[int(round((s - t.launch_time) / 0.0005)) - 1] for s in times[after]])
     assert np.abs(ball[after] - expected).max() < 1e-6
     assert sim.model.body_gravcomp[sim.ball_body] == 1.0     # the model is left as it was built
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"launch_time": 5000.0}, r"^launch_time: the run \(launch_time \+ aim_time \+ 4 s\) must be at most 3600 s"),
+    ({"aim_time": 1e5}, r"^aim_time: must be at most 30 s"),
+])
+def test_a_throw_too_long_to_simulate_names_its_argument(kwargs, match):
+    """They reached RunConfig, which refused 'duration', an argument nobody passed."""
+    from aerialswing.sim import simulate_throw
+
+    with pytest.raises(ValueError, match=match):
+        simulate_throw((8.0, 0.0, 1.5), (-5.0, 0.0, 4.0), **kwargs)

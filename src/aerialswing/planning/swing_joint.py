@@ -356,7 +356,8 @@ def plan_swing_joint(q0: float, hit_angle: float, hit_time: float, direction: fl
     if not isinstance(limits, JointLimits):
         raise ValueError(f"limits: must be a JointLimits, got {show(limits)}")
     grid = integer("grid", grid, minimum=1)
-    if type(direction) is bool or direction not in (1, -1, 1.0, -1.0):
+    if (isinstance(direction, (bool, np.bool_)) or np.ndim(direction) != 0
+            or direction not in (1, -1, 1.0, -1.0)):
         raise ValueError(f"direction: must be +1 or -1, got {direction!r}")
     if not (math.isfinite(hit_time) and hit_time > 0):
         raise ValueError(f"hit_time: must be finite and > 0, got {hit_time!r}")

@@ -280,15 +280,15 @@ def _kernel(wm, pieces, items, check, margin):
 def _run(model, pieces, items, check, margin, where=None):
     """_kernel on the pieces as given (the common case: float64 arrays of the plain shapes), else
     on the pieces normalised by the Python validation (which raises the API's errors)."""
+    for k, piece in enumerate(pieces):      # before anything indexes a piece
+        if len(piece) != items:
+            raise ValueError(f"pieces[{k}]: expected (times, cog_position, cog_velocity, cog_acceleration, cog_jerk, "
+                             f"cog_snap, yaw, q, q_dot, q_ddot), got {len(piece)} items")
     if all(_numeric_yaws(piece) for piece in pieces):
         try:
             return _kernel(model._fast, pieces, items, check, margin)
         except (ValueError, TypeError, IndexError):
             pass
-    for k, piece in enumerate(pieces):
-        if len(piece) != items:
-            raise ValueError(f"pieces[{k}]: expected (times, cog_position, cog_velocity, cog_acceleration, cog_jerk, "
-                             f"cog_snap, yaw, q, q_dot, q_ddot), got {len(piece)} items")
     clean = [_normalised(model, piece, items, check, f"pieces[{k}] " if where is None else where)
              for k, piece in enumerate(pieces)]
     return _kernel(model._fast, clean, items, check, margin)
@@ -491,6 +491,10 @@ def check_whole_body_pieces(model, pieces, thrust_margin=0.0, *, method="fast") 
     if not pieces:
         return []
     margin = _check_margin(thrust_margin)
+    for k, piece in enumerate(pieces):      # before anything takes a piece's length or items
+        if not isinstance(piece, (tuple, list)):
+            raise ValueError(f"pieces[{k}]: expected a tuple (times, cog_position, ..., q_ddot"
+                             f"[, yaw_rate, yaw_acceleration]), got {type(piece).__name__}")
     items = 12 if len(pieces[0]) == 12 else 10
     if method == "pinocchio" or model._fast is None:
         for k, piece in enumerate(pieces):

@@ -112,12 +112,16 @@ def run_one(swing: SwingRequest, *, progress: bool, frame_rate: float = 0.0, dia
 def _checked(swing: SwingRequest) -> tuple:
     """(start, ball) of ``swing`` as arrays; ``ScenarioError`` for a bad start, ball, yaw or
     candidate count."""
+    from aerialswing.planning.problem import yaw
     from aerialswing.sim.scenario import DEFAULT_START, ScenarioError, validate_ball
 
     start = validate_start(DEFAULT_START if swing.start is None else swing.start)
     ball = validate_ball(swing.ball, start)
-    if swing.yaw is not None and not math.isfinite(swing.yaw):
-        raise ScenarioError(f"--yaw must be finite, got {swing.yaw!r}")
+    if swing.yaw is not None:
+        try:
+            yaw("--yaw", swing.yaw)
+        except ValueError as error:
+            raise ScenarioError(str(error)) from None
     if swing.candidates is not None and swing.candidates < 1:
         raise ScenarioError(f"--candidates must be >= 1, got {swing.candidates}")
     return start, ball

@@ -29,7 +29,7 @@ from aerialswing.control import HoverReference
 from aerialswing.control.replanner import Replanner, ReplanSettings, hover_state
 from aerialswing.control.switching import SwitchingReference
 from aerialswing.sim.build import build
-from aerialswing.sim.runner import RunConfig, SimResult, Simulation
+from aerialswing.sim.runner import MAX_RUN_DURATION_S, RunConfig, SimResult, Simulation
 
 DEFAULT_START = (0.0, 0.0, 1.5)
 AFTER_PASS = 4.0      # s simulated after the ball's aimed passing time (hit, recovery, hover)
@@ -151,7 +151,7 @@ def simulate_throw(launch_position, launch_velocity, *, seed: int = 0, drag_coef
     from aerialswing.primitives._validate import integer, real_number
     from aerialswing.robot import load_hydrus
     from aerialswing.sim.ball import check_drag_coefficient
-    from aerialswing.sim.throws import LAUNCH_TIME, Throw, throw_config
+    from aerialswing.sim.throws import LAUNCH_TIME, MAX_FLIGHT_TIME, Throw, throw_config
 
     seed = integer("seed", seed, minimum=0)
     settings = settings or ThrowSettings()
@@ -159,7 +159,12 @@ def simulate_throw(launch_position, launch_velocity, *, seed: int = 0, drag_coef
     start = vector3("start_position", start_position)
     position, velocity = check_launch(launch_position, launch_velocity, start)
     flight = 1.8 if aim_time is None else real_number("aim_time", aim_time, minimum=0.0, strict_minimum=True)
+    if flight > MAX_FLIGHT_TIME:
+        raise ValueError(f"aim_time: must be at most {MAX_FLIGHT_TIME:g} s, got {flight!r}")
     launch_at = LAUNCH_TIME if launch_time is None else real_number("launch_time", launch_time, minimum=0.0)
+    if launch_at + flight + AFTER_PASS > MAX_RUN_DURATION_S:   # the run's length, checked by name
+        raise ValueError(f"launch_time: the run (launch_time + aim_time + {AFTER_PASS:g} s) must be "
+                         f"at most {MAX_RUN_DURATION_S:g} s, got launch_time = {launch_at!r}")
     throw = Throw(position, velocity, np.full(3, np.nan), flight, check_drag_coefficient(drag_coefficient),
                   launch_at)
     sim = build(model, throw_config(throw, start_cog_position=tuple(start), start_yaw=0.0,
