@@ -72,7 +72,7 @@ def read_params(params_path: str | Path) -> dict:
     try:
         with path.open("rb") as fh:
             return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:   # TOML is UTF-8 text
         raise ValueError(f"params_path: {str(path)!r} is not valid TOML: {exc}") from exc
 
 
@@ -101,6 +101,9 @@ def validate(raw: dict, joint_names: list[str], urdf_limits: dict, where: str = 
     used where the parameter file gives none for a joint.
     """
     p = copy.deepcopy(raw)
+    for name in ("model", "joints", "racket", "contact"):   # optional tables; a value there is no table
+        if name in p and not isinstance(p[name], dict):
+            raise _bad(where, f"[{name}] must be a table, got {p[name]!r}")
     model = p.setdefault("model", {})
     model["gravity"] = _number(model.get("gravity", 9.80665), f"{where} [model] gravity", positive=True)
     rotor = _rotor_table(p, where)
@@ -174,6 +177,8 @@ def _joints_tables(p: dict, joint_names: list[str], urdf_limits: dict, where: st
     for name in joint_names:
         j = joints.setdefault(name, {})
         w = f"{where} [joints.{name}]"
+        if not isinstance(j, dict):
+            raise _bad(w, f"must be a table, got {j!r}")
         for key in JOINT_FIELDS:
             if key not in j:
                 if name in urdf_limits:
@@ -198,6 +203,8 @@ def _racket_table(p: dict, joint_names: list[str], where: str) -> None:
         for key in ("link", "joint", "sweet_spot", "face_normal"):
             if key not in racket:
                 raise _bad(w, f"missing racket parameter {key!r}")
+        if not isinstance(racket["link"], str) or not racket["link"]:
+            raise _bad(w, f"link must be a link name, got {racket['link']!r}")
         if racket["joint"] not in joint_names:
             raise _bad(w, f"joint {racket['joint']!r} is not a movable joint of the URDF")
         racket["sweet_spot"] = _vector(racket["sweet_spot"], f"{w} sweet_spot")

@@ -1,0 +1,48 @@
+"""A robot description read from files is checked like any other input: a bad URDF or parameter
+file gives a ValueError naming the file, the field and the value, never a library's exception or
+a model that loads with a wrong number."""
+
+import re
+
+import pytest
+
+from aerialswing import robot
+from aerialswing.robot.model import HYDRUS_DIR
+
+
+def write_variant(tmp_path, toml_edit=None, urdf_edit=None):
+    """Copies of the shipped hydrus.urdf / hydrus.toml, each passed through an edit."""
+    urdf = (HYDRUS_DIR / "hydrus.urdf").read_text()
+    toml = (HYDRUS_DIR / "hydrus.toml").read_text()
+    (tmp_path / "hydrus.urdf").write_text(urdf_edit(urdf) if urdf_edit else urdf)
+    (tmp_path / "hydrus.toml").write_text(toml_edit(toml) if toml_edit else toml)
+    return tmp_path / "hydrus.urdf", tmp_path / "hydrus.toml"
+
+
+def test_params_file_not_utf8_names_the_file(tmp_path):
+    u, t = write_variant(tmp_path)
+    t.write_bytes(t.read_bytes() + "# caf\xe9\n".encode("latin-1"))
+    with pytest.raises(ValueError, match=r"params_path: .*hydrus\.toml.* is not valid TOML"):
+        robot.load(u, t)
+
+
+@pytest.mark.parametrize("table", ["model", "racket", "contact"])
+def test_params_optional_table_given_as_a_value(tmp_path, table):
+    def edit(text):   # `table = 5` at the top, the real table renamed out of the way
+        return f"{table} = 5\n" + re.sub(rf"^\[{table}\]", f"[unused_{table}]", text, flags=re.M)
+    u, t = write_variant(tmp_path, toml_edit=edit)
+    with pytest.raises(ValueError, match=rf"hydrus\.toml.*\[{table}\] must be a table, got 5"):
+        robot.load(u, t)
+
+
+def test_params_joint_table_given_as_a_value(tmp_path):
+    u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace("[joints.joint1]\n", "[joints]\njoint1 = 5\n[unused]\n"))
+    with pytest.raises(ValueError, match=r"hydrus\.toml.*\[joints\.joint1\]: must be a table, got 5"):
+        robot.load(u, t)
+
+
+@pytest.mark.parametrize("value", ["0", "1.5", "[1, 2]"])
+def test_params_racket_link_not_a_name(tmp_path, value):
+    u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace('link = "racket"', f"link = {value}"))
+    with pytest.raises(ValueError, match=r"hydrus\.toml.*\[racket\]: link must be a link name"):
+        robot.load(u, t)
