@@ -46,3 +46,29 @@ def test_params_racket_link_not_a_name(tmp_path, value):
     u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace('link = "racket"', f"link = {value}"))
     with pytest.raises(ValueError, match=r"hydrus\.toml.*\[racket\]: link must be a link name"):
         robot.load(u, t)
+
+
+def _rotor2(extra):
+    """An edit adding lines to the second [[rotors]] table."""
+    return lambda s: s.replace('frame = "rotor2"\n', f'frame = "rotor2"\n{extra}\n')
+
+
+@pytest.mark.parametrize("extra", ["thrust_min = 15.0\nthrust_max = 5.0", "thrust_min = 0.0\nthrust_max = 0.0",
+                                   "thrust_max = 1.0"])
+def test_params_per_rotor_thrust_range_empty(tmp_path, extra):
+    u, t = write_variant(tmp_path, toml_edit=_rotor2(extra))
+    with pytest.raises(ValueError, match=r"hydrus\.toml.*\[\[rotors\]\] #2: thrust_max .* must exceed thrust_min"):
+        robot.load(u, t)
+
+
+def test_params_same_rotor_frame_twice(tmp_path):
+    u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace(
+        'frame = "rotor4"\nlink = "link4"', 'frame = "rotor3"\nlink = "link3"'))
+    with pytest.raises(ValueError, match=r"hydrus\.toml.*\[\[rotors\]\]: frame 'rotor3' is named by more than one"):
+        robot.load(u, t)
+
+
+def test_params_zero_drag_ratio(tmp_path):
+    u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace("drag_ratio = 0.0172", "drag_ratio = 0.0"))
+    with pytest.raises(ValueError, match=r"hydrus\.toml.*\[rotor\] drag_ratio: expected a positive number, got 0.0"):
+        robot.load(u, t)

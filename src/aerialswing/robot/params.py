@@ -135,7 +135,8 @@ def _rotor_table(p: dict, where: str) -> dict:
     rotor["thrust_max"] = _number(rotor["thrust_max"], f"{where} [rotor] thrust_max", positive=True)
     if rotor["thrust_max"] <= rotor["thrust_min"]:
         raise _bad(f"{where} [rotor]", f"thrust_max {rotor['thrust_max']} must exceed thrust_min {rotor['thrust_min']}")
-    rotor["drag_ratio"] = _number(rotor["drag_ratio"], f"{where} [rotor] drag_ratio", nonneg=True)
+    # positive: with no drag torque the rotors cannot yaw the robot (every shape's allocation is singular)
+    rotor["drag_ratio"] = _number(rotor["drag_ratio"], f"{where} [rotor] drag_ratio", positive=True)
     rotor["motor_time_constant"] = _number(rotor["motor_time_constant"], f"{where} [rotor] motor_time_constant",
                                            nonneg=True)
     return rotor
@@ -166,6 +167,12 @@ def _rotors_tables(p: dict, rotor: dict, where: str) -> None:
         r["spin"] = int(r["spin"])
         for key in ("thrust_min", "thrust_max"):  # optional per-rotor range, defaults to [rotor]
             r[key] = _number(r.get(key, rotor[key]), f"{w} {key}", nonneg=True)
+        if not r["thrust_max"] > r["thrust_min"]:
+            raise _bad(w, f"thrust_max {r['thrust_max']} must exceed thrust_min {r['thrust_min']}")
+    frames = [r["frame"] for r in rotors]
+    twice = sorted({f for f in frames if frames.count(f) > 1})
+    if twice:   # two thrusts at one hub would be a different robot from the URDF's
+        raise _bad(f"{where} [[rotors]]", f"frame {twice[0]!r} is named by more than one rotor")
 
 
 def _joints_tables(p: dict, joint_names: list[str], urdf_limits: dict, where: str) -> None:
