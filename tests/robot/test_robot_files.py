@@ -72,3 +72,55 @@ def test_params_zero_drag_ratio(tmp_path):
     u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace("drag_ratio = 0.0172", "drag_ratio = 0.0"))
     with pytest.raises(ValueError, match=r"hydrus\.toml.*\[rotor\] drag_ratio: expected a positive number, got 0.0"):
         robot.load(u, t)
+
+
+LINK1_MASS = '<mass value="0.58712"/>'
+LINK1_INERTIA = 'ixx="0.00179" iyy="0.01605" izz="0.01714" ixy="0" ixz="0.00067" iyz="0"'
+
+
+@pytest.mark.parametrize("mass, shown", [('value="nan"', "got nan"), ('value="inf"', "got inf"),
+                                         ('value="-0.58712"', "got -0.58712"), ('value="abc"', "got 'abc'"),
+                                         ("", "got None")])
+def test_urdf_link_mass_not_a_mass(tmp_path, mass, shown):
+    # the URDF reader took "nan", "inf", "abc" and a missing value as "no inertial": link1 massless
+    u, t = write_variant(tmp_path, urdf_edit=lambda s: s.replace(LINK1_MASS, f"<mass {mass}/>", 1))
+    with pytest.raises(ValueError, match=rf"urdf_path .*hydrus\.urdf.* link 'link1' <mass> value: .*{shown}"):
+        robot.load(u, t)
+
+
+@pytest.mark.parametrize("inertia", [
+    LINK1_INERTIA.replace('ixx="0.00179"', 'ixx="-0.00179"'),             # a negative moment
+    LINK1_INERTIA.replace('ixz="0.00067"', 'ixz="0.5"'),                  # indefinite
+    LINK1_INERTIA.replace('izz="0.01714"', 'izz="0.05"'),                 # A + B < C: no rigid body
+    'ixx="0" iyy="0" izz="0" ixy="0" ixz="0" iyz="0"',                    # 0.587 kg with no inertia
+])
+def test_urdf_link_inertia_not_a_rigid_body(tmp_path, inertia):
+    u, t = write_variant(tmp_path, urdf_edit=lambda s: s.replace(LINK1_INERTIA, inertia, 1))
+    with pytest.raises(ValueError, match=r"hydrus\.urdf.* link 'link1' <inertia>: not a rigid body's inertia"):
+        robot.load(u, t)
+
+
+def test_urdf_link_inertia_nan(tmp_path):
+    u, t = write_variant(tmp_path, urdf_edit=lambda s: s.replace('ixx="0.00179"', 'ixx="nan"', 1))
+    with pytest.raises(ValueError, match=r"hydrus\.urdf.* link 'link1' <inertia>: expected finite numbers, got ixx=nan"):
+        robot.load(u, t)
+
+
+def test_urdf_joint_limit_lower_above_upper(tmp_path):
+    # the parameter file gives joint1's limits, so only the URDF (what MuJoCo builds) was wrong
+    u, t = write_variant(tmp_path, urdf_edit=lambda s: s.replace(
+        '<limit lower="-1.570796327"', '<limit lower="2.0"', 1))
+    with pytest.raises(ValueError, match=r"hydrus\.urdf.* joint 'joint1' <limit>: lower 2.0 must be below upper"):
+        robot.load(u, t)
+
+
+def test_urdf_not_utf8_names_the_file(tmp_path):
+    u, t = write_variant(tmp_path)
+    u.write_bytes(u.read_bytes().replace(b"<robot", "<!-- caf\xe9 --><robot".encode("latin-1"), 1))
+    with pytest.raises(ValueError, match=r"urdf_path: .*hydrus\.urdf.* is not well-formed XML"):
+        robot.load(u, t)
+
+
+def test_shipped_files_pass_the_checks():
+    m = robot.load_hydrus()
+    assert m.mass == pytest.approx(4.0246, abs=1e-9)   # every link's inertial counted

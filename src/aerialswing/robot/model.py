@@ -115,6 +115,7 @@ class RobotModel:
             pmodel = pin.buildModelFromUrdf(str(urdf_path), pin.JointModelFreeFlyer())
         except Exception as exc:  # Pinocchio raises its own types for malformed URDFs
             raise ValueError(f"urdf_path: Pinocchio cannot read {str(urdf_path)!r}: {exc}") from exc
+        _params.check_urdf_inertials(urdf_path)   # Pinocchio takes (or drops) any inertial
         self._pin = pmodel
         self._local = threading.local()
         self.urdf_path = str(urdf_path)

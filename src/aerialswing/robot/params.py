@@ -19,6 +19,8 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 ROTOR_SHARED = ("thrust_min", "thrust_max", "drag_ratio", "motor_time_constant")
 ROTOR_FIELDS = ("frame", "link", "position", "axis", "spin")
 JOINT_FIELDS = ("position_min", "position_max", "velocity_max", "torque_max")
@@ -76,22 +78,74 @@ def read_params(params_path: str | Path) -> dict:
         raise ValueError(f"params_path: {str(path)!r} is not valid TOML: {exc}") from exc
 
 
+def read_urdf(urdf_path: str | Path) -> ET.Element:
+    """The URDF's root element; ValueError naming the file when it is no well-formed XML."""
+    try:
+        return ET.parse(urdf_path).getroot()
+    except (ET.ParseError, UnicodeDecodeError) as exc:
+        raise ValueError(f"urdf_path: {str(urdf_path)!r} is not well-formed XML: {exc}") from exc
+
+
+def _urdf_number(element: ET.Element, attr: str, where: str, default: str | None = None) -> float:
+    text = element.get(attr, default)
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        raise ValueError(f"{where} {attr}: expected a number, got {text!r}") from None
+
+
 def urdf_joint_limits(urdf_path: str | Path) -> dict[str, dict[str, float]]:
-    """The <limit> of every revolute/prismatic joint of a URDF, in the parameter file's field names."""
-    root = ET.parse(urdf_path).getroot()
+    """The <limit> of every revolute/prismatic joint of a URDF, in the parameter file's field names
+    (checked: lower below upper, velocity and effort >= 0, none NaN)."""
+    root = read_urdf(urdf_path)
     out = {}
     for joint in root.iter("joint"):
         if joint.get("type") in ("revolute", "prismatic"):
             lim = joint.find("limit")
             if lim is None:
                 continue
-            out[joint.get("name")] = {
-                "position_min": float(lim.get("lower", "-inf")),
-                "position_max": float(lim.get("upper", "inf")),
-                "velocity_max": float(lim.get("velocity", "inf")),
-                "torque_max": float(lim.get("effort", "inf")),
-            }
+            w = f"urdf_path {str(urdf_path)!r} joint {joint.get('name')!r} <limit>"
+            got = {key: _urdf_number(lim, attr, w, default) for key, attr, default in (
+                ("position_min", "lower", "-inf"), ("position_max", "upper", "inf"),
+                ("velocity_max", "velocity", "inf"), ("torque_max", "effort", "inf"))}
+            if not got["position_min"] < got["position_max"]:
+                raise ValueError(f"{w}: lower {got['position_min']!r} must be below upper {got['position_max']!r}")
+            for key, attr in (("velocity_max", "velocity"), ("torque_max", "effort")):
+                if not got[key] >= 0:
+                    raise ValueError(f"{w} {attr}: expected a number >= 0, got {got[key]!r}")
+            out[joint.get("name")] = got
     return out
+
+
+def check_urdf_inertials(urdf_path: str | Path) -> None:
+    """Every link's <inertial>: a finite mass >= 0 and a finite, symmetric positive definite
+    inertia whose principal moments satisfy the triangle inequality (A + B >= C, what a rigid
+    body has; MuJoCo refuses the others). A link with mass and inertia all zero (a massless
+    frame) passes. Needed because the URDF reader drops an unreadable <inertial> silently (a mass
+    of "nan" made the link massless) and takes any inertia matrix."""
+    for link in read_urdf(urdf_path).iter("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        w = f"urdf_path {str(urdf_path)!r} link {link.get('name')!r}"
+        mass_el, inertia_el = inertial.find("mass"), inertial.find("inertia")
+        if mass_el is None or inertia_el is None:
+            raise ValueError(f"{w} <inertial>: needs a <mass> and an <inertia>")
+        mass = _urdf_number(mass_el, "value", f"{w} <mass>")
+        if not (math.isfinite(mass) and mass >= 0):
+            raise ValueError(f"{w} <mass> value: expected a finite number >= 0, got {mass!r}")
+        i = {a: _urdf_number(inertia_el, a, f"{w} <inertia>") for a in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")}
+        text = " ".join(f"{a}={v!r}" for a, v in i.items())
+        if not all(math.isfinite(v) for v in i.values()):
+            raise ValueError(f"{w} <inertia>: expected finite numbers, got {text}")
+        if mass == 0 and not any(i.values()):
+            continue
+        matrix = np.array([[i["ixx"], i["ixy"], i["ixz"]], [i["ixy"], i["iyy"], i["iyz"]],
+                           [i["ixz"], i["iyz"], i["izz"]]])
+        moments = np.linalg.eigvalsh(matrix)
+        if not (moments[0] > 0 and moments[0] + moments[1] >= moments[2] * (1 - 1e-9)):
+            raise ValueError(f"{w} <inertia>: not a rigid body's inertia (principal moments "
+                             f"{moments.tolist()}: need all > 0 and A + B >= C), got {text}")
 
 
 def validate(raw: dict, joint_names: list[str], urdf_limits: dict, where: str = "params") -> dict:
@@ -318,8 +372,7 @@ def write_derived(urdf_path: Path, params: dict, drop_racket: dict | None, param
     Written once per content into the temporary directory (``aerialswing-robot/<hash>/``), so that
     ``model.urdf_path`` and ``model.params_path`` always describe the model they came with.
     """
-    tree = ET.parse(urdf_path)
-    root = tree.getroot()
+    root = read_urdf(urdf_path)
     if drop_racket is not None:
         for joint in list(root.findall("joint")):
             if joint.get("name") == drop_racket.get("joint", "racket_joint"):
