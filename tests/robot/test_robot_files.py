@@ -124,3 +124,29 @@ def test_urdf_not_utf8_names_the_file(tmp_path):
 def test_shipped_files_pass_the_checks():
     m = robot.load_hydrus()
     assert m.mass == pytest.approx(4.0246, abs=1e-9)   # every link's inertial counted
+
+
+@pytest.mark.parametrize("old, new, shown", [
+    ("length = 0.68", 'length = "abc"', r"length: expected a number, got 'abc'"),
+    ("length = 0.68", "length = -0.68", r"length: expected a positive number, got -0.68"),
+    ("length = 0.68\n", "\n", r"missing racket parameter 'length'"),     # the planner's KeyError
+    ("head_center = [0.545, 0.0, 0.0]", "head_center = [0.545, 0.0]", r"head_center: expected a list of 3"),
+    ("head_center = [0.545, 0.0, 0.0]", "", r"missing racket parameter 'head_center'"),  # the simulator's KeyError
+    ("head_radius = 0.135", 'head_radius = "abc"', r"head_radius: expected a number, got 'abc'"),
+    ("head_radius = 0.135", "head_radius = nan", r"head_radius: expected a finite number"),
+])
+def test_params_racket_geometry(tmp_path, old, new, shown):
+    u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace(old, new, 1))
+    with pytest.raises(ValueError, match=rf"hydrus\.toml.*\[racket\].*{shown}"):
+        robot.load(u, t)
+
+
+@pytest.mark.parametrize("value, shown", [('"abc"', "expected a number, got 'abc'"),
+                                          ("0.0", "expected a positive number, got 0.0"),
+                                          ("-1.0", "expected a positive number, got -1.0")])
+def test_params_servo_time_constant(tmp_path, value, shown):
+    # the simulator divided by it: TypeError for a string, an unstable servo for 0 or below
+    u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace(
+        "servo_time_constant = 0.02", f"servo_time_constant = {value}"))
+    with pytest.raises(ValueError, match=rf"hydrus\.toml.*\[joints\.racket_joint\] servo_time_constant: {shown}"):
+        robot.load(u, t)

@@ -254,6 +254,8 @@ def _joints_tables(p: dict, joint_names: list[str], urdf_limits: dict, where: st
             raise _bad(w, f"position_min {j['position_min']} must be below position_max {j['position_max']}")
         if not (j["velocity_max"] > 0 and j["torque_max"] > 0):
             raise _bad(w, "velocity_max and torque_max must be positive")
+        if "servo_time_constant" in j:   # optional: the simulator's first-order servo (w = 1 / tau)
+            j["servo_time_constant"] = _number(j["servo_time_constant"], f"{w} servo_time_constant", positive=True)
 
 
 def _racket_table(p: dict, joint_names: list[str], where: str) -> None:
@@ -269,10 +271,23 @@ def _racket_table(p: dict, joint_names: list[str], where: str) -> None:
         if racket["joint"] not in joint_names:
             raise _bad(w, f"joint {racket['joint']!r} is not a movable joint of the URDF")
         racket["sweet_spot"] = _vector(racket["sweet_spot"], f"{w} sweet_spot")
+        _racket_geometry(racket, w)
         racket["face_normal"] = _vector(racket["face_normal"], f"{w} face_normal")
         norm = math.sqrt(sum(x * x for x in racket["face_normal"]))
         if abs(norm - 1.0) > 1e-9:
             raise _bad(f"{w} face_normal", f"must be a unit vector, has norm {norm}")
+
+
+def _racket_geometry(racket: dict, w: str) -> None:
+    """[racket] length and head_center (the planner's reach and the simulator's strings need
+    them), head_radius (optional, 0: the strings are the sweet spot alone), checked in place."""
+    for key in ("length", "head_center"):
+        if key not in racket:
+            raise _bad(w, f"missing racket parameter {key!r}")
+    racket["length"] = _number(racket["length"], f"{w} length", positive=True)
+    racket["head_center"] = _vector(racket["head_center"], f"{w} head_center")
+    if "head_radius" in racket:
+        racket["head_radius"] = _number(racket["head_radius"], f"{w} head_radius", nonneg=True)
 
 
 def battery_thrust_max(battery: dict, where: str = "params [battery]") -> float:
