@@ -150,3 +150,22 @@ def test_params_servo_time_constant(tmp_path, value, shown):
         "servo_time_constant = 0.02", f"servo_time_constant = {value}"))
     with pytest.raises(ValueError, match=rf"hydrus\.toml.*\[joints\.racket_joint\] servo_time_constant: {shown}"):
         robot.load(u, t)
+
+
+@pytest.mark.parametrize("old, new, key", [
+    ("position_max = 1.5707963267948966\n", "position_max = inf\n", "position_max"),
+    ("position_max = 1.5707963267948966\n", "position_max = 1e308\n", "position_max"),
+    ("position_min = -1.5707963267948966\n", "position_min = -3.0\n", "position_min"),
+    ("velocity_max = 0.5            # rad/s", "velocity_max = inf", "velocity_max"),
+    ("torque_max = 10.0             # N m", "torque_max = 1e308", "torque_max"),
+])
+def test_params_joint_limit_disagrees_with_urdf(tmp_path, old, new, key):
+    # the planner took the file's range while the simulator's hard limit is the URDF's
+    u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace(old, new, 1))
+    with pytest.raises(ValueError, match=rf"hydrus\.toml.*\[joints\.joint1\] {key}: .* disagrees with the URDF's <limit>"):
+        robot.load(u, t)
+
+
+def test_joint_limit_overrides_still_rewrite_the_urdf():
+    m = robot.load_hydrus(racket_position_max=1.0, joints={"joint1": {"velocity_max": 0.25}})
+    assert m.joint_position_max[3] == 1.0 and m.joint_velocity_max[0] == 0.25

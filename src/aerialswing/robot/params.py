@@ -250,12 +250,20 @@ def _joints_tables(p: dict, joint_names: list[str], urdf_limits: dict, where: st
             if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
                 raise _bad(w, f"{key}: expected a number, got {value!r}")
             j[key] = float(value)
+            _agrees_with_urdf(j[key], urdf_limits.get(name, {}).get(key), f"{w} {key}")
         if not j["position_min"] < j["position_max"]:
             raise _bad(w, f"position_min {j['position_min']} must be below position_max {j['position_max']}")
         if not (j["velocity_max"] > 0 and j["torque_max"] > 0):
             raise _bad(w, "velocity_max and torque_max must be positive")
         if "servo_time_constant" in j:   # optional: the simulator's first-order servo (w = 1 / tau)
             j["servo_time_constant"] = _number(j["servo_time_constant"], f"{w} servo_time_constant", positive=True)
+
+
+def _agrees_with_urdf(value: float, urdf_value: float | None, where: str) -> None:
+    """A parameter-file limit must be the URDF's <limit> (the simulator's joint range is the
+    URDF's; the planner's is this file's), up to the URDF's 10 printed digits."""
+    if urdf_value is not None and not abs(value - urdf_value) <= 1e-8 * max(1.0, abs(urdf_value)):
+        raise _bad(where, f"{value!r} disagrees with the URDF's <limit> ({urdf_value!r}); give the same value")
 
 
 def _racket_table(p: dict, joint_names: list[str], where: str) -> None:
