@@ -169,3 +169,33 @@ def test_params_joint_limit_disagrees_with_urdf(tmp_path, old, new, key):
 def test_joint_limit_overrides_still_rewrite_the_urdf():
     m = robot.load_hydrus(racket_position_max=1.0, joints={"joint1": {"velocity_max": 0.25}})
     assert m.joint_position_max[3] == 1.0 and m.joint_velocity_max[0] == 0.25
+
+
+def test_params_fewer_than_four_rotors(tmp_path):
+    # with rotor4's table gone the model loaded, every hover thrust NaN, and the planner said "ok"
+    def drop_rotor4(text):
+        head, tail = text.split('[[rotors]]\nframe = "rotor4"')
+        return head + tail[tail.index("[joints.joint1]"):]
+    u, t = write_variant(tmp_path, toml_edit=drop_rotor4)
+    with pytest.raises(ValueError, match=r"hydrus\.toml.*: 3 \[\[rotors\]\] tables: a multirotor needs at least 4"):
+        robot.load(u, t)
+
+
+@pytest.mark.parametrize("line, shown", [
+    ('allocation_length = "abc"', r"\[model\] allocation_length: expected a number, got 'abc'"),
+    ("allocation_length = [0.3]", r"\[model\] allocation_length: expected a number, got \[0.3\]"),
+    ('singular_tolerance = "abc"', r"\[model\] singular_tolerance: expected a number, got 'abc'"),
+    ("singular_tolerance = nan", r"\[model\] singular_tolerance: expected a finite number, got nan"),
+    ("singular_tolerance = 1.0", r"\[model\] singular_tolerance: expected a number below 1, got 1.0"),
+    ("imu_link = 5", r"\[model\] imu_link: expected a name, got 5"),
+    ('imu_link = "nope"', r"\[model\] imu_link: no link 'nope' in the URDF"),
+    ("gravity = 1" + "0" * 400, r"\[model\] gravity: expected a finite number, got an integer of 401 digits"),
+])
+def test_params_model_options(tmp_path, line, shown):
+    key = line.split(" =")[0]
+    def edit(text):   # the line replaces the key's own line, or joins [model]
+        lines = [x for x in text.splitlines() if not x.startswith(key + " ")]
+        return "\n".join(lines).replace("[model]\n", f"[model]\n{line}\n", 1)
+    u, t = write_variant(tmp_path, toml_edit=edit)
+    with pytest.raises(ValueError, match=rf"hydrus\.toml.*{shown}"):
+        robot.load(u, t)

@@ -129,6 +129,9 @@ class RobotModel:
         p = self.params
 
         self.base_link = _base_link(pmodel, p["model"].get("base_link"), where)
+        imu = p["model"].get("imu_link")
+        if imu is not None and not pmodel.existFrame(imu):
+            raise ValueError(f"{where} [model] imu_link: no link {imu!r} in the URDF")
         self.gravity = p["model"]["gravity"]
         pmodel.gravity.linear = np.array([0.0, 0.0, -self.gravity])   # Pinocchio's own default is 9.81
         self.mass = float(pin.computeTotalMass(pmodel))

@@ -50,6 +50,8 @@ def _bad(where: str, what: str) -> ValueError:
 def _number(value: Any, where: str, *, positive: bool = False, nonneg: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise _bad(where, f"expected a number, got {value!r}")
+    if isinstance(value, int) and abs(value) > 10**300:   # TOML integers are unbounded; float() overflows
+        raise _bad(where, f"expected a finite number, got an integer of {len(str(abs(value)))} digits")
     x = float(value)
     if not math.isfinite(x):
         raise _bad(where, f"expected a finite number, got {value!r}")
@@ -163,12 +165,28 @@ def validate(raw: dict, joint_names: list[str], urdf_limits: dict, where: str = 
     rotor = _rotor_table(p, where)
     _rotors_tables(p, rotor, where)
     _joints_tables(p, joint_names, urdf_limits, where)
+    _model_options(model, where)
     q0 = model.get("default_q", [0.0] * len(joint_names))
     model["default_q"] = _vector(q0, f"{where} [model] default_q", len(joint_names))
     _racket_table(p, joint_names, where)
     contact = p.setdefault("contact", {})
     contact.setdefault("exclude", [])
     return p
+
+
+def _model_options(model: dict, where: str) -> None:
+    """[model]'s optional names and numbers, checked in place (the model applies their defaults)."""
+    for key in ("base_link", "imu_link", "urdf"):
+        if key in model and (not isinstance(model[key], str) or not model[key]):
+            raise _bad(f"{where} [model] {key}", f"expected a name, got {model[key]!r}")
+    if "allocation_length" in model:
+        model["allocation_length"] = _number(model["allocation_length"], f"{where} [model] allocation_length",
+                                             positive=True)
+    if "singular_tolerance" in model:   # allocation conditions lie in [0, 1]: 1 or more refuses every shape
+        tol = _number(model["singular_tolerance"], f"{where} [model] singular_tolerance", nonneg=True)
+        if not tol < 1:
+            raise _bad(f"{where} [model] singular_tolerance", f"expected a number below 1, got {tol!r}")
+        model["singular_tolerance"] = tol
 
 
 def _rotor_table(p: dict, where: str) -> dict:
@@ -201,6 +219,9 @@ def _rotors_tables(p: dict, rotor: dict, where: str) -> None:
     rotors = p.get("rotors")
     if not isinstance(rotors, list) or not rotors:
         raise _bad(where, "missing [[rotors]] tables (one per rotor: frame, link, position, axis, spin)")
+    if len(rotors) < 4:   # the allocation (thrust, 3 torques) x N has rank <= N: no hover with fewer
+        raise _bad(where, f"{len(rotors)} [[rotors]] tables: a multirotor needs at least 4 to control "
+                          "its thrust and three torques")
     for i, r in enumerate(rotors):
         w = f"{where} [[rotors]] #{i + 1}"
         if not isinstance(r, dict):
