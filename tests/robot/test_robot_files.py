@@ -199,3 +199,10 @@ def test_params_model_options(tmp_path, line, shown):
     u, t = write_variant(tmp_path, toml_edit=edit)
     with pytest.raises(ValueError, match=rf"hydrus\.toml.*{shown}"):
         robot.load(u, t)
+
+
+def test_params_joint_limit_integer_too_large(tmp_path):
+    u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace(
+        "torque_max = 10.0             # N m", "torque_max = 1" + "0" * 400, 1))
+    with pytest.raises(ValueError, match=r"hydrus\.toml.*\[joints\.joint1\]: torque_max: expected a number, got an integer of 401"):
+        robot.load(u, t)

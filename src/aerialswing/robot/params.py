@@ -268,6 +268,8 @@ def _joints_tables(p: dict, joint_names: list[str], urdf_limits: dict, where: st
                 else:
                     raise _bad(w, f"missing {key!r} and the URDF gives no <limit>")
             value = j[key]
+            if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**300:
+                raise _bad(w, f"{key}: expected a number, got an integer of {len(str(abs(value)))} digits")
             if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
                 raise _bad(w, f"{key}: expected a number, got {value!r}")
             j[key] = float(value)
