@@ -206,3 +206,25 @@ def test_params_joint_limit_integer_too_large(tmp_path):
         "torque_max = 10.0             # N m", "torque_max = 1" + "0" * 400, 1))
     with pytest.raises(ValueError, match=r"hydrus\.toml.*\[joints\.joint1\]: torque_max: expected a number, got an integer of 401"):
         robot.load(u, t)
+
+
+LINK1_COM = '<origin xyz="0.357 0 0.018" rpy="0 0 0"/>'
+
+
+@pytest.mark.parametrize("origin, attr", [('xyz="nan 0 0.018" rpy="0 0 0"', "xyz"), ('xyz="inf 0 0.018" rpy="0 0 0"', "xyz"),
+                                          ('xyz="0.357 0" rpy="0 0 0"', "xyz"), ('xyz="a b c" rpy="0 0 0"', "xyz"),
+                                          ('xyz="0.357 0 0.018" rpy="nan 0 0"', "rpy")])
+def test_urdf_inertial_origin_unreadable(tmp_path, origin, attr):
+    # the URDF reader dropped such an inertial: link1 was massless, 3.437 kg instead of 4.025
+    u, t = write_variant(tmp_path, urdf_edit=lambda s: s.replace(LINK1_COM, f"<origin {origin}/>", 1))
+    with pytest.raises(ValueError, match=rf"hydrus\.urdf.* link 'link1' <inertial> <origin> {attr}: expected three finite"):
+        robot.load(u, t)
+
+
+def test_urdf_joint_axis_zero(tmp_path):
+    # loaded with every hover thrust NaN
+    u, t = write_variant(tmp_path, urdf_edit=lambda s: s.replace(
+        '<origin xyz="0.6 0 0" rpy="0 0 0"/>\n    <axis xyz="0 0 1"/>',
+        '<origin xyz="0.6 0 0" rpy="0 0 0"/>\n    <axis xyz="0 0 0"/>', 1))
+    with pytest.raises(ValueError, match=r"hydrus\.urdf.* joint 'joint1' <axis> xyz: must not be zero, got '0 0 0'"):
+        robot.load(u, t)

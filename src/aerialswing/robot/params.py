@@ -96,6 +96,18 @@ def _urdf_number(element: ET.Element, attr: str, where: str, default: str | None
         raise ValueError(f"{where} {attr}: expected a number, got {text!r}") from None
 
 
+def _urdf_triple(element: ET.Element | None, attr: str, where: str) -> list[float]:
+    """Three finite numbers from ``attr`` (absent element or attribute: zeros, URDF's default)."""
+    text = "0 0 0" if element is None else element.get(attr, "0 0 0")
+    try:
+        values = [float(x) for x in text.split()]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(math.isfinite(x) for x in values):
+        raise ValueError(f"{where} {attr}: expected three finite numbers, got {text!r}")
+    return values
+
+
 def urdf_joint_limits(urdf_path: str | Path) -> dict[str, dict[str, float]]:
     """The <limit> of every revolute/prismatic joint of a URDF, in the parameter file's field names
     (checked: lower below upper, velocity and effort >= 0, none NaN)."""
@@ -103,10 +115,14 @@ def urdf_joint_limits(urdf_path: str | Path) -> dict[str, dict[str, float]]:
     out = {}
     for joint in root.iter("joint"):
         if joint.get("type") in ("revolute", "prismatic"):
+            w = f"urdf_path {str(urdf_path)!r} joint {joint.get('name')!r}"
+            axis_el = joint.find("axis")   # absent: URDF's default (1, 0, 0)
+            if axis_el is not None and not any(_urdf_triple(axis_el, "xyz", f"{w} <axis>")):
+                raise ValueError(f"{w} <axis> xyz: must not be zero, got {axis_el.get('xyz')!r}")
             lim = joint.find("limit")
             if lim is None:
                 continue
-            w = f"urdf_path {str(urdf_path)!r} joint {joint.get('name')!r} <limit>"
+            w = f"{w} <limit>"
             got = {key: _urdf_number(lim, attr, w, default) for key, attr, default in (
                 ("position_min", "lower", "-inf"), ("position_max", "upper", "inf"),
                 ("velocity_max", "velocity", "inf"), ("torque_max", "effort", "inf"))}
@@ -133,6 +149,8 @@ def check_urdf_inertials(urdf_path: str | Path) -> None:
         mass_el, inertia_el = inertial.find("mass"), inertial.find("inertia")
         if mass_el is None or inertia_el is None:
             raise ValueError(f"{w} <inertial>: needs a <mass> and an <inertia>")
+        for attr in ("xyz", "rpy"):   # an unreadable <origin> made the reader drop the inertial too
+            _urdf_triple(inertial.find("origin"), attr, f"{w} <inertial> <origin>")
         mass = _urdf_number(mass_el, "value", f"{w} <mass>")
         if not (math.isfinite(mass) and mass >= 0):
             raise ValueError(f"{w} <mass> value: expected a finite number >= 0, got {mass!r}")
