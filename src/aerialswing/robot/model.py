@@ -111,11 +111,11 @@ class RobotModel:
         if not urdf_path.is_file():
             raise ValueError(f"urdf_path: no such file {str(urdf_path)!r}")
         raw = _params.read_params(params_path) if raw_params is None else raw_params
+        _params.check_urdf_inertials(urdf_path)   # first: Pinocchio takes (or drops, on stderr) any inertial
         try:
             pmodel = pin.buildModelFromUrdf(str(urdf_path), pin.JointModelFreeFlyer())
         except Exception as exc:  # Pinocchio raises its own types for malformed URDFs
             raise ValueError(f"urdf_path: Pinocchio cannot read {str(urdf_path)!r}: {exc}") from exc
-        _params.check_urdf_inertials(urdf_path)   # Pinocchio takes (or drops) any inertial
         self._pin = pmodel
         self._local = threading.local()
         self.urdf_path = str(urdf_path)
