@@ -228,3 +228,14 @@ def test_urdf_joint_axis_zero(tmp_path):
         '<origin xyz="0.6 0 0" rpy="0 0 0"/>\n    <axis xyz="0 0 0"/>', 1))
     with pytest.raises(ValueError, match=r"hydrus\.urdf.* joint 'joint1' <axis> xyz: must not be zero, got '0 0 0'"):
         robot.load(u, t)
+
+
+@pytest.mark.parametrize("old, new, shown", [
+    ('link = "racket"  ', 'link = "link4"  ', r"'link4' is carried by joint 'joint3', not by the racket joint 'racket_joint'"),
+    ('joint = "racket_joint"', 'joint = "joint3"', r"'racket' is carried by joint 'racket_joint', not by the racket joint 'joint3'"),
+])
+def test_params_racket_link_not_moved_by_the_racket_joint(tmp_path, old, new, shown):
+    # loaded; the planner then refused with a misleading "no collision-free racket angle"
+    u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace(old, new, 1))
+    with pytest.raises(ValueError, match=rf"hydrus\.toml.*\[racket\] link: {shown}"):
+        robot.load(u, t)

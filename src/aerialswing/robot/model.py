@@ -169,6 +169,10 @@ class RobotModel:
             if not pmodel.existFrame(self.racket["link"]):
                 raise ValueError(f"{where} [racket] link: no link {self.racket['link']!r} in the URDF")
             self._racket_fid = pmodel.getFrameId(self.racket["link"])
+            moved_by = pmodel.names[pmodel.frames[self._racket_fid].parentJoint]
+            if moved_by != self.racket["joint"]:   # the swing model turns the racket link about that joint
+                raise ValueError(f"{where} [racket] link: {self.racket['link']!r} is carried by joint "
+                                 f"{moved_by!r}, not by the racket joint {self.racket['joint']!r}")
             self.racket_joint_index = joint_names.index(self.racket["joint"])
 
         from . import wholebody  # noqa: PLC0415 (wholebody imports this module's helpers)
