@@ -111,6 +111,7 @@ class RobotModel:
         if not urdf_path.is_file():
             raise ValueError(f"urdf_path: no such file {str(urdf_path)!r}")
         raw = _params.read_params(params_path) if raw_params is None else raw_params
+        _params.check_urdf_inertials(urdf_path)   # first: Pinocchio takes (or drops, on stderr) any inertial
         try:
             pmodel = pin.buildModelFromUrdf(str(urdf_path), pin.JointModelFreeFlyer())
         except Exception as exc:  # Pinocchio raises its own types for malformed URDFs
@@ -128,6 +129,9 @@ class RobotModel:
         p = self.params
 
         self.base_link = _base_link(pmodel, p["model"].get("base_link"), where)
+        imu = p["model"].get("imu_link")
+        if imu is not None and not pmodel.existFrame(imu):
+            raise ValueError(f"{where} [model] imu_link: no link {imu!r} in the URDF")
         self.gravity = p["model"]["gravity"]
         pmodel.gravity.linear = np.array([0.0, 0.0, -self.gravity])   # Pinocchio's own default is 9.81
         self.mass = float(pin.computeTotalMass(pmodel))
@@ -165,6 +169,10 @@ class RobotModel:
             if not pmodel.existFrame(self.racket["link"]):
                 raise ValueError(f"{where} [racket] link: no link {self.racket['link']!r} in the URDF")
             self._racket_fid = pmodel.getFrameId(self.racket["link"])
+            moved_by = pmodel.names[pmodel.frames[self._racket_fid].parentJoint]
+            if moved_by != self.racket["joint"]:   # the swing model turns the racket link about that joint
+                raise ValueError(f"{where} [racket] link: {self.racket['link']!r} is carried by joint "
+                                 f"{moved_by!r}, not by the racket joint {self.racket['joint']!r}")
             self.racket_joint_index = joint_names.index(self.racket["joint"])
 
         from . import wholebody  # noqa: PLC0415 (wholebody imports this module's helpers)

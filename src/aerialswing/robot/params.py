@@ -19,6 +19,8 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 ROTOR_SHARED = ("thrust_min", "thrust_max", "drag_ratio", "motor_time_constant")
 ROTOR_FIELDS = ("frame", "link", "position", "axis", "spin")
 JOINT_FIELDS = ("position_min", "position_max", "velocity_max", "torque_max")
@@ -48,6 +50,8 @@ def _bad(where: str, what: str) -> ValueError:
 def _number(value: Any, where: str, *, positive: bool = False, nonneg: bool = False) -> float:
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise _bad(where, f"expected a number, got {value!r}")
+    if isinstance(value, int) and abs(value) > 10**300:   # TOML integers are unbounded; float() overflows
+        raise _bad(where, f"expected a finite number, got an integer of {len(str(abs(value)))} digits")
     x = float(value)
     if not math.isfinite(x):
         raise _bad(where, f"expected a finite number, got {value!r}")
@@ -72,26 +76,96 @@ def read_params(params_path: str | Path) -> dict:
     try:
         with path.open("rb") as fh:
             return tomllib.load(fh)
-    except tomllib.TOMLDecodeError as exc:
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:   # TOML is UTF-8 text
         raise ValueError(f"params_path: {str(path)!r} is not valid TOML: {exc}") from exc
 
 
+def read_urdf(urdf_path: str | Path) -> ET.Element:
+    """The URDF's root element; ValueError naming the file when it is no well-formed XML."""
+    try:
+        return ET.parse(urdf_path).getroot()
+    except (ET.ParseError, UnicodeDecodeError) as exc:
+        raise ValueError(f"urdf_path: {str(urdf_path)!r} is not well-formed XML: {exc}") from exc
+
+
+def _urdf_number(element: ET.Element, attr: str, where: str, default: str | None = None) -> float:
+    text = element.get(attr, default)
+    try:
+        return float(text)
+    except (TypeError, ValueError):
+        raise ValueError(f"{where} {attr}: expected a number, got {text!r}") from None
+
+
+def _urdf_triple(element: ET.Element | None, attr: str, where: str) -> list[float]:
+    """Three finite numbers from ``attr`` (absent element or attribute: zeros, URDF's default)."""
+    text = "0 0 0" if element is None else element.get(attr, "0 0 0")
+    try:
+        values = [float(x) for x in text.split()]
+    except ValueError:
+        values = []
+    if len(values) != 3 or not all(math.isfinite(x) for x in values):
+        raise ValueError(f"{where} {attr}: expected three finite numbers, got {text!r}")
+    return values
+
+
 def urdf_joint_limits(urdf_path: str | Path) -> dict[str, dict[str, float]]:
-    """The <limit> of every revolute/prismatic joint of a URDF, in the parameter file's field names."""
-    root = ET.parse(urdf_path).getroot()
+    """The <limit> of every revolute/prismatic joint of a URDF, in the parameter file's field names
+    (checked: lower below upper, velocity and effort >= 0, none NaN)."""
+    root = read_urdf(urdf_path)
     out = {}
     for joint in root.iter("joint"):
         if joint.get("type") in ("revolute", "prismatic"):
+            w = f"urdf_path {str(urdf_path)!r} joint {joint.get('name')!r}"
+            axis_el = joint.find("axis")   # absent: URDF's default (1, 0, 0)
+            if axis_el is not None and not any(_urdf_triple(axis_el, "xyz", f"{w} <axis>")):
+                raise ValueError(f"{w} <axis> xyz: must not be zero, got {axis_el.get('xyz')!r}")
             lim = joint.find("limit")
             if lim is None:
                 continue
-            out[joint.get("name")] = {
-                "position_min": float(lim.get("lower", "-inf")),
-                "position_max": float(lim.get("upper", "inf")),
-                "velocity_max": float(lim.get("velocity", "inf")),
-                "torque_max": float(lim.get("effort", "inf")),
-            }
+            w = f"{w} <limit>"
+            got = {key: _urdf_number(lim, attr, w, default) for key, attr, default in (
+                ("position_min", "lower", "-inf"), ("position_max", "upper", "inf"),
+                ("velocity_max", "velocity", "inf"), ("torque_max", "effort", "inf"))}
+            if not got["position_min"] < got["position_max"]:
+                raise ValueError(f"{w}: lower {got['position_min']!r} must be below upper {got['position_max']!r}")
+            for key, attr in (("velocity_max", "velocity"), ("torque_max", "effort")):
+                if not got[key] >= 0:
+                    raise ValueError(f"{w} {attr}: expected a number >= 0, got {got[key]!r}")
+            out[joint.get("name")] = got
     return out
+
+
+def check_urdf_inertials(urdf_path: str | Path) -> None:
+    """Every link's <inertial>: a finite mass >= 0 and a finite, symmetric positive definite
+    inertia whose principal moments satisfy the triangle inequality (A + B >= C, what a rigid
+    body has; MuJoCo refuses the others). A link with mass and inertia all zero (a massless
+    frame) passes. Needed because the URDF reader drops an unreadable <inertial> silently (a mass
+    of "nan" made the link massless) and takes any inertia matrix."""
+    for link in read_urdf(urdf_path).iter("link"):
+        inertial = link.find("inertial")
+        if inertial is None:
+            continue
+        w = f"urdf_path {str(urdf_path)!r} link {link.get('name')!r}"
+        mass_el, inertia_el = inertial.find("mass"), inertial.find("inertia")
+        if mass_el is None or inertia_el is None:
+            raise ValueError(f"{w} <inertial>: needs a <mass> and an <inertia>")
+        for attr in ("xyz", "rpy"):   # an unreadable <origin> made the reader drop the inertial too
+            _urdf_triple(inertial.find("origin"), attr, f"{w} <inertial> <origin>")
+        mass = _urdf_number(mass_el, "value", f"{w} <mass>")
+        if not (math.isfinite(mass) and mass >= 0):
+            raise ValueError(f"{w} <mass> value: expected a finite number >= 0, got {mass!r}")
+        i = {a: _urdf_number(inertia_el, a, f"{w} <inertia>") for a in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")}
+        text = " ".join(f"{a}={v!r}" for a, v in i.items())
+        if not all(math.isfinite(v) for v in i.values()):
+            raise ValueError(f"{w} <inertia>: expected finite numbers, got {text}")
+        if mass == 0 and not any(i.values()):
+            continue
+        matrix = np.array([[i["ixx"], i["ixy"], i["ixz"]], [i["ixy"], i["iyy"], i["iyz"]],
+                           [i["ixz"], i["iyz"], i["izz"]]])
+        moments = np.linalg.eigvalsh(matrix)
+        if not (moments[0] > 0 and moments[0] + moments[1] >= moments[2] * (1 - 1e-9)):
+            raise ValueError(f"{w} <inertia>: not a rigid body's inertia (principal moments "
+                             f"{moments.tolist()}: need all > 0 and A + B >= C), got {text}")
 
 
 def validate(raw: dict, joint_names: list[str], urdf_limits: dict, where: str = "params") -> dict:
@@ -101,17 +175,36 @@ def validate(raw: dict, joint_names: list[str], urdf_limits: dict, where: str = 
     used where the parameter file gives none for a joint.
     """
     p = copy.deepcopy(raw)
+    for name in ("model", "joints", "racket", "contact"):   # optional tables; a value there is no table
+        if name in p and not isinstance(p[name], dict):
+            raise _bad(where, f"[{name}] must be a table, got {p[name]!r}")
     model = p.setdefault("model", {})
     model["gravity"] = _number(model.get("gravity", 9.80665), f"{where} [model] gravity", positive=True)
     rotor = _rotor_table(p, where)
     _rotors_tables(p, rotor, where)
     _joints_tables(p, joint_names, urdf_limits, where)
+    _model_options(model, where)
     q0 = model.get("default_q", [0.0] * len(joint_names))
     model["default_q"] = _vector(q0, f"{where} [model] default_q", len(joint_names))
     _racket_table(p, joint_names, where)
     contact = p.setdefault("contact", {})
     contact.setdefault("exclude", [])
     return p
+
+
+def _model_options(model: dict, where: str) -> None:
+    """[model]'s optional names and numbers, checked in place (the model applies their defaults)."""
+    for key in ("base_link", "imu_link", "urdf"):
+        if key in model and (not isinstance(model[key], str) or not model[key]):
+            raise _bad(f"{where} [model] {key}", f"expected a name, got {model[key]!r}")
+    if "allocation_length" in model:
+        model["allocation_length"] = _number(model["allocation_length"], f"{where} [model] allocation_length",
+                                             positive=True)
+    if "singular_tolerance" in model:   # allocation conditions lie in [0, 1]: 1 or more refuses every shape
+        tol = _number(model["singular_tolerance"], f"{where} [model] singular_tolerance", nonneg=True)
+        if not tol < 1:
+            raise _bad(f"{where} [model] singular_tolerance", f"expected a number below 1, got {tol!r}")
+        model["singular_tolerance"] = tol
 
 
 def _rotor_table(p: dict, where: str) -> dict:
@@ -132,7 +225,8 @@ def _rotor_table(p: dict, where: str) -> dict:
     rotor["thrust_max"] = _number(rotor["thrust_max"], f"{where} [rotor] thrust_max", positive=True)
     if rotor["thrust_max"] <= rotor["thrust_min"]:
         raise _bad(f"{where} [rotor]", f"thrust_max {rotor['thrust_max']} must exceed thrust_min {rotor['thrust_min']}")
-    rotor["drag_ratio"] = _number(rotor["drag_ratio"], f"{where} [rotor] drag_ratio", nonneg=True)
+    # positive: with no drag torque the rotors cannot yaw the robot (every shape's allocation is singular)
+    rotor["drag_ratio"] = _number(rotor["drag_ratio"], f"{where} [rotor] drag_ratio", positive=True)
     rotor["motor_time_constant"] = _number(rotor["motor_time_constant"], f"{where} [rotor] motor_time_constant",
                                            nonneg=True)
     return rotor
@@ -143,6 +237,9 @@ def _rotors_tables(p: dict, rotor: dict, where: str) -> None:
     rotors = p.get("rotors")
     if not isinstance(rotors, list) or not rotors:
         raise _bad(where, "missing [[rotors]] tables (one per rotor: frame, link, position, axis, spin)")
+    if len(rotors) < 4:   # the allocation (thrust, 3 torques) x N has rank <= N: no hover with fewer
+        raise _bad(where, f"{len(rotors)} [[rotors]] tables: a multirotor needs at least 4 to control "
+                          "its thrust and three torques")
     for i, r in enumerate(rotors):
         w = f"{where} [[rotors]] #{i + 1}"
         if not isinstance(r, dict):
@@ -163,6 +260,12 @@ def _rotors_tables(p: dict, rotor: dict, where: str) -> None:
         r["spin"] = int(r["spin"])
         for key in ("thrust_min", "thrust_max"):  # optional per-rotor range, defaults to [rotor]
             r[key] = _number(r.get(key, rotor[key]), f"{w} {key}", nonneg=True)
+        if not r["thrust_max"] > r["thrust_min"]:
+            raise _bad(w, f"thrust_max {r['thrust_max']} must exceed thrust_min {r['thrust_min']}")
+    frames = [r["frame"] for r in rotors]
+    twice = sorted({f for f in frames if frames.count(f) > 1})
+    if twice:   # two thrusts at one hub would be a different robot from the URDF's
+        raise _bad(f"{where} [[rotors]]", f"frame {twice[0]!r} is named by more than one rotor")
 
 
 def _joints_tables(p: dict, joint_names: list[str], urdf_limits: dict, where: str) -> None:
@@ -174,6 +277,8 @@ def _joints_tables(p: dict, joint_names: list[str], urdf_limits: dict, where: st
     for name in joint_names:
         j = joints.setdefault(name, {})
         w = f"{where} [joints.{name}]"
+        if not isinstance(j, dict):
+            raise _bad(w, f"must be a table, got {j!r}")
         for key in JOINT_FIELDS:
             if key not in j:
                 if name in urdf_limits:
@@ -181,13 +286,25 @@ def _joints_tables(p: dict, joint_names: list[str], urdf_limits: dict, where: st
                 else:
                     raise _bad(w, f"missing {key!r} and the URDF gives no <limit>")
             value = j[key]
+            if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**300:
+                raise _bad(w, f"{key}: expected a number, got an integer of {len(str(abs(value)))} digits")
             if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
                 raise _bad(w, f"{key}: expected a number, got {value!r}")
             j[key] = float(value)
+            _agrees_with_urdf(j[key], urdf_limits.get(name, {}).get(key), f"{w} {key}")
         if not j["position_min"] < j["position_max"]:
             raise _bad(w, f"position_min {j['position_min']} must be below position_max {j['position_max']}")
         if not (j["velocity_max"] > 0 and j["torque_max"] > 0):
             raise _bad(w, "velocity_max and torque_max must be positive")
+        if "servo_time_constant" in j:   # optional: the simulator's first-order servo (w = 1 / tau)
+            j["servo_time_constant"] = _number(j["servo_time_constant"], f"{w} servo_time_constant", positive=True)
+
+
+def _agrees_with_urdf(value: float, urdf_value: float | None, where: str) -> None:
+    """A parameter-file limit must be the URDF's <limit> (the simulator's joint range is the
+    URDF's; the planner's is this file's), up to the URDF's 10 printed digits."""
+    if urdf_value is not None and not abs(value - urdf_value) <= 1e-8 * max(1.0, abs(urdf_value)):
+        raise _bad(where, f"{value!r} disagrees with the URDF's <limit> ({urdf_value!r}); give the same value")
 
 
 def _racket_table(p: dict, joint_names: list[str], where: str) -> None:
@@ -198,13 +315,28 @@ def _racket_table(p: dict, joint_names: list[str], where: str) -> None:
         for key in ("link", "joint", "sweet_spot", "face_normal"):
             if key not in racket:
                 raise _bad(w, f"missing racket parameter {key!r}")
+        if not isinstance(racket["link"], str) or not racket["link"]:
+            raise _bad(w, f"link must be a link name, got {racket['link']!r}")
         if racket["joint"] not in joint_names:
             raise _bad(w, f"joint {racket['joint']!r} is not a movable joint of the URDF")
         racket["sweet_spot"] = _vector(racket["sweet_spot"], f"{w} sweet_spot")
+        _racket_geometry(racket, w)
         racket["face_normal"] = _vector(racket["face_normal"], f"{w} face_normal")
         norm = math.sqrt(sum(x * x for x in racket["face_normal"]))
         if abs(norm - 1.0) > 1e-9:
             raise _bad(f"{w} face_normal", f"must be a unit vector, has norm {norm}")
+
+
+def _racket_geometry(racket: dict, w: str) -> None:
+    """[racket] length and head_center (the planner's reach and the simulator's strings need
+    them), head_radius (optional, 0: the strings are the sweet spot alone), checked in place."""
+    for key in ("length", "head_center"):
+        if key not in racket:
+            raise _bad(w, f"missing racket parameter {key!r}")
+    racket["length"] = _number(racket["length"], f"{w} length", positive=True)
+    racket["head_center"] = _vector(racket["head_center"], f"{w} head_center")
+    if "head_radius" in racket:
+        racket["head_radius"] = _number(racket["head_radius"], f"{w} head_radius", nonneg=True)
 
 
 def battery_thrust_max(battery: dict, where: str = "params [battery]") -> float:
@@ -304,8 +436,7 @@ def write_derived(urdf_path: Path, params: dict, drop_racket: dict | None, param
     Written once per content into the temporary directory (``aerialswing-robot/<hash>/``), so that
     ``model.urdf_path`` and ``model.params_path`` always describe the model they came with.
     """
-    tree = ET.parse(urdf_path)
-    root = tree.getroot()
+    root = read_urdf(urdf_path)
     if drop_racket is not None:
         for joint in list(root.findall("joint")):
             if joint.get("name") == drop_racket.get("joint", "racket_joint"):
