@@ -13,13 +13,10 @@ from aerialswing.cli_support import EXIT_INFEASIBLE, EXIT_OK, output_folder
 def check_scenario(ball, start, hit_direction) -> np.ndarray:
     """The CLI's checks of a ball and a start before planning (ValueError, exit 2): both above
     the floor as ``simulate`` requires, and a hit direction that can be derived or is given."""
-    from .problem import MIN_START_HEIGHT, ball_above_floor, vector3
+    from .problem import ball_above_floor, start_above_floor, vector3
 
     ball = ball_above_floor("--ball", ball)
-    start = vector3("--start", start)
-    if start[2] < MIN_START_HEIGHT:      # ``simulate``'s rule (``sim.command.validate_start``)
-        raise ValueError(f"--start at z = {start[2]:.3f} m is too close to the floor "
-                         f"(z >= {MIN_START_HEIGHT:g} m)")
+    start = start_above_floor("--start", start)
     if hit_direction is None:
         if math.hypot(*(ball[:2] - start[:2]).tolist()) < 1e-9:
             where = ("at the robot's own start position" if math.dist(ball, start) < 1e-9

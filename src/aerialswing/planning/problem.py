@@ -88,6 +88,16 @@ MIN_BALL_HEIGHT = 0.3
 MIN_START_HEIGHT = 0.3
 
 
+def start_above_floor(name: str, value) -> np.ndarray:
+    """A hover start a command takes: finite, at least ``MIN_START_HEIGHT`` above the floor
+    (``aerialswing plan`` and ``simulate`` share it)."""
+    start = vector3(name, value)
+    if start[2] < MIN_START_HEIGHT:
+        raise ValueError(f"{name} at z = {start[2]:.3f} m is too close to the floor "
+                         f"(z >= {MIN_START_HEIGHT:g} m)")
+    return start
+
+
 def ball_above_floor(name: str, value, ball_radius: float = TENNIS_BALL_RADIUS) -> np.ndarray:
     """A ball position the robot can be asked to hit: finite, and high enough above the floor
     z = 0 (the check ``aerialswing plan`` and ``simulate`` share)."""

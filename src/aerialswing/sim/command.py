@@ -158,7 +158,7 @@ def _run_config(swing: SwingRequest, plan, frame_rate: float):
 
 
 def validate_start(start) -> np.ndarray:
-    from aerialswing.planning.problem import MIN_START_HEIGHT
+    from aerialswing.planning.problem import start_above_floor
     from aerialswing.sim.scenario import ScenarioError
 
     try:
@@ -167,10 +167,10 @@ def validate_start(start) -> np.ndarray:
         raise ScenarioError(f"--start must be 3 numbers, got {start!r}") from None
     if not np.all(np.isfinite(s)):
         raise ScenarioError(f"--start must be finite, got {tuple(float(x) for x in s)}")
-    if s[2] < MIN_START_HEIGHT:
-        raise ScenarioError(f"--start at z = {s[2]:.3f} m is too close to the floor "
-                            f"(z >= {MIN_START_HEIGHT:g} m)")
-    return s
+    try:
+        return start_above_floor("--start", s)
+    except ValueError as error:
+        raise ScenarioError(str(error)) from None
 
 
 def run_simulate(swing: SwingRequest, *, json_path=None, video_path=None, replay_path=None, camera="side",

@@ -54,6 +54,22 @@ def _in_view(ball, robot) -> bool:
                 and np.linalg.norm(outside) <= VIEW_REACH)
 
 
+def _draw_ball(ax3, ax_top, ball, ball_radius, robot) -> np.ndarray:
+    """The ball at its true size in both views when it is in view (``_in_view``), else named in a
+    note; returns the points the views are fitted to (the robot's, with the ball if drawn)."""
+    if not _in_view(ball, robot):
+        where = ", ".join(f"{x:.4g}" for x in ball)
+        ax3.text2D(0.02, 0.02, f"ball at ({where}) m: out of view (over {VIEW_REACH:g} m away)",
+                   transform=ax3.transAxes, fontsize=9)
+        return robot
+    _sphere(ax3, ball, ball_radius, "gold")
+    ax_top.add_patch(plt.Circle(ball[:2], ball_radius, color="gold", ec="k", lw=0.5, zorder=5,
+                                label=f"ball (true size, r = {100 * ball_radius:.2f} cm)"))
+    ax_top.annotate("ball", ball[:2], xytext=(12, -14), textcoords="offset points", fontsize=8,
+                    arrowprops=dict(arrowstyle="->", lw=0.8))
+    return np.concatenate([robot, ball[None]])
+
+
 def _fit_3d(ax3, points, floor_height: float, margin: float = 0.3) -> None:
     """Limits that fit ``points`` (with ``margin``, not below the floor) and a box aspect equal to
     their ranges: one metre is as long on every axis."""
@@ -125,18 +141,7 @@ def plan_figure(*, approach, recovery, candidates, ball, ball_radius, outlines, 
             _draw_outline(axis, outline, POSE_COLORS[k % len(POSE_COLORS)], three_d, label)
     robot = np.concatenate([approach, recovery] + [o["links"] for _, o in outlines]
                            + [o["racket_head"] for _, o in outlines])
-    if _in_view(ball, robot):
-        _sphere(ax3, ball, ball_radius, "gold")
-        ax_top.add_patch(plt.Circle(ball[:2], ball_radius, color="gold", ec="k", lw=0.5, zorder=5,
-                                    label=f"ball (true size, r = {100 * ball_radius:.2f} cm)"))
-        ax_top.annotate("ball", ball[:2], xytext=(12, -14), textcoords="offset points", fontsize=8,
-                        arrowprops=dict(arrowstyle="->", lw=0.8))
-        everything = np.concatenate([robot, ball[None]])
-    else:
-        where = ", ".join(f"{x:.4g}" for x in ball)
-        ax3.text2D(0.02, 0.02, f"ball at ({where}) m: out of view (over {VIEW_REACH:g} m away)",
-                   transform=ax3.transAxes, fontsize=9)
-        everything = robot
+    everything = _draw_ball(ax3, ax_top, ball, ball_radius, robot)
     _fit_3d(ax3, everything, floor_height)
     ax3.set_xlabel("x [m]")
     ax3.set_ylabel("y [m]")
