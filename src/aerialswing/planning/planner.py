@@ -236,30 +236,39 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
     unknown = set(settings) - known
     if unknown:
         raise TypeError(f"plan_swing() got unexpected keyword arguments {sorted(unknown)}")
-    p0 = vector3("start_position", start_position)
-    v0 = np.zeros(3) if start_velocity is None else vector3("start_velocity", start_velocity)
-    a0 = (np.zeros(3) if start_acceleration is None
-          else vector3("start_acceleration", start_acceleration))
+    state = _start_state(model, start_position, start_velocity, start_acceleration, start_yaw,
+                         start_yaw_rate, start_yaw_acceleration, joint_angles)
     ball = vector3("ball_position", ball_position)
-    start_yaw = yaw_or_none("start_yaw", start_yaw)
-    yaw_rate, yaw_acceleration = (finite("start_yaw_rate", start_yaw_rate),
-                                  finite("start_yaw_acceleration", start_yaw_acceleration))
-    if start_yaw is None and (yaw_rate != 0.0 or yaw_acceleration != 0.0):
-        raise ValueError("start_yaw: must be given with a nonzero start_yaw_rate or "
-                         "start_yaw_acceleration (the planner chooses only a resting start yaw)")
-    state = PlannerState(position=p0, velocity=v0, acceleration=a0,
-                         yaw=start_yaw, yaw_rate=yaw_rate, yaw_acceleration=yaw_acceleration,
-                         joint_angles=_joint_angles(model, joint_angles))
-    sampling = SamplingSettings() if sampling is None else sampling
-    if not isinstance(sampling, SamplingSettings):
-        raise ValueError(f"sampling: expected SamplingSettings, got {type(sampling).__name__}")
-    overrides = {k: v for k, v in (("candidates", candidates), ("seed", seed), ("threads", threads))
-                 if v is not None}
-    if overrides:
-        sampling = SamplingSettings(**{**sampling.__dict__, **overrides})
+    sampling = _sampling(sampling, candidates=candidates, seed=seed, threads=threads)
     # one plan: the settings need no private copy (``Planner`` makes one)
     return plan_fixed_ball(SetupStore(model), PlannerSettings(sampling=sampling, **settings), state,
                            ball, diagnostics, clock)
+
+
+def _start_state(model, position, velocity, acceleration, yaw, yaw_rate, yaw_acceleration,
+                 joint_angles) -> PlannerState:
+    """``plan_swing``'s start arguments, checked under their names, as a ``PlannerState``."""
+    p0 = vector3("start_position", position)
+    v0 = np.zeros(3) if velocity is None else vector3("start_velocity", velocity)
+    a0 = np.zeros(3) if acceleration is None else vector3("start_acceleration", acceleration)
+    yaw = yaw_or_none("start_yaw", yaw)
+    yaw_rate = finite("start_yaw_rate", yaw_rate)
+    yaw_acceleration = finite("start_yaw_acceleration", yaw_acceleration)
+    if yaw is None and (yaw_rate != 0.0 or yaw_acceleration != 0.0):
+        raise ValueError("start_yaw: must be given with a nonzero start_yaw_rate or "
+                         "start_yaw_acceleration (the planner chooses only a resting start yaw)")
+    return PlannerState(position=p0, velocity=v0, acceleration=a0, yaw=yaw, yaw_rate=yaw_rate,
+                        yaw_acceleration=yaw_acceleration,
+                        joint_angles=_joint_angles(model, joint_angles))
+
+
+def _sampling(sampling, **overrides) -> SamplingSettings:
+    """``sampling`` (default ``SamplingSettings()``) with the given non-None fields replaced."""
+    sampling = SamplingSettings() if sampling is None else sampling
+    if not isinstance(sampling, SamplingSettings):
+        raise ValueError(f"sampling: expected SamplingSettings, got {type(sampling).__name__}")
+    overrides = {k: v for k, v in overrides.items() if v is not None}
+    return SamplingSettings(**{**sampling.__dict__, **overrides}) if overrides else sampling
 
 
 def _diagnostics(name: str, value) -> None:
