@@ -425,7 +425,7 @@ void bind_planning(nb::module_& m) {
       [](Vec3 p0, Vec3 v0, Vec3 a0, Vec3 deceleration, double slowdown, double shortest,
          double brake_per_speed, double brake_min, double height, double reach, Vec3 box_lo,
          Vec3 box_hi, Vec3 lo, Vec3 hi, Index index, In1 duration, In2 alpha, In2 beta, In2 gamma,
-         In1 speed, OutBool out) {
+         In1 speed, OutBool out, int threads) {
         StopRoomParams q{};
         for (const auto& [name, v] : {std::pair<const char*, Vec3>{"p0", p0}, {"v0", v0},
                                       {"a0", a0}, {"deceleration", deceleration},
@@ -463,18 +463,20 @@ void bind_planning(nb::module_& m) {
                      *ga = gamma.data(), *sp = speed.data();
         bool* o = out.data();
         nb::gil_scoped_release release;
-        for (std::size_t j = 0; j < k; ++j) {
-          const std::size_t i = static_cast<std::size_t>(idx[j]);
-          o[j] = stops_inside(q, T[i], al + 3 * i, be + 3 * i, ga + 3 * i, sp[j]);
-        }
+        parallel_for(k, threads, [&](std::size_t b, std::size_t e) {
+          for (std::size_t j = b; j < e; ++j) {
+            const std::size_t i = static_cast<std::size_t>(idx[j]);
+            o[j] = stops_inside(q, T[i], al + 3 * i, be + 3 * i, ga + 3 * i, sp[j]);
+          }
+        });
       },
       nb::arg("p0"), nb::arg("v0"), nb::arg("a0"), nb::arg("deceleration"), nb::arg("slowdown"),
       nb::arg("shortest"), nb::arg("brake_per_speed"), nb::arg("brake_min"), nb::arg("height"),
       nb::arg("reach"), nb::arg("box_lo"), nb::arg("box_hi"), nb::arg("lo"), nb::arg("hi"),
       nb::arg("index"), nb::arg("duration"), nb::arg("alpha"), nb::arg("beta"), nb::arg("gamma"),
-      nb::arg("speed"), nb::arg("out").noconvert(),
+      nb::arg("speed"), nb::arg("out").noconvert(), nb::arg("threads") = 0,
       "The planner's room test (candidates.hpp, stops_inside) of the candidates index[j] (int64) "
-      "with predicted speeds speed[j], into out[j].");
+      "with predicted speeds speed[j], into out[j], on `threads` threads (0: all cores).");
 
   m.def(
       "racket_speed",

@@ -81,3 +81,23 @@ def test_the_kernel_refuses_a_room_that_is_not_finite(planned):
     with pytest.raises(ValueError, match="hi"):
         _core.stops_inside(*constants, np.ascontiguousarray(index[:5]), duration, alpha, beta,
                            gamma, np.ascontiguousarray(speed[:5]), out)
+
+
+def test_the_kernel_on_threads_gives_the_one_thread_answer(planned):
+    """The index repeated past two of ``parallel_for``'s 2,048-item chunks: every thread count
+    gives the same booleans as one thread, item by item (each item is computed on its own)."""
+    from aerialswing import _core
+
+    _, (context, batch, index, speed) = planned
+    reps = -(-3 * 2048 // len(index))
+    many = np.ascontiguousarray(np.tile(index, reps))
+    fast = np.ascontiguousarray(np.tile(speed, reps))
+    constants = selection._room_constants(context)
+    answers = []
+    for threads in (1, 2, 3, 0):
+        out = np.empty(len(many), dtype=bool)
+        _core.stops_inside(*constants, many, *context.candidate_arrays, fast, out, threads)
+        answers.append(out)
+    assert answers[0].any() and not answers[0].all()
+    for other in answers[1:]:
+        assert np.array_equal(other, answers[0])

@@ -1016,7 +1016,8 @@ def _stops_inside(context, batch, index, speed) -> np.ndarray:
     out = np.empty(len(index), dtype=bool)
     duration, alpha, beta, gamma = context.candidate_arrays
     _core.stops_inside(*_room_constants(context), index, duration, alpha, beta, gamma,
-                       np.ascontiguousarray(speed, dtype=np.float64), out)
+                       np.ascontiguousarray(speed, dtype=np.float64), out,
+                       threads_arg(context.sampling.threads))
     return out
 
 
