@@ -142,16 +142,15 @@ def _simulate_throw(args: argparse.Namespace) -> int:
     from aerialswing.sim.throw_command import run_simulate_throw
 
     for flag, value in (("--hit-direction", args.hit_direction), ("--arena", args.arena), ("--start", args.start),
-                        ("--yaw", args.yaw), ("--candidates", args.candidates), ("--replay", args.replay),
-                        ("--camera", args.camera)):
+                        ("--yaw", args.yaw), ("--candidates", args.candidates), ("--camera", args.camera)):
         if value is not None:
             raise ValueError(f"{flag}: not used with --throw (the thrown ball's robot starts hovering at 0 0 1.5)")
     if _perturbation_flags_given(args):
         raise ValueError(f"{', '.join(_perturbation_flags_given(args))}: not used with --throw "
                          "(the thrown ball is flown by the nominal robot)")
     return run_simulate_throw(throw=args.throw, drag_coefficient=args.drag_coefficient, seed=args.seed,
-                              json_path=args.json, video_path=args.video, progress=not args.no_progress,
-                              battery_voltage=args.battery_voltage)
+                              json_path=args.json, video_path=args.video, replay_path=args.replay,
+                              progress=not args.no_progress, battery_voltage=args.battery_voltage)
 
 
 def _sweep(args: argparse.Namespace) -> int:
@@ -224,7 +223,7 @@ def _add_demo_command(sub) -> None:
     p.add_argument("--no-video", action="store_true", help="do not render swing.mp4")
     p.add_argument("--throw", action="store_true",
                    help="a thrown ball instead (the demo throw: tracked, predicted, replanned at 50 Hz); "
-                        "writes metrics.json, plan.json, flight.png, swing.mp4")
+                        "writes the demo's files; plan.json and plan.png are the last plan the robot took")
     _add_view_args(p)
     add_seed(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")

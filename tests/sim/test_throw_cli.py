@@ -6,6 +6,8 @@ import json
 import pytest
 
 from cli_helpers import cli
+from aerialswing.planning import SwingPlan
+from aerialswing.sim.record import RunRecord
 from aerialswing.sim.throw_command import DEMO_THROW
 from aerialswing.sim.throws import sample_throws
 
@@ -33,9 +35,14 @@ def test_simulate_a_throw_writes_its_metrics(tmp_path, capsys):
     count, seed, index = DEMO_THROW
     t = sample_throws(count, seed)[index]
     argv = ["simulate", "--throw", *(repr(float(x)) for x in [*t.launch_position, *t.launch_velocity]),
-            "--drag-coefficient", repr(float(t.drag_coefficient)), "--no-progress", "--json", str(tmp_path / "m.json")]
+            "--drag-coefficient", repr(float(t.drag_coefficient)), "--no-progress", "--json", str(tmp_path / "m.json"),
+            "--replay", str(tmp_path / "r.html")]
     assert cli(argv) == 0
     m = json.loads((tmp_path / "m.json").read_text())
+    # the replay's run file holds the same run: its metrics are the JSON's
+    record = RunRecord.load(tmp_path / "r.run.json")
+    assert (tmp_path / "r.html").stat().st_size > 0 and record.metrics["hit"] == m["hit"]
+    assert record.metrics["replans"] == m["replans"]
     for key in ("replans", "replan_ms_p50", "replan_ms_p99", "first_plan_s", "prediction_error_at_hit_m",
                 "observations_rejected", "time_to_hit_s", "excursion_m", "racket_speed_mps",
                 "ball_launch_direction_error_deg"):
@@ -70,6 +77,8 @@ def test_sweep_throws_refuses_fixed_ball_options(capsys):
     (["simulate", "--throw", "8", "0", "1.5", "-4", "0", "5", "--wind", "3", "0", "0", "--gust", "1"],
      "--wind, --gust: not used with --throw"),
     (["simulate", "--throw", "8", "0", "1.5", "-4", "0", "5", "--camera", "follow"], "--camera: not used with --throw"),
+    (["simulate", "--throw", "8", "0", "1.5", "-4", "0", "5", "--json", "same.json", "--replay", "same.json"],
+     "--replay"),
     (["sweep", "--throws", "--n", "1", "--thrust-scale", "0.9", "1", "1", "1"], "--thrust-scale: not used with --throws"),
     (["demo", "--throw", "--no-video", "--ball", "1", "0", "1.5"], "--ball: not used with --throw"),
     (["demo", "--throw", "--no-video", "--arena", "-3", "3", "-3", "3", "0", "3"], "--arena: not used with --throw"),
@@ -87,8 +96,13 @@ def test_throw_commands_refuse_options_they_would_ignore(argv, needle, tmp_path,
 def test_demo_throw_writes_its_outputs(tmp_path):
     out = tmp_path / "demo"
     assert cli(["demo", "--throw", "--no-video", "--no-progress", "--out", str(out)]) == 0
-    assert {p.name for p in out.iterdir()} >= {"metrics.json", "plan.json", "flight.png"}
+    assert {p.name for p in out.iterdir()} == {"metrics.json", "plan.json", "plan.png", "flight.png",
+                                               "replay.html", "replay.run.json"}
     assert json.loads((out / "metrics.json").read_text())["hit"]
+    # the replay's planned hit is the saved plan's hit (plan.json: the last plan the robot took)
+    plan = SwingPlan.from_json((out / "plan.json").read_text())
+    record = RunRecord.load(out / "replay.run.json")
+    assert record.planned_hit_point == pytest.approx(plan.sweet_spot_at_hit[0], abs=1e-12)
 
 
 def test_sweep_throws_results_do_not_depend_on_the_workers(tmp_path):

@@ -32,8 +32,10 @@ def candidate_paths(diagnostics: dict | None, *, candidates: int = 150, seed: in
 
 
 def figure_data(model, plan, diagnostics: dict | None = None, candidates: int = 150, seed: int = 0,
-                points: int = 80) -> dict:
-    """Keyword arguments for ``aerialswing.viz.plan_plot.plot_plan``."""
+                points: int = 80, ball_at=None) -> dict:
+    """Keyword arguments for ``aerialswing.viz.plan_plot.plot_plan``. ``ball_at``: for a moving
+    ball, its (predicted) positions (K, 3) at plan times (K,) — NaN where unknown; the sweet spot
+    is then measured to the ball where it is at each time, and its path is drawn up to the hit."""
     geometry = RobotGeometry(model, np.array(plan.joint_angles), plan.racket_joint)
     paths, feasible = candidate_paths(diagnostics, candidates=candidates, seed=seed, points=points)
     if plan.feasible:
@@ -63,7 +65,8 @@ def figure_data(model, plan, diagnostics: dict | None = None, candidates: int = 
     R = attitude_from_acceleration(many["cog_acceleration"], plan.yaw, plan.gravity)
     offsets = np.array([geometry.spot_at(a) - geometry.cog_at(a) for a in racket])
     spots = many["cog_position"] + np.einsum("kij,kj->ki", R, offsets)
-    gap = spots - np.asarray(plan.ball_position)
+    ball = np.asarray(plan.ball_position) if ball_at is None else ball_at(times)
+    gap = spots - ball
     distance = np.hypot(np.hypot(gap[:, 0], gap[:, 1]), gap[:, 2])   # no overflow for far balls
     timeline = {"time": times, "racket_angle": racket,
                 "racket_rate": many["q_dot"][:, plan.racket_joint],
@@ -79,8 +82,9 @@ def figure_data(model, plan, diagnostics: dict | None = None, candidates: int = 
         title = (f"NO FEASIBLE SWING (status {plan.status}): {plan.feasible_candidates}/{plan.candidates} "
                  f"candidates passed the certified checks; most rejections: "
                  + ", ".join(f"{k} {v}" for k, v in worst) + " (rejected candidates light green)")
+    ball_path = None if ball_at is None else ball_at(np.linspace(0.0, plan.hit_time, 100))
     return dict(approach=approach, recovery=recovery, candidates=(paths, feasible),
                 ball=np.asarray(plan.ball_position), ball_radius=0.0335, outlines=outlines,
-                timeline=timeline, title=title,
+                timeline=timeline, title=title, ball_path=ball_path,
                 floor_height=float(plan.details.get("floor_height", 0.0)))
 

@@ -235,35 +235,109 @@ def record_run(run, model, diagnostics: dict | None = None, *, candidates: int =
     ``model`` (the controller's ``RobotModel``); ``diagnostics`` from ``plan_swing`` gives the
     candidates (none without it)."""
     from aerialswing.planning.figure import candidate_paths
-    from aerialswing.sim.build import BALL_RADIUS
     from aerialswing.viz.phases import swing_phases
 
-    sim, plan, res, m = run.sim, run.plan, run.result, run.metrics
+    plan, m = run.plan, run.metrics
+    frames = _frames(run, model, fixed_ball=plan.ball_position)
+    plan_time = np.linspace(0.0, float(plan.duration), 200)
+    plan_cog = np.array([plan.sample(t).cog_position for t in plan_time])
+    paths, feasible = candidate_paths(diagnostics, candidates=candidates, points=points)
+    hit = bool(m.get("hit"))
+    return RunRecord(
+        **frames, plan_time=plan_time, plan_cog=plan_cog, candidates=paths, candidates_feasible=feasible,
+        phases=[tuple(p) for p in swing_phases(plan, m.get("contact_time_s") if hit else None)],
+        **_contact(run), planned_hit_time=float(plan.hit_time),
+        planned_hit_point=np.asarray(plan.sweet_spot_at_hit[0], dtype=float),
+        slow_motion_window=slow_motion_window)
+
+
+def record_throw(run, model, *, slow_motion_window=None) -> RunRecord:
+    """The record of a thrown ball's ``run`` (a ``sim.throw.ThrowRun`` simulated with
+    ``frame_rate`` > 0). Its plan is the flown one: each plan the robot switched to, from the
+    time it took effect to the next switch (on the simulation clock), the last one to its end,
+    hover afterwards; the phases likewise (hover, the ball in flight before the first). The
+    replanner keeps no candidates (none in the record); the planned hit is the last plan's.
+    ValueError if the robot never switched to a plan (nothing planned to show)."""
+    taken = [(float(at), plan) for at, plan, _ in run.record.taken]
+    if not taken:
+        raise ValueError("run: the robot never switched to a plan (no planned path to replay)")
+    frames = _frames(run, model)
+    at, last = taken[-1]
+    plan_time = np.union1d(frames["time"][frames["time"] >= taken[0][0]],
+                           np.linspace(taken[0][0], at + float(last.duration), 200))
+    plan_cog = np.array([_flown(taken, t).cog_position for t in plan_time])
+    m = run.metrics
+    contact = m.get("contact_time_s") if m.get("hit") else None
+    return RunRecord(
+        **frames, plan_time=plan_time, plan_cog=plan_cog, candidates=np.zeros((0, 2, 3)),
+        candidates_feasible=np.zeros(0, dtype=bool),
+        phases=_throw_phases(run.throw.launch_time, taken, contact), **_contact(run),
+        planned_hit_time=at + float(last.hit_time),
+        planned_hit_point=np.asarray(last.sweet_spot_at_hit[0], dtype=float),
+        slow_motion_window=slow_motion_window)
+
+
+def _flown(taken, t):
+    """The sample at simulation time ``t`` of the plan in effect then (``taken``: (effect time,
+    plan) in time order; ``SwingPlan.sample`` holds its end state after its duration)."""
+    at, plan = taken[0]
+    for switch, later in taken[1:]:
+        if switch > t:
+            break
+        at, plan = switch, later
+    return plan.sample(max(t - at, 0.0))
+
+
+def _throw_phases(launch, taken, contact) -> list:
+    """The phases on the simulation clock: hover, the ball in flight until the first plan, then
+    each plan's own phases (``viz.phases.swing_phases``, shifted to the time it took effect)
+    until the next one took over."""
+    from aerialswing.viz.phases import swing_phases
+
+    first = taken[0][0]
+    out = [("hover", 0.0, min(launch, first))]
+    if first > launch:
+        out.append(("hover, the ball in flight", launch, first))
+    ends = [switch for switch, _ in taken[1:]] + [math.inf]
+    for (at, plan), end in zip(taken, ends):
+        for name, start, stop in swing_phases(plan, None if contact is None else contact - at):
+            start, stop = max(start + at, at), min(stop + at, end)
+            if stop <= start:
+                continue
+            if out[-1][0] == name and out[-1][2] == start:     # a switch within a phase
+                out[-1] = (name, out[-1][1], stop)
+            else:
+                out.append((name, start, stop))
+    return [p for p in out if p[2] > p[1]]
+
+
+def _frames(run, model, fixed_ball=None) -> dict:
+    """The per-frame fields of a run's record: the base link's pose, the joint angles and the
+    ball (``fixed_ball`` on every frame when the scene has no ball body), and the robot's
+    description. ValueError when the run recorded no frames."""
+    from aerialswing.sim.build import BALL_RADIUS
+
+    sim, res = run.sim, run.result
     if not res.frames:
         raise ValueError("run: no frames recorded (simulate with frame_rate > 0)")
     mj = sim.model
     times = np.array([t for t, _ in res.frames])
     qpos = np.array([q for _, q in res.frames])
     base = mj.jnt_qposadr[mj.body_jntadr[sim.base_body]]
-    names = list(sim.description.joint_names)
     if sim.ball_body is not None:
         ball_adr = mj.jnt_qposadr[mj.body_jntadr[sim.ball_body]]
         ball = qpos[:, ball_adr:ball_adr + 3]
     else:
-        ball = np.tile(np.asarray(plan.ball_position, dtype=float), (len(times), 1))
-    plan_time = np.linspace(0.0, float(plan.duration), 200)
-    plan_cog = np.array([plan.sample(t).cog_position for t in plan_time])
-    paths, feasible = candidate_paths(diagnostics, candidates=candidates, points=points)
-    contact = res.contact
-    hit = bool(m.get("hit"))
-    return RunRecord(
-        urdf_path=str(model.urdf_path), joint_names=names, time=times, base_position=qpos[:, base:base + 3],
-        base_quaternion=qpos[:, base + 3:base + 7], q=qpos[:, sim.joint_qpos], ball_position=ball,
-        ball_radius=float(BALL_RADIUS), plan_time=plan_time, plan_cog=plan_cog, candidates=paths,
-        candidates_feasible=feasible,
-        phases=[tuple(p) for p in swing_phases(plan, m.get("contact_time_s") if hit else None)], hit=hit,
-        contact_time=None if contact is None else float(contact.time),
-        contact_point=None if contact is None else np.asarray(contact.position, dtype=float),
-        planned_hit_time=float(plan.hit_time), planned_hit_point=np.asarray(plan.sweet_spot_at_hit[0], dtype=float),
-        racket_speed=m.get("racket_speed_mps"), slow_motion_window=slow_motion_window,
-        metrics={k: v for k, v in m.items() if isinstance(v, (int, float, bool, str, type(None)))})
+        ball = np.tile(np.asarray(fixed_ball, dtype=float), (len(times), 1))
+    return dict(urdf_path=str(model.urdf_path), joint_names=list(sim.description.joint_names), time=times,
+                base_position=qpos[:, base:base + 3], base_quaternion=qpos[:, base + 3:base + 7],
+                q=qpos[:, sim.joint_qpos], ball_position=ball, ball_radius=float(BALL_RADIUS))
+
+
+def _contact(run) -> dict:
+    """The record's hit and contact fields, and the metrics it keeps (the plain ones)."""
+    contact, m = run.result.contact, run.metrics
+    return dict(hit=bool(m.get("hit")), contact_time=None if contact is None else float(contact.time),
+                contact_point=None if contact is None else np.asarray(contact.position, dtype=float),
+                racket_speed=m.get("racket_speed_mps"),
+                metrics={k: v for k, v in m.items() if isinstance(v, (int, float, bool, str, type(None)))})

@@ -113,26 +113,77 @@ def _check_throw(throw, drag_coefficient):
     return position, velocity, c_d
 
 
-def run_simulate_throw(*, throw, drag_coefficient=0.55, seed=0, json_path=None, video_path=None, progress=True,
-                       battery_voltage=None) -> int:
+def run_simulate_throw(*, throw, drag_coefficient=0.55, seed=0, json_path=None, video_path=None, replay_path=None,
+                       progress=True, battery_voltage=None) -> int:
     from aerialswing.cli_support import robot_model
     from aerialswing.primitives._validate import integer
+    from aerialswing.sim.command import _distinct_outputs
 
     position, velocity, c_d = _check_throw(throw, drag_coefficient)
     seed = integer("--seed", seed, minimum=0)
     model = robot_model(battery_voltage)
     json_path, video_path = output_file("--json", json_path), output_file("--video", video_path)
+    replay_path = output_file("--replay", replay_path)
+    _distinct_outputs(json_path, video_path, replay_path)
     run = simulate_throw(position, velocity, seed=seed, drag_coefficient=c_d, robot_model=model,
-                         frame_rate=30.0 if video_path else 0.0)
+                         frame_rate=30.0 if video_path or replay_path else 0.0)
     print(f"simulated throw from {tuple(round(float(x), 3) for x in position)} at "
           f"{tuple(round(float(x), 3) for x in velocity)} m/s, C_d {c_d} (seed {seed}):")
     print("\n".join(aligned_lines(run.metrics, METRIC_KEYS + THROW_KEYS)))
     if json_path:
         _write_json(json_path, run.metrics)
         print(f"  metrics -> {json_path}")
+    if replay_path:
+        _write_throw_replay(run, model, replay_path)
     if video_path:
         _render_throw(run, video_path, progress)
     return 0
+
+
+def _write_throw_replay(run, model, replay_path, *, quiet: bool = False):
+    """The replay of a throw (``sim.record.record_throw``) and its run file beside it; None, and
+    a line saying so, when the robot never switched to a plan (nothing planned to show)."""
+    from aerialswing.sim.command import run_path_for
+    from aerialswing.sim.record import record_throw
+    from aerialswing.viz.replay import write_replay
+
+    if run.plan is None:
+        print("  replay  -> none: the robot never switched to a plan")
+        return None
+    at, plan, _ = run.record.taken[-1]
+    hit = at + plan.hit_time
+    record = record_throw(run, model, slow_motion_window=(hit - 0.3, hit + 0.3))
+    run_file = record.save(run_path_for(replay_path))
+    path = write_replay(record, replay_path)
+    if not quiet:
+        print(f"  replay  -> {path} (open in a browser; run file {run_file}, rebuild: aerialswing replay {run_file})")
+    return path
+
+
+def _plot_throw_plan(run, model, path) -> None:
+    """plan.png of the last plan the robot switched to, on its own clock (0 when it took effect),
+    with the ball's path as that plan's prediction saw it; the replanner keeps no candidates."""
+    from aerialswing.planning.figure import figure_data
+    from aerialswing.viz.plan_plot import plot_plan
+
+    at, plan, prediction = run.record.taken[-1]
+    data = figure_data(model, plan, ball_at=_predicted_ball(prediction, at))
+    data["title"] = (f"thrown ball: the last of {len(run.record.taken)} plans the robot switched to, in effect "
+                     f"from t = {at:.2f} s (its times from then; no candidates kept)\n" + data["title"])
+    plot_plan(path, **data)
+
+
+def _predicted_ball(prediction, at):
+    """The ball's predicted positions at plan times (from ``at`` on the simulation clock), NaN
+    outside the prediction's span."""
+    def ball_at(times):
+        t = at + np.asarray(times, dtype=float)
+        inside = (t >= prediction.times[0]) & (t <= prediction.horizon)
+        out = np.full(t.shape + (3,), np.nan)
+        if inside.any():
+            out[inside] = prediction.at(t[inside])[0]
+        return out
+    return ball_at
 
 
 def _render_throw(run, video_path, progress):
@@ -220,8 +271,9 @@ def run_sweep_throws(*, n=50, seed=0, json_path=None, progress=True, workers=Non
 
 
 def run_demo_throw(*, out="out", seed=0, progress=True, video=True, battery_voltage=None) -> int:
-    """The demo for a thrown ball (:data:`DEMO_THROW`): metrics.json, plan.json (the last plan
-    the robot switched to), flight.png and swing.mp4 in ``out``."""
+    """The demo for a thrown ball (:data:`DEMO_THROW`) in ``out``: metrics.json, and for the last
+    plan the robot switched to plan.json and plan.png; flight.png; replay.html and its run file;
+    swing.mp4 (``video``)."""
     from aerialswing.cli_support import robot_model
     from aerialswing.viz.flight import plot_flight
 
@@ -235,13 +287,14 @@ def run_demo_throw(*, out="out", seed=0, progress=True, video=True, battery_volt
           f"at {velocity} m/s (C_d {c_d}); the robot sees it only through its tracker")
     run = simulate_throw(throw.launch_position, throw.launch_velocity, seed=seed,
                          drag_coefficient=throw.drag_coefficient, robot_model=model,
-                         frame_rate=30.0 if video else 0.0, aim_time=throw.flight_time)
+                         frame_rate=30.0, aim_time=throw.flight_time)
     m = run.metrics
     _write_json(folder / "metrics.json", m)
     written = ["metrics.json"]
     if run.plan is not None:
         (folder / "plan.json").write_text(run.plan.to_json(indent=1))
-        written.append("plan.json")
+        _plot_throw_plan(run, model, folder / "plan.png")
+        written += ["plan.json", "plan.png"]
     res = run.result
     plot_flight(res.log, folder / "flight.png", thrust_range=res.thrust_range, contact_time=m.get("contact_time_s"),
                 hit=bool(m.get("hit")), joint_names=list(model.joint_names),
@@ -250,6 +303,8 @@ def run_demo_throw(*, out="out", seed=0, progress=True, video=True, battery_volt
                       f"{m['replans']} replans, {m['plan_switches']} switches")
     written.append("flight.png")
     print("\n".join(aligned_lines(m, METRIC_KEYS + THROW_KEYS)))
+    if _write_throw_replay(run, model, folder / "replay.html", quiet=True) is not None:
+        written += ["replay.html", "replay.run.json"]
     if video and _render_throw(run, folder / "swing.mp4", progress) is not None:
         written.append("swing.mp4")
     print(f"wrote {', '.join(str(folder / w) for w in written)}")

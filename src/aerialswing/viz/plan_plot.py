@@ -70,6 +70,16 @@ def _draw_ball(ax3, ax_top, ball, ball_radius, robot) -> np.ndarray:
     return np.concatenate([robot, ball[None]])
 
 
+def _draw_ball_path(ax3, ax_top, path) -> np.ndarray:
+    """A moving ball's path (its known rows) in both views; returns those rows."""
+    path = np.asarray(path, dtype=float)
+    path = path[np.all(np.isfinite(path), axis=1)]
+    kw = dict(color="goldenrod", ls="--", lw=1.5)
+    ax3.plot(path[:, 0], path[:, 1], path[:, 2], **kw)
+    ax_top.plot(path[:, 0], path[:, 1], label="ball path to the hit (predicted)", **kw)
+    return path
+
+
 def _fit_3d(ax3, points, floor_height: float, margin: float = 0.3) -> None:
     """Limits that fit ``points`` (with ``margin``, not below the floor) and a box aspect equal to
     their ranges: one metre is as long on every axis."""
@@ -107,7 +117,7 @@ def plot_plan(path, **kwargs):
 
 
 def plan_figure(*, approach, recovery, candidates, ball, ball_radius, outlines, timeline,
-                title="", floor_height=0.0):
+                title="", floor_height=0.0, ball_path=None):
     """The plan figure.
 
     approach, recovery : (K, 3) CoG paths of the selected plan; candidates : (M, K, 3) CoG paths of
@@ -115,6 +125,7 @@ def plan_figure(*, approach, recovery, candidates, ball, ball_radius, outlines, 
     (paths, feasible_mask); outlines : [(label, outline dict)]; timeline : dict of arrays
     ``time``, ``racket_angle``, ``racket_rate``, ``sweet_spot_distance`` and ``hit_time``.
     The 3D axes have equal scales and fit the plan; the ball is drawn at its true size.
+    ball_path : (K, 3) a moving ball's path up to the hit (NaN rows skipped), dashed, or None.
     """
     fig = plt.figure(figsize=(15, 9))
     grid = fig.add_gridspec(6, 2, width_ratios=(1.3, 1))
@@ -141,6 +152,8 @@ def plan_figure(*, approach, recovery, candidates, ball, ball_radius, outlines, 
             _draw_outline(axis, outline, POSE_COLORS[k % len(POSE_COLORS)], three_d, label)
     robot = np.concatenate([approach, recovery] + [o["links"] for _, o in outlines]
                            + [o["racket_head"] for _, o in outlines])
+    if ball_path is not None:
+        robot = np.concatenate([robot, _draw_ball_path(ax3, ax_top, ball_path)])
     everything = _draw_ball(ax3, ax_top, ball, ball_radius, robot)
     _fit_3d(ax3, everything, floor_height)
     ax3.set_xlabel("x [m]")

@@ -291,7 +291,8 @@ def write_replay(record, path, *, title: str = "aerialswing replay") -> Path:
     m = record.metrics
     hit = ("hit" if record.hit else "no hit") + (f", racket {record.racket_speed:.2f} m/s"
                                                  if record.racket_speed is not None else "")
-    note = (f"{hit}; ball at {tuple(round(float(x), 2) for x in record.ball_position[0])} m"
+    note = (f"{hit}; ball at {tuple(round(float(x), 2) for x in record.ball_position[0])} m at "
+            f"t = {float(record.time[0]):.2f} s"
             + ("; crashed" if m.get("crashed") else "") + ". Drag to orbit, scroll to zoom; "
             "Controls \u2192 Animations: play, pause, time.")
     page = _PAGE.format(title=title, note=note, viewer_js=viewer_js.replace("</script", "<\\/script"),
