@@ -62,3 +62,10 @@ def test_a_run_without_a_plan_has_no_record(robot_model):
     never = SimpleNamespace(record=SimpleNamespace(taken=[]))
     with pytest.raises(ValueError, match="never switched to a plan"):
         record_throw(never, robot_model)
+
+
+def test_without_a_plan_the_phases_are_the_hover_and_the_ball_in_flight():
+    from aerialswing.viz.phases import flown_phases
+
+    assert [tuple(p) for p in flown_phases(0.5, [])] == [("hover", 0.0, 0.5),
+                                                          ("hover, the ball in flight", 0.5, np.inf)]

@@ -258,6 +258,8 @@ def record_throw(run, model, *, slow_motion_window=None) -> RunRecord:
     hover afterwards; the phases likewise (hover, the ball in flight before the first). The
     replanner keeps no candidates (none in the record); the planned hit is the last plan's.
     ValueError if the robot never switched to a plan (nothing planned to show)."""
+    from aerialswing.viz.phases import flown_phases
+
     taken = [(float(at), plan) for at, plan, _ in run.record.taken]
     if not taken:
         raise ValueError("run: the robot never switched to a plan (no planned path to replay)")
@@ -271,7 +273,7 @@ def record_throw(run, model, *, slow_motion_window=None) -> RunRecord:
     return RunRecord(
         **frames, plan_time=plan_time, plan_cog=plan_cog, candidates=np.zeros((0, 2, 3)),
         candidates_feasible=np.zeros(0, dtype=bool),
-        phases=_throw_phases(run.throw.launch_time, taken, contact), **_contact(run),
+        phases=[tuple(p) for p in flown_phases(run.throw.launch_time, taken, contact)], **_contact(run),
         planned_hit_time=at + float(last.hit_time),
         planned_hit_point=np.asarray(last.sweet_spot_at_hit[0], dtype=float),
         slow_motion_window=slow_motion_window)
@@ -286,29 +288,6 @@ def _flown(taken, t):
             break
         at, plan = switch, later
     return plan.sample(max(t - at, 0.0))
-
-
-def _throw_phases(launch, taken, contact) -> list:
-    """The phases on the simulation clock: hover, the ball in flight until the first plan, then
-    each plan's own phases (``viz.phases.swing_phases``, shifted to the time it took effect)
-    until the next one took over."""
-    from aerialswing.viz.phases import swing_phases
-
-    first = taken[0][0]
-    out = [("hover", 0.0, min(launch, first))]
-    if first > launch:
-        out.append(("hover, the ball in flight", launch, first))
-    ends = [switch for switch, _ in taken[1:]] + [math.inf]
-    for (at, plan), end in zip(taken, ends):
-        for name, start, stop in swing_phases(plan, None if contact is None else contact - at):
-            start, stop = max(start + at, at), min(stop + at, end)
-            if stop <= start:
-                continue
-            if out[-1][0] == name and out[-1][2] == start:     # a switch within a phase
-                out[-1] = (name, out[-1][1], stop)
-            else:
-                out.append((name, start, stop))
-    return [p for p in out if p[2] > p[1]]
 
 
 def _frames(run, model, fixed_ball=None) -> dict:

@@ -206,20 +206,16 @@ def throw_overlay(run, times) -> list[tuple[str, str]]:
     """The video's text per frame: the time, the phase (hover before the launch, the ball in
     flight while the robot has no plan, then the phases of the plan in effect, shifted to its
     start), the racket speed from the hit on."""
-    from aerialswing.viz.phases import phase_at, swing_phases
+    from aerialswing.viz.phases import flown_phases, phase_at
 
-    launch = run.throw.launch_time
     taken = run.record.taken
     contact = run.contact.time if run.contact is not None else None
     speed = run.metrics.get("racket_speed_mps")
+    phases = flown_phases(run.throw.launch_time, [(at, plan) for at, plan, _ in taken], contact)
     out = []
     for t in times:
-        in_effect = [(at, plan) for at, plan, _ in taken if at <= t + 1e-9]
-        if in_effect:
-            at, plan = in_effect[-1]
-            phase = phase_at(swing_phases(plan, None if contact is None else contact - at), t - at)
-        else:
-            phase = "hover" if t < launch else "hover, the ball in flight"
+        in_effect = [at for at, _, _ in taken if at <= t + 1e-9]
+        phase = phase_at(phases, t)
         lines = [f"t = {t:5.2f} s", f"phase: {phase}", f"plans taken: {len(in_effect)}"]
         if contact is not None and speed is not None and t >= contact:
             lines.append(f"racket speed at the hit: {speed:.2f} m/s")

@@ -11,6 +11,8 @@ From the plan's racket trajectory (its segment names, see ``planning.swing_joint
 * ``hover``: after it.
 
 The hit is the contact time of the simulation when the racket touched the ball, else the plan's.
+A thrown ball's run switches plans: :func:`flown_phases` puts each plan's phases on the
+simulation clock, after ``hover`` and ``hover, the ball in flight``.
 """
 
 from __future__ import annotations
@@ -50,3 +52,28 @@ def phase_at(phases: list[Phase], t: float) -> str:
         if p.start <= t < p.end:
             return p.name
     return phases[0].name if t < phases[0].start else phases[-1].name
+
+
+def flown_phases(launch: float, taken, hit_time: float | None = None) -> list[Phase]:
+    """The phases of a thrown ball's run on the simulation clock: ``hover`` to the ``launch``,
+    ``hover, the ball in flight`` to the first plan, then each plan's own phases (shifted to the
+    time it took effect) until the next took over. ``taken``: (effect time, plan) in time order;
+    ``hit_time``: the contact (simulation clock), else each plan's own. A switch inside a phase
+    does not split it."""
+    if not taken:
+        return [p for p in (Phase("hover", 0.0, launch), Phase("hover, the ball in flight", launch, float("inf")))
+                if p.end > p.start]
+    first = taken[0][0]
+    out = [Phase("hover", 0.0, min(launch, first)), Phase("hover, the ball in flight", launch, first)]
+    out = [p for p in out if p.end > p.start]
+    ends = [switch for switch, _ in taken[1:]] + [float("inf")]
+    for (at, plan), end in zip(taken, ends):
+        for name, start, stop in swing_phases(plan, None if hit_time is None else hit_time - at):
+            start, stop = start + at, min(stop + at, end)
+            if stop <= start:
+                continue
+            if out and out[-1].name == name and out[-1].end == start:
+                out[-1] = Phase(name, out[-1].start, stop)
+            else:
+                out.append(Phase(name, start, stop))
+    return out
