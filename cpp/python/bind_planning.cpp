@@ -135,6 +135,12 @@ AERIALSWING_CLONES void predict_range(const HitSpeedParams& p, const HitSpeedInp
   predict_hit_speed_range(p, in, index, b, e, out);
 }
 
+AERIALSWING_CLONES void stops_range(const StopRoomParams& q, const std::int64_t* index, const double* T,
+                                    const double* alpha, const double* beta, const double* gamma,
+                                    const double* speed, std::size_t b, std::size_t e, bool* out) {
+  stops_inside_range(q, index, T, alpha, beta, gamma, speed, b, e, out);
+}
+
 AERIALSWING_CLONES void lookup_range(const double* needed, const double* speeds, int m,
                                      const double* times, std::size_t b, std::size_t e,
                                      double* out) {
@@ -464,10 +470,7 @@ void bind_planning(nb::module_& m) {
         bool* o = out.data();
         nb::gil_scoped_release release;
         parallel_for(k, threads, [&](std::size_t b, std::size_t e) {
-          for (std::size_t j = b; j < e; ++j) {
-            const std::size_t i = static_cast<std::size_t>(idx[j]);
-            o[j] = stops_inside(q, T[i], al + 3 * i, be + 3 * i, ga + 3 * i, sp[j]);
-          }
+          stops_range(q, idx, T, al, be, ga, sp, b, e, o);
         });
       },
       nb::arg("p0"), nb::arg("v0"), nb::arg("a0"), nb::arg("deceleration"), nb::arg("slowdown"),

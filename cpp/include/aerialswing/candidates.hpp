@@ -332,6 +332,20 @@ AERIALSWING_INLINE bool stops_inside(const StopRoomParams& q, double T, const do
 
 // ---- host batch loops (not AERIALSWING_HD) --------------------------------------------------------
 
+/// ``stops_inside`` of the candidates index[j], j in [b, e), with predicted speeds speed[j], into
+/// out[j] (T, alpha, beta, gamma: the (N,) / (N, 3) arrays of every candidate).
+inline void stops_inside_range(const StopRoomParams& params, const std::int64_t* __restrict index,
+                               const double* __restrict T, const double* __restrict alpha,
+                               const double* __restrict beta, const double* __restrict gamma,
+                               const double* __restrict speed, std::size_t b, std::size_t e,
+                               bool* __restrict out) {
+  const StopRoomParams q = params;  // a local copy: the outputs cannot alias it (vectorisable)
+  for (std::size_t j = b; j < e; ++j) {
+    const std::size_t i = static_cast<std::size_t>(index[j]);
+    out[j] = stops_inside(q, T[i], alpha + 3 * i, beta + 3 * i, gamma + 3 * i, speed[j]);
+  }
+}
+
 /// Candidates [b, e) of uniforms u (7 rows of `row` values: uniform r of candidate i is
 /// u[r * row + i]) into (N, 3) position/velocity/acceleration, (N,) duration and normal_ok.
 inline void sample_candidates_range(const SamplingParams& params, const double* u,
