@@ -199,3 +199,24 @@ def test_the_abort_hover_holds_where_a_less_damped_one_fell():
     weak = replace(safe_gains(), attitude_d=np.array([9.0, 9.0, 4.0]))
     fell = _fly((model, job, plan), bad, SupervisorSettings(safe_gains=weak)).metrics
     assert fell["aborted"] and fell["crashed"]
+
+
+def test_the_switch_to_the_safe_gains_keeps_the_integrals_bias(robot_model):
+    """The integral's contribution K_i ∫e (the bias it has learnt, m/s²) is the same before and
+    after the switch; the state is rescaled to the new K_i, within its new limit."""
+    from aerialswing.control import Controller, HoverReference, ServoModel
+    from aerialswing.control.controller import ControllerGains
+    from aerialswing.control.supervisor import safe_gains
+
+    n = robot_model.n_joints
+    servo = ServoModel(np.ones(n), np.ones(n), np.ones(n), -np.ones(n), np.ones(n))
+    ref = HoverReference(robot_model, (0.0, 0.0, 1.5), 0.0, robot_model.default_q)
+    c = Controller(robot_model, ref, servo, gains=ControllerGains())
+    c._integral = (0.1, -0.2, 0.05)
+    before = [k * i for k, i in zip(c._ki, c._integral)]
+    c.use_gains(safe_gains())
+    np.testing.assert_allclose([k * i for k, i in zip(c._ki, c._integral)], before, rtol=1e-12)
+    c = Controller(robot_model, ref, servo, gains=ControllerGains())
+    c._integral = (0.4, -0.4, 0.2)                    # 0.8 m/s² of bias on each axis (K_i 2, 2, 4)
+    c.use_gains(ControllerGains(position_i=np.array([0.5, 0.5, 4.0]), integral_max=0.3))
+    np.testing.assert_allclose([k * i for k, i in zip(c._ki, c._integral)], (0.3, -0.3, 0.3), rtol=1e-12)

@@ -177,11 +177,16 @@ class Controller:
             return np.zeros(self.n_joints)
 
     def use_gains(self, gains: ControllerGains) -> None:
-        """Switch to ``gains`` in flight (the supervisor's safe hover), keeping the integral state."""
+        """Switch to ``gains`` in flight (the supervisor's safe hover), keeping what the integral
+        has learnt: its contribution K_i ∫e (the steady bias, m/s²), not its state, which is
+        rescaled to the new K_i and clamped to the new limit (the safe hover's K_i is a quarter
+        of the swing's: the state kept as it was would drop three quarters of the bias)."""
+        old = self._ki
         integral = self._integral
         self.gains = gains
         self._set_gains()
-        self._integral = integral
+        self._integral = tuple(min(max(i * k0 / max(k1, 1e-9), -lim), lim) if k1 > 0 else 0.0
+                               for i, k0, k1, lim in zip(integral, old, self._ki, self._integral_limit_t))
 
     def _set_gains(self) -> None:
         g = self.gains
