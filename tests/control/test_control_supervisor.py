@@ -9,6 +9,10 @@ import pytest
 from aerialswing.control.supervisor import Supervisor, SupervisorSettings
 
 LEVEL = np.eye(3)
+#: the abort hover's gains before they were chosen for the cascade (2026-12-22): position loop
+#: ω_n 2.4 rad/s (K_p 6, K_d 3.5, K_i 2 by default), attitude 6.3 rad/s (K_R 40, K_ω 11)
+_OLD_SAFE = dict(position_p=np.array([6.0, 6.0, 12.0]), position_d=np.array([3.5, 3.5, 6.0]),
+                 position_i=np.array([2.0, 2.0, 4.0]))
 
 
 def _tilted(deg: float) -> np.ndarray:
@@ -175,9 +179,9 @@ def test_a_nominal_swing_is_not_aborted(swing):
 
 def test_the_abort_hover_holds_where_a_less_damped_one_fell():
     """Ball 5 of ``sweep --n 50 --seed 0`` under 5x the noise and 3x the lag: the supervisor
-    aborts at ≈ 0.55 s; with the attitude loop's damping of ζ 0.71 (K_ω 9) the hover then rolled
-    into a growing oscillation and fell (the campaign's one crash); with the safe gains' ζ 0.87
-    (K_ω 11) it holds."""
+    aborts at ≈ 0.55 s. With the campaign's first abort gains (horizontal K_p 6, K_d 3.5 on an
+    attitude loop with K_ω 9) the hover then rolled into a growing oscillation and fell (the
+    campaign's one crash); with the safe gains it holds, and settles under 10° of tilt."""
     from dataclasses import replace
 
     from aerialswing.campaign.jobs import sweep_jobs
@@ -195,10 +199,72 @@ def test_the_abort_hover_holds_where_a_less_damped_one_fell():
     assert m["aborted"] and 0.3 < m["abort_time_s"] < 1.0 and not m["crashed"]
     log = held.result.log
     tail = log["time"] > log["time"][-1] - 0.5
-    assert log["cog"][tail, 2].min() > 0.5 and log["tilt"][tail].max() < 30.0   # hovering at the end
-    weak = replace(safe_gains(), attitude_d=np.array([9.0, 9.0, 4.0]))
+    assert log["cog"][tail, 2].min() > 0.5 and log["tilt"][tail].max() < 10.0   # hovering at the end
+    weak = replace(safe_gains(), attitude_d=np.array([9.0, 9.0, 4.0]), **_OLD_SAFE)
     fell = _fly((model, job, plan), bad, SupervisorSettings(safe_gains=weak)).metrics
     assert fell["aborted"] and fell["crashed"]
+
+
+# ---- the abort hover's settling -----------------------------------------------------------------
+def _cascade_zeta(gains, motor_lag: float, gravity: float = 9.80665) -> float:
+    """The least damping ratio of the closed-loop poles of one horizontal axis of the hover,
+    linearised about level: states (∫e, y, ẏ, θ, θ̇, α) with ÿ = g θ, θ̈ = α and the motor lag
+    τ α̇ = α_cmd − α; the controller's laws in acceleration units, e = −y,
+    θ_d = (K_p e + K_d ė + K_i ∫e) / g, α_cmd = K_R (θ_d − θ) − K_ω θ̇ (the hover reference has
+    no jerk: no rate feed-forward)."""
+    kp, kd, ki = (float(np.asarray(x)[0]) for x in (gains.position_p, gains.position_d, gains.position_i))
+    kr, kw = float(np.asarray(gains.attitude_p)[0]), float(np.asarray(gains.attitude_d)[0])
+    a = np.zeros((6, 6))
+    a[0, 1], a[1, 2], a[2, 3], a[3, 4], a[4, 5] = -1.0, 1.0, gravity, 1.0, 1.0
+    a[5] = np.array([kr * ki / gravity, -kr * kp / gravity, -kr * kd / gravity, -kr, -kw, -1.0]) / motor_lag
+    poles = np.linalg.eigvals(a)
+    assert np.all(poles.real < 0)
+    return float(min(-p.real / abs(p) for p in poles))
+
+
+@pytest.mark.parametrize("motor_lag", [0.02, 0.06])
+def test_the_abort_hovers_cascade_is_damped(motor_lag):
+    """The position loop sets the attitude the attitude loop must follow; with too little
+    separation between their bandwidths the pair rings. At the simulator's 20 ms motor lag and
+    at 3x it, every pole of the safe gains' cascade has ζ >= 0.5; the gains it replaced had a
+    pair at 3.4 rad/s with ζ 0.13 (the abort hover's ±20°, 1.8 s roll)."""
+    from dataclasses import replace
+
+    from aerialswing.control.supervisor import safe_gains
+
+    assert _cascade_zeta(safe_gains(), motor_lag) >= 0.5
+    assert _cascade_zeta(replace(safe_gains(), **_OLD_SAFE), motor_lag) < 0.2
+
+
+def test_an_aborted_throw_settles_to_a_level_hover():
+    """``throw_jobs(20, 0)[18]`` (docs/replanning.md §4 item 7): a replanned swing at the rotor
+    limits aborts at 1.03 s on the attitude error, rolling at ≈ 100°/s. The abort hover must
+    then settle: from 1.5 s after the abort the tilt stays under 6° and the roll and pitch rates
+    under 30°/s; over the run's last 2 s roll and pitch vary by under 4° and the CoG moves
+    slower than 0.2 m/s, at the hover's height. With the gains it replaced: tilt 19.7°, rates
+    57°/s, roll 19° peak to peak in the last 2 s, 0.6 m/s."""
+    from aerialswing.robot import load_hydrus
+    from aerialswing.sim.throw import simulate_throw
+    from aerialswing.sim.throw_command import throw_jobs
+
+    job = throw_jobs(20, 0)[18]
+    run = simulate_throw(job.launch_position, job.launch_velocity, seed=job.seed, drag_coefficient=job.drag_coefficient,
+                         aim_time=job.flight_time, robot_model=load_hydrus())
+    m, log = run.metrics, run.log
+    assert m["aborted"] and m["abort_reason"] == "attitude_error" and not m["crashed"]
+    t, ta = log["time"], m["abort_time_s"]
+    assert 0.9 < ta < 1.2 and t[-1] > ta + 4.0
+    rpy = np.degrees(log["rpy"][:, :2])
+    rate = np.linalg.norm(np.gradient(rpy, t, axis=0), axis=1)
+    late, last = t >= ta + 1.5, t >= t[-1] - 2.0
+    assert log["tilt"][late].max() < 6.0
+    assert rate[late].max() < 30.0
+    assert np.ptp(rpy[last], axis=0).max() < 4.0
+    # the CoG's speed from its logged positions (100 Hz)
+    cog = log["cog"]
+    speed = np.linalg.norm(np.diff(cog, axis=0), axis=1) / np.diff(t)
+    assert speed[last[1:]].max() < 0.2
+    assert abs(cog[last, 2] - cog[np.searchsorted(t, ta), 2]).max() < 0.1
 
 
 def test_the_switch_to_the_safe_gains_keeps_the_integrals_bias(robot_model):

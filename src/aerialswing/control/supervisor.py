@@ -45,17 +45,34 @@ from aerialswing.control.reference import HoverReference
 
 
 def safe_gains() -> ControllerGains:
-    """The abort hover's gains: horizontal position loop ω_n = 2.4 rad/s (K_p 6, K_d 3.5, ζ 0.71)
-    instead of 4 rad/s, vertical 3.5 rad/s instead of 5, roll/pitch attitude ω_n = 6.3 rad/s
-    (K_R 40, K_ω 11, ζ 0.87) instead of 12, yaw K_R 6, K_ω 4. The swing's gains amplify the
-    estimate's noise (position and velocity through K_p and K_d into 100 Hz steps of the desired
-    tilt) and with a slow motor (60 ms) the stiff attitude loop turns them into a limit cycle at
-    the thrust limits; with these the robot hovers under 5x the noise and 3x the lag (measured:
-    tilt ≤ 13° in 4 s of hover, the swing's gains crash there). Why ζ 0.87 and not 0.71 (K_ω 9):
-    with K_ω 9, 3 of 150 aborted swings under 5x noise and 3x lag (sweep seeds 0, 100, 200, 50
-    each) still fell, rolling into a growing oscillation at 45-55° of tilt; with 11, none of 250
-    (seeds 0-400) did, and the hits were the same."""
-    return ControllerGains(position_p=np.array([6.0, 6.0, 12.0]), position_d=np.array([3.5, 3.5, 6.0]),
+    """The abort hover's gains. Roll/pitch attitude ω_n = 6.3 rad/s (K_R 40, K_ω 11, ζ 0.87)
+    instead of the swing's 12, yaw K_R 6, K_ω 4; vertical 3.5 rad/s (K_p 12, K_d 6) instead of
+    5; horizontal position K_p 1.5, K_d 2.25, K_i 0.5 (ω_n 1.2 rad/s, ζ 0.92 on its own).
+
+    Why the soft attitude loop: the swing's gains amplify the estimate's noise (position and
+    velocity through K_p and K_d into 100 Hz steps of the desired tilt), and with a slow motor
+    (60 ms) the stiff attitude loop turns them into a limit cycle at the thrust limits.
+
+    Why the horizontal loop is five times slower than the attitude loop: the position loop sets
+    the tilt the attitude loop must follow, and the hover reference has no jerk, so the desired
+    body rate is zero and the attitude loop lags a moving desired tilt by ≈ 50° at 3 rad/s. The
+    two loops are one 4th-order system (one axis, linearised: ÿ = g θ,
+    θ̈ = K_R (θ_d − θ) − K_ω θ̇, θ_d = (K_p e + K_d ė + K_i ∫e) / g, with the motor lag).
+    The earlier horizontal gains (K_p 6, K_d 3.5, K_i 2: ω_n 2.4 rad/s, ζ 0.71 taken on their
+    own) put a pair of its poles at 3.4 rad/s with ζ 0.13: after an abort the hover rolled ±20°
+    with a 1.9 s period and took ≈ 4 s to damp (``throw_jobs(20, 0)[18]``, docs/replanning.md
+    §4 item 7). These gains put every pole at ζ ≥ 0.57, at a 20 ms and a 60 ms motor lag
+    (``tests/control/test_control_supervisor.py``). K_i falls with K_p: with K_i 2 the integral's
+    zero (K_i / K_p) sits inside the loop's bandwidth and rings on its own (ζ 0.12).
+
+    Measured: that throw's abort hover is under 4.1° of tilt 1.5 s after the abort (19.7°
+    before), and settles within 1.4° peak to peak (19°); under 5x the noise and 3x the lag the
+    campaign's ball 5 hovers after its abort (as before), and with the attitude damping it had
+    before (K_ω 9) it now does too (it fell with the earlier horizontal gains). The price: the
+    robot drifts further before it stops (0.6 m against 0.44 m in that throw) and holds its
+    point more softly (the integral removes a steady bias)."""
+    return ControllerGains(position_p=np.array([1.5, 1.5, 12.0]), position_d=np.array([2.25, 2.25, 6.0]),
+                           position_i=np.array([0.5, 0.5, 4.0]),
                            attitude_p=np.array([40.0, 40.0, 6.0]), attitude_d=np.array([11.0, 11.0, 4.0]))
 
 
