@@ -26,8 +26,10 @@ Once tripped (it never un-trips), :meth:`hover_reference` gives the controller a
 current CoG position (raised to at least ``safe_height``, default 1.0 m), the current yaw, level
 (the hover reference has no acceleration: the controller levels the robot) and the joints held
 where they are (the racket at rest), and the controller switches to ``safe_gains``
-(:func:`safe_gains`: a softer position and attitude loop). The reason and time go into the
-metrics (``aborted``, ``abort_reason``, ``abort_time_s``), with the largest value of each signal.
+(:func:`safe_gains`: a softer attitude loop, and a horizontal position loop five times slower
+than it: the two are one cascade, and with a faster position loop the hover rang for seconds
+after an abort, ±20° at 3.4 rad/s). The reason and time go into the metrics (``aborted``,
+``abort_reason``, ``abort_time_s``), with the largest value of each signal.
 
 It lives in the control layer: it sees the state estimate, the reference and the controller's
 outputs, never MuJoCo.
