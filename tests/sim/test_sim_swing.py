@@ -56,6 +56,18 @@ def test_faster_racket_sends_the_ball_faster(swing, robot_model):
     assert abs(ratio_b / ratio_r - 1.0) < 0.25
 
 
+def test_the_logged_cog_velocity_is_the_rate_of_the_logged_cog(swing):
+    """MuJoCo's subtree velocity, as logged, against the central difference of the logged CoG
+    positions (first principles: v = dp/dt; at 100-500 Hz the difference's error is ~a·dt, well
+    under 5 cm/s for this swing's accelerations). It read 0 on every step before the
+    simulation asked MuJoCo for it (``mj_subtreeVel``)."""
+    log = swing.result.log
+    t, p, v = log["time"], log["cog"], log["cog_velocity"]
+    fd = (p[2:] - p[:-2]) / (t[2:] - t[:-2])[:, None]
+    assert np.linalg.norm(v[1:-1], axis=1).max() > 1.0            # the robot flies: v is not 0
+    assert np.abs(v[1:-1] - fd).max() < 0.05
+
+
 def test_recovery_ends_at_hover(swing):
     m, log, plan = swing.metrics, swing.result.log, swing.plan
     assert m["recovered"]

@@ -286,7 +286,12 @@ class Simulation:
                              qvel[self._joint_dof])
 
     def cog(self):
+        """The robot's CoG position and velocity (world). ``mj_step`` computes ``subtree_com``
+        but not ``subtree_linvel`` (MuJoCo fills it on demand, in ``mj_subtreeVel``): without
+        that call the velocity read 0 on every step, and the recovery's speed test (below
+        ``RECOVERY_SPEED``) passed whatever the robot did."""
         b = self.sim.base_body
+        mujoco.mj_subtreeVel(self.m, self.d)
         return self.d.subtree_com[b].copy(), self.d.subtree_linvel[b].copy()
 
     def min_robot_height(self) -> float:
