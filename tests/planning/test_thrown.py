@@ -8,6 +8,7 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from aerialswing.perception.prediction import BallPrediction
 from aerialswing.planning import (Arena, Planner, PlannerSettings, PlannerState,
@@ -190,6 +191,54 @@ def test_a_prediction_refuses_what_it_would_misread(change, match):
     σ = 0 in the hit window: a perfectly known ball."""
     with pytest.raises(ValueError, match=match):
         BallPrediction(**_prediction_args(**change))
+
+
+def _with_covariance(field, k, matrix):
+    covariances = ballistic().position_covariances.copy()
+    covariances[k] = matrix
+    return _prediction_args(**{field: covariances})
+
+
+@pytest.mark.parametrize("field", ["position_covariances", "velocity_covariances"])
+def test_a_prediction_refuses_a_covariance_that_is_none(field):
+    """A non-symmetric matrix, one with a negative eigenvalue but no negative variance (σ along
+    (1, -1, 0)/√2 would be imaginary) and a NaN covariance entry were accepted (the NaN with a
+    message naming no entry); each is refused naming the field, the grid index and the value."""
+    lopsided = np.diag([1e-4, 1e-4, 1e-4])
+    lopsided[0, 1] = 1e-6
+    with pytest.raises(ValueError, match=rf"^{field}\[5\]: a covariance must be symmetric .*"
+                                         r"\[0, 1\] = 1e-06 but \[1, 0\] = 0\.0"):
+        BallPrediction(**_with_covariance(field, 5, lopsided))
+    indefinite = np.array([[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]])   # eigenvalues -1, 1, 3
+    with pytest.raises(ValueError, match=rf"^{field}\[7\]: a covariance must be positive "
+                                         r"semi-definite, got the eigenvalue -(1\.0|0\.99)\d* \(largest (3\.0|2\.99)"):
+        BallPrediction(**_with_covariance(field, 7, indefinite))
+    with pytest.raises(ValueError, match=rf"^{field}: must be a finite .* got {field}\[3, 0, 2\] = nan"):
+        BallPrediction(**_with_covariance(field, 3, np.array([[1.0, 0, np.nan], [0, 1, 0], [np.nan, 0, 1]])))
+
+
+@settings(max_examples=200, deadline=None, derandomize=True)
+@given(st.lists(st.floats(-1.0, 1.0), min_size=3, max_size=3),
+       st.lists(st.floats(-1.0, 1.0), min_size=9, max_size=9),
+       st.integers(-12, 2))
+def test_a_covariance_is_accepted_exactly_when_it_is_one(eigenvalues, mixing, exponent):
+    """Q diag(λ) Qᵀ with a random rotation Q (from a QR factorisation) is a covariance exactly
+    when every λ >= 0: accepted then (and the interpolated covariance between grid times is one
+    too, a convex combination), refused naming the field when some λ is negative beyond the
+    tolerance (1e-6 of the largest here, far above the 1e-9 relative tolerance)."""
+    q, _ = np.linalg.qr(np.reshape(mixing, (3, 3)) + 3.0 * np.eye(3))
+    lam = np.array(eigenvalues) * 10.0 ** exponent
+    matrix = q @ np.diag(lam) @ q.T
+    matrix = 0.5 * (matrix + matrix.T)            # symmetric to the last bit: only λ decides
+    args = _with_covariance("position_covariances", 4, matrix)
+    top = max(abs(lam).max(), 1e-300)
+    if lam.min() >= 0.0:
+        prediction = BallPrediction(**args)
+        _, _, between = prediction.at(prediction.times[4] + 0.3 * (prediction.times[5] - prediction.times[4]))
+        assert np.linalg.eigvalsh(between)[0] >= -1e-12 * top
+    elif lam.min() < -1e-6 * top:
+        with pytest.raises(ValueError, match=r"^position_covariances\[4"):
+            BallPrediction(**args)
 
 
 def test_a_prediction_keeps_its_own_read_only_copies():

@@ -13,7 +13,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..primitives._validate import as_float_array, real_number
+from ..primitives._validate import as_float_array, first_bad, real_number
+
+#: A covariance is symmetric when |P[i, j] - P[j, i]| <= COVARIANCE_TOLERANCE * max |P| and
+#: positive semi-definite when its least eigenvalue is >= -COVARIANCE_TOLERANCE * its largest
+#: (each grid time's matrix on its own scale). The estimator's unscented transform gives
+#: asymmetries of ~3e-16 relative and no negative eigenvalue; 1e-9 leaves room for rounding in
+#: other producers while refusing anything that is not a covariance (a negative eigenvalue reads
+#: as an imaginary σ along some direction: a better-than-perfect prediction).
+COVARIANCE_TOLERANCE = 1e-9
 
 
 def _array(name: str, value) -> np.ndarray:
@@ -21,6 +29,30 @@ def _array(name: str, value) -> np.ndarray:
     a = np.array(as_float_array(name, value), dtype=float)
     a.flags.writeable = False
     return a
+
+
+def _check_covariances(name: str, a: np.ndarray) -> None:
+    """ValueError naming ``name[k]`` unless every (3, 3) matrix of ``a`` (finite, (K, 3, 3)) has
+    variances >= 0 and is symmetric and positive semi-definite (:data:`COVARIANCE_TOLERANCE`)."""
+    diagonal = np.diagonal(a, axis1=1, axis2=2)
+    if np.any(diagonal < 0.0):
+        i, j = np.argwhere(diagonal < 0.0)[0]
+        raise ValueError(f"{name}[{i}, {j}, {j}]: a variance must be >= 0, got {float(a[i, j, j])!r}")
+    scale = np.abs(a).max(axis=(1, 2))
+    gap = np.abs(a - a.transpose(0, 2, 1))
+    bad = gap.max(axis=(1, 2)) > COVARIANCE_TOLERANCE * scale
+    if np.any(bad):
+        k = int(np.flatnonzero(bad)[0])
+        i, j = np.unravel_index(int(np.argmax(gap[k])), (3, 3))
+        raise ValueError(f"{name}[{k}]: a covariance must be symmetric (within {COVARIANCE_TOLERANCE!r} "
+                         f"relative), got [{i}, {j}] = {float(a[k, i, j])!r} but [{j}, {i}] = "
+                         f"{float(a[k, j, i])!r}")
+    eig = np.linalg.eigvalsh(0.5 * (a + a.transpose(0, 2, 1)))
+    bad = eig[:, 0] < -COVARIANCE_TOLERANCE * np.maximum(eig[:, -1], 0.0)
+    if np.any(bad):
+        k = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"{name}[{k}]: a covariance must be positive semi-definite, got the "
+                         f"eigenvalue {float(eig[k, 0])!r} (largest {float(eig[k, -1])!r})")
 
 
 @dataclass(frozen=True)
@@ -36,7 +68,10 @@ class BallPrediction:
         """Checked, and kept as read-only private copies (the caller's arrays may change after;
         the planner relies on the order of ``times``). Numbers by the package's rules
         (``primitives._validate``: no strings, booleans, complex or None entries); a variance
-        (a covariance's diagonal) is >= 0 (a negative one read as σ = 0, a perfect prediction)."""
+        (a covariance's diagonal) is >= 0 (a negative one read as σ = 0, a perfect prediction);
+        each covariance is symmetric and positive semi-definite within
+        :data:`COVARIANCE_TOLERANCE` (the hit window reads σ off the diagonal, the planner's
+        interpolation assumes covariances)."""
         t = _array("times", self.times)
         k = t.shape[0] if t.ndim == 1 else -1
         if k < 2 or not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0.0):
@@ -45,12 +80,13 @@ class BallPrediction:
                   "position_covariances": (k, 3, 3), "velocity_covariances": (k, 3, 3)}
         for name, shape in shapes.items():
             a = _array(name, getattr(self, name))
-            if a.shape != shape or not np.all(np.isfinite(a)):
+            if a.shape != shape:
                 raise ValueError(f"{name}: must be a finite array of shape {shape}, got {a.shape}")
-            if a.ndim == 3 and np.any(np.diagonal(a, axis1=1, axis2=2) < 0.0):
-                i, j = np.argwhere(np.diagonal(a, axis1=1, axis2=2) < 0.0)[0]
-                raise ValueError(f"{name}[{i}, {j}, {j}]: a variance must be >= 0, got "
-                                 f"{float(a[i, j, j])!r}")
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"{name}: must be a finite array of shape {shape}, got "
+                                 f"{first_bad(name, a, ~np.isfinite(a))}")
+            if a.ndim == 3:
+                _check_covariances(name, a)
             object.__setattr__(self, name, a)
         object.__setattr__(self, "times", t)
         stamp = real_number("stamp", self.stamp, finite=False)
