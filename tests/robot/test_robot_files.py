@@ -5,6 +5,7 @@ a model that loads with a wrong number."""
 import re
 
 import pytest
+from hypothesis import given, settings, strategies as st
 
 from aerialswing import robot
 from aerialswing.robot.model import HYDRUS_DIR
@@ -239,3 +240,95 @@ def test_params_racket_link_not_moved_by_the_racket_joint(tmp_path, old, new, sh
     u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace(old, new, 1))
     with pytest.raises(ValueError, match=rf"hydrus\.toml.*\[racket\] link: {shown}"):
         robot.load(u, t)
+
+
+@pytest.mark.parametrize("edit, shown", [
+    (("thrust_min = 1.0 ", "thrust_maxx = 25.0\nthrust_min = 1.0 "),
+     r"\[rotor\]: unknown key 'thrust_maxx' \(known: thrust_min, thrust_max, drag_ratio, "
+     r"motor_time_constant\); did you mean 'thrust_max'\?"),
+    (("gravity = 9.80665", "gravity = 9.80665\ngravty = 1.62"), r"\[model\]: unknown key 'gravty' .*'gravity'\?"),
+    (('frame = "rotor2"\n', 'frame = "rotor2"\nspinn = 1\n'), r"\[\[rotors\]\] #2: unknown key 'spinn'"),
+    (("velocity_max = 8.0", "velocity_max = 8.0\nvelocity_maxx = 1.0"),
+     r"\[joints\.racket_joint\]: unknown key 'velocity_maxx' \(known: position_min, .*servo_time_constant\)"),
+    (("length = 0.68", "length = 0.68\nlenght = 0.5"), r"\[racket\]: unknown key 'lenght'"),
+    (("voltage = 25.2 ", "voltag = 22.2\nvoltage = 25.2 "), r"\[battery\]: unknown key 'voltag'"),
+    (("fc_t_min = 0.01", "fc_t_min = 0.01\nfc_x_min = 1.0"), r"\[flyable\]: unknown key 'fc_x_min'"),
+    (("exclude = []", "exclude = []\nexclude_pairs = []"), r"\[contact\]: unknown key 'exclude_pairs'"),
+    (("[rotor]  ", "[rotorr]\nthrust_max = 5.0\n\n[rotor]  "),
+     r": unknown top-level table or key 'rotorr' \(known: model, rotor, battery, .*\); did you mean 'rotor'\?"),
+])
+def test_params_unknown_key_is_named_with_the_known_ones(tmp_path, edit, shown):
+    # each loaded without a word: a misspelt key left the default (or the file's other value) in place
+    u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace(*edit, 1))
+    assert t.read_text() != (HYDRUS_DIR / "hydrus.toml").read_text()
+    with pytest.raises(ValueError, match=rf"hydrus\.toml.*{shown}"):
+        robot.load(u, t)
+
+
+@pytest.mark.parametrize("edit, shown", [
+    (("gravity = 9.80665", "gravity = 1e20"), r"\[model\] gravity: 1e\+20 m/s\^2 is outside the plausible range \[0\.1, 100\.0\]"),
+    (("gravity = 9.80665", "gravity = 980.665"), r"\[model\] gravity: 980\.665 m/s\^2"),
+    (("gravity = 9.80665", "gravity = 0.00980665"), r"\[model\] gravity: 0\.00980665 m/s\^2"),
+    (('frame = "rotor2"\n', 'frame = "rotor2"\nthrust_max = 2000.0\n'), r"\[\[rotors\]\] #2 thrust_max: 2000\.0 N"),
+    (("drag_ratio = 0.0172", "drag_ratio = 17.2"), r"\[rotor\] drag_ratio: 17\.2 m is outside"),
+    (("motor_time_constant = 0.01", "motor_time_constant = 10.0"), r"\[rotor\] motor_time_constant: 10\.0 s"),
+    (("servo_time_constant = 0.02", "servo_time_constant = 20.0"), r"servo_time_constant: 20\.0 s"),
+    (("length = 0.68", "length = 680.0"), r"\[racket\] length: 680\.0 m is outside the plausible range \[0\.0, 10\.0\]"),
+    (("head_center = [0.545, 0.0, 0.0]", "head_center = [545.0, 0.0, 0.0]"), r"\[racket\] head_center\[0\]: 545\.0 m"),
+    (("position = [0.3, 0.0, 0.013]", "position = [0.3, 0.0, -13.0]"), r"\[\[rotors\]\] #1 position\[2\]: -13\.0 m"),
+    (("[22.2, 23.2, 24.2, 25.2]", "[22.2, 23.2, 24.2, 25200.0]"), r"\[battery\] table_voltage\[3\]: 25200\.0 V"),
+    (("[16.8, 18.0, 19.0, 20.0]", "[16.8, 18.0, 19.0, 1e30]"), r"\[battery\] table_thrust_max\[3\]: 1e\+30 N"),
+])
+def test_params_absurd_physical_value_is_refused(tmp_path, edit, shown):
+    # each finite and of the right sign, and each loaded: a robot on no planet, a 680 m racket
+    u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace(*edit, 1))
+    assert t.read_text() != (HYDRUS_DIR / "hydrus.toml").read_text()
+    with pytest.raises(ValueError, match=rf"hydrus\.toml.*{shown}"):
+        robot.load(u, t)
+
+
+@pytest.mark.parametrize("old, new, shown", [
+    (LINK1_MASS, '<mass value="1e30"/>', r"link 'link1' <mass> value: 1e\+30 kg is outside the plausible range \[0\.0, 100\.0\]"),
+    (LINK1_MASS, '<mass value="587.12"/>', r"link 'link1' <mass> value: 587\.12 kg"),
+    (LINK1_INERTIA, 'ixx="1790" iyy="16050" izz="17140" ixy="0" ixz="670" iyz="0"',
+     r"link 'link1' <inertia> largest principal moment: 171\d\d\.\d* kg m\^2 is outside"),
+])
+def test_urdf_absurd_mass_or_inertia_is_refused(tmp_path, old, new, shown):
+    u, t = write_variant(tmp_path, urdf_edit=lambda s: s.replace(old, new, 1))
+    with pytest.raises(ValueError, match=rf"hydrus\.urdf.*{shown}"):
+        robot.load(u, t)
+
+
+def test_an_absurd_override_names_the_field():
+    with pytest.raises(ValueError, match=r"\[model\] gravity: 1e\+20 m/s\^2 is outside the plausible range"):
+        robot.load_hydrus(gravity=1e20)
+    with pytest.raises(ValueError, match=r"\[rotor\] thrust_max: 1e\+30 N is outside"):
+        robot.load_hydrus(thrust_max=1e30)
+
+
+@settings(max_examples=60, deadline=None, derandomize=True)
+@given(st.floats(-3.0, 4.0), st.sampled_from(["gravity", "thrust_max", "drag_ratio", "motor_time_constant"]))
+def test_a_plausible_value_loads_and_an_implausible_one_is_refused(exponent, field):
+    """10**exponent in the field: accepted exactly inside the documented range (the range's
+    own bounds from params_schema.RANGES), refused outside naming the field; the thrust range
+    stays non-empty (thrust_min 1.0 is below every tried thrust_max but the smallest)."""
+    from aerialswing.robot import params as P
+    from aerialswing.robot.params_schema import RANGES
+
+    raw = P.read_params(HYDRUS_DIR / "hydrus.toml")
+    raw.pop("battery")                                      # its table would set thrust_max
+    value = 10.0 ** exponent
+    section, kind = {"gravity": ("model", "gravity"), "thrust_max": ("rotor", "thrust"),
+                     "drag_ratio": ("rotor", "drag_ratio"),
+                     "motor_time_constant": ("rotor", "time_constant")}[field]
+    raw[section][field] = value
+    if field == "thrust_max":
+        raw["rotor"]["thrust_min"] = 0.0
+    low, high = RANGES[kind][:2]
+    joints = ["joint1", "joint2", "joint3", "racket_joint"]
+    limits = P.urdf_joint_limits(HYDRUS_DIR / "hydrus.urdf")
+    if low <= value <= high:
+        assert P.validate(raw, joints, limits)[section][field] == value
+    else:
+        with pytest.raises(ValueError, match=rf"\[{section}\] {field}: .* outside the plausible range"):
+            P.validate(raw, joints, limits)

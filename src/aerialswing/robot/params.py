@@ -2,9 +2,10 @@
 
 The parameter file carries what URDF has no element for (rotor thrust range, yaw drag ratio, spin
 signs, motor time constant, servo limits, racket sweet spot and face normal); the layout is the
-commented ``data/hydrus/hydrus.toml``. :func:`read_params` returns plain data (dicts, lists,
-floats) with every field present and checked; :func:`apply_overrides` applies the keyword overrides
-of :func:`aerialswing.robot.load_hydrus`.
+commented ``data/hydrus/hydrus.toml``. :func:`read_params` reads the file; :func:`validate` returns
+plain data (dicts, lists, floats) with every field present and checked, no key unknown and every
+physical number in its plausible range (``params_schema``); :func:`apply_overrides` applies the
+keyword overrides of :func:`aerialswing.robot.load_hydrus`.
 """
 
 from __future__ import annotations
@@ -21,9 +22,7 @@ from typing import Any
 
 import numpy as np
 
-ROTOR_SHARED = ("thrust_min", "thrust_max", "drag_ratio", "motor_time_constant")
-ROTOR_FIELDS = ("frame", "link", "position", "axis", "spin")
-JOINT_FIELDS = ("position_min", "position_max", "velocity_max", "torque_max")
+from .params_schema import JOINT_FIELDS, ROTOR_FIELDS, ROTOR_SHARED, check_keys, check_range
 
 #: Keyword overrides accepted by ``load_hydrus`` (besides ``racket`` and ``joints``): name -> (section, key)
 OVERRIDES = {
@@ -47,7 +46,10 @@ def _bad(where: str, what: str) -> ValueError:
     return ValueError(f"{where}: {what}")
 
 
-def _number(value: Any, where: str, *, positive: bool = False, nonneg: bool = False) -> float:
+def _number(value: Any, where: str, *, positive: bool = False, nonneg: bool = False,
+            plausible: str | None = None) -> float:
+    """A finite number (> 0 with ``positive``, >= 0 with ``nonneg``, inside
+    ``params_schema.RANGES[plausible]``), or ValueError naming ``where``."""
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise _bad(where, f"expected a number, got {value!r}")
     if isinstance(value, int) and abs(value) > 10**300:   # TOML integers are unbounded; float() overflows
@@ -59,13 +61,13 @@ def _number(value: Any, where: str, *, positive: bool = False, nonneg: bool = Fa
         raise _bad(where, f"expected a positive number, got {value!r}")
     if nonneg and x < 0:
         raise _bad(where, f"expected a number >= 0, got {value!r}")
-    return x
+    return x if plausible is None else check_range(plausible, x, where)
 
 
-def _vector(value: Any, where: str, n: int = 3) -> list[float]:
+def _vector(value: Any, where: str, n: int = 3, plausible: str | None = None) -> list[float]:
     if not isinstance(value, (list, tuple)) or len(value) != n:
         raise _bad(where, f"expected a list of {n} numbers, got {value!r}")
-    return [_number(x, f"{where}[{i}]") for i, x in enumerate(value)]
+    return [_number(x, f"{where}[{i}]", plausible=plausible) for i, x in enumerate(value)]
 
 
 def read_params(params_path: str | Path) -> dict:
@@ -154,6 +156,7 @@ def check_urdf_inertials(urdf_path: str | Path) -> None:
         mass = _urdf_number(mass_el, "value", f"{w} <mass>")
         if not (math.isfinite(mass) and mass >= 0):
             raise ValueError(f"{w} <mass> value: expected a finite number >= 0, got {mass!r}")
+        check_range("mass", mass, f"{w} <mass> value")
         i = {a: _urdf_number(inertia_el, a, f"{w} <inertia>") for a in ("ixx", "iyy", "izz", "ixy", "ixz", "iyz")}
         text = " ".join(f"{a}={v!r}" for a, v in i.items())
         if not all(math.isfinite(v) for v in i.values()):
@@ -166,6 +169,7 @@ def check_urdf_inertials(urdf_path: str | Path) -> None:
         if not (moments[0] > 0 and moments[0] + moments[1] >= moments[2] * (1 - 1e-9)):
             raise ValueError(f"{w} <inertia>: not a rigid body's inertia (principal moments "
                              f"{moments.tolist()}: need all > 0 and A + B >= C), got {text}")
+        check_range("inertia", float(moments[2]), f"{w} <inertia> largest principal moment")
 
 
 def validate(raw: dict, joint_names: list[str], urdf_limits: dict, where: str = "params") -> dict:
@@ -179,7 +183,8 @@ def validate(raw: dict, joint_names: list[str], urdf_limits: dict, where: str = 
         if name in p and not isinstance(p[name], dict):
             raise _bad(where, f"[{name}] must be a table, got {p[name]!r}")
     model = p.setdefault("model", {})
-    model["gravity"] = _number(model.get("gravity", 9.80665), f"{where} [model] gravity", positive=True)
+    model["gravity"] = _number(model.get("gravity", 9.80665), f"{where} [model] gravity", positive=True,
+                               plausible="gravity")
     rotor = _rotor_table(p, where)
     _rotors_tables(p, rotor, where)
     _joints_tables(p, joint_names, urdf_limits, where)
@@ -189,6 +194,7 @@ def validate(raw: dict, joint_names: list[str], urdf_limits: dict, where: str = 
     _racket_table(p, joint_names, where)
     contact = p.setdefault("contact", {})
     contact.setdefault("exclude", [])
+    check_keys(p, where)   # last: the other checks' messages are the more specific ones
     return p
 
 
@@ -199,7 +205,7 @@ def _model_options(model: dict, where: str) -> None:
             raise _bad(f"{where} [model] {key}", f"expected a name, got {model[key]!r}")
     if "allocation_length" in model:
         model["allocation_length"] = _number(model["allocation_length"], f"{where} [model] allocation_length",
-                                             positive=True)
+                                             positive=True, plausible="length")
     if "singular_tolerance" in model:   # allocation conditions lie in [0, 1]: 1 or more refuses every shape
         tol = _number(model["singular_tolerance"], f"{where} [model] singular_tolerance", nonneg=True)
         if not tol < 1:
@@ -221,14 +227,17 @@ def _rotor_table(p: dict, where: str) -> dict:
     for key in ROTOR_SHARED:
         if key not in rotor:
             raise _bad(f"{where} [rotor]", f"missing rotor parameter {key!r}")
-    rotor["thrust_min"] = _number(rotor["thrust_min"], f"{where} [rotor] thrust_min", nonneg=True)
-    rotor["thrust_max"] = _number(rotor["thrust_max"], f"{where} [rotor] thrust_max", positive=True)
+    rotor["thrust_min"] = _number(rotor["thrust_min"], f"{where} [rotor] thrust_min", nonneg=True,
+                                  plausible="thrust")
+    rotor["thrust_max"] = _number(rotor["thrust_max"], f"{where} [rotor] thrust_max", positive=True,
+                                  plausible="thrust")
     if rotor["thrust_max"] <= rotor["thrust_min"]:
         raise _bad(f"{where} [rotor]", f"thrust_max {rotor['thrust_max']} must exceed thrust_min {rotor['thrust_min']}")
     # positive: with no drag torque the rotors cannot yaw the robot (every shape's allocation is singular)
-    rotor["drag_ratio"] = _number(rotor["drag_ratio"], f"{where} [rotor] drag_ratio", positive=True)
+    rotor["drag_ratio"] = _number(rotor["drag_ratio"], f"{where} [rotor] drag_ratio", positive=True,
+                                  plausible="drag_ratio")
     rotor["motor_time_constant"] = _number(rotor["motor_time_constant"], f"{where} [rotor] motor_time_constant",
-                                           nonneg=True)
+                                           nonneg=True, plausible="time_constant")
     return rotor
 
 
@@ -250,7 +259,7 @@ def _rotors_tables(p: dict, rotor: dict, where: str) -> None:
         for key in ("frame", "link"):
             if not isinstance(r[key], str) or not r[key]:
                 raise _bad(w, f"{key} must be a link name, got {r[key]!r}")
-        r["position"] = _vector(r["position"], f"{w} position")
+        r["position"] = _vector(r["position"], f"{w} position", plausible="length")
         r["axis"] = _vector(r["axis"], f"{w} axis")
         norm = math.sqrt(sum(x * x for x in r["axis"]))
         if abs(norm - 1.0) > 1e-9:
@@ -259,7 +268,7 @@ def _rotors_tables(p: dict, rotor: dict, where: str) -> None:
             raise _bad(f"{w} spin", f"must be +1 or -1, got {r['spin']!r}")
         r["spin"] = int(r["spin"])
         for key in ("thrust_min", "thrust_max"):  # optional per-rotor range, defaults to [rotor]
-            r[key] = _number(r.get(key, rotor[key]), f"{w} {key}", nonneg=True)
+            r[key] = _number(r.get(key, rotor[key]), f"{w} {key}", nonneg=True, plausible="thrust")
         if not r["thrust_max"] > r["thrust_min"]:
             raise _bad(w, f"thrust_max {r['thrust_max']} must exceed thrust_min {r['thrust_min']}")
     frames = [r["frame"] for r in rotors]
@@ -297,7 +306,8 @@ def _joints_tables(p: dict, joint_names: list[str], urdf_limits: dict, where: st
         if not (j["velocity_max"] > 0 and j["torque_max"] > 0):
             raise _bad(w, "velocity_max and torque_max must be positive")
         if "servo_time_constant" in j:   # optional: the simulator's first-order servo (w = 1 / tau)
-            j["servo_time_constant"] = _number(j["servo_time_constant"], f"{w} servo_time_constant", positive=True)
+            j["servo_time_constant"] = _number(j["servo_time_constant"], f"{w} servo_time_constant", positive=True,
+                                               plausible="time_constant")
 
 
 def _agrees_with_urdf(value: float, urdf_value: float | None, where: str) -> None:
@@ -319,7 +329,7 @@ def _racket_table(p: dict, joint_names: list[str], where: str) -> None:
             raise _bad(w, f"link must be a link name, got {racket['link']!r}")
         if racket["joint"] not in joint_names:
             raise _bad(w, f"joint {racket['joint']!r} is not a movable joint of the URDF")
-        racket["sweet_spot"] = _vector(racket["sweet_spot"], f"{w} sweet_spot")
+        racket["sweet_spot"] = _vector(racket["sweet_spot"], f"{w} sweet_spot", plausible="length")
         _racket_geometry(racket, w)
         racket["face_normal"] = _vector(racket["face_normal"], f"{w} face_normal")
         norm = math.sqrt(sum(x * x for x in racket["face_normal"]))
@@ -333,10 +343,11 @@ def _racket_geometry(racket: dict, w: str) -> None:
     for key in ("length", "head_center"):
         if key not in racket:
             raise _bad(w, f"missing racket parameter {key!r}")
-    racket["length"] = _number(racket["length"], f"{w} length", positive=True)
-    racket["head_center"] = _vector(racket["head_center"], f"{w} head_center")
+    racket["length"] = _number(racket["length"], f"{w} length", positive=True, plausible="length")
+    racket["head_center"] = _vector(racket["head_center"], f"{w} head_center", plausible="length")
     if "head_radius" in racket:
-        racket["head_radius"] = _number(racket["head_radius"], f"{w} head_radius", nonneg=True)
+        racket["head_radius"] = _number(racket["head_radius"], f"{w} head_radius", nonneg=True,
+                                        plausible="length")
 
 
 def battery_thrust_max(battery: dict, where: str = "params [battery]") -> float:
@@ -348,8 +359,10 @@ def battery_thrust_max(battery: dict, where: str = "params [battery]") -> float:
     if not isinstance(volts, list) or not isinstance(thrust, list) or len(volts) != len(thrust) or len(volts) < 2:
         raise _bad(where, "table_voltage and table_thrust_max must be lists of the same length (>= 2), "
                           f"got {volts!r} and {thrust!r}")
-    volts = [_number(v, f"{where} table_voltage[{i}]", positive=True) for i, v in enumerate(volts)]
-    thrust = [_number(f, f"{where} table_thrust_max[{i}]", positive=True) for i, f in enumerate(thrust)]
+    volts = [_number(v, f"{where} table_voltage[{i}]", positive=True, plausible="voltage")
+             for i, v in enumerate(volts)]
+    thrust = [_number(f, f"{where} table_thrust_max[{i}]", positive=True, plausible="thrust")
+              for i, f in enumerate(thrust)]
     if any(b <= a for a, b in zip(volts, volts[1:])):
         raise _bad(where, f"table_voltage must be strictly increasing, got {volts}")
     v = battery.get("voltage")
@@ -377,7 +390,7 @@ def _battery(p: dict, where: str) -> None:
         return
     if not isinstance(battery, dict):
         raise _bad(where, f"[battery] must be a table, got {battery!r}")
-    f_max = battery_thrust_max(battery)
+    f_max = battery_thrust_max(battery, f"{where} [battery]")
     battery["voltage"] = float(battery["voltage"])
     rotor = p["rotor"]
     given = rotor.get("thrust_max")
