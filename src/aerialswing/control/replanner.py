@@ -36,6 +36,7 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from aerialswing.control.switching import SwitchingReference
+from aerialswing.primitives._validate import real_in
 
 
 @dataclass(frozen=True)
@@ -49,11 +50,9 @@ class ReplanSettings:
 
     def __post_init__(self):
         for name in ("period", "latency", "horizon", "commit_time", "keep_tolerance"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-                    or value < 0 or (value == 0 and name in ("period", "horizon")):
-                raise ValueError(f"{name}: must be a finite number of seconds"
-                                 f"{' > 0' if name in ('period', 'horizon') else ' >= 0'}, got {value!r}")
+            strict = name in ("period", "horizon")
+            real_in(name, getattr(self, name), "{name}: must be a finite number of seconds"
+                    f"{' > 0' if strict else ' >= 0'}, got {{value}}", low=0.0, low_open=strict)
 
 
 @dataclass

@@ -42,6 +42,7 @@ import numpy as np
 
 from aerialswing.control.controller import ControllerGains
 from aerialswing.control.reference import HoverReference
+from aerialswing.primitives._validate import real_in
 
 
 def safe_gains() -> ControllerGains:
@@ -57,14 +58,6 @@ def safe_gains() -> ControllerGains:
     (seeds 0-400) did, and the hits were the same."""
     return ControllerGains(position_p=np.array([6.0, 6.0, 12.0]), position_d=np.array([3.5, 3.5, 6.0]),
                            attitude_p=np.array([40.0, 40.0, 6.0]), attitude_d=np.array([11.0, 11.0, 4.0]))
-
-
-def _finite(value) -> bool:
-    """math.isfinite, False for an int too large for a float (10**400: OverflowError)."""
-    try:
-        return math.isfinite(value)
-    except OverflowError:
-        return False
 
 
 @dataclass(frozen=True)
@@ -94,12 +87,9 @@ class SupervisorSettings:
         for name in ("tracking_error_max", "tilt_max_deg", "saturation_time_max", "safe_height",
                      "attitude_error_max_deg", "attitude_error_time", "recovery_attitude_error_max_deg",
                      "recovery_attitude_error_time", "recovery_saturation_time_max"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not _finite(value) or value <= 0:
-                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-        p = self.persistence_s
-        if isinstance(p, bool) or not isinstance(p, (int, float)) or not _finite(p) or p < 0:
-            raise ValueError(f"persistence_s must be a finite number >= 0, got {p!r}")
+            real_in(name, getattr(self, name), "{name} must be a finite number > 0, got {value}",
+                    low=0.0, low_open=True)
+        real_in("persistence_s", self.persistence_s, "{name} must be a finite number >= 0, got {value}", low=0.0)
         if not 0 < self.tilt_max_deg < 90:
             raise ValueError(f"tilt_max_deg must be in (0, 90), got {self.tilt_max_deg!r}")
 

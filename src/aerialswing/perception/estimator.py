@@ -50,7 +50,7 @@ from scipy.stats import chi2
 
 from aerialswing import _core
 from aerialswing.perception.prediction import BallPrediction
-from aerialswing.primitives._validate import real_number
+from aerialswing.primitives._validate import real_in, real_number
 
 #: the most grid intervals a prediction may have (horizon / step): 2 s at 0.2 ms. The path holds
 #: 15 sigma points of 7 states per grid time (840 bytes), so 10,000 intervals are 8 MB; a
@@ -82,19 +82,15 @@ class BallFilterConfig:
     def __post_init__(self):
         for name in ("ball_mass", "ball_radius", "air_density", "gravity", "drag_prior_mean", "drag_prior_std",
                      "noise_m", "max_jump_m", "max_speed", "horizon_s", "prediction_step_s", "rk4_step_s"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not _finite(v) or v <= 0:
-                raise ValueError(f"{name}: must be a finite positive number, got {v!r}")
+            real_in(name, getattr(self, name), "{name}: must be a finite positive number, got {value}",
+                    low=0.0, low_open=True)
         for name in ("air_viscosity", "acceleration_psd", "drag_psd"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not _finite(v) or v < 0:
-                raise ValueError(f"{name}: must be a finite number >= 0, got {v!r}")
+            real_in(name, getattr(self, name), "{name}: must be a finite number >= 0, got {value}", low=0.0)
         if self.horizon_s / self.prediction_step_s > MAX_PREDICTION_STEPS * (1 + 1e-9):
             raise ValueError(f"horizon_s, prediction_step_s: at most {MAX_PREDICTION_STEPS} steps of the "
                              f"prediction grid, got {self.horizon_s!r} / {self.prediction_step_s!r}")
-        if isinstance(self.gate_probability, bool) or not isinstance(self.gate_probability, (int, float)) \
-                or not 0.0 < self.gate_probability < 1.0:
-            raise ValueError(f"gate_probability: must be in (0, 1), got {self.gate_probability!r}")
+        real_in("gate_probability", self.gate_probability, "{name}: must be in (0, 1), got {value}",
+                low=0.0, high=1.0, low_open=True, high_open=True)
         for name in ("init_observations", "reset_after"):
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < (3 if name == "init_observations" else 1):
@@ -109,14 +105,6 @@ class BallFilterConfig:
     def viscous_rate(self) -> float:
         """b = 6 pi r mu / m (1/s)."""
         return 6.0 * math.pi * self.ball_radius * self.air_viscosity / self.ball_mass
-
-
-def _finite(v) -> bool:
-    """math.isfinite, False for an int too large for a float (10**400: OverflowError)."""
-    try:
-        return math.isfinite(v)
-    except OverflowError:
-        return False
 
 
 @dataclass

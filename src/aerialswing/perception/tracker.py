@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerialswing.primitives._validate import integer, real_number, show
+from aerialswing.primitives._validate import integer, real_in, real_number, show
 
 #: the largest time (s) the tracker takes: far beyond any flight, and small enough that one tick
 #: (1/rate_hz) still moves a float of that size (at 1e14 s, 1/120 s is below its resolution)
@@ -48,13 +48,8 @@ class TrackerConfig:
                   ("latency_s", self.latency_s, 0.0, 10.0, True),
                   ("drop_probability", self.drop_probability, 0.0, 1.0, True))
         for name, value, lo, hi, closed in checks:
-            try:
-                v = real_number(name, value, finite=False)   # no strings, booleans, None
-            except ValueError:
-                v = math.nan
-            ok = math.isfinite(v) and (lo <= v if closed else lo < v) and v <= hi
-            if not ok:
-                raise ValueError(f"{name}: must be a finite number in {'[' if closed else '('}{lo}, {hi}], got {value!r}")
+            real_in(name, value, f"{{name}}: must be a finite number in {'[' if closed else '('}{lo}, {hi}], "
+                    "got {value}", low=lo, high=hi, low_open=not closed)
 
 
 class MocapBallTracker:

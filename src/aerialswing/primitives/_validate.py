@@ -26,7 +26,7 @@ import numbers
 import numpy as np
 
 __all__ = ["as_float_array", "vec3_rows", "durations", "threads_arg", "first_bad", "show",
-           "real_number", "integer", "MAX_THREADS"]
+           "real_number", "real_scalar", "real_in", "integer", "MAX_THREADS"]
 
 #: The largest ``threads`` argument (the C++ core takes an ``int``; more workers than this is
 #: never useful, and the core never starts more than one per 2048 items anyway).
@@ -150,6 +150,32 @@ def real_number(name: str, value, *, finite: bool = True, minimum: float | None 
         raise ValueError(f"{name} must be finite, got {x!r}")
     if minimum is not None and (x < minimum or (strict_minimum and x == minimum) or math.isnan(x)):
         raise ValueError(f"{name} must be {'>' if strict_minimum else '>='} {minimum!r}, got {x!r}")
+    return x
+
+
+def real_scalar(value) -> float | None:
+    """A real scalar (Python or numpy int or float; not bool, string, None, complex or an array)
+    as a float, an int too large for a float as ±inf; None for anything else. The one test of
+    "is this a number" that the settings classes build their checks and messages on."""
+    if _is_int(value):
+        try:
+            return float(value)
+        except OverflowError:
+            return math.inf if value > 0 else -math.inf
+    return float(value) if _is_real(value) else None
+
+
+def real_in(name: str, value, message: str, *, low: float = -math.inf, high: float = math.inf,
+            low_open: bool = False, high_open: bool = False) -> float:
+    """A finite real scalar (:func:`real_scalar`) in the interval from ``low`` to ``high`` (open
+    at an end with ``low_open`` / ``high_open``) as a Python float; otherwise
+    ``ValueError(message)`` with ``{name}`` and ``{value}`` (the value as :func:`show` prints it)
+    filled in. The message is the caller's: each settings class keeps its own wording, the rule
+    for what is a number is this module's."""
+    x = real_scalar(value)
+    if x is None or not math.isfinite(x) or not ((x > low if low_open else x >= low)
+                                                 and (x < high if high_open else x <= high)):
+        raise ValueError(message.format(name=name, value=show(value)))
     return x
 
 

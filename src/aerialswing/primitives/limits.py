@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from ._validate import as_float_array, show
+from ._validate import as_float_array, real_number, show
 
 __all__ = ["Limits"]
 
@@ -21,16 +21,6 @@ def _fmt(x: float) -> str:
 
 def _fmt3(v) -> str:
     return "(" + ", ".join(_fmt(x) for x in v) + ")"
-
-
-def _finite_scalar(name: str, value) -> float:
-    arr = as_float_array(name, value)
-    if arr.ndim != 0:
-        raise ValueError(f"{name} must be a scalar, got shape {arr.shape}")
-    x = float(arr)
-    if not math.isfinite(x):
-        raise ValueError(f"{name} must be finite, got {x!r}")
-    return x
 
 
 def _vec3(name: str, value, *, allow_inf: bool = False) -> tuple[float, float, float]:
@@ -111,15 +101,15 @@ class Limits:
                  halfspaces=(), spheres=(), boxes=()):
         if thrust is not None:
             f_min, f_max = _pair("thrust", thrust)
-            f_min = _finite_scalar("thrust f_min", f_min)
-            f_max = _finite_scalar("thrust f_max", f_max)
+            f_min = real_number("thrust f_min", f_min)
+            f_max = real_number("thrust f_max", f_max)
             if f_min < 0:
                 raise ValueError(f"thrust: f_min must be >= 0, got {f_min!r}")
             if f_min >= f_max:
                 raise ValueError(f"thrust: f_min must be < f_max, got ({f_min!r}, {f_max!r})")
             thrust = (f_min, f_max)
         if body_rate is not None:
-            body_rate = _finite_scalar("body_rate", body_rate)
+            body_rate = real_number("body_rate", body_rate)
             if body_rate < 0:
                 raise ValueError(f"body_rate must be >= 0, got {body_rate!r}")
         if velocity is not None:
@@ -132,12 +122,12 @@ class Limits:
             normal = _vec3(f"halfspaces[{i}] normal", normal)
             if not any(normal):
                 raise ValueError(f"halfspaces[{i}]: zero normal {normal!r}")
-            hs.append((normal, _finite_scalar(f"halfspaces[{i}] offset", offset)))
+            hs.append((normal, real_number(f"halfspaces[{i}] offset", offset)))
         sp = []
         for i, s in enumerate(_items(spheres)):
             center, radius = _pair(f"spheres[{i}]", s, "(center, radius)")
             center = _vec3(f"spheres[{i}] center", center)
-            radius = _finite_scalar(f"spheres[{i}] radius", radius)
+            radius = real_number(f"spheres[{i}] radius", radius)
             if radius < 0:
                 raise ValueError(f"spheres[{i}]: negative radius {radius!r}")
             sp.append((center, radius))

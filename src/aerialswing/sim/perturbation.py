@@ -40,6 +40,7 @@ import mujoco
 import numpy as np
 
 from aerialswing.control import EstimatorConfig
+from aerialswing.primitives._validate import real_scalar, show
 
 #: EstimatorConfig fields scaled by ``noise_scale``
 NOISE_FIELDS = ("position_noise_m", "velocity_noise_mps", "attitude_noise_rad", "gyro_noise_radps",
@@ -50,15 +51,10 @@ _LIMITS = {"mass_scale": (0.2, 5.0), "inertia_scale": (0.2, 5.0), "noise_scale":
 
 
 def _finite(name: str, value) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+    x = real_scalar(value)
+    if x is None:
         raise ValueError(f"{name} must be a number, got {value!r}")
-    try:
-        x = float(value)
-    except OverflowError:   # an int too large for a float
-        x = math.inf
     if not math.isfinite(x):
-        from aerialswing.primitives._validate import show
-
         raise ValueError(f"{name} must be finite, got {show(value)}")
     return x
 

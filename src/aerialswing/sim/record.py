@@ -139,17 +139,10 @@ def _finite_array(key: str, value) -> np.ndarray:
 def _number(key: str, value, *, allow_none: bool) -> float | None:
     if value is None and allow_none:
         return None
-    number = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, (bool, np.bool_))
-    try:
-        finite = number and math.isfinite(value)
-    except OverflowError:   # an int too large for a float
-        finite = False
-    if not finite:
-        from aerialswing.primitives._validate import show
+    from aerialswing.primitives._validate import real_in
 
-        raise ValueError(f"{_field(key)}: must be a finite number{' or null' if allow_none else ''}, "
-                         f"got {show(value)}")
-    return float(value)
+    return real_in(_field(key), value, f"{{name}}: must be a finite number{' or null' if allow_none else ''}, "
+                   "got {value}")
 
 
 def _phases(value) -> list:
