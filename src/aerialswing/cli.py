@@ -10,7 +10,8 @@ import argparse
 import os
 
 from aerialswing import __version__
-from aerialswing.cli_support import (MAX_CANDIDATES, MAX_SWEEP, accept_negative_exponents, add_battery_voltage,
+from aerialswing.sizes import MAX_CANDIDATES, MAX_SWEEP
+from aerialswing.cli_support import (accept_negative_exponents, add_battery_voltage,
                                      add_seed, add_threads, add_vector, finite_float, integer, run_guarded,
                                      yaw_float)
 

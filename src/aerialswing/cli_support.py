@@ -40,12 +40,6 @@ EXIT_INFEASIBLE = 3
 EXIT_INTERRUPTED = 130
 EXIT_STDOUT_CLOSED = 141
 
-#: the largest candidate / primitive count a command accepts: 10⁷ candidates need about 3 GB
-#: (the planner's workspace is 162 bytes per candidate, the batch and its check more); beyond
-#: that a run would only end in an out-of-memory error
-MAX_CANDIDATES = 10_000_000
-#: the largest sweep (each ball is a closed-loop simulation of several seconds)
-MAX_SWEEP = 100_000
 #: seeds are numpy ``SeedSequence`` entropy: non-negative; a sweep's seed + i stays below 2⁶³
 MAX_SEED = 10**18
 

@@ -137,11 +137,40 @@ def test_reach_bound_is_necessary_not_tighter(model):
     assert outside.status == OUT_OF_REACH
 
 
-def test_the_candidate_bound_is_the_clis():
-    from aerialswing.cli_support import MAX_CANDIDATES
-    from aerialswing.planning.problem import MAX_CANDIDATES as planner_bound
+def test_the_candidate_bound_is_the_clis(capsys):
+    """One bound, defined once (``aerialswing.sizes``): the planner refuses one candidate more
+    than it, and so does the CLI at parse time (exit 2, before any planning), naming the bound."""
+    from cli_helpers import cli
 
-    assert planner_bound == MAX_CANDIDATES
+    from aerialswing.planning.problem import MAX_CANDIDATES
+
+    with pytest.raises(ValueError, match=rf"^candidates: .*<= {MAX_CANDIDATES}, got {MAX_CANDIDATES + 1}$"):
+        SamplingSettings(candidates=MAX_CANDIDATES + 1)
+    assert cli(["plan", "--candidates", str(MAX_CANDIDATES + 1)]) == 2
+    assert f"in [1, {MAX_CANDIDATES}], got {MAX_CANDIDATES + 1}" in capsys.readouterr().err
+
+
+def test_no_library_module_imports_the_cli():
+    """The layers below the command line own their bounds (``aerialswing.sizes``): sim's
+    sweeps took MAX_SWEEP from ``cli_support``, the planner kept its own copy of the CLI's
+    MAX_CANDIDATES. Only the CLI itself and the commands (``command.py``, ``*_command.py``)
+    may import ``aerialswing.cli`` or ``aerialswing.cli_support``."""
+    import ast
+    from pathlib import Path
+
+    import aerialswing
+
+    root = Path(aerialswing.__file__).parent
+    offenders = []
+    for path in root.rglob("*.py"):
+        if path.name in ("cli.py", "cli_support.py", "__main__.py", "command.py") or path.name.endswith("_command.py"):
+            continue
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import)
+                     else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
+            offenders += [f"{path.relative_to(root)}: {n}" for n in names
+                          if n in ("aerialswing.cli", "aerialswing.cli_support") or n.endswith("cli_support")]
+    assert offenders == []
 
 
 def test_a_huge_verify_best_is_every_candidate(model):

@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from aerialswing.cli_support import MAX_SWEEP, output_file
+from aerialswing.cli_support import output_file
+from aerialswing.sizes import MAX_SWEEP
 
 
 def campaign_jobs(conditions, n: int, seed: int) -> list:

@@ -14,11 +14,7 @@ from dataclasses import dataclass, field, fields
 import numpy as np
 
 from ..primitives._validate import as_float_array, integer, real_number, show, threads_arg
-
-#: the most candidates a plan samples (``SamplingSettings.candidates``): the planner's workspace
-#: is 162 bytes a candidate and the batch and its check more, about 3 GB at 10⁷; 10¹² asked numpy
-#: for 147 TB. The CLI's bound (``cli_support.MAX_CANDIDATES``, kept equal by a test)
-MAX_CANDIDATES = 10_000_000
+from ..sizes import MAX_CANDIDATES   # the most candidates a plan samples (defined there for the CLI too)
 GRAVITY = (0.0, 0.0, -9.80665)   # standard gravity (the real Hydrus stack's); a model states its own
 TENNIS_BALL_RADIUS = 0.0335  # m (Ø 6.7 cm)
 TENNIS_BALL_MASS = 0.057     # kg

@@ -17,7 +17,8 @@ from pathlib import Path
 
 import numpy as np
 
-from aerialswing.cli_support import MAX_SWEEP, output_file, output_folder
+from aerialswing.cli_support import output_file, output_folder
+from aerialswing.sizes import MAX_SWEEP
 from aerialswing.sim.record import json_default as _json_default
 from aerialswing.textsummary import aligned_lines, fmt
 

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerialswing.cli_support import MAX_SWEEP as MAX_SAMPLES   # what a sweep flies at most
+from aerialswing.sizes import MAX_SWEEP as MAX_SAMPLES   # what a sweep flies at most
 from aerialswing.errors import NoFeasiblePlan
 from aerialswing.sim.build import BALL_RADIUS, SimConfig, build
 from aerialswing.sim.runner import RunConfig, SimResult, Simulation

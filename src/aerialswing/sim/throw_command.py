@@ -12,7 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerialswing.cli_support import MAX_SWEEP, output_file, output_folder
+from aerialswing.cli_support import output_file, output_folder
+from aerialswing.sizes import MAX_SWEEP
 from aerialswing.robot import load_hydrus
 from aerialswing.sim.command import METRIC_KEYS, _fmt, _write_json, aligned_lines
 from aerialswing.sim.throw import simulate_throw

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerialswing.cli_support import MAX_SWEEP as MAX_SAMPLES   # what a sweep flies at most
+from aerialswing.sizes import MAX_SWEEP as MAX_SAMPLES   # what a sweep flies at most
 from aerialswing.sim.ball import AIR_DENSITY, AIR_VISCOSITY, GRAVITY, check_drag_coefficient, reference_flight
 
 LAUNCHER_DISTANCE = (7.0, 10.0)
