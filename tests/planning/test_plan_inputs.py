@@ -6,7 +6,7 @@ import math
 import numpy as np
 import pytest
 
-from aerialswing.planning import PlannerLimits, SamplingSettings, plan_swing
+from aerialswing.planning import PlannerLimits, PlannerSettings, SamplingSettings, plan_swing
 from aerialswing.planning.reach import OUT_OF_REACH
 from aerialswing.robot import load_hydrus
 
@@ -218,3 +218,56 @@ def test_a_yaw_too_large_to_hold_an_angle_is_refused(model, tmp_path, capsys):
     assert exit_info.value.code == 2
     assert "argument --yaw: |yaw| must be at most 1e+06 rad, got 1e300" in capsys.readouterr().err
     assert not (tmp_path / "p").exists()
+
+
+# field, the largest plausible value (accepted), the first refused one, the range's text in the message
+_P, _S, _L = PlannerSettings, SamplingSettings, PlannerLimits
+RANGE_CASES = [
+    (_P, "ball_mass", 1.0, 1.0 + 1e-9, r"ball_mass: must be in \[0, 1\] kg"),
+    (_P, "ball_radius", 0.5, 0.5001, r"ball_radius: must be in \[0, 0\.5\] m"),
+    (_P, "ball_clearance", 1.0, 1.0001, r"ball_clearance: must be in \[0, 1\] m"),
+    (_P, "normal_tolerance", math.pi, 3.1416, r"normal_tolerance: must be in \[0, 3\.14159\] rad"),
+    (_P, "hit_speed_target", 100.0, 100.5, r"hit_speed_target: must be in \[0, 100\] m/s"),
+    (_P, "hit_speed_band", 100.0, 1e308, r"hit_speed_band: must be in \[0, 100\] m/s"),
+    (_P, "max_yaw_excursion", 2 * math.pi, 6.3, r"max_yaw_excursion: must be in \[0, 6\.28319\] rad"),
+    (_P, "ball_sigma_fraction", 10.0, 10.5, r"ball_sigma_fraction: must be in \[0, 10\] \("),
+    (_P, "hit_time_step", 1.0, 1.5, r"hit_time_step: must be in \[0\.001, 1\] s"),
+    (_P, "max_time_to_hit", 60.0, 60.5, r"max_time_to_hit: must be in \[0, 60\] s"),
+    (_P, "swing_torque_fraction", 1e-3, 1e-308, r"swing_torque_fraction: must be in \[0\.001, 1\] \("),
+    (_S, "hit_speed", (0.2, 50.0), (0.2, 1e308), r"hit_speed\[1\]: must be in \[0, 50\] m/s"),
+    (_S, "average_speed", (0.6, 50.0), (0.6, 51.0), r"average_speed\[1\]: must be in \[0, 50\] m/s"),
+    (_S, "hit_acceleration_max", 100.0, 101.0, r"hit_acceleration_max: must be in \[0, 100\] m/s\^2"),
+    (_S, "path_stretch", 1.0, 0.99, r"path_stretch: must be in \[1, 10\] \("),
+    (_S, "duration", (0.6, 60.0), (1e307, 1e308), r"duration\[0\]: must be in \[0, 60\] s"),
+    (_S, "check_dt", 1e-4, 1e-308, r"check_dt: must be in \[0\.0001, 0\.1\] s"),
+    (_S, "check_dt", 0.1, 1e308, r"check_dt: must be in \[0\.0001, 0\.1\] s"),
+    (_L, "body_rate_max", 100.0, 10**30, r"limits\.body_rate_max: must be in \[0, 100\] rad/s"),
+    (_L, "velocity_max", (50.0, 4.5, 2.0), (4.5, 4.5, 1e308), r"limits\.velocity_max\[2\]: must be in \[0, 50\]"),
+    (_L, "acceleration_z", (-100.0, 100.0), (-1e308, 5.0), r"limits\.acceleration_z\[0\]: must be in \[-100, 100\]"),
+    (_L, "thrust", (0.0, 1000.0), (3.0, 1e20), r"limits\.thrust\[1\]: must be in \[0, 1000\] m/s\^2"),
+    (_L, "floor_height", -1000.0, 1e308, r"limits\.floor_height: must be in \[-1000, 1000\] m"),
+    (_L, "body_depth", 10.0, 10.5, r"limits\.body_depth: must be in \[0, 10\] m"),
+    (_L, "whole_body_thrust_margin", 1000.0, 1e308, r"limits\.whole_body_thrust_margin: must be in \[0, 1000\] N"),
+]
+
+
+@pytest.mark.parametrize("cls, field, largest, refused, match", RANGE_CASES,
+                         ids=[f"{c.__name__}.{f}" for c, f, *_ in RANGE_CASES])
+def test_an_absurd_setting_is_refused_where_it_is_given(cls, field, largest, refused, match):
+    """Each was accepted and failed deep in a plan under an internal name (ball_mass 1e308:
+    "brake_per_speed: must be finite", check_dt 1e-308: "dt: ... too small", floor_height 1e308:
+    "arena: need lower + 2·margin < upper"), or planned "not_finite" (duration 1e307, hit speed
+    1e308, swing_torque_fraction 1e-308) or against a limit no robot has. The documented bound
+    itself is accepted."""
+    assert getattr(cls(**{field: largest}), field) == (pytest.approx(largest) if isinstance(largest, tuple)
+                                                       else largest)
+    with pytest.raises(ValueError, match=rf"^{match}.* got "):
+        cls(**{field: refused})
+
+
+def test_the_ball_mass_that_broke_the_yaw_brake_names_itself(model):
+    with pytest.raises(ValueError, match=r"^ball_mass: must be in \[0, 1\] kg \(.*\), got 1e\+308$"):
+        plan_swing(model, START, BALL, ball_mass=1e308, candidates=200, threads=1)
+    with pytest.raises(ValueError, match=r"^max_hit_slots: must be at most 100000 .*got an integer of 41 digits"):
+        PlannerSettings(max_hit_slots=10**40)
+    assert "Plausible ranges" in PlannerSettings.__doc__ and "``ball_mass``: [0, 1] kg" in PlannerSettings.__doc__

@@ -31,8 +31,8 @@ import numpy as np
 
 from ..perception.prediction import BallPrediction
 from .plan import SwingPlan
-from ..primitives._validate import show
-from .problem import (TENNIS_BALL_MASS, TENNIS_BALL_RADIUS, Arena, Obstacles, PlannerLimits,
+from ..primitives._validate import check_ranges, ranges_doc, show
+from .problem import (MAX_DURATION, TENNIS_BALL_MASS, TENNIS_BALL_RADIUS, Arena, Obstacles, PlannerLimits,
                       SamplingSettings, finite, positive, robot_model, vector3, yaw_or_none)
 from .selection import (HIT_SPEED_BAND, HIT_SPEED_TARGET, MAX_YAW_EXCURSION, _norm,
                         plan_fixed_ball, racket_joint_index)
@@ -101,14 +101,19 @@ class PlannerSettings:
         slots = self.max_hit_slots
         if isinstance(slots, bool) or not isinstance(slots, (int, np.integer)) or slots < 1:
             raise ValueError(f"max_hit_slots: must be an integer >= 1, got {slots!r}")
+        if slots > MAX_HIT_SLOTS_LIMIT:
+            raise ValueError(f"max_hit_slots: must be at most {MAX_HIT_SLOTS_LIMIT} (more than a minute's "
+                             f"window has at 1 ms), got {show(slots)}")
         self.max_hit_slots = int(slots)
         self.swing_torque_fraction = positive("swing_torque_fraction", self.swing_torque_fraction)
         if self.swing_torque_fraction > 1.0:
             raise ValueError(f"swing_torque_fraction: a share of the racket servo's torque, in "
                              f"(0, 1], got {self.swing_torque_fraction!r}")
         if self.max_time_to_hit is not None:
-            latest = positive("max_time_to_hit", self.max_time_to_hit)
-            self.max_time_to_hit = latest
+            self.max_time_to_hit = positive("max_time_to_hit", self.max_time_to_hit)
+        check_ranges(self, PLANNER_RANGES)
+        if self.max_time_to_hit is not None:
+            latest = self.max_time_to_hit
             self.sampling = SamplingSettings(**{**self.sampling.__dict__, "duration": (
                 min(self.sampling.duration[0], 0.5 * latest), latest)})
 
@@ -126,6 +131,27 @@ class PlannerSettings:
         if self.arena is not None and not isinstance(self.arena, Arena):
             raise ValueError(f"arena: expected aerialswing.planning.Arena, got "
                              f"{type(self.arena).__name__}")
+
+
+#: PlannerSettings' plausible ranges (field: low, high, unit, reason); ``max_hit_slots`` is an
+#: integer in [1, MAX_HIT_SLOTS_LIMIT]
+PLANNER_RANGES = {
+    "normal_tolerance": (0.0, math.pi, "rad", "no two directions are further apart"),
+    "ball_radius": (0.0, 0.5, "m", "a ball a racket hits; tennis 0.0335 m"),
+    "ball_mass": (0.0, 1.0, "kg", "a ball a racket hits; tennis 0.057 kg"),
+    "ball_clearance": (0.0, 1.0, "m", "the body's gap to the ball; default 0.02 m"),
+    "swing_torque_fraction": (1e-3, 1.0, "", "a share of the racket servo's torque; below 1e-3 the "
+                              "stroke's profile overflows"),
+    "hit_speed_target": (0.0, 100.0, "m/s", "the fastest tennis serve is 73 m/s"),
+    "hit_speed_band": (0.0, 100.0, "m/s", "the fastest tennis serve is 73 m/s"),
+    "max_yaw_excursion": (0.0, 2 * math.pi, "rad", "a full turn"),
+    "ball_sigma_fraction": (0.0, 10.0, "", "of the racket head's radius: 10 takes any prediction"),
+    "hit_time_step": (MIN_HIT_TIME_STEP, 1.0, "s", "the window of a 2-s prediction"),
+    "max_time_to_hit": (0.0, MAX_DURATION, "s", "a swing is planned seconds ahead; default 2 s"),
+}
+#: the most hit slots asked for: more than the finest grid (1 ms) has in a minute's window
+MAX_HIT_SLOTS_LIMIT = 100_000
+PlannerSettings.__doc__ += ranges_doc(PLANNER_RANGES)
 
 
 class Planner:

@@ -13,11 +13,18 @@ from dataclasses import dataclass, field, fields
 
 import numpy as np
 
-from ..primitives._validate import as_float_array, integer, real_number, show, threads_arg
+from ..primitives._validate import (as_float_array, check_ranges, integer, ranges_doc, real_number, show,
+                                    threads_arg)
 from ..sizes import MAX_CANDIDATES   # the most candidates a plan samples (defined there for the CLI too)
 GRAVITY = (0.0, 0.0, -9.80665)   # standard gravity (the real Hydrus stack's); a model states its own
 TENNIS_BALL_RADIUS = 0.0335  # m (Ø 6.7 cm)
 TENNIS_BALL_MASS = 0.057     # kg
+#: the longest time to the hit a plan samples (s; ``SamplingSettings.duration``,
+#: ``PlannerSettings.max_time_to_hit``): a swing is planned seconds ahead (default 2 s), and
+#: durations of 1e307 s overflowed the primitives (every candidate "not_finite")
+MAX_DURATION = 60.0
+#: speeds and accelerations no multirotor reaches (the bounds of the plausible ranges below)
+_FASTEST, _HARDEST = 50.0, 100.0   # m/s, m/s² (about 10 g)
 
 
 def vector3(name: str, value, *, allow_none: bool = False) -> np.ndarray | None:
@@ -376,6 +383,7 @@ class PlannerLimits:
         self.body_depth = positive("limits.body_depth", self.body_depth, allow_zero=True)
         self.whole_body_thrust_margin = positive("limits.whole_body_thrust_margin",
                                                  self.whole_body_thrust_margin, allow_zero=True)
+        check_ranges(self, LIMITS_RANGES, "limits.")
 
     def acceleration_box(self, near_floor: bool = False) -> tuple[np.ndarray, np.ndarray]:
         ax, ay = self.near_floor_acceleration_max if near_floor else self.acceleration_max
@@ -404,6 +412,23 @@ class PlannerLimits:
 
     def __repr__(self) -> str:
         return _repr(self)
+
+
+#: PlannerLimits' plausible ranges (field: low, high, unit, reason)
+LIMITS_RANGES = {
+    "thrust": (0.0, 10 * _HARDEST, "m/s^2", "mass-normalised thrust of 100 g"),
+    "body_rate_max": (0.0, 100.0, "rad/s", "the attitude loop's bandwidth is about 12 rad/s"),
+    "velocity_max": (0.0, _FASTEST, "m/s", "faster than a multirotor flies"),
+    "acceleration_max": (0.0, _HARDEST, "m/s^2", "about 10 g"),
+    "acceleration_z": (-_HARDEST, _HARDEST, "m/s^2", "about 10 g"),
+    "near_floor_acceleration_max": (0.0, _HARDEST, "m/s^2", "about 10 g"),
+    "near_floor_acceleration_z": (-_HARDEST, _HARDEST, "m/s^2", "about 10 g"),
+    "floor_height": (-1000.0, 1000.0, "m", "a floor a kilometre from the world origin is a frame slip"),
+    "floor_margin": (0.0, 10.0, "m", "default 0.05 m"),
+    "body_depth": (0.0, 10.0, "m", "Hydrus reaches 0.18 m below its links"),
+    "whole_body_thrust_margin": (0.0, 1000.0, "N", "no rotor's thrust range; Hydrus 1-20 N"),
+}
+PlannerLimits.__doc__ += ranges_doc(LIMITS_RANGES)
 
 
 @dataclass
@@ -464,6 +489,19 @@ class SamplingSettings:
         self.check_dt = positive("check_dt", self.check_dt)
         if self.threads is not None:
             self.threads = _named(threads_arg, None, self.threads)
+        check_ranges(self, SAMPLING_RANGES)
 
     def __repr__(self) -> str:
         return _repr(self)
+
+
+#: SamplingSettings' plausible ranges (field: low, high, unit, reason)
+SAMPLING_RANGES = {
+    "hit_speed": (0.0, _FASTEST, "m/s", "faster than a multirotor flies"),
+    "hit_acceleration_max": (0.0, _HARDEST, "m/s^2", "about 10 g"),
+    "average_speed": (0.0, _FASTEST, "m/s", "faster than a multirotor flies"),
+    "path_stretch": (1.0, 10.0, "", "a path is at least the straight line; default 1.2"),
+    "duration": (0.0, MAX_DURATION, "s", "a swing is planned seconds ahead; default 2 s"),
+    "check_dt": (1e-4, 0.1, "s", "coarser misses the 0.3-s stroke, finer passes 1e7 samples a plan"),
+}
+SamplingSettings.__doc__ += ranges_doc(SAMPLING_RANGES)

@@ -26,7 +26,7 @@ import numbers
 import numpy as np
 
 __all__ = ["as_float_array", "vec3_rows", "durations", "threads_arg", "first_bad", "show",
-           "real_number", "real_scalar", "real_in", "integer", "MAX_THREADS"]
+           "real_number", "real_scalar", "real_in", "in_range", "check_ranges", "ranges_doc", "integer", "MAX_THREADS"]
 
 #: The largest ``threads`` argument (the C++ core takes an ``int``; more workers than this is
 #: never useful, and the core never starts more than one per 2048 items anyway).
@@ -177,6 +177,43 @@ def real_in(name: str, value, message: str, *, low: float = -math.inf, high: flo
                                                  and (x < high if high_open else x <= high)):
         raise ValueError(message.format(name=name, value=show(value)))
     return x
+
+
+def in_range(name: str, value, bounds: tuple) -> float:
+    """``value`` checked against a plausible range ``bounds = (low, high, unit, why)`` (closed;
+    ``why`` says where the bound comes from): a float, or a ValueError naming ``name``, the range
+    with its reason and the value. For the settings classes' ``RANGES`` tables: absurd but finite
+    values (1e308, 1e-308, a huge int) are refused where they are given, not deep in a run under
+    an internal name."""
+    low, high, unit, why = bounds
+    return real_in(name, value, f"{{name}}: must be in {_span(low, high, unit)} ({why}), got {{value}}",
+                   low=low, high=high)
+
+
+def _span(low: float, high: float, unit: str) -> str:
+    return f"[{low:g}, {high:g}]" + (f" {unit}" if unit else "")
+
+
+def check_ranges(obj, ranges: dict, prefix: str = "") -> None:
+    """Every field of ``obj`` named in ``ranges`` (:func:`in_range`'s bounds) inside its range:
+    a scalar, or each entry of a tuple / list / array (named ``field[i]``); None is skipped
+    (an optional field left out). Run after a class's own checks, which keep their messages."""
+    for name, bounds in ranges.items():
+        value = getattr(obj, name)
+        if value is None:
+            continue
+        if isinstance(value, (tuple, list, np.ndarray)):
+            for i, x in enumerate(np.asarray(value, dtype=float).reshape(-1).tolist()):
+                in_range(f"{prefix}{name}[{i}]", x, bounds)
+        else:
+            in_range(prefix + name, value, bounds)
+
+
+def ranges_doc(ranges: dict) -> str:
+    """Docstring lines for a ``RANGES`` table (appended to the class docstring, so that it states
+    the bounds the class checks)."""
+    lines = [f"    - ``{name}``: {_span(low, high, unit)} ({why})" for name, (low, high, unit, why) in ranges.items()]
+    return "\n\n    Plausible ranges (a ValueError names the field outside them):\n\n" + "\n".join(lines) + "\n"
 
 
 def integer(name: str, value, *, minimum: int | None = None, maximum: int | None = None) -> int:
