@@ -147,7 +147,7 @@ def test_a_prediction_grid_too_large_for_memory_is_refused():
         with pytest.raises(ValueError, match=name):
             est.predict(horizon, step)
     with pytest.raises(ValueError, match="prediction_step_s"):
-        BallFilterConfig(horizon_s=200.0, prediction_step_s=1e-3)
+        BallFilterConfig(horizon_s=60.0, prediction_step_s=1e-3)   # 60,000 steps: within each range
 
 
 @pytest.mark.parametrize("field, value", [("gate_probability", "0.9"), ("gate_probability", None),
@@ -292,3 +292,44 @@ def test_the_kernels_refuse_arrays_they_could_only_write_a_copy_of():
     out = np.zeros((4, 3, 14))[:, :, ::2]
     with pytest.raises(TypeError):
         _core.ball_flow_path(np.zeros((3, 7)), 0.01, 1, out, 0.0, 0.0, -9.8, 0.01, 0.0)
+
+
+@pytest.mark.parametrize("field, largest, refused, match", [
+    ("ball_mass", 1.0, 1e308, r"ball_mass: must be in \[0\.001, 1\] kg"),
+    ("ball_mass", 1e-3, 1e-308, r"ball_mass: must be in \[0\.001, 1\] kg"),    # overflowed the drag gain
+    ("ball_radius", 0.5, 1e308, r"ball_radius: must be in \[0, 0\.5\] m"),      # OverflowError
+    ("air_density", 10.0, 10**30, r"air_density: must be in \[0, 10\] kg/m\^3"),
+    ("air_viscosity", 1e-3, 1e308, r"air_viscosity: must be in \[0, 0\.001\] Pa s"),
+    ("gravity", 100.0, 1e308, r"gravity: must be in \[0\.1, 100\] m/s\^2"),
+    ("drag_prior_mean", 10.0, 1e308, r"drag_prior_mean: must be in \[0, 10\] \("),
+    ("drag_prior_std", 1e-6, 1e-308, r"drag_prior_std: must be in \[1e-06, 10\]"),  # LinAlgError
+    ("noise_m", 1e-9, 1e-308, r"noise_m: must be in \[1e-09, 1\] m"),              # LinAlgError
+    ("acceleration_psd", 1e4, 1e308, r"acceleration_psd: must be in \[0, 10000\]"),  # LinAlgError
+    ("drag_psd", 1.0, 100.0, r"drag_psd: must be in \[0, 1\] 1/s"),                 # NaN covariance
+    ("max_speed", 340.0, 1e308, r"max_speed: must be in \[0, 340\] m/s"),
+    ("horizon_s", 60.0, 1e308, r"horizon_s: must be in \[0, 60\] s"),
+    ("rk4_step_s", 1e-6, 1e-308, r"rk4_step_s: must be in \[1e-06, 1\] s"),        # TypeError in the core
+    ("init_observations", 1_000_000, 10**30, r"init_observations must be an integer <= 1000000"),
+])
+def test_an_absurd_filter_setting_is_refused_where_it_is_given(field, largest, refused, match):
+    """Each was accepted and failed at the first prediction with numpy's or the core's words
+    (OverflowError, LinAlgError "not positive definite", TypeError, NaN), or made a filter that
+    never starts. The documented bound itself is accepted."""
+    assert getattr(BallFilterConfig(**{field: largest}), field) == largest
+    with pytest.raises(ValueError, match=rf"^{match}.* got "):
+        BallFilterConfig(**{field: refused})
+
+
+def test_a_prediction_step_longer_than_the_horizon_is_named_at_construction():
+    """horizon_s 1e-308 (or a step of 1e308 s) passed and failed at predict() as "horizon, step":
+    the estimator's argument names, not the settings'."""
+    with pytest.raises(ValueError, match=r"^prediction_step_s: must be at most horizon_s \(0\.01\), got 0\.02$"):
+        BallFilterConfig(horizon_s=0.01)
+    assert "``rk4_step_s``: [1e-06, 1] s" in BallFilterConfig.__doc__
+
+
+def test_a_tracker_rate_beyond_motion_capture_is_refused():
+    """rate_hz 1e308 was accepted and the tracker stepped frame by frame for ever."""
+    assert TrackerConfig(rate_hz=10_000.0).rate_hz == 10_000.0
+    with pytest.raises(ValueError, match=r"^rate_hz: must be a finite number in \(0\.0, 10000\.0\], got 1e\+308$"):
+        TrackerConfig(rate_hz=1e308)

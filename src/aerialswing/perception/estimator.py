@@ -50,7 +50,7 @@ from scipy.stats import chi2
 
 from aerialswing import _core
 from aerialswing.perception.prediction import BallPrediction
-from aerialswing.primitives._validate import real_in, real_number
+from aerialswing.primitives._validate import check_ranges, integer, ranges_doc, real_in, real_number
 
 #: the most grid intervals a prediction may have (horizon / step): 2 s at 0.2 ms. The path holds
 #: 15 sigma points of 7 states per grid time (840 bytes), so 10,000 intervals are 8 MB; a
@@ -58,8 +58,34 @@ from aerialswing.primitives._validate import real_in, real_number
 MAX_PREDICTION_STEPS = 10_000
 
 
+#: init_observations and reset_after count tracker frames: at most this many (~2 hours at 120 Hz)
+MAX_FRAME_COUNT = 1_000_000
+#: BallFilterConfig's plausible ranges (field: low, high, unit, reason); each field is also
+#: > 0 or >= 0 as its own check says
+FILTER_RANGES = {
+    "ball_mass": (1e-3, 1.0, "kg", "a ball a racket hits: table tennis 2.7 g, tennis 57 g"),
+    "ball_radius": (0.0, 0.5, "m", "a ball a racket hits; tennis 0.0335 m"),
+    "air_density": (0.0, 10.0, "kg/m^3", "sea-level air 1.2"),
+    "air_viscosity": (0.0, 1e-3, "Pa s", "air 1.8e-5, water 1e-3"),
+    "gravity": (0.1, 100.0, "m/s^2", "the Moon 1.62, Jupiter 24.8"),
+    "drag_prior_mean": (0.0, 10.0, "", "a drag coefficient: tennis ball 0.55, flat plate 2"),
+    "drag_prior_std": (1e-6, 10.0, "", "of the drag coefficient; 1e-308 made the prior singular"),
+    "noise_m": (1e-9, 1.0, "m", "mocap noise is millimetres; 1e-308 made the filter singular"),
+    "acceleration_psd": (0.0, 1e4, "m^2/s^3", "default 1e-7; 1e308 overflowed the filter"),
+    "drag_psd": (0.0, 1.0, "1/s", "default 1e-6; 100 overflowed the filter"),
+    "max_jump_m": (0.0, 100.0, "m", "default 0.5 m between frames"),
+    "max_speed": (0.0, 340.0, "m/s", "the speed of sound; the fastest serve is 73 m/s"),
+    "horizon_s": (0.0, 60.0, "s", "a flight lasts seconds; default 2 s"),
+    "prediction_step_s": (0.0, 1.0, "s", "default 0.02 s"),
+    "rk4_step_s": (1e-6, 1.0, "s", "drag's time scale is about 2 s; 1e-308 overflowed the step count"),
+}
+
+
 @dataclass(frozen=True)
 class BallFilterConfig:
+    """The ball filter's flight model, noise, gates and prediction grid (module docstring); a
+    ValueError names a field that is not a finite number of its sign or is outside its range."""
+
     ball_mass: float = 0.057                 # kg
     ball_radius: float = 0.0335              # m
     air_density: float = 1.2                 # kg/m^3
@@ -86,6 +112,7 @@ class BallFilterConfig:
                     low=0.0, low_open=True)
         for name in ("air_viscosity", "acceleration_psd", "drag_psd"):
             real_in(name, getattr(self, name), "{name}: must be a finite number >= 0, got {value}", low=0.0)
+        check_ranges(self, FILTER_RANGES)
         if self.horizon_s / self.prediction_step_s > MAX_PREDICTION_STEPS * (1 + 1e-9):
             raise ValueError(f"horizon_s, prediction_step_s: at most {MAX_PREDICTION_STEPS} steps of the "
                              f"prediction grid, got {self.horizon_s!r} / {self.prediction_step_s!r}")
@@ -95,6 +122,10 @@ class BallFilterConfig:
             v = getattr(self, name)
             if not isinstance(v, int) or isinstance(v, bool) or v < (3 if name == "init_observations" else 1):
                 raise ValueError(f"{name}: must be an integer >= {3 if name == 'init_observations' else 1}, got {v!r}")
+            integer(name, v, maximum=MAX_FRAME_COUNT)   # more frames than ~2 hours at 120 Hz: no flight
+        if self.prediction_step_s > self.horizon_s:
+            raise ValueError(f"prediction_step_s: must be at most horizon_s ({self.horizon_s!r}), got "
+                             f"{self.prediction_step_s!r}")
 
     @property
     def drag_gain(self) -> float:
@@ -105,6 +136,9 @@ class BallFilterConfig:
     def viscous_rate(self) -> float:
         """b = 6 pi r mu / m (1/s)."""
         return 6.0 * math.pi * self.ball_radius * self.air_viscosity / self.ball_mass
+
+
+BallFilterConfig.__doc__ += ranges_doc(FILTER_RANGES)
 
 
 @dataclass

@@ -36,15 +36,24 @@ class BallObservation:
     received: float         # s: when it was delivered (stamp + latency)
 
 
+#: the fastest tracker frame rate (Hz): motion capture runs at 100-1000 Hz; the tracker steps
+#: frame by frame, and 1e308 Hz never finished a flight
+MAX_RATE_HZ = 10_000.0
+
+
 @dataclass(frozen=True)
 class TrackerConfig:
+    """The motion-capture tracker's frame rate, noise, latency and drop rate: rate_hz in
+    (0, MAX_RATE_HZ = 10000] Hz, noise_m in [0, 1] m, latency_s in [0, 10] s, drop_probability in
+    [0, 1]; a ValueError names a field outside them."""
+
     rate_hz: float = 120.0
     noise_m: float = 0.003            # per axis, standard deviation
     latency_s: float = 0.010
     drop_probability: float = 0.02
 
     def __post_init__(self):
-        checks = (("rate_hz", self.rate_hz, 0.0, math.inf, False), ("noise_m", self.noise_m, 0.0, 1.0, True),
+        checks = (("rate_hz", self.rate_hz, 0.0, MAX_RATE_HZ, False), ("noise_m", self.noise_m, 0.0, 1.0, True),
                   ("latency_s", self.latency_s, 0.0, 10.0, True),
                   ("drop_probability", self.drop_probability, 0.0, 1.0, True))
         for name, value, lo, hi, closed in checks:
