@@ -1,6 +1,7 @@
 """The estimator model: noise levels, update rates and latency as configured."""
 
 import numpy as np
+import pytest
 
 from aerialswing.control import EstimatorConfig, NoisyEstimator, StateEstimate
 
@@ -55,3 +56,21 @@ def test_perfect_estimator_returns_the_truth():
         assert np.allclose(e.base_position, t.base_position)
         assert np.allclose(e.base_orientation, t.base_orientation)
         assert np.allclose(e.base_angular_velocity, t.base_angular_velocity)
+
+
+@pytest.mark.parametrize("name, largest, refused, match", [
+    ("position_rate_hz", 1e9, 1e-308, r"position_rate_hz: must be in \[1, 1e\+09\] Hz"),
+    ("imu_rate_hz", 1.0, 1e308, r"imu_rate_hz: must be in \[1, 1e\+09\] Hz"),
+    ("position_latency_s", 1.0, 1e308, r"position_latency_s: must be in \[0, 1\] s"),
+    ("attitude_noise_rad", np.pi, 1e308, r"attitude_noise_rad: must be in \[0, 3\.14159\] rad"),
+    ("position_noise_m", 10.0, -1.0, r"position_noise_m: must be in \[0, 10\] m"),
+    ("gyro_noise_radps", 100.0, "0.1", r"gyro_noise_radps: must be in \[0, 100\] rad/s"),
+])
+def test_an_absurd_estimator_setting_is_refused_where_it_is_given(name, largest, refused, match):
+    """EstimatorConfig checked nothing: a position rate of 1e-308 Hz froze the estimate at its
+    first value, a latency of 1e308 s kept the whole history, a negative noise or a string
+    failed in numpy's generator mid-run."""
+    assert getattr(EstimatorConfig(**{name: largest}), name) == largest
+    with pytest.raises(ValueError, match=rf"^{match}.* got "):
+        EstimatorConfig(**{name: refused})
+    assert EstimatorConfig.perfect().imu_rate_hz == 1e9

@@ -199,3 +199,18 @@ def test_the_abort_hover_holds_where_a_less_damped_one_fell():
     weak = replace(safe_gains(), attitude_d=np.array([9.0, 9.0, 4.0]))
     fell = _fly((model, job, plan), bad, SupervisorSettings(safe_gains=weak)).metrics
     assert fell["aborted"] and fell["crashed"]
+
+
+@pytest.mark.parametrize("name, largest, refused, match", [
+    ("tracking_error_max", 100.0, 1e308, r"tracking_error_max: must be in \[0, 100\] m"),
+    ("saturation_time_max", 3600.0, 10**30, r"saturation_time_max: must be in \[0, 3600\] s"),
+    ("persistence_s", 3600.0, 1e308, r"persistence_s: must be in \[0, 3600\] s"),
+    ("attitude_error_max_deg", 180.0, 181.0, r"attitude_error_max_deg: must be in \[0, 180\] deg"),
+    ("safe_height", 1000.0, 1e308, r"safe_height: must be in \[0, 1000\] m"),
+])
+def test_a_threshold_that_can_never_fire_is_refused(name, largest, refused, match):
+    """1e308 m of tracking error or an angle of 181° was accepted: a supervisor that never aborts
+    while it says it is enabled (``enabled=False`` is the way to say that)."""
+    assert getattr(SupervisorSettings(**{name: largest}), name) == largest
+    with pytest.raises(ValueError, match=rf"^{match}.* got "):
+        SupervisorSettings(**{name: refused})

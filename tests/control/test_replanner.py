@@ -162,6 +162,22 @@ def test_bad_settings_name_the_setting(name, value):
         ReplanSettings(**{name: value})
 
 
+@pytest.mark.parametrize("name, largest, refused, match", [
+    ("period", 1.0, 1e308, r"period: must be in \[0, 1\] s"),
+    ("latency", 1.0, 1e308, r"latency: must be in \[0, 1\] s"),
+    ("horizon", 60.0, 1e308, r"horizon: must be in \[0, 60\] s"),
+    ("commit_time", 60.0, 10**30, r"commit_time: must be in \[0, 60\] s"),
+    ("keep_tolerance", 10.0, 1e308, r"keep_tolerance: must be in \[0, 10\] m"),
+    ("seed", 10**30, -1, r"seed must be an integer >= 0"),
+])
+def test_absurd_settings_are_refused_where_they_are_given(name, largest, refused, match):
+    """horizon 1e308 reached the estimator as "horizon, step: at most 10000 grid steps", a
+    latency of 1e308 s made every plan take effect never, seed -1 failed in the planner."""
+    assert getattr(ReplanSettings(**{name: largest}), name) == largest
+    with pytest.raises(ValueError, match=rf"^{match}.* got "):
+        ReplanSettings(**{name: refused})
+
+
 def test_the_throw_video_overlay_follows_the_run(flown, demo_throw):
     """Before the launch the robot hovers; between the launch and the first plan it waits with
     the ball in flight; from the hit on the racket speed is shown."""

@@ -28,6 +28,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from aerialswing.control.state import StateEstimate
+from aerialswing.primitives._validate import check_ranges, ranges_doc
+
+_PI = math.pi
+#: EstimatorConfig's plausible ranges (field: low, high, unit, reason)
+ESTIMATOR_RANGES = {
+    "position_noise_m": (0.0, 10.0, "m", "motion capture's is millimetres"),
+    "velocity_noise_mps": (0.0, 100.0, "m/s", "faster than the robot flies"),
+    "position_rate_hz": (1.0, 1e9, "Hz", "perfect() uses 1e9, every tick; 1e-308 froze the estimate"),
+    "position_latency_s": (0.0, 1.0, "s", "default 5 ms; the history grows with it"),
+    "attitude_noise_rad": (0.0, _PI, "rad", "no angle error is larger"),
+    "attitude_noise_correlation_s": (0.0, 3600.0, "s", "longer than a run"),
+    "gyro_noise_radps": (0.0, 100.0, "rad/s", "default 0.005"),
+    "imu_rate_hz": (1.0, 1e9, "Hz", "perfect() uses 1e9, every tick"),
+    "imu_latency_s": (0.0, 1.0, "s", "default 1 ms; the history grows with it"),
+    "joint_noise_rad": (0.0, _PI, "rad", "no angle error is larger"),
+    "joint_velocity_noise_radps": (0.0, 100.0, "rad/s", "default 0.01"),
+}
 
 
 @dataclass
@@ -44,9 +61,16 @@ class EstimatorConfig:
     joint_noise_rad: float = 0.0005
     joint_velocity_noise_radps: float = 0.01
 
+    def __post_init__(self) -> None:
+        check_ranges(self, ESTIMATOR_RANGES)
+
     @classmethod
     def perfect(cls) -> "EstimatorConfig":
         return cls(0.0, 0.0, 1e9, 0.0, 0.0, 0.0, 0.0, 1e9, 0.0, 0.0, 0.0)
+
+
+EstimatorConfig.__doc__ = ("The noise, rates and latencies of the state estimate (module docstring)."
+                           + ranges_doc(ESTIMATOR_RANGES))
 
 
 def _exp_so3(w) -> np.ndarray:

@@ -36,11 +36,13 @@ from dataclasses import dataclass, field, replace
 import numpy as np
 
 from aerialswing.control.switching import SwitchingReference
-from aerialswing.primitives._validate import real_in
+from aerialswing.primitives._validate import check_ranges, integer, ranges_doc, real_in
 
 
 @dataclass(frozen=True)
 class ReplanSettings:
+    """The replanning loop's timing and its keep rule (module docstring)."""
+
     period: float = 0.02          # s between replans (50 Hz)
     latency: float = 0.02         # s from the estimate to the plan taking effect (the budget)
     horizon: float = 2.0          # s of predicted ball path
@@ -53,6 +55,19 @@ class ReplanSettings:
             strict = name in ("period", "horizon")
             real_in(name, getattr(self, name), "{name}: must be a finite number of seconds"
                     f"{' > 0' if strict else ' >= 0'}, got {{value}}", low=0.0, low_open=strict)
+        check_ranges(self, REPLAN_RANGES)
+        integer("seed", self.seed, minimum=0)
+
+
+#: ReplanSettings' plausible ranges (field: low, high, unit, reason)
+REPLAN_RANGES = {
+    "period": (0.0, 1.0, "s", "a thrown ball flies about 2 s; default 20 ms"),
+    "latency": (0.0, 1.0, "s", "the planning budget; default 20 ms"),
+    "horizon": (0.0, 60.0, "s", "the ball estimator's horizon_s bound"),
+    "commit_time": (0.0, 60.0, "s", "default 0.15 s"),
+    "keep_tolerance": (0.0, 10.0, "m", "default 0.03 m"),
+}
+ReplanSettings.__doc__ += ranges_doc(REPLAN_RANGES)
 
 
 @dataclass

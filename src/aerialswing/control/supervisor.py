@@ -42,7 +42,7 @@ import numpy as np
 
 from aerialswing.control.controller import ControllerGains
 from aerialswing.control.reference import HoverReference
-from aerialswing.primitives._validate import real_in
+from aerialswing.primitives._validate import check_ranges, ranges_doc, real_in
 
 
 def safe_gains() -> ControllerGains:
@@ -92,6 +92,21 @@ class SupervisorSettings:
         real_in("persistence_s", self.persistence_s, "{name} must be a finite number >= 0, got {value}", low=0.0)
         if not 0 < self.tilt_max_deg < 90:
             raise ValueError(f"tilt_max_deg must be in (0, 90), got {self.tilt_max_deg!r}")
+        check_ranges(self, SUPERVISOR_RANGES)
+
+
+#: SupervisorSettings' plausible ranges (field: low, high, unit, reason); a threshold beyond them
+#: never fires (``enabled=False`` says that)
+_RUN = (0.0, 3600.0, "s", "longer than a run")
+SUPERVISOR_RANGES = {
+    "tracking_error_max": (0.0, 100.0, "m", "default 0.25 m"),
+    "saturation_time_max": _RUN, "attitude_error_time": _RUN, "recovery_attitude_error_time": _RUN,
+    "recovery_saturation_time_max": _RUN, "persistence_s": _RUN,
+    "attitude_error_max_deg": (0.0, 180.0, "deg", "no two axes are further apart"),
+    "recovery_attitude_error_max_deg": (0.0, 180.0, "deg", "no two axes are further apart"),
+    "safe_height": (0.0, 1000.0, "m", "the abort hover's CoG height; default 1 m"),
+}
+SupervisorSettings.__doc__ += ranges_doc(SUPERVISOR_RANGES)
 
 
 class Supervisor:
