@@ -152,3 +152,47 @@ def test_run_config_names_its_bad_fields(kwargs, name):
 
     with pytest.raises(ValueError, match=f"^{name}"):
         RunConfig(**kwargs)
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"motor_time_constant": 1e308}, r"motor_time_constant: must be in \[0, 1\] s"),
+    ({"link_servo_time_constant": 10**30}, r"link_servo_time_constant: must be in \[0, 1\] s"),
+    ({"racket_servo_time_constant": 5.0}, r"racket_servo_time_constant: must be in \[0, 1\] s"),
+    ({"servo_target_margin": 1e308}, r"servo_target_margin: must be in \[0, 6\.28319\] rad"),
+    ({"start_cog_position": (0.0, 0.0, 1e308)}, r"start_cog_position\[2\]: must be in \[-1000, 1000\] m"),
+    ({"ball_position": (1e20, 0.5, 1.4)}, r"ball_position\[0\]: must be in \[-1000, 1000\] m"),
+    ({"start_yaw": 1e308}, r"start_yaw: \|yaw\| must be at most 1e\+06 rad"),
+])
+def test_sim_config_refuses_absurd_values_by_name(kwargs, match):
+    """Each was 'finite' and reached MuJoCo (a servo of 1e308 s, a start 1e308 m up, a yaw whose
+    sine is noise)."""
+    from aerialswing.sim import SimConfig
+
+    with pytest.raises(ValueError, match=rf"^{match}.*got "):
+        SimConfig(**kwargs)
+    assert SimConfig(motor_time_constant=1.0, servo_target_margin=6.2, start_cog_position=(999.0, 0, 1)).timestep
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"candidates": 10**30}, r"^candidates must be an integer >= 1 and <= 10000000"),
+    ({"candidates": 0}, r"^candidates must be an integer >= 1"),
+    ({"tracker": "mocap"}, r"^tracker: must be a TrackerConfig or None, got 'mocap'"),
+    ({"ball_filter": {"ball_mass": 0.057}}, r"^ball_filter: must be a BallFilterConfig or None"),
+    ({"replan": None}, r"^replan: must be a ReplanSettings, got None"),
+    ({"planner": 5}, r"^planner: must be a PlannerSettings or None, got 5"),
+])
+def test_throw_settings_name_a_wrong_part(kwargs, match):
+    """ThrowSettings checked nothing: a dict filter failed in the estimator as AttributeError,
+    10**30 candidates in the planner's settings, replan=None as an AttributeError mid-run."""
+    from aerialswing.sim import ThrowSettings
+
+    with pytest.raises(ValueError, match=match):
+        ThrowSettings(**kwargs)
+
+
+def test_a_frame_rate_beyond_the_physics_is_refused():
+    from aerialswing.sim import RunConfig
+
+    assert RunConfig(frame_rate=10_000.0).frame_rate == 10_000.0
+    with pytest.raises(ValueError, match=r"^frame_rate: must be at most 10000 frames/s, got 1e\+308$"):
+        RunConfig(frame_rate=1e308)

@@ -34,6 +34,7 @@ primitives of neighbouring links would otherwise touch.
 
 from __future__ import annotations
 
+import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -41,6 +42,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from aerialswing.primitives._validate import ranges_doc
 from aerialswing.robot.params import battery_thrust_max
 from aerialswing.sim.ball import (BALL_BITS, BALL_FRICTION, BALL_MASS, BALL_RADIUS, BALL_SOLIMP,  # noqa: F401
                                   BALL_SOLREF, add_ball, set_air, shield_bodies)
@@ -138,8 +140,8 @@ class SimConfig:
     def __post_init__(self) -> None:
         """Every field checked by name, the values kept as given (a zero or NaN timestep failed
         deep in a run, 1e-9 s is 1e9 steps a simulated second; strings and NaN reached the model)."""
-        from aerialswing.planning.problem import finite, positive, vector3
-        from aerialswing.primitives._validate import as_float_array, show
+        from aerialswing.planning.problem import positive, vector3, yaw
+        from aerialswing.primitives._validate import as_float_array, check_ranges, show
 
         step = positive("timestep", self.timestep)
         if not MIN_TIMESTEP <= step <= MAX_TIMESTEP:
@@ -150,13 +152,27 @@ class SimConfig:
         positive("servo_target_margin", self.servo_target_margin, allow_zero=True)
         vector3("ball_position", self.ball_position, allow_none=True)
         vector3("start_cog_position", self.start_cog_position)
-        finite("start_yaw", self.start_yaw)
+        yaw("start_yaw", self.start_yaw)
         if self.start_q is not None and not np.all(np.isfinite(as_float_array("start_q", self.start_q))):
             raise ValueError(f"start_q: must be finite, got {show(self.start_q)}")
         if self.ball_drag_coefficient is not None:
             from aerialswing.sim.ball import check_drag_coefficient
 
             check_drag_coefficient(self.ball_drag_coefficient)
+        check_ranges(self, SIM_RANGES)
+
+
+#: SimConfig's plausible ranges (field: low, high, unit, reason); the checks above give each
+#: field's type and sign, and start_yaw is at most 1e6 rad (``planning.problem.MAX_YAW``)
+SIM_RANGES = {
+    "motor_time_constant": (0.0, 1.0, "s", "a lag of a second cannot fly a multirotor; default 0.02 s"),
+    "link_servo_time_constant": (0.0, 1.0, "s", "slower than the 0.3-s stroke; default 0.05 s"),
+    "racket_servo_time_constant": (0.0, 1.0, "s", "slower than the 0.3-s stroke; default 0.02 s"),
+    "servo_target_margin": (0.0, 2 * math.pi, "rad", "a full turn beyond the joint range"),
+    "ball_position": (-1000.0, 1000.0, "m", "a kilometre from the world origin is a frame slip"),
+    "start_cog_position": (-1000.0, 1000.0, "m", "a kilometre from the world origin is a frame slip"),
+}
+SimConfig.__doc__ = "How the MuJoCo model is built: physics step, actuator lags, start and ball." + ranges_doc(SIM_RANGES)
 
 
 @dataclass

@@ -78,6 +78,9 @@ class RunConfig:
                     raise ValueError(f"{name}: must be at most {MAX_RUN_DURATION_S:g} s, got {show(value)}")
             setattr(self, name, value)
         self.frame_rate = positive("frame_rate", self.frame_rate, allow_zero=True)
+        if self.frame_rate > MAX_CONTROL_RATE_HZ:   # a snapshot a physics step at most
+            raise ValueError(f"frame_rate: must be at most {MAX_CONTROL_RATE_HZ:g} frames/s, got "
+                             f"{show(self.frame_rate)}")
         self.seed = integer("seed", self.seed, minimum=0)
         self.log_every = integer("log_every", self.log_every, minimum=1)
         for name in ("stop_on_crash", "tabulate_reference", "use_feedforward"):

@@ -43,7 +43,23 @@ class ThrowSettings:
     ball_filter: object = None        # perception.BallFilterConfig
     replan: ReplanSettings = field(default_factory=ReplanSettings)
     planner: object = None            # planning.PlannerSettings
-    candidates: int = 2000
+    candidates: int = 2000            # 1 .. MAX_CANDIDATES (aerialswing.sizes), when planner is None
+
+    def __post_init__(self):
+        """Each part of its own type (or None), so that a wrong one is named here and not where
+        it is first used; ``candidates`` an integer in [1, MAX_CANDIDATES]."""
+        from aerialswing.perception import BallFilterConfig, TrackerConfig
+        from aerialswing.planning import PlannerSettings
+        from aerialswing.primitives._validate import integer, show
+        from aerialswing.sizes import MAX_CANDIDATES
+
+        for name, kind in (("tracker", TrackerConfig), ("ball_filter", BallFilterConfig),
+                           ("replan", ReplanSettings), ("planner", PlannerSettings)):
+            value = getattr(self, name)
+            if not (isinstance(value, kind) or (value is None and name != "replan")):
+                raise ValueError(f"{name}: must be a {kind.__name__}{'' if name == 'replan' else ' or None'}, "
+                                 f"got {show(value)}")
+        integer("candidates", self.candidates, minimum=1, maximum=MAX_CANDIDATES)
 
 
 #: the default arena for throws: the start grown by the envelope's 2.5 m reach plus the fixed
