@@ -1,10 +1,12 @@
 """Bad input raises ValueError naming the argument; reprs are runnable; arrays are read-only."""
 
+import math
 import subprocess
 import sys
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 
 import aerialswing
 from aerialswing import primitives as prim
@@ -390,3 +392,44 @@ def test_core_refuses_outputs_it_would_fill_a_copy_of(function, how):
     if "status" in shapes:
         with pytest.raises(TypeError, match="incompatible function arguments"):
             call(dict(_outputs(shapes), status=np.zeros(4, dtype=np.int32)))
+
+_ANYTHING = st.one_of(st.floats(allow_nan=True, allow_infinity=True), st.integers(-10**400, 10**400),
+                      st.booleans(), st.none(), st.text(max_size=3), st.complex_numbers(max_magnitude=10),
+                      st.just(np.float32(2.5)), st.just(np.int64(-7)), st.just(np.array(1.0)))
+
+
+@settings(max_examples=400, deadline=None, derandomize=True)
+@given(_ANYTHING, st.floats(-1e3, 1e3), st.floats(0.0, 1e3), st.booleans())
+def test_real_in_accepts_exactly_the_finite_real_numbers_of_its_interval(value, low, width, open_low):
+    """The settings' shared rule (``_validate.real_in``, built on ``real_scalar``): a Python or
+    numpy int or float, not bool, finite (a huge int is not), inside [low, high] (open at low on
+    request); anything else is the caller's message with the name and the plainly shown value."""
+    from aerialswing.primitives._validate import real_in, show
+
+    high = low + width
+    is_real = isinstance(value, (int, float, np.integer, np.floating)) and not isinstance(value, bool)
+    try:
+        x = float(value) if is_real else None
+    except OverflowError:   # an int beyond the double range: a number, not a finite one
+        x = math.nan
+    inside = x is not None and math.isfinite(x) and (x > low if open_low else x >= low) and x <= high
+    if inside:
+        assert real_in("k", value, "{name}: bad {value}", low=low, high=high, low_open=open_low) == x
+    else:
+        with pytest.raises(ValueError) as caught:
+            real_in("k", value, "{name}: bad {value}", low=low, high=high, low_open=open_low)
+        assert str(caught.value) == f"k: bad {show(value)}"
+
+
+def test_check_ranges_names_the_entry_and_skips_none():
+    from types import SimpleNamespace
+
+    from aerialswing.primitives._validate import check_ranges, ranges_doc
+
+    table = {"speed": (0.0, 50.0, "m/s", "faster than flight"), "pair": (-1.0, 1.0, "", "a share")}
+    check_ranges(SimpleNamespace(speed=50.0, pair=None), table)
+    with pytest.raises(ValueError, match=r"^s\.pair\[1\]: must be in \[-1, 1\] \(a share\), got 2\.0$"):
+        check_ranges(SimpleNamespace(speed=1.0, pair=(0.5, 2.0)), table, "s.")
+    with pytest.raises(ValueError, match=r"^speed: must be in \[0, 50\] m/s \(faster than flight\), got 1e\+308$"):
+        check_ranges(SimpleNamespace(speed=1e308, pair=None), table)
+    assert "- ``speed``: [0, 50] m/s (faster than flight)" in ranges_doc(table)
