@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from ..primitives._validate import real_scalar, show
 from .params_schema import JOINT_FIELDS, ROTOR_FIELDS, ROTOR_SHARED, check_keys, check_range
 
 #: Keyword overrides accepted by ``load_hydrus`` (besides ``racket`` and ``joints``): name -> (section, key)
@@ -50,13 +51,11 @@ def _number(value: Any, where: str, *, positive: bool = False, nonneg: bool = Fa
             plausible: str | None = None) -> float:
     """A finite number (> 0 with ``positive``, >= 0 with ``nonneg``, inside
     ``params_schema.RANGES[plausible]``), or ValueError naming ``where``."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
+    x = real_scalar(value)   # TOML integers are unbounded: one too large for a float is inf here
+    if x is None:
         raise _bad(where, f"expected a number, got {value!r}")
-    if isinstance(value, int) and abs(value) > 10**300:   # TOML integers are unbounded; float() overflows
-        raise _bad(where, f"expected a finite number, got an integer of {len(str(abs(value)))} digits")
-    x = float(value)
     if not math.isfinite(x):
-        raise _bad(where, f"expected a finite number, got {value!r}")
+        raise _bad(where, f"expected a finite number, got {show(value)}")
     if positive and not x > 0:
         raise _bad(where, f"expected a positive number, got {value!r}")
     if nonneg and x < 0:
@@ -294,12 +293,10 @@ def _joints_tables(p: dict, joint_names: list[str], urdf_limits: dict, where: st
                     j[key] = urdf_limits[name][key]
                 else:
                     raise _bad(w, f"missing {key!r} and the URDF gives no <limit>")
-            value = j[key]
-            if isinstance(value, int) and not isinstance(value, bool) and abs(value) > 10**300:
-                raise _bad(w, f"{key}: expected a number, got an integer of {len(str(abs(value)))} digits")
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value):
-                raise _bad(w, f"{key}: expected a number, got {value!r}")
-            j[key] = float(value)
+            x = real_scalar(j[key])   # +-inf allowed: an unlimited joint (the URDF's default)
+            if x is None or math.isnan(x) or (isinstance(j[key], int) and math.isinf(x)):
+                raise _bad(w, f"{key}: expected a number, got {show(j[key])}")
+            j[key] = x
             _agrees_with_urdf(j[key], urdf_limits.get(name, {}).get(key), f"{w} {key}")
         if not j["position_min"] < j["position_max"]:
             raise _bad(w, f"position_min {j['position_min']} must be below position_max {j['position_max']}")
@@ -367,12 +364,10 @@ def battery_thrust_max(battery: dict, where: str = "params [battery]") -> float:
         raise _bad(where, f"table_voltage must be strictly increasing, got {volts}")
     v = battery.get("voltage")
     name = "battery_voltage" if where.endswith("[battery]") else f"{where} voltage"
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not (isinstance(v, float) or abs(v) < 10**300) \
-            or not math.isfinite(float(v)):   # an int too large for a float is not a voltage either
-        from aerialswing.primitives._validate import show
-
+    volts_given = real_scalar(v)   # an int too large for a float is not a voltage either
+    if volts_given is None or not math.isfinite(volts_given):
         raise ValueError(f"{name}: expected a finite number of volts, got {show(v)}")
-    v = float(v)
+    v = volts_given
     if not volts[0] <= v <= volts[-1]:
         raise ValueError(f"{name}: {v!r} V is outside the motor table's {volts[0]!r} .. {volts[-1]!r} V")
     k = 0
