@@ -266,18 +266,18 @@ def test_params_unknown_key_is_named_with_the_known_ones(tmp_path, edit, shown):
 
 
 @pytest.mark.parametrize("edit, shown", [
-    (("gravity = 9.80665", "gravity = 1e20"), r"\[model\] gravity: 1e\+20 m/s\^2 is outside the plausible range \[0\.1, 100\.0\]"),
-    (("gravity = 9.80665", "gravity = 980.665"), r"\[model\] gravity: 980\.665 m/s\^2"),
-    (("gravity = 9.80665", "gravity = 0.00980665"), r"\[model\] gravity: 0\.00980665 m/s\^2"),
-    (('frame = "rotor2"\n', 'frame = "rotor2"\nthrust_max = 2000.0\n'), r"\[\[rotors\]\] #2 thrust_max: 2000\.0 N"),
-    (("drag_ratio = 0.0172", "drag_ratio = 17.2"), r"\[rotor\] drag_ratio: 17\.2 m is outside"),
-    (("motor_time_constant = 0.01", "motor_time_constant = 10.0"), r"\[rotor\] motor_time_constant: 10\.0 s"),
-    (("servo_time_constant = 0.02", "servo_time_constant = 20.0"), r"servo_time_constant: 20\.0 s"),
-    (("length = 0.68", "length = 680.0"), r"\[racket\] length: 680\.0 m is outside the plausible range \[0\.0, 10\.0\]"),
-    (("head_center = [0.545, 0.0, 0.0]", "head_center = [545.0, 0.0, 0.0]"), r"\[racket\] head_center\[0\]: 545\.0 m"),
-    (("position = [0.3, 0.0, 0.013]", "position = [0.3, 0.0, -13.0]"), r"\[\[rotors\]\] #1 position\[2\]: -13\.0 m"),
-    (("[22.2, 23.2, 24.2, 25.2]", "[22.2, 23.2, 24.2, 25200.0]"), r"\[battery\] table_voltage\[3\]: 25200\.0 V"),
-    (("[16.8, 18.0, 19.0, 20.0]", "[16.8, 18.0, 19.0, 1e30]"), r"\[battery\] table_thrust_max\[3\]: 1e\+30 N"),
+    (("gravity = 9.80665", "gravity = 1e20"), r"\[model\] gravity: must be in \[0\.1, 100\] m/s\^2 \(.*\), got 1e\+20"),
+    (("gravity = 9.80665", "gravity = 980.665"), r"\[model\] gravity: must be in .*, got 980\.665"),
+    (("gravity = 9.80665", "gravity = 0.00980665"), r"\[model\] gravity: must be in .*, got 0\.00980665"),
+    (('frame = "rotor2"\n', 'frame = "rotor2"\nthrust_max = 2000.0\n'), r"\[\[rotors\]\] #2 thrust_max: must be in \[0, 1000\] N .*, got 2000\.0"),
+    (("drag_ratio = 0.0172", "drag_ratio = 17.2"), r"\[rotor\] drag_ratio: must be in \[0, 1\] m .*, got 17\.2"),
+    (("motor_time_constant = 0.01", "motor_time_constant = 10.0"), r"\[rotor\] motor_time_constant: must be in \[0, 1\] s .*, got 10\.0"),
+    (("servo_time_constant = 0.02", "servo_time_constant = 20.0"), r"servo_time_constant: must be in \[0, 1\] s .*, got 20\.0"),
+    (("length = 0.68", "length = 680.0"), r"\[racket\] length: must be in \[0, 10\] m \(.*\), got 680\.0"),
+    (("head_center = [0.545, 0.0, 0.0]", "head_center = [545.0, 0.0, 0.0]"), r"\[racket\] head_center\[0\]: must be in \[-10, 10\] m .*, got 545\.0"),
+    (("position = [0.3, 0.0, 0.013]", "position = [0.3, 0.0, -13.0]"), r"\[\[rotors\]\] #1 position\[2\]: must be in \[-10, 10\] m .*, got -13\.0"),
+    (("[22.2, 23.2, 24.2, 25.2]", "[22.2, 23.2, 24.2, 25200.0]"), r"\[battery\] table_voltage\[3\]: must be in \[0, 1000\] V .*, got 25200\.0"),
+    (("[16.8, 18.0, 19.0, 20.0]", "[16.8, 18.0, 19.0, 1e30]"), r"\[battery\] table_thrust_max\[3\]: must be in \[0, 1000\] N .*, got 1e\+30"),
 ])
 def test_params_absurd_physical_value_is_refused(tmp_path, edit, shown):
     # each finite and of the right sign, and each loaded: a robot on no planet, a 680 m racket
@@ -288,10 +288,10 @@ def test_params_absurd_physical_value_is_refused(tmp_path, edit, shown):
 
 
 @pytest.mark.parametrize("old, new, shown", [
-    (LINK1_MASS, '<mass value="1e30"/>', r"link 'link1' <mass> value: 1e\+30 kg is outside the plausible range \[0\.0, 100\.0\]"),
-    (LINK1_MASS, '<mass value="587.12"/>', r"link 'link1' <mass> value: 587\.12 kg"),
+    (LINK1_MASS, '<mass value="1e30"/>', r"link 'link1' <mass> value: must be in \[0, 100\] kg \(.*\), got 1e\+30"),
+    (LINK1_MASS, '<mass value="587.12"/>', r"link 'link1' <mass> value: must be in .*, got 587\.12"),
     (LINK1_INERTIA, 'ixx="1790" iyy="16050" izz="17140" ixy="0" ixz="670" iyz="0"',
-     r"link 'link1' <inertia> largest principal moment: 171\d\d\.\d* kg m\^2 is outside"),
+     r"link 'link1' <inertia> largest principal moment: must be in \[0, 2500\] kg m\^2 .*, got 171\d\d\.\d*"),
 ])
 def test_urdf_absurd_mass_or_inertia_is_refused(tmp_path, old, new, shown):
     u, t = write_variant(tmp_path, urdf_edit=lambda s: s.replace(old, new, 1))
@@ -300,9 +300,9 @@ def test_urdf_absurd_mass_or_inertia_is_refused(tmp_path, old, new, shown):
 
 
 def test_an_absurd_override_names_the_field():
-    with pytest.raises(ValueError, match=r"\[model\] gravity: 1e\+20 m/s\^2 is outside the plausible range"):
+    with pytest.raises(ValueError, match=r"\[model\] gravity: must be in \[0\.1, 100\] m/s\^2 .*, got 1e\+20"):
         robot.load_hydrus(gravity=1e20)
-    with pytest.raises(ValueError, match=r"\[rotor\] thrust_max: 1e\+30 N is outside"):
+    with pytest.raises(ValueError, match=r"\[rotor\] thrust_max: must be in \[0, 1000\] N .*, got 1e\+30"):
         robot.load_hydrus(thrust_max=1e30)
 
 
@@ -330,5 +330,5 @@ def test_a_plausible_value_loads_and_an_implausible_one_is_refused(exponent, fie
     if low <= value <= high:
         assert P.validate(raw, joints, limits)[section][field] == value
     else:
-        with pytest.raises(ValueError, match=rf"\[{section}\] {field}: .* outside the plausible range"):
+        with pytest.raises(ValueError, match=rf"\[{section}\] {field}: must be in .*, got "):
             P.validate(raw, joints, limits)

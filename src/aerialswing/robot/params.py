@@ -258,7 +258,7 @@ def _rotors_tables(p: dict, rotor: dict, where: str) -> None:
         for key in ("frame", "link"):
             if not isinstance(r[key], str) or not r[key]:
                 raise _bad(w, f"{key} must be a link name, got {r[key]!r}")
-        r["position"] = _vector(r["position"], f"{w} position", plausible="length")
+        r["position"] = _vector(r["position"], f"{w} position", plausible="coordinate")
         r["axis"] = _vector(r["axis"], f"{w} axis")
         norm = math.sqrt(sum(x * x for x in r["axis"]))
         if abs(norm - 1.0) > 1e-9:
@@ -326,7 +326,7 @@ def _racket_table(p: dict, joint_names: list[str], where: str) -> None:
             raise _bad(w, f"link must be a link name, got {racket['link']!r}")
         if racket["joint"] not in joint_names:
             raise _bad(w, f"joint {racket['joint']!r} is not a movable joint of the URDF")
-        racket["sweet_spot"] = _vector(racket["sweet_spot"], f"{w} sweet_spot", plausible="length")
+        racket["sweet_spot"] = _vector(racket["sweet_spot"], f"{w} sweet_spot", plausible="coordinate")
         _racket_geometry(racket, w)
         racket["face_normal"] = _vector(racket["face_normal"], f"{w} face_normal")
         norm = math.sqrt(sum(x * x for x in racket["face_normal"]))
@@ -341,7 +341,7 @@ def _racket_geometry(racket: dict, w: str) -> None:
         if key not in racket:
             raise _bad(w, f"missing racket parameter {key!r}")
     racket["length"] = _number(racket["length"], f"{w} length", positive=True, plausible="length")
-    racket["head_center"] = _vector(racket["head_center"], f"{w} head_center", plausible="length")
+    racket["head_center"] = _vector(racket["head_center"], f"{w} head_center", plausible="coordinate")
     if "head_radius" in racket:
         racket["head_radius"] = _number(racket["head_radius"], f"{w} head_radius", nonneg=True,
                                         plausible="length")

@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import difflib
 
+from ..primitives._validate import in_range
+
 ROTOR_SHARED = ("thrust_min", "thrust_max", "drag_ratio", "motor_time_constant")
 ROTOR_FIELDS = ("frame", "link", "position", "axis", "spin")
 JOINT_FIELDS = ("position_min", "position_max", "velocity_max", "torque_max")
@@ -46,6 +48,7 @@ RANGES = {
     "time_constant": (0.0, 1.0, "s", "too slow to fly a swing of ~1 s"),
     # lengths and coordinates in a link frame: Hydrus's links are 0.6 m, the racket 0.68 m
     "length": (0.0, 10.0, "m", "no link or racket of a flying robot; millimetres as metres?"),
+    "coordinate": (-10.0, 10.0, "m", "no link or racket of a flying robot; millimetres as metres?"),
     # LiPo packs: 3.7 V a cell, flying robots carry 1 to ~30 cells
     "voltage": (0.0, 1000.0, "V", "no flying robot's battery; mV as V?"),
     # URDF link masses: Hydrus's are 0.06 to 0.6 kg, the whole robot 4 kg
@@ -56,13 +59,10 @@ RANGES = {
 
 
 def check_range(kind: str, value: float, where: str) -> float:
-    """``value`` when it lies in ``RANGES[kind]`` (the magnitude, for a coordinate), else a
-    ValueError naming ``where`` (the field), the value and the range with its reason."""
-    low, high, unit, why = RANGES[kind]
-    if not low <= abs(value) <= high:
-        raise ValueError(f"{where}: {value!r} {unit} is outside the plausible range [{low!r}, "
-                         f"{high!r}] {unit} ({why})")
-    return value
+    """``value`` when it lies in ``RANGES[kind]``, else a ValueError naming ``where`` (the field),
+    the range with its reason and the value (``primitives._validate.in_range``, the settings'
+    rule)."""
+    return in_range(where, value, RANGES[kind])
 
 
 def _unknown(keys, known, where: str, what: str) -> None:
