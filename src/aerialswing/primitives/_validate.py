@@ -12,6 +12,11 @@ arguments here, so the rules are the same everywhere:
 - a Python int too large for a float (``10**400``) is a ValueError, not numpy's OverflowError.
 - messages show values as plain Python (``30.0``, not ``np.float64(30.0)``) and shorten long
   ones (:func:`show`).
+- settings classes test "is this a finite real number" with :func:`real_scalar` /
+  :func:`real_in` (each keeping its own wording) and their plausible ranges with
+  :func:`check_ranges`: a table per class, ``field: (low, high, unit, reason)``, which
+  :func:`ranges_doc` appends to the class docstring, so an absurd but finite value (1e308,
+  1e-308, a huge int) is refused where it is given, naming the field.
 
 Why hand-written: numpy's ``asarray(x, dtype=float)`` is exactly the silent conversion to avoid,
 and the argument names must appear in the message, which no validation library gives for free
