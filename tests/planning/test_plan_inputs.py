@@ -248,6 +248,8 @@ RANGE_CASES = [
     (_L, "floor_height", -1000.0, 1e308, r"limits\.floor_height: must be in \[-1000, 1000\] m"),
     (_L, "body_depth", 10.0, 10.5, r"limits\.body_depth: must be in \[0, 10\] m"),
     (_L, "whole_body_thrust_margin", 1000.0, 1e308, r"limits\.whole_body_thrust_margin: must be in \[0, 1000\] N"),
+    (_P, "recovery_position", (999.0, 0.0, 1.0), (0.0, 0.0, 1e308),
+     r"recovery_position\[2\]: must be in \[-1000, 1000\] m"),      # planned whole_body_recovery_not_finite
 ]
 
 
@@ -271,3 +273,29 @@ def test_the_ball_mass_that_broke_the_yaw_brake_names_itself(model):
     with pytest.raises(ValueError, match=r"^max_hit_slots: must be at most 100000 .*got an integer of 41 digits"):
         PlannerSettings(max_hit_slots=10**40)
     assert "Plausible ranges" in PlannerSettings.__doc__ and "``ball_mass``: [0, 1] kg" in PlannerSettings.__doc__
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(start_position=(0.0, 0.0, 1e308)), r"^start_position\[2\]: must be in \[-1000, 1000\] m"),
+    (dict(start_velocity=(1e308, 0.0, 0.0)), r"^start_velocity\[0\]: must be in \[-50, 50\] m/s"),  # not_finite
+    (dict(start_acceleration=(0.0, -1e20, 0.0)), r"^start_acceleration\[1\]: must be in \[-100, 100\]"),
+    (dict(start_yaw=0.0, start_yaw_rate=1e308), r"^start_yaw_rate: must be in \[-10000, 10000\] rad/s"),
+])
+def test_an_absurd_start_names_the_argument(model, kwargs, match):
+    """plan_swing's own argument names, not the PlannerState's they feed (a start velocity of
+    1e308 m/s planned every candidate "not_finite"). A ball however far stays a valid
+    "out_of_reach" (test_ball_beyond_reach_is_out_of_reach)."""
+    args = dict(model=model, start_position=START, ball_position=BALL, candidates=200, threads=1)
+    args.update(kwargs)
+    with pytest.raises(ValueError, match=match):
+        plan_swing(**args)
+
+
+def test_an_absurd_state_or_arena_margin_is_refused():
+    from aerialswing.planning import Arena, PlannerState
+
+    with pytest.raises(ValueError, match=r"^state\.racket_rate: must be in \[-10000, 10000\] rad/s"):
+        PlannerState((0.0, 0.0, 1.5), racket_rate=1e308)
+    with pytest.raises(ValueError, match=r"^arena\.margin: must be in \[0, 10\] m .*got 1e\+300$"):
+        Arena((-1e308, -1e308, 0.0), (1e308, 1e308, 1e308), margin=1e300)
+    assert Arena((-1e308, -1e308, 0.0), (1e308, 1e308, 1e308)).upper[0] == 1e308   # walls anywhere finite

@@ -186,11 +186,13 @@ def test_bad_planner_inputs_name_the_argument(model):
 
 def test_a_racket_rate_too_large_to_square_names_the_field(model):
     """racket_rate = 1e160 rad/s (finite, so a valid PlannerState) raised OverflowError from
-    the free yaw's start (float ** overflows); 1e100 is planned (and refused) as before."""
-    planner = Planner(model, settings())
-    with pytest.raises(ValueError, match=r"^state\.racket_rate: 1e\+160 rad/s is too large"):
-        planner.plan(PlannerState(START, yaw=0.0, racket_rate=1e160), BALL)
-    assert not planner.plan(PlannerState(START, yaw=0.0, racket_rate=1e100), BALL).feasible
+    the free yaw's start (float ** overflows); now the state refuses it, and 1e100, where it is
+    made (at most 1e4 rad/s: no servo turns 1600 times a second). 1e4 is planned (and refused)."""
+    for rate in (1e160, 1e100):
+        with pytest.raises(ValueError, match=rf"^state\.racket_rate: must be in \[-10000, 10000\] rad/s .*, "
+                                             rf"got {rate!r}".replace("+", r"\+")):
+            PlannerState(START, yaw=0.0, racket_rate=rate)
+    assert not Planner(model, settings()).plan(PlannerState(START, yaw=0.0, racket_rate=1e4), BALL).feasible
 
 
 def test_diagnostics_must_be_a_mapping(model):

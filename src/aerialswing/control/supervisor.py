@@ -89,7 +89,8 @@ class SupervisorSettings:
                      "recovery_attitude_error_time", "recovery_saturation_time_max"):
             real_in(name, getattr(self, name), "{name} must be a finite number > 0, got {value}",
                     low=0.0, low_open=True)
-        real_in("persistence_s", self.persistence_s, "{name} must be a finite number >= 0, got {value}", low=0.0)
+        real_in("persistence_s", self.persistence_s, "{name} must be a finite number >= 0, got {value}",
+                low=0.0)
         if not 0 < self.tilt_max_deg < 90:
             raise ValueError(f"tilt_max_deg must be in (0, 90), got {self.tilt_max_deg!r}")
         check_ranges(self, SUPERVISOR_RANGES)

@@ -31,12 +31,12 @@ import numpy as np
 
 from ..perception.prediction import BallPrediction
 from .plan import SwingPlan
-from ..primitives._validate import check_ranges, ranges_doc, show
-from .problem import (MAX_DURATION, TENNIS_BALL_MASS, TENNIS_BALL_RADIUS, Arena, Obstacles, PlannerLimits,
-                      SamplingSettings, finite, positive, robot_model, vector3, yaw_or_none)
+from ..primitives._validate import check_ranges, entries_in_range, ranges_doc, show
+from .problem import (MAX_DURATION, TENNIS_BALL_MASS, TENNIS_BALL_RADIUS, WORLD_RANGE, Arena, Obstacles,
+                      PlannerLimits, SamplingSettings, finite, positive, robot_model, vector3, yaw_or_none)
 from .selection import (HIT_SPEED_BAND, HIT_SPEED_TARGET, MAX_YAW_EXCURSION, _norm,
                         plan_fixed_ball, racket_joint_index)
-from .state import PlannerState
+from .state import STATE_RANGES, PlannerState
 from .store import SetupStore
 from .thrown import plan_thrown_ball
 
@@ -148,6 +148,7 @@ PLANNER_RANGES = {
     "ball_sigma_fraction": (0.0, 10.0, "", "of the racket head's radius: 10 takes any prediction"),
     "hit_time_step": (MIN_HIT_TIME_STEP, 1.0, "s", "the window of a 2-s prediction"),
     "max_time_to_hit": (0.0, MAX_DURATION, "s", "a swing is planned seconds ahead; default 2 s"),
+    "recovery_position": WORLD_RANGE,
 }
 #: the most hit slots asked for: more than the finest grid (1 ms) has in a minute's window
 MAX_HIT_SLOTS_LIMIT = 100_000
@@ -264,7 +265,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
         raise TypeError(f"plan_swing() got unexpected keyword arguments {sorted(unknown)}")
     state = _start_state(model, start_position, start_velocity, start_acceleration, start_yaw,
                          start_yaw_rate, start_yaw_acceleration, joint_angles)
-    ball = vector3("ball_position", ball_position)
+    ball = vector3("ball_position", ball_position)   # any finite ball: a far one is "out_of_reach"
     sampling = _sampling(sampling, candidates=candidates, seed=seed, threads=threads)
     # one plan: the settings need no private copy (``Planner`` makes one)
     return plan_fixed_ball(SetupStore(model), PlannerSettings(sampling=sampling, **settings), state,
@@ -283,6 +284,9 @@ def _start_state(model, position, velocity, acceleration, yaw, yaw_rate, yaw_acc
     if yaw is None and (yaw_rate != 0.0 or yaw_acceleration != 0.0):
         raise ValueError("start_yaw: must be given with a nonzero start_yaw_rate or "
                          "start_yaw_acceleration (the planner chooses only a resting start yaw)")
+    for name, value in (("position", p0), ("velocity", v0), ("acceleration", a0), ("yaw_rate", yaw_rate),
+                        ("yaw_acceleration", yaw_acceleration)):   # the state's ranges, the caller's names
+        entries_in_range(f"start_{name}", value, STATE_RANGES[name])
     return PlannerState(position=p0, velocity=v0, acceleration=a0, yaw=yaw, yaw_rate=yaw_rate,
                         yaw_acceleration=yaw_acceleration,
                         joint_angles=_joint_angles(model, joint_angles))

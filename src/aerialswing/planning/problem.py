@@ -24,7 +24,7 @@ TENNIS_BALL_MASS = 0.057     # kg
 #: durations of 1e307 s overflowed the primitives (every candidate "not_finite")
 MAX_DURATION = 60.0
 #: speeds and accelerations no multirotor reaches (the bounds of the plausible ranges below)
-_FASTEST, _HARDEST = 50.0, 100.0   # m/s, m/s² (about 10 g)
+FASTEST, HARDEST = 50.0, 100.0   # m/s, m/s² (about 10 g)
 
 
 def vector3(name: str, value, *, allow_none: bool = False) -> np.ndarray | None:
@@ -262,10 +262,13 @@ class Arena:
         lower = vector3("arena.lower", self.lower)
         upper = vector3("arena.upper", self.upper)
         margin = positive("arena.margin", self.margin, allow_zero=True)
-        if np.any(upper - lower <= 2.0 * margin):
+        self.lower, self.upper, self.margin = tuple(lower.tolist()), tuple(upper.tolist()), margin
+        check_ranges(self, ARENA_RANGES, "arena.")
+        with np.errstate(over="ignore"):   # walls 1e308 apart are inf apart: still a box
+            empty = np.any(upper - lower <= 2.0 * margin)
+        if empty:
             raise ValueError(f"arena: need lower + 2·margin < upper on every axis, got lower "
                              f"{lower.tolist()}, upper {upper.tolist()}, margin {margin}")
-        self.lower, self.upper, self.margin = tuple(lower.tolist()), tuple(upper.tolist()), margin
 
     @classmethod
     def around(cls, start, ball, floor_height: float = 0.0) -> "Arena":
@@ -414,15 +417,23 @@ class PlannerLimits:
         return _repr(self)
 
 
+#: a place in the world frame: a kilometre from its origin is a frame slip (MuJoCo's and the
+#: planner's numbers are metres about the robot; 1e308 overflowed the arena's sizes)
+WORLD_RANGE = (-1000.0, 1000.0, "m", "a kilometre from the world origin is a frame slip")
+#: Arena's plausible ranges (field: low, high, unit, reason); its walls may be anywhere finite:
+#: the default arena is built around the ball, and a ball however far is a valid "out_of_reach"
+ARENA_RANGES = {"margin": (0.0, 10.0, "m", "the robot's reach beyond its CoG is under 1 m")}
+Arena.__doc__ += ranges_doc(ARENA_RANGES)
+
 #: PlannerLimits' plausible ranges (field: low, high, unit, reason)
 LIMITS_RANGES = {
-    "thrust": (0.0, 10 * _HARDEST, "m/s^2", "mass-normalised thrust of 100 g"),
+    "thrust": (0.0, 10 * HARDEST, "m/s^2", "mass-normalised thrust of 100 g"),
     "body_rate_max": (0.0, 100.0, "rad/s", "the attitude loop's bandwidth is about 12 rad/s"),
-    "velocity_max": (0.0, _FASTEST, "m/s", "faster than a multirotor flies"),
-    "acceleration_max": (0.0, _HARDEST, "m/s^2", "about 10 g"),
-    "acceleration_z": (-_HARDEST, _HARDEST, "m/s^2", "about 10 g"),
-    "near_floor_acceleration_max": (0.0, _HARDEST, "m/s^2", "about 10 g"),
-    "near_floor_acceleration_z": (-_HARDEST, _HARDEST, "m/s^2", "about 10 g"),
+    "velocity_max": (0.0, FASTEST, "m/s", "faster than a multirotor flies"),
+    "acceleration_max": (0.0, HARDEST, "m/s^2", "about 10 g"),
+    "acceleration_z": (-HARDEST, HARDEST, "m/s^2", "about 10 g"),
+    "near_floor_acceleration_max": (0.0, HARDEST, "m/s^2", "about 10 g"),
+    "near_floor_acceleration_z": (-HARDEST, HARDEST, "m/s^2", "about 10 g"),
     "floor_height": (-1000.0, 1000.0, "m", "a floor a kilometre from the world origin is a frame slip"),
     "floor_margin": (0.0, 10.0, "m", "default 0.05 m"),
     "body_depth": (0.0, 10.0, "m", "Hydrus reaches 0.18 m below its links"),
@@ -497,9 +508,9 @@ class SamplingSettings:
 
 #: SamplingSettings' plausible ranges (field: low, high, unit, reason)
 SAMPLING_RANGES = {
-    "hit_speed": (0.0, _FASTEST, "m/s", "faster than a multirotor flies"),
-    "hit_acceleration_max": (0.0, _HARDEST, "m/s^2", "about 10 g"),
-    "average_speed": (0.0, _FASTEST, "m/s", "faster than a multirotor flies"),
+    "hit_speed": (0.0, FASTEST, "m/s", "faster than a multirotor flies"),
+    "hit_acceleration_max": (0.0, HARDEST, "m/s^2", "about 10 g"),
+    "average_speed": (0.0, FASTEST, "m/s", "faster than a multirotor flies"),
     "path_stretch": (1.0, 10.0, "", "a path is at least the straight line; default 1.2"),
     "duration": (0.0, MAX_DURATION, "s", "a swing is planned seconds ahead; default 2 s"),
     "check_dt": (1e-4, 0.1, "s", "coarser misses the 0.3-s stroke, finer passes 1e7 samples a plan"),

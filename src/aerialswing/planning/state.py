@@ -23,8 +23,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .problem import finite, vector3
+from ..primitives._validate import check_ranges, ranges_doc
+from .problem import FASTEST, HARDEST, WORLD_RANGE, finite, vector3
 from .problem import yaw as yaw_angle
+
+_RATE = (-1e4, 1e4, "rad/s", "no servo or body turns 1600 times a second; the racket's 8 rad/s")
+_SPIN_UP = (-1e6, 1e6, "rad/s^2", "1e4 rad/s within 10 ms")
+#: PlannerState's plausible ranges (field: low, high, unit, reason); ``time`` is any finite clock
+STATE_RANGES = {
+    "position": WORLD_RANGE,
+    "velocity": (-FASTEST, FASTEST, "m/s", "faster than a multirotor flies"),
+    "acceleration": (-HARDEST, HARDEST, "m/s^2", "about 10 g"),
+    "yaw_rate": _RATE, "racket_rate": _RATE, "yaw_acceleration": _SPIN_UP, "racket_acceleration": _SPIN_UP,
+}
 
 
 @dataclass(frozen=True)
@@ -65,6 +76,7 @@ class PlannerState:
                 raise ValueError(f"state.joint_angles: need finite angles, got {q.tolist()!r}")
             q.flags.writeable = False
             put(self, "joint_angles", q)
+        check_ranges(self, STATE_RANGES, "state.")
         for name in ("position", "velocity", "acceleration"):
             getattr(self, name).flags.writeable = False
 
@@ -88,3 +100,7 @@ class PlannerState:
                    joint_angles=q, racket_rate=float(np.asarray(s.q_dot)[r]),
                    racket_acceleration=float(np.asarray(s.q_ddot)[r]),
                    time=finite("start_time", start_time) + t)
+
+
+PlannerState.__doc__ = ("The start of a plan: CoG, yaw, joints and clock (module docstring)."
+                        + ranges_doc(STATE_RANGES))

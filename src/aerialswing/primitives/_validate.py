@@ -31,7 +31,8 @@ import numbers
 import numpy as np
 
 __all__ = ["as_float_array", "vec3_rows", "durations", "threads_arg", "first_bad", "show",
-           "real_number", "real_scalar", "real_in", "in_range", "check_ranges", "ranges_doc", "integer", "MAX_THREADS"]
+           "real_number", "real_scalar", "real_in", "in_range", "entries_in_range", "check_ranges",
+           "ranges_doc", "integer", "MAX_THREADS"]
 
 #: The largest ``threads`` argument (the C++ core takes an ``int``; more workers than this is
 #: never useful, and the core never starts more than one per 2048 items anyway).
@@ -205,20 +206,27 @@ def check_ranges(obj, ranges: dict, prefix: str = "") -> None:
     (an optional field left out). Run after a class's own checks, which keep their messages."""
     for name, bounds in ranges.items():
         value = getattr(obj, name)
-        if value is None:
-            continue
-        if isinstance(value, (tuple, list, np.ndarray)):
-            for i, x in enumerate(np.asarray(value, dtype=float).reshape(-1).tolist()):
-                in_range(f"{prefix}{name}[{i}]", x, bounds)
-        else:
-            in_range(prefix + name, value, bounds)
+        if value is not None:
+            entries_in_range(prefix + name, value, bounds)
+
+
+def entries_in_range(name: str, value, bounds: tuple) -> None:
+    """:func:`in_range` for a scalar, or for each entry of a tuple / list / array (named
+    ``name[i]``; the entries already checked to be numbers)."""
+    if isinstance(value, (tuple, list, np.ndarray)):
+        for i, x in enumerate(np.asarray(value, dtype=float).reshape(-1).tolist()):
+            in_range(f"{name}[{i}]", x, bounds)
+    else:
+        in_range(name, value, bounds)
 
 
 def ranges_doc(ranges: dict) -> str:
     """Docstring lines for a ``RANGES`` table (appended to the class docstring, so that it states
     the bounds the class checks)."""
-    lines = [f"    - ``{name}``: {_span(low, high, unit)} ({why})" for name, (low, high, unit, why) in ranges.items()]
-    return "\n\n    Plausible ranges (a ValueError names the field outside them):\n\n" + "\n".join(lines) + "\n"
+    lines = [f"    - ``{name}``: {_span(low, high, unit)} ({why})"
+             for name, (low, high, unit, why) in ranges.items()]
+    return ("\n\n    Plausible ranges (a ValueError names the field outside them):\n\n"
+            + "\n".join(lines) + "\n")
 
 
 def integer(name: str, value, *, minimum: int | None = None, maximum: int | None = None) -> int:

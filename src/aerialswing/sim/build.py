@@ -172,7 +172,8 @@ SIM_RANGES = {
     "ball_position": (-1000.0, 1000.0, "m", "a kilometre from the world origin is a frame slip"),
     "start_cog_position": (-1000.0, 1000.0, "m", "a kilometre from the world origin is a frame slip"),
 }
-SimConfig.__doc__ = "How the MuJoCo model is built: physics step, actuator lags, start and ball." + ranges_doc(SIM_RANGES)
+SimConfig.__doc__ = ("How the MuJoCo model is built: physics step, actuator lags, start and ball."
+                     + ranges_doc(SIM_RANGES))
 
 
 @dataclass
