@@ -61,3 +61,22 @@ def test_tracks_a_quintic_move_with_a_racket_sweep(sim, robot_model):
     assert np.abs(log["q"][:, 3] - log["q_ref"][:, 3]).max() < 0.05   # racket follows within 0.05 rad
     assert m["recovered"] and m["recovery_time_s"] is not None
     assert np.linalg.norm(log["cog"][-1] - np.asarray(end)) < 0.02
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    (dict(position_p=[1e308, 16.0, 25.0]), r"^position_p\[0\]: must be in \[0, 10000\] 1/s\^2"),
+    (dict(attitude_p=[150.0, -1.0, 9.0]), r"^attitude_p\[1\]: must be in \[0, 100000\] 1/s\^2"),
+    (dict(attitude_d=[20.0, 20.0]), r"^attitude_d: must be 3 gains \(x, y, z\), got shape \(2,\)"),
+    (dict(position_i="2"), r"^position_i must be numeric, got a string"),
+    (dict(tilt_max=2.0), r"^tilt_max: must be in \[0, 1\.5708\] rad"),
+    (dict(acceleration_max=10**30), r"^acceleration_max: must be in \[0, 100\] m/s\^2"),
+])
+def test_controller_gains_are_checked_where_they_are_given(kwargs, match):
+    """ControllerGains checked nothing: a gain of 1e308 or a negative one flew NaN thrusts, a
+    string failed as a TypeError in the first control tick. The defaults and safe_gains pass."""
+    from aerialswing.control.controller import ControllerGains
+    from aerialswing.control.supervisor import safe_gains
+
+    with pytest.raises(ValueError, match=match):
+        ControllerGains(**kwargs)
+    assert ControllerGains().position_p.tolist() == [16.0, 16.0, 25.0] and safe_gains().tilt_max > 0

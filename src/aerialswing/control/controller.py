@@ -37,6 +37,7 @@ import numpy as np
 
 from aerialswing.control.allocation import allocate_floats
 from aerialswing.control.state import ActuatorCommand, StateEstimate
+from aerialswing.primitives._validate import as_float_array, check_ranges, ranges_doc
 
 GRAVITY = 9.80665   # m/s²: standard gravity, the default when the model states none
 _ZERO3 = np.zeros(3)
@@ -123,6 +124,32 @@ class ControllerGains:
     attitude_p: np.ndarray = field(default_factory=lambda: np.array([150.0, 150.0, 9.0]))
     attitude_d: np.ndarray = field(default_factory=lambda: np.array([20.0, 20.0, 5.4]))
     tilt_max: float = np.deg2rad(40.0)  # limit of the commanded tilt from feedback
+
+    def __post_init__(self) -> None:
+        """The gains as (3,) float arrays, every number inside ``GAIN_RANGES`` (a gain of 1e308
+        or a negative one made NaN thrusts mid-flight, a string a TypeError)."""
+        for name in ("position_p", "position_d", "position_i", "attitude_p", "attitude_d"):
+            gains = np.array(as_float_array(name, getattr(self, name)), dtype=float)
+            if gains.shape != (3,):
+                raise ValueError(f"{name}: must be 3 gains (x, y, z), got shape {gains.shape}")
+            setattr(self, name, gains)
+        check_ranges(self, GAIN_RANGES)
+
+
+#: ControllerGains' plausible ranges (field: low, high, unit, reason): the defaults' loops close at
+#: a few to ~12 rad/s; these bounds are loops of ~100 rad/s and more, beyond a 500 Hz controller
+GAIN_RANGES = {
+    "position_p": (0.0, 1e4, "1/s^2", "a 100 rad/s position loop"),
+    "position_d": (0.0, 1e3, "1/s", "a 100 rad/s position loop"),
+    "position_i": (0.0, 1e5, "1/s^3", "a 100 rad/s position loop"),
+    "attitude_p": (0.0, 1e5, "1/s^2", "a 300 rad/s attitude loop"),
+    "attitude_d": (0.0, 1e3, "1/s", "a 300 rad/s attitude loop"),
+    "integral_max": (0.0, 100.0, "m/s^2", "about 10 g"),
+    "position_error_max": (0.0, 100.0, "m", "default 0.6 m"),
+    "acceleration_max": (0.0, 100.0, "m/s^2", "about 10 g"),
+    "tilt_max": (0.0, math.pi / 2, "rad", "beyond 90 degrees the thrust points down"),
+}
+ControllerGains.__doc__ += ranges_doc(GAIN_RANGES)
 
 
 @dataclass
