@@ -196,3 +196,22 @@ def test_a_frame_rate_beyond_the_physics_is_refused():
     assert RunConfig(frame_rate=10_000.0).frame_rate == 10_000.0
     with pytest.raises(ValueError, match=r"^frame_rate: must be at most 10000 frames/s, got 1e\+308$"):
         RunConfig(frame_rate=1e308)
+
+
+@pytest.mark.parametrize("edit, match", [
+    (("thrust_min = 1.0 ", "thrust_maxx = 25.0\nthrust_min = 1.0 "), r"\[rotor\]: unknown key 'thrust_maxx'"),
+    (("gravity = 9.80665", "gravity = 1e20"), r"\[model\] gravity: must be in \[0\.1, 100\] m/s\^2"),
+    (("drag_ratio = 0.0172", 'drag_ratio = "x"'), r"\[rotor\] drag_ratio: expected a number, got 'x'"),
+])
+def test_the_simulator_reads_a_description_as_the_robot_loader_checks_it(tmp_path, edit, match):
+    """RobotDescription.load read the TOML raw: a misspelt key, gravity 1e20 or a string drag
+    ratio went into the MuJoCo model (the string as a TypeError at build) unchecked."""
+    from aerialswing.sim import RobotDescription
+
+    shutil.copy(HYDRUS_DIR / "hydrus.urdf", tmp_path / "hydrus.urdf")
+    text = (HYDRUS_DIR / "hydrus.toml").read_text()
+    assert edit[0] in text
+    (tmp_path / "hydrus.toml").write_text(text.replace(*edit, 1))
+    with pytest.raises(ValueError, match=rf"hydrus\.toml.*{match}"):
+        RobotDescription.load(tmp_path / "hydrus.urdf", tmp_path / "hydrus.toml")
+    assert RobotDescription.load().gravity == 9.80665

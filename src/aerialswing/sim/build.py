@@ -35,7 +35,6 @@ primitives of neighbouring links would otherwise touch.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -61,7 +60,8 @@ FLOOR_BITS = (1, 2)
 @dataclass
 class RobotDescription:
     """The parts of the URDF + TOML the simulator needs (read here so the simulator depends only
-    on the two files, like every other layer)."""
+    on the two files, like every other layer), as the robot loader checked them (``load``: a
+    file with an unknown key or an implausible number is refused here too, not built)."""
 
     urdf_path: Path
     params_path: Path
@@ -87,11 +87,14 @@ class RobotDescription:
         for p, what in ((urdf_path, "urdf_path"), (params_path, "params_path")):
             if not p.is_file():
                 raise ValueError(f"{what}: no such file {str(p)!r}")
-        raw = tomllib.loads(params_path.read_text())
+        from aerialswing.robot.model import RobotModel
+
+        robot = RobotModel(urdf_path, params_path)   # the robot loader's checks: a file is input too
+        raw = robot.params
         try:
             rotor = raw["rotor"]
             joints = raw["joints"]
-            model = raw["model"]
+            model = {"base_link": robot.base_link, **raw["model"]}
             battery = raw.get("battery")
             thrust_max = (float(rotor["thrust_max"]) if battery is None
                           else battery_thrust_max(battery, f"params_path {str(params_path)!r} [battery]"))
