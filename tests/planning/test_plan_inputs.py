@@ -299,3 +299,18 @@ def test_an_absurd_state_or_arena_margin_is_refused():
     with pytest.raises(ValueError, match=r"^arena\.margin: must be in \[0, 10\] m .*got 1e\+300$"):
         Arena((-1e308, -1e308, 0.0), (1e308, 1e308, 1e308), margin=1e300)
     assert Arena((-1e308, -1e308, 0.0), (1e308, 1e308, 1e308)).upper[0] == 1e308   # walls anywhere finite
+
+
+def test_an_arena_with_walls_at_the_double_range_plans_without_overflow(model):
+    """Walls at ±1e308 (anywhere finite is a valid arena) overflowed the recovery's wall room
+    (0.25 (hi - lo) = inf, a RuntimeWarning on the CLI's stderr); 0.25 hi - 0.25 lo is the same
+    number bit for bit for any other arena (scaling by 0.25 is exact)."""
+    import warnings
+
+    from aerialswing.planning import Arena
+
+    huge = Arena((-1e308, -1e308, 0.0), (1e308, 1e308, 1e308))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        plan = plan_swing(model, START, BALL, arena=huge, candidates=300, threads=1)
+    assert plan.feasible

@@ -1050,7 +1050,7 @@ def _room_constants(context) -> RoomConstants:
         lo_a, hi_a = limits.acceleration_box()
         lo = np.asarray(arena.lower) + arena.margin
         hi = np.asarray(arena.upper) - arena.margin
-        wall = np.minimum(RECOVERY_WALL_ROOM, 0.25 * (hi - lo))
+        wall = np.minimum(RECOVERY_WALL_ROOM, 0.25 * hi - 0.25 * lo)   # walls 1e308 apart: no overflow
         brake_per_speed = 1.5 * context.kick_per_speed * context.yaw_inertia / (
             KICK_BRAKE_AUTHORITY * context.yaw_authority)
         reach = ARENA_HORIZONTAL_ROOM - EXCURSION_MARGIN if context.arena_default else math.inf
