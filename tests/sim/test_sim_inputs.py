@@ -194,7 +194,7 @@ def test_a_frame_rate_beyond_the_physics_is_refused():
     from aerialswing.sim import RunConfig
 
     assert RunConfig(frame_rate=10_000.0).frame_rate == 10_000.0
-    with pytest.raises(ValueError, match=r"^frame_rate: must be at most 10000 frames/s, got 1e\+308$"):
+    with pytest.raises(ValueError, match=r"^frame_rate: must be at most 10000, got 1e\+308$"):
         RunConfig(frame_rate=1e308)
 
 

@@ -98,13 +98,7 @@ class PlannerSettings:
         if self.recovery_position is not None:
             self.recovery_position = vector3("recovery_position", self.recovery_position)
         self._check_types()
-        slots = self.max_hit_slots
-        if isinstance(slots, bool) or not isinstance(slots, (int, np.integer)) or slots < 1:
-            raise ValueError(f"max_hit_slots: must be an integer >= 1, got {slots!r}")
-        if slots > MAX_HIT_SLOTS_LIMIT:
-            raise ValueError(f"max_hit_slots: must be at most {MAX_HIT_SLOTS_LIMIT} (more than a minute's "
-                             f"window has at 1 ms), got {show(slots)}")
-        self.max_hit_slots = int(slots)
+        self.max_hit_slots = _hit_slots(self.max_hit_slots)
         self.swing_torque_fraction = positive("swing_torque_fraction", self.swing_torque_fraction)
         if self.swing_torque_fraction > 1.0:
             raise ValueError(f"swing_torque_fraction: a share of the racket servo's torque, in "
@@ -131,6 +125,16 @@ class PlannerSettings:
         if self.arena is not None and not isinstance(self.arena, Arena):
             raise ValueError(f"arena: expected aerialswing.planning.Arena, got "
                              f"{type(self.arena).__name__}")
+
+
+def _hit_slots(slots) -> int:
+    """``max_hit_slots``: an integer in [1, MAX_HIT_SLOTS_LIMIT]."""
+    if isinstance(slots, bool) or not isinstance(slots, (int, np.integer)) or slots < 1:
+        raise ValueError(f"max_hit_slots: must be an integer >= 1, got {slots!r}")
+    if slots > MAX_HIT_SLOTS_LIMIT:
+        raise ValueError(f"max_hit_slots: must be at most {MAX_HIT_SLOTS_LIMIT} (more than a minute's "
+                         f"window has at 1 ms), got {show(slots)}")
+    return int(slots)
 
 
 #: PlannerSettings' plausible ranges (field: low, high, unit, reason); ``max_hit_slots`` is an

@@ -65,10 +65,11 @@ class RunConfig:
         from aerialswing.planning.problem import positive
         from aerialswing.primitives._validate import integer, show
 
-        for name, high in (("control_rate_hz", MAX_CONTROL_RATE_HZ), ("slow_motion_rate", MAX_CONTROL_RATE_HZ)):
-            value = positive(name, getattr(self, name))
-            if value > high:
-                raise ValueError(f"{name}: must be at most {high:g}, got {show(getattr(self, name))}")
+        for name in ("control_rate_hz", "slow_motion_rate", "frame_rate"):   # frame_rate 0: no video
+            value = positive(name, getattr(self, name), allow_zero=name == "frame_rate")
+            if value > MAX_CONTROL_RATE_HZ:
+                raise ValueError(f"{name}: must be at most {MAX_CONTROL_RATE_HZ:g}, "
+                                 f"got {show(getattr(self, name))}")
             setattr(self, name, value)
         for name in ("settle_time", "duration"):
             value = getattr(self, name)
@@ -77,10 +78,6 @@ class RunConfig:
                 if value > MAX_RUN_DURATION_S:
                     raise ValueError(f"{name}: must be at most {MAX_RUN_DURATION_S:g} s, got {show(value)}")
             setattr(self, name, value)
-        self.frame_rate = positive("frame_rate", self.frame_rate, allow_zero=True)
-        if self.frame_rate > MAX_CONTROL_RATE_HZ:   # a snapshot a physics step at most
-            raise ValueError(f"frame_rate: must be at most {MAX_CONTROL_RATE_HZ:g} frames/s, got "
-                             f"{show(self.frame_rate)}")
         self.seed = integer("seed", self.seed, minimum=0)
         self.log_every = integer("log_every", self.log_every, minimum=1)
         for name in ("stop_on_crash", "tabulate_reference", "use_feedforward"):
