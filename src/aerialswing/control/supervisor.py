@@ -44,6 +44,7 @@ import numpy as np
 
 from aerialswing.control.controller import ControllerGains
 from aerialswing.control.reference import HoverReference
+from aerialswing.primitives._validate import check_ranges, ranges_doc, real_in
 
 
 def safe_gains() -> ControllerGains:
@@ -78,14 +79,6 @@ def safe_gains() -> ControllerGains:
                            attitude_p=np.array([40.0, 40.0, 6.0]), attitude_d=np.array([11.0, 11.0, 4.0]))
 
 
-def _finite(value) -> bool:
-    """math.isfinite, False for an int too large for a float (10**400: OverflowError)."""
-    try:
-        return math.isfinite(value)
-    except OverflowError:
-        return False
-
-
 @dataclass(frozen=True)
 class SupervisorSettings:
     """Thresholds (module docstring); ``enabled=False`` only records the signals; ``safe_gains``
@@ -113,14 +106,27 @@ class SupervisorSettings:
         for name in ("tracking_error_max", "tilt_max_deg", "saturation_time_max", "safe_height",
                      "attitude_error_max_deg", "attitude_error_time", "recovery_attitude_error_max_deg",
                      "recovery_attitude_error_time", "recovery_saturation_time_max"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not _finite(value) or value <= 0:
-                raise ValueError(f"{name} must be a finite number > 0, got {value!r}")
-        p = self.persistence_s
-        if isinstance(p, bool) or not isinstance(p, (int, float)) or not _finite(p) or p < 0:
-            raise ValueError(f"persistence_s must be a finite number >= 0, got {p!r}")
+            real_in(name, getattr(self, name), "{name} must be a finite number > 0, got {value}",
+                    low=0.0, low_open=True)
+        real_in("persistence_s", self.persistence_s, "{name} must be a finite number >= 0, got {value}",
+                low=0.0)
         if not 0 < self.tilt_max_deg < 90:
             raise ValueError(f"tilt_max_deg must be in (0, 90), got {self.tilt_max_deg!r}")
+        check_ranges(self, SUPERVISOR_RANGES)
+
+
+#: SupervisorSettings' plausible ranges (field: low, high, unit, reason); a threshold beyond them
+#: never fires (``enabled=False`` says that)
+_RUN = (0.0, 3600.0, "s", "longer than a run")
+SUPERVISOR_RANGES = {
+    "tracking_error_max": (0.0, 100.0, "m", "default 0.25 m"),
+    "saturation_time_max": _RUN, "attitude_error_time": _RUN, "recovery_attitude_error_time": _RUN,
+    "recovery_saturation_time_max": _RUN, "persistence_s": _RUN,
+    "attitude_error_max_deg": (0.0, 180.0, "deg", "no two axes are further apart"),
+    "recovery_attitude_error_max_deg": (0.0, 180.0, "deg", "no two axes are further apart"),
+    "safe_height": (0.0, 1000.0, "m", "the abort hover's CoG height; default 1 m"),
+}
+SupervisorSettings.__doc__ += ranges_doc(SUPERVISOR_RANGES)
 
 
 class Supervisor:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from aerialswing.primitives._validate import integer, real_number, show
+from aerialswing.primitives._validate import integer, real_in, real_number, show
 
 #: the largest time (s) the tracker takes: far beyond any flight, and small enough that one tick
 #: (1/rate_hz) still moves a float of that size (at 1e14 s, 1/120 s is below its resolution)
@@ -36,25 +36,29 @@ class BallObservation:
     received: float         # s: when it was delivered (stamp + latency)
 
 
+#: the fastest tracker frame rate (Hz): motion capture runs at 100-1000 Hz; the tracker steps
+#: frame by frame, and 1e308 Hz never finished a flight
+MAX_RATE_HZ = 10_000.0
+
+
 @dataclass(frozen=True)
 class TrackerConfig:
+    """The motion-capture tracker's frame rate, noise, latency and drop rate: rate_hz in
+    (0, MAX_RATE_HZ = 10000] Hz, noise_m in [0, 1] m, latency_s in [0, 10] s, drop_probability in
+    [0, 1]; a ValueError names a field outside them."""
+
     rate_hz: float = 120.0
     noise_m: float = 0.003            # per axis, standard deviation
     latency_s: float = 0.010
     drop_probability: float = 0.02
 
     def __post_init__(self):
-        checks = (("rate_hz", self.rate_hz, 0.0, math.inf, False), ("noise_m", self.noise_m, 0.0, 1.0, True),
+        checks = (("rate_hz", self.rate_hz, 0.0, MAX_RATE_HZ, False), ("noise_m", self.noise_m, 0.0, 1.0, True),
                   ("latency_s", self.latency_s, 0.0, 10.0, True),
                   ("drop_probability", self.drop_probability, 0.0, 1.0, True))
         for name, value, lo, hi, closed in checks:
-            try:
-                v = real_number(name, value, finite=False)   # no strings, booleans, None
-            except ValueError:
-                v = math.nan
-            ok = math.isfinite(v) and (lo <= v if closed else lo < v) and v <= hi
-            if not ok:
-                raise ValueError(f"{name}: must be a finite number in {'[' if closed else '('}{lo}, {hi}], got {value!r}")
+            real_in(name, value, f"{{name}}: must be a finite number in {'[' if closed else '('}{lo}, {hi}], "
+                    "got {value}", low=lo, high=hi, low_open=not closed)
 
 
 class MocapBallTracker:

@@ -31,12 +31,12 @@ import numpy as np
 
 from ..perception.prediction import BallPrediction
 from .plan import SwingPlan
-from ..primitives._validate import show
-from .problem import (TENNIS_BALL_MASS, TENNIS_BALL_RADIUS, Arena, Obstacles, PlannerLimits,
-                      SamplingSettings, finite, positive, robot_model, vector3, yaw_or_none)
+from ..primitives._validate import check_ranges, entries_in_range, ranges_doc, show
+from .problem import (MAX_DURATION, TENNIS_BALL_MASS, TENNIS_BALL_RADIUS, WORLD_RANGE, Arena, Obstacles,
+                      PlannerLimits, SamplingSettings, finite, positive, robot_model, vector3, yaw_or_none)
 from .selection import (HIT_SPEED_BAND, HIT_SPEED_TARGET, MAX_YAW_EXCURSION, _norm,
                         plan_fixed_ball, racket_joint_index)
-from .state import PlannerState
+from .state import STATE_RANGES, PlannerState
 from .store import SetupStore
 from .thrown import plan_thrown_ball
 
@@ -98,17 +98,16 @@ class PlannerSettings:
         if self.recovery_position is not None:
             self.recovery_position = vector3("recovery_position", self.recovery_position)
         self._check_types()
-        slots = self.max_hit_slots
-        if isinstance(slots, bool) or not isinstance(slots, (int, np.integer)) or slots < 1:
-            raise ValueError(f"max_hit_slots: must be an integer >= 1, got {slots!r}")
-        self.max_hit_slots = int(slots)
+        self.max_hit_slots = _hit_slots(self.max_hit_slots)
         self.swing_torque_fraction = positive("swing_torque_fraction", self.swing_torque_fraction)
         if self.swing_torque_fraction > 1.0:
             raise ValueError(f"swing_torque_fraction: a share of the racket servo's torque, in "
                              f"(0, 1], got {self.swing_torque_fraction!r}")
         if self.max_time_to_hit is not None:
-            latest = positive("max_time_to_hit", self.max_time_to_hit)
-            self.max_time_to_hit = latest
+            self.max_time_to_hit = positive("max_time_to_hit", self.max_time_to_hit)
+        check_ranges(self, PLANNER_RANGES)
+        if self.max_time_to_hit is not None:
+            latest = self.max_time_to_hit
             self.sampling = SamplingSettings(**{**self.sampling.__dict__, "duration": (
                 min(self.sampling.duration[0], 0.5 * latest), latest)})
 
@@ -126,6 +125,38 @@ class PlannerSettings:
         if self.arena is not None and not isinstance(self.arena, Arena):
             raise ValueError(f"arena: expected aerialswing.planning.Arena, got "
                              f"{type(self.arena).__name__}")
+
+
+def _hit_slots(slots) -> int:
+    """``max_hit_slots``: an integer in [1, MAX_HIT_SLOTS_LIMIT]."""
+    if isinstance(slots, bool) or not isinstance(slots, (int, np.integer)) or slots < 1:
+        raise ValueError(f"max_hit_slots: must be an integer >= 1, got {slots!r}")
+    if slots > MAX_HIT_SLOTS_LIMIT:
+        raise ValueError(f"max_hit_slots: must be at most {MAX_HIT_SLOTS_LIMIT} (more than a minute's "
+                         f"window has at 1 ms), got {show(slots)}")
+    return int(slots)
+
+
+#: PlannerSettings' plausible ranges (field: low, high, unit, reason); ``max_hit_slots`` is an
+#: integer in [1, MAX_HIT_SLOTS_LIMIT]
+PLANNER_RANGES = {
+    "normal_tolerance": (0.0, math.pi, "rad", "no two directions are further apart"),
+    "ball_radius": (0.0, 0.5, "m", "a ball a racket hits; tennis 0.0335 m"),
+    "ball_mass": (0.0, 1.0, "kg", "a ball a racket hits; tennis 0.057 kg"),
+    "ball_clearance": (0.0, 1.0, "m", "the body's gap to the ball; default 0.02 m"),
+    "swing_torque_fraction": (1e-3, 1.0, "", "a share of the racket servo's torque; below 1e-3 the "
+                              "stroke's profile overflows"),
+    "hit_speed_target": (0.0, 100.0, "m/s", "the fastest tennis serve is 73 m/s"),
+    "hit_speed_band": (0.0, 100.0, "m/s", "the fastest tennis serve is 73 m/s"),
+    "max_yaw_excursion": (0.0, 2 * math.pi, "rad", "a full turn"),
+    "ball_sigma_fraction": (0.0, 10.0, "", "of the racket head's radius: 10 takes any prediction"),
+    "hit_time_step": (MIN_HIT_TIME_STEP, 1.0, "s", "the window of a 2-s prediction"),
+    "max_time_to_hit": (0.0, MAX_DURATION, "s", "a swing is planned seconds ahead; default 2 s"),
+    "recovery_position": WORLD_RANGE,
+}
+#: the most hit slots asked for: more than the finest grid (1 ms) has in a minute's window
+MAX_HIT_SLOTS_LIMIT = 100_000
+PlannerSettings.__doc__ += ranges_doc(PLANNER_RANGES)
 
 
 class Planner:
@@ -238,7 +269,7 @@ def plan_swing(model, start_position, ball_position, *, start_velocity=None,
         raise TypeError(f"plan_swing() got unexpected keyword arguments {sorted(unknown)}")
     state = _start_state(model, start_position, start_velocity, start_acceleration, start_yaw,
                          start_yaw_rate, start_yaw_acceleration, joint_angles)
-    ball = vector3("ball_position", ball_position)
+    ball = vector3("ball_position", ball_position)   # any finite ball: a far one is "out_of_reach"
     sampling = _sampling(sampling, candidates=candidates, seed=seed, threads=threads)
     # one plan: the settings need no private copy (``Planner`` makes one)
     return plan_fixed_ball(SetupStore(model), PlannerSettings(sampling=sampling, **settings), state,
@@ -257,6 +288,9 @@ def _start_state(model, position, velocity, acceleration, yaw, yaw_rate, yaw_acc
     if yaw is None and (yaw_rate != 0.0 or yaw_acceleration != 0.0):
         raise ValueError("start_yaw: must be given with a nonzero start_yaw_rate or "
                          "start_yaw_acceleration (the planner chooses only a resting start yaw)")
+    for name, value in (("position", p0), ("velocity", v0), ("acceleration", a0), ("yaw_rate", yaw_rate),
+                        ("yaw_acceleration", yaw_acceleration)):   # the state's ranges, the caller's names
+        entries_in_range(f"start_{name}", value, STATE_RANGES[name])
     return PlannerState(position=p0, velocity=v0, acceleration=a0, yaw=yaw, yaw_rate=yaw_rate,
                         yaw_acceleration=yaw_acceleration,
                         joint_angles=_joint_angles(model, joint_angles))

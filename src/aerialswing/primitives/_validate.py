@@ -12,6 +12,11 @@ arguments here, so the rules are the same everywhere:
 - a Python int too large for a float (``10**400``) is a ValueError, not numpy's OverflowError.
 - messages show values as plain Python (``30.0``, not ``np.float64(30.0)``) and shorten long
   ones (:func:`show`).
+- settings classes test "is this a finite real number" with :func:`real_scalar` /
+  :func:`real_in` (each keeping its own wording) and their plausible ranges with
+  :func:`check_ranges`: a table per class, ``field: (low, high, unit, reason)``, which
+  :func:`ranges_doc` appends to the class docstring, so an absurd but finite value (1e308,
+  1e-308, a huge int) is refused where it is given, naming the field.
 
 Why hand-written: numpy's ``asarray(x, dtype=float)`` is exactly the silent conversion to avoid,
 and the argument names must appear in the message, which no validation library gives for free
@@ -26,7 +31,8 @@ import numbers
 import numpy as np
 
 __all__ = ["as_float_array", "vec3_rows", "durations", "threads_arg", "first_bad", "show",
-           "real_number", "integer", "MAX_THREADS"]
+           "real_number", "real_scalar", "real_in", "in_range", "entries_in_range", "check_ranges",
+           "ranges_doc", "integer", "MAX_THREADS"]
 
 #: The largest ``threads`` argument (the C++ core takes an ``int``; more workers than this is
 #: never useful, and the core never starts more than one per 2048 items anyway).
@@ -151,6 +157,76 @@ def real_number(name: str, value, *, finite: bool = True, minimum: float | None 
     if minimum is not None and (x < minimum or (strict_minimum and x == minimum) or math.isnan(x)):
         raise ValueError(f"{name} must be {'>' if strict_minimum else '>='} {minimum!r}, got {x!r}")
     return x
+
+
+def real_scalar(value) -> float | None:
+    """A real scalar (Python or numpy int or float; not bool, string, None, complex or an array)
+    as a float, an int too large for a float as ±inf; None for anything else. The one test of
+    "is this a number" that the settings classes build their checks and messages on."""
+    if _is_int(value):
+        try:
+            return float(value)
+        except OverflowError:
+            return math.inf if value > 0 else -math.inf
+    return float(value) if _is_real(value) else None
+
+
+def real_in(name: str, value, message: str, *, low: float = -math.inf, high: float = math.inf,
+            low_open: bool = False, high_open: bool = False) -> float:
+    """A finite real scalar (:func:`real_scalar`) in the interval from ``low`` to ``high`` (open
+    at an end with ``low_open`` / ``high_open``) as a Python float; otherwise
+    ``ValueError(message)`` with ``{name}`` and ``{value}`` (the value as :func:`show` prints it)
+    filled in. The message is the caller's: each settings class keeps its own wording, the rule
+    for what is a number is this module's."""
+    x = real_scalar(value)
+    if x is None or not math.isfinite(x) or not ((x > low if low_open else x >= low)
+                                                 and (x < high if high_open else x <= high)):
+        raise ValueError(message.format(name=name, value=show(value)))
+    return x
+
+
+def in_range(name: str, value, bounds: tuple) -> float:
+    """``value`` checked against a plausible range ``bounds = (low, high, unit, why)`` (closed;
+    ``why`` says where the bound comes from): a float, or a ValueError naming ``name``, the range
+    with its reason and the value. For the settings classes' ``RANGES`` tables: absurd but finite
+    values (1e308, 1e-308, a huge int) are refused where they are given, not deep in a run under
+    an internal name."""
+    low, high, unit, why = bounds
+    return real_in(name, value, f"{{name}}: must be in {_span(low, high, unit)} ({why}), got {{value}}",
+                   low=low, high=high)
+
+
+def _span(low: float, high: float, unit: str) -> str:
+    return f"[{low:g}, {high:g}]" + (f" {unit}" if unit else "")
+
+
+def check_ranges(obj, ranges: dict, prefix: str = "") -> None:
+    """Every field of ``obj`` named in ``ranges`` (:func:`in_range`'s bounds) inside its range:
+    a scalar, or each entry of a tuple / list / array (named ``field[i]``); None is skipped
+    (an optional field left out). Run after a class's own checks, which keep their messages."""
+    for name, bounds in ranges.items():
+        value = getattr(obj, name)
+        if value is not None:
+            entries_in_range(prefix + name, value, bounds)
+
+
+def entries_in_range(name: str, value, bounds: tuple) -> None:
+    """:func:`in_range` for a scalar, or for each entry of a tuple / list / array (named
+    ``name[i]``; the entries already checked to be numbers)."""
+    if isinstance(value, (tuple, list, np.ndarray)):
+        for i, x in enumerate(np.asarray(value, dtype=float).reshape(-1).tolist()):
+            in_range(f"{name}[{i}]", x, bounds)
+    else:
+        in_range(name, value, bounds)
+
+
+def ranges_doc(ranges: dict) -> str:
+    """Docstring lines for a ``RANGES`` table (appended to the class docstring, so that it states
+    the bounds the class checks)."""
+    lines = [f"    - ``{name}``: {_span(low, high, unit)} ({why})"
+             for name, (low, high, unit, why) in ranges.items()]
+    return ("\n\n    Plausible ranges (a ValueError names the field outside them):\n\n"
+            + "\n".join(lines) + "\n")
 
 
 def integer(name: str, value, *, minimum: int | None = None, maximum: int | None = None) -> int:
