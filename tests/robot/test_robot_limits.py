@@ -244,3 +244,11 @@ def test_the_measures_of_eight_rotors_agree_with_the_pairwise_loops():
                              for j in range(8) if j != i))
         assert float(fc.t_min) == pytest.approx(t_min, rel=1e-12)
         assert float(fc.rp_min) == pytest.approx(rp, rel=1e-12)
+
+
+def test_an_override_out_of_range_is_named_as_the_keyword():
+    """``load_hydrus``'s overrides go through the parameter file's checks; the error names the
+    call's keywords, not the derived file it writes in the temporary directory."""
+    with pytest.raises(ValueError, match=r"^load_hydrus\(gravity=\.\.\.\) \[model\] gravity: .* got 1e\+20") as info:
+        robot.load_hydrus(gravity=1e20)
+    assert "/tmp" not in str(info.value)

@@ -106,7 +106,10 @@ def _base_link(pmodel, base, where: str) -> str:
 class RobotModel:
     """A multilink aerial robot built from a URDF and its parameter file (use :func:`load`)."""
 
-    def __init__(self, urdf_path: str | Path, params_path: str | Path, raw_params: dict | None = None):
+    def __init__(self, urdf_path: str | Path, params_path: str | Path, raw_params: dict | None = None,
+                 source: str | None = None):
+        """``source``: how the parameters' errors name them (default ``params_path '…'``;
+        ``load_hydrus`` names its keyword overrides, not the derived file it wrote)."""
         urdf_path = Path(urdf_path)
         if not urdf_path.is_file():
             raise ValueError(f"urdf_path: no such file {str(urdf_path)!r}")
@@ -124,7 +127,7 @@ class RobotModel:
         joint_names = _movable_joints(pmodel)
         self.joint_names: list[str] = joint_names
         self.n_joints = len(joint_names)
-        where = f"params_path {str(params_path)!r}"
+        where = source or f"params_path {str(params_path)!r}"
         self.params: dict = _params.validate(raw, joint_names, _params.urdf_joint_limits(urdf_path), where)
         p = self.params
 
@@ -664,4 +667,6 @@ def load_hydrus(**overrides) -> RobotModel:
     new, keep_racket = _params.apply_overrides(raw, dict(overrides))
     derived, params_path = _params.write_derived(urdf, new, None if keep_racket else (racket_table or {}),
                                                  toml.name)
-    return RobotModel(derived, params_path, _params.read_params(params_path))
+    named = ", ".join(f"{key}=..." for key in overrides)
+    return RobotModel(derived, params_path, _params.read_params(params_path),
+                      source=f"load_hydrus({named})")
