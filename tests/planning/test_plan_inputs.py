@@ -314,3 +314,16 @@ def test_an_arena_with_walls_at_the_double_range_plans_without_overflow(model):
         warnings.simplefilter("error")
         plan = plan_swing(model, START, BALL, arena=huge, candidates=300, threads=1)
     assert plan.feasible
+
+
+def test_a_tiny_hit_direction_is_a_direction_not_zero(model):
+    """(1e-308, 0, 0) is not the zero vector: it squares to 0 (underflow), but its direction is
+    +x, so it plans as (1, 0, 0) does; (0, 0, 0) is refused."""
+    kw = dict(candidates=500, seed=3, threads=1)
+    tiny = plan_swing(model, START, BALL, hit_direction=(1e-308, 0.0, 0.0), **kw)
+    unit = plan_swing(model, START, BALL, hit_direction=(1.0, 0.0, 0.0), **kw)
+    assert np.array_equal(tiny.hit_direction, [1.0, 0.0, 0.0])
+    assert np.array_equal(unit.hit_direction, [1.0, 0.0, 0.0])
+    assert tiny.status == unit.status and tiny.hit_time == unit.hit_time
+    with pytest.raises(ValueError, match="^hit_direction: zero vector"):
+        plan_swing(model, START, BALL, hit_direction=(0.0, 0.0, 0.0), **kw)

@@ -79,11 +79,12 @@ HIT_SPEED_BAND = 0.2
 
 
 def _norm(v: np.ndarray) -> float:
-    """``np.linalg.norm(v)``, and for a vector too long to square (|x| > 1e154) the norm of the
-    same direction (so that ``v / _norm(v)`` is still its unit vector, not zero)."""
-    with np.errstate(over="ignore"):
+    """``np.linalg.norm(v)``, and for a vector too long or too short to square (|x| > 1e154, or
+    every |x| < 1e-154 but not all 0) the norm of the same direction, scaled (so that
+    ``v / _norm(v)`` is still its unit vector, not zero or inf)."""
+    with np.errstate(over="ignore", under="ignore"):
         norm = float(np.linalg.norm(v))
-    if math.isfinite(norm):
+    if math.isfinite(norm) and (norm > 1e-150 or not np.any(v)):
         return norm
     scale = float(np.abs(v).max())
     return float(np.linalg.norm(v / scale)) * scale if math.isfinite(scale) else norm
