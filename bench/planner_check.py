@@ -72,17 +72,18 @@ def limits_args(limits):
 def dump(path, arrays, pack):
     """Raw float64 file for bench/planner_check_driver.cpp: n, p0, v0, a0 (one start state),
     gravity, alpha, beta, gamma (n x 3), T (n), then the limits: thrust (min, max), body rate,
-    velocity (2 x 3), acceleration (2 x 3), one half-space (4), one sphere (4)."""
+    velocity (2 x 3), acceleration (2 x 3), the number of half-spaces and their rows (4 each),
+    the number of spheres and their rows (4 each)."""
     a = arrays
-    if a["p0"].shape[0] != 1 or pack["halfspaces"].shape[0] != 1 or pack["spheres"].shape[0] != 1 \
-            or pack["boxes"].shape[0] != 0:
+    if a["p0"].shape[0] != 1 or pack["boxes"].shape[0] != 0:
         raise SystemExit("--dump: expects the planner's shape of batch and limits")
     parts = [np.array([a["T"].shape[0]], dtype=float), a["p0"].ravel(), a["v0"].ravel(),
              a["a0"].ravel(), a["gravity"].ravel(), a["alpha"].ravel(), a["beta"].ravel(),
              a["gamma"].ravel(), a["T"].ravel(),
              np.array([pack["thrust_min"], pack["thrust_max"], pack["body_rate_max"]]),
-             pack["velocity"].ravel(), pack["acceleration"].ravel(), pack["halfspaces"].ravel(),
-             pack["spheres"].ravel()]
+             pack["velocity"].ravel(), pack["acceleration"].ravel(),
+             [pack["halfspaces"].shape[0]], pack["halfspaces"].ravel(),
+             [pack["spheres"].shape[0]], pack["spheres"].ravel()]
     np.concatenate([np.asarray(x, dtype=np.float64) for x in parts]).tofile(path)
 
 
