@@ -68,14 +68,11 @@ namespace block {
 /// of them (4 for AVX2, 2 for SSE2), several vectors per block.
 constexpr int kBlock = 8;
 
-/// Levels of uniform subdivision of f^2 (thrust), of a half-space slack and of the velocity and
-/// acceleration boxes (measured: deeper levels for f^2 and half-spaces prove more lanes but cost
-/// more than they save, docs/primitives.md section 6).
-constexpr int kThrustLevels = 1;
-constexpr int kHalfspaceLevels = 1;
+/// Levels of uniform subdivision of the velocity and acceleration boxes (f^2, the half-space
+/// slacks and the body rate's E = w^2 f^2 - |j|^2 are halved once, halving_bounds; measured:
+/// deeper levels there prove more lanes but cost more than they save, docs/primitives.md
+/// section 6).
 constexpr int kBoxLevels = 2;
-/// Levels of uniform subdivision of the body rate's sufficient slack E = w^2 f^2 - |j|^2.
-constexpr int kRateLevels = 1;
 
 /// Per-batch constants of the block path.
 struct Plan {
@@ -150,67 +147,24 @@ AERIALSWING_LANE void lanes_split(const simd::Lanes<W> (&b)[N + 1], simd::Lanes<
   }
 }
 
-/// Uniform subdivision of every lane at once, level by level (at most Levels <= 3): after each
-/// next(), lo/hi are the minimum and maximum coefficient over all pieces of that level (tighter
-/// bounds of the polynomial) and elo/ehi those over the pieces' interior end coefficients (values
-/// of the polynomial up to rounding, for recognising certain violations). Each level's pieces have
-/// their own fixed arrays (no copies); the last level is not stored.
-template <int N, int Levels, int W>
-struct Subdivision {
-  static_assert(Levels >= 0 && Levels <= 3, "at most 3 levels");
-  using Lanes = simd::Lanes<W>;
-  const Lanes (&root)[N + 1];
-  Lanes p1[2][N + 1], p2[4][N + 1];
-  int level = 0;
-  explicit AERIALSWING_LANE Subdivision(const Lanes (&r)[N + 1]) : root(r) {}
-
-  static AERIALSWING_LANE void add(const Lanes (&b)[N + 1], Lanes& lo, Lanes& hi) {
-    for (int i = 0; i <= N; ++i) {
-      lo = vmin(b[i], lo);
-      hi = vmax(b[i], hi);
-    }
+/// One uniform de Casteljau halving of every lane at once (the one level of subdivision of f^2,
+/// of the half-spaces and of E: deeper levels were measured to cost more than they save,
+/// docs/primitives.md section 6): lo/hi the minimum and maximum coefficient over both halves
+/// (tighter bounds of the polynomial), mid the halves' common end coefficient (the value at
+/// s = 1/2 up to rounding, for recognising certain violations). The halves are local arrays,
+/// nothing is kept (see interval_subdivided).
+template <int N, int W>
+AERIALSWING_LANE void halving_bounds(const simd::Lanes<W> (&b)[N + 1], simd::Lanes<W>& lo,
+                                     simd::Lanes<W>& hi, simd::Lanes<W>& mid) {
+  simd::Lanes<W> left[N + 1], right[N + 1];
+  lanes_split<N, W>(b, left, right);
+  lanes_minmax<N, W>(left, lo, hi);
+  for (int i = 0; i <= N; ++i) {
+    lo = vmin(right[i], lo);
+    hi = vmax(right[i], hi);
   }
-  AERIALSWING_LANE bool next(Lanes& lo, Lanes& hi, Lanes& elo, Lanes& ehi) {
-    if (level == Levels) return false;
-    ++level;
-    if (level == 1) {
-      lanes_split<N, W>(root, p1[0], p1[1]);
-      lanes_minmax<N, W>(p1[0], lo, hi);
-      add(p1[1], lo, hi);
-      elo = ehi = p1[0][N];
-    } else if (level == 2) {
-      lanes_split<N, W>(p1[0], p2[0], p2[1]);
-      lanes_split<N, W>(p1[1], p2[2], p2[3]);
-      lanes_minmax<N, W>(p2[0], lo, hi);
-      add(p2[1], lo, hi);
-      add(p2[2], lo, hi);
-      add(p2[3], lo, hi);
-      elo = vmin(p2[1][N], vmin(p2[0][N], p2[2][N]));
-      ehi = vmax(p2[1][N], vmax(p2[0][N], p2[2][N]));
-    } else {
-      Lanes a[N + 1], b[N + 1];
-      lanes_split<N, W>(p2[0], a, b);
-      lanes_minmax<N, W>(a, lo, hi);
-      add(b, lo, hi);
-      elo = ehi = a[N];
-      for (int j = 1; j < 4; ++j) {
-        elo = vmin(p2[j][0], elo);  // = the end of the piece before (its b[N])
-        ehi = vmax(p2[j][0], ehi);
-        lanes_split<N, W>(p2[j], a, b);
-        add(a, lo, hi);
-        add(b, lo, hi);
-        if (j < 3) {
-          elo = vmin(a[N], elo);
-          ehi = vmax(a[N], ehi);
-        } else {
-          elo = vmin(a[N], elo);
-          ehi = vmax(a[N], ehi);
-        }
-      }
-    }
-    return true;
-  }
-};
+  mid = left[N];
+}
 
 /// One side of a box limit (lo <= x or x <= hi; an infinite side is no limit): Bernstein bounds
 /// bmin/bmax of x with abs-size A, proven with room above the band.
@@ -255,49 +209,84 @@ AERIALSWING_LANE void note_beyond(simd::Lanes<W> x, double s, simd::Lanes<W> lo_
   violated |= v;
 }
 
-/// interval_proven for the Bernstein coefficients b of x, subdivided (up to Levels) while some lane
-/// of `active` is neither proven nor `violated` (without `detect`: while some lane of `active` is
-/// not proven; the velocity box). With `detect`, `violated` (or-ed into): lanes
-/// with a value of x certainly beyond a side (note_beyond) at a piece end of the subdivision
-/// (s = 1/2, then 1/4 and 3/4: where the planner's interior overshoots are; its ends lie inside
-/// the box, and testing them cost more than it found); `at`: the abscissa of the first such value
-/// found for each of them.
+/// De Casteljau halving of b into left and right, folded into lo/hi (the minimum and maximum so
+/// far).
+template <int N, int W>
+AERIALSWING_LANE void halves_minmax(const simd::Lanes<W> (&b)[N + 1], simd::Lanes<W> (&left)[N + 1],
+                                    simd::Lanes<W> (&right)[N + 1], simd::Lanes<W>& lo,
+                                    simd::Lanes<W>& hi) {
+  lanes_split<N, W>(b, left, right);
+  for (int i = 0; i <= N; ++i) {
+    lo = vmin(left[i], lo);
+    hi = vmax(left[i], hi);
+  }
+  for (int i = 0; i <= N; ++i) {
+    lo = vmin(right[i], lo);
+    hi = vmax(right[i], hi);
+  }
+}
+
+/// interval_proven for the Bernstein coefficients b of x, subdivided (up to Levels <= 2) while
+/// some lane of `active` is neither proven nor `violated` (without `detect`: while some lane of
+/// `active` is not proven; the velocity box). With `detect`, `violated` (or-ed into): lanes with
+/// a value of x certainly beyond a side (note_beyond) at a piece end of the subdivision (s = 1/2,
+/// then 1/4 and 3/4: where the planner's interior overshoots are; its ends lie inside the box,
+/// and testing them cost more than it found); `at`: the abscissa of the first such value found
+/// for each of them.
+/// The pieces are local arrays, level 2 one half at a time, folded into the bounds at once: an
+/// earlier version kept every level's pieces in a struct, which went through memory with AVX2's
+/// 16 vector registers (the acceleration box was then ~30 % of the block's time on the planner's
+/// batch; the same values, bounds and control flow).
 template <int N, int Levels, bool detect, int W>
 AERIALSWING_LANE simd::Mask<W> interval_subdivided(const simd::Lanes<W> (&b)[N + 1], simd::Lanes<W> A,
                                                    double lo, double hi, simd::Mask<W> active,
                                                    simd::Mask<W>& violated, simd::Lanes<W>& at) {
-  static_assert(!detect || Levels <= 2, "piece ends are read for levels 1 and 2 only");
+  static_assert(Levels >= 0 && Levels <= 2, "piece ends are read for levels 1 and 2 only");
   using Lanes = simd::Lanes<W>;
   Lanes bmin, bmax;
   lanes_minmax<N, W>(b, bmin, bmax);
   simd::Mask<W> r = interval_proven<W>(bmin, bmax, A, lo, hi);
-  if (any(active & ~r)) {
-    // the limits moved out by 2 margin + band (an infinite side stays infinite: no test)
-    Lanes lo_by = Lanes::splat(lo), hi_by = Lanes::splat(hi);
-    if (detect && !(std::isinf(lo) && lo < 0)) {  // (detect: compiled out when false)
-      const Lanes scale = A + std::fabs(lo), margin = kMarginRelative * scale;
-      lo_by = lo - (proof_threshold(scale, margin) + margin);
-    }
-    if (detect && !(std::isinf(hi) && hi > 0)) {
-      const Lanes scale = A + std::fabs(hi), margin = kMarginRelative * scale;
-      hi_by = hi + (proof_threshold(scale, margin) + margin);
-    }
-    Subdivision<N, Levels, W> sub(b);
-    Lanes l, h, el, eh;
-    while (sub.next(l, h, el, eh)) {
-      r |= interval_proven<W>(l, h, A, lo, hi);
-      if constexpr (!detect) {
-        if (!any(active & ~r)) break;
-        continue;
-      }
-      if (sub.level == 1) {
-        note_beyond<W>(sub.p1[0][N], 0.5, lo_by, hi_by, violated, at);
-      } else {
-        note_beyond<W>(sub.p2[0][N], 0.25, lo_by, hi_by, violated, at);
-        note_beyond<W>(sub.p2[2][N], 0.75, lo_by, hi_by, violated, at);
-      }
-      if (!any(active & ~r & ~violated)) break;
-    }
+  if (Levels == 0 || !any(active & ~r)) return r;
+  // the limits moved out by 2 margin + band (an infinite side stays infinite: no test)
+  Lanes lo_by = Lanes::splat(lo), hi_by = Lanes::splat(hi);
+  if (detect && !(std::isinf(lo) && lo < 0)) {  // (detect: compiled out when false)
+    const Lanes scale = A + std::fabs(lo), margin = kMarginRelative * scale;
+    lo_by = lo - (proof_threshold(scale, margin) + margin);
+  }
+  if (detect && !(std::isinf(hi) && hi > 0)) {
+    const Lanes scale = A + std::fabs(hi), margin = kMarginRelative * scale;
+    hi_by = hi + (proof_threshold(scale, margin) + margin);
+  }
+  // level 1: [0, 1/2], [1/2, 1]
+  Lanes L[N + 1], R[N + 1];
+  lanes_split<N, W>(b, L, R);
+  Lanes l, h;
+  lanes_minmax<N, W>(L, l, h);
+  for (int i = 0; i <= N; ++i) {
+    l = vmin(R[i], l);
+    h = vmax(R[i], h);
+  }
+  r |= interval_proven<W>(l, h, A, lo, hi);
+  if constexpr (detect) {
+    note_beyond<W>(L[N], 0.5, lo_by, hi_by, violated, at);
+    if (Levels == 1 || !any(active & ~r & ~violated)) return r;
+  } else {
+    if (Levels == 1 || !any(active & ~r)) return r;
+  }
+  // level 2: the quarters, each half halved in turn (its pieces folded into the bounds at once)
+  Lanes P[N + 1], Q[N + 1];
+  lanes_split<N, W>(L, P, Q);
+  lanes_minmax<N, W>(P, l, h);
+  const Lanes quarter = P[N];
+  for (int i = 0; i <= N; ++i) {
+    l = vmin(Q[i], l);
+    h = vmax(Q[i], h);
+  }
+  halves_minmax<N, W>(R, P, Q, l, h);
+  r |= interval_proven<W>(l, h, A, lo, hi);
+  if constexpr (detect) {
+    note_beyond<W>(quarter, 0.25, lo_by, hi_by, violated, at);
+    note_beyond<W>(P[N], 0.75, lo_by, hi_by, violated, at);
   }
   return r;
 }
@@ -540,16 +529,14 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     Mask lo_ok = fmin > 0.0 ? (fb_min - fmin2) > thr_lo : simd::mask_all<W>(true);
     Mask dead = simd::mask_all<W>(false);
     if (any(live & ~(hi_ok & lo_ok))) {
-      Subdivision<6, kThrustLevels, W> sub(FB);
-      Lanes lo, hi, elo, ehi;
-      while (sub.next(lo, hi, elo, ehi)) {
-        hi_ok |= (fmax2 - hi) > thr_hi;
-        if (fmin > 0.0) lo_ok |= (lo - fmin2) > thr_lo;
-        f2_low = vmax(lo - kMarginRelative * uabs2, f2_low);
-        // a piece end above f_max^2 (or below f_min^2) by more than the margin: violated for sure
-        dead |= (ehi - fmax2 > margin) | ((fmin2 - elo > margin) & simd::mask_all<W>(fmin > 0.0));
-        if (!any(live & ~(hi_ok & lo_ok) & ~dead)) break;
-      }
+      Lanes lo, hi, mid;
+      halving_bounds<6, W>(FB, lo, hi, mid);
+      hi_ok |= (fmax2 - hi) > thr_hi;
+      if (fmin > 0.0) lo_ok |= (lo - fmin2) > thr_lo;
+      f2_low = vmax(lo - kMarginRelative * uabs2, f2_low);
+      // the value at s = 1/2 above f_max^2 (or below f_min^2) by more than the margin: violated
+      // for sure
+      dead |= (mid - fmax2 > margin) | ((fmin2 - mid > margin) & simd::mask_all<W>(fmin > 0.0));
     }
     ok &= hi_ok & lo_ok;
     thrust_both = hi_ok & lo_ok;
@@ -583,13 +570,10 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     // an end value at or below -margin: violated for sure (strict half-space)
     Mask dead = (b[0] < -margin) | (b[5] < -margin);
     if (any(live & ~hs_ok & ~dead)) {
-      Subdivision<5, kHalfspaceLevels, W> sub(b);
-      Lanes lo, hi, elo, ehi;
-      while (sub.next(lo, hi, elo, ehi)) {
-        hs_ok |= lo > thr;
-        dead |= elo < -margin;
-        if (!any(live & ~hs_ok & ~dead)) break;
-      }
+      Lanes lo, hi, mid;
+      halving_bounds<5, W>(b, lo, hi, mid);
+      hs_ok |= lo > thr;
+      dead |= mid < -margin;
     }
     ok &= hs_ok;
     hs_all &= hs_ok;
@@ -632,7 +616,7 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
     Mask rate_ok = (f2_low > 0.0) & (gap > margin) & (f2_low * (gap - margin) > 4.0 * band12);
     if (any(ok & ~rate_ok & (f2_low > 0.0))) {
       // E = w^2 f^2 - |j|^2 >= E_low pointwise (Bernstein bound of its degree-6 form, the
-      // scalar check's sufficient test, subdivided up to kRateLevels): then likewise
+      // scalar check's sufficient test, halved once where needed): then likewise
       // q >= f^2 E >= f_low^2 E_low, required beyond the same band
       Lanes J2[5];
       for (int i = 0; i < 5; ++i) J2[i] = Lanes::splat(0.0);
@@ -652,13 +636,10 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
       // (no lambda: it would not inherit the ISA target of the enclosing function)
       const Lanes b4 = 4.0 * band12;
       rate_ok |= rate_proven_by<W>(elo, margin, f2_low, b4);
-      if (kRateLevels > 0 && any(ok & ~rate_ok & (f2_low > 0.0))) {
-        Subdivision<6, kRateLevels, W> sub(EB);
-        Lanes lo, hi, plo, phi;
-        while (sub.next(lo, hi, plo, phi)) {
-          rate_ok |= rate_proven_by<W>(lo, margin, f2_low, b4);
-          if (!any(ok & ~rate_ok & (f2_low > 0.0))) break;
-        }
+      if (any(ok & ~rate_ok & (f2_low > 0.0))) {
+        Lanes lo, hi, mid;
+        halving_bounds<6, W>(EB, lo, hi, mid);
+        rate_ok |= rate_proven_by<W>(lo, margin, f2_low, b4);
       }
     }
     if constexpr (kDecide) {
