@@ -484,8 +484,11 @@ AERIALSWING_LANE unsigned prove_lanes(const simd::Lanes<W> (&f)[19], const Plan&
   select(vel_ok & live0, Lanes::splat(1.0), Lanes::splat(0.0)).store(setup.velocity_proven + off);
 
   // the cheap tests above decide most failures of planner-like limits: stop if nothing is left
+  // (kDecide: unless some lane's acceleration box is certainly violated; the thrust and
+  // half-space tests below then decide its status here, which costs less than check() from
+  // scratch for each of the vector's lanes)
   stored = !plan.need_f;
-  if (!any(ok)) return 0u;
+  if (!any(ok) && !(kDecide && any(acc_violated & live0))) return 0u;
 
   Lanes u[3][4], uab[3], uabs2 = Lanes::splat(0.0), F[7], FB[7];
   Mask live = live0;
