@@ -31,9 +31,9 @@ import numpy as np
 
 from ..perception.prediction import BallPrediction
 from .plan import SwingPlan
-from ..primitives._validate import check_ranges, entries_in_range, ranges_doc, show
+from ..primitives._validate import check_ranges, entries_in_range, integer, ranges_doc, show
 from .problem import (MAX_DURATION, TENNIS_BALL_MASS, TENNIS_BALL_RADIUS, WORLD_RANGE, Arena, Obstacles,
-                      PlannerLimits, SamplingSettings, finite, positive, robot_model, vector3, yaw_or_none)
+                      PlannerLimits, SamplingSettings, _named, finite, positive, robot_model, vector3, yaw_or_none)
 from .selection import (HIT_SPEED_BAND, HIT_SPEED_TARGET, MAX_YAW_EXCURSION, _norm,
                         plan_fixed_ball, racket_joint_index)
 from .state import STATE_RANGES, PlannerState
@@ -199,7 +199,7 @@ class Planner:
         settings = self.settings
         if seed is not None and seed != settings.sampling.seed:
             settings = copy.copy(settings)
-            settings.sampling = SamplingSettings(**{**settings.sampling.__dict__, "seed": seed})
+            settings.sampling = _with_seed(settings.sampling, seed)
         if isinstance(ball, BallPrediction):
             return plan_thrown_ball(self.store, settings, state, ball, diagnostics, clock)
         ball = vector3("ball", ball)
@@ -208,6 +208,15 @@ class Planner:
     def clear_workspaces(self) -> None:
         """Free the candidates' buffers this planner keeps (``sampling.Workspaces``)."""
         self.store.workspaces.clear()
+
+
+def _with_seed(sampling: SamplingSettings, seed) -> SamplingSettings:
+    """A copy of ``sampling`` (validated when it was made) with ``seed``, only the seed checked
+    (the same rule and message as ``SamplingSettings``): re-validating every field cost
+    ≈ 0.05 ms a plan, and a replanning loop passes a seed to every plan."""
+    out = copy.copy(sampling)
+    out.seed = _named(integer, "seed", seed, minimum=0)
+    return out
 
 
 def plan_swing(model, start_position, ball_position, *, start_velocity=None,
