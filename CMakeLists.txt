@@ -12,6 +12,13 @@ target_include_directories(aerialswing_core INTERFACE
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/cpp/include>
   $<INSTALL_INTERFACE:include>)
 target_compile_features(aerialswing_core INTERFACE cxx_std_17)
+# No FMA contraction, for every user of the headers: the batch loops are compiled once per x86-64
+# level (target_clones) and must give the scalar code's bits in every clone (the planner's
+# statuses and the tests compare them bit for bit). GCC contracts a*b+c by default where the
+# target has FMA (x86-64-v3 clones, -march=native): a Release build of the C++ tests then failed
+# test_draw and test_solve_fixed.
+target_compile_options(aerialswing_core INTERFACE
+  $<$<COMPILE_LANG_AND_ID:CXX,GNU,Clang,AppleClang>:-ffp-contract=off>)
 find_package(Threads REQUIRED)
 target_link_libraries(aerialswing_core INTERFACE Threads::Threads)
 set_target_properties(aerialswing_core PROPERTIES EXPORT_NAME core)

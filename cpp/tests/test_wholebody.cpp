@@ -571,7 +571,7 @@ static void test_momentum_rate() {
     for (int trial = 0; trial < 20; ++trial) {
       const Traj T = random_traj(rng, trial);  // odd trials: only the racket moves (still cluster)
       const double t0 = 0.3, h = 1e-4;
-      double hm[3], hp[3], R0[9];
+      double hm[3] = {}, hp[3] = {}, R0[9] = {};  // set at side 0; zeroed for -O3 -Werror (GCC cannot see that)
       Sample S0{};
       for (int side = -1; side <= 1; ++side) {
         double a[3], j[3], s[3], q[4], qd[4], qdd[4], yaw, yr, ya;
