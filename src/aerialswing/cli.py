@@ -158,13 +158,14 @@ def _sweep(args: argparse.Namespace) -> int:
     if args.throws:
         from aerialswing.sim.throw_command import run_sweep_throws
 
-        if args.arena is not None or args.replay_dir is not None:
-            raise ValueError("--arena, --replay-dir: not used with --throws")
+        if args.arena is not None:
+            raise ValueError("--arena: not used with --throws (the throws' arena is the start +- 4 m)")
         if _perturbation_flags_given(args):
             raise ValueError(f"{', '.join(_perturbation_flags_given(args))}: not used with --throws "
                              "(the thrown balls are flown by the nominal robot)")
         return run_sweep_throws(n=args.n, seed=args.seed, json_path=args.json, progress=not args.no_progress,
-                                workers=args.workers, ray_address=args.ray, battery_voltage=args.battery_voltage)
+                                workers=args.workers, ray_address=args.ray, battery_voltage=args.battery_voltage,
+                                replay_dir=args.replay_dir)
     from aerialswing.sim.command import run_sweep
 
     return run_sweep(n=args.n, seed=args.seed, json_path=args.json, progress=not args.no_progress,
@@ -274,7 +275,8 @@ def _add_sweep_command(sub) -> None:
     add_seed(p)
     p.add_argument("--json", default=None, metavar="PATH", help="write rows and aggregates as JSON")
     p.add_argument("--replay-dir", default=None, metavar="DIR",
-                   help="write an interactive replay (swing_NNN.html + .run.json) per planned swing")
+                   help="write an interactive replay (swing_NNN.html + .run.json) per planned swing; "
+                        "with --throws, throw_NNN.html per throw the robot planned")
     _add_workers_args(p)
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     _add_arena_arg(p)

@@ -67,6 +67,25 @@ def test_sweep_throws_json_rows_and_aggregate(tmp_path):
     assert "replan_ms_p99" not in rows[0] and "replan_ms_p99" in data["timing"]["rows"][0]
 
 
+def test_sweep_throws_replays_are_the_rows_runs(tmp_path):
+    """``--replay-dir``: a replay per throw the robot planned (None in the row otherwise); the
+    frames it records change nothing else in the rows, and each run file's metrics are its row's."""
+    base = ["sweep", "--throws", "--n", "6", "--seed", "0", "--workers", "2", "--no-progress"]   # throw 3: the demo throw
+    assert cli([*base, "--json", str(tmp_path / "plain.json")]) == 0
+    assert cli([*base, "--json", str(tmp_path / "replayed.json"), "--replay-dir", str(tmp_path / "r")]) == 0
+    plain = json.loads((tmp_path / "plain.json").read_text())["rows"]
+    replayed = json.loads((tmp_path / "replayed.json").read_text())["rows"]
+    assert {r["status"] for r in plain} == {"ok", "no_plan"}      # both kinds of row are checked
+    for a, b in zip(plain, replayed):
+        path = b.pop("replay")
+        assert a == b
+        if a["status"] == "ok":
+            record = RunRecord.load(path[:-len(".html")] + ".run.json")
+            assert record.metrics["hit"] == a["hit"] and record.metrics["replans"] == a["replans"]
+        else:
+            assert path is None
+
+
 def test_sweep_throws_refuses_fixed_ball_options(capsys):
     assert cli(["sweep", "--throws", "--n", "2", "--arena", "-1", "1", "-1", "1", "0", "3"]) == 2
     assert "not used with --throws" in capsys.readouterr().err

@@ -9,6 +9,7 @@ throw the robot cannot hit is a result (``hit`` false, the robot hovering), not 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -41,14 +42,16 @@ class ThrowJob:
     drag_coefficient: float
     flight_time: float
     battery_voltage: float | None = None
+    replay: str | None = None           # write this throw's replay (HTML and run file) here
 
 
-def throw_jobs(n: int, seed: int, *, battery_voltage=None) -> list[ThrowJob]:
+def throw_jobs(n: int, seed: int, *, battery_voltage=None, replay_dir=None) -> list[ThrowJob]:
     """The jobs of ``sweep --throws --n n --seed seed``: ``sample_throws(n, seed)``, job ``i``
-    with seed ``seed * 1000 + i``."""
+    with seed ``seed * 1000 + i``; with ``replay_dir``, each writes ``throw_NNN.html`` there."""
     return [ThrowJob(i, seed * 1000 + i, tuple(map(float, t.launch_position)), tuple(map(float, t.launch_velocity)),
                      float(t.drag_coefficient), float(t.flight_time),
-                     None if battery_voltage is None else float(battery_voltage))
+                     None if battery_voltage is None else float(battery_voltage),
+                     None if replay_dir is None else str(Path(replay_dir) / f"throw_{i:03d}.html"))
             for i, t in enumerate(sample_throws(n, seed))]
 
 
@@ -57,15 +60,21 @@ def _model(battery_voltage):
 
 
 def run_throw_job(job: ThrowJob) -> dict:
-    """Fly one throw; the row of the sweep's table and JSON (plain data)."""
+    """Fly one throw; the row of the sweep's table and JSON (plain data); ``replay``: the
+    replay written (None when the robot never took a plan), with ``job.replay``. Recording the
+    frames for it changes nothing else in the row."""
+    model = _model(job.battery_voltage)
     run = simulate_throw(job.launch_position, job.launch_velocity, seed=job.seed,
                          drag_coefficient=job.drag_coefficient, aim_time=job.flight_time,
-                         robot_model=_model(job.battery_voltage))
+                         robot_model=model, frame_rate=30.0 if job.replay else 0.0)
     row = {"index": job.index, "seed": job.seed, "launch_position": list(job.launch_position),
            "launch_velocity": list(job.launch_velocity), "flight_time_s": job.flight_time,
            "status": "ok" if run.plan is not None else "no_plan"}
     row.update({k: run.metrics.get(k) for k in METRIC_KEYS + THROW_KEYS})
     row["contact_time_s"] = run.metrics.get("contact_time_s")
+    if job.replay:
+        path = _write_throw_replay(run, model, job.replay, quiet=True)
+        row["replay"] = None if path is None else str(path)
     return row
 
 
@@ -233,7 +242,7 @@ def _row_line(r: dict) -> str:
 
 
 def run_sweep_throws(*, n=50, seed=0, json_path=None, progress=True, workers=None, ray_address=None,
-                     battery_voltage=None) -> int:
+                     battery_voltage=None, replay_dir=None) -> int:
     from aerialswing.campaign import default_workers, run_command_jobs
     from aerialswing.cli_support import robot_model
     from aerialswing.primitives._validate import integer
@@ -242,7 +251,9 @@ def run_sweep_throws(*, n=50, seed=0, json_path=None, progress=True, workers=Non
     seed = integer("--seed", seed, minimum=0)
     robot_model(battery_voltage)
     json_path = output_file("--json", json_path)
-    jobs = throw_jobs(n, seed, battery_voltage=battery_voltage)
+    if replay_dir is not None:
+        replay_dir = output_folder("--replay-dir", replay_dir)
+    jobs = throw_jobs(n, seed, battery_voltage=battery_voltage, replay_dir=replay_dir)
     rows, wall = run_command_jobs(run_throw_job, jobs, workers=workers, ray_address=ray_address,
                                   progress=progress, desc="throws")
     results = [{k: v for k, v in r.items() if k not in TIMING_KEYS} for r in rows]
@@ -264,6 +275,8 @@ def run_sweep_throws(*, n=50, seed=0, json_path=None, progress=True, workers=Non
                                            "rows": [{"index": r["index"], **{k: r.get(k) for k in TIMING_KEYS}}
                                                     for r in rows]}})
         print(f"results -> {json_path}")
+    if replay_dir:
+        print(f"replays -> {replay_dir}/throw_NNN.html (one per throw the robot planned)")
     return 0
 
 
