@@ -265,6 +265,15 @@ def test_params_unknown_key_is_named_with_the_known_ones(tmp_path, edit, shown):
         robot.load(u, t)
 
 
+@pytest.mark.parametrize("entry", ['[["link1", "link3"]]', '["link1"]'])
+def test_params_contact_exclude_must_be_empty(tmp_path, entry):
+    """The simulator's robot geoms never collide with each other, so there is no contact to
+    exclude: a non-empty list was read and silently ignored; it is refused."""
+    u, t = write_variant(tmp_path, toml_edit=lambda s: s.replace("exclude = []", f"exclude = {entry}", 1))
+    with pytest.raises(ValueError, match=r"hydrus\.toml.*\[contact\] exclude: must be empty"):
+        robot.load(u, t)
+
+
 @pytest.mark.parametrize("edit, shown", [
     (("gravity = 9.80665", "gravity = 1e20"), r"\[model\] gravity: must be in \[0\.1, 100\] m/s\^2 \(.*\), got 1e\+20"),
     (("gravity = 9.80665", "gravity = 980.665"), r"\[model\] gravity: must be in .*, got 980\.665"),

@@ -191,10 +191,22 @@ def validate(raw: dict, joint_names: list[str], urdf_limits: dict, where: str = 
     q0 = model.get("default_q", [0.0] * len(joint_names))
     model["default_q"] = _vector(q0, f"{where} [model] default_q", len(joint_names))
     _racket_table(p, joint_names, where)
-    contact = p.setdefault("contact", {})
-    contact.setdefault("exclude", [])
+    _contact_table(p, where)
     check_keys(p, where)   # last: the other checks' messages are the more specific ones
     return p
+
+
+def _contact_table(p: dict, where: str) -> None:
+    """``[contact] exclude``: link pairs whose contacts the simulator would drop. It has none to
+    drop — the robot's geoms do not collide with each other (``contype`` 2 / ``conaffinity`` 1,
+    ``sim.ball``) — so a non-empty list would be silently ignored: it is refused instead."""
+    contact = p.setdefault("contact", {})
+    if not isinstance(contact, dict):
+        raise _bad(f"{where} [contact]", f"must be a table, got {contact!r:.60}")
+    exclude = contact.setdefault("exclude", [])
+    if exclude != []:
+        raise _bad(f"{where} [contact] exclude", f"must be empty: the simulator has no contacts "
+                   f"between the robot's own links to exclude, got {exclude!r:.80}")
 
 
 def _model_options(model: dict, where: str) -> None:
