@@ -239,9 +239,16 @@ def run_path_for(replay_path) -> Path:
 
 def _write_replay(run, model, diagnostics, replay_path, *, quiet: bool = False) -> Path:
     from aerialswing.sim.record import record_run
-    from aerialswing.viz.replay import write_replay
 
     record = record_run(run, model, diagnostics, slow_motion_window=_slow_window(run.plan))
+    return save_replay(record, replay_path, quiet=quiet)
+
+
+def save_replay(record, replay_path, *, quiet: bool = False) -> Path:
+    """``record`` (a ``sim.record.RunRecord``) as its run file (``run_path_for``) and the replay
+    HTML at ``replay_path``; a line saying where, unless ``quiet``."""
+    from aerialswing.viz.replay import write_replay
+
     run_file = record.save(run_path_for(replay_path))
     path = write_replay(record, replay_path)
     if not quiet:
@@ -249,9 +256,10 @@ def _write_replay(run, model, diagnostics, replay_path, *, quiet: bool = False) 
     return path
 
 
-def _slow_window(plan):
-    """The video's 4x slow motion: 0.3 s either side of the planned hit."""
-    return (plan.hit_time - 0.3, plan.hit_time + 0.3)
+def _slow_window(plan, start: float = 0.0):
+    """The video's 4x slow motion: 0.3 s either side of the planned hit (``start``: when the
+    plan took effect on the simulation clock)."""
+    return (start + plan.hit_time - 0.3, start + plan.hit_time + 0.3)
 
 
 def run_replay(*, run_file, out=None) -> int:

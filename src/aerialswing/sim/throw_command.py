@@ -153,21 +153,15 @@ def run_simulate_throw(*, throw, drag_coefficient=0.55, seed=0, json_path=None, 
 def _write_throw_replay(run, model, replay_path, *, quiet: bool = False):
     """The replay of a throw (``sim.record.record_throw``) and its run file beside it; None, and
     a line saying so, when the robot never switched to a plan (nothing planned to show)."""
-    from aerialswing.sim.command import run_path_for
+    from aerialswing.sim.command import _slow_window, save_replay
     from aerialswing.sim.record import record_throw
-    from aerialswing.viz.replay import write_replay
 
     if run.plan is None:
         print("  replay  -> none: the robot never switched to a plan")
         return None
     at, plan, _ = run.record.taken[-1]
-    hit = at + plan.hit_time
-    record = record_throw(run, model, slow_motion_window=(hit - 0.3, hit + 0.3))
-    run_file = record.save(run_path_for(replay_path))
-    path = write_replay(record, replay_path)
-    if not quiet:
-        print(f"  replay  -> {path} (open in a browser; run file {run_file}, rebuild: aerialswing replay {run_file})")
-    return path
+    record = record_throw(run, model, slow_motion_window=_slow_window(plan, at))
+    return save_replay(record, replay_path, quiet=quiet)
 
 
 def _plot_throw_plan(run, model, path) -> None:
